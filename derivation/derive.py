@@ -1,0 +1,44 @@
+"""``make derive``: run the derivation and write (or check) ``generated/``."""
+
+from __future__ import annotations
+
+import filecmp
+import tempfile
+import time
+from pathlib import Path
+
+from .codegen import write_modules
+from .model import all_modules
+
+
+def default_output_dir() -> Path:
+    """The ``generated/`` folder of the source tree (the package ``mrptmd.generated``)."""
+    import mrptmd.generated
+
+    return Path(mrptmd.generated.__file__).resolve().parent
+
+
+def derive(out_dir: Path, log=print) -> list[tuple[Path, int]]:
+    """Derive the model and write every generated module to ``out_dir``; return (path, functions)."""
+    start = time.perf_counter()
+    log("deriving the MR-PTMD model (Lagrange, gearbox, linearisation, comparison with the paper) ...")
+    modules = all_modules()
+    log(f"  derivation done in {time.perf_counter() - start:.1f} s; writing {len(modules)} modules")
+    written = write_modules(modules, out_dir)
+    for path, count in written:
+        log(f"  wrote {path} ({count} functions)")
+    total = sum(count for _, count in written)
+    log(f"derive: {total} generated functions in {len(written)} files, {time.perf_counter() - start:.1f} s")
+    return written
+
+
+def stale_files(out_dir: Path, log=print) -> list[str]:
+    """Names of files in ``out_dir`` that differ from what ``derive`` writes now (missing or extra too)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        fresh = Path(tmp)
+        derive(fresh, log=log)
+        expected = sorted(p.name for p in fresh.glob("*.py"))
+        present = sorted(p.name for p in out_dir.glob("*.py"))
+        stale = [n for n in expected if n not in present or not filecmp.cmp(fresh / n, out_dir / n, shallow=False)]
+        stale += [f"{n} (not generated)" for n in present if n not in expected]
+    return stale

@@ -1,0 +1,187 @@
+"""Assemble the generated modules from the derivation: what ``make derive`` writes, and in what order."""
+
+from __future__ import annotations
+
+from . import gearbox, lagrangian, linearise, mr_torque
+from .codegen import Arg, Function, Module, param_arg
+from .parameters import PARAM_NAMES
+from .symbols import current, slip_sign, theta_s_s, thp_s, thpd_s, xa_s, xad_s, xg_ddot
+
+STATE_NAMES = ("x_a", "theta_p", "xd_a", "thetad_p")
+COORDINATE_NAMES = ("x_a", "theta_p")
+STICK_INPUT_NAMES = ("xg_ddot", "theta_s")
+SLIP_INPUT_NAMES = ("xg_ddot", "I", "slip_sign")
+SLIP_LINEAR_INPUT_NAMES = ("xg_ddot", "T_GB")
+
+Q_ARG = Arg("q", (xa_s, thp_s), "coordinates (x_a [m], theta_p [rad])")
+QD_ARG = Arg("qd", (xad_s, thpd_s), "speeds (xd_a [m/s], thetad_p [rad/s])")
+I_ARG = Arg("current", (current,), "damper current I [A], fitted range 0-3 A", scalar=True)
+STICK_U = Arg("u", (xg_ddot, theta_s_s), "inputs (xg_ddot [m/s^2], theta_s [rad])")
+SLIP_U = Arg("u", (xg_ddot, current, slip_sign), "inputs (xg_ddot [m/s^2], I [A], slip_sign [+1/-1])")
+
+
+def _with_yield_torque(expr):
+    """Replace the T_y,p placeholder by the MR chain, Eq. 1-5 referred through the gearbox."""
+    return expr.subs(gearbox.T_yp, gearbox.pendulum_yield_torque(current))
+
+
+def mr_torque_module() -> Module:
+    p = param_arg()
+    stages = mr_torque.chain(current)
+    units = {
+        "flux_inner": "B_i(I) [T], Eq. 1",
+        "flux_outer": "B_o(I) [T], Eq. 2",
+        "field_inner": "H(B_i(I)) [kA/m], Eq. 3",
+        "field_outer": "H(B_o(I)) [kA/m], Eq. 3",
+        "yield_stress_inner": "tau_y(H_i) [Pa], Eq. 4",
+        "yield_stress_outer": "tau_y(H_o) [Pa], Eq. 4",
+        "damper_yield_torque": "T_MR,y(I) [N*m], Eq. 5",
+    }
+    functions = [Function(name, units[name], (I_ARG, p), (expr,), (name,)) for name, expr in stages.items()]
+    functions.append(
+        Function(
+            "pendulum_yield_torque",
+            "T_y,p(I) = T_MR,y(I)*N_R/(N_R+N_S) [N*m]: yield torque seen by the pendulum (Eq. 7, 17)",
+            (I_ARG, p),
+            (gearbox.pendulum_yield_torque(current),),
+            ("T_yp",),
+        )
+    )
+    functions.append(
+        Function(
+            "pendulum_stiffness",
+            "k_p = k_t*(N_R/N_S)^2 [N*m/rad]: spring stiffness seen by the pendulum (Eq. 16)",
+            (p,),
+            (gearbox.pendulum_stiffness(),),
+            ("k_p",),
+        )
+    )
+    return Module(
+        "mr_torque",
+        "The MR damper current-to-torque chain (Eq. 1-5) and the gearbox-referred element constants.",
+        {"STATE_NAMES": (), "INPUT_NAMES": ("I",), "PARAM_NAMES": PARAM_NAMES},
+        functions,
+    )
+
+
+def _energy_functions(mode: str, u_arg: Arg) -> list[Function]:
+    p = param_arg()
+    kinetic = lagrangian.plain(lagrangian.kinetic_energy_relative())
+    potential = lagrangian.plain(lagrangian.potential_energy(mode))
+    return [
+        Function(
+            "kinetic_energy",
+            "T of Eq. 11, velocities relative to the ground [J]",
+            (Q_ARG, QD_ARG, p),
+            (kinetic,),
+            ("T",),
+        ),
+        Function(
+            "potential_energy",
+            "V: gravity, frame coupling and (stick) gearbox spring [J]",
+            (Q_ARG, u_arg, p),
+            (potential,),
+            ("V",),
+        ),
+    ]
+
+
+def _linear_functions(mode: str) -> list[Function]:
+    p = param_arg()
+    m_lin, c_lin, k_lin, g_lin = linearise.second_order(mode)
+    a, b = linearise.state_space(mode)
+    return [
+        Function(
+            "linear_second_order",
+            "M_lin*qdd + C_lin*qd + K_lin*q = G*u about rest (Eq. 18-19)",
+            (p,),
+            (m_lin, c_lin, k_lin, g_lin),
+            ("M", "C", "K", "G"),
+        ),
+        Function(
+            "linear_state_space",
+            "xd = A*x + B*u with x in STATE_NAMES order, u in LINEAR_INPUT_NAMES",
+            (p,),
+            (a, b),
+            ("A", "B"),
+        ),
+    ]
+
+
+def stick_module() -> Module:
+    p = param_arg()
+    mass, forcing = lagrangian.equations("stick")
+    functions = [
+        Function("mass_matrix", "M(q, p) of M*qdd = F, damper sticking (Eq. 14-16)", (Q_ARG, p), (mass,), ("M",)),
+        Function(
+            "forcing",
+            "F(q, qd, u, p) of M*qdd = F, damper sticking (Eq. 14-16)",
+            (Q_ARG, QD_ARG, STICK_U, p),
+            (forcing,),
+            ("F",),
+        ),
+        Function(
+            "gearbox_torque",
+            "T_GB = k_p*(theta_p - theta_s) on the pendulum [N*m] (Eq. 16)",
+            (Q_ARG, STICK_U, p),
+            (gearbox.stick_torque(thp_s, theta_s_s),),
+            ("T_GB",),
+        ),
+        *_energy_functions("stick", STICK_U),
+        *_linear_functions("stick"),
+    ]
+    return Module(
+        "device_stick",
+        "MR-PTMD equations of motion with the MR damper sticking (pre-yield): spring engaged.",
+        {
+            "STATE_NAMES": STATE_NAMES,
+            "COORDINATE_NAMES": COORDINATE_NAMES,
+            "INPUT_NAMES": STICK_INPUT_NAMES,
+            "LINEAR_INPUT_NAMES": STICK_INPUT_NAMES,
+            "PARAM_NAMES": PARAM_NAMES,
+        },
+        functions,
+    )
+
+
+def slip_module() -> Module:
+    p = param_arg()
+    mass, forcing = lagrangian.equations("slip")
+    functions = [
+        Function("mass_matrix", "M(q, p) of M*qdd = F, damper slipping (Eq. 14, 15, 17)", (Q_ARG, p), (mass,), ("M",)),
+        Function(
+            "forcing",
+            "F(q, qd, u, p) of M*qdd = F, damper slipping (Eq. 14, 15, 17)",
+            (Q_ARG, QD_ARG, SLIP_U, p),
+            (_with_yield_torque(forcing),),
+            ("F",),
+        ),
+        Function(
+            "gearbox_torque",
+            "T_GB = slip_sign*T_y,p(I) on the pendulum [N*m] (Eq. 17)",
+            (SLIP_U, p),
+            (_with_yield_torque(gearbox.slip_torque(slip_sign)),),
+            ("T_GB",),
+        ),
+        *_energy_functions("slip", SLIP_U),
+        *_linear_functions("slip"),
+    ]
+    return Module(
+        "device_slip",
+        "MR-PTMD equations of motion with the MR damper slipping (post-yield): constant yield torque.",
+        {
+            "STATE_NAMES": STATE_NAMES,
+            "COORDINATE_NAMES": COORDINATE_NAMES,
+            "INPUT_NAMES": SLIP_INPUT_NAMES,
+            "LINEAR_INPUT_NAMES": SLIP_LINEAR_INPUT_NAMES,
+            "PARAM_NAMES": PARAM_NAMES,
+        },
+        functions,
+    )
+
+
+def all_modules() -> list[Module]:
+    from .codegen import parameter_module
+    from .equations_report import equations_module
+
+    return [parameter_module(), mr_torque_module(), stick_module(), slip_module(), equations_module()]

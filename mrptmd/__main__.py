@@ -1,0 +1,3 @@
+from mrptmd.cli import main
+
+raise SystemExit(main())

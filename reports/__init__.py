@@ -1,0 +1,1 @@
+"""Renders results into the report; never computes physics."""
