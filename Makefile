@@ -4,13 +4,17 @@ VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 
-.PHONY: derive test lint clean
+.PHONY: validate derive test lint clean
 
 $(INSTALLED): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $@
+
+validate: $(INSTALLED)
+	@$(BIN)/mrptmd derive --check || $(BIN)/mrptmd derive
+	$(BIN)/mrptmd validate
 
 derive: $(INSTALLED)
 	$(BIN)/mrptmd derive

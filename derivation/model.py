@@ -5,7 +5,7 @@ from __future__ import annotations
 from . import gearbox, lagrangian, linearise, mr_torque
 from .codegen import Arg, Function, Module, param_arg
 from .parameters import PARAM_NAMES
-from .symbols import current, slip_sign, theta_s_s, thp_s, thpd_s, xa_s, xad_s, xg_ddot
+from .symbols import current, gearbox_torque, slip_sign, theta_s_s, thp_s, thpd_s, xa_s, xad_s, xg_ddot
 
 STATE_NAMES = ("x_a", "theta_p", "xd_a", "thetad_p")
 COORDINATE_NAMES = ("x_a", "theta_p")
@@ -17,6 +17,7 @@ Q_ARG = Arg("q", (xa_s, thp_s), "coordinates (x_a [m], theta_p [rad])")
 QD_ARG = Arg("qd", (xad_s, thpd_s), "speeds (xd_a [m/s], thetad_p [rad/s])")
 I_ARG = Arg("current", (current,), "damper current I [A], fitted range 0-3 A", scalar=True)
 STICK_U = Arg("u", (xg_ddot, theta_s_s), "inputs (xg_ddot [m/s^2], theta_s [rad])")
+TORQUE_U = Arg("u", (xg_ddot, gearbox_torque), "inputs (xg_ddot [m/s^2], T_GB [N*m])")
 SLIP_U = Arg("u", (xg_ddot, current, slip_sign), "inputs (xg_ddot [m/s^2], I [A], slip_sign [+1/-1])")
 
 
@@ -154,6 +155,13 @@ def slip_module() -> Module:
             "F(q, qd, u, p) of M*qdd = F, damper slipping (Eq. 14, 15, 17)",
             (Q_ARG, QD_ARG, SLIP_U, p),
             (_with_yield_torque(forcing),),
+            ("F",),
+        ),
+        Function(
+            "forcing_with_torque",
+            "F(q, qd, u, p) with the gearbox torque T_GB itself as input (Eq. 14-15); either mode's F follows",
+            (Q_ARG, QD_ARG, TORQUE_U, p),
+            (forcing.subs(slip_sign * gearbox.T_yp, gearbox_torque),),
             ("F",),
         ),
         Function(

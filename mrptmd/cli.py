@@ -1,4 +1,4 @@
-"""The ``mrptmd`` command line: ``mrptmd derive`` now; validation subcommands join as they are built."""
+"""The ``mrptmd`` command line: ``mrptmd derive`` and ``mrptmd validate``."""
 
 from __future__ import annotations
 
@@ -40,6 +40,32 @@ def _derive(args) -> int:
     return 0
 
 
+VALIDATE_HELP = """\
+Run the device validation and build the report.
+
+Studies (Sections 2.2, 3.2-3.3 of the paper): CasADi fits of the flux, B-H, yield-stress and I(f)
+curves (first on synthetic truth); the published point values; 10 mm frequency sweeps at 0-3 A on
+the fast vectorised integrator with 0.01 Hz peak resolution (Figures 5-6) for both readings of
+'transmissibility'; python-control analysis of the linear modes and a describing-function
+prediction; the CasADi event integrator checked against the fast path, the energy balance, the
+locked and free limits and step refinement.
+
+Writes build/results/*.csv (checks.csv holds every published number beside ours with a computed
+verdict) and build/report/index.html (self-contained) and report.md.
+"""
+
+
+def _validate(args) -> int:
+    from mrptmd.reports.build import build_report
+    from mrptmd.validation.device_study import DeviceStudyConfig, run_device_study
+
+    out = Path(args.out)
+    config = DeviceStudyConfig.quick() if args.quick else DeviceStudyConfig()
+    run_device_study(out / "results", config)
+    build_report(out / "results", out / "report")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mrptmd", description="MR-PTMD derivation and validation pipeline")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -52,6 +78,15 @@ def build_parser() -> argparse.ArgumentParser:
     derive.add_argument("--out", metavar="DIR", help="output folder (default: the project's generated/)")
     derive.add_argument("--check", action="store_true", help="do not write; exit 1 if generated/ is stale")
     derive.set_defaults(func=_derive)
+    validate = sub.add_parser(
+        "validate",
+        help="run the validation studies and build the report",
+        description=VALIDATE_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    validate.add_argument("--out", metavar="DIR", default="build", help="output folder (default: build)")
+    validate.add_argument("--quick", action="store_true", help="coarse grids, for a fast look (not the reference run)")
+    validate.set_defaults(func=_validate)
     return parser
 
 

@@ -1,0 +1,170 @@
+"""Build ``build/report/index.html`` and ``report.md`` from ``build/results/`` (reads files only)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from . import figures
+from .document import Document
+
+
+def _read(results: Path, name: str) -> pd.DataFrame:
+    path = results / name
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: run `mrptmd validate` (or `make validate`) first")
+    return pd.read_csv(path)
+
+
+def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path]:
+    """Render the report; returns (html path, markdown path)."""
+    facts = json.loads((results / "facts.json").read_text())
+    published = _read(results, "checks.csv").set_index("id")["published"].to_dict()
+    fig_dir = report_dir / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    doc = Document("mrptmd: MR-PTMD derivation and device validation")
+
+    checks = _read(results, "checks.csv")
+    notes = _read(results, "check_notes.csv")
+    doc.heading("Summary")
+    doc.paragraph(
+        f"{facts['checks_passed']} of {facts['checks_total']} checks against published numbers pass; "
+        f"the device study took {facts['wall_time_s']:.0f} s. The reading of 'transmissibility' whose resonances lie "
+        f"closest to the published 2.3 Hz and 4.6 Hz is the {facts['definition_reproducing_published']} mass "
+        "displacement; it is the one used for the I(f) fit and the Eq. 24 comparisons. Every verdict below is computed "
+        "from the result files; where a check fails, the note says by how much and why."
+    )
+
+    _derivation_section(doc, results)
+    _parameter_section(doc, results)
+    _mr_section(doc, results, facts, published, fig_dir)
+    _resonance_section(doc, results, facts, published, fig_dir)
+    _integrator_section(doc, results, fig_dir)
+
+    doc.heading("Check list")
+    doc.table(checks, digits=5)
+    if not notes.empty:
+        doc.heading("Why the failing checks fail", 3)
+        doc.table(notes)
+    doc.heading("Timing", 3)
+    doc.table(_read(results, "timing.csv"), digits=3)
+
+    report_dir.mkdir(parents=True, exist_ok=True)
+    html_path, md_path = report_dir / "index.html", report_dir / "report.md"
+    html_path.write_text(doc.to_html())
+    md_path.write_text(doc.to_markdown(report_dir))
+    log(f"report: {html_path} and {md_path}")
+    return html_path, md_path
+
+
+def _derivation_section(doc, results):
+    equations = pd.DataFrame(json.loads((results / "equations.json").read_text()))
+    doc.heading("Derivation against the paper's equations")
+    doc.paragraph(
+        "Each row: the equation as our SymPy derivation gives it (as a residual or expression), the paper's as "
+        "published, and their simplified difference. 'agrees' is computed by SymPy at derive time. Our equations "
+        "come from Lagrange's method on absolute kinematics (checked against sympy.physics.mechanics."
+        "LagrangesMethod); the gearbox from rolling contact and virtual work."
+    )
+    table = equations[["equation", "title", "agrees", "difference_latex", "reason"]].rename(
+        columns={"difference_latex": "ours minus published"}
+    )
+    doc.table(table, latex_columns=("ours minus published",))
+    doc.heading("The equations side by side", 3)
+    doc.table(
+        equations[["equation", "derived_latex", "published_latex"]].rename(
+            columns={"derived_latex": "derived", "published_latex": "published"}
+        ),
+        latex_columns=("derived", "published"),
+    )
+
+
+def _parameter_section(doc, results):
+    doc.heading("Parameters")
+    doc.paragraph(
+        "Every parameter with its unit, allowed range and source. Values marked as ours are not in the paper."
+    )
+    doc.table(_read(results, "parameters.csv").drop(columns=["latex"]), digits=6)
+
+
+def _mr_section(doc, results, facts, published, fig_dir):
+    doc.heading("MR damper: flux, B-H, yield stress and torque (Eq. 1-5)")
+    doc.figure(
+        figures.flux_curves(results, published, fig_dir / "flux.png"),
+        "Gap flux from Eq. 1-2 with the FEM point values of Section 2.2, and the yield torque chain.",
+    )
+    doc.paragraph(
+        f"Eq. 4 as published has its maximum at H = {facts['yield_stress_vertex_kA_per_m']:.1f} kA/m "
+        f"(tau_y = {facts['yield_stress_vertex_Pa'] / 1000:.1f} kPa) and falls beyond it, while the inner gap reaches "
+        f"H = {facts['field_inner_3A_kA_per_m']:.0f} kA/m at 3 A; the yield torque still rises with current because "
+        f"the outer gap stays below the maximum. Eq. 4 has tau_y(0) > 0, so the damper holds "
+        f"{facts['damper_yield_torque_0A_Nm']:.3f} N m at 0 A ({facts['damper_yield_torque_3A_Nm']:.3f} N m at 3 A); "
+        f"the pendulum-referred spring is k_p = {facts['pendulum_stiffness_Nm_per_rad']:.2f} N m/rad."
+    )
+    doc.heading("Fits on synthetic truth (every fit first recovers known coefficients)", 3)
+    doc.table(_read(results, "fits_synthetic.csv"), digits=5)
+    doc.heading("Fits to samples of the published curves", 3)
+    doc.paragraph(
+        "The paper tabulates none of the data behind Eq. 1-4 (FEM flux, manufacturer B-H and yield-stress curves), "
+        "so these fits use samples of the published curves themselves: they check the fitting pipeline end to end "
+        "and recover the published coefficients by construction."
+    )
+    doc.table(_read(results, "fits_published_samples.csv"), digits=6)
+
+
+def _resonance_section(doc, results, facts, published, fig_dir):
+    doc.heading("Frequency response and resonance shift (Figures 5-6, Eq. 24)")
+    doc.paragraph(
+        "10 mm sinusoidal base displacement, rigid frame coupling (k_a, c_a large), steady state from rest; "
+        "transmissibility = half the peak-to-peak mass displacement over the last cycles / 10 mm, for both readings "
+        "of the paper's definition: relative to the frame and absolute."
+    )
+    doc.figure(figures.figure5(results, fig_dir / "figure5.png"), "Figure 5 reproduced, both definitions.")
+    doc.figure(
+        figures.figure6(results, published, fig_dir / "figure6.png"),
+        "Figure 6 reproduced: resonance against current, time domain and describing function, with the "
+        "published end points and Eq. 24.",
+    )
+    doc.heading("Resonance table", 3)
+    doc.table(_read(results, "resonance.csv"), digits=4)
+    doc.heading("Equivalent-linear (describing function) prediction against the time domain", 3)
+    doc.table(_read(results, "df_resonance.csv"), digits=4)
+    doc.heading("I(f): our fit against Eq. 24", 3)
+    doc.figure(
+        figures.current_frequency(results, fig_dir / "current_frequency.png"),
+        "Current needed for a target resonance: our simulated curve and its cubic fit against Eq. 24.",
+    )
+    doc.paragraph(
+        f"Over 2.3-4.6 Hz our cubic and Eq. 24 differ by at most {facts['eq24_curve_max_gap_A']:.2f} A "
+        f"(our fit's RMS residual {facts['our_if_fit_rmse_A']:.3f} A). Eq. 24 itself gives "
+        f"{facts['eq24_at_2p3_Hz_A']:.3f} A at 2.3 Hz and {facts['eq24_at_4p6_Hz_A']:.3f} A at 4.6 Hz, not the 0 A and "
+        "3 A of its stated saturation."
+    )
+    doc.table(_read(results, "fit_current_frequency.csv"), digits=5)
+    doc.heading("Linear modes (python-control)", 3)
+    doc.table(_read(results, "linear_modes.csv"), digits=5)
+    doc.figure(
+        figures.linear_response(results, fig_dir / "linear_response.png"),
+        "Frequency response of the linear stick (spring engaged) and slip (spring free) modes.",
+    )
+
+
+def _integrator_section(doc, results, fig_dir):
+    doc.heading("Integrators")
+    doc.paragraph(
+        "Reference: CasADi's event integrator (erk plugin) with stick/slip as zero-crossing indicators and a "
+        "transition function. Fast path: vectorised RK4 with the clipped Jenkin element and a return map. "
+        "Agreement (transmissibility, switching times in steps of the fast path), energy balance of the reference, "
+        "and the bound |T_GB| <= T_y,p:"
+    )
+    doc.table(_read(results, "agreement.csv"), digits=5)
+    doc.heading("Locked and free limits against the linear modes", 3)
+    doc.table(_read(results, "linear_limits.csv"), digits=5)
+    doc.heading("Step refinement", 3)
+    doc.table(_read(results, "convergence.csv"), digits=4)
+    doc.figure(
+        figures.convergence(results, fig_dir / "convergence.png"),
+        "Fourth order where the element does not switch (locked, free); lower and erratic where it does.",
+    )

@@ -1,0 +1,114 @@
+"""A tiny document model rendered to both HTML (figures embedded) and Markdown."""
+
+from __future__ import annotations
+
+import base64
+import html
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+
+@dataclass
+class Document:
+    title: str
+    blocks: list[tuple] = field(default_factory=list)
+
+    def heading(self, text: str, level: int = 2):
+        self.blocks.append(("heading", text, level))
+
+    def paragraph(self, text: str):
+        self.blocks.append(("paragraph", text))
+
+    def table(self, frame: pd.DataFrame, digits: int = 4, latex_columns: tuple[str, ...] = ()):
+        self.blocks.append(("table", frame, digits, latex_columns))
+
+    def figure(self, path: Path, caption: str):
+        self.blocks.append(("figure", path, caption))
+
+    def to_html(self) -> str:
+        body = []
+        for block in self.blocks:
+            kind = block[0]
+            if kind == "heading":
+                body.append(f"<h{block[2]}>{html.escape(block[1])}</h{block[2]}>")
+            elif kind == "paragraph":
+                body.append(f"<p>{html.escape(block[1])}</p>")
+            elif kind == "table":
+                body.append(_html_table(*block[1:]))
+            elif kind == "figure":
+                data = base64.b64encode(block[1].read_bytes()).decode()
+                body.append(
+                    f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(block[2])}">'
+                    f"<figcaption>{html.escape(block[2])}</figcaption></figure>"
+                )
+        return _HTML.format(title=html.escape(self.title), body="\n".join(body))
+
+    def to_markdown(self, figure_root: Path) -> str:
+        out = [f"# {self.title}", ""]
+        for block in self.blocks:
+            kind = block[0]
+            if kind == "heading":
+                out += ["#" * block[2] + " " + block[1], ""]
+            elif kind == "paragraph":
+                out += [block[1], ""]
+            elif kind == "table":
+                out += [_markdown_table(*block[1:]), ""]
+            elif kind == "figure":
+                out += [f"![{block[2]}]({block[1].relative_to(figure_root).as_posix()})", "", f"*{block[2]}*", ""]
+        return "\n".join(out)
+
+
+def _cell(value, digits):
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return str(value)
+
+
+def _html_table(frame, digits, latex_columns):
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in frame.columns)
+    rows = []
+    for _, row in frame.iterrows():
+        cells = []
+        for col in frame.columns:
+            text = html.escape(_cell(row[col], digits))
+            if col in latex_columns:
+                text = f"\\({text}\\)"
+            css = ' class="fail"' if text == "fail" else (' class="pass"' if text == "pass" else "")
+            cells.append(f"<td{css}>{text}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+
+
+def _markdown_table(frame, digits, latex_columns):
+    def esc(text):
+        return text.replace("|", "\\|").replace("\n", " ")
+
+    lines = ["| " + " | ".join(esc(str(c)) for c in frame.columns) + " |", "|" + "---|" * len(frame.columns)]
+    for _, row in frame.iterrows():
+        cells = []
+        for col in frame.columns:
+            text = esc(_cell(row[col], digits))
+            cells.append(f"${text}$" if col in latex_columns else text)
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+_HTML = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
+<script>window.MathJax = {{tex: {{inlineMath: [['\\\\(', '\\\\)']]}}}};</script>
+<script async src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js"></script>
+<style>
+body {{ font-family: sans-serif; max-width: 1150px; margin: 2em auto; line-height: 1.45; color: #222; }}
+table {{ border-collapse: collapse; margin: 1em 0; font-size: 0.85em; }}
+th, td {{ border: 1px solid #bbb; padding: 3px 6px; vertical-align: top; }}
+th {{ background: #eee; }}
+td.pass {{ background: #dfd; }} td.fail {{ background: #fdd; }}
+figure {{ margin: 1em 0; }} img {{ max-width: 100%; }} figcaption {{ font-size: 0.85em; color: #555; }}
+</style></head><body>
+<h1>{title}</h1>
+<p><small>Equations are LaTeX; with network access MathJax typesets them, offline the source is shown.</small></p>
+{body}
+</body></html>
+"""

@@ -1,0 +1,378 @@
+"""The device study (Sections 2.2, 3.2-3.3): runs every check and writes ``build/results/``.
+
+Writes CSV per study, ``checks.csv`` (id, quantity, source, published, reproduced, unit, tolerance,
+verdict), ``check_notes.csv`` (why a check fails), ``resonance.csv`` (current_A, definition,
+resonance_hz, peak_transmissibility), ``facts.json`` (computed numbers the report quotes) and
+``timing.csv``. The report (``mrptmd.reports``) only reads these files.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from mrptmd.generated import equations as generated_equations
+from mrptmd.generated import mr_torque
+from mrptmd.generated import parameters as generated_parameters
+
+from . import fit_study, integrator_checks, linear_analysis
+from .parameters import allowed_range, parameter_vector
+from .published import Published, check_row, load_published
+from .resonance import DEFINITIONS, resonance_curve
+
+FIGURE5_CURRENTS = (0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.5, 3.0)
+CHOSEN_DEFINITION = "absolute"  # the reading that reproduces the published resonances (see the report)
+
+
+@dataclass(frozen=True)
+class DeviceStudyConfig:
+    currents: tuple[float, ...] = tuple(np.round(np.arange(0.0, 3.0001, 0.1), 2))
+    f_min: float = 1.0
+    f_max: float = 10.0
+    coarse_step: float = 0.1
+    fine_step: float = 0.01
+    amplitude_m: float = 0.01
+    cycles: int = 40
+    record_cycles: int = 10
+    steps_per_cycle: int = 400
+    agreement_cases: tuple = integrator_checks.AGREEMENT_CASES
+    convergence_steps: tuple[int, ...] = (100, 200, 400, 800)
+    limit_span: float = 0.1
+    limit_cycles: int = 60
+    overrides: dict = field(default_factory=dict)
+
+    @classmethod
+    def quick(cls) -> DeviceStudyConfig:
+        """A small configuration for tests: the same pipeline on coarse grids."""
+        return cls(
+            currents=(0.0, 0.5, 1.0, 2.0, 2.5, 3.0),
+            coarse_step=0.25,
+            fine_step=0.05,
+            f_min=1.5,
+            f_max=6.0,
+            cycles=20,
+            record_cycles=5,
+            steps_per_cycle=200,
+            agreement_cases=((3.5, 1.0),),
+            convergence_steps=(100, 200),
+            limit_span=0.03,
+            limit_cycles=30,
+        )
+
+
+def _eq24_coefficients(published) -> dict[int, float]:
+    return {k: published[f"eq24_a{k}"].value for k in (3, 2, 1, 0)}
+
+
+def _eq24(coefficients, f):
+    return sum(c * np.asarray(f, dtype=float) ** k for k, c in coefficients.items())
+
+
+def _eq24_inverse(coefficients, current):
+    """Frequency in 2.3-4.6 Hz where Eq. 24 gives ``current`` (the published curve read backwards)."""
+    poly = [coefficients[3], coefficients[2], coefficients[1], coefficients[0] - current]
+    roots = [r.real for r in np.roots(poly) if abs(r.imag) < 1e-9 and 1.5 <= r.real <= 6.0]
+    return min(roots, key=lambda r: abs(r - 3.45)) if roots else float("nan")
+
+
+class _Stage:
+    def __init__(self, log):
+        self.log, self.times = log, []
+
+    def __call__(self, name):
+        stage = self
+
+        class _Timer:
+            def __enter__(self):
+                self.start = time.perf_counter()
+                stage.log(f"[{name}] ...")
+
+            def __exit__(self, *exc):
+                seconds = time.perf_counter() - self.start
+                stage.times.append({"stage": name, "seconds": seconds})
+                stage.log(f"[{name}] done in {seconds:.1f} s")
+
+        return _Timer()
+
+
+def _parameter_table() -> pd.DataFrame:
+    return pd.DataFrame(
+        [
+            {
+                "name": r["name"],
+                "latex": r["latex"],
+                "value": r["value"],
+                "unit": r["unit"],
+                "allowed_range": allowed_range(r),
+                "source": r["source"],
+                "description": r["description"],
+            }
+            for r in generated_parameters.PARAMETER_TABLE
+        ]
+    )
+
+
+def _mr_chain_table(p) -> pd.DataFrame:
+    currents = np.linspace(0.0, 3.0, 61)
+    names = (
+        "flux_inner",
+        "flux_outer",
+        "field_inner",
+        "field_outer",
+        "yield_stress_inner",
+        "yield_stress_outer",
+        "damper_yield_torque",
+        "pendulum_yield_torque",
+    )
+    table = {"current_A": currents}
+    for name in names:
+        table[name] = np.asarray(getattr(mr_torque, name)(currents, p), dtype=float)
+    return pd.DataFrame(table)
+
+
+def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log=print) -> dict:
+    """Run every device study and write the results into ``out_dir``; returns the facts dictionary."""
+    config = config or DeviceStudyConfig()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stage = _Stage(log)
+    started = time.perf_counter()
+    p = parameter_vector(config.overrides)
+    published = load_published()
+    eq24 = _eq24_coefficients(published)
+    checks, notes, facts = [], [], {}
+    sweep_kw = {
+        "cycles": config.cycles,
+        "record_cycles": config.record_cycles,
+        "steps_per_cycle": config.steps_per_cycle,
+    }
+
+    with stage("parameters and equations"):
+        _parameter_table().to_csv(out_dir / "parameters.csv", index=False)
+        (out_dir / "equations.json").write_text(json.dumps(list(generated_equations.EQUATIONS), indent=1))
+        _mr_chain_table(p).to_csv(out_dir / "mr_chain.csv", index=False)
+
+    with stage("curve fits"):
+        specs = fit_study.curve_specs(p, eq24)
+        fit_study.synthetic_truth(specs).to_csv(out_dir / "fits_synthetic.csv", index=False)
+        fit_study.published_curve_samples(specs).to_csv(out_dir / "fits_published_samples.csv", index=False)
+        vertex_h, vertex_tau = fit_study.yield_stress_vertex(p)
+        facts["yield_stress_vertex_kA_per_m"] = vertex_h
+        facts["yield_stress_vertex_Pa"] = vertex_tau
+        facts["field_inner_3A_kA_per_m"] = float(mr_torque.field_inner(3.0, p))
+        facts["damper_yield_torque_0A_Nm"] = float(mr_torque.damper_yield_torque(0.0, p))
+        facts["damper_yield_torque_3A_Nm"] = float(mr_torque.damper_yield_torque(3.0, p))
+        facts["pendulum_stiffness_Nm_per_rad"] = float(mr_torque.pendulum_stiffness(p))
+
+    with stage("published point values"):
+        b_i, b_o = float(mr_torque.flux_inner(3.0, p)), float(mr_torque.flux_outer(3.0, p))
+        checks += [check_row(published["flux_inner_3A"], b_i), check_row(published["flux_outer_3A"], b_o)]
+        for key, value in (("flux_inner_3A", b_i), ("flux_outer_3A", b_o)):
+            ref = published[key].value
+            notes.append(
+                (
+                    key,
+                    f"Eq. {1 if 'inner' in key else 2} at 3 A gives {value:.4f} T, "
+                    f"{100 * (value - ref) / ref:+.1f} % from the {ref} T that Section 2.2 quotes from the "
+                    "same FEM curve: the quadratic fit does not pass through the curve's 3 A point. "
+                    "The model uses Eq. 1-2 as published.",
+                )
+            )
+        low, high = float(_eq24(eq24, 2.3)), float(_eq24(eq24, 4.6))
+        checks += [check_row(published["eq24_lower_limit"], low), check_row(published["eq24_upper_limit"], high)]
+        notes.append(
+            (
+                "eq24_lower_limit",
+                f"Eq. 24 gives {low:.3f} A at 2.3 Hz, not 0 A: the paper is inconsistent "
+                "with itself at the stated saturation; a controller must clip.",
+            )
+        )
+        notes.append(
+            (
+                "eq24_upper_limit",
+                f"Eq. 24 gives {high:.3f} A at 4.6 Hz, not 3 A; it reaches 3 A only at "
+                f"{_eq24_inverse(eq24, 3.0):.2f} Hz.",
+            )
+        )
+        facts["eq24_at_2p3_Hz_A"], facts["eq24_at_4p6_Hz_A"] = low, high
+
+    with stage("frequency sweeps and resonance (fast path)"):
+        coarse, resonance = resonance_curve(
+            config.currents,
+            config.f_min,
+            config.f_max,
+            config.coarse_step,
+            config.fine_step,
+            config.amplitude_m,
+            p,
+            log=log,
+            **sweep_kw,
+        )
+        coarse.to_csv(out_dir / "sweep.csv", index=False)
+        resonance.to_csv(out_dir / "resonance.csv", index=False)
+        _resonance_checks(resonance, published, eq24, checks, notes)
+        facts["definition_reproducing_published"] = _closest_definition(resonance, published)
+
+    with stage("I(f) fit against Eq. 24"):
+        table, fit = fit_study.current_frequency_fit(resonance, specs[-1], CHOSEN_DEFINITION)
+        table.to_csv(out_dir / "fit_current_frequency.csv", index=False)
+        for k in (3, 2, 1, 0):
+            checks.append(check_row(published[f"eq24_a{k}"], fit.coefficient(k)))
+        f_grid = np.linspace(2.3, 4.6, 47)
+        pd.DataFrame({"frequency_hz": f_grid, "eq24_A": _eq24(eq24, f_grid), "our_fit_A": fit.predict(f_grid)}).to_csv(
+            out_dir / "current_frequency_curves.csv", index=False
+        )
+        gap = float(np.abs(fit.predict(f_grid) - _eq24(eq24, f_grid)).max())
+        facts["eq24_curve_max_gap_A"] = gap
+        facts["our_if_fit_rmse_A"] = fit.rmse
+        notes.append(
+            (
+                "eq24_a3",
+                "A cubic's coefficients are ill-conditioned: curves that agree closely can have very "
+                f"different coefficients. Over 2.3-4.6 Hz our fit and Eq. 24 differ by at most "
+                f"{gap:.2f} A.",
+            )
+        )
+
+    with stage("python-control: linear modes and equivalent-linear prediction"):
+        _linear_studies(out_dir, p, config, resonance)
+
+    with stage("integrators: event reference against the fast path"):
+        integrator_checks.agreement(
+            config.agreement_cases, config.cycles, config.record_cycles, config.steps_per_cycle, p
+        ).to_csv(out_dir / "agreement.csv", index=False)
+        integrator_checks.linear_limits(p=p, span=config.limit_span, cycles=config.limit_cycles).to_csv(
+            out_dir / "linear_limits.csv", index=False
+        )
+        integrator_checks.convergence(config.convergence_steps, p=p).to_csv(out_dir / "convergence.csv", index=False)
+
+    pd.DataFrame(checks).to_csv(out_dir / "checks.csv", index=False)
+    failing = {c["id"] for c in checks if c["verdict"] == "fail"}
+    pd.DataFrame([n for n in notes if n[0] in failing], columns=["id", "note"]).to_csv(
+        out_dir / "check_notes.csv", index=False
+    )
+    facts["wall_time_s"] = time.perf_counter() - started
+    facts["checks_passed"] = sum(c["verdict"] == "pass" for c in checks)
+    facts["checks_total"] = len(checks)
+    pd.DataFrame(stage.times).to_csv(out_dir / "timing.csv", index=False)
+    (out_dir / "facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
+    log(f"device study: {facts['checks_passed']}/{facts['checks_total']} checks pass, {facts['wall_time_s']:.1f} s")
+    return facts
+
+
+def _resonance_at(resonance, current, definition):
+    row = resonance[(np.isclose(resonance["current_A"], current)) & (resonance["definition"] == definition)]
+    if row.empty:
+        return None
+    return float(row["resonance_hz"].iloc[0]), float(row["peak_transmissibility"].iloc[0])
+
+
+def _closest_definition(resonance, published) -> str:
+    """The reading of 'transmissibility' whose 0 A and 3 A resonances lie closer to the published ones."""
+    gaps = {}
+    for definition in DEFINITIONS:
+        found = [_resonance_at(resonance, c, definition) for c in (0.0, 3.0)]
+        if all(found):
+            gaps[definition] = abs(found[0][0] - published["resonance_0A"].value) + abs(
+                found[1][0] - published["resonance_3A"].value
+            )
+    return min(gaps, key=gaps.get) if gaps else "undetermined"
+
+
+def _resonance_checks(resonance, published, eq24, checks, notes):
+    for definition in DEFINITIONS:
+        suffix = "" if definition == CHOSEN_DEFINITION else f"_{definition}"
+        label = f" [{definition} displacement]"
+        at0, at25, at3 = (_resonance_at(resonance, c, definition) for c in (0.0, 2.5, 3.0))
+        at05 = _resonance_at(resonance, 0.5, definition)
+        if at0 and at3:
+            for key, value in (
+                ("resonance_0A", at0[0]),
+                ("resonance_3A", at3[0]),
+                ("resonance_ratio", at3[0] / at0[0]),
+            ):
+                item = published[key]
+                checks.append(check_row(item, value, key + suffix, item.quantity + label))
+                notes.append(
+                    (
+                        key + suffix,
+                        f"Ours{label}: {value:.3f} {item.unit} against {item.value:g}; "
+                        f"difference {value - item.value:+.3f} {item.unit}. See 'Resonance' in the report.",
+                    )
+                )
+        if at25 and at3:
+            item = published["resonance_2p5_vs_3A"]
+            checks.append(check_row(item, at3[0] - at25[0], item.id + suffix, item.quantity + label))
+            notes.append(
+                (
+                    item.id + suffix,
+                    f"Our 2.5 A and 3 A resonances{label} are {at25[0]:.2f} and {at3[0]:.2f} "
+                    "Hz: the torque keeps rising between 2.5 and 3 A in Eq. 1-5, so the curves do not merge.",
+                )
+            )
+        if at0 and at05:
+            item = published["peak_drop_0p5A"]
+            checks.append(check_row(item, at05[1] / at0[1], item.id + suffix, item.quantity + label))
+            notes.append((item.id + suffix, f"Peak{label} {at05[1]:.3f} at 0.5 A against {at0[1]:.3f} at 0 A."))
+    for current in (0.5, 1.0, 1.5, 1.8, 2.0, 2.5):
+        ours = _resonance_at(resonance, current, CHOSEN_DEFINITION)
+        if not ours:
+            continue
+        item = Published(
+            f"resonance_eq24_{current:g}A",
+            f"resonance frequency at {current:g} A against Eq. 24 read backwards",
+            "Eq. 24 inverted (a cubic fit to the paper's simulated Figure 6)",
+            _eq24_inverse(eq24, current),
+            "Hz",
+            0.1,
+            "abs",
+            "Eq. 24 misses its own end points by up to 0.34 A, about 0.1 Hz on this curve",
+            "computed from the Eq. 24 coefficients in this file",
+        )
+        checks.append(check_row(item, ours[0]))
+        notes.append((item.id, f"Ours {ours[0]:.2f} Hz against {item.value:.2f} Hz from Eq. 24."))
+
+
+def _linear_studies(out_dir, p, config, resonance):
+    l_p = float(p[generated_parameters.PARAM_NAMES.index("l_p")])
+    freqs = np.round(np.arange(0.5, 15.0001, 0.01), 2)
+    modes, responses = [], []
+    for mode in ("stick", "slip"):
+        natural, zeta = linear_analysis.natural_frequencies(mode, p)
+        for k, (fn, z) in enumerate(zip(natural, zeta, strict=True)):
+            modes.append({"mode": mode, "index": k + 1, "natural_frequency_hz": fn, "damping_ratio": z})
+        rel, absolute = linear_analysis.transmissibility(linear_analysis.mode_system(mode, p), freqs, l_p)
+        responses.append(pd.DataFrame({"mode": mode, "frequency_hz": freqs, "relative": rel, "absolute": absolute}))
+    pd.DataFrame(modes).to_csv(out_dir / "linear_modes.csv", index=False)
+    pd.concat(responses).to_csv(out_dir / "linear_response.csv", index=False)
+    # The describing-function curve is smooth: a 0.02 Hz grid resolves its peak to the fast path's coarse step.
+    df_freqs = np.round(np.arange(config.f_min, config.f_max + 1e-9, max(config.fine_step, 0.02)), 3)
+    sweeps, peaks = [], []
+    for current in config.currents:
+        rel, absolute, amp = linear_analysis.equivalent_linear_sweep(p, current, df_freqs, config.amplitude_m)
+        sweeps.append(
+            pd.DataFrame(
+                {
+                    "current_A": current,
+                    "frequency_hz": df_freqs,
+                    "relative": rel,
+                    "absolute": absolute,
+                    "pendulum_amplitude_rad": amp,
+                }
+            )
+        )
+        for definition, values in (("relative", rel), ("absolute", absolute)):
+            td = _resonance_at(resonance, current, definition)
+            peaks.append(
+                {
+                    "current_A": current,
+                    "definition": definition,
+                    "describing_function_hz": float(df_freqs[np.argmax(values)]),
+                    "time_domain_hz": td[0] if td else np.nan,
+                }
+            )
+    pd.concat(sweeps).to_csv(out_dir / "df_sweep.csv", index=False)
+    pd.DataFrame(peaks).to_csv(out_dir / "df_resonance.csv", index=False)
