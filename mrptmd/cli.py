@@ -56,14 +56,33 @@ verdict) and build/report/index.html (self-contained) and report.md.
 
 
 def _validate(args) -> int:
+    from dataclasses import replace
+
     from mrptmd.reports.build import build_report
     from mrptmd.validation.device_study import DeviceStudyConfig, run_device_study
+    from mrptmd.validation.parameters import ParameterError, parameter_vector
 
     out = Path(args.out)
+    overrides = dict(args.set or [])
+    try:
+        parameter_vector(overrides)  # refuse a bad override before any work starts
+    except ParameterError as err:
+        print(f"mrptmd: {err}", file=sys.stderr)
+        return 2
     config = DeviceStudyConfig.quick() if args.quick else DeviceStudyConfig()
-    run_device_study(out / "results", config)
+    run_device_study(out / "results", replace(config, overrides=overrides))
     build_report(out / "results", out / "report")
     return 0
+
+
+def _assignment(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        if not sep:
+            raise ValueError
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a numeric value, got {text!r}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -86,6 +105,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     validate.add_argument("--out", metavar="DIR", default="build", help="output folder (default: build)")
     validate.add_argument("--quick", action="store_true", help="coarse grids, for a fast look (not the reference run)")
+    validate.add_argument(
+        "--set",
+        metavar="NAME=VALUE",
+        type=_assignment,
+        action="append",
+        help="override a model parameter (repeatable), e.g. --set m_p=2.0; see generated/parameters.py",
+    )
     validate.set_defaults(func=_validate)
     return parser
 

@@ -22,3 +22,18 @@ def test_derive_writes_to_a_chosen_folder_and_check_passes(tmp_path, capsys):
     (tmp_path / "mr_torque.py").write_text("# edited\n")
     assert main(["derive", "--out", str(tmp_path), "--check"]) == 1
     assert "stale: mr_torque.py" in capsys.readouterr().err
+
+
+def test_validate_help_explains_the_studies():
+    out = subprocess.run(
+        [sys.executable, "-m", "mrptmd", "validate", "--help"], capture_output=True, text=True, check=True
+    )
+    for piece in ("CasADi fits", "Figures 5-6", "python-control", "event integrator", "checks.csv", "--quick"):
+        assert piece in out.stdout
+
+
+def test_a_bad_parameter_override_is_refused_before_any_work(tmp_path, capsys):
+    assert main(["validate", "--out", str(tmp_path), "--set", "m_p=-1"]) == 2
+    err = capsys.readouterr().err
+    assert "m_p = -1.0 kg: out of range; allowed (0, inf) kg" in err
+    assert not (tmp_path / "results").exists()

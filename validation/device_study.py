@@ -248,6 +248,9 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
             out_dir / "linear_limits.csv", index=False
         )
         integrator_checks.convergence(config.convergence_steps, p=p).to_csv(out_dir / "convergence.csv", index=False)
+        integrator_checks.steady_state(config.agreement_cases, config.cycles, config.record_cycles, p=p).to_csv(
+            out_dir / "steady_state.csv", index=False
+        )
 
     pd.DataFrame(checks).to_csv(out_dir / "checks.csv", index=False)
     failing = {c["id"] for c in checks if c["verdict"] == "fail"}

@@ -149,3 +149,22 @@ def convergence(steps=(100, 200, 400, 800), cycles=6, p=None) -> pd.DataFrame:
                 }
             )
     return pd.DataFrame(rows)
+
+
+def steady_state(cases=AGREEMENT_CASES, cycles=40, record_cycles=10, factor=2.5, p=None) -> pd.DataFrame:
+    """Transmissibility after ``cycles`` against a run ``factor`` times as long: is the sweep settled?"""
+    p = parameter_vector() if p is None else p
+    freqs = np.array([c[0] for c in cases], dtype=float)
+    currents = np.array([c[1] for c in cases], dtype=float)
+    short = simulate_sine_batch(freqs, currents, p=p, cycles=cycles, record_cycles=record_cycles)
+    long = simulate_sine_batch(freqs, currents, p=p, cycles=int(factor * cycles), record_cycles=record_cycles)
+    return pd.DataFrame(
+        {
+            "frequency_hz": freqs,
+            "current_A": currents,
+            "cycles": cycles,
+            "long_cycles": int(factor * cycles),
+            "absolute_change_pct": 100 * np.abs(short.absolute_transmissibility / long.absolute_transmissibility - 1),
+            "relative_change_pct": 100 * np.abs(short.relative_transmissibility / long.relative_transmissibility - 1),
+        }
+    )

@@ -23,9 +23,17 @@ class Published:
     how_read: str
 
 
-def load_published(name: str = "published_device.csv") -> dict[str, Published]:
-    """The published values keyed by id; refuses a malformed file with the row and the problem."""
-    text = resources.files("mrptmd.validation").joinpath("data", name).read_text()
+def load_published(name: str = "published_device.csv", path=None) -> dict[str, Published]:
+    """The published values keyed by id; refuses a malformed file with the row and the problem.
+
+    ``name`` is a file in the package's ``data/`` folder; ``path`` reads another file instead.
+    """
+    if path is not None:
+        from pathlib import Path
+
+        text, name = Path(path).read_text(), str(path)
+    else:
+        text = resources.files("mrptmd.validation").joinpath("data", name).read_text()
     out = {}
     for line, row in enumerate(csv.DictReader(text.splitlines()), start=2):
         try:
@@ -42,6 +50,8 @@ def load_published(name: str = "published_device.csv") -> dict[str, Published]:
             )
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{name}, line {line}: malformed row ({err})") from err
+        if not item.source or not item.unit:
+            raise ValueError(f"{name}, line {line}: every published value needs a source and a unit")
         if item.comparison not in COMPARISONS:
             raise ValueError(f"{name}, line {line}: comparison {item.comparison!r} not one of {COMPARISONS}")
         out[item.id] = item
