@@ -127,6 +127,18 @@ def _resonance_section(doc, results, facts, published, fig_dir):
         "Figure 6 reproduced: resonance against current, time domain and describing function, with the "
         "published end points and Eq. 24.",
     )
+    doc.heading("Where the resonances differ from the paper, and why", 3)
+    doc.paragraph(
+        "The relative reading puts the 3 A resonance near 6.6 Hz, far from the published 4.6 Hz, so the paper's "
+        "'peak absolute pendulum mass displacement' is read as absolute (ground-frame) displacement. With it, the "
+        "remaining gaps at 0 A and 3 A are about 0.1 Hz. The resonance of this stick/slip system is amplitude "
+        "dependent: the table below re-locates it with one unpublished or loosely stated setting changed at a time. "
+        f"These move the 0 A resonance by up to {facts.get('sensitivity_max_shift_0A_hz', float('nan')):.2f} Hz and "
+        f"the 3 A one by up to {facts.get('sensitivity_max_shift_3A_hz', float('nan')):.2f} Hz, more than the gaps; "
+        "the paper's Figure 5 also gives no frequency step. Between 2.5 A and 3 A our torque still rises "
+        "(Eq. 1-5 do not saturate), so the two curves do not become identical as the paper states."
+    )
+    doc.table(_read(results, "sensitivity.csv"), digits=4)
     doc.heading("Resonance table", 3)
     doc.table(_read(results, "resonance.csv"), digits=4)
     doc.heading("Equivalent-linear (describing function) prediction against the time domain", 3)

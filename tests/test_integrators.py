@@ -50,7 +50,7 @@ def test_locked_and_free_limits_reproduce_the_linear_resonances():
 
 
 def test_step_refinement_converges_at_fourth_order_without_switching():
-    table = integrator_checks.convergence(steps=(100, 200, 400), cycles=4)
+    table = integrator_checks.convergence(steps=(160, 320, 640), cycles=6)
     for case in ("locked", "free"):
         order = table[table["case"] == case]["fitted_order"].iloc[0]
         assert 3.5 < order < 4.5, (case, order)

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from mrptmd.generated import device_slip, mr_torque
+from mrptmd.generated import device_slip, device_stick, mr_torque
 
 from .parameters import check_current, parameter_vector
 
@@ -95,6 +95,17 @@ class _Model:
         return theta_s, slipping
 
 
+# RK4's stability interval on the imaginary axis is 2.83; keep the stiff frame mode well inside it.
+_MAX_OMEGA_DT = 2.0
+
+
+def _stable_steps_per_cycle(p, freq) -> int:
+    """Fewest steps per cycle that keep omega_max*dt <= _MAX_OMEGA_DT for the stiffest (locked) mode."""
+    columns = [p] if p.ndim == 1 else [p[:, k] for k in np.unique(p, axis=1, return_index=True)[1]]
+    omega_max = max(np.abs(np.linalg.eigvals(device_stick.linear_state_space(c)[0])).max() for c in columns)
+    return int(np.ceil(omega_max / (_MAX_OMEGA_DT * freq.min())))
+
+
 def simulate_sine_batch(
     frequency_hz,
     current_a,
@@ -108,7 +119,8 @@ def simulate_sine_batch(
 ) -> SineBatchResult:
     """Integrate x_g = amplitude*sin(2*pi*f*t) base excitation for every (frequency, current) run.
 
-    Starts from rest; records amplitudes over the last ``record_cycles`` of ``cycles``.
+    Starts from rest; records amplitudes over the last ``record_cycles`` of ``cycles``. ``steps_per_cycle``
+    is raised where needed so that RK4 stays stable for the stiff frame mode (omega*dt <= 2).
     ``p`` is one parameter vector (len(PARAM_NAMES),) for every run, or a matrix (len(PARAM_NAMES), runs)
     with one column per run; it defaults to the nominal vector. ``progress`` gets the fraction done.
     """
@@ -120,6 +132,7 @@ def simulate_sine_batch(
             f"p has shape {p.shape}: expected ({n_params},) or ({n_params}, {freq.size}) for {freq.size} runs"
         )
     omega = 2 * np.pi * freq
+    steps_per_cycle = max(steps_per_cycle, _stable_steps_per_cycle(p, freq))
     dt = 1.0 / (freq * steps_per_cycle)
     model = _Model(p, current, amplitude_m, omega)
     l_p = p[device_slip.PARAM_NAMES.index("l_p")]

@@ -19,7 +19,7 @@ from mrptmd.generated import equations as generated_equations
 from mrptmd.generated import mr_torque
 from mrptmd.generated import parameters as generated_parameters
 
-from . import fit_study, integrator_checks, linear_analysis
+from . import fit_study, integrator_checks, linear_analysis, sensitivity
 from .parameters import allowed_range, parameter_vector
 from .published import Published, check_row, load_published
 from .resonance import DEFINITIONS, resonance_curve
@@ -40,7 +40,8 @@ class DeviceStudyConfig:
     record_cycles: int = 10
     steps_per_cycle: int = 400
     agreement_cases: tuple = integrator_checks.AGREEMENT_CASES
-    convergence_steps: tuple[int, ...] = (100, 200, 400, 800)
+    convergence_steps: tuple[int, ...] = (160, 320, 640, 1280)
+    sensitivity_step: float = 0.01
     limit_span: float = 0.1
     limit_cycles: int = 60
     overrides: dict = field(default_factory=dict)
@@ -58,7 +59,8 @@ class DeviceStudyConfig:
             record_cycles=5,
             steps_per_cycle=200,
             agreement_cases=((3.5, 1.0),),
-            convergence_steps=(100, 200),
+            convergence_steps=(160, 320),
+            sensitivity_step=0.05,
             limit_span=0.03,
             limit_cycles=30,
         )
@@ -215,6 +217,16 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
         resonance.to_csv(out_dir / "resonance.csv", index=False)
         _resonance_checks(resonance, published, eq24, checks, notes)
         facts["definition_reproducing_published"] = _closest_definition(resonance, published)
+
+    with stage("sensitivity of the end-point resonances to unpublished settings"):
+        centres = {c: _resonance_at(resonance, c, CHOSEN_DEFINITION)[0] for c in (0.0, 3.0) if c in config.currents}
+        spread = sensitivity.resonance_sensitivity(
+            centres, config.amplitude_m, step=config.sensitivity_step, p=p, **sweep_kw
+        )
+        spread.to_csv(out_dir / "sensitivity.csv", index=False)
+        for current in centres:
+            shifts = spread[spread["current_A"] == current]["shift_hz"]
+            facts[f"sensitivity_max_shift_{current:g}A_hz"] = float(shifts.abs().max())
 
     with stage("I(f) fit against Eq. 24"):
         table, fit = fit_study.current_frequency_fit(resonance, specs[-1], CHOSEN_DEFINITION)

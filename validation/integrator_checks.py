@@ -113,11 +113,12 @@ def linear_limits(amplitude_m=0.00005, p=None, span=0.1, cycles=60) -> pd.DataFr
     return pd.DataFrame(rows)
 
 
-def convergence(steps=(100, 200, 400, 800), cycles=6, p=None) -> pd.DataFrame:
+def convergence(steps=(160, 320, 640, 1280), cycles=6, p=None) -> pd.DataFrame:
     """Final-angle error against a reference at 4x the finest step as the step is halved, and the order.
 
     Cases (one batch per step size): the locked and free limits, where RK4 should show order 4, and a
-    switching case, where the switch inside a step lowers the order.
+    switching case, where the switch inside a step lowers the order. The coarsest step must already be
+    stable for the frame mode, or the batch raises it and the levels would no longer halve.
     """
     p = parameter_vector() if p is None else p
     cases = (("locked", LOCKED, 4.0, 0.0), ("free", FREE, 2.0, 0.0), ("hybrid", {}, 3.5, 1.0))

@@ -1,0 +1,67 @@
+"""How much the 0 A and 3 A resonances move when the settings the paper leaves open change.
+
+The paper gives no values for the frame coupling (k_a, c_a: "arbitrarily high"), no frequency
+resolution and no integrator; c_GB is stated as chosen "consistent with observed prototype behaviour".
+Each variant here changes one of them and re-locates the absolute-displacement resonance on the fast
+path, so the report can say whether the gap to 2.3 Hz and 4.6 Hz lies within what those choices move.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from mrptmd.generated import parameters as table
+
+from .batch import simulate_sine_batch
+from .parameters import parameter_vector
+
+VARIANTS = (
+    ("nominal", {}, 1.0),
+    ("k_a x 0.1", {"k_a": 0.1}, 1.0),
+    ("k_a x 10", {"k_a": 10.0}, 1.0),
+    ("c_a x 0.1", {"c_a": 0.1}, 1.0),
+    ("c_a x 10", {"c_a": 10.0}, 1.0),
+    ("c_GB x 0.5", {"c_GB": 0.5}, 1.0),
+    ("c_GB x 2", {"c_GB": 2.0}, 1.0),
+    ("amplitude 8 mm", {}, 0.8),
+    ("amplitude 12 mm", {}, 1.2),
+)
+
+
+def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.4, step=0.01, p=None, **kw):
+    """Absolute-displacement resonance at each current in ``centres`` (current -> nominal resonance [Hz])."""
+    p = parameter_vector() if p is None else np.asarray(p, dtype=float)
+    nominal = dict(zip(table.PARAM_NAMES, p, strict=True))
+    offsets = np.round(np.arange(-span, span + step / 2, step), 10)
+    rows = []
+    for scale in sorted({v[2] for v in VARIANTS}):
+        variants = [v for v in VARIANTS if v[2] == scale]
+        freqs, currents, columns, labels = [], [], [], []
+        for name, factors, _ in variants:
+            p_var = parameter_vector({k: nominal[k] * f for k, f in factors.items()})
+            for current, centre in centres.items():
+                grid = centre + offsets
+                freqs.append(grid)
+                currents.append(np.full(grid.size, current))
+                columns.append(np.repeat(p_var[:, None], grid.size, axis=1))
+                labels.append((name, current))
+        result = simulate_sine_batch(
+            np.concatenate(freqs), np.concatenate(currents), amplitude_m * scale, p=np.hstack(columns), **kw
+        )
+        start = 0
+        for (name, current), grid in zip(labels, freqs, strict=True):
+            values = result.absolute_transmissibility[start : start + grid.size]
+            start += grid.size
+            rows.append(
+                {
+                    "variant": name,
+                    "current_A": current,
+                    "resonance_hz": float(grid[np.argmax(values)]),
+                    "peak_transmissibility": float(values.max()),
+                }
+            )
+    frame = pd.DataFrame(rows)
+    base = frame[frame["variant"] == "nominal"].set_index("current_A")["resonance_hz"]
+    frame["shift_hz"] = frame["resonance_hz"] - frame["current_A"].map(base)
+    order = {name: k for k, (name, _, _) in enumerate(VARIANTS)}
+    return frame.sort_values(["current_A", "variant"], key=lambda s: s.map(order) if s.name == "variant" else s)
