@@ -41,7 +41,7 @@ class DeviceStudyConfig:
     steps_per_cycle: int = 400
     agreement_cases: tuple = integrator_checks.AGREEMENT_CASES
     convergence_steps: tuple[int, ...] = (160, 320, 640, 1280)
-    sensitivity_step: float = 0.01
+    sensitivity_step: float = 0.02
     limit_span: float = 0.1
     limit_cycles: int = 60
     overrides: dict = field(default_factory=dict)
@@ -260,7 +260,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
             out_dir / "linear_limits.csv", index=False
         )
         integrator_checks.convergence(config.convergence_steps, p=p).to_csv(out_dir / "convergence.csv", index=False)
-        integrator_checks.steady_state(config.agreement_cases, config.cycles, config.record_cycles, p=p).to_csv(
+        integrator_checks.steady_state(config.agreement_cases, config.cycles, config.record_cycles, 2.0, p=p).to_csv(
             out_dir / "steady_state.csv", index=False
         )
 

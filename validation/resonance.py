@@ -63,7 +63,7 @@ def resonance_curve(
     coarse = sweep(currents, coarse_f, amplitude_m, p, progress=_progress(log, "coarse"), **kw)
     peaks = _peaks(coarse)
     offsets = np.round(np.arange(-coarse_step, coarse_step + fine_step / 2, fine_step), 10)
-    f_fine = np.clip(peaks["resonance_hz"].to_numpy()[:, None] + offsets[None, :], f_min, f_max)
+    f_fine = np.round(np.clip(peaks["resonance_hz"].to_numpy()[:, None] + offsets[None, :], f_min, f_max), 10)
     i_fine = np.repeat(peaks["current_A"].to_numpy()[:, None], offsets.size, axis=1)
     log(f"  fine sweep: {f_fine.size} runs at {fine_step} Hz around each peak")
     fine = simulate_sine_batch(f_fine.ravel(), i_fine.ravel(), amplitude_m, p=p, progress=_progress(log, "fine"), **kw)

@@ -28,8 +28,11 @@ VARIANTS = (
 )
 
 
-def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.4, step=0.01, p=None, **kw):
-    """Absolute-displacement resonance at each current in ``centres`` (current -> nominal resonance [Hz])."""
+def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.6, step=0.02, p=None, **kw):
+    """Absolute-displacement resonance at each current in ``centres`` (current -> nominal resonance [Hz]).
+
+    Refuses a result whose peak lies on the edge of the +-``span`` window (it would be a bound, not a peak).
+    """
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     nominal = dict(zip(table.PARAM_NAMES, p, strict=True))
     offsets = np.round(np.arange(-span, span + step / 2, step), 10)
@@ -40,7 +43,7 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
         for name, factors, _ in variants:
             p_var = parameter_vector({k: nominal[k] * f for k, f in factors.items()})
             for current, centre in centres.items():
-                grid = centre + offsets
+                grid = np.round(centre + offsets, 10)
                 freqs.append(grid)
                 currents.append(np.full(grid.size, current))
                 columns.append(np.repeat(p_var[:, None], grid.size, axis=1))
@@ -52,6 +55,10 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
         for (name, current), grid in zip(labels, freqs, strict=True):
             values = result.absolute_transmissibility[start : start + grid.size]
             start += grid.size
+            if np.argmax(values) in (0, grid.size - 1):
+                raise RuntimeError(
+                    f"variant {name!r} at {current:g} A: resonance outside +-{span} Hz of {grid.mean():.2f}"
+                )
             rows.append(
                 {
                     "variant": name,
