@@ -5,7 +5,7 @@ from __future__ import annotations
 from . import gearbox, lagrangian, linearise, mr_torque
 from .codegen import Arg, Function, Module, param_arg
 from .parameters import PARAM_NAMES
-from .symbols import current, gearbox_torque, slip_sign, theta_s_s, thp_s, thpd_s, xa_s, xad_s, xg_ddot
+from .symbols import P, current, gearbox_torque, slip_sign, theta_s_s, thp_s, thpd_s, xa_s, xad_s, xg_ddot
 
 STATE_NAMES = ("x_a", "theta_p", "xd_a", "thetad_p")
 COORDINATE_NAMES = ("x_a", "theta_p")
@@ -188,8 +188,58 @@ def slip_module() -> Module:
     )
 
 
+def building_module() -> Module:
+    from . import building
+    from .parameters import BUILDING_PARAM_NAMES, BUILDING_PARAMETERS
+
+    extra = tuple(building.BUILDING_SYMBOLS[b.name] for b in BUILDING_PARAMETERS)
+    p = Arg("p", tuple(P[n] for n in PARAM_NAMES) + extra, "building parameter vector in PARAM_NAMES order (SI units)")
+    q = Arg("q", building.Q_PLAIN, "coordinates (u_1..u_5 [m] relative to the ground, theta_p [rad])")
+    qd = Arg("qd", building.QD_PLAIN, "speeds (ud_1..ud_5 [m/s], thetad_p [rad/s])")
+    u = Arg("u", (xg_ddot, gearbox_torque), "inputs (xg_ddot [m/s^2], T_GB [N*m])")
+    mass, forcing = building.equations()
+    m_lin, c_lin, k_lin, g_lin = building.linear_matrices()
+    functions = [
+        Function(
+            "mass_matrix", "M(q, p) of M*qdd = F for the building with the MR-PTMD on floor 5", (q, p), (mass,), ("M",)
+        ),
+        Function(
+            "forcing_with_torque",
+            "F(q, qd, u, p) with the gearbox torque T_GB as input",
+            (q, qd, u, p),
+            (forcing,),
+            ("F",),
+        ),
+        Function(
+            "linear_second_order",
+            "M*qdd + C*qd + K*q = G*u about rest (gearbox spring not in K)",
+            (p,),
+            (m_lin, c_lin, k_lin, g_lin),
+            ("M", "C", "K", "G"),
+        ),
+    ]
+    return Module(
+        "building",
+        "The 5-storey scale building with the MR-PTMD frame on floor 5 (Section 4.1), gearbox torque as input.",
+        {
+            "STATE_NAMES": tuple(s.name for s in building.Q_PLAIN + building.QD_PLAIN),
+            "COORDINATE_NAMES": tuple(s.name for s in building.Q_PLAIN),
+            "INPUT_NAMES": ("xg_ddot", "T_GB"),
+            "PARAM_NAMES": BUILDING_PARAM_NAMES,
+        },
+        functions,
+    )
+
+
 def all_modules() -> list[Module]:
     from .codegen import parameter_module
     from .equations_report import equations_module
 
-    return [parameter_module(), mr_torque_module(), stick_module(), slip_module(), equations_module()]
+    return [
+        parameter_module(),
+        mr_torque_module(),
+        stick_module(),
+        slip_module(),
+        building_module(),
+        equations_module(),
+    ]

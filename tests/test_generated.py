@@ -19,8 +19,8 @@ def _random_point(fn, rng, p_nominal):
     values = []
     for arg in fn.args:
         if arg.name == "p":
-            p = p_nominal * rng.uniform(0.8, 1.2, size=p_nominal.size)
-            values.append(p)
+            nominal = p_nominal if len(arg.symbols) == p_nominal.size else _building_nominal()
+            values.append(nominal * rng.uniform(0.8, 1.2, size=nominal.size))
         elif arg.name == "current":
             values.append(float(rng.uniform(0.0, 3.0)))
         elif arg.name == "u" and len(arg.symbols) == 3:
@@ -28,6 +28,12 @@ def _random_point(fn, rng, p_nominal):
         else:
             values.append(rng.normal(scale=0.5, size=len(arg.symbols)))
     return values
+
+
+def _building_nominal():
+    return np.array(
+        list(parameter_vector()) + [row["value"] for row in generated_parameters.BUILDING_PARAMETER_TABLE]
+    )
 
 
 def _numeric_modules(modules):
@@ -94,9 +100,10 @@ def test_every_generated_file_has_the_provenance_header():
 
 
 def test_modules_export_their_contract():
-    for name in ("mr_torque", "device_stick", "device_slip"):
+    for name in ("mr_torque", "device_stick", "device_slip", "building"):
         module = importlib.import_module(f"mrptmd.generated.{name}")
-        assert module.PARAM_NAMES == generated_parameters.PARAM_NAMES
+        expected = generated_parameters.BUILDING_PARAM_NAMES if name == "building" else generated_parameters.PARAM_NAMES
+        assert module.PARAM_NAMES == expected
         assert isinstance(module.STATE_NAMES, tuple) and isinstance(module.INPUT_NAMES, tuple)
 
 
