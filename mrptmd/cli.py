@@ -69,9 +69,60 @@ def _validate(args) -> int:
     except ParameterError as err:
         print(f"mrptmd: {err}", file=sys.stderr)
         return 2
+    from mrptmd.validation.records import records_dir
+
+    try:
+        folder = records_dir(args.records)
+    except FileNotFoundError as err:
+        print(f"mrptmd: {err}", file=sys.stderr)
+        return 2
     config = DeviceStudyConfig.quick() if args.quick else DeviceStudyConfig()
     run_device_study(out / "results", replace(config, overrides=overrides))
+    seismic_facts = out / "results" / "seismic_facts.json"
+    if folder is None:
+        seismic_facts.unlink(missing_ok=True)
+        print(NO_RECORDS)
+    else:
+        from mrptmd.validation.seismic_study import run_seismic_study
+
+        run_seismic_study(out / "results", folder, calibration_evaluations=60 if args.quick else 240)
     build_report(out / "results", out / "report")
+    return 0
+
+
+NO_RECORDS = (
+    "seismic study skipped: it needs the earthquake records. Point --records DIR (or the MRPTMD_RECORDS "
+    "environment variable) at a folder holding elcentro_1940_ns.dat, mexico_sct_1985_ns_ew_v.txt and "
+    "northridge_1994_newhall_360.AT2."
+)
+
+
+def _seismic(args) -> int:
+    from mrptmd.validation import building, seismic
+    from mrptmd.validation.records import load_record, records_dir
+    from mrptmd.validation.stft_controller import StftController
+
+    try:
+        folder = records_dir(args.records)
+        if folder is None:
+            print(f"mrptmd: {NO_RECORDS}", file=sys.stderr)
+            return 2
+        record = load_record(args.record, folder)
+        controller = StftController(window_s=args.window, delay_s=args.delay)
+        identified = building.identify()
+        p = building.building_vector(args.k_s or identified["k_s"], args.c_s or identified["c_s"])
+        similitude = seismic.Similitude(acceleration_scale=args.acceleration_scale, amplitude_factor=args.amplitude)
+        run = seismic.simulate(record, args.mode, p, similitude, controller)
+    except (ValueError, FileNotFoundError) as err:
+        print(f"mrptmd: {err}", file=sys.stderr)
+        return 2
+    metrics = seismic.floor_metrics(run)
+    print(f"{record.description}, mode {args.mode}: floor, peak/RMS displacement [mm], peak/RMS acceleration [g]")
+    for floor in range(5):
+        print(
+            f"  {floor + 1}  {metrics['peak_disp_mm'][floor]:8.4f} {metrics['rms_disp_mm'][floor]:8.4f}"
+            f"  {metrics['peak_acc_g'][floor]:8.4f} {metrics['rms_acc_g'][floor]:8.4f}"
+        )
     return 0
 
 
@@ -112,7 +163,19 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         help="override a model parameter (repeatable), e.g. --set m_p=2.0; see generated/parameters.py",
     )
+    validate.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
     validate.set_defaults(func=_validate)
+    seismic = sub.add_parser("seismic", help="run one record through the building in one mode")
+    seismic.add_argument("--record", required=True, help="elcentro, mexico or northridge")
+    seismic.add_argument("--mode", default="semi_active", help="no_tmd, passive_off, passive_on or semi_active")
+    seismic.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
+    seismic.add_argument("--window", type=float, default=1.0, help="STFT window [s, model time] (default 1.0)")
+    seismic.add_argument("--delay", type=float, default=0.0, help="extra control delay [s] (default 0)")
+    seismic.add_argument("--k-s", dest="k_s", type=float, help="storey stiffness [N/m] (default: identified)")
+    seismic.add_argument("--c-s", dest="c_s", type=float, help="storey damping [N s/m] (default: identified)")
+    seismic.add_argument("--acceleration-scale", type=float, default=0.8, help="record acceleration scale (0.8)")
+    seismic.add_argument("--amplitude", type=float, default=1.0, help="shaker amplitude factor (1.0)")
+    seismic.set_defaults(func=_seismic)
     return parser
 
 

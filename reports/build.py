@@ -9,6 +9,7 @@ import pandas as pd
 
 from . import figures
 from .document import Document
+from .seismic_section import add_seismic_section
 
 
 def _read(results: Path, name: str) -> pd.DataFrame:
@@ -42,6 +43,7 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
     _mr_section(doc, results, facts, published, fig_dir)
     _resonance_section(doc, results, facts, published, fig_dir)
     _integrator_section(doc, results, fig_dir)
+    add_seismic_section(doc, results, fig_dir)
 
     doc.heading("Check list")
     doc.table(checks, digits=5)

@@ -31,9 +31,7 @@ def _random_point(fn, rng, p_nominal):
 
 
 def _building_nominal():
-    return np.array(
-        list(parameter_vector()) + [row["value"] for row in generated_parameters.BUILDING_PARAMETER_TABLE]
-    )
+    return np.array(list(parameter_vector()) + [row["value"] for row in generated_parameters.BUILDING_PARAMETER_TABLE])
 
 
 def _numeric_modules(modules):

@@ -1,0 +1,196 @@
+"""Earthquake acceleration records: loaders for the three formats, with strict checking.
+
+Records are read from a folder given by ``--records DIR`` or the ``MRPTMD_RECORDS`` environment
+variable and never copied into the project. Formats:
+
+- ``peknold``: a text header ending in ``*** Begin data ***`` that states the point count, the spacing
+  ("... at equal spacing of 0.02 sec"), the format (8F10.5) and the units ("(g)"); fixed-width values;
+  ``*** End Data ***``. (El Centro 1940 N-S.)
+- ``columns``: whitespace-separated columns, the first the time [s], one chosen column of
+  acceleration in g. (SCT 1985: time, N-S, E-W, V; E-W is column index 2.)
+- ``at2``: PEER NGA-West2: 4 header lines, the third naming the units ("UNITS OF G"), the fourth
+  ``NPTS= n, DT= dt SEC``; then the values. (Northridge 1994.)
+
+A malformed file raises ``RecordFormatError`` naming the file, the line and the problem.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+G = 9.80665  # m/s^2 per g
+
+
+class RecordFormatError(ValueError):
+    def __init__(self, path: Path, line: int | None, problem: str):
+        where = f"{path}, line {line}" if line else str(path)
+        super().__init__(f"{where}: {problem}")
+
+
+@dataclass(frozen=True)
+class Record:
+    """A uniformly sampled ground acceleration; ``acceleration_g`` in g, ``dt`` in s."""
+
+    name: str
+    description: str
+    path: Path
+    dt: float
+    acceleration_g: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return self.dt * (self.acceleration_g.size - 1)
+
+    @property
+    def pga_g(self) -> float:
+        return float(np.abs(self.acceleration_g).max())
+
+
+def _read_lines(path: Path) -> list[str]:
+    if not path.is_file():
+        raise FileNotFoundError(f"record file {path} does not exist")
+    return path.read_text(errors="strict").splitlines()
+
+
+def _finite(path, values, first_line, per_line):
+    bad = np.nonzero(~np.isfinite(values))[0]
+    if bad.size:
+        raise RecordFormatError(path, first_line + bad[0] // per_line, "value is not a finite number (NaN or inf)")
+
+
+def load_peknold(path: Path) -> tuple[float, np.ndarray]:
+    lines = _read_lines(path)
+    try:
+        begin = next(k for k, line in enumerate(lines) if line.strip().lower().startswith("*** begin data"))
+    except StopIteration:
+        raise RecordFormatError(path, None, "no '*** Begin data ***' line ending the header") from None
+    header = " ".join(lines[:begin])
+    count = re.search(r"(\d+)\s+points", header)
+    spacing = re.search(r"spacing of\s+([0-9.eE+-]+)\s*sec", header)
+    fmt = re.search(r"(\d+)F(\d+)\.(\d+)", header)
+    if not (count and spacing and fmt):
+        missing = [n for n, m in (("point count", count), ("spacing", spacing), ("format nFw.d", fmt)) if not m]
+        raise RecordFormatError(path, begin, f"header lacks {', '.join(missing)}")
+    if not re.search(r"units are \(g\)", header, re.IGNORECASE):
+        raise RecordFormatError(path, begin, "header does not state the units as (g); unknown units")
+    per_line, width = int(fmt.group(1)), int(fmt.group(2))
+    values, first = [], begin + 2
+    for number, line in enumerate(lines[begin + 1 :], start=begin + 2):
+        if line.strip().lower().startswith("*** end data"):
+            break
+        if not line.strip():
+            continue
+        fields = [line[i : i + width] for i in range(0, len(line.rstrip()), width)]
+        if len(fields) > per_line:
+            raise RecordFormatError(path, number, f"{len(fields)} fields on a line of format {fmt.group(0)}")
+        try:
+            values += [float(f) for f in fields]
+        except ValueError:
+            raise RecordFormatError(path, number, f"not a number in {line.strip()!r}") from None
+    else:
+        raise RecordFormatError(path, None, "no '*** End Data ***' line")
+    data = np.array(values)
+    if data.size != int(count.group(1)):
+        raise RecordFormatError(path, None, f"header says {count.group(1)} points, file holds {data.size}")
+    _finite(path, data, first, per_line)
+    return float(spacing.group(1)), data
+
+
+def load_columns(path: Path, column: int, rel_jitter: float = 1e-3) -> tuple[float, np.ndarray]:
+    lines = _read_lines(path)
+    rows = []
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            row = [float(v) for v in line.split()]
+        except ValueError:
+            raise RecordFormatError(path, number, f"not a number in {line.strip()!r}") from None
+        if rows and len(row) != len(rows[0]):
+            raise RecordFormatError(path, number, f"{len(row)} columns where the file has {len(rows[0])}")
+        rows.append(row)
+    if len(rows) < 3:
+        raise RecordFormatError(path, None, "fewer than 3 samples")
+    table = np.array(rows)
+    if not 0 < column < table.shape[1]:
+        raise RecordFormatError(path, None, f"column {column} not among the data columns 1..{table.shape[1] - 1}")
+    bad = np.nonzero(~np.isfinite(table[:, [0, column]]).all(axis=1))[0]
+    if bad.size:
+        raise RecordFormatError(path, int(bad[0]) + 1, "value is not a finite number (NaN or inf)")
+    steps = np.diff(table[:, 0])
+    dt = float((table[-1, 0] - table[0, 0]) / (table.shape[0] - 1))
+    off = np.nonzero(np.abs(steps - dt) > rel_jitter * dt)[0]
+    if dt <= 0 or off.size:
+        line = int(off[0]) + 2 if off.size else None
+        raise RecordFormatError(path, line, f"non-uniform time step (median {dt:g} s)")
+    return dt, table[:, column]
+
+
+def load_at2(path: Path) -> tuple[float, np.ndarray]:
+    lines = _read_lines(path)
+    if len(lines) < 5:
+        raise RecordFormatError(path, None, "shorter than the 4 header lines of a PEER .AT2 file")
+    if "UNITS OF G" not in lines[2].upper():
+        raise RecordFormatError(path, 3, "units line does not say 'UNITS OF G'; unknown units")
+    match = re.search(r"NPTS\s*=\s*(\d+)\s*,\s*DT\s*=\s*([0-9.eE+-]+)\s*SEC", lines[3], re.IGNORECASE)
+    if not match:
+        raise RecordFormatError(path, 4, "expected 'NPTS= n, DT= dt SEC'")
+    values = []
+    for number, line in enumerate(lines[4:], start=5):
+        try:
+            values += [float(v) for v in line.split()]
+        except ValueError:
+            raise RecordFormatError(path, number, f"not a number in {line.strip()!r}") from None
+    data = np.array(values)
+    if data.size != int(match.group(1)):
+        raise RecordFormatError(path, None, f"header says NPTS={match.group(1)}, file holds {data.size} values")
+    _finite(path, data, 5, 5)
+    return float(match.group(2)), data
+
+
+@dataclass(frozen=True)
+class RecordSpec:
+    name: str
+    filename: str
+    loader: str
+    description: str
+    column: int | None = None
+
+
+RECORDS = {
+    "elcentro": RecordSpec("elcentro", "elcentro_1940_ns.dat", "peknold", "1940 El Centro N-S (Peknold version)"),
+    "mexico": RecordSpec("mexico", "mexico_sct_1985_ns_ew_v.txt", "columns", "1985 Mexico City SCT E-W", column=2),
+    "northridge": RecordSpec(
+        "northridge", "northridge_1994_newhall_360.AT2", "at2", "1994 Northridge, Newhall Fire Station 360"
+    ),
+}
+
+
+def records_dir(explicit: str | os.PathLike | None = None) -> Path | None:
+    """The records folder: ``explicit``, else $MRPTMD_RECORDS, else None (no seismic studies)."""
+    chosen = explicit or os.environ.get("MRPTMD_RECORDS")
+    if not chosen:
+        return None
+    path = Path(chosen)
+    if not path.is_dir():
+        raise FileNotFoundError(f"records folder {path} does not exist (from --records or MRPTMD_RECORDS)")
+    return path
+
+
+def load_record(name: str, folder: Path) -> Record:
+    spec = RECORDS.get(name)
+    if spec is None:
+        raise ValueError(f"unknown record {name!r}; known records: {', '.join(RECORDS)}")
+    path = Path(folder) / spec.filename
+    if spec.loader == "peknold":
+        dt, acc = load_peknold(path)
+    elif spec.loader == "columns":
+        dt, acc = load_columns(path, spec.column)
+    else:
+        dt, acc = load_at2(path)
+    return Record(spec.name, spec.description, path, dt, acc)

@@ -1,0 +1,225 @@
+"""Simulation of the building with the MR-PTMD under a scaled earthquake record, in any control mode.
+
+Integration: RK4 on the generated building model with the Jenkin element (clipped torque, return map
+after each substep), compiled once as a CasADi Function of one record interval and unrolled with
+``mapaccum`` over a controller hop. Between hops the STFT controller reads the top-floor acceleration
+and schedules the next current. Modes: ``no_tmd`` (pendulum held rigid: the device is a mass on
+floor 5), ``passive_off`` (0 A), ``passive_on`` (1.8 A) and ``semi_active`` (STFT control).
+
+Similitude (Section 4.2): the record's time axis is compressed by ``time_scale`` (1:4). Accelerations
+are multiplied by ``acceleration_scale`` (default L/T^2 = (1/20)/(1/4)^2 = 0.8; gravity similitude
+would be 1.0) and by ``amplitude_factor`` (the shaker's gain, 1 unless calibrated).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+import scipy.signal
+from mrptmd.generated import building as generated_building
+from mrptmd.generated import mr_torque
+
+from .building import DESIGN_CURRENT_A, rigid_device_matrices
+from .records import G, Record
+from .stft_controller import StftController
+
+MODES = ("no_tmd", "passive_off", "passive_on", "semi_active")
+LENGTH_SCALE, TIME_SCALE = 1 / 20, 1 / 4
+N_Q = 6
+N_X = 2 * N_Q + 1  # q, qd, theta_s
+
+
+@dataclass(frozen=True)
+class Similitude:
+    time_scale: float = TIME_SCALE
+    acceleration_scale: float = LENGTH_SCALE / TIME_SCALE**2
+    amplitude_factor: float = 1.0
+
+    def scaled(self, record: Record) -> tuple[float, np.ndarray]:
+        """(dt [s], ground acceleration [m/s^2]) on the model's time axis."""
+        for name in ("time_scale", "acceleration_scale", "amplitude_factor"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}: must be finite and > 0")
+        return record.dt * self.time_scale, record.acceleration_g * G * self.acceleration_scale * self.amplitude_factor
+
+
+@dataclass
+class SeismicRun:
+    mode: str
+    t: np.ndarray
+    displacement: np.ndarray  # (5, n) floor displacement relative to the table [m]
+    velocity: np.ndarray  # (5, n) floor velocity relative to the table [m/s]
+    acceleration: np.ndarray  # (5, n) absolute floor acceleration [m/s^2]
+    theta_p: np.ndarray
+    current: np.ndarray
+    ground_acceleration: np.ndarray
+    estimate_hz: np.ndarray = field(default_factory=lambda: np.array([]))
+    estimate_t: np.ndarray = field(default_factory=lambda: np.array([]))
+
+
+@lru_cache(maxsize=4)
+def _interval_function(substeps: int) -> ca.Function:
+    x = ca.SX.sym("x", N_X)
+    a0, a1, current, h = ca.SX.sym("a0"), ca.SX.sym("a1"), ca.SX.sym("I"), ca.SX.sym("h")
+    p = ca.SX.sym("p", len(generated_building.PARAM_NAMES))
+    p_device = p[: len(mr_torque.PARAM_NAMES)]
+    k_p = mr_torque.pendulum_stiffness_casadi(p_device)
+    t_y = mr_torque.pendulum_yield_torque_casadi(current, p_device)
+
+    def accelerations(y, theta_s, ground):
+        q, qd = y[:N_Q], y[N_Q:]
+        torque = ca.fmin(ca.fmax(k_p * (q[N_Q - 1] - theta_s), -t_y), t_y)
+        force = generated_building.forcing_with_torque_casadi(q, qd, ca.vertcat(ground, torque), p)
+        return ca.solve(generated_building.mass_matrix_casadi(q, p), force)
+
+    def rhs(y, theta_s, ground):
+        return ca.vertcat(y[N_Q:], accelerations(y, theta_s, ground))
+
+    y, theta_s = x[: 2 * N_Q], x[2 * N_Q]
+    sub = h / substeps
+    for j in range(substeps):
+        g0 = a0 + (a1 - a0) * j / substeps
+        gm = a0 + (a1 - a0) * (j + 0.5) / substeps
+        g1 = a0 + (a1 - a0) * (j + 1) / substeps
+        k1 = rhs(y, theta_s, g0)
+        k2 = rhs(y + sub / 2 * k1, theta_s, gm)
+        k3 = rhs(y + sub / 2 * k2, theta_s, gm)
+        k4 = rhs(y + sub * k3, theta_s, g1)
+        y = y + sub / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        trial = k_p * (y[N_Q - 1] - theta_s)
+        theta_s = ca.if_else(ca.fabs(trial) > t_y, y[N_Q - 1] - ca.sign(trial) * t_y / k_p, theta_s)
+    x_next = ca.vertcat(y, theta_s)
+    floor_acc = accelerations(y, theta_s, a1)[: N_Q - 1] + a1
+    return ca.Function(
+        "interval",
+        [x, a0, a1, current, p, h],
+        [x_next, floor_acc],
+        ["x", "a0", "a1", "I", "p", "h"],
+        ["x_next", "floor_acc"],
+    )
+
+
+@lru_cache(maxsize=16)
+def _unrolled(substeps: int, steps: int) -> ca.Function:
+    return _interval_function(substeps).mapaccum("hop", steps)
+
+
+def _substeps_for(p, dt: float) -> int:
+    """RK4 substeps per record interval keeping omega_max*h <= 1 for the stiffest (locked) mode."""
+    m, c, k, _ = generated_building.linear_second_order(p)
+    k = k.copy()
+    k[N_Q - 1, N_Q - 1] += float(mr_torque.pendulum_stiffness(p[: len(mr_torque.PARAM_NAMES)]))
+    omega_max = float(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, k))).max()))
+    return max(2, int(np.ceil(omega_max * dt / 1.0)))
+
+
+def simulate(
+    record: Record, mode: str, p, similitude: Similitude | None = None, controller: StftController | None = None
+) -> SeismicRun:
+    """One record through the building in one mode; returns the floor histories."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    similitude = similitude or Similitude()
+    dt, ground = similitude.scaled(record)
+    p = np.asarray(p, dtype=float)
+    if mode == "no_tmd":
+        return _simulate_rigid(dt, ground, p)
+    controller = controller or StftController()
+    hop_steps = max(1, int(round(controller.hop_s / dt)))
+    n = ground.size
+    padded = np.concatenate([ground, np.zeros((-(n - 1)) % hop_steps)])
+    n_intervals = padded.size - 1
+    substeps = _substeps_for(p, dt)
+    step = _unrolled(substeps, hop_steps)
+    fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A}.get(mode)
+    schedule = controller.new_schedule(dt) if mode == "semi_active" else None
+    x = np.zeros(N_X)
+    states, accs, currents = [x], [np.zeros(N_Q - 1)], []
+    top_acc = [padded[0]]
+    for start in range(0, n_intervals, hop_steps):
+        current = fixed if fixed is not None else schedule.current_at(start)
+        seg = slice(start, start + hop_steps + 1)
+        a = padded[seg]
+        result = step(x, a[:-1][None, :], a[1:][None, :], current, p, dt)
+        xs, acc = np.array(result[0]), np.array(result[1])
+        states.append(xs.T)
+        accs.append(acc.T)
+        currents += [current] * hop_steps
+        top_acc += list(acc[-1])
+        x = xs[:, -1]
+        if schedule is not None:
+            schedule.observe(start + hop_steps, np.array(top_acc))
+    states = np.vstack([states[0][None, :], *states[1:]])[:n]
+    accs = np.vstack([accs[0][None, :], *accs[1:]])[:n]
+    current_trace = np.array([currents[0] if currents else 0.0] + currents)[:n]
+    run = SeismicRun(
+        mode,
+        np.arange(n) * dt,
+        states[:, : N_Q - 1].T,
+        states[:, N_Q : 2 * N_Q - 1].T,
+        accs.T,
+        states[:, N_Q - 1],
+        current_trace,
+        ground,
+    )
+    if schedule is not None:
+        run.estimate_t, run.estimate_hz = schedule.estimates()
+    return run
+
+
+def _simulate_rigid(dt, ground, p) -> SeismicRun:
+    m, c, k, g = rigid_device_matrices(p)
+    m_inv = np.linalg.inv(m)
+    n = N_Q - 1
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv @ k, -m_inv @ c]])
+    b = np.concatenate([np.zeros(n), m_inv @ g])[:, None]
+    c_out = np.block([[np.eye(2 * n)], [-m_inv @ k, -m_inv @ c]])
+    d_out = np.concatenate([np.zeros(2 * n), m_inv @ g])[:, None]
+    t = np.arange(ground.size) * dt
+    _, y, _ = scipy.signal.lsim((a, b, c_out, d_out), ground, t, interp=True)
+    return SeismicRun(
+        "no_tmd",
+        t,
+        y[:, :n].T,
+        y[:, n : 2 * n].T,
+        y[:, 2 * n :].T + ground[None, :],
+        np.zeros_like(t),
+        np.zeros_like(t),
+        ground,
+    )
+
+
+QUANTITIES = ("peak_disp_mm", "rms_disp_mm", "peak_acc_g", "rms_acc_g")
+
+
+def floor_metrics(run: SeismicRun) -> dict[str, np.ndarray]:
+    """Per floor (1..5): peak and RMS displacement relative to the table [mm], absolute acceleration [g]."""
+    disp_mm = run.displacement * 1000.0
+    acc_g = run.acceleration / G
+    return {
+        "peak_disp_mm": np.abs(disp_mm).max(axis=1),
+        "rms_disp_mm": np.sqrt((disp_mm**2).mean(axis=1)),
+        "peak_acc_g": np.abs(acc_g).max(axis=1),
+        "rms_acc_g": np.sqrt((acc_g**2).mean(axis=1)),
+    }
+
+
+def benchmark_responses(run: SeismicRun, p) -> dict[str, float]:
+    """Peak and RMS of the largest inter-storey drift ratio, floor acceleration and base shear."""
+    names = generated_building.PARAM_NAMES
+    h_f, k_s, c_s = (float(p[names.index(n)]) for n in ("h_f", "k_s", "c_s"))
+    drift = np.diff(np.vstack([np.zeros_like(run.t), run.displacement]), axis=0) / h_f
+    shear = k_s * run.displacement[0] + c_s * run.velocity[0]
+    acc = np.abs(run.acceleration)
+    return {
+        "peak_drift_ratio": float(np.abs(drift).max()),
+        "rms_drift_ratio": float(np.sqrt((drift**2).mean(axis=1)).max()),
+        "peak_acceleration": float(acc.max()),
+        "rms_acceleration": float(np.sqrt((run.acceleration**2).mean(axis=1)).max()),
+        "peak_base_shear": float(np.abs(shear).max()),
+        "rms_base_shear": float(np.sqrt((shear**2).mean())),
+    }

@@ -1,0 +1,367 @@
+"""The scale-building seismic study (Section 4, Tables 1-4, Figures 8-13): writes ``build/results/``.
+
+1. Identify the building (``building.identify``): the nominal building.
+2. Calibrate k_s, zeta_1 and the shaker amplitude factor to the El Centro passive-off columns of
+   Tables 1-2 only (Nelder-Mead on the log-ratios of the 20 published numbers).
+3. Predict everything else (passive-on, semi-active, all of Mexico City, Northridge) with both buildings;
+   only predictions are judged against the paper.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import replace
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import scipy.optimize
+
+from . import building, seismic
+from .records import RECORDS, load_record
+from .stft_controller import StftController
+
+TABLE_COLUMNS = (
+    "record",
+    "quantity",
+    "floor",
+    "passive_off",
+    "passive_on",
+    "semi_active",
+    "red_vs_off_pct",
+    "red_vs_on_pct",
+)
+PUBLISHED_RECORDS = ("elcentro", "mexico")
+
+
+def load_published_tables() -> pd.DataFrame:
+    text = resources.files("mrptmd.validation").joinpath("data", "published_tables.csv").read_text()
+    from io import StringIO
+
+    return pd.read_csv(StringIO(text))
+
+
+def _tables(record: str, metrics: dict[str, dict[str, np.ndarray]]) -> pd.DataFrame:
+    rows = []
+    for quantity in seismic.QUANTITIES:
+        for floor in range(5):
+            off, on, semi = (metrics[m][quantity][floor] for m in ("passive_off", "passive_on", "semi_active"))
+            rows.append((record, quantity, floor + 1, off, on, semi, 100 * (off - semi) / off, 100 * (on - semi) / on))
+    return pd.DataFrame(rows, columns=TABLE_COLUMNS)
+
+
+def _calibration_residuals(published: pd.DataFrame, metrics: dict[str, np.ndarray]) -> np.ndarray:
+    rows = published[published["record"] == "elcentro"]
+    return np.array([np.log(metrics[r.quantity][r.floor - 1] / r.passive_off) for r in rows.itertuples()])
+
+
+def calibrate(record, published, similitude, controller, max_evaluations=240, log=print) -> dict:
+    """Fit k_s (through a factor on the identified value), zeta_1 and the amplitude factor."""
+    nominal = building.identify()
+    evaluations = []
+
+    def unpack(z):
+        k_factor, zeta, gain = np.exp(z)
+        return k_factor, zeta, gain
+
+    def objective(z):
+        k_factor, zeta, gain = unpack(z)
+        k_s = nominal["k_s"] * k_factor
+        omega_1 = 2 * np.pi * nominal["f_1_hz"] * np.sqrt(k_factor)
+        p = building.building_vector(k_s, 2 * zeta * k_s / omega_1)
+        run = seismic.simulate(record, "passive_off", p, replace(similitude, amplitude_factor=gain), controller)
+        cost = float(np.sum(_calibration_residuals(published, seismic.floor_metrics(run)) ** 2))
+        evaluations.append(cost)
+        if len(evaluations) % 40 == 0:
+            log(f"    calibration: {len(evaluations)} evaluations, cost {min(evaluations):.4f}")
+        return cost
+
+    start = np.log([1.0, nominal["zeta_1"], 1.0])
+    result = scipy.optimize.minimize(
+        objective, start, method="Nelder-Mead", options={"maxfev": max_evaluations, "xatol": 1e-3, "fatol": 1e-5}
+    )
+    k_factor, zeta, gain = unpack(result.x)
+    k_s = nominal["k_s"] * k_factor
+    f_1 = nominal["f_1_hz"] * np.sqrt(k_factor)
+    return {
+        "k_s": k_s,
+        "c_s": 2 * zeta * k_s / (2 * np.pi * f_1),
+        "f_1_hz": f_1,
+        "zeta_1": zeta,
+        "amplitude_factor": gain,
+        "cost": float(result.fun),
+        "evaluations": len(evaluations),
+        "rms_log_error": float(np.sqrt(result.fun / 20)),
+    }
+
+
+def run_seismic_study(
+    out_dir: Path, folder: Path, log=print, calibration_evaluations=240, records=tuple(RECORDS)
+) -> dict:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    published = load_published_tables()
+    controller = StftController()
+    similitude = seismic.Similitude()
+    loaded = {name: load_record(name, folder) for name in records}
+    facts = {
+        "records": {
+            n: {"pga_g": r.pga_g, "dt_s": r.dt, "points": int(r.acceleration_g.size), "description": r.description}
+            for n, r in loaded.items()
+        }
+    }
+    nominal = building.identify()
+    log(f"[seismic] nominal building: k_s = {nominal['k_s']:.0f} N/m, f_1 = {nominal['f_1_hz']:.3f} Hz")
+    calibrated = {"amplitude_factor": 1.0}
+    if "elcentro" in loaded:
+        log("[seismic] calibrating to the El Centro passive-off columns of Tables 1-2 ...")
+        calibrated = calibrate(loaded["elcentro"], published, similitude, controller, calibration_evaluations, log)
+        log(
+            f"[seismic] calibrated: k_s = {calibrated['k_s']:.0f} N/m (f_1 {calibrated['f_1_hz']:.3f} Hz), "
+            f"zeta_1 = {calibrated['zeta_1']:.4f}, amplitude factor {calibrated['amplitude_factor']:.3f}"
+        )
+    else:
+        calibrated = dict(nominal, amplitude_factor=1.0)
+    buildings = {
+        "nominal": (building.building_vector(nominal["k_s"], nominal["c_s"]), similitude),
+        "calibrated": (
+            building.building_vector(calibrated["k_s"], calibrated["c_s"]),
+            replace(similitude, amplitude_factor=calibrated["amplitude_factor"]),
+        ),
+    }
+    facts["nominal_building"], facts["calibrated_building"] = nominal, calibrated
+    for name, (p, _) in buildings.items():
+        facts[f"{name}_modes_hz"] = list(building.modal_frequencies_hz(p))
+
+    tables, benchmarks, traces, timings = [], [], {}, []
+    for bname, (p, sim) in buildings.items():
+        for rname, record in loaded.items():
+            metrics = {}
+            for mode in seismic.MODES:
+                t0 = time.perf_counter()
+                run = seismic.simulate(record, mode, p, sim, controller)
+                timings.append(time.perf_counter() - t0)
+                metrics[mode] = seismic.floor_metrics(run)
+                benchmarks.append(
+                    {"building": bname, "record": rname, "mode": mode, **seismic.benchmark_responses(run, p)}
+                )
+                if bname == "calibrated":
+                    traces[(rname, mode)] = run
+            table = _tables(rname, metrics)
+            table["building"] = bname
+            for mode in ("no_tmd",):
+                for q in seismic.QUANTITIES:
+                    table.loc[table["quantity"] == q, mode] = metrics[mode][q]
+            tables.append(table)
+        log(f"[seismic] {bname} building: {len(loaded)} records x {len(seismic.MODES)} modes done")
+    all_tables = pd.concat(tables, ignore_index=True)
+    all_tables[all_tables["building"] == "calibrated"][list(TABLE_COLUMNS)].to_csv(
+        out_dir / "seismic_tables.csv", index=False
+    )
+    all_tables.to_csv(out_dir / "seismic_tables_all.csv", index=False)
+    _indices(pd.DataFrame(benchmarks)).to_csv(out_dir / "seismic_indices.csv", index=False)
+    _comparison(all_tables, published).to_csv(out_dir / "seismic_comparison.csv", index=False)
+    _claims(all_tables, published).to_csv(out_dir / "seismic_claims.csv", index=False)
+    _traces(traces).to_csv(out_dir / "seismic_traces.csv", index=False)
+    _controller_trace(traces).to_csv(out_dir / "seismic_controller.csv", index=False)
+    _similitude_sensitivity(loaded, buildings).to_csv(out_dir / "seismic_similitude.csv", index=False)
+    _controller_sensitivity(loaded, buildings).to_csv(out_dir / "seismic_controller_settings.csv", index=False)
+    facts["seconds_per_simulation_mean"] = float(np.mean(timings))
+    facts["seconds_per_simulation_max"] = float(np.max(timings))
+    facts["wall_time_s"] = time.perf_counter() - started
+    (out_dir / "seismic_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=float))
+    log(
+        f"[seismic] done in {facts['wall_time_s']:.1f} s ({facts['seconds_per_simulation_mean'] * 1000:.0f} ms "
+        "per simulation)"
+    )
+    return facts
+
+
+def _indices(frame: pd.DataFrame) -> pd.DataFrame:
+    """Ohtori et al. (2004) style: each response over the same building's no-TMD response."""
+    out = []
+    for (bname, rname), group in frame.groupby(["building", "record"], sort=False):
+        base = group[group["mode"] == "no_tmd"].iloc[0]
+        for _, row in group.iterrows():
+            entry = {"building": bname, "record": rname, "mode": row["mode"]}
+            for col in (
+                "peak_drift_ratio",
+                "rms_drift_ratio",
+                "peak_acceleration",
+                "rms_acceleration",
+                "peak_base_shear",
+                "rms_base_shear",
+            ):
+                entry[f"J_{col}"] = row[col] / base[col]
+            out.append(entry)
+    return pd.DataFrame(out)
+
+
+def _comparison(tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for bname in ("nominal", "calibrated"):
+        ours = tables[tables["building"] == bname]
+        merged = ours.merge(published, on=["record", "quantity", "floor"], suffixes=("", "_published"))
+        for mode in ("passive_off", "passive_on", "semi_active"):
+            role = "fitted" if (bname == "calibrated" and mode == "passive_off") else "prediction"
+            for r in merged.itertuples():
+                if r.record == "elcentro" or mode != "passive_off" or bname == "nominal":
+                    role_here = "fitted" if (role == "fitted" and r.record == "elcentro") else "prediction"
+                else:
+                    role_here = "prediction"
+                ours_v, pub_v = getattr(r, mode), getattr(r, f"{mode}_published")
+                rows.append(
+                    {
+                        "building": bname,
+                        "record": r.record,
+                        "quantity": r.quantity,
+                        "floor": r.floor,
+                        "mode": mode,
+                        "role": role_here,
+                        "published": pub_v,
+                        "ours": ours_v,
+                        "error_pct": 100 * (ours_v - pub_v) / pub_v,
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def _claim(claim, source, published_value, ours_value, holds):
+    return {
+        "claim": claim,
+        "source": source,
+        "published": published_value,
+        "ours": ours_value,
+        "holds": "yes" if holds else "no",
+    }
+
+
+def _claims(tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for bname in ("calibrated", "nominal"):
+        t = tables[tables["building"] == bname].set_index(["record", "quantity", "floor"])
+        pub = published.set_index(["record", "quantity", "floor"])
+        if ("mexico", "peak_disp_mm", 5) in t.index:
+            for quantity, label in (("peak_disp_mm", "peak displacement"), ("peak_acc_g", "peak acceleration")):
+                ours, ref = t.loc[("mexico", quantity, 5)], pub.loc[("mexico", quantity, 5)]
+                rows.append(
+                    _claim(
+                        f"[{bname}] Mexico City: semi-active beats passive-on in 5th-floor {label} (%)",
+                        "Section 4.2, Tables 3-4",
+                        ref.red_vs_on_pct,
+                        ours.red_vs_on_pct,
+                        ours.red_vs_on_pct > 0,
+                    )
+                )
+                rows.append(
+                    _claim(
+                        f"[{bname}] Mexico City: passive-on worse than passive-off, 5th-floor {label} (on/off)",
+                        "Section 4.2",
+                        ref.passive_on / ref.passive_off,
+                        ours.passive_on / ours.passive_off,
+                        ours.passive_on > ours.passive_off,
+                    )
+                )
+        if ("elcentro", "rms_disp_mm", 5) in t.index:
+            ours, ref = t.loc[("elcentro", "rms_disp_mm", 5)], pub.loc[("elcentro", "rms_disp_mm", 5)]
+            rows.append(
+                _claim(
+                    f"[{bname}] El Centro: semi-active reduces 5th-floor RMS displacement vs passive-off (%)",
+                    "Section 4.2, Table 1",
+                    ref.red_vs_off_pct,
+                    ours.red_vs_off_pct,
+                    ours.red_vs_off_pct > 0,
+                )
+            )
+            on_red = 100 * (ours.passive_off - ours.passive_on) / ours.passive_off
+            ref_on = 100 * (ref.passive_off - ref.passive_on) / ref.passive_off
+            rows.append(
+                _claim(
+                    f"[{bname}] El Centro: passive-on reduces 5th-floor RMS displacement vs passive-off (%)",
+                    "Section 4.2, Table 1",
+                    ref_on,
+                    on_red,
+                    on_red > 0,
+                )
+            )
+            rows.append(
+                _claim(
+                    f"[{bname}] El Centro: semi-active and passive-on alike, 5th-floor RMS displacement "
+                    "(|difference| %, alike if < 5)",
+                    "Section 4.2, Table 1",
+                    abs(ref.red_vs_on_pct),
+                    abs(ours.red_vs_on_pct),
+                    abs(ours.red_vs_on_pct) < 5,
+                )
+            )
+    return pd.DataFrame(rows)
+
+
+def _traces(traces) -> pd.DataFrame:
+    frames = []
+    for (rname, mode), run in traces.items():
+        frames.append(
+            pd.DataFrame(
+                {
+                    "record": rname,
+                    "mode": mode,
+                    "t_s": run.t,
+                    "floor5_disp_mm": run.displacement[4] * 1000,
+                    "floor5_acc_g": run.acceleration[4] / 9.80665,
+                }
+            )
+        )
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def _controller_trace(traces) -> pd.DataFrame:
+    frames = []
+    for (rname, mode), run in traces.items():
+        if mode == "semi_active":
+            frames.append(pd.DataFrame({"record": rname, "t_s": run.t, "current_A": run.current}))
+            frames.append(pd.DataFrame({"record": rname, "t_s": run.estimate_t, "estimate_hz": run.estimate_hz}))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def _similitude_sensitivity(loaded, buildings) -> pd.DataFrame:
+    rows = []
+    p, sim = buildings["nominal"]
+    for label, scale in (("L/T^2 = 0.8", 0.8), ("gravity similitude 1.0", 1.0)):
+        for rname, record in loaded.items():
+            for mode in ("passive_off", "passive_on", "semi_active"):
+                m = seismic.floor_metrics(seismic.simulate(record, mode, p, replace(sim, acceleration_scale=scale)))
+                rows.append(
+                    {
+                        "acceleration_scale": label,
+                        "record": rname,
+                        "mode": mode,
+                        "floor5_peak_disp_mm": m["peak_disp_mm"][4],
+                        "floor5_rms_disp_mm": m["rms_disp_mm"][4],
+                        "floor5_peak_acc_g": m["peak_acc_g"][4],
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def _controller_sensitivity(loaded, buildings) -> pd.DataFrame:
+    rows = []
+    p, sim = buildings["calibrated"]
+    for window in (0.5, 1.0, 2.0):
+        for delay in (0.0, 0.25, 0.5):
+            controller = StftController(window_s=window, delay_s=delay)
+            for rname in [r for r in PUBLISHED_RECORDS if r in loaded]:
+                m = seismic.floor_metrics(seismic.simulate(loaded[rname], "semi_active", p, sim, controller))
+                rows.append(
+                    {
+                        "window_s": window,
+                        "delay_s": delay,
+                        "record": rname,
+                        "floor5_peak_disp_mm": m["peak_disp_mm"][4],
+                        "floor5_rms_disp_mm": m["rms_disp_mm"][4],
+                        "floor5_peak_acc_g": m["peak_acc_g"][4],
+                        "floor5_rms_acc_g": m["rms_acc_g"][4],
+                    }
+                )
+    return pd.DataFrame(rows)
