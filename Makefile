@@ -3,8 +3,10 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
+# Earthquake records are read in place, never copied: MRPTMD_RECORDS, else ../shared/records when present.
+RECORDS ?= $(or $(MRPTMD_RECORDS),$(wildcard ../shared/records))
 
-.PHONY: validate derive test lint clean
+.PHONY: validate derive test lint bench clean
 
 $(INSTALLED): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,13 +16,16 @@ $(INSTALLED): pyproject.toml
 
 validate: $(INSTALLED)
 	@$(BIN)/mrptmd derive --check || $(BIN)/mrptmd derive
-	$(BIN)/mrptmd validate
+	$(BIN)/mrptmd validate $(if $(RECORDS),--records $(RECORDS))
 
 derive: $(INSTALLED)
 	$(BIN)/mrptmd derive
 
 test: $(INSTALLED)
 	$(BIN)/python -m pytest
+
+bench: $(INSTALLED)
+	$(BIN)/python bench/seismic_speed.py
 
 lint: $(INSTALLED)
 	$(BIN)/ruff check .

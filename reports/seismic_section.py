@@ -128,6 +128,8 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
         "friction damper. The tuned resonance of the device study (10 mm excitation) is therefore not the "
         "resonance at these amplitudes, and the controller's Eq. 24 mapping, derived at 10 mm, detunes it."
     )
+    doc.heading("How often the damper slips (share of record steps) and the largest pendulum angle", 3)
+    doc.table(pd.read_csv(results / "seismic_damper_state.csv"), digits=3)
     doc.heading("Ours beside Tables 1-4 (calibrated building; role says fitted or prediction)", 3)
     comparison = pd.read_csv(results / "seismic_comparison.csv")
     doc.table(comparison[comparison["building"] == "calibrated"].drop(columns=["building"]), digits=4)

@@ -57,6 +57,7 @@ class SeismicRun:
     theta_p: np.ndarray
     current: np.ndarray
     ground_acceleration: np.ndarray
+    slip_fraction: float = 0.0  # share of record steps in which the damper slipped
     estimate_hz: np.ndarray = field(default_factory=lambda: np.array([]))
     estimate_t: np.ndarray = field(default_factory=lambda: np.array([]))
 
@@ -156,6 +157,7 @@ def simulate(
     states = np.vstack([states[0][None, :], *states[1:]])[:n]
     accs = np.vstack([accs[0][None, :], *accs[1:]])[:n]
     current_trace = np.array([currents[0] if currents else 0.0] + currents)[:n]
+    slipped = np.abs(np.diff(states[:, 2 * N_Q])) > 0
     run = SeismicRun(
         mode,
         np.arange(n) * dt,
@@ -165,6 +167,7 @@ def simulate(
         states[:, N_Q - 1],
         current_trace,
         ground,
+        float(slipped.mean()),
     )
     if schedule is not None:
         run.estimate_t, run.estimate_hz = schedule.estimates()
@@ -216,6 +219,8 @@ def benchmark_responses(run: SeismicRun, p) -> dict[str, float]:
     shear = k_s * run.displacement[0] + c_s * run.velocity[0]
     acc = np.abs(run.acceleration)
     return {
+        "slip_fraction": run.slip_fraction,
+        "peak_pendulum_angle_rad": float(np.abs(run.theta_p).max()),
         "peak_drift_ratio": float(np.abs(drift).max()),
         "rms_drift_ratio": float(np.sqrt((drift**2).mean(axis=1)).max()),
         "peak_acceleration": float(acc.max()),

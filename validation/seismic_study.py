@@ -162,6 +162,9 @@ def run_seismic_study(
     )
     all_tables.to_csv(out_dir / "seismic_tables_all.csv", index=False)
     _indices(pd.DataFrame(benchmarks)).to_csv(out_dir / "seismic_indices.csv", index=False)
+    pd.DataFrame(benchmarks)[["building", "record", "mode", "slip_fraction", "peak_pendulum_angle_rad"]].to_csv(
+        out_dir / "seismic_damper_state.csv", index=False
+    )
     _comparison(all_tables, published).to_csv(out_dir / "seismic_comparison.csv", index=False)
     _claims(all_tables, published).to_csv(out_dir / "seismic_claims.csv", index=False)
     _traces(traces).to_csv(out_dir / "seismic_traces.csv", index=False)
@@ -200,17 +203,15 @@ def _indices(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def _comparison(tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
+    """Ours beside the published value for every table cell; the calibration's inputs are 'fitted'."""
     rows = []
     for bname in ("nominal", "calibrated"):
-        ours = tables[tables["building"] == bname]
-        merged = ours.merge(published, on=["record", "quantity", "floor"], suffixes=("", "_published"))
+        merged = tables[tables["building"] == bname].merge(
+            published, on=["record", "quantity", "floor"], suffixes=("", "_published")
+        )
         for mode in ("passive_off", "passive_on", "semi_active"):
-            role = "fitted" if (bname == "calibrated" and mode == "passive_off") else "prediction"
             for r in merged.itertuples():
-                if r.record == "elcentro" or mode != "passive_off" or bname == "nominal":
-                    role_here = "fitted" if (role == "fitted" and r.record == "elcentro") else "prediction"
-                else:
-                    role_here = "prediction"
+                fitted = bname == "calibrated" and mode == "passive_off" and r.record == "elcentro"
                 ours_v, pub_v = getattr(r, mode), getattr(r, f"{mode}_published")
                 rows.append(
                     {
@@ -219,7 +220,7 @@ def _comparison(tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
                         "quantity": r.quantity,
                         "floor": r.floor,
                         "mode": mode,
-                        "role": role_here,
+                        "role": "fitted" if fitted else "prediction",
                         "published": pub_v,
                         "ours": ours_v,
                         "error_pct": 100 * (ours_v - pub_v) / pub_v,

@@ -1,0 +1,86 @@
+"""The building model, the seismic simulation and the study's output layout."""
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import scipy.linalg
+from mrptmd.validation import building, seismic
+from mrptmd.validation.records import load_record
+from mrptmd.validation.seismic_study import TABLE_COLUMNS, load_published_tables, run_seismic_study
+
+SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
+needs_records = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
+
+
+def test_modal_frequencies_match_an_independent_eigen_solution():
+    k_s, m_f, device = 5.0e4, 5.0, 3.2 + 1.75
+    p = building.building_vector(k_s, 0.0)
+    mass = np.diag([m_f] * 4 + [m_f + device])
+    stiffness = k_s * (2 * np.eye(5) - np.eye(5, k=1) - np.eye(5, k=-1))
+    stiffness[4, 4] = k_s
+    reference = np.sqrt(scipy.linalg.eigh(stiffness, mass, eigvals_only=True)) / (2 * np.pi)
+    np.testing.assert_allclose(building.modal_frequencies_hz(p), reference, rtol=1e-10)
+
+
+def test_identification_puts_the_first_mode_at_eq24_for_1p8_amps():
+    identified = building.identify()
+    f_target = building.eq24_frequency(1.8)
+    assert 0.4855 * f_target**3 - 4.7813 * f_target**2 + 16.076 * f_target - 17.376 == pytest.approx(1.8)
+    p = building.building_vector(identified["k_s"], identified["c_s"])
+    assert building.modal_frequencies_hz(p)[0] == pytest.approx(f_target, rel=1e-10)
+
+
+def test_similitude_and_modes_refuse_bad_input():
+    with pytest.raises(ValueError, match="time_scale"):
+        seismic.Similitude(time_scale=0).scaled(None)
+    with pytest.raises(ValueError, match="k_s"):
+        building.building_vector(-1.0, 0.0)
+
+
+@needs_records
+def test_a_huge_yield_torque_makes_every_mode_the_same():
+    record = load_record("elcentro", SHARED)
+    identified = building.identify()
+    p = building.building_vector(identified["k_s"], identified["c_s"], {"tau_0": 1.0e7})
+    off = seismic.floor_metrics(seismic.simulate(record, "passive_off", p))
+    on = seismic.floor_metrics(seismic.simulate(record, "passive_on", p))
+    for q in seismic.QUANTITIES:
+        np.testing.assert_allclose(off[q], on[q], rtol=1e-12)
+    with pytest.raises(ValueError, match="mode must be one of"):
+        seismic.simulate(record, "active", p)
+
+
+@needs_records
+def test_study_writes_tables_in_the_published_layout(tmp_path):
+    facts = run_seismic_study(
+        tmp_path, SHARED, log=lambda *_: None, calibration_evaluations=12, records=("elcentro", "mexico")
+    )
+    ours = pd.read_csv(tmp_path / "seismic_tables.csv")
+    assert tuple(ours.columns) == TABLE_COLUMNS
+    published = load_published_tables()
+    assert tuple(published.columns[: len(TABLE_COLUMNS)]) == TABLE_COLUMNS
+    key = ["record", "quantity", "floor"]
+    assert ours[key].sort_values(key).to_numpy().tolist() == published[key].sort_values(key).to_numpy().tolist()
+    np.testing.assert_allclose(
+        ours["red_vs_off_pct"], 100 * (ours["passive_off"] - ours["semi_active"]) / ours["passive_off"]
+    )
+    claims = pd.read_csv(tmp_path / "seismic_claims.csv")
+    assert set(claims["holds"]) <= {"yes", "no"} and len(claims) >= 5
+    indices = pd.read_csv(tmp_path / "seismic_indices.csv")
+    assert np.allclose(indices[indices["mode"] == "no_tmd"].filter(like="J_"), 1.0)
+    comparison = pd.read_csv(tmp_path / "seismic_comparison.csv")
+    fitted = comparison[(comparison["building"] == "calibrated") & (comparison["role"] == "fitted")]
+    assert set(fitted["record"]) == {"elcentro"} and set(fitted["mode"]) == {"passive_off"}
+    assert facts["seconds_per_simulation_mean"] > 0
+
+
+def test_published_reductions_agree_with_the_tabulated_magnitudes():
+    """Tables 1-4 percentages come from unrounded data: they match the magnitudes to 0.2 points."""
+    t = load_published_tables()
+    red_off = 100 * (t["passive_off"] - t["semi_active"]) / t["passive_off"]
+    red_on = 100 * (t["passive_on"] - t["semi_active"]) / t["passive_on"]
+    assert np.max(np.abs(red_off - t["red_vs_off_pct"])) < 0.2
+    assert np.max(np.abs(red_on - t["red_vs_on_pct"])) < 0.2
