@@ -22,7 +22,7 @@ def main() -> int:
         return 2
     record = load_record("elcentro", folder)
     identified = building.identify()
-    p = building.building_vector(identified["k_s"], identified["c_s"])
+    p = building.vector_of(identified)
     seismic.simulate(record, "semi_active", p)  # builds and caches the CasADi functions
     print(f"El Centro, {record.acceleration_g.size} samples ({record.duration * seismic.TIME_SCALE:.2f} s model time)")
     for mode in seismic.MODES:

@@ -2,16 +2,16 @@
 
 Coordinates q = (u_1, ..., u_5, theta_p): floor displacements relative to the ground (shaker table)
 and the pendulum angle. The device frame m_a is fixed to floor 5 (x_a = u_5, Eq. 14-15); each floor
-has mass m_f; storey k between floors k-1 and k (floor 0 = ground) has shear stiffness k_s and viscous
-damping c_s. The gearbox torque T_GB on the pendulum is an input, as in ``forcing_with_torque`` of the
+has mass m_f; storey k between floors k-1 and k (floor 0 = ground) has shear stiffness k_k and viscous
+damping c_k. The gearbox torque T_GB on the pendulum is an input, as in ``forcing_with_torque`` of the
 device model, so both stick and slip follow from the same equations.
 
     floor 5  [m_f + m_a] --- pendulum m_p, l_p, c_GB, T_GB
-       |  k_s, c_s
+       |  k_5, c_5
     floor 4  [m_f]
        ...
     floor 1  [m_f]
-       |  k_s, c_s
+       |  k_1, c_1
     ground   x_g(t)
 """
 
@@ -27,8 +27,11 @@ from .symbols import P, gearbox_torque, t, theta_p, x_g, xg_ddot
 
 FLOOR_COORDINATES = tuple(dynamicsymbols(f"u_{k}") for k in range(1, FLOORS + 1))
 COORDINATES = (*FLOOR_COORDINATES, theta_p)
-M_F, K_S, C_S = sp.symbols("m_f k_s c_s", positive=True)
-BUILDING_SYMBOLS = {"m_f": M_F, "h_f": sp.Symbol("h_f", positive=True), "k_s": K_S, "c_s": C_S}
+M_F = sp.Symbol("m_f", positive=True)
+K_STOREY = tuple(sp.Symbol(f"k_{k}", positive=True) for k in range(1, FLOORS + 1))
+C_STOREY = tuple(sp.Symbol(f"c_{k}", nonnegative=True) for k in range(1, FLOORS + 1))
+BUILDING_SYMBOLS = {"m_f": M_F, "h_f": sp.Symbol("h_f", positive=True)}
+BUILDING_SYMBOLS.update({s.name: s for s in K_STOREY + C_STOREY})
 
 Q_PLAIN = tuple(sp.Symbol(f"u_{k}", real=True) for k in range(1, FLOORS + 1)) + (sp.Symbol("theta_p", real=True),)
 QD_PLAIN = tuple(sp.Symbol(f"ud_{k}", real=True) for k in range(1, FLOORS + 1)) + (sp.Symbol("thetad_p", real=True),)
@@ -58,8 +61,9 @@ def energies():
     kinetic += P["m_p"] * (bob_vx**2 + bob_vy**2) / 2
     drifts = [u[0]] + [u[k] - u[k - 1] for k in range(1, FLOORS)]
     drift_rates = [ud[0]] + [ud[k] - ud[k - 1] for k in range(1, FLOORS)]
-    potential = sum(K_S * d**2 for d in drifts) / 2 + P["m_p"] * P["g"] * P["l_p"] * (1 - sp.cos(theta_p))
-    dissipation = sum(C_S * r**2 for r in drift_rates) / 2 + P["c_GB"] * thd**2 / 2
+    potential = sum(k * d**2 for k, d in zip(K_STOREY, drifts, strict=True)) / 2
+    potential += P["m_p"] * P["g"] * P["l_p"] * (1 - sp.cos(theta_p))
+    dissipation = sum(c * r**2 for c, r in zip(C_STOREY, drift_rates, strict=True)) / 2 + P["c_GB"] * thd**2 / 2
     return kinetic, potential, dissipation
 
 

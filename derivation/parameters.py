@@ -111,28 +111,34 @@ PARAM_NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
 CURRENT_RANGE_A: tuple[float, float] = (0.0, 3.0)
 
 # The scale building (Section 4.1). Storey stiffness and damping are not published: the numeric layer
-# identifies them (validation/building.py) and appends them to the parameter vector as k_s, c_s.
+# identifies them (validation/building.py); the model allows a different value for each storey.
+FLOORS = 5
 BUILDING_PARAMETERS: tuple[Parameter, ...] = (
     Parameter("m_f", r"m_f", 5.0, "kg", "Section 4.1", "floor mass, floor and payload (each of 5 floors)", **_POS),
     Parameter("h_f", r"h_f", 0.180, "m", "Section 4.1", "floor spacing (storey height)", **_POS),
-    Parameter(
-        "k_s",
-        r"k_s",
-        4.3e4,
-        "N/m",
-        "not published; placeholder, identified in validation/building.py (1st mode = Eq. 24 at 1.8 A)",
-        "storey shear stiffness (uniform)",
-        **_POS,
+    *(
+        Parameter(
+            f"k_{k}",
+            f"k_{k}",
+            4.3e4,
+            "N/m",
+            "not published; placeholder, identified in validation/building.py (1st mode = Eq. 24 at 1.8 A)",
+            f"shear stiffness of storey {k} (between floors {k - 1} and {k})",
+            **_POS,
+        )
+        for k in range(1, FLOORS + 1)
     ),
-    Parameter(
-        "c_s",
-        r"c_s",
-        10.0,
-        "N*s/m",
-        "not published; placeholder, identified in validation/building.py (2 % in the 1st mode)",
-        "storey viscous damping (uniform)",
-        **_NONNEG,
+    *(
+        Parameter(
+            f"c_{k}",
+            f"c_{k}",
+            10.0,
+            "N*s/m",
+            "not published; placeholder, identified in validation/building.py (2 % in the 1st mode)",
+            f"viscous damping of storey {k}",
+            **_NONNEG,
+        )
+        for k in range(1, FLOORS + 1)
     ),
 )
 BUILDING_PARAM_NAMES: tuple[str, ...] = PARAM_NAMES + tuple(p.name for p in BUILDING_PARAMETERS)
-FLOORS = 5

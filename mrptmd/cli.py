@@ -85,7 +85,7 @@ def _validate(args) -> int:
     else:
         from mrptmd.validation.seismic_study import run_seismic_study
 
-        run_seismic_study(out / "results", folder, calibration_evaluations=60 if args.quick else 240)
+        run_seismic_study(out / "results", folder, calibration_evaluations=60 if args.quick else 400)
     build_report(out / "results", out / "report")
     return 0
 
@@ -110,7 +110,9 @@ def _seismic(args) -> int:
         record = load_record(args.record, folder)
         controller = StftController(window_s=args.window, delay_s=args.delay)
         identified = building.identify()
-        p = building.building_vector(args.k_s or identified["k_s"], args.c_s or identified["c_s"])
+        stiffness = args.k_s if args.k_s is not None else identified["stiffness"]
+        damping = args.c_s if args.c_s is not None else identified["damping"]
+        p = building.building_vector(stiffness, damping)
         similitude = seismic.Similitude(acceleration_scale=args.acceleration_scale, amplitude_factor=args.amplitude)
         run = seismic.simulate(record, args.mode, p, similitude, controller)
     except (ValueError, FileNotFoundError) as err:
@@ -171,8 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
     seismic.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
     seismic.add_argument("--window", type=float, default=1.0, help="STFT window [s, model time] (default 1.0)")
     seismic.add_argument("--delay", type=float, default=0.0, help="extra control delay [s] (default 0)")
-    seismic.add_argument("--k-s", dest="k_s", type=float, help="storey stiffness [N/m] (default: identified)")
-    seismic.add_argument("--c-s", dest="c_s", type=float, help="storey damping [N s/m] (default: identified)")
+    seismic.add_argument("--k-s", dest="k_s", type=float, help="every storey's stiffness [N/m] (default: identified)")
+    seismic.add_argument("--c-s", dest="c_s", type=float, help="every storey's damping [N s/m] (default: identified)")
     seismic.add_argument("--acceleration-scale", type=float, default=0.8, help="record acceleration scale (0.8)")
     seismic.add_argument("--amplitude", type=float, default=1.0, help="shaker amplitude factor (1.0)")
     seismic.set_defaults(func=_seismic)

@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .figures import _save  # noqa: E402
@@ -83,17 +84,31 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     facts = json.loads(facts_path.read_text())
     nominal, calibrated = facts["nominal_building"], facts["calibrated_building"]
     doc.paragraph(
-        f"Building: five floors of 5.0 kg at 180 mm (Section 4.1), the device frame on floor 5. Storey stiffness and "
-        f"damping are not published. Identified: uniform k_s = {nominal['k_s']:.0f} N/m puts the first mode, with "
-        f"the device held rigid, at {nominal['f_1_hz']:.3f} Hz, Eq. 24's frequency for the 1.8 A passive-on tuning; "
-        f"stiffness-proportional damping with an assumed zeta_1 = {nominal['zeta_1']:.3f}. Calibrated on the El "
-        f"Centro passive-off columns of Tables 1-2 only: k_s = {calibrated['k_s']:.0f} N/m (f_1 = "
-        f"{calibrated['f_1_hz']:.3f} Hz), zeta_1 = {calibrated['zeta_1']:.4f}, shaker amplitude factor "
-        f"{calibrated['amplitude_factor']:.3f} ({calibrated['evaluations']} evaluations, RMS log error "
-        f"{calibrated['rms_log_error']:.3f}). Those 20 numbers are fitted; everything else is a prediction. "
-        "Records are compressed 1:4 in time; accelerations are scaled by L/T^2 = 0.8 (gravity similitude, 1.0, "
-        "is shown below). 'No TMD' holds the pendulum rigid: the device is a mass on floor 5. "
-        f"One simulation takes {1000 * facts['seconds_per_simulation_mean']:.0f} ms on average."
+        "Building: five floors of 5.0 kg at 180 mm (Section 4.1), the device frame on floor 5. Storey stiffness and "
+        f"damping are not published. Nominal (identified): uniform storeys of {nominal['stiffness'][0]:.0f} N/m put "
+        f"the first mode, device held rigid, at {nominal['f_1_hz']:.3f} Hz, Eq. 24's frequency for the 1.8 A "
+        f"passive-on tuning; stiffness-proportional damping with an assumed zeta_1 = {nominal['zeta_1']:.3f}. "
+        "Calibrated on the El Centro passive-off columns of Tables 1-2 only (first-mode frequency, first-storey "
+        f"stiffness ratio, zeta_1 and shaker gain): f_1 = {calibrated['f_1_hz']:.3f} Hz, first storey "
+        f"x{calibrated['first_storey_ratio']:.2f}, zeta_1 = {calibrated['zeta_1']:.4f}, gain "
+        f"{calibrated['amplitude_factor']:.3f} ({calibrated['evaluations']} evaluations; RMS log error "
+        f"{calibrated['rms_log_error']:.3f}, from {np.sqrt(calibrated['nominal_cost'] / 20):.3f} for the nominal "
+        "building). Those 20 numbers are fitted; everything else is a prediction. Records are compressed 1:4 in "
+        "time; accelerations are scaled by L/T^2 = 0.8 (gravity similitude, 1.0, is shown below). 'No TMD' holds "
+        "the pendulum rigid: the device is a mass on floor 5. "
+        f"One simulation takes {1000 * facts['seconds_per_simulation_median']:.0f} ms (median)."
+    )
+    doc.table(
+        pd.DataFrame(
+            {
+                "storey": range(1, 6),
+                "nominal k [N/m]": nominal["stiffness"],
+                "nominal c [N s/m]": nominal["damping"],
+                "calibrated k [N/m]": calibrated["stiffness"],
+                "calibrated c [N s/m]": calibrated["damping"],
+            }
+        ),
+        digits=5,
     )
     traces = pd.read_csv(results / "seismic_traces.csv")
     ours = pd.read_csv(results / "seismic_tables.csv")

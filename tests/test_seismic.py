@@ -16,11 +16,17 @@ needs_records = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/
 
 
 def test_modal_frequencies_match_an_independent_eigen_solution():
-    k_s, m_f, device = 5.0e4, 5.0, 3.2 + 1.75
-    p = building.building_vector(k_s, 0.0)
+    k = np.array([9.0e4, 5.0e4, 4.5e4, 4.0e4, 3.0e4])
+    m_f, device = 5.0, 3.2 + 1.75
+    p = building.building_vector(k, 0.0)
     mass = np.diag([m_f] * 4 + [m_f + device])
-    stiffness = k_s * (2 * np.eye(5) - np.eye(5, k=1) - np.eye(5, k=-1))
-    stiffness[4, 4] = k_s
+    stiffness = np.zeros((5, 5))
+    for storey in range(5):  # storey s joins floor s-1 (or the ground) and floor s
+        stiffness[storey, storey] += k[storey]
+        if storey:
+            stiffness[storey - 1, storey - 1] += k[storey]
+            stiffness[storey - 1, storey] -= k[storey]
+            stiffness[storey, storey - 1] -= k[storey]
     reference = np.sqrt(scipy.linalg.eigh(stiffness, mass, eigvals_only=True)) / (2 * np.pi)
     np.testing.assert_allclose(building.modal_frequencies_hz(p), reference, rtol=1e-10)
 
@@ -29,22 +35,26 @@ def test_identification_puts_the_first_mode_at_eq24_for_1p8_amps():
     identified = building.identify()
     f_target = building.eq24_frequency(1.8)
     assert 0.4855 * f_target**3 - 4.7813 * f_target**2 + 16.076 * f_target - 17.376 == pytest.approx(1.8)
-    p = building.building_vector(identified["k_s"], identified["c_s"])
-    assert building.modal_frequencies_hz(p)[0] == pytest.approx(f_target, rel=1e-10)
+    assert building.modal_frequencies_hz(building.vector_of(identified))[0] == pytest.approx(f_target, rel=1e-10)
+    stiff_base = building.design(f_target, 0.02, first_storey_ratio=2.0)
+    assert building.modal_frequencies_hz(building.vector_of(stiff_base))[0] == pytest.approx(f_target, rel=1e-10)
+    assert stiff_base["stiffness"][0] == pytest.approx(2 * stiff_base["stiffness"][1])
 
 
 def test_similitude_and_modes_refuse_bad_input():
     with pytest.raises(ValueError, match="time_scale"):
         seismic.Similitude(time_scale=0).scaled(None)
-    with pytest.raises(ValueError, match="k_s"):
+    with pytest.raises(ValueError, match="stiffness"):
         building.building_vector(-1.0, 0.0)
+    with pytest.raises(ValueError, match="zeta_1"):
+        building.design(4.0, -0.1)
 
 
 @needs_records
 def test_a_huge_yield_torque_makes_every_mode_the_same():
     record = load_record("elcentro", SHARED)
     identified = building.identify()
-    p = building.building_vector(identified["k_s"], identified["c_s"], {"tau_0": 1.0e7})
+    p = building.vector_of(identified, {"tau_0": 1.0e7})
     off = seismic.floor_metrics(seismic.simulate(record, "passive_off", p))
     on = seismic.floor_metrics(seismic.simulate(record, "passive_on", p))
     for q in seismic.QUANTITIES:
@@ -74,7 +84,7 @@ def test_study_writes_tables_in_the_published_layout(tmp_path):
     comparison = pd.read_csv(tmp_path / "seismic_comparison.csv")
     fitted = comparison[(comparison["building"] == "calibrated") & (comparison["role"] == "fitted")]
     assert set(fitted["record"]) == {"elcentro"} and set(fitted["mode"]) == {"passive_off"}
-    assert facts["seconds_per_simulation_mean"] > 0
+    assert facts["seconds_per_simulation_median"] > 0
 
 
 def test_published_reductions_agree_with_the_tabulated_magnitudes():

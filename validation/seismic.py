@@ -214,7 +214,7 @@ def floor_metrics(run: SeismicRun) -> dict[str, np.ndarray]:
 def benchmark_responses(run: SeismicRun, p) -> dict[str, float]:
     """Peak and RMS of the largest inter-storey drift ratio, floor acceleration and base shear."""
     names = generated_building.PARAM_NAMES
-    h_f, k_s, c_s = (float(p[names.index(n)]) for n in ("h_f", "k_s", "c_s"))
+    h_f, k_s, c_s = (float(p[names.index(n)]) for n in ("h_f", "k_1", "c_1"))
     drift = np.diff(np.vstack([np.zeros_like(run.t), run.displacement]), axis=0) / h_f
     shear = k_s * run.displacement[0] + c_s * run.velocity[0]
     acc = np.abs(run.acceleration)

@@ -1,7 +1,7 @@
 """The scale-building seismic study (Section 4, Tables 1-4, Figures 8-13): writes ``build/results/``.
 
 1. Identify the building (``building.identify``): the nominal building.
-2. Calibrate k_s, zeta_1 and the shaker amplitude factor to the El Centro passive-off columns of
+2. Calibrate f_1, the first-storey stiffness ratio, zeta_1 and the shaker gain to the El Centro passive-off columns of
    Tables 1-2 only (Nelder-Mead on the log-ratios of the 20 published numbers).
 3. Predict everything else (passive-on, semi-active, all of Mexico City, Northridge) with both buildings;
    only predictions are judged against the paper.
@@ -57,48 +57,45 @@ def _calibration_residuals(published: pd.DataFrame, metrics: dict[str, np.ndarra
     return np.array([np.log(metrics[r.quantity][r.floor - 1] / r.passive_off) for r in rows.itertuples()])
 
 
-def calibrate(record, published, similitude, controller, max_evaluations=240, log=print) -> dict:
-    """Fit k_s (through a factor on the identified value), zeta_1 and the amplitude factor."""
+def calibrate(record, published, similitude, controller, max_evaluations=400, log=print) -> dict:
+    """Fit the first-mode frequency, the first-storey stiffness ratio, zeta_1 and the shaker gain."""
     nominal = building.identify()
     evaluations = []
 
     def unpack(z):
-        k_factor, zeta, gain = np.exp(z)
-        return k_factor, zeta, gain
+        f_factor, first_ratio, zeta, gain = np.exp(z)
+        return nominal["f_1_hz"] * f_factor, first_ratio, zeta, gain
 
     def objective(z):
-        k_factor, zeta, gain = unpack(z)
-        k_s = nominal["k_s"] * k_factor
-        omega_1 = 2 * np.pi * nominal["f_1_hz"] * np.sqrt(k_factor)
-        p = building.building_vector(k_s, 2 * zeta * k_s / omega_1)
+        f_1, first_ratio, zeta, gain = unpack(z)
+        p = building.vector_of(building.design(f_1, zeta, first_ratio))
         run = seismic.simulate(record, "passive_off", p, replace(similitude, amplitude_factor=gain), controller)
         cost = float(np.sum(_calibration_residuals(published, seismic.floor_metrics(run)) ** 2))
         evaluations.append(cost)
-        if len(evaluations) % 40 == 0:
+        if len(evaluations) % 50 == 0:
             log(f"    calibration: {len(evaluations)} evaluations, cost {min(evaluations):.4f}")
         return cost
 
-    start = np.log([1.0, nominal["zeta_1"], 1.0])
+    start = np.log([1.0, 1.0, nominal["zeta_1"], 1.0])
     result = scipy.optimize.minimize(
         objective, start, method="Nelder-Mead", options={"maxfev": max_evaluations, "xatol": 1e-3, "fatol": 1e-5}
     )
-    k_factor, zeta, gain = unpack(result.x)
-    k_s = nominal["k_s"] * k_factor
-    f_1 = nominal["f_1_hz"] * np.sqrt(k_factor)
-    return {
-        "k_s": k_s,
-        "c_s": 2 * zeta * k_s / (2 * np.pi * f_1),
-        "f_1_hz": f_1,
-        "zeta_1": zeta,
-        "amplitude_factor": gain,
-        "cost": float(result.fun),
-        "evaluations": len(evaluations),
-        "rms_log_error": float(np.sqrt(result.fun / 20)),
-    }
+    f_1, first_ratio, zeta, gain = unpack(result.x)
+    fitted = building.design(f_1, zeta, first_ratio)
+    fitted.update(
+        {
+            "amplitude_factor": gain,
+            "cost": float(result.fun),
+            "evaluations": len(evaluations),
+            "rms_log_error": float(np.sqrt(result.fun / 20)),
+            "nominal_cost": float(evaluations[0]) if evaluations else float("nan"),
+        }
+    )
+    return fitted
 
 
 def run_seismic_study(
-    out_dir: Path, folder: Path, log=print, calibration_evaluations=240, records=tuple(RECORDS)
+    out_dir: Path, folder: Path, log=print, calibration_evaluations=400, records=tuple(RECORDS)
 ) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
@@ -113,21 +110,29 @@ def run_seismic_study(
         }
     }
     nominal = building.identify()
-    log(f"[seismic] nominal building: k_s = {nominal['k_s']:.0f} N/m, f_1 = {nominal['f_1_hz']:.3f} Hz")
+    log(f"[seismic] nominal building: {nominal['stiffness'][0]:.0f} N/m per storey, f_1 = {nominal['f_1_hz']:.3f} Hz")
     calibrated = {"amplitude_factor": 1.0}
     if "elcentro" in loaded:
         log("[seismic] calibrating to the El Centro passive-off columns of Tables 1-2 ...")
         calibrated = calibrate(loaded["elcentro"], published, similitude, controller, calibration_evaluations, log)
         log(
-            f"[seismic] calibrated: k_s = {calibrated['k_s']:.0f} N/m (f_1 {calibrated['f_1_hz']:.3f} Hz), "
-            f"zeta_1 = {calibrated['zeta_1']:.4f}, amplitude factor {calibrated['amplitude_factor']:.3f}"
+            f"[seismic] calibrated: f_1 = {calibrated['f_1_hz']:.3f} Hz, first storey x"
+            f"{calibrated['first_storey_ratio']:.2f}, zeta_1 = {calibrated['zeta_1']:.4f}, "
+            f"amplitude factor {calibrated['amplitude_factor']:.3f}"
         )
     else:
-        calibrated = dict(nominal, amplitude_factor=1.0)
+        calibrated = dict(
+            nominal,
+            amplitude_factor=1.0,
+            evaluations=0,
+            cost=float("nan"),
+            rms_log_error=float("nan"),
+            nominal_cost=float("nan"),
+        )
     buildings = {
-        "nominal": (building.building_vector(nominal["k_s"], nominal["c_s"]), similitude),
+        "nominal": (building.vector_of(nominal), similitude),
         "calibrated": (
-            building.building_vector(calibrated["k_s"], calibrated["c_s"]),
+            building.vector_of(calibrated),
             replace(similitude, amplitude_factor=calibrated["amplitude_factor"]),
         ),
     }
@@ -171,15 +176,19 @@ def run_seismic_study(
     _controller_trace(traces).to_csv(out_dir / "seismic_controller.csv", index=False)
     _similitude_sensitivity(loaded, buildings).to_csv(out_dir / "seismic_similitude.csv", index=False)
     _controller_sensitivity(loaded, buildings).to_csv(out_dir / "seismic_controller_settings.csv", index=False)
-    facts["seconds_per_simulation_mean"] = float(np.mean(timings))
+    facts["seconds_per_simulation_median"] = float(np.median(timings))
     facts["seconds_per_simulation_max"] = float(np.max(timings))
     facts["wall_time_s"] = time.perf_counter() - started
-    (out_dir / "seismic_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=float))
+    (out_dir / "seismic_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=_jsonable))
     log(
-        f"[seismic] done in {facts['wall_time_s']:.1f} s ({facts['seconds_per_simulation_mean'] * 1000:.0f} ms "
+        f"[seismic] done in {facts['wall_time_s']:.1f} s ({facts['seconds_per_simulation_median'] * 1000:.0f} ms "
         "per simulation)"
     )
     return facts
+
+
+def _jsonable(value):
+    return value.tolist() if hasattr(value, "tolist") else float(value)
 
 
 def _indices(frame: pd.DataFrame) -> pd.DataFrame:
