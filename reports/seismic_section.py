@@ -110,6 +110,14 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
         ),
         digits=5,
     )
+    ctrl = facts["controller"]
+    doc.paragraph(
+        f"Controller defaults (model time): window {ctrl['window_s']} s (Hann), hop {ctrl['hop_s']} s, Eq. 23 over "
+        f"{ctrl['band_hz'][0]}-{ctrl['band_hz'][1]} Hz, extra delay {ctrl['delay_s']} s (the window itself adds about "
+        f"half its length, so about 0.5 s in all, the delay the paper measured), {ctrl['initial_current_a']} A until "
+        f"the first full window, saturation below {ctrl['saturation_hz'][0]} Hz and above {ctrl['saturation_hz'][1]} "
+        "Hz as Section 3.3 states. The paper gives no window, hop or band; these are ours."
+    )
     traces = pd.read_csv(results / "seismic_traces.csv")
     ours = pd.read_csv(results / "seismic_tables.csv")
     from mrptmd.validation.seismic_study import load_published_tables  # data file only, no physics

@@ -77,6 +77,12 @@ def test_report_embeds_figures_and_lists_every_check(built):
         assert f"figures/{figure.name}" in md.read_text()
 
 
+def test_report_without_records_says_how_to_supply_them(built):
+    _, _, html, md = built
+    for text in (html.read_text(), md.read_text()):
+        assert "needs the earthquake records" in text and "MRPTMD_RECORDS" in text
+
+
 def test_report_refuses_missing_results(tmp_path):
     (tmp_path / "facts.json").write_text("{}")
     with pytest.raises(FileNotFoundError, match="run `mrptmd validate`"):

@@ -113,7 +113,7 @@ def _parameter_table() -> pd.DataFrame:
                 "source": r["source"],
                 "description": r["description"],
             }
-            for r in generated_parameters.PARAMETER_TABLE
+            for r in generated_parameters.PARAMETER_TABLE + generated_parameters.BUILDING_PARAMETER_TABLE
         ]
     )
 

@@ -137,6 +137,15 @@ def run_seismic_study(
         ),
     }
     facts["nominal_building"], facts["calibrated_building"] = nominal, calibrated
+    facts["controller"] = {
+        "window_s": controller.window_s,
+        "hop_s": controller.hop_s,
+        "band_hz": list(controller.band_hz),
+        "delay_s": controller.delay_s,
+        "initial_current_a": controller.initial_current_a,
+        "saturation_hz": list(controller.saturation_hz),
+    }
+    facts["similitude"] = {"time_scale": similitude.time_scale, "acceleration_scale": similitude.acceleration_scale}
     for name, (p, _) in buildings.items():
         facts[f"{name}_modes_hz"] = list(building.modal_frequencies_hz(p))
 
