@@ -174,7 +174,7 @@ def _integrator_section(doc, results, fig_dir):
         "and the bound |T_GB| <= T_y,p:"
     )
     doc.table(_read(results, "agreement.csv"), digits=5)
-    doc.heading("Steady state: the sweep's cycles against a run twice as long", 3)
+    doc.heading("Steady state: the sweep's cycles against the same run continued 1.5 times as long", 3)
     doc.table(_read(results, "steady_state.csv"), digits=3)
     doc.heading("Locked and free limits against the linear modes", 3)
     doc.table(_read(results, "linear_limits.csv"), digits=5)

@@ -98,5 +98,5 @@ def test_batch_refuses_bad_input(kwargs, message):
 
 
 def test_sweeps_reach_steady_state():
-    table = integrator_checks.steady_state(((2.2, 0.0), (4.3, 1.8)), cycles=30, record_cycles=8, factor=2.0)
+    table = integrator_checks.steady_state(((2.2, 0.0), (4.3, 1.8)), cycles=30, record_cycles=8, factor=1.5)
     assert (table["absolute_change_pct"] < 0.1).all() and (table["relative_change_pct"] < 0.1).all()

@@ -33,7 +33,7 @@ class SineBatchResult:
 
     frequency_hz: np.ndarray
     current_a: np.ndarray
-    amplitude_m: float
+    amplitude_m: np.ndarray
     relative_amplitude: np.ndarray
     absolute_amplitude: np.ndarray
     history: dict | None = None
@@ -52,13 +52,14 @@ def _check_inputs(frequency_hz, current_a, amplitude_m, cycles, record_cycles, s
     if freq.size == 0 or not np.all(np.isfinite(freq)) or np.any(freq <= 0):
         raise ValueError("frequency_hz must be finite and > 0 Hz for every run")
     current = np.broadcast_to(check_current(current_a), freq.shape).astype(float)
-    if not (np.isfinite(amplitude_m) and amplitude_m > 0):
+    amplitude = np.broadcast_to(np.asarray(amplitude_m, dtype=float), freq.shape).astype(float)
+    if not np.all(np.isfinite(amplitude) & (amplitude > 0)):
         raise ValueError(f"amplitude_m = {amplitude_m!r} m: the base displacement amplitude must be > 0 m")
     if not (isinstance(cycles, int) and isinstance(record_cycles, int) and 0 < record_cycles <= cycles):
         raise ValueError(f"cycles = {cycles!r}, record_cycles = {record_cycles!r}: need integers 0 < record <= cycles")
     if not (isinstance(steps_per_cycle, int) and steps_per_cycle >= 20):
         raise ValueError(f"steps_per_cycle = {steps_per_cycle!r}: need an integer >= 20")
-    return freq, current
+    return freq, current, amplitude
 
 
 class _Model:
@@ -109,7 +110,7 @@ def _stable_steps_per_cycle(p, freq) -> int:
 def simulate_sine_batch(
     frequency_hz,
     current_a,
-    amplitude_m: float = 0.01,
+    amplitude_m=0.01,
     p=None,
     cycles: int = 40,
     record_cycles: int = 10,
@@ -119,12 +120,16 @@ def simulate_sine_batch(
 ) -> SineBatchResult:
     """Integrate x_g = amplitude*sin(2*pi*f*t) base excitation for every (frequency, current) run.
 
+    ``amplitude_m`` [m] is one value or one per run.
+
     Starts from rest; records amplitudes over the last ``record_cycles`` of ``cycles``. ``steps_per_cycle``
     is raised where needed so that RK4 stays stable for the stiff frame mode (omega*dt <= 2).
     ``p`` is one parameter vector (len(PARAM_NAMES),) for every run, or a matrix (len(PARAM_NAMES), runs)
     with one column per run; it defaults to the nominal vector. ``progress`` gets the fraction done.
     """
-    freq, current = _check_inputs(frequency_hz, current_a, amplitude_m, cycles, record_cycles, steps_per_cycle)
+    freq, current, amplitude_m = _check_inputs(
+        frequency_hz, current_a, amplitude_m, cycles, record_cycles, steps_per_cycle
+    )
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     n_params = len(device_slip.PARAM_NAMES)
     if p.shape not in ((n_params,), (n_params, freq.size)):

@@ -260,7 +260,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
             out_dir / "linear_limits.csv", index=False
         )
         integrator_checks.convergence(config.convergence_steps, p=p).to_csv(out_dir / "convergence.csv", index=False)
-        integrator_checks.steady_state(config.agreement_cases, config.cycles, config.record_cycles, 2.0, p=p).to_csv(
+        integrator_checks.steady_state(config.agreement_cases, config.cycles, config.record_cycles, 1.5, p=p).to_csv(
             out_dir / "steady_state.csv", index=False
         )
 

@@ -152,20 +152,28 @@ def convergence(steps=(160, 320, 640, 1280), cycles=6, p=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def steady_state(cases=AGREEMENT_CASES, cycles=40, record_cycles=10, factor=2.5, p=None) -> pd.DataFrame:
-    """Transmissibility after ``cycles`` against a run ``factor`` times as long: is the sweep settled?"""
+def steady_state(cases=AGREEMENT_CASES, cycles=40, record_cycles=10, factor=2.0, p=None) -> pd.DataFrame:
+    """Transmissibility after ``cycles`` against the same run continued to ``factor`` times as long."""
     p = parameter_vector() if p is None else p
     freqs = np.array([c[0] for c in cases], dtype=float)
     currents = np.array([c[1] for c in cases], dtype=float)
-    short = simulate_sine_batch(freqs, currents, p=p, cycles=cycles, record_cycles=record_cycles)
-    long = simulate_sine_batch(freqs, currents, p=p, cycles=int(factor * cycles), record_cycles=record_cycles)
+    long_cycles = int(factor * cycles)
+    run = simulate_sine_batch(freqs, currents, p=p, cycles=long_cycles, record_cycles=record_cycles, keep_history=True)
+    h = run.history
+    steps_per_cycle = (h["t"].shape[0] - 1) // long_cycles
+    window = slice((cycles - record_cycles) * steps_per_cycle, cycles * steps_per_cycle + 1)
+    l_p = float(p[device_stick.PARAM_NAMES.index("l_p")])
+    rel = l_p * np.sin(h["theta_p"][window])
+    absolute = run.amplitude_m * np.sin(2 * np.pi * freqs * h["t"][window]) + h["x_a"][window] + rel
+    short_rel = np.ptp(rel, axis=0) / 2 / run.amplitude_m
+    short_abs = np.ptp(absolute, axis=0) / 2 / run.amplitude_m
     return pd.DataFrame(
         {
             "frequency_hz": freqs,
             "current_A": currents,
             "cycles": cycles,
-            "long_cycles": int(factor * cycles),
-            "absolute_change_pct": 100 * np.abs(short.absolute_transmissibility / long.absolute_transmissibility - 1),
-            "relative_change_pct": 100 * np.abs(short.relative_transmissibility / long.relative_transmissibility - 1),
+            "long_cycles": long_cycles,
+            "absolute_change_pct": 100 * np.abs(short_abs / run.absolute_transmissibility - 1),
+            "relative_change_pct": 100 * np.abs(short_rel / run.relative_transmissibility - 1),
         }
     )

@@ -36,37 +36,33 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     nominal = dict(zip(table.PARAM_NAMES, p, strict=True))
     offsets = np.round(np.arange(-span, span + step / 2, step), 10)
-    rows = []
-    for scale in sorted({v[2] for v in VARIANTS}):
-        variants = [v for v in VARIANTS if v[2] == scale]
-        freqs, currents, columns, labels = [], [], [], []
-        for name, factors, _ in variants:
-            p_var = parameter_vector({k: nominal[k] * f for k, f in factors.items()})
-            for current, centre in centres.items():
-                grid = np.round(centre + offsets, 10)
-                freqs.append(grid)
-                currents.append(np.full(grid.size, current))
-                columns.append(np.repeat(p_var[:, None], grid.size, axis=1))
-                labels.append((name, current))
-        result = simulate_sine_batch(
-            np.concatenate(freqs), np.concatenate(currents), amplitude_m * scale, p=np.hstack(columns), **kw
+    freqs, currents, amplitudes, columns, labels = [], [], [], [], []
+    for name, factors, scale in VARIANTS:
+        p_var = parameter_vector({k: nominal[k] * f for k, f in factors.items()})
+        for current, centre in centres.items():
+            grid = np.round(centre + offsets, 10)
+            freqs.append(grid)
+            currents.append(np.full(grid.size, current))
+            amplitudes.append(np.full(grid.size, amplitude_m * scale))
+            columns.append(np.repeat(p_var[:, None], grid.size, axis=1))
+            labels.append((name, current))
+    result = simulate_sine_batch(
+        np.concatenate(freqs), np.concatenate(currents), np.concatenate(amplitudes), p=np.hstack(columns), **kw
+    )
+    rows, start = [], 0
+    for (name, current), grid in zip(labels, freqs, strict=True):
+        values = result.absolute_transmissibility[start : start + grid.size]
+        start += grid.size
+        if np.argmax(values) in (0, grid.size - 1):
+            raise RuntimeError(f"variant {name!r} at {current:g} A: resonance outside +-{span} Hz of {grid.mean():.2f}")
+        rows.append(
+            {
+                "variant": name,
+                "current_A": current,
+                "resonance_hz": float(grid[np.argmax(values)]),
+                "peak_transmissibility": float(values.max()),
+            }
         )
-        start = 0
-        for (name, current), grid in zip(labels, freqs, strict=True):
-            values = result.absolute_transmissibility[start : start + grid.size]
-            start += grid.size
-            if np.argmax(values) in (0, grid.size - 1):
-                raise RuntimeError(
-                    f"variant {name!r} at {current:g} A: resonance outside +-{span} Hz of {grid.mean():.2f}"
-                )
-            rows.append(
-                {
-                    "variant": name,
-                    "current_A": current,
-                    "resonance_hz": float(grid[np.argmax(values)]),
-                    "peak_transmissibility": float(values.max()),
-                }
-            )
     frame = pd.DataFrame(rows)
     base = frame[frame["variant"] == "nominal"].set_index("current_A")["resonance_hz"]
     frame["shift_hz"] = frame["resonance_hz"] - frame["current_A"].map(base)
