@@ -149,7 +149,11 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
         "yield torque: at 1.8 A the element mostly sticks, so the 'tuned' TMD behaves as a stiff (about 10 Hz) "
         "pendulum and absorbs little, while at 0 A the low yield torque lets the pendulum slip and dissipate as a "
         "friction damper. The tuned resonance of the device study (10 mm excitation) is therefore not the "
-        "resonance at these amplitudes, and the controller's Eq. 24 mapping, derived at 10 mm, detunes it."
+        "resonance at these amplitudes, and the controller's Eq. 24 mapping, derived at 10 mm, detunes it. The slip "
+        "shares below show it. A second, independent gap: with the paper's top-floor signal our controller hears "
+        "the building's own mode (about 4 Hz) and holds the current near passive-on, so semi-active and passive-on "
+        "nearly coincide; with the controller listening to the table (a switch, last rows of the claims) the Mexico "
+        "City record drives the current to 0 A and the semi-active case beats passive-on, as the paper reports."
     )
     doc.heading("How often the damper slips (share of record steps) and the largest pendulum angle", 3)
     doc.table(pd.read_csv(results / "seismic_damper_state.csv"), digits=3)
@@ -162,5 +166,10 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     doc.table(pd.read_csv(results / "seismic_indices.csv"), digits=4)
     doc.heading("Acceleration similitude: L/T^2 against gravity similitude (nominal building)", 3)
     doc.table(pd.read_csv(results / "seismic_similitude.csv"), digits=4)
-    doc.heading("Controller window and delay (calibrated building, semi-active)", 3)
+    doc.heading("Controller window, delay and signal (calibrated building, semi-active)", 3)
+    doc.paragraph(
+        "With the paper's top-floor signal the estimate sits near the building's own first mode, whatever the "
+        "record, so the current stays near the passive-on value; listening to the table (source 'ground') lets the "
+        "low-frequency Mexico City record drive the current down, as the paper describes its controller doing."
+    )
     doc.table(pd.read_csv(results / "seismic_controller_settings.csv"), digits=4)

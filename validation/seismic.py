@@ -153,7 +153,8 @@ def simulate(
         top_acc += list(acc[-1])
         x = xs[:, -1]
         if schedule is not None:
-            schedule.observe(start + hop_steps, np.array(top_acc))
+            heard = np.array(top_acc) if controller.source == "top_floor" else padded[: start + hop_steps + 1]
+            schedule.observe(start + hop_steps, heard)
     states = np.vstack([states[0][None, :], *states[1:]])[:n]
     accs = np.vstack([accs[0][None, :], *accs[1:]])[:n]
     current_trace = np.array([currents[0] if currents else 0.0] + currents)[:n]

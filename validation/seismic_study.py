@@ -180,11 +180,13 @@ def run_seismic_study(
         out_dir / "seismic_damper_state.csv", index=False
     )
     _comparison(all_tables, published).to_csv(out_dir / "seismic_comparison.csv", index=False)
-    _claims(all_tables, published).to_csv(out_dir / "seismic_claims.csv", index=False)
+    settings = _controller_sensitivity(loaded, buildings)
+    settings.to_csv(out_dir / "seismic_controller_settings.csv", index=False)
+    claims = pd.concat([_claims(all_tables, published), _switch_claims(settings, all_tables, published)])
+    claims.to_csv(out_dir / "seismic_claims.csv", index=False)
     _traces(traces).to_csv(out_dir / "seismic_traces.csv", index=False)
     _controller_trace(traces).to_csv(out_dir / "seismic_controller.csv", index=False)
     _similitude_sensitivity(loaded, buildings).to_csv(out_dir / "seismic_similitude.csv", index=False)
-    _controller_sensitivity(loaded, buildings).to_csv(out_dir / "seismic_controller_settings.csv", index=False)
     facts["seconds_per_simulation_median"] = float(np.median(timings))
     facts["seconds_per_simulation_max"] = float(np.max(timings))
     facts["wall_time_s"] = time.perf_counter() - started
@@ -318,6 +320,35 @@ def _claims(tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _switch_claims(settings: pd.DataFrame, tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
+    """The Mexico City claims again with the controller listening to the table (the 'ground' switch)."""
+    rows = []
+    chosen = settings[(settings["source"] == "ground") & (settings["window_s"] == 1.0) & (settings["delay_s"] == 0.0)]
+    t = tables[tables["building"] == "calibrated"].set_index(["record", "quantity", "floor"])
+    pub = published.set_index(["record", "quantity", "floor"])
+    semi = chosen[chosen["record"] == "mexico"]
+    if semi.empty or ("mexico", "peak_disp_mm", 5) not in t.index:
+        return pd.DataFrame(rows)
+    for quantity, column, label in (
+        ("peak_disp_mm", "floor5_peak_disp_mm", "peak displacement"),
+        ("peak_acc_g", "floor5_peak_acc_g", "peak acceleration"),
+    ):
+        on = t.loc[("mexico", quantity, 5)].passive_on
+        ours = 100 * (on - float(semi[column].iloc[0])) / on
+        ref = pub.loc[("mexico", quantity, 5)].red_vs_on_pct
+        rows.append(
+            _claim(
+                f"[calibrated, controller on the table signal] Mexico City: semi-active beats passive-on "
+                f"in 5th-floor {label} (%)",
+                "Section 4.2, Tables 3-4",
+                ref,
+                ours,
+                ours > 0,
+            )
+        )
+    return pd.DataFrame(rows)
+
+
 def _traces(traces) -> pd.DataFrame:
     frames = []
     for (rname, mode), run in traces.items():
@@ -365,22 +396,27 @@ def _similitude_sensitivity(loaded, buildings) -> pd.DataFrame:
 
 
 def _controller_sensitivity(loaded, buildings) -> pd.DataFrame:
+    """Semi-active results for other windows, delays and the ground-signal switch (calibrated building)."""
     rows = []
     p, sim = buildings["calibrated"]
-    for window in (0.5, 1.0, 2.0):
-        for delay in (0.0, 0.25, 0.5):
-            controller = StftController(window_s=window, delay_s=delay)
-            for rname in [r for r in PUBLISHED_RECORDS if r in loaded]:
-                m = seismic.floor_metrics(seismic.simulate(loaded[rname], "semi_active", p, sim, controller))
-                rows.append(
-                    {
-                        "window_s": window,
-                        "delay_s": delay,
-                        "record": rname,
-                        "floor5_peak_disp_mm": m["peak_disp_mm"][4],
-                        "floor5_rms_disp_mm": m["rms_disp_mm"][4],
-                        "floor5_peak_acc_g": m["peak_acc_g"][4],
-                        "floor5_rms_acc_g": m["rms_acc_g"][4],
-                    }
-                )
+    settings = [("top_floor", w, d) for w in (0.5, 1.0, 2.0) for d in (0.0, 0.25, 0.5)]
+    settings += [("ground", 1.0, 0.0), ("ground", 2.0, 0.0)]
+    for source, window, delay in settings:
+        controller = StftController(window_s=window, delay_s=delay, source=source)
+        for rname in [r for r in PUBLISHED_RECORDS if r in loaded]:
+            run = seismic.simulate(loaded[rname], "semi_active", p, sim, controller)
+            m = seismic.floor_metrics(run)
+            rows.append(
+                {
+                    "source": source,
+                    "window_s": window,
+                    "delay_s": delay,
+                    "record": rname,
+                    "median_current_A": float(np.median(run.current)),
+                    "floor5_peak_disp_mm": m["peak_disp_mm"][4],
+                    "floor5_rms_disp_mm": m["rms_disp_mm"][4],
+                    "floor5_peak_acc_g": m["peak_acc_g"][4],
+                    "floor5_rms_acc_g": m["rms_acc_g"][4],
+                }
+            )
     return pd.DataFrame(rows)

@@ -7,7 +7,9 @@ P = |X|^2 (Eq. 22) and takes the dominant frequency as the energy-weighted mean 
 published saturation: 0 A below 2.3 Hz, 3 A above 4.6 Hz (Eq. 24 itself is clipped to 0-3 A in
 between). The new current takes effect ``delay_s`` after the estimate (rounded to whole hops); the
 window adds about ``window_s/2`` of delay of its own. Before the first full window the current stays
-at ``initial_current_a`` (the passive-on tuning).
+at ``initial_current_a`` (the passive-on tuning). ``source`` = "ground" listens to the shaker-table
+acceleration instead of the top floor's (the paper uses the top floor; the switch shows how much the
+building's own resonance in that signal pulls the estimate).
 """
 
 from __future__ import annotations
@@ -18,6 +20,9 @@ import numpy as np
 
 from .building import EQ24
 
+# What the controller listens to: the paper's top-floor acceleration, or (a switch) the table's.
+SOURCES = ("top_floor", "ground")
+
 
 @dataclass(frozen=True)
 class StftController:
@@ -27,8 +32,11 @@ class StftController:
     delay_s: float = 0.0
     initial_current_a: float = 1.8
     saturation_hz: tuple[float, float] = (2.3, 4.6)
+    source: str = "top_floor"
 
     def __post_init__(self):
+        if self.source not in SOURCES:
+            raise ValueError(f"source = {self.source!r}: must be one of {SOURCES}")
         if not (np.isfinite(self.window_s) and self.window_s > 0):
             raise ValueError(f"window_s = {self.window_s!r}: must be > 0 s")
         if not (0 < self.hop_s <= self.window_s):
