@@ -146,31 +146,18 @@ def render(module: Module) -> str:
         f'"""{module.doc}"""',
         "",
     ]
-    imports = list(module.imports) + (["import casadi", "import numpy"] if module.functions else [])
+    imports = list(module.imports)
+    if module.functions:
+        imports += [
+            "import casadi",
+            "import numpy",
+            "",
+            "from ._helpers import _casadi_matrix, _casadi_scalar, _matrix, _scalar",
+        ]
     if imports:
         lines += [*imports, ""]
     for name, value in module.constants.items():
         lines.append(f"{name} = {pprint.pformat(value, width=110, compact=True, sort_dicts=False)}")
-    if module.functions:
-        lines += [
-            "",
-            "",
-            "def _matrix(rows):",
-            "    cells = numpy.broadcast_arrays(*[numpy.asarray(c, dtype=float) for row in rows for c in row])",
-            "    return numpy.stack(cells).reshape((len(rows), len(rows[0])) + cells[0].shape)",
-            "",
-            "",
-            "def _scalar(value):",
-            "    return numpy.asarray(value, dtype=float)",
-            "",
-            "",
-            "def _casadi_matrix(rows):",
-            "    return casadi.vertcat(*[casadi.horzcat(*row) for row in rows])",
-            "",
-            "",
-            "def _casadi_scalar(value):",
-            "    return value",
-        ]
     for fn in module.functions:
         signature = ", ".join(a.name for a in fn.args)
         for twin in (False, True):
@@ -243,6 +230,30 @@ def parameter_module() -> Module:
     )
 
 
+HELPERS_BODY = '''"""Array builders shared by the generated modules: NumPy (broadcasting batch dims) and CasADi."""
+
+import casadi
+import numpy
+
+
+def _matrix(rows):
+    cells = numpy.broadcast_arrays(*[numpy.asarray(c, dtype=float) for row in rows for c in row])
+    return numpy.stack(cells).reshape((len(rows), len(rows[0])) + cells[0].shape)
+
+
+def _scalar(value):
+    return numpy.asarray(value, dtype=float)
+
+
+def _casadi_matrix(rows):
+    return casadi.vertcat(*[casadi.horzcat(*row) for row in rows])
+
+
+def _casadi_scalar(value):
+    return value
+'''
+
+
 def write_modules(modules: list[Module], out_dir: Path) -> list[tuple[Path, int]]:
     """Write every module (and the package ``__init__``) into ``out_dir``; return (path, functions)."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -251,6 +262,13 @@ def write_modules(modules: list[Module], out_dir: Path) -> list[tuple[Path, int]
     names = ", ".join(m.name for m in modules)
     init.write_text(f'{HEADER}"""Machine-written model code ({names}). Regenerate with `make derive`."""\n')
     written.append((init, 0))
+    helpers = out_dir / "_helpers.py"
+    body_hash = hashlib.sha256(HELPERS_BODY.encode()).hexdigest()
+    helpers.write_text(
+        f"{HEADER}# Generator: mrptmd.derivation.codegen with SymPy {sp.__version__}.\n"
+        f"# Model hash (SHA-256 of this file's code): {body_hash}\n{HELPERS_BODY}"
+    )
+    written.append((helpers, 0))
     for module in modules:
         path = out_dir / f"{module.name}.py"
         path.write_text(render(module))

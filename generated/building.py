@@ -6,29 +6,14 @@
 import casadi
 import numpy
 
+from ._helpers import _casadi_matrix, _casadi_scalar, _matrix, _scalar
+
 STATE_NAMES = ('u_1', 'u_2', 'u_3', 'u_4', 'u_5', 'theta_p', 'ud_1', 'ud_2', 'ud_3', 'ud_4', 'ud_5', 'thetad_p')
 COORDINATE_NAMES = ('u_1', 'u_2', 'u_3', 'u_4', 'u_5', 'theta_p')
 INPUT_NAMES = ('xg_ddot', 'T_GB')
 PARAM_NAMES = ('m_a', 'm_p', 'l_p', 'k_t', 'N_S', 'N_R', 'c_GB', 'g', 'k_a', 'c_a', 'r_i', 'w_i', 'r_o', 'w_o', 'B_i2',
  'B_i1', 'B_o2', 'B_o1', 'H_3', 'H_2', 'H_1', 'tau_2', 'tau_1', 'tau_0', 'm_f', 'h_f', 'k_1', 'k_2', 'k_3',
  'k_4', 'k_5', 'c_1', 'c_2', 'c_3', 'c_4', 'c_5')
-
-
-def _matrix(rows):
-    cells = numpy.broadcast_arrays(*[numpy.asarray(c, dtype=float) for row in rows for c in row])
-    return numpy.stack(cells).reshape((len(rows), len(rows[0])) + cells[0].shape)
-
-
-def _scalar(value):
-    return numpy.asarray(value, dtype=float)
-
-
-def _casadi_matrix(rows):
-    return casadi.vertcat(*[casadi.horzcat(*row) for row in rows])
-
-
-def _casadi_scalar(value):
-    return value
 
 
 def mass_matrix(q, p):

@@ -6,29 +6,14 @@
 import casadi
 import numpy
 
+from ._helpers import _casadi_matrix, _casadi_scalar, _matrix, _scalar
+
 STATE_NAMES = ('x_a', 'theta_p', 'xd_a', 'thetad_p')
 COORDINATE_NAMES = ('x_a', 'theta_p')
 INPUT_NAMES = ('xg_ddot', 'theta_s')
 LINEAR_INPUT_NAMES = ('xg_ddot', 'theta_s')
 PARAM_NAMES = ('m_a', 'm_p', 'l_p', 'k_t', 'N_S', 'N_R', 'c_GB', 'g', 'k_a', 'c_a', 'r_i', 'w_i', 'r_o', 'w_o', 'B_i2',
  'B_i1', 'B_o2', 'B_o1', 'H_3', 'H_2', 'H_1', 'tau_2', 'tau_1', 'tau_0')
-
-
-def _matrix(rows):
-    cells = numpy.broadcast_arrays(*[numpy.asarray(c, dtype=float) for row in rows for c in row])
-    return numpy.stack(cells).reshape((len(rows), len(rows[0])) + cells[0].shape)
-
-
-def _scalar(value):
-    return numpy.asarray(value, dtype=float)
-
-
-def _casadi_matrix(rows):
-    return casadi.vertcat(*[casadi.horzcat(*row) for row in rows])
-
-
-def _casadi_scalar(value):
-    return value
 
 
 def mass_matrix(q, p):
