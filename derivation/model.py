@@ -165,6 +165,17 @@ def slip_module() -> Module:
             ("F",),
         ),
         Function(
+            "forcing_with_torque_paper_q2",
+            "As forcing_with_torque, but with the paper's Q_2 = -xg_ddot*m_p*l_p (Section 3.1, no cos(theta_p))",
+            (Q_ARG, QD_ARG, TORQUE_U, p),
+            (
+                lagrangian.implicit_form(lagrangian.paper_form_residual("slip"))[1].subs(
+                    slip_sign * gearbox.T_yp, gearbox_torque
+                ),
+            ),
+            ("F",),
+        ),
+        Function(
             "gearbox_torque",
             "T_GB = slip_sign*T_y,p(I) on the pendulum [N*m] (Eq. 17)",
             (SLIP_U, p),

@@ -137,7 +137,9 @@ def _resonance_section(doc, results, facts, published, fig_dir):
         "dependent: the table below re-locates it with one unpublished or loosely stated setting changed at a time. "
         f"These move the 0 A resonance by up to {facts.get('sensitivity_max_shift_0A_hz', float('nan')):.2f} Hz and "
         f"the 3 A one by up to {facts.get('sensitivity_max_shift_3A_hz', float('nan')):.2f} Hz, more than the gaps; "
-        "the paper's Figure 5 also gives no frequency step. Between 2.5 A and 3 A our torque still rises "
+        "the paper's Figure 5 also gives no frequency step. The last variant uses the paper's Q_2 (Eq. 15 without "
+        "cos(theta_p)): it leaves the resonances where they are, so that difference does not explain the gap. "
+        "Between 2.5 A and 3 A our torque still rises "
         "(Eq. 1-5 do not saturate), so the two curves do not become identical as the paper states."
     )
     doc.table(_read(results, "sensitivity.csv"), digits=4)

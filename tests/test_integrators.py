@@ -100,3 +100,15 @@ def test_batch_refuses_bad_input(kwargs, message):
 def test_sweeps_reach_steady_state():
     table = integrator_checks.steady_state(((2.2, 0.0), (4.3, 1.8)), cycles=30, record_cycles=8, factor=1.5)
     assert (table["absolute_change_pct"] < 0.1).all() and (table["relative_change_pct"] < 0.1).all()
+
+
+def test_paper_ground_forcing_switch_matters_only_at_large_angles():
+    """Eq. 15's Q_2 without cos(theta_p): the difference shrinks like theta^2 with the amplitude."""
+    gaps = []
+    for amplitude in (0.01, 0.001):
+        exact = simulate_sine_batch([2.2], 0.0, amplitude, cycles=16, record_cycles=4)
+        paper = simulate_sine_batch([2.2], 0.0, amplitude, cycles=16, record_cycles=4, ground_forcing="paper")
+        gaps.append(abs(paper.absolute_transmissibility[0] / exact.absolute_transmissibility[0] - 1))
+    assert gaps[0] > 1e-3 and gaps[1] < gaps[0] / 10
+    with pytest.raises(ValueError, match="ground_forcing"):
+        simulate_sine_batch([2.2], 0.0, ground_forcing="approximate")

@@ -62,10 +62,14 @@ def _check_inputs(frequency_hz, current_a, amplitude_m, cycles, record_cycles, s
     return freq, current, amplitude
 
 
+GROUND_FORCING = {"exact": "forcing_with_torque", "paper": "forcing_with_torque_paper_q2"}
+
+
 class _Model:
     """Right-hand side of the 2-DOF model on arrays of runs, with the clipped Jenkin torque."""
 
-    def __init__(self, p, current, amplitude_m, omega):
+    def __init__(self, p, current, amplitude_m, omega, ground_forcing="exact"):
+        self.forcing = getattr(device_slip, GROUND_FORCING[ground_forcing])
         self.p = p
         self.k_p = np.asarray(mr_torque.pendulum_stiffness(p), dtype=float)
         self.t_y = np.asarray(mr_torque.pendulum_yield_torque(current, p), dtype=float)
@@ -82,7 +86,7 @@ class _Model:
         q, qd = y[:2], y[2:]
         u = np.array([self.ground_acceleration(t), self.torque(q[1], theta_s)])
         mass = device_slip.mass_matrix(q, self.p)
-        force = device_slip.forcing_with_torque(q, qd, u, self.p)[:, 0]
+        force = self.forcing(q, qd, u, self.p)[:, 0]
         det = mass[0, 0] * mass[1, 1] - mass[0, 1] * mass[1, 0]
         qdd0 = (mass[1, 1] * force[0] - mass[0, 1] * force[1]) / det
         qdd1 = (mass[0, 0] * force[1] - mass[1, 0] * force[0]) / det
@@ -117,10 +121,12 @@ def simulate_sine_batch(
     steps_per_cycle: int = 400,
     keep_history: bool = False,
     progress: Callable[[float], None] | None = None,
+    ground_forcing: str = "exact",
 ) -> SineBatchResult:
     """Integrate x_g = amplitude*sin(2*pi*f*t) base excitation for every (frequency, current) run.
 
-    ``amplitude_m`` [m] is one value or one per run.
+    ``amplitude_m`` [m] is one value or one per run. ``ground_forcing`` "exact" uses the first-principles
+    -m_p*l_p*xg_ddot*cos(theta_p) on the pendulum; "paper" the paper's Q_2 = -m_p*l_p*xg_ddot (Eq. 15).
 
     Starts from rest; records amplitudes over the last ``record_cycles`` of ``cycles``. ``steps_per_cycle``
     is raised where needed so that RK4 stays stable for the stiff frame mode (omega*dt <= 2).
@@ -139,7 +145,9 @@ def simulate_sine_batch(
     omega = 2 * np.pi * freq
     steps_per_cycle = max(steps_per_cycle, _stable_steps_per_cycle(p, freq))
     dt = 1.0 / (freq * steps_per_cycle)
-    model = _Model(p, current, amplitude_m, omega)
+    if ground_forcing not in GROUND_FORCING:
+        raise ValueError(f"ground_forcing = {ground_forcing!r}: use one of {tuple(GROUND_FORCING)}")
+    model = _Model(p, current, amplitude_m, omega, ground_forcing)
     l_p = p[device_slip.PARAM_NAMES.index("l_p")]
     runs = freq.size
     y = np.zeros((4, runs))

@@ -28,6 +28,9 @@ VARIANTS = (
 )
 
 
+PAPER_FORCING = "paper's Q_2 (no cos on the ground forcing)"
+
+
 def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.6, step=0.02, p=None, **kw):
     """Absolute-displacement resonance at each current in ``centres`` (current -> nominal resonance [Hz]).
 
@@ -63,8 +66,31 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
                 "peak_transmissibility": float(values.max()),
             }
         )
+    # The paper's Q_2 (no cos(theta_p) on the ground forcing, Eq. 15) as a last variant, in its own batch.
+    freqs = [np.round(centre + offsets, 10) for centre in centres.values()]
+    result = simulate_sine_batch(
+        np.concatenate(freqs),
+        np.concatenate([np.full(f.size, c) for c, f in zip(centres, freqs, strict=True)]),
+        amplitude_m,
+        p=p,
+        ground_forcing="paper",
+        **kw,
+    )
+    start = 0
+    for current, grid in zip(centres, freqs, strict=True):
+        values = result.absolute_transmissibility[start : start + grid.size]
+        start += grid.size
+        rows.append(
+            {
+                "variant": PAPER_FORCING,
+                "current_A": current,
+                "resonance_hz": float(grid[np.argmax(values)]),
+                "peak_transmissibility": float(values.max()),
+            }
+        )
     frame = pd.DataFrame(rows)
     base = frame[frame["variant"] == "nominal"].set_index("current_A")["resonance_hz"]
     frame["shift_hz"] = frame["resonance_hz"] - frame["current_A"].map(base)
     order = {name: k for k, (name, _, _) in enumerate(VARIANTS)}
+    order[PAPER_FORCING] = len(order)
     return frame.sort_values(["current_A", "variant"], key=lambda s: s.map(order) if s.name == "variant" else s)
