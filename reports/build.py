@@ -25,7 +25,7 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
     published = _read(results, "checks.csv").set_index("id")["published"].to_dict()
     fig_dir = report_dir / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    doc = Document("mrptmd: MR-PTMD derivation and device validation")
+    doc = Document("mrptmd: MR-PTMD derivation, device validation and seismic study")
 
     checks = _read(results, "checks.csv")
     notes = _read(results, "check_notes.csv")
@@ -37,6 +37,14 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
         "displacement; it is the one used for the I(f) fit and the Eq. 24 comparisons. Every verdict below is computed "
         "from the result files; where a check fails, the note says by how much and why."
     )
+    claims_path = results / "seismic_claims.csv"
+    if (results / "seismic_facts.json").exists() and claims_path.exists():
+        claims = pd.read_csv(claims_path)
+        doc.paragraph(
+            f"Seismic study: {int((claims['holds'] == 'yes').sum())} of {len(claims)} computed headline claims hold "
+            "(calibrated and nominal building, and with the controller switched to the table signal); see the last "
+            "section for each claim, the mechanism and the tables beside Tables 1-4."
+        )
 
     _derivation_section(doc, results)
     _parameter_section(doc, results)
