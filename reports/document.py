@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import base64
 import html
+import io
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
+import matplotlib
 import pandas as pd
+
+matplotlib.use("Agg")
+from matplotlib.mathtext import math_to_image  # noqa: E402
 
 
 @dataclass
@@ -74,11 +80,24 @@ def _html_table(frame, digits, latex_columns):
         for col in frame.columns:
             text = html.escape(_cell(row[col], digits))
             if col in latex_columns:
-                text = f"\\({text}\\)"
+                text = _latex_html(str(row[col]))
             css = ' class="fail"' if text == "fail" else (' class="pass"' if text == "pass" else "")
             cells.append(f"<td{css}>{text}</td>")
         rows.append("<tr>" + "".join(cells) + "</tr>")
     return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+
+
+@lru_cache(maxsize=512)
+def _latex_html(latex: str) -> str:
+    """An equation as an embedded image (matplotlib mathtext, no network); its LaTeX source as alt text."""
+    buffer = io.BytesIO()
+    try:
+        math_to_image(f"${latex}$", buffer, dpi=110, format="png")
+    except ValueError:  # a construct mathtext does not know: show the source
+        return f"<code>{html.escape(latex)}</code>"
+    data = base64.b64encode(buffer.getvalue()).decode()
+    alt = html.escape(latex, quote=True)
+    return f'<img class="eq" src="data:image/png;base64,{data}" alt="{alt}" title="{alt}">'
 
 
 def _markdown_table(frame, digits, latex_columns):
@@ -97,18 +116,17 @@ def _markdown_table(frame, digits, latex_columns):
 
 _HTML = """<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{title}</title>
-<script>window.MathJax = {{tex: {{inlineMath: [['\\\\(', '\\\\)']]}}}};</script>
-<script async src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js"></script>
 <style>
 body {{ font-family: sans-serif; max-width: 1150px; margin: 2em auto; line-height: 1.45; color: #222; }}
-table {{ border-collapse: collapse; margin: 1em 0; font-size: 0.85em; }}
+table {{ border-collapse: collapse; margin: 1em 0; font-size: 0.85em; display: block; overflow-x: auto; }}
 th, td {{ border: 1px solid #bbb; padding: 3px 6px; vertical-align: top; }}
 th {{ background: #eee; }}
 td.pass {{ background: #dfd; }} td.fail {{ background: #fdd; }}
 figure {{ margin: 1em 0; }} img {{ max-width: 100%; }} figcaption {{ font-size: 0.85em; color: #555; }}
+img.eq {{ max-width: none; vertical-align: middle; }}
 </style></head><body>
 <h1>{title}</h1>
-<p><small>Equations are LaTeX; with network access MathJax typesets them, offline the source is shown.</small></p>
+<p><small>Equations are typeset offline (matplotlib mathtext); hover one for its LaTeX source.</small></p>
 {body}
 </body></html>
 """

@@ -69,6 +69,7 @@ def test_report_embeds_figures_and_lists_every_check(built):
     root, facts, html, md = built
     text = html.read_text()
     assert text.count("data:image/png;base64,") >= 6
+    assert "<script" not in text and 'class="eq"' in text  # self-contained: equations typeset offline
     checks = pd.read_csv(root / "results" / "checks.csv")
     for check_id in checks["id"]:
         assert check_id in text and check_id in md.read_text()
