@@ -105,11 +105,6 @@ def pendulum_yield_torque(i=current) -> sp.Expr:
     return -ring_per_carrier * mr_torque.yield_torque(i)
 
 
-def ring_per_carrier_ratio() -> sp.Expr:
-    """tau_r / tau_c from virtual work (negative: ring and carrier torques oppose)."""
-    return sp.simplify(torque_balance()[tau_r] / tau_c)
-
-
 def stick_torque(theta_p, theta_s) -> sp.Expr:
     """Gearbox torque on the pendulum while the damper sticks: k_p*(theta_p - theta_s)."""
     return pendulum_stiffness() * (theta_p - theta_s)

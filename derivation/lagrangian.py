@@ -40,19 +40,15 @@ from sympy.physics.mechanics import LagrangesMethod, Lagrangian, Particle, Point
 from . import gearbox
 from .symbols import (
     P,
-    current,
     plain,
     slip_sign,
     t,
     theta_p,
     theta_s_s,
-    thpd_s,
     thpdd_s,
     x_a,
     x_g,
-    xad_s,
     xadd_s,
-    xg_ddot,
 )
 
 MODES = ("stick", "slip")
@@ -181,9 +177,3 @@ def lagranges_method(mode: str) -> tuple[sp.Matrix, sp.Matrix]:
 def total_energy_relative(mode: str = "stick"):
     """E = T + V in the frame moving with the ground (the conserved quantity when xg_ddot = 0, D = 0)."""
     return plain(kinetic_energy_relative() + potential_energy(mode))
-
-
-# Names of the generalised speeds/accelerations used by the generated code.
-SPEEDS = (xad_s, thpd_s)
-INPUTS_STICK = (xg_ddot, theta_s_s)
-INPUTS_SLIP = (xg_ddot, current, slip_sign)  # T_yp is T_y,p(I), substituted at codegen

@@ -71,11 +71,3 @@ def linear_residual(mode: str) -> sp.Matrix:
     m_lin, c_lin, k_lin, g_lin = second_order(mode)
     u = sp.Matrix(LINEAR_INPUTS[mode])
     return (m_lin * lagrangian.QDD + c_lin * QD + k_lin * Q - g_lin * u).applyfunc(sp.expand)
-
-
-def natural_frequencies_hz(mode: str) -> list[sp.Expr]:
-    """Undamped natural frequencies [Hz] of the linear mode: roots of det(K - w^2 M) = 0."""
-    m_lin, _, k_lin, _ = second_order(mode)
-    w2 = sp.Symbol("w2", positive=True)
-    roots = sp.solve(sp.Eq((k_lin - w2 * m_lin).det(), 0), w2)
-    return [sp.sqrt(r) / (2 * sp.pi) for r in roots]

@@ -101,11 +101,6 @@ def eq19():
     return lhs - (-xg_ddot * m_p * l_p)
 
 
-def pendulum_yield_torque_from_damper():
-    """T_y,p in terms of the paper's T_MR,y (Eq. 17 with sgn = 1)."""
-    return eq17(1)
-
-
 __all__ = [
     "T_MRy",
     "T_yp",
