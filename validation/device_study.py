@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -82,23 +83,19 @@ def _eq24_inverse(coefficients, current):
 
 
 class _Stage:
+    """Times and logs each named stage of the study: ``with stage("name"): ...``."""
+
     def __init__(self, log):
         self.log, self.times = log, []
 
+    @contextmanager
     def __call__(self, name):
-        stage = self
-
-        class _Timer:
-            def __enter__(self):
-                self.start = time.perf_counter()
-                stage.log(f"[{name}] ...")
-
-            def __exit__(self, *exc):
-                seconds = time.perf_counter() - self.start
-                stage.times.append({"stage": name, "seconds": seconds})
-                stage.log(f"[{name}] done in {seconds:.1f} s")
-
-        return _Timer()
+        start = time.perf_counter()
+        self.log(f"[{name}] ...")
+        yield
+        seconds = time.perf_counter() - start
+        self.times.append({"stage": name, "seconds": seconds})
+        self.log(f"[{name}] done in {seconds:.1f} s")
 
 
 def _parameter_table() -> pd.DataFrame:
