@@ -40,6 +40,7 @@ from sympy.physics.mechanics import LagrangesMethod, Lagrangian, Particle, Point
 from . import gearbox
 from .symbols import (
     P,
+    gearbox_torque,
     plain,
     slip_sign,
     t,
@@ -99,11 +100,11 @@ def slider_generalised_forces(mode: str) -> sp.Matrix:
     return sp.Matrix([0, -gearbox.slip_torque(slip_sign)])
 
 
-def euler_lagrange(kinetic, potential, dissipation, forces) -> sp.Matrix:
-    """Eq. 10: d/dt(dL/dqd) - dL/dq + dD/dqd - Q for q = (x_a, theta_p), in plain symbols."""
+def euler_lagrange(kinetic, potential, dissipation, forces, coordinates=COORDINATES) -> sp.Matrix:
+    """Eq. 10: d/dt(dL/dqd) - dL/dq + dD/dqd - Q for q = ``coordinates``, in plain symbols."""
     lagrangian = kinetic - potential
     rows = []
-    for k, q in enumerate(COORDINATES):
+    for k, q in enumerate(coordinates):
         qd = sp.diff(q, t)
         rows.append(sp.diff(sp.diff(lagrangian, qd), t) - sp.diff(lagrangian, q) + sp.diff(dissipation, qd) - forces[k])
     return sp.Matrix([sp.expand(sp.trigsimp(sp.expand(plain(r)))) for r in rows])
@@ -133,10 +134,10 @@ def paper_form_residual(mode: str) -> sp.Matrix:
     )
 
 
-def implicit_form(res: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+def implicit_form(res: sp.Matrix, qdd: sp.Matrix = QDD) -> tuple[sp.Matrix, sp.Matrix]:
     """Split a residual that is linear in the accelerations into M and F with res = M*qdd - F."""
-    mass = res.jacobian(QDD)
-    forcing = (mass * QDD - res).applyfunc(sp.expand)
+    mass = res.jacobian(qdd)
+    forcing = (mass * qdd - res).applyfunc(sp.expand)
     return mass.applyfunc(sp.simplify), forcing.applyfunc(sp.simplify)
 
 
@@ -177,3 +178,33 @@ def lagranges_method(mode: str) -> tuple[sp.Matrix, sp.Matrix]:
 def total_energy_relative(mode: str = "stick"):
     """E = T + V in the frame moving with the ground (the conserved quantity when xg_ddot = 0, D = 0)."""
     return plain(kinetic_energy_relative() + potential_energy(mode))
+
+
+RIGID_QDD = sp.Matrix([thpdd_s])
+GROUND_FORCINGS = ("exact", "paper")
+
+
+@cache
+def rigid_equations(ground_forcing: str = "exact") -> tuple[sp.Matrix, sp.Matrix]:
+    """(M, F), 1x1, of the pendulum alone when the frame moves with the ground: M*thetadd_p = F.
+
+    The coupling k_a, c_a that the paper makes "arbitrarily high" (Section 3.2) becomes the holonomic
+    constraint x_a = 0; its 71 Hz frame mode, which only bounds the step, is gone. The gearbox torque
+    is an input (u = (xg_ddot, T_GB)), so stick and slip follow from one equation. ``ground_forcing``
+    "paper" uses the paper's Q_2 = -xg_ddot*m_p*l_p with the relative kinetic energy (Eq. 11, 15).
+    """
+    if ground_forcing not in GROUND_FORCINGS:
+        raise ValueError(f"ground_forcing must be one of {GROUND_FORCINGS}, got {ground_forcing!r}")
+    pinned = {x_a: 0}
+    if ground_forcing == "exact":
+        kinetic, forces = kinetic_energy_absolute(), [-gearbox_torque]
+    else:
+        kinetic, forces = kinetic_energy_relative(), [-sp.diff(x_g, t, 2) * P["m_p"] * P["l_p"] - gearbox_torque]
+    res = euler_lagrange(
+        kinetic.subs(pinned).doit(),
+        potential_energy("slip").subs(pinned),
+        rayleigh_dissipation().subs(pinned).doit(),
+        forces,
+        coordinates=(theta_p,),
+    )
+    return implicit_form(res, RIGID_QDD)

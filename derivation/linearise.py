@@ -60,6 +60,16 @@ def state_space(mode: str) -> tuple[sp.Matrix, sp.Matrix]:
     return a.applyfunc(sp.simplify), b.applyfunc(sp.simplify)
 
 
+@cache
+def rigid_second_order() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
+    """(M, C, K, G), 1x1 and 1x2, of the rigidly coupled pendulum about rest, u = (xg_ddot, T_GB)."""
+    mass, forcing = lagrangian.rigid_equations("exact")
+    q, qd, u = sp.Matrix([thp_s]), sp.Matrix([thpd_s]), sp.Matrix([xg_ddot, gearbox_torque])
+    rest = {s: 0 for s in (*q, *qd, *u)}
+    matrices = (mass, -forcing.jacobian(qd), -forcing.jacobian(q), forcing.jacobian(u))
+    return tuple(x.subs(rest).applyfunc(sp.simplify) for x in matrices)
+
+
 def small_angle(expr):
     """The paper's linearisation rule: sin(theta_p) -> theta_p, cos(theta_p) -> 1, thetad_p^2 -> 0."""
     out = expr.subs({sp.sin(thp_s): thp_s, sp.cos(thp_s): 1})

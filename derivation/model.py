@@ -199,6 +199,57 @@ def slip_module() -> Module:
     )
 
 
+RIGID_Q_ARG = Arg("q", (thp_s,), "coordinates (theta_p [rad]); the frame moves with the ground (x_a = 0)")
+RIGID_QD_ARG = Arg("qd", (thpd_s,), "speeds (thetad_p [rad/s])")
+
+
+def rigid_module() -> Module:
+    p = param_arg()
+    functions = []
+    for ground_forcing, suffix, note in (("exact", "", ""), ("paper", "_paper_q2", ", with the paper's Q_2 (no cos)")):
+        mass, forcing = lagrangian.rigid_equations(ground_forcing)
+        if not suffix:
+            functions.append(
+                Function(
+                    "mass_matrix",
+                    "M(q, p) of M*qdd = F, frame rigidly coupled to the ground",
+                    (RIGID_Q_ARG, p),
+                    (mass,),
+                    ("M",),
+                )
+            )
+        functions.append(
+            Function(
+                f"forcing_with_torque{suffix}",
+                f"F(q, qd, u, p) of M*qdd = F with the gearbox torque T_GB as input{note}",
+                (RIGID_Q_ARG, RIGID_QD_ARG, TORQUE_U, p),
+                (forcing,),
+                ("F",),
+            )
+        )
+    m_lin, c_lin, k_lin, g_lin = linearise.rigid_second_order()
+    functions.append(
+        Function(
+            "linear_second_order",
+            "M*qdd + C*qd + K*q = G*u about rest, u = (xg_ddot, T_GB) (gearbox spring not in K)",
+            (p,),
+            (m_lin, c_lin, k_lin, g_lin),
+            ("M", "C", "K", "G"),
+        )
+    )
+    return Module(
+        "device_rigid",
+        "MR-PTMD with the frame rigidly coupled to the ground (x_a = 0): the pendulum alone, T_GB as input.",
+        {
+            "STATE_NAMES": ("theta_p", "thetad_p"),
+            "COORDINATE_NAMES": ("theta_p",),
+            "INPUT_NAMES": ("xg_ddot", "T_GB"),
+            "PARAM_NAMES": PARAM_NAMES,
+        },
+        functions,
+    )
+
+
 def building_module() -> Module:
     from . import building
     from .parameters import BUILDING_PARAM_NAMES, BUILDING_PARAMETERS
@@ -251,6 +302,7 @@ def all_modules() -> list[Module]:
         mr_torque_module(),
         stick_module(),
         slip_module(),
+        rigid_module(),
         building_module(),
         equations_module(),
     ]

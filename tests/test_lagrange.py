@@ -66,3 +66,24 @@ def test_slipping_damper_dissipates_its_yield_torque_times_rate():
 
     power = _power_along_solutions("slip", lossless=True)
     assert sp.simplify(power + slip_sign * T_yp * thpd_s) == 0
+
+
+def test_rigid_coupling_is_the_pendulum_row_with_the_frame_pinned():
+    """x_a = 0 as a constraint gives the finite-coupling model's theta_p row with x_a, xd_a, xdd_a = 0."""
+    from mrptmd.derivation import gearbox
+    from mrptmd.derivation.symbols import gearbox_torque, slip_sign
+
+    mass, forcing = lagrangian.equations("slip")
+    pinned = {sp.Symbol("x_a", real=True): 0, xad_s: 0}
+    row = forcing[1].subs(slip_sign * gearbox.T_yp, gearbox_torque).subs(pinned)
+    rigid_mass, rigid_forcing = lagrangian.rigid_equations("exact")
+    assert sp.simplify(rigid_mass[0, 0] - mass[1, 1]) == 0
+    assert sp.simplify(rigid_forcing[0, 0] - row) == 0
+
+
+def test_rigid_paper_forcing_drops_only_the_cos_on_the_ground_term():
+    theta = sp.Symbol("theta_p", real=True)
+    _, exact = lagrangian.rigid_equations("exact")
+    _, paper = lagrangian.rigid_equations("paper")
+    difference = sp.simplify(paper[0, 0] - exact[0, 0])
+    assert sp.simplify(difference - P["m_p"] * P["l_p"] * xg_ddot * (sp.cos(theta) - 1)) == 0
