@@ -29,6 +29,7 @@ class SineBatchResult:
         frame, l_p*sin(theta_p) [m], over the recorded cycles.
     absolute_amplitude : the same for the absolute mass displacement x_g + x_a + l_p*sin(theta_p) [m].
     history : optional dict of arrays (steps + 1, runs): t, x_a, theta_p, thetad_p, theta_s, slipping.
+    stats : the shooting backend's ShootingStats (iterations, fallbacks), else None.
     """
 
     frequency_hz: np.ndarray
@@ -37,6 +38,7 @@ class SineBatchResult:
     relative_amplitude: np.ndarray
     absolute_amplitude: np.ndarray
     history: dict | None = None
+    stats: object | None = None
 
     @property
     def relative_transmissibility(self) -> np.ndarray:
@@ -47,7 +49,8 @@ class SineBatchResult:
         return self.absolute_amplitude / self.amplitude_m
 
 
-def _check_inputs(frequency_hz, current_a, amplitude_m, cycles, record_cycles, steps_per_cycle):
+def check_runs(frequency_hz, current_a, amplitude_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(frequency [Hz], current [A], amplitude [m]) as arrays of one shape, each refused by name if out of range."""
     freq = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     if freq.size == 0 or not np.all(np.isfinite(freq)) or np.any(freq <= 0):
         raise ValueError("frequency_hz must be finite and > 0 Hz for every run")
@@ -55,6 +58,11 @@ def _check_inputs(frequency_hz, current_a, amplitude_m, cycles, record_cycles, s
     amplitude = np.broadcast_to(np.asarray(amplitude_m, dtype=float), freq.shape).astype(float)
     if not np.all(np.isfinite(amplitude) & (amplitude > 0)):
         raise ValueError(f"amplitude_m = {amplitude_m!r} m: the base displacement amplitude must be > 0 m")
+    return freq, current, amplitude
+
+
+def _check_inputs(frequency_hz, current_a, amplitude_m, cycles, record_cycles, steps_per_cycle):
+    freq, current, amplitude = check_runs(frequency_hz, current_a, amplitude_m)
     if not (isinstance(cycles, int) and isinstance(record_cycles, int) and 0 < record_cycles <= cycles):
         raise ValueError(f"cycles = {cycles!r}, record_cycles = {record_cycles!r}: need integers 0 < record <= cycles")
     if not (isinstance(steps_per_cycle, int) and steps_per_cycle >= 20):

@@ -37,14 +37,16 @@ class DeviceStudyConfig:
     coarse_step: float = 0.1
     fine_step: float = 0.01
     amplitude_m: float = 0.01
-    cycles: int = 40
+    backend: str = "shooting"  # see validation.sine: shooting (compiled steady state), march, event
+    coupling: str = "rigid"  # the frame held to the shaker; "finite" keeps k_a, c_a (Section 3.2)
+    cycles: int = 40  # from rest, for the backends that start there (march, event) and the reference
     record_cycles: int = 10
-    steps_per_cycle: int = 400
+    steps_per_cycle: int = 200
+    march_steps_per_cycle: int = 400  # the NumPy fast path, checked against the reference as before
     agreement_cases: tuple = integrator_checks.AGREEMENT_CASES
-    convergence_steps: tuple[int, ...] = (160, 320, 640, 1280)
+    convergence_steps: tuple[int, ...] = (200, 400, 800, 1600)
     sensitivity_step: float = 0.02
     limit_span: float = 0.1
-    limit_cycles: int = 60
     overrides: dict = field(default_factory=dict)
 
     @classmethod
@@ -58,12 +60,10 @@ class DeviceStudyConfig:
             f_max=6.0,
             cycles=20,
             record_cycles=5,
-            steps_per_cycle=200,
             agreement_cases=((3.5, 1.0),),
-            convergence_steps=(160, 320),
+            convergence_steps=(200, 400),
             sensitivity_step=0.05,
             limit_span=0.03,
-            limit_cycles=30,
         )
 
 
@@ -144,6 +144,8 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     eq24 = _eq24_coefficients(published)
     checks, notes, facts = [], [], {}
     sweep_kw = {
+        "backend": config.backend,
+        "coupling": config.coupling,
         "cycles": config.cycles,
         "record_cycles": config.record_cycles,
         "steps_per_cycle": config.steps_per_cycle,
@@ -198,7 +200,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
         )
         facts["eq24_at_2p3_Hz_A"], facts["eq24_at_4p6_Hz_A"] = low, high
 
-    with stage("frequency sweeps and resonance (fast path)"):
+    with stage(f"frequency sweeps and resonance ({config.backend}, {config.coupling} coupling)"):
         coarse, resonance = resonance_curve(
             config.currents,
             config.f_min,
@@ -218,7 +220,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     with stage("sensitivity of the end-point resonances to unpublished settings"):
         centres = {c: _resonance_at(resonance, c, CHOSEN_DEFINITION)[0] for c in (0.0, 3.0) if c in config.currents}
         spread = sensitivity.resonance_sensitivity(
-            centres, config.amplitude_m, step=config.sensitivity_step, p=p, **sweep_kw
+            centres, config.amplitude_m, step=config.sensitivity_step, p=p, **{**sweep_kw, "coupling": "finite"}
         )
         spread.to_csv(out_dir / "sensitivity.csv", index=False)
         for current in centres:
@@ -249,13 +251,14 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     with stage("python-control: linear modes and equivalent-linear prediction"):
         _linear_studies(out_dir, p, config, resonance)
 
-    with stage("integrators: event reference against the fast path"):
-        integrator_checks.agreement(
+    with stage("integrators: event reference against the compiled core and the NumPy fast path"):
+        integrator_checks.core_agreement(
             config.agreement_cases, config.cycles, config.record_cycles, config.steps_per_cycle, p
+        ).to_csv(out_dir / "core_agreement.csv", index=False)
+        integrator_checks.agreement(
+            config.agreement_cases, config.cycles, config.record_cycles, config.march_steps_per_cycle, p
         ).to_csv(out_dir / "agreement.csv", index=False)
-        integrator_checks.linear_limits(p=p, span=config.limit_span, cycles=config.limit_cycles).to_csv(
-            out_dir / "linear_limits.csv", index=False
-        )
+        integrator_checks.linear_limits(p=p, span=config.limit_span).to_csv(out_dir / "linear_limits.csv", index=False)
         integrator_checks.convergence(config.convergence_steps, p=p).to_csv(out_dir / "convergence.csv", index=False)
         integrator_checks.steady_state(config.agreement_cases, config.cycles, config.record_cycles, 1.5, p=p).to_csv(
             out_dir / "steady_state.csv", index=False

@@ -29,7 +29,7 @@ from functools import lru_cache
 
 import casadi as ca
 import numpy as np
-from mrptmd.generated import device_slip, device_stick, mr_torque
+from mrptmd.generated import device_rigid, device_slip, device_stick, mr_torque
 
 from .parameters import check_current, parameter_vector
 
@@ -43,8 +43,20 @@ def _param(p, name):
     return p[device_stick.PARAM_NAMES.index(name)]
 
 
+COUPLINGS = ("finite", "rigid")
+
+
+def _accelerations(coupling, q, qd, xg_ddot, torque, p):
+    """qdd of the finite-coupling model, or of the rigid one (x_a held at 0: the frame moves with the ground)."""
+    if coupling == "finite":
+        forcing = device_slip.forcing_with_torque_casadi(q, qd, ca.vertcat(xg_ddot, torque), p)
+        return ca.solve(device_stick.mass_matrix_casadi(q, p), forcing)
+    forcing = device_rigid.forcing_with_torque_casadi(q[1], qd[1], ca.vertcat(xg_ddot, torque), p)
+    return ca.vertcat(0, forcing / device_rigid.mass_matrix_casadi(q[1], p))
+
+
 @lru_cache(maxsize=8)
-def _integrator(cycles: int, points_per_cycle: int, abstol: float, reltol: float, plugin: str):
+def _integrator(cycles: int, points_per_cycle: int, abstol: float, reltol: float, plugin: str, coupling: str):
     x = ca.SX.sym("x", len(HYBRID_STATE_NAMES))
     p = ca.SX.sym("p", _N_PARAMS)
     excitation = ca.SX.sym("e", len(EXCITATION_NAMES))
@@ -55,15 +67,10 @@ def _integrator(cycles: int, points_per_cycle: int, abstol: float, reltol: float
     xg_ddot = -amplitude * omega**2 * ca.sin(omega * t)
     q, qd, theta_s, mode = x[0:2], x[2:4], x[4], x[5]
     stick = mode == 0
-    forcing = ca.if_else(
-        stick,
-        device_stick.forcing_casadi(q, qd, ca.vertcat(xg_ddot, theta_s), p),
-        device_slip.forcing_casadi(q, qd, ca.vertcat(xg_ddot, current, mode), p),
-    )
-    qdd = ca.solve(device_stick.mass_matrix_casadi(q, p), forcing)
     t_y = mr_torque.pendulum_yield_torque_casadi(current, p)
     k_p = mr_torque.pendulum_stiffness_casadi(p)
     torque = k_p * (q[1] - theta_s)
+    qdd = _accelerations(coupling, q, qd, xg_ddot, ca.if_else(stick, torque, mode * t_y), p)
     m_a, m_p, l_p = _param(p, "m_a"), _param(p, "m_p"), _param(p, "l_p")
     input_power = -xg_ddot * ((m_a + m_p) * qd[0] + m_p * l_p * ca.cos(q[1]) * qd[1])
     dissipated_power = (
@@ -179,8 +186,12 @@ def simulate_sine(
     abstol: float = 1e-11,
     reltol: float = 1e-10,
     plugin: str = "erk",
+    coupling: str = "finite",
 ) -> HybridRun:
-    """Base excitation x_g = amplitude*sin(2*pi*f*t) from rest, with located stick/slip events."""
+    """Base excitation x_g = amplitude*sin(2*pi*f*t) from rest, with located stick/slip events.
+
+    ``coupling`` "finite" is the paper's model with the frame on k_a, c_a; "rigid" holds x_a = 0.
+    """
     if not (np.isfinite(frequency_hz) and frequency_hz > 0):
         raise ValueError(f"frequency_hz = {frequency_hz!r}: must be finite and > 0 Hz")
     if not (np.isfinite(amplitude_m) and amplitude_m > 0):
@@ -191,7 +202,9 @@ def simulate_sine(
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     if plugin not in ("erk", "cvodes"):
         raise ValueError(f"plugin = {plugin!r}: use 'erk' (default) or 'cvodes'")
-    integrator, grid = _integrator(int(cycles), int(points_per_cycle), float(abstol), float(reltol), plugin)
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
+    integrator, grid = _integrator(int(cycles), int(points_per_cycle), float(abstol), float(reltol), plugin, coupling)
     excitation = [amplitude_m, frequency_hz, current]
     result = integrator(x0=np.zeros(len(HYBRID_STATE_NAMES)), p=np.concatenate([p, excitation]))
     run = HybridRun(grid / frequency_hz, np.array(result["xf"]), p, float(amplitude_m), float(frequency_hz), current)

@@ -1,5 +1,6 @@
-"""Checks of the two integrators: fast path against the event reference, the locked and free limits
-against the linear modes, and convergence under step refinement."""
+"""Checks of the integrators: the compiled steady-state core and the NumPy fast path against the event
+reference, the locked and free limits against the linear modes, convergence under step refinement, and
+how far a run from rest still is from the periodic steady state."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ import numpy as np
 import pandas as pd
 from mrptmd.generated import device_stick
 
-from . import hybrid, linear_analysis
+from . import hybrid, linear_analysis, period_map, shooting
 from .batch import simulate_sine_batch, switch_times
 from .parameters import parameter_vector
+from .sine import sine_response
 
 AGREEMENT_CASES = ((2.2, 0.0), (1.5, 0.0), (3.5, 1.0), (4.3, 1.8), (6.0, 1.5), (4.7, 3.0))
 # Overrides that make the element always stick (huge yield stress) or never resist (zero yield stress).
@@ -17,8 +19,41 @@ LOCKED = {"tau_0": 1.0e9}
 FREE = {"tau_0": 0.0, "tau_1": 0.0, "tau_2": 0.0}
 
 
+def core_agreement(
+    cases=AGREEMENT_CASES, cycles=40, record_cycles=10, steps_per_cycle=200, p=None, couplings=("rigid", "finite")
+) -> pd.DataFrame:
+    """The compiled shooting core against the event integrator (from rest, ``cycles`` cycles), per coupling."""
+    p = parameter_vector() if p is None else p
+    freqs = np.array([c[0] for c in cases], dtype=float)
+    currents = np.array([c[1] for c in cases], dtype=float)
+    rows = []
+    for coupling in couplings:
+        core = sine_response(freqs, currents, p=p, coupling=coupling, steps_per_cycle=steps_per_cycle)
+        for run, (freq, current) in enumerate(cases):
+            event = hybrid.simulate_sine(freq, current, p=p, cycles=cycles, coupling=coupling)
+            rel_e, abs_e = (a / event.amplitude_m for a in event.amplitudes(record_cycles))
+            rel_s, abs_s = core.relative_transmissibility[run], core.absolute_transmissibility[run]
+            rows.append(
+                {
+                    "coupling": coupling,
+                    "frequency_hz": freq,
+                    "current_A": current,
+                    "relative_event": rel_e,
+                    "relative_shooting": rel_s,
+                    "absolute_event": abs_e,
+                    "absolute_shooting": abs_s,
+                    "relative_diff_pct": 100 * abs(rel_s - rel_e) / rel_e,
+                    "absolute_diff_pct": 100 * abs(abs_s - abs_e) / abs_e,
+                    "energy_balance_error": event.energy_balance_error(),
+                    "newton_iterations": core.stats.newton_iterations,
+                    "fallbacks": core.stats.fallbacks,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
 def agreement(cases=AGREEMENT_CASES, cycles=40, record_cycles=10, steps_per_cycle=400, p=None) -> pd.DataFrame:
-    """Batch path against the event integrator: transmissibility, switching times and energy balance."""
+    """NumPy fast path against the event integrator: transmissibility, switching times and energy balance."""
     p = parameter_vector() if p is None else p
     freqs = np.array([c[0] for c in cases], dtype=float)
     currents = np.array([c[1] for c in cases], dtype=float)
@@ -72,8 +107,8 @@ def _with_overrides(p, overrides):
     return parameter_vector(values)
 
 
-def linear_limits(amplitude_m=0.00005, p=None, span=0.1, cycles=60) -> pd.DataFrame:
-    """Resonance of the locked and free limits (time domain, small amplitude) against python-control."""
+def linear_limits(amplitude_m=0.00005, p=None, span=0.1) -> pd.DataFrame:
+    """Resonance of the locked and free limits (steady state, small amplitude) against python-control."""
     p = parameter_vector() if p is None else p
     l_p = float(p[device_stick.PARAM_NAMES.index("l_p")])
     limits = (("locked", LOCKED, "stick"), ("free", FREE, "slip"))
@@ -86,9 +121,7 @@ def linear_limits(amplitude_m=0.00005, p=None, span=0.1, cycles=60) -> pd.DataFr
         columns.append(np.repeat(p_limit[:, None], freqs.size, axis=1))
         system = linear_analysis.mode_system(mode, p_limit)
         linear.append((natural[0], zeta[0], *linear_analysis.transmissibility(system, freqs, l_p)))
-    sim = simulate_sine_batch(
-        np.concatenate(grids), 0.0, amplitude_m, p=np.hstack(columns), cycles=cycles, record_cycles=10
-    )
+    sim = sine_response(np.concatenate(grids), 0.0, amplitude_m, p=np.hstack(columns), coupling="finite")
     rows, start = [], 0
     for (name, _, mode), freqs, (f0, zeta, lin_rel, lin_abs) in zip(limits, grids, linear, strict=True):
         part = slice(start, start + freqs.size)
@@ -113,12 +146,13 @@ def linear_limits(amplitude_m=0.00005, p=None, span=0.1, cycles=60) -> pd.DataFr
     return pd.DataFrame(rows)
 
 
-def convergence(steps=(160, 320, 640, 1280), cycles=6, p=None) -> pd.DataFrame:
+def convergence(steps=(200, 400, 800, 1600), cycles=6, p=None, coupling="rigid") -> pd.DataFrame:
     """Final-angle error against a reference at 4x the finest step as the step is halved, and the order.
 
-    Cases (one batch per step size): the locked and free limits, where RK4 should show order 4, and a
-    switching case, where the switch inside a step lowers the order. The coarsest step must already be
-    stable for the frame mode, or the batch raises it and the levels would no longer halve.
+    Cases (one batch per step size, the compiled stepper from rest): the locked and free limits, where RK4
+    should show order 4, and a switching case, where the switch inside a step lowers the order. Steps are
+    multiples of the compiled chunk; on the finite coupling the coarsest must already be stable for the
+    frame mode, or the stepper raises it and the levels would no longer halve.
     """
     p = parameter_vector() if p is None else p
     cases = (("locked", LOCKED, 4.0, 0.0), ("free", FREE, 2.0, 0.0), ("hybrid", {}, 3.5, 1.0))
@@ -127,10 +161,8 @@ def convergence(steps=(160, 320, 640, 1280), cycles=6, p=None) -> pd.DataFrame:
     currents = np.array([c[3] for c in cases])
 
     def final_angles(n):
-        run = simulate_sine_batch(
-            freqs, currents, 0.01, p=p_cases, cycles=cycles, record_cycles=1, steps_per_cycle=n, keep_history=True
-        )
-        return run.history["theta_p"][-1]
+        _, _, x = shooting.march(freqs, currents, 0.01, p_cases, coupling, steps_per_cycle=n, cycles=cycles)
+        return x[period_map.layout(coupling, False).pendulum]
 
     reference = final_angles(4 * max(steps))
     errors = np.array([np.abs(final_angles(n) - reference) for n in steps])  # (levels, cases)
@@ -153,27 +185,25 @@ def convergence(steps=(160, 320, 640, 1280), cycles=6, p=None) -> pd.DataFrame:
 
 
 def steady_state(cases=AGREEMENT_CASES, cycles=40, record_cycles=10, factor=2.0, p=None) -> pd.DataFrame:
-    """Transmissibility after ``cycles`` against the same run continued to ``factor`` times as long."""
+    """How far a run from rest is from the periodic steady state after ``cycles`` (and ``factor`` times as
+    many) cycles: the compiled stepper from rest against the shooting solution of the same stepper."""
     p = parameter_vector() if p is None else p
     freqs = np.array([c[0] for c in cases], dtype=float)
     currents = np.array([c[1] for c in cases], dtype=float)
+    periodic = sine_response(freqs, currents, p=p)
     long_cycles = int(factor * cycles)
-    run = simulate_sine_batch(freqs, currents, p=p, cycles=long_cycles, record_cycles=record_cycles, keep_history=True)
-    h = run.history
-    steps_per_cycle = (h["t"].shape[0] - 1) // long_cycles
-    window = slice((cycles - record_cycles) * steps_per_cycle, cycles * steps_per_cycle + 1)
-    l_p = float(p[device_stick.PARAM_NAMES.index("l_p")])
-    rel = l_p * np.sin(h["theta_p"][window])
-    absolute = run.amplitude_m * np.sin(2 * np.pi * freqs * h["t"][window]) + h["x_a"][window] + rel
-    short_rel = np.ptp(rel, axis=0) / 2 / run.amplitude_m
-    short_abs = np.ptp(absolute, axis=0) / 2 / run.amplitude_m
+    short_rel, short_abs, _ = shooting.march(freqs, currents, 0.01, p, cycles=cycles, record_cycles=record_cycles)
+    long_rel, long_abs, _ = shooting.march(freqs, currents, 0.01, p, cycles=long_cycles, record_cycles=record_cycles)
+    periodic_abs, periodic_rel = periodic.absolute_amplitude, periodic.relative_amplitude
     return pd.DataFrame(
         {
             "frequency_hz": freqs,
             "current_A": currents,
             "cycles": cycles,
             "long_cycles": long_cycles,
-            "absolute_change_pct": 100 * np.abs(short_abs / run.absolute_transmissibility - 1),
-            "relative_change_pct": 100 * np.abs(short_rel / run.relative_transmissibility - 1),
+            "absolute_change_pct": 100 * np.abs(short_abs / long_abs - 1),
+            "relative_change_pct": 100 * np.abs(short_rel / long_rel - 1),
+            "absolute_from_periodic_pct": 100 * np.abs(short_abs / periodic_abs - 1),
+            "relative_from_periodic_pct": 100 * np.abs(short_rel / periodic_rel - 1),
         }
     )

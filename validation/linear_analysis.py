@@ -5,13 +5,8 @@ Input of every model here is the ground acceleration; transmissibilities are per
 *displacement*: X = -w^2 G(jw) X_g. Relative = |l_p*Theta| / X_g (mass relative to the frame),
 absolute = |X_g + X_a + l_p*Theta| / X_g.
 
-Describing function of the Jenkin element (spring k_p in series with a slider T_y,p, yield angle
-theta_y = T_y,p/k_p) under theta = A*cos(wt), A > theta_y, with a = theta_y/A and cos(phi) = 1 - 2a:
-
-    k_eq(A) = (k_p/pi)*(phi - sin(2*phi)/2)          (in-phase part of the first harmonic)
-    c_eq(A, w) = 4*T_y,p*(A - theta_y)/(pi*w*A**2)   (same energy per cycle as the hysteresis loop)
-
-and k_eq = k_p, c_eq = 0 for A <= theta_y (stuck). The amplitude A is found self-consistently.
+The describing function of the Jenkin element is in ``jenkin``; the amplitude A is found here
+self-consistently.
 """
 
 from __future__ import annotations
@@ -19,6 +14,8 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 from mrptmd.generated import device_slip, device_stick, mr_torque
+
+from .jenkin import describing_function
 
 PENDULUM = 1  # index of theta_p in the coordinates
 
@@ -50,19 +47,6 @@ def transmissibility(system: ct.StateSpace, frequency_hz, l_p: float) -> tuple[n
     response = ct.frequency_response(system, w).complex[:, 0, :]
     x_a, theta = -(w**2) * response[0], -(w**2) * response[1]
     return np.abs(l_p * theta), np.abs(1 + x_a + l_p * theta)
-
-
-def describing_function(amplitude, k_p: float, t_y: float, omega) -> tuple[np.ndarray, np.ndarray]:
-    """(k_eq, c_eq) of the Jenkin element at pendulum amplitude ``amplitude`` [rad] and ``omega`` [rad/s]."""
-    amplitude = np.asarray(amplitude, dtype=float)
-    theta_y = t_y / k_p
-    yielding = amplitude > theta_y
-    a = np.where(yielding, theta_y / np.where(yielding, amplitude, 1.0), 1.0)
-    phi = np.arccos(np.clip(1 - 2 * a, -1.0, 1.0))
-    k_eq = np.where(yielding, k_p / np.pi * (phi - np.sin(2 * phi) / 2), k_p)
-    safe = np.where(yielding, amplitude, 1.0)
-    c_eq = np.where(yielding, 4 * t_y * (amplitude - theta_y) / (np.pi * omega * safe**2), 0.0)
-    return k_eq, c_eq
 
 
 def _pendulum_response(m, c, k, g, omega, k_eq, c_eq, x0):

@@ -1,4 +1,4 @@
-"""Frequency sweeps (Figure 5) and resonance frequency versus current (Figure 6) on the fast path.
+"""Frequency sweeps (Figure 5) and resonance frequency versus current (Figure 6), on any ``sine`` backend.
 
 Resonance is the frequency of the largest steady-state transmissibility, for each of the two readings
 of the paper's "peak absolute pendulum mass displacement, i.e. theta_p*l_p": ``relative`` (the mass
@@ -13,7 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from .batch import simulate_sine_batch
+from .sine import sine_response
 
 DEFINITIONS = ("relative", "absolute")
 
@@ -23,7 +23,7 @@ def sweep(currents, frequencies, amplitude_m=0.01, p=None, progress: Callable[[f
     currents = np.asarray(currents, dtype=float)
     frequencies = np.asarray(frequencies, dtype=float)
     cc, ff = np.meshgrid(currents, frequencies, indexing="ij")
-    result = simulate_sine_batch(ff.ravel(), cc.ravel(), amplitude_m, p=p, progress=progress, **kw)
+    result = sine_response(ff.ravel(), cc.ravel(), amplitude_m, p=p, progress=progress, **kw)
     return pd.DataFrame(
         {
             "current_A": cc.ravel(),
@@ -66,7 +66,7 @@ def resonance_curve(
     f_fine = np.round(np.clip(peaks["resonance_hz"].to_numpy()[:, None] + offsets[None, :], f_min, f_max), 10)
     i_fine = np.repeat(peaks["current_A"].to_numpy()[:, None], offsets.size, axis=1)
     log(f"  fine sweep: {f_fine.size} runs at {fine_step} Hz around each peak")
-    fine = simulate_sine_batch(f_fine.ravel(), i_fine.ravel(), amplitude_m, p=p, progress=_progress(log, "fine"), **kw)
+    fine = sine_response(f_fine.ravel(), i_fine.ravel(), amplitude_m, p=p, progress=_progress(log, "fine"), **kw)
     rows = []
     n = offsets.size
     for k, peak in enumerate(peaks.itertuples(index=False)):

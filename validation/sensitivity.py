@@ -2,8 +2,10 @@
 
 The paper gives no values for the frame coupling (k_a, c_a: "arbitrarily high"), no frequency
 resolution and no integrator; c_GB is stated as chosen "consistent with observed prototype behaviour".
-Each variant here changes one of them and re-locates the absolute-displacement resonance on the fast
-path, so the report can say whether the gap to 2.3 Hz and 4.6 Hz lies within what those choices move.
+Each variant here changes one of them and re-locates the absolute-displacement resonance, so the report
+can say whether the gap to 2.3 Hz and 4.6 Hz lies within what those choices move. The variants run on
+the finite coupling (k_a and c_a must exist to be varied); the last two rows are the paper's ground
+forcing and the rigid coupling that the other studies use, each against that same finite nominal.
 """
 
 from __future__ import annotations
@@ -12,8 +14,8 @@ import numpy as np
 import pandas as pd
 from mrptmd.generated import parameters as table
 
-from .batch import simulate_sine_batch
 from .parameters import parameter_vector
+from .sine import sine_response
 
 VARIANTS = (
     ("nominal", {}, 1.0),
@@ -29,6 +31,8 @@ VARIANTS = (
 
 
 PAPER_FORCING = "paper's Q_2 (no cos on the ground forcing)"
+RIGID = "rigid coupling (x_a = 0)"
+SWITCHES = ((PAPER_FORCING, {"ground_forcing": "paper"}), (RIGID, {"coupling": "rigid"}))
 
 
 def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.6, step=0.02, p=None, **kw):
@@ -37,6 +41,7 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
     Refuses a result whose peak lies on the edge of the +-``span`` window (it would be a bound, not a peak).
     """
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
+    kw = {**kw, "coupling": "finite"}
     nominal = dict(zip(table.PARAM_NAMES, p, strict=True))
     offsets = np.round(np.arange(-span, span + step / 2, step), 10)
     freqs, currents, amplitudes, columns, labels = [], [], [], [], []
@@ -49,7 +54,7 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
             amplitudes.append(np.full(grid.size, amplitude_m * scale))
             columns.append(np.repeat(p_var[:, None], grid.size, axis=1))
             labels.append((name, current))
-    result = simulate_sine_batch(
+    result = sine_response(
         np.concatenate(freqs), np.concatenate(currents), np.concatenate(amplitudes), p=np.hstack(columns), **kw
     )
     rows, start = [], 0
@@ -66,31 +71,32 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
                 "peak_transmissibility": float(values.max()),
             }
         )
-    # The paper's Q_2 (no cos(theta_p) on the ground forcing, Eq. 15) as a last variant, in its own batch.
+    # The switches, each in its own batch: the paper's Q_2 (no cos(theta_p), Eq. 15) and the rigid coupling.
     freqs = [np.round(centre + offsets, 10) for centre in centres.values()]
-    result = simulate_sine_batch(
-        np.concatenate(freqs),
-        np.concatenate([np.full(f.size, c) for c, f in zip(centres, freqs, strict=True)]),
-        amplitude_m,
-        p=p,
-        ground_forcing="paper",
-        **kw,
-    )
-    start = 0
-    for current, grid in zip(centres, freqs, strict=True):
-        values = result.absolute_transmissibility[start : start + grid.size]
-        start += grid.size
-        rows.append(
-            {
-                "variant": PAPER_FORCING,
-                "current_A": current,
-                "resonance_hz": float(grid[np.argmax(values)]),
-                "peak_transmissibility": float(values.max()),
-            }
+    for label, switch in SWITCHES:
+        result = sine_response(
+            np.concatenate(freqs),
+            np.concatenate([np.full(f.size, c) for c, f in zip(centres, freqs, strict=True)]),
+            amplitude_m,
+            p=p,
+            **{**kw, **switch},
         )
+        start = 0
+        for current, grid in zip(centres, freqs, strict=True):
+            values = result.absolute_transmissibility[start : start + grid.size]
+            start += grid.size
+            rows.append(
+                {
+                    "variant": label,
+                    "current_A": current,
+                    "resonance_hz": float(grid[np.argmax(values)]),
+                    "peak_transmissibility": float(values.max()),
+                }
+            )
     frame = pd.DataFrame(rows)
     base = frame[frame["variant"] == "nominal"].set_index("current_A")["resonance_hz"]
     frame["shift_hz"] = frame["resonance_hz"] - frame["current_A"].map(base)
     order = {name: k for k, (name, _, _) in enumerate(VARIANTS)}
-    order[PAPER_FORCING] = len(order)
+    for label, _ in SWITCHES:
+        order[label] = len(order)
     return frame.sort_values(["current_A", "variant"], key=lambda s: s.map(order) if s.name == "variant" else s)
