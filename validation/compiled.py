@@ -22,6 +22,7 @@ from functools import cache
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 # -O2 is where gcc stops paying off for CasADi's straight-line code; -O3 compiles slower for nothing here.
 CFLAGS = ("-O2", "-fPIC", "-shared")
@@ -90,3 +91,26 @@ def compiled(name: str, functions: list[ca.Function]) -> dict[str, ca.Function]:
             shutil.copyfile(built, staged)
             os.replace(staged, library)
     return {n: ca.external(n, str(library)) for n in originals}
+
+
+class Buffered:
+    """A Function bound to NumPy arrays once, then evaluated without per-call conversion (``Function.buffer``).
+
+    ``inputs[k]`` and ``outputs[k]`` hold the k-th argument and result; a CasADi (rows x cols) matrix is
+    the C-ordered NumPy array of shape (cols, rows), which is the same memory as CasADi's column-major one.
+    Write into the inputs in place (``array[...] = value``), call, read the outputs.
+    """
+
+    def __init__(self, function: ca.Function):
+        self.function = function
+        self.inputs = [np.zeros((function.size2_in(k), function.size1_in(k))) for k in range(function.n_in())]
+        self.outputs = [np.zeros((function.size2_out(k), function.size1_out(k))) for k in range(function.n_out())]
+        self._buffer, self._evaluate = function.buffer()
+        for k, array in enumerate(self.inputs):
+            self._buffer.set_arg(k, memoryview(array))
+        for k, array in enumerate(self.outputs):
+            self._buffer.set_res(k, memoryview(array))
+
+    def __call__(self) -> list[np.ndarray]:
+        self._evaluate()
+        return self.outputs

@@ -252,11 +252,17 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
         _linear_studies(out_dir, p, config, resonance)
 
     with stage("integrators: event reference against the compiled core and the NumPy fast path"):
+        finite = integrator_checks.reference_runs(config.agreement_cases, config.cycles, p, "finite")
         integrator_checks.core_agreement(
-            config.agreement_cases, config.cycles, config.record_cycles, config.steps_per_cycle, p
+            config.agreement_cases,
+            config.cycles,
+            config.record_cycles,
+            config.steps_per_cycle,
+            p,
+            references={"finite": finite},
         ).to_csv(out_dir / "core_agreement.csv", index=False)
         integrator_checks.agreement(
-            config.agreement_cases, config.cycles, config.record_cycles, config.march_steps_per_cycle, p
+            config.agreement_cases, config.cycles, config.record_cycles, config.march_steps_per_cycle, p, finite
         ).to_csv(out_dir / "agreement.csv", index=False)
         integrator_checks.linear_limits(p=p, span=config.limit_span).to_csv(out_dir / "linear_limits.csv", index=False)
         integrator_checks.convergence(config.convergence_steps, p=p).to_csv(out_dir / "convergence.csv", index=False)

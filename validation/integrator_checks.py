@@ -19,18 +19,34 @@ LOCKED = {"tau_0": 1.0e9}
 FREE = {"tau_0": 0.0, "tau_1": 0.0, "tau_2": 0.0}
 
 
-def core_agreement(
-    cases=AGREEMENT_CASES, cycles=40, record_cycles=10, steps_per_cycle=200, p=None, couplings=("rigid", "finite")
-) -> pd.DataFrame:
-    """The compiled shooting core against the event integrator (from rest, ``cycles`` cycles), per coupling."""
+def reference_runs(cases=AGREEMENT_CASES, cycles=40, p=None, coupling="finite") -> list[hybrid.HybridRun]:
+    """The event-located reference from rest for each (frequency, current) case."""
     p = parameter_vector() if p is None else p
+    return [hybrid.simulate_sine(f, c, p=p, cycles=cycles, coupling=coupling) for f, c in cases]
+
+
+def core_agreement(
+    cases=AGREEMENT_CASES,
+    cycles=40,
+    record_cycles=10,
+    steps_per_cycle=200,
+    p=None,
+    couplings=("rigid", "finite"),
+    references: dict | None = None,
+) -> pd.DataFrame:
+    """The compiled shooting core against the event integrator (from rest, ``cycles`` cycles), per coupling.
+
+    ``references`` maps a coupling to its ``reference_runs`` where they were already computed.
+    """
+    p = parameter_vector() if p is None else p
+    references = references or {}
     freqs = np.array([c[0] for c in cases], dtype=float)
     currents = np.array([c[1] for c in cases], dtype=float)
     rows = []
     for coupling in couplings:
         core = sine_response(freqs, currents, p=p, coupling=coupling, steps_per_cycle=steps_per_cycle)
-        for run, (freq, current) in enumerate(cases):
-            event = hybrid.simulate_sine(freq, current, p=p, cycles=cycles, coupling=coupling)
+        events = references.get(coupling) or reference_runs(cases, cycles, p, coupling)
+        for run, ((freq, current), event) in enumerate(zip(cases, events, strict=True)):
             rel_e, abs_e = (a / event.amplitude_m for a in event.amplitudes(record_cycles))
             rel_s, abs_s = core.relative_transmissibility[run], core.absolute_transmissibility[run]
             rows.append(
@@ -52,9 +68,13 @@ def core_agreement(
     return pd.DataFrame(rows)
 
 
-def agreement(cases=AGREEMENT_CASES, cycles=40, record_cycles=10, steps_per_cycle=400, p=None) -> pd.DataFrame:
-    """NumPy fast path against the event integrator: transmissibility, switching times and energy balance."""
+def agreement(
+    cases=AGREEMENT_CASES, cycles=40, record_cycles=10, steps_per_cycle=400, p=None, references=None
+) -> pd.DataFrame:
+    """NumPy fast path against the event integrator (finite coupling, or ``references`` of it): transmissibility,
+    switching times and energy balance."""
     p = parameter_vector() if p is None else p
+    events = references or reference_runs(cases, cycles, p, "finite")
     freqs = np.array([c[0] for c in cases], dtype=float)
     currents = np.array([c[1] for c in cases], dtype=float)
     fast = simulate_sine_batch(
@@ -67,8 +87,7 @@ def agreement(cases=AGREEMENT_CASES, cycles=40, record_cycles=10, steps_per_cycl
         keep_history=True,
     )
     rows = []
-    for run, (freq, current) in enumerate(cases):
-        event = hybrid.simulate_sine(freq, current, p=p, cycles=cycles)
+    for run, ((freq, current), event) in enumerate(zip(cases, events, strict=True)):
         rel_e, abs_e = (a / event.amplitude_m for a in event.amplitudes(record_cycles))
         rel_b, abs_b = fast.relative_transmissibility[run], fast.absolute_transmissibility[run]
         dt = 1.0 / (freq * steps_per_cycle)

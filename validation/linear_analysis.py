@@ -50,22 +50,28 @@ def transmissibility(system: ct.StateSpace, frequency_hz, l_p: float) -> tuple[n
 
 
 def _pendulum_response(m, c, k, g, omega, k_eq, c_eq, x0):
-    """Complex (X_a, Theta) rows for x_g = x0: slip-mode matrices plus (k_eq, c_eq) on theta_p.
+    """Complex (X_a, Theta) for x_g = x0: slip-mode matrices plus (k_eq, c_eq) on theta_p.
 
-    ``k_eq`` and ``c_eq`` may be arrays (one response per entry); returns shape (2, n).
+    ``omega``, ``k_eq`` and ``c_eq`` broadcast to one shape S (one response per entry); returns (2, *S).
     """
-    k_eq, c_eq = np.atleast_1d(k_eq), np.atleast_1d(c_eq)
-    dynamic = np.broadcast_to(-(omega**2) * m + 1j * omega * c + k, (k_eq.size, 2, 2)).copy()
-    dynamic[:, PENDULUM, PENDULUM] += k_eq + 1j * omega * c_eq
-    forcing = np.broadcast_to(g[:, 0] * (-(omega**2) * x0), (k_eq.size, 2))
-    return np.linalg.solve(dynamic, forcing[..., None])[..., 0].T
+    omega = np.asarray(omega, dtype=float)
+
+    def entry(i, j):  # Cramer's rule below: LAPACK's per-matrix overhead dominates for 10^5 2x2 systems
+        return -(omega**2) * m[i, j] + 1j * omega * c[i, j] + k[i, j]
+
+    a, b, c_ = entry(0, 0), entry(0, 1), entry(1, 0)
+    d = entry(1, 1) + k_eq + 1j * omega * c_eq
+    det = a * d - b * c_
+    f0, f1 = (g[row, 0] * (-(omega**2) * x0) for row in (0, 1))
+    return np.stack([(d * f0 - b * f1) / det, (a * f1 - c_ * f0) / det])
 
 
 def equivalent_linear_sweep(p, current_a: float, frequency_hz, amplitude_m: float = 0.01):
     """Harmonic-balance transmissibility (relative, absolute) and pendulum amplitude per frequency.
 
     At each frequency the self-consistent amplitudes A = |Theta(A)| are found on a log grid of A; the
-    largest (the upper branch, reached by a sweep from rest near resonance) is reported.
+    largest (the upper branch, reached by a sweep from rest near resonance) is reported, else the stuck
+    response where it stays below the yield angle. Every frequency at once: one (frequencies x grid) solve.
     """
     m, c, k, g = device_slip.linear_second_order(p)
     k_p = float(mr_torque.pendulum_stiffness(p))
@@ -73,20 +79,26 @@ def equivalent_linear_sweep(p, current_a: float, frequency_hz, amplitude_m: floa
     theta_y = t_y / k_p
     l_p = _l_p(p)
     trial = np.geomspace(theta_y * (1 + 1e-9), 1.5, 600)
-    rel, absolute, amplitude = [], [], []
-    for f in np.atleast_1d(np.asarray(frequency_hz, dtype=float)):
-        omega = 2 * np.pi * f
-        stuck = _pendulum_response(m, c, k, g, omega, k_p, 0.0, amplitude_m)[:, 0]
-        candidates = [stuck] if abs(stuck[PENDULUM]) <= theta_y else []
-        k_eq, c_eq = describing_function(trial, k_p, t_y, omega)
-        mismatch = np.abs(_pendulum_response(m, c, k, g, omega, k_eq, c_eq, amplitude_m)[PENDULUM]) - trial
-        for r in np.nonzero(np.diff(np.sign(mismatch)) != 0)[0]:
-            lo, hi = trial[r], trial[r + 1]
-            root = lo - mismatch[r] * (hi - lo) / (mismatch[r + 1] - mismatch[r])
-            ke, ce = describing_function(root, k_p, t_y, omega)
-            candidates.append(_pendulum_response(m, c, k, g, omega, ke, ce, amplitude_m)[:, 0])
-        best = max(candidates, key=lambda z: abs(z[PENDULUM]))
-        amplitude.append(abs(best[PENDULUM]))
-        rel.append(abs(l_p * best[PENDULUM]) / amplitude_m)
-        absolute.append(abs(amplitude_m + best[0] + l_p * best[PENDULUM]) / amplitude_m)
-    return np.array(rel), np.array(absolute), np.array(amplitude)
+    omega = 2 * np.pi * np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    k_eq, c_eq = describing_function(trial[None, :], k_p, t_y, omega[:, None])
+    mismatch = np.abs(_pendulum_response(m, c, k, g, omega[:, None], k_eq, c_eq, amplitude_m)[PENDULUM]) - trial
+    crossing = np.diff(np.sign(mismatch), axis=1) != 0
+    has_root = crossing.any(axis=1)
+    last = crossing.shape[1] - 1 - np.argmax(crossing[:, ::-1], axis=1)
+    rows = np.arange(omega.size)
+    lo, hi = trial[last], trial[last + 1]
+    m_lo, m_hi = mismatch[rows, last], mismatch[rows, last + 1]
+    root = lo - m_lo * (hi - lo) / np.where(m_hi != m_lo, m_hi - m_lo, 1.0)
+    ke, ce = describing_function(root, k_p, t_y, omega)
+    yielding = _pendulum_response(m, c, k, g, omega, ke, ce, amplitude_m)
+    stuck = _pendulum_response(m, c, k, g, omega, k_p, 0.0, amplitude_m)
+    if not np.all(has_root | (np.abs(stuck[PENDULUM]) <= theta_y)):
+        bad = omega[~(has_root | (np.abs(stuck[PENDULUM]) <= theta_y))][0] / (2 * np.pi)
+        raise ArithmeticError(f"no self-consistent amplitude at {bad:g} Hz, {current_a:g} A")
+    best = np.where(has_root, yielding, stuck)
+    amplitude = np.abs(best[PENDULUM])
+    return (
+        np.abs(l_p * best[PENDULUM]) / amplitude_m,
+        np.abs(amplitude_m + best[0] + l_p * best[PENDULUM]) / amplitude_m,
+        amplitude,
+    )

@@ -1,9 +1,13 @@
 """Simulation of the building with the MR-PTMD under a scaled earthquake record, in any control mode.
 
 Integration: RK4 on the generated building model with the Jenkin element (clipped torque, return map
-after each substep), compiled once as a CasADi Function of one record interval and unrolled with
-``mapaccum`` over a controller hop. Between hops the STFT controller reads the top-floor acceleration
-and schedules the next current. Modes: ``no_tmd`` (pendulum held rigid: the device is a mass on
+after each substep), a CasADi Function of one record interval unrolled with ``mapaccum`` over a controller
+hop (semi-active) or a longer chunk (constant current), generated as C and compiled once (``compiled``).
+Between hops the STFT controller reads the top-floor acceleration and schedules the next current. The
+building without the pendulum (``no_tmd``) is linear: its exact first-order-hold response is summed mode
+by mode with recursive filters, as ``scipy.signal.lsim`` computes it but without its Python loop.
+
+Modes: ``no_tmd`` (pendulum held rigid: the device is a mass on
 floor 5), ``passive_off`` (0 A), ``passive_on`` (1.8 A) and ``semi_active`` (STFT control).
 
 Similitude (Section 4.2): the record's time axis is compressed by ``time_scale`` (1:4). Accelerations
@@ -18,11 +22,12 @@ from functools import lru_cache
 
 import casadi as ca
 import numpy as np
-import scipy.signal
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import mr_torque
 
+from . import lti
 from .building import DESIGN_CURRENT_A, rigid_device_matrices
+from .compiled import Buffered, compiled
 from .records import G, Record
 from .stft_controller import StftController
 
@@ -106,7 +111,14 @@ def _interval_function(substeps: int) -> ca.Function:
 
 @lru_cache(maxsize=16)
 def _unrolled(substeps: int, steps: int) -> ca.Function:
-    return _interval_function(substeps).mapaccum("hop", steps)
+    name = f"mrptmd_building_{substeps}x{steps}"
+    unrolled = _interval_function(substeps).mapaccum("hop", steps)
+    inputs = [ca.MX.sym(unrolled.name_in(k), unrolled.sparsity_in(k)) for k in range(unrolled.n_in())]
+    return compiled(name, [ca.Function(name, inputs, unrolled(*inputs))])[name]
+
+
+# Intervals per compiled call at constant current: long enough that the call overhead vanishes.
+CONSTANT_CURRENT_CHUNK = 200
 
 
 def _substeps_for(p, dt: float) -> int:
@@ -130,34 +142,33 @@ def simulate(
     if mode == "no_tmd":
         return _simulate_rigid(dt, ground, p)
     controller = controller or StftController()
-    hop_steps = max(1, int(round(controller.hop_s / dt)))
-    n = ground.size
-    padded = np.concatenate([ground, np.zeros((-(n - 1)) % hop_steps)])
-    n_intervals = padded.size - 1
-    substeps = _substeps_for(p, dt)
-    step = _unrolled(substeps, hop_steps)
     fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A}.get(mode)
     schedule = controller.new_schedule(dt) if mode == "semi_active" else None
-    x = np.zeros(N_X)
-    states, accs, currents = [x], [np.zeros(N_Q - 1)], []
-    top_acc = [padded[0]]
-    for start in range(0, n_intervals, hop_steps):
+    chunk = CONSTANT_CURRENT_CHUNK if schedule is None else max(1, int(round(controller.hop_s / dt)))
+    n = ground.size
+    padded = np.concatenate([ground, np.zeros((-(n - 1)) % chunk)])
+    n_intervals = padded.size - 1
+    step = Buffered(_unrolled(_substeps_for(p, dt), chunk))
+    x_in, a0_in, a1_in, current_in, p_in, h_in = step.inputs
+    p_in[...], h_in[...] = p, dt
+    states = np.zeros((padded.size, N_X))
+    accs = np.zeros((padded.size, N_Q - 1))
+    currents = np.zeros(padded.size)
+    top_floor = np.zeros(padded.size)
+    top_floor[0] = padded[0]  # at rest the top floor moves with the table: that is what the sensor reads first
+    heard = top_floor if controller.source == "top_floor" else padded
+    for start in range(0, n_intervals, chunk):
         current = fixed if fixed is not None else schedule.current_at(start)
-        seg = slice(start, start + hop_steps + 1)
-        a = padded[seg]
-        result = step(x, a[:-1][None, :], a[1:][None, :], current, p, dt)
-        xs, acc = np.array(result[0]), np.array(result[1])
-        states.append(xs.T)
-        accs.append(acc.T)
-        currents += [current] * hop_steps
-        top_acc += list(acc[-1])
-        x = xs[:, -1]
+        x_in[0], current_in[...] = states[start], current
+        a0_in[:, 0], a1_in[:, 0] = padded[start : start + chunk], padded[start + 1 : start + chunk + 1]
+        xs, acc = step()
+        states[start + 1 : start + chunk + 1] = xs
+        accs[start + 1 : start + chunk + 1] = acc
+        top_floor[start + 1 : start + chunk + 1] = accs[start + 1 : start + chunk + 1, N_Q - 2]
+        currents[start : start + chunk] = current
         if schedule is not None:
-            heard = np.array(top_acc) if controller.source == "top_floor" else padded[: start + hop_steps + 1]
-            schedule.observe(start + hop_steps, heard)
-    states = np.vstack([states[0][None, :], *states[1:]])[:n]
-    accs = np.vstack([accs[0][None, :], *accs[1:]])[:n]
-    current_trace = np.array([currents[0] if currents else 0.0] + currents)[:n]
+            schedule.observe(start + chunk, heard[: start + chunk + 1])
+    states, accs, current_trace = states[:n], accs[:n], np.concatenate([currents[:1], currents[: n - 1]])
     slipped = np.abs(np.diff(states[:, 2 * N_Q])) > 0
     run = SeismicRun(
         mode,
@@ -184,7 +195,7 @@ def _simulate_rigid(dt, ground, p) -> SeismicRun:
     c_out = np.block([[np.eye(2 * n)], [-m_inv @ k, -m_inv @ c]])
     d_out = np.concatenate([np.zeros(2 * n), m_inv @ g])[:, None]
     t = np.arange(ground.size) * dt
-    _, y, _ = scipy.signal.lsim((a, b, c_out, d_out), ground, t, interp=True)
+    y = lti.first_order_hold(a, b, c_out, d_out, ground, dt)
     return SeismicRun(
         "no_tmd",
         t,

@@ -15,6 +15,7 @@ building's own resonance in that signal pulls the estimate).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -52,14 +53,13 @@ class StftController:
     def dominant_frequency(self, samples, fs: float) -> float:
         """Eq. 20-23 on one window of samples at sampling rate ``fs`` [Hz]; NaN for a silent window."""
         samples = np.asarray(samples, dtype=float)
-        windowed = (samples - samples.mean()) * np.hanning(samples.size)
-        spectrum = np.abs(np.fft.rfft(windowed)) ** 2
-        freqs = np.fft.rfftfreq(samples.size, 1.0 / fs)
-        band = (freqs >= self.band_hz[0]) & (freqs <= self.band_hz[1])
-        energy = spectrum[band].sum()
+        real, imag, band_freqs = _windowed_dft(samples.size, float(fs), tuple(self.band_hz))
+        centred = samples - samples.sum() / samples.size
+        energy_density = (real @ centred) ** 2 + (imag @ centred) ** 2
+        energy = energy_density.sum()
         if energy <= 0:
             return float("nan")
-        return float((freqs[band] * spectrum[band]).sum() / energy)
+        return float(band_freqs @ energy_density / energy)
 
     def current_for(self, frequency_hz: float) -> float:
         """Eq. 24 with the published saturation; NaN keeps the previous current."""
@@ -73,6 +73,20 @@ class StftController:
 
     def new_schedule(self, dt: float) -> ControlSchedule:
         return ControlSchedule(self, dt)
+
+
+@lru_cache(maxsize=32)
+def _windowed_dft(size: int, fs: float, band_hz: tuple[float, float]):
+    """(real, imaginary) rows of the Hann-windowed DFT at the rfft bins inside the band, and their frequencies.
+
+    Only the band's bins enter Eq. 23, so one small matrix product per hop replaces the whole FFT (the same
+    numbers as ``rfft`` of the windowed samples at those bins); the tables are the same for every hop.
+    """
+    freqs = np.fft.rfftfreq(size, 1.0 / fs)
+    bins = np.nonzero((freqs >= band_hz[0]) & (freqs <= band_hz[1]))[0]
+    phase = -2 * np.pi * np.outer(bins, np.arange(size)) / size
+    window = np.hanning(size)
+    return np.cos(phase) * window, np.sin(phase) * window, freqs[bins]
 
 
 class ControlSchedule:
