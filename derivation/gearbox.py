@@ -39,6 +39,8 @@ torque.
 
 from __future__ import annotations
 
+from functools import cache
+
 import sympy as sp
 
 from . import mr_torque
@@ -50,6 +52,7 @@ w_r, w_s, w_c, w_p = sp.symbols("omega_r omega_s omega_c omega_p", real=True)
 tau_r, tau_s, tau_c = sp.symbols("tau_r tau_s tau_c", real=True)
 
 
+@cache  # asked for by every spring and damper angle; the elimination is the same each time
 def willis_relation() -> sp.Expr:
     """Kinematic constraint among ring, sun and carrier angles (expression equal to zero).
 
@@ -71,6 +74,7 @@ def willis_relation() -> sp.Expr:
     return sum(sp.factor(angles.coeff(th) / ring_coeff) * th for th in (theta_r, theta_sun, theta_c))
 
 
+@cache
 def torque_balance() -> dict[sp.Symbol, sp.Expr]:
     """Ring and sun torques in terms of the carrier torque from virtual work (massless, ideal mesh)."""
     constraint = willis_relation()

@@ -6,6 +6,7 @@ from mrptmd.generated import mr_torque
 from mrptmd.validation import hybrid, integrator_checks
 from mrptmd.validation.batch import simulate_sine_batch, switch_times
 from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.sine import sine_response
 
 CASES = ((2.2, 0.0), (4.3, 1.8))
 
@@ -41,7 +42,7 @@ def test_batch_torque_bound_holds_at_every_step():
 
 
 def test_locked_and_free_limits_reproduce_the_linear_resonances():
-    table = integrator_checks.linear_limits(span=0.03, cycles=40)
+    table = integrator_checks.linear_limits(span=0.03)
     assert set(table["limit"]) == {"locked", "free"}
     assert (np.abs(table["time_domain_resonance_hz"] - table["linear_resonance_hz"]) <= 0.011).all()
     locked = table[table["limit"] == "locked"]["natural_frequency_hz"].iloc[0]
@@ -50,7 +51,7 @@ def test_locked_and_free_limits_reproduce_the_linear_resonances():
 
 
 def test_step_refinement_converges_at_fourth_order_without_switching():
-    table = integrator_checks.convergence(steps=(160, 320, 640), cycles=6)
+    table = integrator_checks.convergence(steps=(200, 400, 800), cycles=6)
     for case in ("locked", "free"):
         order = table[table["case"] == case]["fitted_order"].iloc[0]
         assert 3.5 < order < 4.5, (case, order)
@@ -104,11 +105,14 @@ def test_sweeps_reach_steady_state():
 
 def test_paper_ground_forcing_switch_matters_only_at_large_angles():
     """Eq. 15's Q_2 without cos(theta_p): the difference shrinks like theta^2 with the amplitude."""
-    gaps = []
-    for amplitude in (0.01, 0.001):
-        exact = simulate_sine_batch([2.2], 0.0, amplitude, cycles=16, record_cycles=4)
-        paper = simulate_sine_batch([2.2], 0.0, amplitude, cycles=16, record_cycles=4, ground_forcing="paper")
-        gaps.append(abs(paper.absolute_transmissibility[0] / exact.absolute_transmissibility[0] - 1))
-    assert gaps[0] > 1e-3 and gaps[1] < gaps[0] / 10
+    for coupling in ("rigid", "finite"):
+        gaps = []
+        for amplitude in (0.01, 0.001):
+            exact = sine_response([2.2], 0.0, amplitude, coupling=coupling)
+            paper = sine_response([2.2], 0.0, amplitude, coupling=coupling, ground_forcing="paper")
+            gaps.append(abs(paper.absolute_transmissibility[0] / exact.absolute_transmissibility[0] - 1))
+        assert gaps[0] > 1e-3 and gaps[1] < gaps[0] / 10, coupling
     with pytest.raises(ValueError, match="ground_forcing"):
         simulate_sine_batch([2.2], 0.0, ground_forcing="approximate")
+    with pytest.raises(ValueError, match="ground_forcing"):
+        sine_response([2.2], 0.0, ground_forcing="approximate")

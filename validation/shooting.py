@@ -124,8 +124,8 @@ class _Runs:
         z[lay.phase] = np.array([0.0, 1.0])[:, None]
         z[lay.excitation] = self.excitation[:, runs]
         out = _one_cycle(self.functions[kind], z, self.steps)
-        if not np.all(np.isfinite(out[: lay.n_x])):
-            bad = int(np.argmax(~np.isfinite(out[: lay.n_x]).all(axis=0)))
+        if not np.all(np.isfinite(out)):
+            bad = int(np.argmax(~np.isfinite(out).all(axis=0)))
             k = runs[bad]
             raise FloatingPointError(
                 f"the {self.coupling}-coupling stepper diverged at f = {self.freq[k]:g} Hz, I = {self.current[k]:g} A,"
