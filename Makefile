@@ -25,7 +25,8 @@ test: $(INSTALLED)
 	$(BIN)/python -m pytest
 
 bench: $(INSTALLED)
-	$(BIN)/python bench/seismic_speed.py
+	@$(BIN)/mrptmd derive --check || $(BIN)/mrptmd derive
+	$(BIN)/mrptmd bench $(if $(RECORDS),--records $(RECORDS))
 
 lint: $(INSTALLED)
 	$(BIN)/ruff check .

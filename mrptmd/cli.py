@@ -1,4 +1,4 @@
-"""The ``mrptmd`` command line: ``mrptmd derive`` and ``mrptmd validate``."""
+"""The ``mrptmd`` command line: ``derive``, ``validate``, ``seismic`` and ``bench``."""
 
 from __future__ import annotations
 
@@ -128,6 +128,36 @@ def _seismic(args) -> int:
     return 0
 
 
+BENCH_HELP = """\
+Time the simulation core against its baselines, each in the same run (the machine is noisy).
+
+Cases: the standard Figure 5 sweep (8 currents x 361 frequencies) on the compiled shooting core (rigid
+and finite coupling), in CasADi's virtual machine and on the NumPy fast path from rest; one steady-state
+point against the NumPy path, solve_ivp with events and the CasADi event integrator; the building with
+the STFT controller (El Centro, Mexico City) and the El Centro calibration, compiled against the virtual
+machine; make derive and make validate as whole commands; the cost growth with frequency points and
+record length. Each case is warmed up and run --repeat times; medians are reported.
+
+Writes build/bench/bench.csv, scaling.csv and scaling.png.
+"""
+
+
+def _bench(args) -> int:
+    from mrptmd.bench.cases import run
+    from mrptmd.validation.records import records_dir
+
+    try:
+        folder = records_dir(args.records)
+    except FileNotFoundError as err:
+        print(f"mrptmd: {err}", file=sys.stderr)
+        return 2
+    if args.repeat < 1:
+        print(f"mrptmd: --repeat {args.repeat}: need at least 1", file=sys.stderr)
+        return 2
+    run(Path(args.out), folder, repeat=args.repeat, quick=args.quick, commands=not args.no_commands)
+    return 0
+
+
 def _assignment(text: str) -> tuple[str, float]:
     name, sep, value = text.partition("=")
     try:
@@ -178,6 +208,18 @@ def build_parser() -> argparse.ArgumentParser:
     seismic.add_argument("--acceleration-scale", type=float, default=0.8, help="record acceleration scale (0.8)")
     seismic.add_argument("--amplitude", type=float, default=1.0, help="shaker amplitude factor (1.0)")
     seismic.set_defaults(func=_seismic)
+    bench = sub.add_parser(
+        "bench",
+        help="time the simulation core against its baselines",
+        description=BENCH_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    bench.add_argument("--out", metavar="DIR", default="build/bench", help="output folder (default: build/bench)")
+    bench.add_argument("--repeat", type=int, default=5, help="timed runs per case after a warm-up (default 5)")
+    bench.add_argument("--quick", action="store_true", help="a coarse sweep, two repeats, no whole commands")
+    bench.add_argument("--no-commands", action="store_true", help="skip timing make derive and make validate")
+    bench.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
+    bench.set_defaults(func=_bench)
     return parser
 
 

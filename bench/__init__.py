@@ -1,0 +1,1 @@
+"""Benchmarks of the simulation core (``make bench``, ``mrptmd bench``): timings, never assertions."""

@@ -1,0 +1,228 @@
+"""The benchmark cases of ``make bench`` / ``mrptmd bench``: each implementation beside its baseline.
+
+Writes ``build/bench/bench.csv`` (case, implementation, size, median_s, min_s, max_s, max_error,
+ratio_vs_baseline), ``build/bench/scaling.csv`` and ``build/bench/scaling.png`` (time against size,
+log-log, with the fitted exponents). ``max_error`` is the largest relative transmissibility error
+against the CasADi event-located reference on the fixed points ``integrator_checks.AGREEMENT_CASES``
+(for the building cases: against the same simulation in CasADi's virtual machine).
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from mrptmd.validation import building, integrator_checks, seismic, seismic_study
+from mrptmd.validation.records import Record, load_record
+from mrptmd.validation.sine import sine_response
+from mrptmd.validation.stft_controller import StftController
+
+from .baselines import sine_run_solve_ivp
+from .harness import Table, time_call
+
+FIGURE5_CURRENTS = (0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.5, 3.0)
+POINT = (4.3, 1.8)  # the passive-on tuning near its resonance
+
+
+def _grid(step_hz: float):
+    freqs = np.round(np.arange(1.0, 10.0 + step_hz / 2, step_hz), 6)
+    cc, ff = np.meshgrid(FIGURE5_CURRENTS, freqs, indexing="ij")
+    return ff.ravel(), cc.ravel()
+
+
+class _References:
+    """Event-located transmissibility at the fixed points, per coupling, computed once."""
+
+    def __init__(self, log):
+        cases = integrator_checks.AGREEMENT_CASES
+        self.freqs = np.array([c[0] for c in cases])
+        self.currents = np.array([c[1] for c in cases])
+        self.values = {}
+        for coupling in ("rigid", "finite"):
+            log(f"  event reference at {len(cases)} fixed points, {coupling} coupling ...")
+            runs = integrator_checks.reference_runs(cases, 40, coupling=coupling)
+            self.values[coupling] = np.array([r.amplitudes(10)[1] / r.amplitude_m for r in runs])
+
+    def error(self, coupling: str, **kw) -> float:
+        ours = sine_response(self.freqs, self.currents, coupling=coupling, **kw).absolute_transmissibility
+        return float(np.max(np.abs(ours / self.values[coupling] - 1)))
+
+
+def _vm(enabled: bool):
+    """Switch the compiled core to CasADi's virtual machine (the baseline of what compiling buys) or back."""
+    from mrptmd.validation import period_map
+
+    if enabled:
+        os.environ["MRPTMD_COMPILE"] = "0"
+    else:
+        os.environ.pop("MRPTMD_COMPILE", None)
+    period_map.chunk_functions.cache_clear()
+    seismic._unrolled.cache_clear()
+
+
+def device_cases(table: Table, repeat: int, quick: bool, log) -> None:
+    refs = _References(log)
+    freqs, currents = _grid(0.2 if quick else 0.025)
+    size = f"{len(FIGURE5_CURRENTS)} x {freqs.size // len(FIGURE5_CURRENTS)} runs"
+    case = "standard sweep (Figure 5 grid, 10 mm)"
+    log(f"[{case}] {size}")
+    for coupling in ("rigid", "finite"):
+        timing = time_call(lambda c=coupling: sine_response(freqs, currents, coupling=c), repeat)
+        table.add(case, f"shooting, compiled C, {coupling}", size, timing, refs.error(coupling))
+    _vm(True)
+    timing = time_call(lambda: sine_response(freqs, currents), max(1, repeat // 2))
+    table.add(case, "shooting, CasADi VM, rigid", size, timing, refs.error("rigid"))
+    _vm(False)
+    march = {"backend": "march", "coupling": "finite"}
+    timing = time_call(lambda: sine_response(freqs, currents, **march), repeat, warmup=0)
+    table.add(case, "NumPy RK4 from rest, finite, 40 cycles", size, timing, refs.error("finite", backend="march"), True)
+
+    f, i = POINT
+    index = int(np.argmin(np.abs(refs.freqs - f) + np.abs(refs.currents - i)))
+    for baseline_name in ("NumPy", "solve_ivp"):
+        case = f"one steady-state point ({f} Hz, {i} A) vs {baseline_name}"
+        log(f"[{case}]")
+        shooting_time = time_call(lambda: sine_response([f], [i]), max(repeat, 20))
+        error = abs(shooting_time.result.absolute_transmissibility[0] / refs.values["rigid"][index] - 1)
+        table.add(case, "shooting, compiled C, rigid", "1 run", shooting_time, error)
+        if baseline_name == "NumPy":
+            timing = time_call(lambda: sine_response([f], [i], **march), repeat, warmup=0)
+            value = timing.result.absolute_transmissibility[0]
+        else:
+            timing = time_call(lambda: sine_run_solve_ivp(f, i), repeat, warmup=0)
+            value = timing.result[1]
+        label = "NumPy RK4 from rest, finite" if baseline_name == "NumPy" else "solve_ivp RK45 + events, finite"
+        table.add(case, label, "1 run", timing, abs(value / refs.values["finite"][index] - 1), True)
+    timing = time_call(lambda: sine_response([f], [i], backend="event", coupling="finite"), repeat, warmup=0)
+    table.add(case, "CasADi erk + events, finite", "1 run", timing, 0.0)
+
+
+def _metrics_error(run, reference) -> float:
+    ours, ref = seismic.floor_metrics(run), seismic.floor_metrics(reference)
+    return float(max(np.max(np.abs(ours[q] / ref[q] - 1)) for q in seismic.QUANTITIES))
+
+
+def building_cases(table: Table, folder: Path, repeat: int, log) -> dict[str, Record]:
+    p = building.vector_of(building.identify())
+    records = {name: load_record(name, folder) for name in ("elcentro", "mexico")}
+    for name, record in records.items():
+        case = f"building + MR-PTMD + STFT controller, {name}"
+        log(f"[{case}]")
+        _vm(True)
+        vm = time_call(lambda r=record: seismic.simulate(r, "semi_active", p), repeat)
+        _vm(False)
+        compiled = time_call(lambda r=record: seismic.simulate(r, "semi_active", p), repeat)
+        size = f"{record.acceleration_g.size} samples"
+        table.add(case, "compiled C, buffered calls", size, compiled, _metrics_error(compiled.result, vm.result))
+        table.add(case, "CasADi VM", size, vm, 0.0, True)
+        passive = time_call(lambda r=record: seismic.simulate(r, "passive_off", p), repeat)
+        table.add(f"building + MR-PTMD at 0 A (no controller), {name}", "compiled C", size, passive)
+    case = "El Centro calibration (400 building runs)"
+    log(f"[{case}]")
+    published = seismic_study.load_published_tables()
+
+    def calibrate():
+        return seismic_study.calibrate(
+            records["elcentro"], published, seismic.Similitude(), StftController(), 400, log=lambda *_: None
+        )
+
+    compiled = time_call(calibrate, repeat, warmup=0)
+    _vm(True)
+    vm = time_call(calibrate, max(1, repeat // 2), warmup=0)
+    _vm(False)
+    size = f"{compiled.result['evaluations']} runs"
+    error = abs(compiled.result["cost"] / vm.result["cost"] - 1)
+    table.add(case, "compiled C", size, compiled, error)
+    table.add(case, "CasADi VM", size, vm, 0.0, True)
+    return records
+
+
+def command_cases(table: Table, folder: Path | None, repeat: int, log) -> None:
+    """Whole commands, as a user runs them: make derive and make validate (after install)."""
+    executable = Path(sys.executable).with_name("mrptmd")
+    with tempfile.TemporaryDirectory() as tmp:
+        commands = [("make derive", [str(executable), "derive", "--out", f"{tmp}/generated"])]
+        validate = [str(executable), "validate", "--out", f"{tmp}/validate"]
+        commands.append(("make validate", validate + (["--records", str(folder)] if folder else [])))
+        for name, command in commands:
+            log(f"[{name}] {' '.join(command)}")
+            before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+            timing = time_call(lambda c=command: subprocess.run(c, check=True, capture_output=True), repeat, warmup=0)
+            peak_mb = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
+            table.add(name, "as installed", "whole command", timing)
+            table.rows[-1]["peak_rss_mb"] = peak_mb
+
+
+def _exponent(sizes, times) -> float:
+    return float(np.polyfit(np.log(sizes), np.log(times), 1)[0])
+
+
+def scaling(out_dir: Path, records: dict[str, Record] | None, repeat: int, log) -> pd.DataFrame:
+    rows = []
+    log("[scaling] frequency points 10 to 3000 (shooting, rigid)")
+    for n in (10, 30, 100, 300, 1000, 3000):
+        freqs = np.linspace(1.0, 10.0, n)
+        currents = np.resize(FIGURE5_CURRENTS, n)
+        timing = time_call(lambda f=freqs, c=currents: sine_response(f, c), repeat)
+        rows.append({"series": "frequency points (shooting)", "size": n, "median_s": timing.median_s})
+    if records:
+        p = building.vector_of(building.identify())
+        base = records["elcentro"]
+        log("[scaling] record length x1 to x8 (El Centro tiled, semi-active)")
+        for factor in (1, 2, 4, 8):
+            tiled = replace(base, acceleration_g=np.tile(base.acceleration_g, factor))
+            timing = time_call(lambda r=tiled: seismic.simulate(r, "semi_active", p), repeat)
+            rows.append({"series": "record length (building)", "size": factor, "median_s": timing.median_s})
+    frame = pd.DataFrame(rows)
+    exponents = {s: _exponent(g["size"], g["median_s"]) for s, g in frame.groupby("series")}
+    frame["fitted_exponent"] = frame["series"].map(exponents)
+    frame.to_csv(out_dir / "scaling.csv", index=False)
+    _scaling_figure(frame, out_dir / "scaling.png")
+    for series, exponent in exponents.items():
+        log(f"  {series}: time ~ size^{exponent:.2f}")
+    return frame
+
+
+def _scaling_figure(frame: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, frame["series"].nunique(), figsize=(10, 4))
+    for ax, (series, group) in zip(np.atleast_1d(axes), frame.groupby("series"), strict=True):
+        ax.loglog(group["size"], group["median_s"], "o-", label=f"exponent {group['fitted_exponent'].iloc[0]:.2f}")
+        ax.set_xlabel("frequency points" if "frequency" in series else "record length factor")
+        ax.set_ylabel("median wall time [s]")
+        ax.set_title(series)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False, commands: bool = True, log=print):
+    out_dir.mkdir(parents=True, exist_ok=True)
+    repeat = min(repeat, 2) if quick else repeat
+    table = Table(log)
+    device_cases(table, repeat, quick, log)
+    records = building_cases(table, folder, repeat, log) if folder else None
+    if folder is None:
+        log("building cases skipped: no records folder (--records DIR or MRPTMD_RECORDS)")
+    if commands and not quick:
+        command_cases(table, folder, repeat, log)
+    frame = table.frame()
+    frame.to_csv(out_dir / "bench.csv", index=False)
+    scaling(out_dir, records, 3 if quick else repeat, log)
+    with pd.option_context("display.width", 200, "display.max_colwidth", 60):
+        log(frame.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    log(f"bench: {out_dir / 'bench.csv'}, {out_dir / 'scaling.csv'}, {out_dir / 'scaling.png'}")
+    return frame
