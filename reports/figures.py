@@ -117,7 +117,7 @@ def convergence(results: Path, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6, 4))
     for case, group in conv.groupby("case"):
         ax.loglog(group["steps_per_cycle"], group["final_angle_error_rad"], "o-", label=case)
-    ax.set(xlabel="steps per cycle", ylabel="final-angle error [rad]", title="Fast path: step refinement")
+    ax.set(xlabel="steps per cycle", ylabel="final-angle error [rad]", title="Compiled stepper: step refinement")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     return _save(fig, out)

@@ -29,12 +29,16 @@ def test_results_files_have_the_documented_columns(built):
         "sweep.csv",
         "fits_synthetic.csv",
         "agreement.csv",
+        "core_agreement.csv",
         "linear_modes.csv",
         "df_resonance.csv",
         "parameters.csv",
         "timing.csv",
     ):
         assert (results / name).exists(), name
+    core = pd.read_csv(results / "core_agreement.csv")
+    assert set(core["coupling"]) == {"rigid", "finite"}
+    assert (core["absolute_diff_pct"] < 0.1).all() and (core["relative_diff_pct"] < 0.1).all()
     equations = json.loads((results / "equations.json").read_text())
     assert any(e["equation"] == "Eq. 15" and not e["agrees"] for e in equations)
 

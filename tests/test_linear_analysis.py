@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 from mrptmd.validation import linear_analysis
-from mrptmd.validation.batch import simulate_sine_batch
 from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.sine import sine_response
 
 
 def test_mode_systems_have_the_analytic_rigid_frame_frequencies():
@@ -53,7 +53,7 @@ def test_equivalent_linear_resonance_is_close_to_the_time_domain_one():
     p = parameter_vector()
     freqs = np.round(np.arange(3.0, 4.01, 0.05), 2)
     _, df_abs, _ = linear_analysis.equivalent_linear_sweep(p, 1.0, freqs)
-    sim = simulate_sine_batch(freqs, 1.0, cycles=24, record_cycles=6, steps_per_cycle=200)
+    sim = sine_response(freqs, 1.0, coupling="finite")  # the describing function is of the finite-coupling model
     assert abs(freqs[np.argmax(df_abs)] - freqs[np.argmax(sim.absolute_transmissibility)]) <= 0.15
 
 

@@ -60,6 +60,7 @@ class DeviceStudyConfig:
             f_max=6.0,
             cycles=20,
             record_cycles=5,
+            march_steps_per_cycle=200,
             agreement_cases=((3.5, 1.0),),
             convergence_steps=(200, 400),
             sensitivity_step=0.05,
@@ -213,6 +214,16 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
             **sweep_kw,
         )
         coarse.to_csv(out_dir / "sweep.csv", index=False)
+        stats = resonance.attrs.get("stats", [])
+        facts["sweep_core"] = {
+            "backend": config.backend,
+            "coupling": config.coupling,
+            "steps_per_cycle": config.steps_per_cycle,
+            "runs": sum(s.runs for s in stats),
+            "newton_fallbacks": sum(s.fallbacks for s in stats),
+            "unsettled": sum(s.unsettled for s in stats),
+            "max_newton_iterations": max((s.newton_iterations for s in stats), default=0),
+        }
         resonance.to_csv(out_dir / "resonance.csv", index=False)
         _resonance_checks(resonance, published, eq24, checks, notes)
         facts["definition_reproducing_published"] = _closest_definition(resonance, published)

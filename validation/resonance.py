@@ -24,7 +24,7 @@ def sweep(currents, frequencies, amplitude_m=0.01, p=None, progress: Callable[[f
     frequencies = np.asarray(frequencies, dtype=float)
     cc, ff = np.meshgrid(currents, frequencies, indexing="ij")
     result = sine_response(ff.ravel(), cc.ravel(), amplitude_m, p=p, progress=progress, **kw)
-    return pd.DataFrame(
+    frame = pd.DataFrame(
         {
             "current_A": cc.ravel(),
             "frequency_hz": ff.ravel(),
@@ -32,6 +32,8 @@ def sweep(currents, frequencies, amplitude_m=0.01, p=None, progress: Callable[[f
             "absolute": result.absolute_transmissibility,
         }
     )
+    frame.attrs["stats"] = [result.stats] if result.stats else []
+    return frame
 
 
 def _peaks(table: pd.DataFrame) -> pd.DataFrame:
@@ -56,7 +58,8 @@ def resonance_curve(
     **kw,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(coarse sweep table, resonance table with columns current_A, definition, resonance_hz,
-    peak_transmissibility) with each peak refined to ``fine_step``."""
+    peak_transmissibility) with each peak refined to ``fine_step``. On the shooting backend
+    ``table.attrs["stats"]`` lists the ShootingStats of the coarse and fine batches."""
     currents = np.asarray(currents, dtype=float)
     coarse_f = np.round(np.arange(f_min, f_max + coarse_step / 2, coarse_step), 10)
     log(f"  coarse sweep: {currents.size} currents x {coarse_f.size} frequencies")
@@ -74,6 +77,7 @@ def resonance_curve(
         best = int(np.argmax(values))
         rows.append((peak.current_A, peak.definition, float(f_fine.ravel()[k * n + best]), float(values[best])))
     table = pd.DataFrame(rows, columns=["current_A", "definition", "resonance_hz", "peak_transmissibility"])
+    table.attrs["stats"] = coarse.attrs["stats"] + ([fine.stats] if fine.stats else [])
     return coarse, table
 
 
