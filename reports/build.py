@@ -179,7 +179,7 @@ def _resonance_section(doc, results, facts, published, fig_dir):
 
 def _integrator_section(doc, results, fig_dir):
     facts = json.loads((results / "facts.json").read_text())
-    core = facts.get("sweep_core", {})
+    core = facts["sweep_core"]
     doc.heading("Integrators")
     doc.paragraph(
         "Reference: CasADi's event integrator (erk plugin) with stick/slip as zero-crossing indicators and a "
@@ -188,10 +188,10 @@ def _integrator_section(doc, results, fig_dir):
         "machine's compiler and mapped over runs on every core; Newton's method on that one-cycle map, with its "
         "Jacobian carried through the same steps, finds the periodic steady state, started from the "
         "describing-function prediction. "
-        f"In the sweeps ({core.get('runs', 0)} runs, {core.get('steps_per_cycle', '?')} steps per cycle, "
-        f"{core.get('coupling', '?')} coupling) Newton needed at most {core.get('max_newton_iterations', '?')} "
-        f"iterations; {core.get('newton_fallbacks', '?')} runs fell back to marching cycles "
-        f"({core.get('unsettled', '?')} still unsettled after it). Against the reference, per coupling:"
+        f"In the sweeps ({core['runs']} runs, {core['steps_per_cycle']} steps per cycle, "
+        f"{core['coupling']} coupling) Newton needed at most {core['max_newton_iterations']} "
+        f"iterations; {core['newton_fallbacks']} runs fell back to marching cycles "
+        f"({core['unsettled']} still unsettled after it). Against the reference, per coupling:"
     )
     doc.table(_read(results, "core_agreement.csv"), digits=5)
     doc.paragraph(

@@ -164,3 +164,23 @@ def test_first_order_hold_equals_lsim():
     dt = 0.01
     reference = scipy.signal.lsim((a, b, c, d), u, np.arange(u.size) * dt, interp=True)[1]
     np.testing.assert_allclose(lti.first_order_hold(a, b, c, d, u, dt), reference, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("coupling", ["rigid", "finite"])
+def test_carried_jacobian_equals_finite_differences_of_the_cycle(coupling):
+    batch = shooting._prepare([3.5], [1.0], 0.01, None, coupling, "exact", 200)
+    lay = batch.layout("jacobian")
+    runs = np.array([0])
+    x0 = np.zeros((lay.n_x, 1))
+    x0[lay.pendulum], x0[lay.n_q + lay.pendulum], x0[-1] = 0.05, -0.8, 0.03  # slips within the cycle
+    out = batch.cycle("jacobian", x0, runs)
+    phi = out[lay.phi][:, 0].reshape(lay.n_x, lay.n_x, order="F")
+    scale = np.where(np.abs(x0[:, 0]) > 0, np.abs(x0[:, 0]), 1e-3)
+    for k in range(lay.n_x):
+        step = 1e-6 * scale[k]
+        plus, minus = x0.copy(), x0.copy()
+        plus[k], minus[k] = plus[k] + step, minus[k] - step
+        difference = batch.cycle("plain", plus, runs)[: lay.n_x] - batch.cycle("plain", minus, runs)[: lay.n_x]
+        column = difference[:, 0] / (2 * step)
+        # Each column against its own largest entry: the frame and pendulum rows differ by decades.
+        assert np.abs(column - phi[:, k]).max() <= 1e-5 * max(np.abs(phi[:, k]).max(), 1e-12), (k, column, phi[:, k])
