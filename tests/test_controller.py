@@ -69,3 +69,18 @@ def test_delay_postpones_the_current():
 def test_bad_controller_settings_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         StftController(**kwargs)
+
+
+def test_band_dft_equals_the_fft_of_the_windowed_signal():
+    """Eq. 20-23 through the band's DFT rows give what the full FFT of the mean-removed, Hann-windowed window gives."""
+    from mrptmd.validation.stft_controller import band_spectrum
+
+    rng = np.random.default_rng(11)
+    for size, fs, band in ((200, 200.0, (1.0, 10.0)), (333, 150.0, (0.5, 7.5))):
+        samples = rng.normal(size=size) + 0.3
+        windowed = (samples - samples.mean()) * np.hanning(size)
+        energy = np.abs(np.fft.rfft(windowed)) ** 2
+        freqs = np.fft.rfftfreq(size, 1.0 / fs)
+        inside = (freqs >= band[0]) & (freqs <= band[1])
+        expected = (freqs[inside] * energy[inside]).sum() / energy[inside].sum()
+        assert band_spectrum(size, fs, band).centroid(samples) == pytest.approx(expected, rel=1e-12)

@@ -159,7 +159,7 @@ def simulate(
     heard = top_floor if controller.source == "top_floor" else padded
     for start in range(0, n_intervals, chunk):
         current = fixed if fixed is not None else schedule.current_at(start)
-        x_in[0], current_in[...] = states[start], current
+        x_in[0], current_in[...] = states[start], current  # mapaccum takes the current once per step
         a0_in[:, 0], a1_in[:, 0] = padded[start : start + chunk], padded[start + 1 : start + chunk + 1]
         xs, acc = step()
         states[start + 1 : start + chunk + 1] = xs

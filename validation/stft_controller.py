@@ -14,6 +14,7 @@ building's own resonance in that signal pulls the estimate).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -53,13 +54,7 @@ class StftController:
     def dominant_frequency(self, samples, fs: float) -> float:
         """Eq. 20-23 on one window of samples at sampling rate ``fs`` [Hz]; NaN for a silent window."""
         samples = np.asarray(samples, dtype=float)
-        real, imag, band_freqs = _windowed_dft(samples.size, float(fs), tuple(self.band_hz))
-        centred = samples - samples.sum() / samples.size
-        energy_density = (real @ centred) ** 2 + (imag @ centred) ** 2
-        energy = energy_density.sum()
-        if energy <= 0:
-            return float("nan")
-        return float(band_freqs @ energy_density / energy)
+        return band_spectrum(samples.size, float(fs), tuple(self.band_hz)).centroid(samples)
 
     def current_for(self, frequency_hz: float) -> float:
         """Eq. 24 with the published saturation; NaN keeps the previous current."""
@@ -75,18 +70,36 @@ class StftController:
         return ControlSchedule(self, dt)
 
 
-@lru_cache(maxsize=32)
-def _windowed_dft(size: int, fs: float, band_hz: tuple[float, float]):
-    """(real, imaginary) rows of the Hann-windowed DFT at the rfft bins inside the band, and their frequencies.
+class BandSpectrum:
+    """Eq. 20-23 for windows of one length: the Hann-windowed DFT at the rfft bins inside the band only.
 
     Only the band's bins enter Eq. 23, so one small matrix product per hop replaces the whole FFT (the same
-    numbers as ``rfft`` of the windowed samples at those bins); the tables are the same for every hop.
+    numbers as ``rfft`` of the windowed, mean-removed samples at those bins). The mean is removed through
+    rows themselves (removing the mean is linear), so a window is used as it lies in the signal.
     """
-    freqs = np.fft.rfftfreq(size, 1.0 / fs)
-    bins = np.nonzero((freqs >= band_hz[0]) & (freqs <= band_hz[1]))[0]
-    phase = -2 * np.pi * np.outer(bins, np.arange(size)) / size
-    window = np.hanning(size)
-    return np.cos(phase) * window, np.sin(phase) * window, freqs[bins]
+
+    def __init__(self, size: int, fs: float, band_hz: tuple[float, float]):
+        freqs = np.fft.rfftfreq(size, 1.0 / fs)
+        bins = np.nonzero((freqs >= band_hz[0]) & (freqs <= band_hz[1]))[0]
+        phase = -2 * np.pi * np.outer(bins, np.arange(size)) / size
+        window = np.hanning(size)
+        rows = np.vstack([np.cos(phase) * window, np.sin(phase) * window])  # real parts, then imaginary
+        self.rows = rows - rows.sum(axis=1, keepdims=True) / size  # rows @ x == rows_raw @ (x - mean(x))
+        self.freqs = freqs[bins]
+
+    def centroid(self, samples: np.ndarray) -> float:
+        """The energy-weighted mean frequency of Eq. 23 [Hz]; NaN for a silent window."""
+        parts = self.rows @ samples
+        density = (parts * parts).reshape(2, -1).sum(axis=0)
+        energy = density.sum()
+        if energy <= 0:
+            return float("nan")
+        return float(self.freqs @ density / energy)
+
+
+@lru_cache(maxsize=32)
+def band_spectrum(size: int, fs: float, band_hz: tuple[float, float]) -> BandSpectrum:
+    return BandSpectrum(size, fs, band_hz)
 
 
 class ControlSchedule:
@@ -96,6 +109,7 @@ class ControlSchedule:
         self.controller, self.dt = controller, dt
         self.window = max(8, int(round(controller.window_s / dt)))
         self.delay_steps = int(round(controller.delay_s / controller.hop_s)) * max(1, int(round(controller.hop_s / dt)))
+        self.spectrum = band_spectrum(self.window, 1.0 / dt, tuple(controller.band_hz))
         self.current = controller.initial_current_a
         self.pending: list[tuple[int, float]] = []
         self.times: list[float] = []
@@ -104,10 +118,10 @@ class ControlSchedule:
     def observe(self, step: int, top_acceleration: np.ndarray) -> None:
         if top_acceleration.size < self.window:
             return
-        f = self.controller.dominant_frequency(top_acceleration[-self.window :], 1.0 / self.dt)
+        f = self.spectrum.centroid(top_acceleration[-self.window :])
         self.times.append(step * self.dt)
         self.freqs.append(f)
-        if np.isfinite(f):
+        if math.isfinite(f):
             self.pending.append((step + self.delay_steps, self.controller.current_for(f)))
 
     def current_at(self, step: int) -> float:
