@@ -22,6 +22,7 @@ from functools import cache
 import sympy as sp
 from sympy.physics.mechanics import dynamicsymbols
 
+from .lagrangian import pythagorean
 from .parameters import FLOORS
 from .symbols import P, gearbox_torque, t, theta_p, x_g, xg_ddot
 
@@ -79,7 +80,7 @@ def equations() -> tuple[sp.Matrix, sp.Matrix]:
         rows.append(
             sp.diff(sp.diff(lagrangian, qd), t) - sp.diff(lagrangian, q) + sp.diff(dissipation, qd) - generalised
         )
-    residual = sp.Matrix([sp.expand(sp.trigsimp(sp.expand(_plain(r)))) for r in rows])
+    residual = sp.Matrix([pythagorean(_plain(r)) for r in rows])
     qdd = sp.Matrix(QDD_PLAIN)
     mass = residual.jacobian(qdd).applyfunc(sp.simplify)
     forcing = (mass * qdd - residual).applyfunc(lambda e: sp.simplify(sp.expand(e)))

@@ -46,6 +46,7 @@ from .symbols import (
     t,
     theta_p,
     theta_s_s,
+    thp_s,
     thpdd_s,
     x_a,
     x_g,
@@ -107,7 +108,13 @@ def euler_lagrange(kinetic, potential, dissipation, forces, coordinates=COORDINA
     for k, q in enumerate(coordinates):
         qd = sp.diff(q, t)
         rows.append(sp.diff(sp.diff(lagrangian, qd), t) - sp.diff(lagrangian, q) + sp.diff(dissipation, qd) - forces[k])
-    return sp.Matrix([sp.expand(sp.trigsimp(sp.expand(plain(r)))) for r in rows])
+    return sp.Matrix([pythagorean(plain(r)) for r in rows])
+
+
+def pythagorean(expr):
+    """Expanded, with sin(theta_p)^2 written as 1 - cos(theta_p)^2: the one identity the absolute kinetic
+    energy needs (the bob's speed squared), at a fraction of the cost of a general ``trigsimp``."""
+    return sp.expand(sp.expand(expr).subs(sp.sin(thp_s) ** 2, 1 - sp.cos(thp_s) ** 2))
 
 
 @cache
