@@ -237,8 +237,13 @@ import numpy
 
 
 def _matrix(rows):
-    cells = numpy.broadcast_arrays(*[numpy.asarray(c, dtype=float) for row in rows for c in row])
-    return numpy.stack(cells).reshape((len(rows), len(rows[0])) + cells[0].shape)
+    # Filling one preallocated array broadcasts each cell on assignment, without broadcast_arrays' views.
+    cells = [numpy.asarray(c, dtype=float) for row in rows for c in row]
+    shape = numpy.broadcast_shapes(*(c.shape for c in cells))
+    out = numpy.empty((len(cells),) + shape)
+    for k, cell in enumerate(cells):
+        out[k] = cell
+    return out.reshape((len(rows), len(rows[0])) + shape)
 
 
 def _scalar(value):
