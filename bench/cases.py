@@ -182,11 +182,14 @@ def scaling(out_dir: Path, records: dict[str, Record] | None, repeat: int, log) 
             rows.append({"series": "record length (building)", "size": factor, "median_s": timing.median_s})
     frame = pd.DataFrame(rows)
     exponents = {s: _exponent(g["size"], g["median_s"]) for s, g in frame.groupby("series")}
+    # Over all sizes a fixed overhead pulls the slope down; the largest three sizes show the growth itself.
+    upper = {s: _exponent(g["size"].iloc[-3:], g["median_s"].iloc[-3:]) for s, g in frame.groupby("series")}
     frame["fitted_exponent"] = frame["series"].map(exponents)
+    frame["upper_exponent"] = frame["series"].map(upper)
     frame.to_csv(out_dir / "scaling.csv", index=False)
     _scaling_figure(frame, out_dir / "scaling.png")
     for series, exponent in exponents.items():
-        log(f"  {series}: time ~ size^{exponent:.2f}")
+        log(f"  {series}: time ~ size^{exponent:.2f} over all sizes, ^{upper[series]:.2f} over the largest three")
     return frame
 
 
@@ -198,7 +201,9 @@ def _scaling_figure(frame: pd.DataFrame, path: Path) -> None:
 
     fig, axes = plt.subplots(1, frame["series"].nunique(), figsize=(10, 4))
     for ax, (series, group) in zip(np.atleast_1d(axes), frame.groupby("series"), strict=True):
-        ax.loglog(group["size"], group["median_s"], "o-", label=f"exponent {group['fitted_exponent'].iloc[0]:.2f}")
+        overall, upper = group["fitted_exponent"].iloc[0], group["upper_exponent"].iloc[0]
+        label = f"exponent {overall:.2f} (largest three sizes: {upper:.2f})"
+        ax.loglog(group["size"], group["median_s"], "o-", label=label)
         ax.set_xlabel("frequency points" if "frequency" in series else "record length factor")
         ax.set_ylabel("median wall time [s]")
         ax.set_title(series)
