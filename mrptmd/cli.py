@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 DERIVE_HELP = """\
@@ -28,7 +31,7 @@ regenerates into a temporary folder and fails if generated/ differs.
 def _derive(args) -> int:
     from mrptmd.derivation.derive import default_output_dir, derive, stale_files
 
-    out_dir = Path(args.out) if args.out else default_output_dir()
+    out_dir = _output_folder(args.out) if args.out else default_output_dir()
     if args.check:
         stale = stale_files(out_dir, log=lambda *_: None)
         if stale:
@@ -56,38 +59,70 @@ verdict) and build/report/index.html (self-contained) and report.md.
 """
 
 
+def _output_folder(text: str, option: str = "--out") -> Path:
+    """The output folder, created and probed for writing before any work starts."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{option} {text}: is a file; give a folder for the output")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as err:
+        raise ValueError(f"{option} {text}: cannot write there ({err.strerror or err})") from None
+    return path
+
+
+def _in_range(option: str, value: float, low: float, high: float, unit: str, closed_low: bool = False) -> None:
+    above_low = value >= low if closed_low else value > low
+    if not (math.isfinite(value) and above_low and value <= high):
+        bracket = "[" if closed_low else "("
+        raise ValueError(f"{option} {value:g}: allowed {bracket}{low:g}, {high:g}]{unit}")
+
+
+def _load_records(folder: Path | None) -> dict:
+    """Every record the seismic study uses, read and checked before the long work starts."""
+    from mrptmd.validation.records import RECORDS, load_record
+
+    return {name: load_record(name, folder) for name in RECORDS} if folder else {}
+
+
 def _validate(args) -> int:
     from dataclasses import replace
 
     from mrptmd.reports.build import build_report
     from mrptmd.validation.device_study import DeviceStudyConfig, run_device_study
-    from mrptmd.validation.parameters import ParameterError, parameter_vector
-
-    out = Path(args.out)
-    overrides = dict(args.set or [])
-    try:
-        parameter_vector(overrides)  # refuse a bad override before any work starts
-    except ParameterError as err:
-        print(f"mrptmd: {err}", file=sys.stderr)
-        return 2
+    from mrptmd.validation.parameters import parameter_vector
     from mrptmd.validation.records import records_dir
 
+    overrides = dict(args.set or [])
+    parameter_vector(overrides)  # every input is checked before any work starts
+    folder = records_dir(args.records)
+    records = _load_records(folder)
+    out = _output_folder(args.out)
+    # Build into a staging folder beside the output and swap it in only when complete: a failed run leaves
+    # the previous output as it was, and nothing of an earlier run (a seismic study not run now) stays behind.
+    staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
     try:
-        folder = records_dir(args.records)
-    except FileNotFoundError as err:
-        print(f"mrptmd: {err}", file=sys.stderr)
-        return 2
-    config = DeviceStudyConfig.quick() if args.quick else DeviceStudyConfig()
-    run_device_study(out / "results", replace(config, overrides=overrides))
-    seismic_facts = out / "results" / "seismic_facts.json"
-    if folder is None:
-        seismic_facts.unlink(missing_ok=True)
-        print(NO_RECORDS)
-    else:
-        from mrptmd.validation.seismic_study import run_seismic_study
+        config = DeviceStudyConfig.quick() if args.quick else DeviceStudyConfig()
+        run_device_study(staging / "results", replace(config, overrides=overrides))
+        if records:
+            from mrptmd.validation.seismic_study import run_seismic_study
 
-        run_seismic_study(out / "results", folder, calibration_evaluations=60 if args.quick else 400)
-    build_report(out / "results", out / "report")
+            run_seismic_study(
+                staging / "results", folder, calibration_evaluations=60 if args.quick else 400, loaded=records
+            )
+        else:
+            print(NO_RECORDS)
+        build_report(staging / "results", staging / "report", log=lambda *_: None)
+        for part in ("results", "report"):
+            final = out / part
+            if final.exists():
+                final.rename(staging / f"previous-{part}")
+            (staging / part).rename(final)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    print(f"report: {out / 'report' / 'index.html'} and {out / 'report' / 'report.md'}")
     return 0
 
 
@@ -103,22 +138,25 @@ def _seismic(args) -> int:
     from mrptmd.validation.records import load_record, records_dir
     from mrptmd.validation.stft_controller import StftController
 
-    try:
-        folder = records_dir(args.records)
-        if folder is None:
-            print(f"mrptmd: {NO_RECORDS}", file=sys.stderr)
-            return 2
-        record = load_record(args.record, folder)
-        controller = StftController(window_s=args.window, delay_s=args.delay)
-        identified = building.identify()
-        stiffness = args.k_s if args.k_s is not None else identified["stiffness"]
-        damping = args.c_s if args.c_s is not None else identified["damping"]
-        p = building.building_vector(stiffness, damping)
-        similitude = seismic.Similitude(acceleration_scale=args.acceleration_scale, amplitude_factor=args.amplitude)
-        run = seismic.simulate(record, args.mode, p, similitude, controller)
-    except (ValueError, FileNotFoundError) as err:
-        print(f"mrptmd: {err}", file=sys.stderr)
-        return 2
+    _in_range("--acceleration-scale", args.acceleration_scale, 0.0, 10.0, "")
+    _in_range("--amplitude", args.amplitude, 0.0, 100.0, " (the shaker's gain)")
+    folder = records_dir(args.records)
+    if folder is None:
+        raise ValueError(NO_RECORDS)
+    record = load_record(args.record, folder)
+    hop = StftController().hop_s
+    model_duration = record.duration * seismic.Similitude().time_scale
+    _in_range("--window", args.window, hop, model_duration, " s (from one controller hop to the record's model time)")
+    _in_range("--delay", args.delay, 0.0, model_duration, " s (up to the record's model time)", closed_low=True)
+    if 0 < args.delay < hop:
+        raise ValueError(f"--delay {args.delay:g}: shorter than one controller hop ({hop:g} s), it would round to 0")
+    controller = StftController(window_s=args.window, delay_s=args.delay)
+    identified = building.identify()
+    stiffness = args.k_s if args.k_s is not None else identified["stiffness"]
+    damping = args.c_s if args.c_s is not None else identified["damping"]
+    p = building.building_vector(stiffness, damping)
+    similitude = seismic.Similitude(acceleration_scale=args.acceleration_scale, amplitude_factor=args.amplitude)
+    run = seismic.simulate(record, args.mode, p, similitude, controller)
     metrics = seismic.floor_metrics(run)
     print(f"{record.description}, mode {args.mode}: floor, peak/RMS displacement [mm], peak/RMS acceleration [g]")
     for floor in range(5):
@@ -147,15 +185,10 @@ def _bench(args) -> int:
     from mrptmd.bench.cases import run
     from mrptmd.validation.records import records_dir
 
-    try:
-        folder = records_dir(args.records)
-    except FileNotFoundError as err:
-        print(f"mrptmd: {err}", file=sys.stderr)
-        return 2
+    folder = records_dir(args.records)
     if args.repeat < 1:
-        print(f"mrptmd: --repeat {args.repeat}: need at least 1", file=sys.stderr)
-        return 2
-    run(Path(args.out), folder, repeat=args.repeat, quick=args.quick, commands=not args.no_commands)
+        raise ValueError(f"--repeat {args.repeat}: need at least 1")
+    run(_output_folder(args.out), folder, repeat=args.repeat, quick=args.quick, commands=not args.no_commands)
     return 0
 
 
@@ -171,9 +204,13 @@ def _assignment(text: str) -> tuple[str, float]:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mrptmd", description="MR-PTMD derivation and validation pipeline")
+    debug = argparse.ArgumentParser(add_help=False)
+    debug.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    parser.set_defaults(debug=False)
     sub = parser.add_subparsers(dest="command", required=True)
     derive = sub.add_parser(
         "derive",
+        parents=[debug],
         help="derive the model with SymPy and write generated/",
         description=DERIVE_HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -183,6 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     derive.set_defaults(func=_derive)
     validate = sub.add_parser(
         "validate",
+        parents=[debug],
         help="run the validation studies and build the report",
         description=VALIDATE_HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -198,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     validate.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
     validate.set_defaults(func=_validate)
-    seismic = sub.add_parser("seismic", help="run one record through the building in one mode")
+    seismic = sub.add_parser("seismic", parents=[debug], help="run one record through the building in one mode")
     seismic.add_argument("--record", required=True, help="elcentro, mexico or northridge")
     seismic.add_argument("--mode", default="semi_active", help="no_tmd, passive_off, passive_on or semi_active")
     seismic.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
@@ -211,6 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     seismic.set_defaults(func=_seismic)
     bench = sub.add_parser(
         "bench",
+        parents=[debug],
         help="time the simulation core against its baselines",
         description=BENCH_HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -224,9 +263,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# Errors that bad input causes (a value out of range, a missing or malformed file, a run that the inputs
+# make diverge): one line naming the input, exit 2. Anything else is ours: exit 1, traceback with --debug.
+BAD_INPUT = (ValueError, OSError, FloatingPointError)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except BAD_INPUT as err:
+        if args.debug:
+            raise
+        print(f"mrptmd: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("mrptmd: interrupted; earlier complete output is left as it was", file=sys.stderr)
+        return 130
+    except Exception as err:
+        if args.debug:
+            raise
+        print(
+            f"mrptmd: internal error ({type(err).__name__}: {err}); a bug: rerun with --debug for the traceback",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

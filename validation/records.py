@@ -51,16 +51,46 @@ class Record:
         return float(np.abs(self.acceleration_g).max())
 
 
+# What an accelerogram can be: the largest recorded peak ground accelerations are about 4 g, and strong-motion
+# records are sampled between about 1 kHz and 10 Hz. Outside these the file is not a record (or not in g).
+MAX_ABS_ACCELERATION_G = 10.0
+DT_RANGE_S = (1e-4, 1.0)
+
+
 def _read_lines(path: Path) -> list[str]:
+    if path.is_dir():
+        raise RecordFormatError(path, None, "is a folder; a record file is expected here")
     if not path.is_file():
         raise FileNotFoundError(f"record file {path} does not exist")
-    return path.read_text(errors="strict").splitlines()
+    try:
+        return path.read_text(errors="strict").splitlines()
+    except UnicodeDecodeError as err:
+        line = path.read_bytes()[: err.start].count(b"\n") + 1
+        raise RecordFormatError(path, line, f"not UTF-8 text (byte 0x{err.object[err.start]:02x})") from None
 
 
 def _finite(path, values, first_line, per_line):
     bad = np.nonzero(~np.isfinite(values))[0]
     if bad.size:
         raise RecordFormatError(path, first_line + bad[0] // per_line, "value is not a finite number (NaN or inf)")
+    large = np.nonzero(np.abs(values) > MAX_ABS_ACCELERATION_G)[0]
+    if large.size:
+        raise RecordFormatError(
+            path,
+            first_line + large[0] // per_line,
+            f"acceleration {values[large[0]]:g} g outside +-{MAX_ABS_ACCELERATION_G:g} g: not a record in g",
+        )
+
+
+def _spacing(path, line, text: str) -> float:
+    try:
+        dt = float(text)
+    except ValueError:
+        raise RecordFormatError(path, line, f"sample spacing {text!r} is not a number") from None
+    lo, hi = DT_RANGE_S
+    if not (np.isfinite(dt) and lo <= dt <= hi):
+        raise RecordFormatError(path, line, f"sample spacing {text} s outside the range [{lo:g}, {hi:g}] s of records")
+    return dt
 
 
 def load_peknold(path: Path) -> tuple[float, np.ndarray]:
@@ -98,7 +128,7 @@ def load_peknold(path: Path) -> tuple[float, np.ndarray]:
     if data.size != int(count.group(1)):
         raise RecordFormatError(path, None, f"header says {count.group(1)} points, file holds {data.size}")
     _finite(path, data, first, per_line)
-    return float(spacing.group(1)), data
+    return _spacing(path, begin, spacing.group(1)), data
 
 
 def load_columns(path: Path, column: int, rel_jitter: float = 1e-3) -> tuple[float, np.ndarray]:
@@ -119,16 +149,17 @@ def load_columns(path: Path, column: int, rel_jitter: float = 1e-3) -> tuple[flo
     table = np.array(rows)
     if not 0 < column < table.shape[1]:
         raise RecordFormatError(path, None, f"column {column} not among the data columns 1..{table.shape[1] - 1}")
-    bad = np.nonzero(~np.isfinite(table[:, [0, column]]).all(axis=1))[0]
+    bad = np.nonzero(~np.isfinite(table[:, 0]))[0]
     if bad.size:
-        raise RecordFormatError(path, int(bad[0]) + 1, "value is not a finite number (NaN or inf)")
+        raise RecordFormatError(path, int(bad[0]) + 1, "time is not a finite number (NaN or inf)")
+    _finite(path, table[:, column], 1, 1)
     steps = np.diff(table[:, 0])
     dt = float((table[-1, 0] - table[0, 0]) / (table.shape[0] - 1))
-    off = np.nonzero(np.abs(steps - dt) > rel_jitter * dt)[0]
+    off = np.nonzero(np.abs(steps - dt) > rel_jitter * abs(dt))[0]
     if dt <= 0 or off.size:
         line = int(off[0]) + 2 if off.size else None
-        raise RecordFormatError(path, line, f"non-uniform time step (median {dt:g} s)")
-    return dt, table[:, column]
+        raise RecordFormatError(path, line, f"non-uniform time step, or time not increasing (mean step {dt:g} s)")
+    return _spacing(path, None, repr(dt)), table[:, column]
 
 
 def load_at2(path: Path) -> tuple[float, np.ndarray]:
@@ -150,7 +181,7 @@ def load_at2(path: Path) -> tuple[float, np.ndarray]:
     if data.size != int(match.group(1)):
         raise RecordFormatError(path, None, f"header says NPTS={match.group(1)}, file holds {data.size} values")
     _finite(path, data, 5, 5)
-    return float(match.group(2)), data
+    return _spacing(path, 4, match.group(2)), data
 
 
 @dataclass(frozen=True)

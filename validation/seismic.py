@@ -127,7 +127,17 @@ def _substeps_for(p, dt: float) -> int:
     k = k.copy()
     k[N_Q - 1, N_Q - 1] += float(mr_torque.pendulum_stiffness(p[: len(mr_torque.PARAM_NAMES)]))
     omega_max = float(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, k))).max()))
-    return max(2, int(np.ceil(omega_max * dt / 1.0)))
+    substeps = max(2, int(np.ceil(omega_max * dt / 1.0)))
+    if not np.isfinite(omega_max) or substeps > MAX_SUBSTEPS:
+        raise ValueError(
+            f"the stiffest mode of this building ({omega_max / (2 * np.pi):.4g} Hz) needs {substeps} RK4 substeps per "
+            f"record interval of {dt:g} s, more than {MAX_SUBSTEPS}: storey stiffness, masses or device parameters "
+            "are outside a meaningful range for the scale building"
+        )
+    return substeps
+
+
+MAX_SUBSTEPS = 1000  # beyond this a run takes minutes: the inputs, not the integrator, are wrong
 
 
 def simulate(
@@ -169,6 +179,7 @@ def simulate(
         if schedule is not None:
             schedule.observe(start + chunk, heard[: start + chunk + 1])
     states, accs, current_trace = states[:n], accs[:n], np.concatenate([currents[:1], currents[: n - 1]])
+    _refuse_non_finite(mode, dt, states, accs)
     slipped = np.abs(np.diff(states[:, 2 * N_Q])) > 0
     run = SeismicRun(
         mode,
@@ -186,6 +197,19 @@ def simulate(
     return run
 
 
+def _refuse_non_finite(mode, dt, *histories):
+    """A diverged run must not become a table of NaN: name the time and the state where it happened."""
+    for history in histories:
+        bad = ~np.isfinite(history).all(axis=1)
+        if bad.any():
+            first = int(np.argmax(bad))
+            raise FloatingPointError(
+                f"the {mode} simulation diverged at t = {first * dt:.4g} s (model time, sample {first}): "
+                f"state {np.array2string(history[first], precision=3, max_line_width=200)} is not finite; "
+                "check the record's scale and the building parameters"
+            )
+
+
 def _simulate_rigid(dt, ground, p) -> SeismicRun:
     m, c, k, g = rigid_device_matrices(p)
     m_inv = np.linalg.inv(m)
@@ -196,6 +220,7 @@ def _simulate_rigid(dt, ground, p) -> SeismicRun:
     d_out = np.concatenate([np.zeros(2 * n), m_inv @ g])[:, None]
     t = np.arange(ground.size) * dt
     y = lti.first_order_hold(a, b, c_out, d_out, ground, dt)
+    _refuse_non_finite("no_tmd", dt, y)
     return SeismicRun(
         "no_tmd",
         t,

@@ -95,14 +95,15 @@ def calibrate(record, published, similitude, controller, max_evaluations=400, lo
 
 
 def run_seismic_study(
-    out_dir: Path, folder: Path, log=print, calibration_evaluations=400, records=tuple(RECORDS)
+    out_dir: Path, folder: Path, log=print, calibration_evaluations=400, records=tuple(RECORDS), loaded=None
 ) -> dict:
+    """The whole seismic study into ``out_dir``; ``loaded`` holds records already read (name -> Record)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     published = load_published_tables()
     controller = StftController()
     similitude = seismic.Similitude()
-    loaded = {name: load_record(name, folder) for name in records}
+    loaded = loaded or {name: load_record(name, folder) for name in records}
     facts = {
         "records": {
             n: {"pga_g": r.pga_g, "dt_s": r.dt, "points": int(r.acceleration_g.size), "description": r.description}

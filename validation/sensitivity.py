@@ -62,7 +62,10 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
         values = result.absolute_transmissibility[start : start + grid.size]
         start += grid.size
         if np.argmax(values) in (0, grid.size - 1):
-            raise RuntimeError(f"variant {name!r} at {current:g} A: resonance outside +-{span} Hz of {grid.mean():.2f}")
+            raise ValueError(
+                f"variant {name!r} at {current:g} A: resonance outside +-{span} Hz of {grid.mean():.2f} Hz; parameters "
+                "far from the paper's move the peak out of the window this study searches"
+            )
         rows.append(
             {
                 "variant": name,

@@ -29,6 +29,7 @@ from .jenkin import describing_function, slider_angle
 from .parameters import parameter_vector
 
 THREADS = max(1, os.cpu_count() or 1)
+MAX_STEPS_PER_CYCLE = 20_000  # beyond this one cycle of a batch takes minutes: the inputs are wrong
 
 
 @dataclass(frozen=True)
@@ -145,6 +146,12 @@ def _prepare(frequency_hz, current_a, amplitude_m, p, coupling, ground_forcing, 
     p_runs = np.broadcast_to(p[:, None], (p.size, freq.size)) if p.ndim == 1 else p
     if coupling == "finite":  # the 71 Hz frame mode bounds the step, as on the NumPy path
         steps_per_cycle = max(steps_per_cycle, _stable_steps_per_cycle(p, freq))
+    if steps_per_cycle > MAX_STEPS_PER_CYCLE:
+        raise ValueError(
+            f"{steps_per_cycle} steps per cycle needed to keep RK4 stable for the frame mode at {freq.min():g} Hz, "
+            f"more than {MAX_STEPS_PER_CYCLE}: k_a or the masses are outside a meaningful range "
+            "(or use the rigid coupling)"
+        )
     chunk = period_map.CHUNK_STEPS
     steps = int(np.ceil(steps_per_cycle / chunk) * chunk)
     functions = period_map.chunk_functions(coupling, ground_forcing)

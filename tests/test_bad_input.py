@@ -1,0 +1,179 @@
+"""A catalogue of bad inputs through the command line: each gives its exit code and a one-line message that
+names the input, never a traceback, a hang or a table of NaN."""
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+from mrptmd.cli import main
+
+SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
+pytestmark = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
+
+ELCENTRO, MEXICO, NORTHRIDGE = "elcentro_1940_ns.dat", "mexico_sct_1985_ns_ew_v.txt", "northridge_1994_newhall_360.AT2"
+
+
+def _records(tmp_path, name=None, transform=None, raw=None) -> Path:
+    """A records folder holding the shared records, one of them changed by ``transform`` (text) or ``raw``."""
+    folder = tmp_path / "records"
+    folder.mkdir()
+    for file in (ELCENTRO, MEXICO, NORTHRIDGE):
+        shutil.copyfile(SHARED / file, folder / file)
+    if transform:
+        (folder / name).write_text(transform((SHARED / name).read_text()))
+    if raw:
+        (folder / name).write_bytes(raw((SHARED / name).read_bytes()))
+    return folder
+
+
+def _first_value(text, old, new):
+    return text.replace(old, new, 1)
+
+
+RECORD_CASES = [
+    # (record file, change, record name for `seismic`, message)
+    (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 0 sec"), "elcentro", "sample spacing 0 s"),
+    (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 1e999 sec"), "elcentro", "1e999 s"),
+    (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of -0.02 sec"), "elcentro", "-0.02 s"),
+    (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 1e6 sec"), "elcentro", "1e6 s"),
+    (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 0.0.2 sec"), "elcentro", "not a number"),
+    (NORTHRIDGE, lambda t: t.replace("-.2352636E-02", "0.1000000E+31", 1), "northridge", "outside +-10 g"),
+    (NORTHRIDGE, lambda t: t.replace("DT=   .0200 SEC", "DT=   0.0 SEC", 1), "northridge", "sample spacing 0.0 s"),
+    (NORTHRIDGE, lambda t: t.replace("-.2352636E-02", "nan", 1), "northridge", "not a finite number"),
+    (MEXICO, lambda t: t.replace("-0.00314", "1e30", 1), "mexico", "outside +-10 g"),
+    (MEXICO, lambda t: t.replace("     0.04000", "     0.02000", 1), "mexico", "non-uniform time step"),
+    (MEXICO, lambda t: "\n".join(t.splitlines()[:50] + [t.splitlines()[50].rsplit(maxsplit=1)[0]]), "mexico", "3 col"),
+    (MEXICO, lambda t: "\n".join(t.splitlines()[:2]), "mexico", "fewer than 3 samples"),
+]
+
+
+@pytest.mark.parametrize(("file", "change", "record", "message"), RECORD_CASES)
+def test_a_bad_record_is_refused_with_its_file(tmp_path, capsys, file, change, record, message):
+    folder = _records(tmp_path, file, change)
+    code = main(["seismic", "--record", record, "--mode", "passive_off", "--records", str(folder)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert file in err and message in err, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_non_utf8_bytes_name_the_file_and_line(tmp_path, capsys):
+    folder = _records(tmp_path, NORTHRIDGE, raw=lambda b: b.replace(b"Newhall", b"New\xffhall", 1))
+    assert main(["seismic", "--record", "northridge", "--records", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert NORTHRIDGE in err and "line 2" in err and "not UTF-8" in err
+
+
+def test_a_folder_given_where_a_record_file_is_expected(tmp_path, capsys):
+    folder = _records(tmp_path)
+    (folder / ELCENTRO).unlink()
+    (folder / ELCENTRO).mkdir()
+    assert main(["seismic", "--record", "elcentro", "--records", str(folder)]) == 2
+    assert "is a folder; a record file is expected" in capsys.readouterr().err
+
+
+def test_validate_refuses_a_bad_record_before_the_device_study(tmp_path, capsys):
+    folder = _records(tmp_path, MEXICO, lambda t: t.replace("-0.00314", "1e30", 1))
+    out = tmp_path / "out"
+    assert main(["validate", "--quick", "--records", str(folder), "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert MEXICO in captured.err and "device study" not in captured.out
+    assert not (out / "results").exists()
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--k-s", "1e15"], "needs 135079 RK4 substeps"),
+        (["--amplitude", "1e200"], "--amplitude 1e+200: allowed (0, 100]"),
+        (["--mode", "locked"], "mode must be one of"),
+        (["--record", "kobe"], "unknown record 'kobe'"),
+        (["--window", "-1"], "--window -1: allowed (0.05, 7.795]"),
+        (["--window", "0.01"], "--window 0.01: allowed (0.05"),
+        (["--window", "100"], "--window 100: allowed"),
+        (["--delay", "nan"], "--delay nan: allowed [0,"),
+        (["--delay", "0.01"], "shorter than one controller hop"),
+        (["--delay", "60"], "--delay 60: allowed [0, 7.795]"),
+        (["--acceleration-scale", "0"], "--acceleration-scale 0: allowed (0, 10]"),
+        (["--c-s", "-5"], "damping = -5.0"),
+    ],
+)
+def test_seismic_refuses_meaningless_settings(capsys, arguments, message):
+    base = ["seismic", "--record", "elcentro", "--records", str(SHARED)]
+    if "--record" in arguments:
+        base = ["seismic", "--records", str(SHARED)]
+    assert main(base + arguments) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--set", "m_q=2"], "m_q: unknown parameter"),
+        (["--set", "m_p=-1"], "m_p = -1.0 kg: out of range"),
+        (["--set", "N_R=40"], "must be even"),
+        (["--set", "N_S=50"], "must exceed N_S"),
+        (["--set", "c_GB=inf"], "not finite"),
+        (["--records", "/nonexistent/records"], "does not exist"),
+    ],
+)
+def test_validate_refuses_bad_settings_before_any_work(tmp_path, capsys, monkeypatch, arguments, message):
+    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    out = tmp_path / "out"
+    assert main(["validate", "--quick", "--out", str(out)] + arguments) == 2
+    captured = capsys.readouterr()
+    assert message in captured.err and "device study" not in captured.out, captured.err
+    assert not out.exists()
+
+
+def test_output_that_is_a_file_or_cannot_be_made_is_refused(tmp_path, capsys):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    assert main(["validate", "--quick", "--out", str(a_file)]) == 2
+    assert "is a file; give a folder" in capsys.readouterr().err
+    assert main(["validate", "--quick", "--out", str(a_file / "below")]) == 2
+    assert "cannot write there" in capsys.readouterr().err
+    assert main(["derive", "--out", str(a_file)]) == 2
+    assert "is a file" in capsys.readouterr().err
+
+
+def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    out = tmp_path / "out"
+    (out / "results").mkdir(parents=True)
+    (out / "results" / "seismic_tables.csv").write_text("from an earlier run\n")
+    assert main(["validate", "--quick", "--out", str(out), "--set", "m_p=1e300"]) == 2
+    assert (out / "results" / "seismic_tables.csv").read_text() == "from an earlier run\n"
+    assert "peak out of the window" in capsys.readouterr().err
+    assert [p.name for p in out.iterdir()] == ["results"]  # no staging folder left behind
+    assert main(["validate", "--quick", "--out", str(out)]) == 0
+    assert not (out / "results" / "seismic_tables.csv").exists()  # no records this time: no seismic output
+    assert (out / "report" / "index.html").exists()
+
+
+def test_a_diverging_building_run_names_the_time_mode_and_state():
+    from mrptmd.validation import building, seismic
+    from mrptmd.validation.records import load_record
+
+    record = load_record("elcentro", SHARED)
+    p = building.vector_of(building.identify())
+    for mode in ("passive_on", "semi_active"):
+        with pytest.raises(FloatingPointError, match=rf"the {mode} simulation diverged at t = 0.005 s .* state \["):
+            seismic.simulate(record, mode, p, seismic.Similitude(amplitude_factor=1e200))
+
+
+def test_an_internal_error_exits_1_and_debug_shows_the_traceback(monkeypatch, capsys):
+    from mrptmd.validation import records
+
+    def broken(*_args):
+        raise KeyError("boom")
+
+    monkeypatch.setattr(records, "load_record", broken)
+    arguments = ["seismic", "--record", "elcentro", "--records", str(SHARED)]
+    assert main(arguments) == 1
+    assert "internal error (KeyError" in capsys.readouterr().err
+    with pytest.raises(KeyError):
+        main(arguments + ["--debug"])
