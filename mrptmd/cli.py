@@ -73,6 +73,28 @@ def _output_folder(text: str, option: str = "--out") -> Path:
     return path
 
 
+def _device_overrides(args) -> dict[str, float]:
+    """Device parameters from --params FILE, then --set NAME=VALUE on top (the command line wins)."""
+    from mrptmd.validation.parameter_files import load_parameter_file
+    from mrptmd.validation.parameters import parameter_values
+
+    overrides = load_parameter_file(args.params) if args.params else {}
+    overrides.update(dict(args.set or []))
+    parameter_values(overrides)
+    return overrides
+
+
+def _params(args) -> int:
+    from mrptmd.validation.parameter_files import load_parameter_file, nominal_file
+
+    if args.check:
+        overrides = load_parameter_file(args.check)
+        print(f"{args.check}: {len(overrides)} parameters, all within their ranges")
+        return 0
+    sys.stdout.write(nominal_file())
+    return 0
+
+
 def _in_range(option: str, value: float, low: float, high: float, unit: str, closed_low: bool = False) -> None:
     above_low = value >= low if closed_low else value > low
     if not (math.isfinite(value) and above_low and value <= high):
@@ -95,8 +117,8 @@ def _validate(args) -> int:
     from mrptmd.validation.parameters import parameter_vector
     from mrptmd.validation.records import records_dir
 
-    overrides = dict(args.set or [])
-    parameter_vector(overrides)  # every input is checked before any work starts
+    overrides = _device_overrides(args)  # every input is checked before any work starts
+    parameter_vector(overrides)
     folder = records_dir(args.records)
     records = _load_records(folder)
     out = _output_folder(args.out)
@@ -154,7 +176,7 @@ def _seismic(args) -> int:
     identified = building.identify()
     stiffness = args.k_s if args.k_s is not None else identified["stiffness"]
     damping = args.c_s if args.c_s is not None else identified["damping"]
-    p = building.building_vector(stiffness, damping)
+    p = building.building_vector(stiffness, damping, _device_overrides(args))
     similitude = seismic.Similitude(acceleration_scale=args.acceleration_scale, amplitude_factor=args.amplitude)
     run = seismic.simulate(record, args.mode, p, similitude, controller)
     metrics = seismic.floor_metrics(run)
@@ -165,6 +187,14 @@ def _seismic(args) -> int:
             f"  {metrics['peak_acc_g'][floor]:8.4f} {metrics['rms_acc_g'][floor]:8.4f}"
         )
     return 0
+
+
+PARAMS_HELP = """\
+Parameter files hold the device parameters in TOML (top level or a [device] table), names and units as in
+generated/parameters.py. `mrptmd params --dump > mine.toml` writes the nominal file with every unit, range
+and source; `--check FILE` reports every problem of a file at once; `validate` and `seismic` take
+--params FILE, and --set NAME=VALUE on top of it.
+"""
 
 
 BENCH_HELP = """\
@@ -235,6 +265,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a model parameter (repeatable), e.g. --set m_p=2.0; see generated/parameters.py",
     )
     validate.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
+    validate.add_argument("--params", metavar="FILE", help="device parameters from a TOML file (see mrptmd params)")
     validate.set_defaults(func=_validate)
     seismic = sub.add_parser("seismic", parents=[debug], help="run one record through the building in one mode")
     seismic.add_argument("--record", required=True, help="elcentro, mexico or northridge")
@@ -246,7 +277,17 @@ def build_parser() -> argparse.ArgumentParser:
     seismic.add_argument("--c-s", dest="c_s", type=float, help="every storey's damping [N s/m] (default: identified)")
     seismic.add_argument("--acceleration-scale", type=float, default=0.8, help="record acceleration scale (0.8)")
     seismic.add_argument("--amplitude", type=float, default=1.0, help="shaker amplitude factor (1.0)")
+    seismic.add_argument("--params", metavar="FILE", help="device parameters from a TOML file (see mrptmd params)")
+    seismic.add_argument(
+        "--set", metavar="NAME=VALUE", type=_assignment, action="append", help="override a device parameter"
+    )
     seismic.set_defaults(func=_seismic)
+    params = sub.add_parser(
+        "params", parents=[debug], help="write the nominal parameter file, or check one", description=PARAMS_HELP
+    )
+    params.add_argument("--dump", action="store_true", help="write the nominal file to standard output (default)")
+    params.add_argument("--check", metavar="FILE", help="check a parameter file and report every problem")
+    params.set_defaults(func=_params)
     bench = sub.add_parser(
         "bench",
         parents=[debug],

@@ -177,3 +177,47 @@ def test_an_internal_error_exits_1_and_debug_shows_the_traceback(monkeypatch, ca
     assert "internal error (KeyError" in capsys.readouterr().err
     with pytest.raises(KeyError):
         main(arguments + ["--debug"])
+
+
+def test_a_parameter_file_reports_every_problem_at_once(tmp_path, capsys):
+    path = tmp_path / "mine.toml"
+    path.write_text('m_pp = 2\nk_t = "soft"\n[device]\nc_GB = -1\nl_p = inf\n[building]\nk_1 = 3\n')
+    assert main(["params", "--check", str(path)]) == 2
+    err = capsys.readouterr().err
+    for piece in (
+        "[building]: unknown table",
+        "m_pp: unknown parameter; did you mean m_p?",
+        "k_t = 'soft': not a number; allowed (0, inf) N*m/rad",
+        "c_GB = -1.0 N*m*s/rad: out of range",
+        "l_p = inf: not finite",
+    ):
+        assert f"{path}: {piece}" in err, piece
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [("N_R = 40\n", "must be even"), ("m_p = [1, 2]\n", "not a number"), ("m_p = \n", "not a TOML file")],
+)
+def test_a_bad_parameter_file_is_refused_before_any_work(tmp_path, capsys, monkeypatch, text, message):
+    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    assert main(["validate", "--quick", "--params", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert message in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
+def test_the_nominal_parameter_file_round_trips_and_set_overrides_it(tmp_path, capsys):
+    from mrptmd.generated import parameters as table
+
+    from mrptmd.cli import _device_overrides, build_parser
+
+    assert main(["params", "--dump"]) == 0
+    path = tmp_path / "nominal.toml"
+    path.write_text(capsys.readouterr().out)
+    assert main(["params", "--check", str(path)]) == 0
+    args = build_parser().parse_args(["validate", "--params", str(path), "--set", "m_p=2.5"])
+    overrides = _device_overrides(args)
+    assert overrides["m_p"] == 2.5
+    assert overrides["k_t"] == dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True))["k_t"]
+    assert main(["params", "--check", str(tmp_path)]) == 2
+    assert "is a folder, not a file" in capsys.readouterr().err
