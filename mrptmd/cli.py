@@ -112,16 +112,17 @@ def _load_records(folder: Path | None) -> dict:
 def _validate(args) -> int:
     from dataclasses import replace
 
-    from mrptmd.reports.build import build_report
-    from mrptmd.validation.device_study import DeviceStudyConfig, run_device_study
-    from mrptmd.validation.parameters import parameter_vector
     from mrptmd.validation.records import records_dir
 
-    overrides = _device_overrides(args)  # every input is checked before any work starts
-    parameter_vector(overrides)
+    # Every input is checked before the studies (and their heavy imports) start, so a refusal is quick.
+    overrides = _device_overrides(args)
     folder = records_dir(args.records)
     records = _load_records(folder)
     out = _output_folder(args.out)
+
+    from mrptmd.reports.build import build_report
+    from mrptmd.validation.device_study import DeviceStudyConfig, run_device_study
+
     # Build into a staging folder beside the output and swap it in only when complete: a failed run leaves
     # the previous output as it was, and nothing of an earlier run (a seismic study not run now) stays behind.
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
@@ -136,6 +137,15 @@ def _validate(args) -> int:
             )
         else:
             print(NO_RECORDS)
+        from mrptmd.validation.parameters import parameter_vector
+        from mrptmd.validation.provenance import write_provenance
+
+        write_provenance(
+            staging / "results" / "provenance.json",
+            parameter_vector=parameter_vector(overrides),
+            records=records,
+            settings={"quick": bool(args.quick), "overrides": overrides},
+        )
         build_report(staging / "results", staging / "report", log=lambda *_: None)
         for part in ("results", "report"):
             final = out / part

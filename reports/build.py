@@ -59,7 +59,7 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
         doc.heading("Why the failing checks fail", 3)
         doc.table(notes)
     doc.heading("Timing", 3)
-    doc.table(_read(results, "timing.csv"), digits=3)
+    doc.table(pd.DataFrame(json.loads((results / "timing.json").read_text())), digits=3)
 
     report_dir.mkdir(parents=True, exist_ok=True)
     html_path, md_path = report_dir / "index.html", report_dir / "report.md"

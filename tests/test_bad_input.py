@@ -1,6 +1,7 @@
 """A catalogue of bad inputs through the command line: each gives its exit code and a one-line message that
 names the input, never a traceback, a hang or a table of NaN."""
 
+import json
 import os
 import shutil
 from pathlib import Path
@@ -152,6 +153,9 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
     assert main(["validate", "--quick", "--out", str(out)]) == 0
     assert not (out / "results" / "seismic_tables.csv").exists()  # no records this time: no seismic output
     assert (out / "report" / "index.html").exists()
+    provenance = json.loads((out / "results" / "provenance.json").read_text())
+    assert provenance["records"] == {} and provenance["settings"]["quick"] is True
+    assert len(provenance["parameter_sha256"]) == 64 and provenance["packages"]["casadi"] == "3.8.2"
 
 
 def test_a_diverging_building_run_names_the_time_mode_and_state():

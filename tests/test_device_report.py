@@ -33,7 +33,7 @@ def test_results_files_have_the_documented_columns(built):
         "linear_modes.csv",
         "df_resonance.csv",
         "parameters.csv",
-        "timing.csv",
+        "timing.json",
     ):
         assert (results / name).exists(), name
     core = pd.read_csv(results / "core_agreement.csv")

@@ -3,7 +3,8 @@
 Writes CSV per study, ``checks.csv`` (id, quantity, source, published, reproduced, unit, tolerance,
 verdict), ``check_notes.csv`` (why a check fails), ``resonance.csv`` (current_A, definition,
 resonance_hz, peak_transmissibility), ``facts.json`` (computed numbers the report quotes) and
-``timing.csv``. The report (``mrptmd.reports``) only reads these files.
+``timing.json`` (stage wall times; every CSV is byte-identical between runs with the same inputs). The
+report (``mrptmd.reports``) only reads these files.
 """
 
 from __future__ import annotations
@@ -289,7 +290,8 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     facts["wall_time_s"] = time.perf_counter() - started
     facts["checks_passed"] = sum(c["verdict"] == "pass" for c in checks)
     facts["checks_total"] = len(checks)
-    pd.DataFrame(stage.times).to_csv(out_dir / "timing.csv", index=False)
+    # Wall times vary from run to run: kept out of the CSVs, which are byte-identical for the same inputs.
+    (out_dir / "timing.json").write_text(json.dumps(stage.times, indent=1))
     (out_dir / "facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
     log(f"device study: {facts['checks_passed']}/{facts['checks_total']} checks pass, {facts['wall_time_s']:.1f} s")
     return facts
