@@ -225,3 +225,14 @@ def test_the_nominal_parameter_file_round_trips_and_set_overrides_it(tmp_path, c
     assert overrides["k_t"] == dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True))["k_t"]
     assert main(["params", "--check", str(tmp_path)]) == 2
     assert "is a folder, not a file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("amplitude", "message"),
+    [(1e5, "more than max_events = 32 events"), (1e200, "event integrator stopped (f = 3 Hz, I = 1 A")],
+)
+def test_the_event_integrator_turns_chattering_and_overflow_into_errors(amplitude, message):
+    from mrptmd.validation import hybrid
+
+    with pytest.raises(FloatingPointError, match=message.replace("(", r"\(")):
+        hybrid.simulate_sine(3.0, 1.0, amplitude_m=amplitude, cycles=2)

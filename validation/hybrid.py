@@ -206,7 +206,22 @@ def simulate_sine(
         raise ValueError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
     integrator, grid = _integrator(int(cycles), int(points_per_cycle), float(abstol), float(reltol), plugin, coupling)
     excitation = [amplitude_m, frequency_hz, current]
-    result = integrator(x0=np.zeros(len(HYBRID_STATE_NAMES)), p=np.concatenate([p, excitation]))
-    run = HybridRun(grid / frequency_hz, np.array(result["xf"]), p, float(amplitude_m), float(frequency_hz), current)
+    where = f"f = {frequency_hz:g} Hz, I = {current:g} A, amplitude {amplitude_m:g} m, {coupling} coupling"
+    try:
+        result = integrator(x0=np.zeros(len(HYBRID_STATE_NAMES)), p=np.concatenate([p, excitation]))
+    except RuntimeError as err:
+        # CasADi stops at its event or step limits: chattering (switches piling up) or a stiff, meaningless setting.
+        first = str(err).strip().splitlines()[-1][:200]
+        raise FloatingPointError(f"event integrator stopped ({where}): {first}") from None
+    states = np.array(result["xf"])
+    finite = np.isfinite(states).all(axis=0)
+    if not finite.all():
+        k = int(np.argmax(~finite))
+        mode = {0: "stick", 1: "slip +", -1: "slip -"}.get(states[5, k - 1] if k else 0, "unknown")
+        raise FloatingPointError(
+            f"event integrator diverged ({where}) at t = {grid[k] / frequency_hz:.4g} s in {mode}: state "
+            f"{np.array2string(states[:5, k], precision=3)} is not finite"
+        )
+    run = HybridRun(grid / frequency_hz, states, p, float(amplitude_m), float(frequency_hz), current)
     check_invariants(run)
     return run
