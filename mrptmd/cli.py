@@ -85,11 +85,12 @@ def _device_overrides(args) -> dict[str, float]:
 
 
 def _params(args) -> int:
-    from mrptmd.validation.parameter_files import load_parameter_file, nominal_file
+    from mrptmd.validation.parameter_files import load_settings, nominal_file
 
     if args.check:
-        overrides = load_parameter_file(args.check)
-        print(f"{args.check}: {len(overrides)} parameters, all within their ranges")
+        settings = load_settings(args.check)
+        counts = ", ".join(f"{len(values)} {name}" for name, values in settings.items())
+        print(f"{args.check}: {counts} settings, all within their ranges")
         return 0
     sys.stdout.write(nominal_file())
     return 0
@@ -167,27 +168,51 @@ NO_RECORDS = (
 
 def _seismic(args) -> int:
     from mrptmd.validation import building, seismic
+    from mrptmd.validation.parameter_files import load_settings
+    from mrptmd.validation.parameters import parameter_values
     from mrptmd.validation.records import load_record, records_dir
     from mrptmd.validation.stft_controller import StftController
 
-    _in_range("--acceleration-scale", args.acceleration_scale, 0.0, 10.0, "")
-    _in_range("--amplitude", args.amplitude, 0.0, 100.0, " (the shaker's gain)")
+    empty = {"device": {}, "building": {}, "controller": {}, "similitude": {}}
+    settings = load_settings(args.params) if args.params else empty
+    device = {**settings["device"], **dict(args.set or [])}  # the command line wins over the file
+    parameter_values(device)
+    similitude_file, controller_file = settings["similitude"], settings["controller"]
+    defaults = seismic.Similitude()
+
+    def chosen(cli_value, file_values, key, default):
+        return cli_value if cli_value is not None else file_values.get(key, default)
+
+    acceleration_scale = chosen(
+        args.acceleration_scale, similitude_file, "acceleration_scale", defaults.acceleration_scale
+    )
+    amplitude = chosen(args.amplitude, similitude_file, "amplitude_factor", defaults.amplitude_factor)
+    _in_range("--acceleration-scale", acceleration_scale, 0.0, 10.0, "")
+    _in_range("--amplitude", amplitude, 0.0, 100.0, " (the shaker's gain)")
     folder = records_dir(args.records)
     if folder is None:
         raise ValueError(NO_RECORDS)
     record = load_record(args.record, folder)
-    hop = StftController().hop_s
-    model_duration = record.duration * seismic.Similitude().time_scale
-    _in_range("--window", args.window, hop, model_duration, " s (from one controller hop to the record's model time)")
-    _in_range("--delay", args.delay, 0.0, model_duration, " s (up to the record's model time)", closed_low=True)
-    if 0 < args.delay < hop:
-        raise ValueError(f"--delay {args.delay:g}: shorter than one controller hop ({hop:g} s), it would round to 0")
-    controller = StftController(window_s=args.window, delay_s=args.delay)
-    identified = building.identify()
-    stiffness = args.k_s if args.k_s is not None else identified["stiffness"]
-    damping = args.c_s if args.c_s is not None else identified["damping"]
-    p = building.building_vector(stiffness, damping, _device_overrides(args))
-    similitude = seismic.Similitude(acceleration_scale=args.acceleration_scale, amplitude_factor=args.amplitude)
+    base = StftController(**controller_file)
+    window = chosen(args.window, controller_file, "window_s", base.window_s)
+    delay = chosen(args.delay, controller_file, "delay_s", base.delay_s)
+    time_scale = similitude_file.get("time_scale", defaults.time_scale)
+    model_duration = record.duration * time_scale
+    hop = base.hop_s
+    _in_range("--window", window, hop, model_duration, " s (from one controller hop to the record's model time)")
+    _in_range("--delay", delay, 0.0, model_duration, " s (up to the record's model time)", closed_low=True)
+    if 0 < delay < hop:
+        raise ValueError(f"--delay {delay:g}: shorter than one controller hop ({hop:g} s), it would round to 0")
+    controller = StftController(**{**controller_file, "window_s": window, "delay_s": delay})
+    identified = building.identify(device_overrides=device)
+    storeys = settings["building"]
+    floors = range(1, building.FLOORS + 1)
+    stiffness = [storeys.get(f"k_{k}", identified["stiffness"][k - 1]) for k in floors]
+    damping = [storeys.get(f"c_{k}", identified["damping"][k - 1]) for k in floors]
+    stiffness = args.k_s if args.k_s is not None else stiffness
+    damping = args.c_s if args.c_s is not None else damping
+    p = building.building_vector(stiffness, damping, device, m_f=storeys.get("m_f"), h_f=storeys.get("h_f"))
+    similitude = seismic.Similitude(time_scale, acceleration_scale, amplitude)
     run = seismic.simulate(record, args.mode, p, similitude, controller)
     metrics = seismic.floor_metrics(run)
     print(f"{record.description}, mode {args.mode}: floor, peak/RMS displacement [mm], peak/RMS acceleration [g]")
@@ -281,12 +306,12 @@ def build_parser() -> argparse.ArgumentParser:
     seismic.add_argument("--record", required=True, help="elcentro, mexico or northridge")
     seismic.add_argument("--mode", default="semi_active", help="no_tmd, passive_off, passive_on or semi_active")
     seismic.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
-    seismic.add_argument("--window", type=float, default=1.0, help="STFT window [s, model time] (default 1.0)")
-    seismic.add_argument("--delay", type=float, default=0.0, help="extra control delay [s] (default 0)")
+    seismic.add_argument("--window", type=float, help="STFT window [s, model time] (default 1.0, or --params)")
+    seismic.add_argument("--delay", type=float, help="extra control delay [s] (default 0, or --params)")
     seismic.add_argument("--k-s", dest="k_s", type=float, help="every storey's stiffness [N/m] (default: identified)")
     seismic.add_argument("--c-s", dest="c_s", type=float, help="every storey's damping [N s/m] (default: identified)")
-    seismic.add_argument("--acceleration-scale", type=float, default=0.8, help="record acceleration scale (0.8)")
-    seismic.add_argument("--amplitude", type=float, default=1.0, help="shaker amplitude factor (1.0)")
+    seismic.add_argument("--acceleration-scale", type=float, help="record acceleration scale (0.8, or --params)")
+    seismic.add_argument("--amplitude", type=float, help="shaker amplitude factor (1.0, or --params)")
     seismic.add_argument("--params", metavar="FILE", help="device parameters from a TOML file (see mrptmd params)")
     seismic.add_argument(
         "--set", metavar="NAME=VALUE", type=_assignment, action="append", help="override a device parameter"

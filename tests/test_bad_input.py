@@ -185,17 +185,32 @@ def test_an_internal_error_exits_1_and_debug_shows_the_traceback(monkeypatch, ca
 
 def test_a_parameter_file_reports_every_problem_at_once(tmp_path, capsys):
     path = tmp_path / "mine.toml"
-    path.write_text('m_pp = 2\nk_t = "soft"\n[device]\nc_GB = -1\nl_p = inf\n[building]\nk_1 = 3\n')
+    path.write_text(
+        'm_pp = 2\nk_t = "soft"\n[device]\nc_GB = -1\nl_p = inf\n[buildings]\nk_1 = 3\n'
+        "[building]\nk_6 = 1\nc_2 = -3\n[controller]\nwindow_s = 0.01\n[similitude]\namplitude_factor = 0\n"
+    )
     assert main(["params", "--check", str(path)]) == 2
     err = capsys.readouterr().err
     for piece in (
-        "[building]: unknown table",
-        "m_pp: unknown parameter; did you mean m_p?",
-        "k_t = 'soft': not a number; allowed (0, inf) N*m/rad",
-        "c_GB = -1.0 N*m*s/rad: out of range",
-        "l_p = inf: not finite",
+        "[buildings]: unknown table",
+        "[device] m_pp: unknown key; did you mean m_p?",
+        "[device] k_t = 'soft': not a number; allowed (0, inf) N*m/rad",
+        "[device] c_GB = -1 N*m*s/rad: out of range",
+        "[device] l_p = inf: not finite",
+        "[building] k_6: unknown key; did you mean",
+        "[building] c_2 = -3 N*s/m: out of range",
+        "[controller] hop_s = 0.05: must be in (0, window_s = 0.01]",
+        "[similitude] amplitude_factor = 0: must be a finite number > 0",
     ):
         assert f"{path}: {piece}" in err, piece
+
+
+def test_validate_refuses_settings_that_only_seismic_uses(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    path = tmp_path / "mine.toml"
+    path.write_text("[controller]\nwindow_s = 2.0\n")
+    assert main(["validate", "--quick", "--params", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert "[controller] apply to `mrptmd seismic`" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
@@ -236,3 +251,15 @@ def test_the_event_integrator_turns_chattering_and_overflow_into_errors(amplitud
 
     with pytest.raises(FloatingPointError, match=message.replace("(", r"\(")):
         hybrid.simulate_sine(3.0, 1.0, amplitude_m=amplitude, cycles=2)
+
+
+def test_seismic_settings_from_a_file_equal_the_same_settings_on_the_command_line(tmp_path, capsys):
+    path = tmp_path / "mine.toml"
+    path.write_text("[device]\nc_GB = 0.02\n[controller]\nwindow_s = 2.0\n[similitude]\namplitude_factor = 0.8\n")
+    base = ["seismic", "--record", "elcentro", "--records", str(SHARED)]
+    assert main(base + ["--params", str(path)]) == 0
+    from_file = capsys.readouterr().out
+    assert main(base + ["--set", "c_GB=0.02", "--window", "2.0", "--amplitude", "0.8"]) == 0
+    assert capsys.readouterr().out == from_file
+    assert main(base + ["--params", str(path), "--window", "1.0"]) == 0  # the command line wins
+    assert capsys.readouterr().out != from_file
