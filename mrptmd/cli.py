@@ -119,6 +119,11 @@ def _validate(args) -> int:
     overrides = _device_overrides(args)
     folder = records_dir(args.records)
     records = _load_records(folder)
+    from mrptmd.validation.parameters import parameter_vector
+    from mrptmd.validation.sensitivity import check_resolvable
+
+    # DeviceStudyConfig's lowest sweep frequency (quick: 1.5 Hz), without importing the studies yet.
+    check_resolvable(parameter_vector(overrides), 1.5 if args.quick else 1.0)
     out = _output_folder(args.out)
 
     from mrptmd.reports.build import build_report
@@ -138,7 +143,6 @@ def _validate(args) -> int:
             )
         else:
             print(NO_RECORDS)
-        from mrptmd.validation.parameters import parameter_vector
         from mrptmd.validation.provenance import write_provenance
 
         write_provenance(

@@ -40,6 +40,7 @@ RECORD_CASES = [
     (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of -0.02 sec"), "elcentro", "-0.02 s"),
     (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 1e6 sec"), "elcentro", "1e6 s"),
     (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 0.0.2 sec"), "elcentro", "not a number"),
+    (ELCENTRO, lambda t: t.replace("   0.00630", "1.0000e+30", 1), "elcentro", "line 7: acceleration 1e+30 g"),
     (NORTHRIDGE, lambda t: t.replace("-.2352636E-02", "0.1000000E+31", 1), "northridge", "outside +-10 g"),
     (NORTHRIDGE, lambda t: t.replace("DT=   .0200 SEC", "DT=   0.0 SEC", 1), "northridge", "sample spacing 0.0 s"),
     (NORTHRIDGE, lambda t: t.replace("-.2352636E-02", "nan", 1), "northridge", "not a finite number"),
@@ -118,6 +119,7 @@ def test_seismic_refuses_meaningless_settings(capsys, arguments, message):
         (["--set", "N_R=40"], "must be even"),
         (["--set", "N_S=50"], "must exceed N_S"),
         (["--set", "c_GB=inf"], "not finite"),
+        (["--set", "k_a=1e12"], "steps per cycle at 1.5 Hz to keep RK4 stable"),
         (["--records", "/nonexistent/records"], "does not exist"),
     ],
 )

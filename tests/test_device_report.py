@@ -92,3 +92,13 @@ def test_report_refuses_missing_results(tmp_path):
     (tmp_path / "facts.json").write_text("{}")
     with pytest.raises(FileNotFoundError, match="run `mrptmd validate`"):
         build_report(tmp_path, tmp_path / "report", log=lambda *_: None)
+
+
+def test_the_same_inputs_give_byte_identical_csvs(built, tmp_path):
+    root, *_ = built
+    again = tmp_path / "again"
+    run_device_study(again, DeviceStudyConfig.quick(), log=lambda *_: None)
+    first = sorted(p.name for p in (root / "results").glob("*.csv"))
+    assert first == sorted(p.name for p in again.glob("*.csv")) and len(first) > 10
+    for name in first:
+        assert (root / "results" / name).read_bytes() == (again / name).read_bytes(), name

@@ -108,6 +108,8 @@ class _Model:
         return theta_s, slipping
 
 
+MAX_STEPS_PER_CYCLE = 20_000  # beyond this a batch takes many minutes: the inputs, not the integrator, are wrong
+
 # RK4's stability interval on the imaginary axis is 2.83; keep the stiff frame mode well inside it.
 _MAX_OMEGA_DT = 2.0
 
@@ -152,6 +154,11 @@ def simulate_sine_batch(
         )
     omega = 2 * np.pi * freq
     steps_per_cycle = max(steps_per_cycle, _stable_steps_per_cycle(p, freq))
+    if steps_per_cycle > MAX_STEPS_PER_CYCLE:
+        raise ValueError(
+            f"{steps_per_cycle} steps per cycle needed to keep RK4 stable for the frame mode at {freq.min():g} Hz, "
+            f"more than {MAX_STEPS_PER_CYCLE}: k_a or the masses are outside a meaningful range"
+        )
     dt = 1.0 / (freq * steps_per_cycle)
     if ground_forcing not in GROUND_FORCING:
         raise ValueError(f"ground_forcing = {ground_forcing!r}: use one of {tuple(GROUND_FORCING)}")

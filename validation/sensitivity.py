@@ -35,6 +35,22 @@ RIGID = "rigid coupling (x_a = 0)"
 SWITCHES = ((PAPER_FORCING, {"ground_forcing": "paper"}), (RIGID, {"coupling": "rigid"}))
 
 
+def check_resolvable(p, f_min_hz: float) -> None:
+    """Refuse, before any work, parameters whose stiffest variant (the frame on k_a) no stepper can resolve."""
+    from .batch import MAX_STEPS_PER_CYCLE, _stable_steps_per_cycle
+
+    nominal = dict(zip(table.PARAM_NAMES, p, strict=True))
+    for name, factors, _ in VARIANTS:
+        p_var = parameter_vector({k: nominal[k] * f for k, f in factors.items()})
+        steps = _stable_steps_per_cycle(p_var, np.array([f_min_hz]))
+        if steps > MAX_STEPS_PER_CYCLE:
+            raise ValueError(
+                f"k_a = {nominal['k_a']:g} N/m: the sensitivity variant {name!r} needs {steps} steps per cycle at "
+                f"{f_min_hz:g} Hz to keep RK4 stable for the frame mode, more than {MAX_STEPS_PER_CYCLE}; the paper's "
+                "'arbitrarily high' coupling is met by 1e6 N/m (and exactly by the rigid coupling)"
+            )
+
+
 def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.6, step=0.02, p=None, **kw):
     """Absolute-displacement resonance at each current in ``centres`` (current -> nominal resonance [Hz]).
 

@@ -24,12 +24,11 @@ import numpy as np
 from mrptmd.generated import device_rigid, mr_torque
 
 from . import period_map
-from .batch import _stable_steps_per_cycle, check_runs
+from .batch import MAX_STEPS_PER_CYCLE, _stable_steps_per_cycle, check_runs
 from .jenkin import describing_function, slider_angle
 from .parameters import parameter_vector
 
 THREADS = max(1, os.cpu_count() or 1)
-MAX_STEPS_PER_CYCLE = 20_000  # beyond this one cycle of a batch takes minutes: the inputs are wrong
 
 
 @dataclass(frozen=True)
