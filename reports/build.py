@@ -12,6 +12,26 @@ from .document import Document
 from .seismic_section import add_seismic_section
 
 
+def _provenance_section(doc, results: Path) -> None:
+    """What produced these results (written by `mrptmd validate`; absent when a study is run on its own)."""
+    path = results / "provenance.json"
+    if not path.exists():
+        return
+    facts = json.loads(path.read_text())
+    dirty = " (with uncommitted changes)" if facts["git_uncommitted_changes"] else ""
+    rows = [
+        ("project version", facts["project_version"]),
+        ("git commit", facts["git_commit"] + dirty),
+        ("parameter vector sha256", facts["parameter_sha256"]),
+        ("C compiler", facts["c_compiler"]),
+        ("settings", json.dumps(facts["settings"], sort_keys=True)),
+    ]
+    rows += [(f"record {name}", f"{r['file']} sha256 {r['sha256']}") for name, r in facts["records"].items()]
+    rows += [(f"package {name}", version) for name, version in facts["packages"].items()]
+    doc.heading("Provenance", 3)
+    doc.table(pd.DataFrame(rows, columns=["item", "value"]))
+
+
 def _read(results: Path, name: str) -> pd.DataFrame:
     path = results / name
     if not path.exists():
@@ -60,6 +80,7 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
         doc.table(notes)
     doc.heading("Timing", 3)
     doc.table(pd.DataFrame(json.loads((results / "timing.json").read_text())), digits=3)
+    _provenance_section(doc, results)
 
     report_dir.mkdir(parents=True, exist_ok=True)
     html_path, md_path = report_dir / "index.html", report_dir / "report.md"

@@ -158,6 +158,8 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
     provenance = json.loads((out / "results" / "provenance.json").read_text())
     assert provenance["records"] == {} and provenance["settings"]["quick"] is True
     assert len(provenance["parameter_sha256"]) == 64 and provenance["packages"]["casadi"] == "3.8.2"
+    report = (out / "report" / "report.md").read_text()
+    assert "### Provenance" in report and provenance["parameter_sha256"] in report
 
 
 def test_a_diverging_building_run_names_the_time_mode_and_state():
