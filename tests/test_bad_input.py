@@ -148,9 +148,19 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
     out = tmp_path / "out"
     (out / "results").mkdir(parents=True)
     (out / "results" / "seismic_tables.csv").write_text("from an earlier run\n")
-    assert main(["validate", "--quick", "--out", str(out), "--set", "m_p=1e300"]) == 2
+    from mrptmd.validation import device_study
+
+    def fails_halfway(results, *_args, **_kwargs):
+        results.mkdir(parents=True, exist_ok=True)
+        (results / "checks.csv").write_text("half written\n")
+        raise FloatingPointError("the sweep diverged at 3 Hz")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(device_study, "run_device_study", fails_halfway)
+        assert main(["validate", "--quick", "--out", str(out)]) == 2
     assert (out / "results" / "seismic_tables.csv").read_text() == "from an earlier run\n"
-    assert "peak out of the window" in capsys.readouterr().err
+    assert not (out / "results" / "checks.csv").exists()
+    assert "the sweep diverged at 3 Hz" in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ["results"]  # no staging folder left behind
     assert main(["validate", "--quick", "--out", str(out)]) == 0
     assert not (out / "results" / "seismic_tables.csv").exists()  # no records this time: no seismic output
