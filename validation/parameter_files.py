@@ -54,13 +54,14 @@ def _unknown(path, section, key, known) -> str:
     return f"{path}: [{section}] {key}: unknown key{hint}"
 
 
-def _building(path, values, problems) -> dict[str, float]:
-    known = {row["name"]: row for row in table.BUILDING_PARAMETER_TABLE}
+def _tabled(path, section, values, rows, problems) -> dict[str, float]:
+    """The values of a table whose keys are parameter-table rows, each checked against its row."""
+    known = {row["name"]: row for row in rows}
     checked = {}
     for key, value in values.items():
         if key not in known:
-            problems.append(_unknown(path, "building", key, known))
-        elif problem := _number_problem(path, "building", key, value, known[key]):
+            problems.append(_unknown(path, section, key, known))
+        elif problem := _number_problem(path, section, key, value, known[key]):
             problems.append(problem)
         else:
             checked[key] = float(value)
@@ -118,15 +119,7 @@ def load_settings(path: str | Path) -> dict[str, dict]:
             tables[section] = content
         else:
             problems.append(f"{path}: [{section}]: unknown table; known tables: {', '.join(SECTIONS)}")
-    known = {row["name"]: row for row in table.PARAMETER_TABLE}
-    overrides = {}
-    for key, value in values.items():
-        if key not in known:
-            problems.append(_unknown(path, "device", key, known))
-        elif problem := _number_problem(path, "device", key, value, known[key]):
-            problems.append(problem)
-        else:
-            overrides[key] = float(value)
+    overrides = _tabled(path, "device", values, table.PARAMETER_TABLE, problems)
     if not problems:
         try:
             parameter_values(overrides)  # the combinations: tooth counts
@@ -134,7 +127,7 @@ def load_settings(path: str | Path) -> dict[str, dict]:
             problems += [f"{path}: [device] {problem}" for problem in err.problems]
     settings = {
         "device": overrides,
-        "building": _building(path, tables["building"], problems),
+        "building": _tabled(path, "building", tables["building"], table.BUILDING_PARAMETER_TABLE, problems),
         "controller": _controller(path, tables["controller"], problems),
         "similitude": _similitude(path, tables["similitude"], problems),
     }
