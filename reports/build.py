@@ -70,6 +70,7 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
     _parameter_section(doc, results)
     _mr_section(doc, results, facts, published, fig_dir)
     _resonance_section(doc, results, facts, published, fig_dir)
+    _amplitude_section(doc, results, facts, fig_dir)
     _integrator_section(doc, results, fig_dir)
     add_seismic_section(doc, results, fig_dir)
 
@@ -196,6 +197,48 @@ def _resonance_section(doc, results, facts, published, fig_dir):
         figures.linear_response(results, fig_dir / "linear_response.png"),
         "Frequency response of the linear stick (spring engaged) and slip (spring free) modes.",
     )
+
+
+def _amplitude_section(doc, results, facts, fig_dir):
+    table = _read(results, "amplitude_map.csv")
+    absolute = table[table["definition"] == "absolute"]
+    doc.heading("Resonance over current and amplitude")
+    doc.paragraph(
+        "The paper's Figures 5-6 and Eq. 24 are at 10 mm base amplitude only. The same steady-state resonance "
+        f"search at {absolute['amplitude_mm'].nunique()} amplitudes from {absolute['amplitude_mm'].min():g} to "
+        f"{absolute['amplitude_mm'].max():g} mm and {absolute['current_A'].nunique()} currents (both readings, "
+        "amplitude_map.csv) shows how strongly the resonance depends on amplitude: small swings leave the damper "
+        "stuck (the pendulum on its spring, near 10 Hz), large ones let it slip (the free pendulum, near 1.9 Hz)."
+    )
+    doc.figure(
+        figures.amplitude_heat_map(results, fig_dir / "amplitude_heat_map.png"),
+        "Resonance (absolute reading) over current and base amplitude; Eq. 24 knows only the dashed row.",
+    )
+    doc.figure(
+        figures.figure6_by_amplitude(results, fig_dir / "figure6_by_amplitude.png"),
+        "Figure 6 at each amplitude, with Eq. 24: at building amplitudes (a few mm) 1.8 A is far above 4.2 Hz.",
+    )
+    collapse = {c["definition"]: c for c in facts["amplitude_collapse"]}
+    c, gap = collapse["absolute"], facts["amplitude_df_gap_hz"]
+    doc.paragraph(
+        "A Jenkin element's describing function depends on current and amplitude only through the yield ratio "
+        "r = T_y,p(I) / (k_p theta), theta the pendulum's angle amplitude at resonance. Across every current and "
+        f"amplitude one polynomial in log r explains R^2 = {c['r_squared_yield_ratio']:.4f} of the variance of the "
+        f"resonance (RMS residual {c['rms_residual_hz']:.3f} Hz, largest {c['max_residual_hz']:.3f} Hz), against "
+        f"R^2 = {c['r_squared_current_alone']:.2f} for current alone: the map collapses onto r. The relative "
+        f"reading does the same (R^2 = {collapse['relative']['r_squared_yield_ratio']:.4f}). The describing-function "
+        f"map of the same sweep (amplitude_df_map.csv) parts from the time domain by "
+        f"{gap['rms']:.3f} Hz RMS and at most {gap['max']:.2f} Hz "
+        f"(at {gap['worst_current_A']:g} A, {gap['worst_amplitude_mm']:g} mm)."
+    )
+    doc.figure(
+        figures.amplitude_collapse(results, fig_dir / "amplitude_collapse.png"),
+        "Resonance of every current and amplitude against the yield ratio r: one curve.",
+    )
+    design = absolute[absolute["current_A"].round(6) == 1.8][["amplitude_mm", "resonance_hz", "pendulum_angle_rad"]]
+    if not design.empty:
+        doc.heading("The passive-on setting (1.8 A) at each amplitude", 3)
+        doc.table(design, digits=4)
 
 
 def _integrator_section(doc, results, fig_dir):

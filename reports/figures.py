@@ -121,3 +121,72 @@ def convergence(results: Path, out: Path) -> Path:
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     return _save(fig, out)
+
+
+def amplitude_heat_map(results: Path, out: Path) -> Path:
+    import numpy as np
+
+    table = pd.read_csv(results / "amplitude_map.csv")
+    grid = table[table["definition"] == "absolute"].pivot(
+        index="amplitude_mm", columns="current_A", values="resonance_hz"
+    )
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    mesh = ax.pcolormesh(grid.columns, grid.index, grid.to_numpy(), shading="nearest", cmap="viridis")
+    contours = ax.contour(
+        grid.columns, grid.index, grid.to_numpy(), levels=np.arange(2, 10.5, 1), colors="w", linewidths=0.6
+    )
+    ax.clabel(contours, fmt="%.0f Hz", fontsize=7)
+    ax.axhline(10.0, color="r", ls="--", lw=1.2, label="10 mm: where Eq. 24 was fitted")
+    ax.set_yscale("log")
+    ax.set(
+        xlabel="current I [A]",
+        ylabel="base amplitude [mm]",
+        title="Resonance (absolute reading) over current and amplitude",
+    )
+    fig.colorbar(mesh, ax=ax, label="resonance [Hz]")
+    ax.legend(fontsize=8, loc="lower right")
+    return _save(fig, out)
+
+
+def figure6_by_amplitude(results: Path, out: Path) -> Path:
+    table = pd.read_csv(results / "amplitude_map.csv")
+    curves = pd.read_csv(results / "current_frequency_curves.csv")
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    absolute = table[table["definition"] == "absolute"]
+    for k, (amplitude, group) in enumerate(absolute.groupby("amplitude_mm")):
+        ax.plot(
+            group["current_A"],
+            group["resonance_hz"],
+            "-",
+            color=plt.cm.plasma(k / 11),
+            lw=1.2,
+            label=f"{amplitude:.3g} mm",
+        )
+    ax.plot(curves["eq24_A"], curves["frequency_hz"], "k:", lw=2, label="Eq. 24 (read backwards)")
+    ax.set(xlabel="current I [A]", ylabel="resonance frequency [Hz]", title="Figure 6 at each base amplitude")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    return _save(fig, out)
+
+
+def amplitude_collapse(results: Path, out: Path) -> Path:
+    table = pd.read_csv(results / "amplitude_map.csv")
+    absolute = table[table["definition"] == "absolute"]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    points = ax.scatter(
+        absolute["yield_ratio"],
+        absolute["resonance_hz"],
+        c=absolute["amplitude_mm"],
+        s=10,
+        cmap="plasma",
+        norm=matplotlib.colors.LogNorm(),
+    )
+    fig.colorbar(points, ax=ax, label="base amplitude [mm]")
+    ax.set_xscale("log")
+    ax.set(
+        xlabel="yield ratio r = T_y,p(I) / (k_p * pendulum angle amplitude)",
+        ylabel="resonance [Hz]",
+        title="Every current and amplitude against one variable",
+    )
+    ax.grid(alpha=0.3, which="both")
+    return _save(fig, out)

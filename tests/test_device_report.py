@@ -30,6 +30,8 @@ def test_results_files_have_the_documented_columns(built):
         "fits_synthetic.csv",
         "agreement.csv",
         "core_agreement.csv",
+        "amplitude_map.csv",
+        "amplitude_df_map.csv",
         "linear_modes.csv",
         "df_resonance.csv",
         "parameters.csv",

@@ -21,7 +21,7 @@ from mrptmd.generated import equations as generated_equations
 from mrptmd.generated import mr_torque
 from mrptmd.generated import parameters as generated_parameters
 
-from . import fit_study, integrator_checks, linear_analysis, sensitivity
+from . import amplitude_map, fit_study, integrator_checks, linear_analysis, sensitivity
 from .parameters import allowed_range, parameter_vector
 from .published import Published, check_row, load_published
 from .resonance import DEFINITIONS, resonance_curve
@@ -48,6 +48,8 @@ class DeviceStudyConfig:
     convergence_steps: tuple[int, ...] = (200, 400, 800, 1600)
     sensitivity_step: float = 0.02
     limit_span: float = 0.1
+    map_currents: tuple[float, ...] = tuple(np.round(np.arange(0.0, 3.0001, 0.1), 2))
+    map_amplitudes_mm: tuple[float, ...] = amplitude_map.AMPLITUDES_MM
     overrides: dict = field(default_factory=dict)
 
     @classmethod
@@ -66,6 +68,8 @@ class DeviceStudyConfig:
             convergence_steps=(200, 400),
             sensitivity_step=0.05,
             limit_span=0.03,
+            map_currents=(0.0, 1.0, 1.8, 3.0),
+            map_amplitudes_mm=(0.5, 2.0, 10.0),
         )
 
 
@@ -260,6 +264,9 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
             )
         )
 
+    with stage("resonance over current and amplitude"):
+        facts.update(_amplitude_studies(out_dir, p, config, log))
+
     with stage("python-control: linear modes and equivalent-linear prediction"):
         _linear_studies(out_dir, p, config, resonance)
 
@@ -295,6 +302,28 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     (out_dir / "facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
     log(f"device study: {facts['checks_passed']}/{facts['checks_total']} checks pass, {facts['wall_time_s']:.1f} s")
     return facts
+
+
+def _amplitude_studies(out_dir, p, config, log) -> dict:
+    table = amplitude_map.resonance_map(config.map_currents, config.map_amplitudes_mm, p=p, log=log)
+    table["yield_ratio"] = amplitude_map.yield_ratio(table, p)
+    table.to_csv(out_dir / "amplitude_map.csv", index=False)
+    df_map = amplitude_map.describing_function_map(config.map_currents, config.map_amplitudes_mm, p=p)
+    df_map.to_csv(out_dir / "amplitude_df_map.csv", index=False)
+    absolute = table[table["definition"] == "absolute"].merge(
+        df_map, on=["current_A", "amplitude_mm"], suffixes=("", "_df")
+    )
+    gap = (absolute["resonance_hz_df"] - absolute["resonance_hz"]).abs()
+    worst = absolute.loc[gap.idxmax()]
+    return {
+        "amplitude_collapse": [amplitude_map.collapse(table, d, p) for d in DEFINITIONS],
+        "amplitude_df_gap_hz": {
+            "rms": float(np.sqrt(np.mean(gap**2))),
+            "max": float(gap.max()),
+            "worst_current_A": float(worst["current_A"]),
+            "worst_amplitude_mm": float(worst["amplitude_mm"]),
+        },
+    }
 
 
 def _resonance_at(resonance, current, definition):
