@@ -63,10 +63,14 @@ def collapse(frame: pd.DataFrame, definition: str = "absolute", p=None, degree: 
     ratio = yield_ratio(rows, p)
     keep = np.isfinite(ratio) & (ratio > 0)
     x, y = np.log(ratio[keep]), rows["resonance_hz"].to_numpy()[keep]
-    residual = y - np.polyval(np.polyfit(x, y, degree), x)
     total = np.sum((y - y.mean()) ** 2)
     current = rows["current_A"].to_numpy()[keep]
-    by_current = y - np.polyval(np.polyfit(current, y, degree), current)
+
+    def residual_of(variable):  # a small map (a quick run) has fewer distinct values than the degree needs
+        fit_degree = min(degree, np.unique(variable).size - 1)
+        return y - np.polyval(np.polyfit(variable, y, fit_degree), variable)
+
+    residual, by_current = residual_of(x), residual_of(current)
     return {
         "definition": definition,
         "rows": int(keep.sum()),
