@@ -235,6 +235,19 @@ def _amplitude_section(doc, results, facts, fig_dir):
         figures.amplitude_collapse(results, fig_dir / "amplitude_collapse.png"),
         "Resonance of every current and amplitude against the yield ratio r: one curve.",
     )
+    gaps = _read(results, "current_law.csv")
+    doc.heading("I(f, A): the current for a target resonance at a given amplitude", 3)
+    ten = gaps.loc[(gaps["amplitude_mm"] - 10.0).abs().idxmin()]
+    doc.paragraph(
+        "Each amplitude's slice of the map is inverted shape-preservingly (PCHIP) and saturated at 0 and 3 A; a "
+        "CasADi cubic B-spline over frequency and log amplitude joins the slices into one smooth law. It returns "
+        f"the map's currents within {gaps['law_max_error_on_map_A'].max():.2f} A; between slices the B-spline "
+        f"can fall by up to {facts['current_law_largest_decrease_A']:.2f} A where the law meets its saturation (it "
+        f"is monotone in f to that amount). Eq. 24 is closest to the {ten['amplitude_mm']:g} mm slice (at most "
+        f"{ten['eq24_max_gap_A']:.2f} A apart over 2.3-4.6 Hz) and up to {gaps['eq24_max_gap_A'].max():.2f} A from "
+        "the others: at building amplitudes it asks for far more current than the resonance it aims at needs."
+    )
+    doc.table(gaps, digits=3)
     design = absolute[absolute["current_A"].round(6) == 1.8][["amplitude_mm", "resonance_hz", "pendulum_angle_rad"]]
     if not design.empty:
         doc.heading("The passive-on setting (1.8 A) at each amplitude", 3)

@@ -47,3 +47,37 @@ def test_describing_function_map_is_near_the_time_domain_at_10_mm(small_map):
     time_domain = small_map[(small_map["definition"] == "absolute") & (small_map["amplitude_mm"] == 10.0)]
     merged = pd.merge(df_map, time_domain, on=["current_A", "amplitude_mm"], suffixes=("_df", ""))
     assert (np.abs(merged["resonance_hz_df"] - merged["resonance_hz"]) <= 0.15).all()
+
+
+@pytest.fixture(scope="module")
+def law_map():
+    return amplitude_map.resonance_map((0.0, 1.0, 2.0, 3.0), (0.5, 2.0, 5.0, 10.0), log=lambda *_: None)
+
+
+def test_current_law_returns_the_map_and_saturates(law_map):
+    from mrptmd.validation import current_law
+
+    law = current_law.fit(law_map)
+    interior = law_map[(law_map["definition"] == "absolute") & (law_map["current_A"].between(0.5, 2.5))]
+    for row in interior.itertuples():
+        assert law.current(row.resonance_hz, row.amplitude_mm) == pytest.approx(row.current_A, abs=0.01)
+    assert law.current(1.0, 10.0) == 0.0 and law.current(11.0, 0.5) == 3.0  # below 0 A's and above 3 A's resonance
+    f = np.linspace(2.0, 9.0, 300)
+    assert np.diff(law.current(f, 10.0)).min() > -0.05  # monotone in f up to the B-spline's overshoot
+
+
+def test_eq24_is_nearest_to_its_own_10_mm_slice(law_map):
+    from mrptmd.validation import current_law
+    from mrptmd.validation.building import EQ24
+
+    law = current_law.fit(law_map)
+    gaps = current_law.eq24_gaps(law, law_map, lambda f: np.polyval(EQ24, f)).set_index("amplitude_mm")
+    assert gaps["eq24_max_gap_A"].idxmin() == 10.0
+    assert gaps.loc[10.0, "eq24_max_gap_A"] < 0.5 < gaps.loc[2.0, "eq24_max_gap_A"]
+
+
+def test_current_law_refuses_a_map_too_small_for_a_spline(small_map):
+    from mrptmd.validation import current_law
+
+    with pytest.raises(ValueError, match="at least 4 amplitudes"):
+        current_law.fit(small_map)

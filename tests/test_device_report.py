@@ -32,6 +32,7 @@ def test_results_files_have_the_documented_columns(built):
         "core_agreement.csv",
         "amplitude_map.csv",
         "amplitude_df_map.csv",
+        "current_law.csv",
         "linear_modes.csv",
         "df_resonance.csv",
         "parameters.csv",

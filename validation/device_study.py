@@ -21,7 +21,7 @@ from mrptmd.generated import equations as generated_equations
 from mrptmd.generated import mr_torque
 from mrptmd.generated import parameters as generated_parameters
 
-from . import amplitude_map, fit_study, integrator_checks, linear_analysis, sensitivity
+from . import amplitude_map, current_law, fit_study, integrator_checks, linear_analysis, sensitivity
 from .parameters import allowed_range, parameter_vector
 from .published import Published, check_row, load_published
 from .resonance import DEFINITIONS, resonance_curve
@@ -69,7 +69,7 @@ class DeviceStudyConfig:
             sensitivity_step=0.05,
             limit_span=0.03,
             map_currents=(0.0, 1.0, 1.8, 3.0),
-            map_amplitudes_mm=(0.5, 2.0, 10.0),
+            map_amplitudes_mm=(0.5, 2.0, 5.0, 10.0),
         )
 
 
@@ -315,7 +315,14 @@ def _amplitude_studies(out_dir, p, config, log) -> dict:
     )
     gap = (absolute["resonance_hz_df"] - absolute["resonance_hz"]).abs()
     worst = absolute.loc[gap.idxmax()]
+    law = current_law.fit(table)
+    current_law.eq24_gaps(law, table, lambda f: _eq24(_eq24_coefficients(load_published()), f)).to_csv(
+        out_dir / "current_law.csv", index=False
+    )
+    fine_f = np.linspace(law.frequency_grid_hz[0], law.frequency_grid_hz[-1], 400)
+    drops = [float(-np.diff(law.current(fine_f, a)).min()) for a in np.geomspace(*law.amplitude_grid_mm[[0, -1]], 25)]
     return {
+        "current_law_largest_decrease_A": max(0.0, max(drops)),
         "amplitude_collapse": [amplitude_map.collapse(table, d, p) for d in DEFINITIONS],
         "amplitude_df_gap_hz": {
             "rms": float(np.sqrt(np.mean(gap**2))),
