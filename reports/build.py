@@ -71,7 +71,7 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
     _mr_section(doc, results, facts, published, fig_dir)
     _resonance_section(doc, results, facts, published, fig_dir)
     _amplitude_section(doc, results, facts, fig_dir)
-    _integrator_section(doc, results, fig_dir)
+    _integrator_section(doc, results, facts, fig_dir)
     add_seismic_section(doc, results, fig_dir)
 
     doc.heading("Check list")
@@ -254,8 +254,7 @@ def _amplitude_section(doc, results, facts, fig_dir):
         doc.table(design, digits=4)
 
 
-def _integrator_section(doc, results, fig_dir):
-    facts = json.loads((results / "facts.json").read_text())
+def _integrator_section(doc, results, facts, fig_dir):
     core = facts["sweep_core"]
     doc.heading("Integrators")
     doc.paragraph(
