@@ -138,8 +138,9 @@ def _validate(args) -> int:
         if records:
             from mrptmd.validation.seismic_study import run_seismic_study
 
+            quick = {"controller_scales": (0.5, 1.0), "constant_current_step_a": 0.25} if args.quick else {}
             run_seismic_study(
-                staging / "results", folder, calibration_evaluations=60 if args.quick else 400, loaded=records
+                staging / "results", folder, calibration_evaluations=60 if args.quick else 400, loaded=records, **quick
             )
         else:
             print(NO_RECORDS)

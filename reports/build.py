@@ -65,6 +65,14 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
             "(calibrated and nominal building, and with the controller switched to the table signal); see the last "
             "section for each claim, the mechanism and the tables beside Tables 1-4."
         )
+    controller_claims_path = results / "controller_claims.csv"
+    if controller_claims_path.exists():
+        held = pd.read_csv(controller_claims_path).groupby("controller", sort=False)["holds"]
+        doc.paragraph(
+            "Controller study (calibrated building, records at their own scale): the paper's headline claims hold for "
+            + ", ".join(f"{(h == 'yes').sum()} of {len(h)} with the {c.replace('_', ' ')} controller" for c, h in held)
+            + "; the section 'Controllers across amplitude' says how much of the gap to the experiments each closes."
+        )
 
     _derivation_section(doc, results)
     _parameter_section(doc, results)
@@ -239,11 +247,14 @@ def _amplitude_section(doc, results, facts, fig_dir):
     doc.heading("I(f, A): the current for a target resonance at a given amplitude", 3)
     ten = gaps.loc[(gaps["amplitude_mm"] - 10.0).abs().idxmin()]
     doc.paragraph(
-        "Each amplitude's slice of the map is inverted shape-preservingly (PCHIP) and saturated at 0 and 3 A; a "
-        "CasADi cubic B-spline over frequency and log amplitude joins the slices into one smooth law. It returns "
-        f"the map's currents within {gaps['law_max_error_on_map_A'].max():.2f} A; between slices the B-spline "
-        f"can fall by up to {facts['current_law_largest_decrease_A']:.2f} A where the law meets its saturation (it "
-        f"is monotone in f to that amount). Eq. 24 is closest to the {ten['amplitude_mm']:g} mm slice (at most "
+        "Each amplitude's slice of the map is inverted shape-preservingly (PCHIP) and saturated at 0 and 3 A. The law "
+        "is a B-spline, cubic in f and linear in log A, whose coefficients are the least-squares fit to those slices "
+        "under two constraints (a quadratic programme, CasADi with HiGHS): coefficients rising in f, so the law is "
+        "monotone in f everywhere, and within 0-3 A, so it never leaves the damper's range. Put back on the map, "
+        f"the law's currents give the mapped resonances within {gaps['law_max_resonance_error_hz'].max():.3f} Hz "
+        f"(currents within {gaps['law_max_error_on_map_A'].max():.2f} A, the larger ones where the resonance hardly "
+        f"moves with the current); its largest fall in f anywhere is {facts['current_law_largest_decrease_A']:.1e} A. "
+        f"Eq. 24 is closest to the {ten['amplitude_mm']:g} mm slice (at most "
         f"{ten['eq24_max_gap_A']:.2f} A apart over 2.3-4.6 Hz) and up to {gaps['eq24_max_gap_A'].max():.2f} A from "
         "the others: at building amplitudes it asks for far more current than the resonance it aims at needs."
     )

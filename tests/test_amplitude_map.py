@@ -60,10 +60,14 @@ def test_current_law_returns_the_map_and_saturates(law_map):
     law = current_law.fit(law_map)
     interior = law_map[(law_map["definition"] == "absolute") & (law_map["current_A"].between(0.5, 2.5))]
     for row in interior.itertuples():
-        assert law.current(row.resonance_hz, row.amplitude_mm) == pytest.approx(row.current_A, abs=0.01)
+        assert law.current(row.resonance_hz, row.amplitude_mm) == pytest.approx(row.current_A, abs=0.1)
     assert law.current(1.0, 10.0) == 0.0 and law.current(11.0, 0.5) == 3.0  # below 0 A's and above 3 A's resonance
-    f = np.linspace(2.0, 9.0, 300)
-    assert np.diff(law.current(f, 10.0)).min() > -0.05  # monotone in f up to the B-spline's overshoot
+    f = np.linspace(1.0, 11.0, 3000)
+    for amplitude in np.geomspace(0.3, 12.0, 9):  # between the slices as well as on them
+        current = law.current(f, amplitude)
+        assert np.diff(current).min() >= -1e-9 and current.min() >= 0.0 and current.max() <= 3.0
+    errors = current_law.resonance_errors(law, law_map)
+    assert np.abs(errors["resonance_error_hz"]).max() < 0.05
 
 
 def test_eq24_is_nearest_to_its_own_10_mm_slice(law_map):
@@ -79,5 +83,5 @@ def test_eq24_is_nearest_to_its_own_10_mm_slice(law_map):
 def test_current_law_refuses_a_map_too_small_for_a_spline(small_map):
     from mrptmd.validation import current_law
 
-    with pytest.raises(ValueError, match="at least 4 amplitudes"):
+    with pytest.raises(ValueError, match="at least 2 amplitudes"):
         current_law.fit(small_map)

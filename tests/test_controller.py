@@ -84,3 +84,75 @@ def test_band_dft_equals_the_fft_of_the_windowed_signal():
         inside = (freqs >= band[0]) & (freqs <= band[1])
         expected = (freqs[inside] * energy[inside]).sum() / energy[inside].sum()
         assert band_spectrum(size, fs, band).centroid(samples) == pytest.approx(expected, rel=1e-12)
+
+
+FS_SYNTH = 200.0
+
+
+@pytest.mark.parametrize("frequency", [3.0, 3.25, 3.5, 4.37, 6.8])
+@pytest.mark.parametrize("how", ["dominant_bin", "band_energy"])
+def test_both_estimates_recover_a_known_sinusoid(frequency, how):
+    t = np.arange(int(FS_SYNTH)) / FS_SYNTH  # the default 1 s window: 1 Hz bins, so most of these fall between bins
+    amplitude = 2.5  # m/s^2
+    controller = StftController(amplitude_estimate=how)
+    estimate = controller.estimate(amplitude * np.sin(2 * np.pi * frequency * t + 0.3), FS_SYNTH)
+    assert estimate.frequency_hz == pytest.approx(frequency, abs=0.02)
+    assert estimate.amplitude == pytest.approx(amplitude, rel=0.01)
+    expected_displacement = estimate.amplitude / (2 * np.pi * estimate.frequency_hz) ** 2
+    assert estimate.displacement_amplitude == pytest.approx(expected_displacement, rel=1e-12)
+
+
+def test_the_bin_estimate_without_the_scalloping_correction_would_be_low():
+    """Half a bin off, a Hann window's bin reads 0.85 of the amplitude: the correction is what fixes it."""
+    from mrptmd.validation.stft_controller import band_spectrum
+
+    t = np.arange(200) / FS_SYNTH
+    samples = np.sin(2 * np.pi * 3.5 * t)
+    spectrum = band_spectrum(200, FS_SYNTH, (1.0, 10.0))
+    density = (spectrum.rows @ samples).reshape(2, -1)
+    raw = np.sqrt((density**2).sum(axis=0)).max() / spectrum.coherent_gain
+    assert 0.8 < raw < 0.9
+    assert spectrum.estimate(samples).amplitude == pytest.approx(1.0, rel=0.01)
+
+
+def test_silent_window_gives_no_estimate_and_keeps_the_current():
+    controller = StftController()
+    estimate = controller.estimate(np.zeros(200), FS_SYNTH)
+    assert np.isnan(estimate.frequency_hz) and np.isnan(estimate.amplitude)
+
+
+class _RecordingLaw:
+    """Stands in for I(f, A): returns a current coded from its inputs, so the test sees what was asked."""
+
+    def __init__(self):
+        self.calls = []
+
+    def current(self, f_hz, amplitude_mm):
+        self.calls.append((float(f_hz), float(amplitude_mm)))
+        return np.float64(1.234)
+
+
+def test_amplitude_aware_controller_asks_the_law_at_the_estimated_frequency_and_displacement():
+    from mrptmd.validation.stft_controller import AmplitudeAwareController
+
+    law = _RecordingLaw()
+    controller = AmplitudeAwareController(law=law)
+    dt = 1 / FS_SYNTH
+    t = np.arange(400) * dt
+    displacement_m = 0.004
+    signal = displacement_m * (2 * np.pi * 4.0) ** 2 * np.sin(2 * np.pi * 4.0 * t)  # acceleration of 4 mm at 4 Hz
+    schedule = controller.new_schedule(dt)
+    schedule.observe(t.size - 1, signal)
+    assert schedule.current_at(t.size) == pytest.approx(1.234)
+    ((f_asked, a_asked),) = law.calls
+    assert f_asked == pytest.approx(4.0, abs=0.01) and a_asked == pytest.approx(4.0, rel=0.01)
+    assert schedule.displacement_amplitudes()[0] == pytest.approx(displacement_m, rel=0.01)
+
+
+def test_amplitude_aware_controller_refuses_bad_settings():
+    from mrptmd.validation.stft_controller import AmplitudeAwareController
+
+    with pytest.raises(ValueError, match="needs a current law"):
+        AmplitudeAwareController()
+    with pytest.raises(ValueError, match="amplitude_estimate"):
+        StftController(amplitude_estimate="peak")

@@ -66,7 +66,13 @@ def test_a_huge_yield_torque_makes_every_mode_the_same():
 @needs_records
 def test_study_writes_tables_in_the_published_layout(tmp_path):
     facts = run_seismic_study(
-        tmp_path, SHARED, log=lambda *_: None, calibration_evaluations=12, records=("elcentro", "mexico")
+        tmp_path,
+        SHARED,
+        log=lambda *_: None,
+        calibration_evaluations=12,
+        records=("elcentro", "mexico"),
+        controller_scales=(1.0,),
+        constant_current_step_a=0.5,
     )
     ours = pd.read_csv(tmp_path / "seismic_tables.csv")
     assert tuple(ours.columns) == TABLE_COLUMNS
@@ -85,6 +91,14 @@ def test_study_writes_tables_in_the_published_layout(tmp_path):
     fitted = comparison[(comparison["building"] == "calibrated") & (comparison["role"] == "fitted")]
     assert set(fitted["record"]) == {"elcentro"} and set(fitted["mode"]) == {"passive_off"}
     assert facts["seconds_per_simulation_median"] > 0
+    controllers = pd.read_csv(tmp_path / "controller_comparison.csv", dtype={"floor": str})
+    assert set(controllers["record"]) == {"elcentro", "mexico"} and set(controllers["scale"]) == {1.0}
+    controller_claims = pd.read_csv(tmp_path / "controller_claims.csv")
+    assert set(controller_claims["controller"]) == {"paper_stft", "amplitude_aware", "best_constant"}
+    # The paper's controller in the semi-active column is the study's semi-active: the same claims, the same numbers.
+    paper = controller_claims[controller_claims["controller"] == "paper_stft"].reset_index(drop=True)
+    calibrated = claims[claims["claim"].str.startswith("[calibrated] ")].reset_index(drop=True)
+    np.testing.assert_allclose(paper["ours"], calibrated["ours"], rtol=1e-9)
 
 
 def test_published_reductions_agree_with_the_tabulated_magnitudes():

@@ -319,7 +319,7 @@ def _amplitude_studies(out_dir, p, config, log) -> dict:
     current_law.eq24_gaps(law, table, lambda f: _eq24(_eq24_coefficients(load_published()), f)).to_csv(
         out_dir / "current_law.csv", index=False
     )
-    fine_f = np.linspace(law.frequency_grid_hz[0], law.frequency_grid_hz[-1], 400)
+    fine_f = np.linspace(*law.frequency_range_hz, 2000)
     drops = [float(-np.diff(law.current(fine_f, a)).min()) for a in np.geomspace(*law.amplitude_grid_mm[[0, -1]], 25)]
     return {
         "current_law_largest_decrease_A": max(0.0, max(drops)),

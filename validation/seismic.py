@@ -8,7 +8,9 @@ building without the pendulum (``no_tmd``) is linear: its exact first-order-hold
 by mode with recursive filters, as ``scipy.signal.lsim`` computes it but without its Python loop.
 
 Modes: ``no_tmd`` (pendulum held rigid: the device is a mass on
-floor 5), ``passive_off`` (0 A), ``passive_on`` (1.8 A) and ``semi_active`` (STFT control).
+floor 5), ``passive_off`` (0 A), ``passive_on`` (1.8 A) and ``semi_active`` (STFT control, the paper's controller
+or any other with its interface, such as the amplitude-aware one); besides them ``constant_current`` at any
+``current_a``.
 
 Similitude (Section 4.2): the record's time axis is compressed by ``time_scale`` (1:4). Accelerations
 are multiplied by ``acceleration_scale`` (default L/T^2 = (1/20)/(1/4)^2 = 0.8; gravity similitude
@@ -32,6 +34,7 @@ from .records import G, Record
 from .stft_controller import StftController
 
 MODES = ("no_tmd", "passive_off", "passive_on", "semi_active")
+CONSTANT_CURRENT = "constant_current"
 LENGTH_SCALE, TIME_SCALE = 1 / 20, 1 / 4
 N_Q = 6
 N_X = 2 * N_Q + 1  # q, qd, theta_s
@@ -65,6 +68,7 @@ class SeismicRun:
     slip_fraction: float = 0.0  # share of record steps in which the damper slipped
     estimate_hz: np.ndarray = field(default_factory=lambda: np.array([]))
     estimate_t: np.ndarray = field(default_factory=lambda: np.array([]))
+    estimate_displacement_m: np.ndarray = field(default_factory=lambda: np.array([]))
 
 
 @lru_cache(maxsize=4)
@@ -141,18 +145,27 @@ MAX_SUBSTEPS = 1000  # beyond this a run takes minutes: the inputs, not the inte
 
 
 def simulate(
-    record: Record, mode: str, p, similitude: Similitude | None = None, controller: StftController | None = None
+    record: Record,
+    mode: str,
+    p,
+    similitude: Similitude | None = None,
+    controller: StftController | None = None,
+    current_a: float | None = None,
 ) -> SeismicRun:
     """One record through the building in one mode; returns the floor histories."""
-    if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if mode not in (*MODES, CONSTANT_CURRENT):
+        raise ValueError(f"mode must be one of {(*MODES, CONSTANT_CURRENT)}, got {mode!r}")
+    if (mode == CONSTANT_CURRENT) != (current_a is not None):
+        raise ValueError(f"current_a goes with mode {CONSTANT_CURRENT!r} and only with it (got {current_a!r})")
+    if current_a is not None and not (np.isfinite(current_a) and 0.0 <= current_a <= 3.0):
+        raise ValueError(f"current_a = {current_a!r}: must be in [0, 3] A")
     similitude = similitude or Similitude()
     dt, ground = similitude.scaled(record)
     p = np.asarray(p, dtype=float)
     if mode == "no_tmd":
         return _simulate_rigid(dt, ground, p)
     controller = controller or StftController()
-    fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A}.get(mode)
+    fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A, CONSTANT_CURRENT: current_a}.get(mode)
     schedule = controller.new_schedule(dt) if mode == "semi_active" else None
     chunk = CONSTANT_CURRENT_CHUNK if schedule is None else max(1, int(round(controller.hop_s / dt)))
     n = ground.size
@@ -194,6 +207,7 @@ def simulate(
     )
     if schedule is not None:
         run.estimate_t, run.estimate_hz = schedule.estimates()
+        run.estimate_displacement_m = schedule.displacement_amplitudes()
     return run
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import scipy.optimize
 
-from . import building, seismic
+from . import building, claims, controller_study, seismic
 from .records import RECORDS, load_record
 from .stft_controller import StftController
 
@@ -94,8 +94,30 @@ def calibrate(record, published, similitude, controller, max_evaluations=400, lo
     return fitted
 
 
+# When the device study has not written its map into the same folder: a coarse one, enough for the law.
+FALLBACK_MAP = ((0.0, 0.5, 1.0, 1.8, 3.0), (0.5, 2.0, 5.0, 10.0, 20.0))
+
+
+def current_law_for(out_dir: Path, log=print):
+    """I(f, A) from the device study's map in ``out_dir`` (``amplitude_map.csv``), else from a coarse map."""
+    from . import amplitude_map, current_law
+
+    path = out_dir / "amplitude_map.csv"
+    if path.exists():
+        return current_law.fit(pd.read_csv(path))
+    log("[seismic] no amplitude map from the device study here: mapping a coarse one for the current law")
+    return current_law.fit(amplitude_map.resonance_map(*FALLBACK_MAP, log=lambda *_: None))
+
+
 def run_seismic_study(
-    out_dir: Path, folder: Path, log=print, calibration_evaluations=400, records=tuple(RECORDS), loaded=None
+    out_dir: Path,
+    folder: Path,
+    log=print,
+    calibration_evaluations=400,
+    records=tuple(RECORDS),
+    loaded=None,
+    controller_scales=controller_study.SCALES,
+    constant_current_step_a=0.1,
 ) -> dict:
     """The whole seismic study into ``out_dir``; ``loaded`` holds records already read (name -> Record)."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -188,6 +210,26 @@ def run_seismic_study(
     _traces(traces).to_csv(out_dir / "seismic_traces.csv", index=False)
     _controller_trace(traces).to_csv(out_dir / "seismic_controller.csv", index=False)
     _similitude_sensitivity(loaded, buildings).to_csv(out_dir / "seismic_similitude.csv", index=False)
+    log(
+        f"[controllers] {len(loaded)} records x {len(controller_scales)} scales x "
+        f"{len(controller_study.CONTROLLERS)} controllers"
+    )
+    study = controller_study.run_controller_study(
+        loaded,
+        *buildings["calibrated"],
+        current_law_for(out_dir, log),
+        controller_scales,
+        constant_current_step_a,
+        log,
+    )
+    study["comparison"].to_csv(out_dir / "controller_comparison.csv", index=False)
+    study["best_constant"].to_csv(out_dir / "controller_best_constant.csv", index=False)
+    study["traces"].to_csv(out_dir / "controller_traces.csv", index=False)
+    if 1.0 in controller_scales:
+        controller_study.controller_claims(study["comparison"], published).to_csv(
+            out_dir / "controller_claims.csv", index=False
+        )
+    facts["controller_scales"] = list(controller_scales)
     facts["seconds_per_simulation_median"] = float(np.median(timings))
     facts["seconds_per_simulation_max"] = float(np.max(timings))
     facts["wall_time_s"] = time.perf_counter() - started
@@ -261,64 +303,13 @@ def _claim(claim, source, published_value, ours_value, holds):
 
 
 def _claims(tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
-    rows = []
-    for bname in ("calibrated", "nominal"):
-        t = tables[tables["building"] == bname].set_index(["record", "quantity", "floor"])
-        pub = published.set_index(["record", "quantity", "floor"])
-        if ("mexico", "peak_disp_mm", 5) in t.index:
-            for quantity, label in (("peak_disp_mm", "peak displacement"), ("peak_acc_g", "peak acceleration")):
-                ours, ref = t.loc[("mexico", quantity, 5)], pub.loc[("mexico", quantity, 5)]
-                rows.append(
-                    _claim(
-                        f"[{bname}] Mexico City: semi-active beats passive-on in 5th-floor {label} (%)",
-                        "Section 4.2, Tables 3-4",
-                        ref.red_vs_on_pct,
-                        ours.red_vs_on_pct,
-                        ours.red_vs_on_pct > 0,
-                    )
-                )
-                rows.append(
-                    _claim(
-                        f"[{bname}] Mexico City: passive-on worse than passive-off, 5th-floor {label} (on/off)",
-                        "Section 4.2",
-                        ref.passive_on / ref.passive_off,
-                        ours.passive_on / ours.passive_off,
-                        ours.passive_on > ours.passive_off,
-                    )
-                )
-        if ("elcentro", "rms_disp_mm", 5) in t.index:
-            ours, ref = t.loc[("elcentro", "rms_disp_mm", 5)], pub.loc[("elcentro", "rms_disp_mm", 5)]
-            rows.append(
-                _claim(
-                    f"[{bname}] El Centro: semi-active reduces 5th-floor RMS displacement vs passive-off (%)",
-                    "Section 4.2, Table 1",
-                    ref.red_vs_off_pct,
-                    ours.red_vs_off_pct,
-                    ours.red_vs_off_pct > 0,
-                )
-            )
-            on_red = 100 * (ours.passive_off - ours.passive_on) / ours.passive_off
-            ref_on = 100 * (ref.passive_off - ref.passive_on) / ref.passive_off
-            rows.append(
-                _claim(
-                    f"[{bname}] El Centro: passive-on reduces 5th-floor RMS displacement vs passive-off (%)",
-                    "Section 4.2, Table 1",
-                    ref_on,
-                    on_red,
-                    on_red > 0,
-                )
-            )
-            rows.append(
-                _claim(
-                    f"[{bname}] El Centro: semi-active and passive-on alike, 5th-floor RMS displacement "
-                    "(|difference| %, alike if < 5)",
-                    "Section 4.2, Table 1",
-                    abs(ref.red_vs_on_pct),
-                    abs(ours.red_vs_on_pct),
-                    abs(ours.red_vs_on_pct) < 5,
-                )
-            )
-    return pd.DataFrame(rows)
+    return pd.concat(
+        [
+            claims.evaluate(tables[tables["building"] == b], published, label=f"[{b}] ")
+            for b in ("calibrated", "nominal")
+        ],
+        ignore_index=True,
+    )
 
 
 def _switch_claims(settings: pd.DataFrame, tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
