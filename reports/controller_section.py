@@ -169,6 +169,10 @@ def add_controller_section(doc, results: Path, fig_dir: Path, published: pd.Data
             + " hold (the passive-only claims are the same for every controller)."
         )
         doc.table(claims, digits=4)
+    tables_path = results / "controller_tables.csv"
+    if tables_path.exists():
+        doc.heading("Tables 1-4 layout with each controller in the semi-active column (records at their own scale)", 4)
+        doc.table(pd.read_csv(tables_path), digits=4)
     doc.heading("Best constant current per record and scale", 4)
     doc.table(best, digits=3)
     indices = comparison[comparison["floor"] == "all"]

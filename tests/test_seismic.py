@@ -93,6 +93,9 @@ def test_study_writes_tables_in_the_published_layout(tmp_path):
     assert facts["seconds_per_simulation_median"] > 0
     controllers = pd.read_csv(tmp_path / "controller_comparison.csv", dtype={"floor": str})
     assert set(controllers["record"]) == {"elcentro", "mexico"} and set(controllers["scale"]) == {1.0}
+    layout = pd.read_csv(tmp_path / "controller_tables.csv")
+    assert set(layout["controller"]) == {"paper_stft", "amplitude_aware", "best_constant"}
+    assert len(layout) == 3 * 2 * 4 * 5  # controllers x records x quantities x floors
     controller_claims = pd.read_csv(tmp_path / "controller_claims.csv")
     assert set(controller_claims["controller"]) == {"paper_stft", "amplitude_aware", "best_constant"}
     # The paper's controller in the semi-active column is the study's semi-active: the same claims, the same numbers.

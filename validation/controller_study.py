@@ -120,6 +120,16 @@ def tables_layout(comparison: pd.DataFrame, controller: str, scale: float = 1.0)
     return out
 
 
+def all_tables_layout(comparison: pd.DataFrame, scale: float = 1.0) -> pd.DataFrame:
+    """Tables 1-4 once per controller that can stand in the semi-active column."""
+    frames = []
+    for controller in ("paper_stft", "amplitude_aware", "best_constant"):
+        table = tables_layout(comparison, controller, scale)
+        table.insert(0, "controller", controller)
+        frames.append(table)
+    return pd.concat(frames, ignore_index=True)
+
+
 def controller_claims(comparison: pd.DataFrame, published: pd.DataFrame, scale: float = 1.0) -> pd.DataFrame:
     """The headline claims with each controller in the semi-active column (at the records' published scale)."""
     frames = []

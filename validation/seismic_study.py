@@ -229,6 +229,7 @@ def run_seismic_study(
         controller_study.controller_claims(study["comparison"], published).to_csv(
             out_dir / "controller_claims.csv", index=False
         )
+        controller_study.all_tables_layout(study["comparison"]).to_csv(out_dir / "controller_tables.csv", index=False)
     facts["controller_scales"] = list(controller_scales)
     facts["seconds_per_simulation_median"] = float(np.median(timings))
     facts["seconds_per_simulation_max"] = float(np.max(timings))
