@@ -293,6 +293,43 @@ def building_module() -> Module:
     )
 
 
+def device_forms_module() -> Module:
+    from . import device_forms
+
+    p = param_arg()
+    q = Arg("q", device_forms.FORM_SYMBOLS, "form parameters (kappa [-], T_0 [N*m], k_c [N*m/rad], n_BW [-])")
+    z = Arg("z", (device_forms.normalised_torque,), "normalised element torque z = T/T_y,p [-]", scalar=True)
+    functions = [
+        Function(
+            "scaled_yield_torque",
+            "kappa*T_y,p(I) + T_0 [N*m]: the torque-scale form's yield torque",
+            (I_ARG, q, p),
+            (device_forms.scaled_yield_torque(),),
+            ("T_yp",),
+        ),
+        Function(
+            "compliant_stiffness",
+            "k_p*k_c,p/(k_p + k_c,p) [N*m/rad]: stick stiffness with a carrier spring k_c (pre-yield compliance)",
+            (q, p),
+            (device_forms.compliant_stiffness(),),
+            ("k_eff",),
+        ),
+        Function(
+            "bouc_wen_loading_rate",
+            "dz/du = 1 - |z|^n while loading: the Bouc-Wen element (beta = gamma = 1/2)",
+            (z, q),
+            (device_forms.bouc_wen_loading_rate(),),
+            ("dz_du",),
+        ),
+    ]
+    return Module(
+        "device_forms",
+        "Candidate device laws of the model-form study: torque scale, pre-yield compliance, Bouc-Wen hysteresis.",
+        {"FORM_PARAM_NAMES": device_forms.FORM_PARAM_NAMES, "PARAM_NAMES": PARAM_NAMES},
+        functions,
+    )
+
+
 def all_modules() -> list[Module]:
     from .codegen import parameter_module
     from .equations_report import equations_module
@@ -304,5 +341,6 @@ def all_modules() -> list[Module]:
         slip_module(),
         rigid_module(),
         building_module(),
+        device_forms_module(),
         equations_module(),
     ]

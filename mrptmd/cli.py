@@ -136,11 +136,20 @@ def _validate(args) -> int:
         config = DeviceStudyConfig.quick() if args.quick else DeviceStudyConfig()
         run_device_study(staging / "results", replace(config, overrides=overrides))
         if records:
+            from mrptmd.validation.model_form_study import write_model_form_study
             from mrptmd.validation.seismic_study import run_seismic_study
 
             quick = {"controller_scales": (0.5, 1.0), "constant_current_step_a": 0.25} if args.quick else {}
-            run_seismic_study(
+            seismic_facts = run_seismic_study(
                 staging / "results", folder, calibration_evaluations=60 if args.quick else 400, loaded=records, **quick
+            )
+            forms_quick = {"max_evaluations": 8, "map_currents": (0.0, 1.0, 2.0, 3.0), "map_amplitudes_mm": (1.0, 10.0)}
+            write_model_form_study(
+                staging / "results",
+                records,
+                seismic_facts["calibrated_building"],
+                controller_scales=(1.0,) if args.quick else None,
+                **(forms_quick if args.quick else {}),
             )
         else:
             print(NO_RECORDS)

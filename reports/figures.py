@@ -123,10 +123,10 @@ def convergence(results: Path, out: Path) -> Path:
     return _save(fig, out)
 
 
-def amplitude_heat_map(results: Path, out: Path) -> Path:
+def amplitude_heat_map(results: Path, out: Path, name: str = "amplitude_map.csv", title_note: str = "") -> Path:
     import numpy as np
 
-    table = pd.read_csv(results / "amplitude_map.csv")
+    table = pd.read_csv(results / name)
     grid = table[table["definition"] == "absolute"].pivot(
         index="amplitude_mm", columns="current_A", values="resonance_hz"
     )
@@ -141,7 +141,7 @@ def amplitude_heat_map(results: Path, out: Path) -> Path:
     ax.set(
         xlabel="current I [A]",
         ylabel="base amplitude [mm]",
-        title="Resonance (absolute reading) over current and amplitude",
+        title="Resonance (absolute reading) over current and amplitude" + title_note,
     )
     fig.colorbar(mesh, ax=ax, label="resonance [Hz]")
     ax.legend(fontsize=8, loc="lower right")

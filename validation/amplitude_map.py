@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 from mrptmd.generated import mr_torque
 
+from .device_forms import PUBLISHED, DeviceForm
 from .linear_analysis import equivalent_linear_sweep
 from .parameters import parameter_vector
 from .resonance import resonance_curve
@@ -28,20 +29,30 @@ AMPLITUDES_MM = tuple(sorted({*np.round(np.geomspace(0.25, 25.0, 10), 4), 10.0})
 L_P = mr_torque.PARAM_NAMES.index("l_p")
 
 
-def resonance_map(currents, amplitudes_mm, f_min=1.0, f_max=12.0, coarse_step=0.1, fine_step=0.01, p=None, log=print):
+def resonance_map(
+    currents,
+    amplitudes_mm,
+    f_min=1.0,
+    f_max=12.0,
+    coarse_step=0.1,
+    fine_step=0.01,
+    p=None,
+    log=print,
+    device: DeviceForm = PUBLISHED,
+):
     """Resonance, peak and pendulum angle amplitude at resonance for every (current, amplitude, definition)."""
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     tables = []
     for amplitude_mm in amplitudes_mm:
         log(f"  amplitude {amplitude_mm:.3g} mm: {len(currents)} currents")
         _, table = resonance_curve(
-            currents, f_min, f_max, coarse_step, fine_step, amplitude_mm / 1000, p, log=lambda *_: None
+            currents, f_min, f_max, coarse_step, fine_step, amplitude_mm / 1000, p, log=lambda *_: None, device=device
         )
         table.insert(1, "amplitude_mm", float(amplitude_mm))
         tables.append(table)
     frame = pd.concat(tables, ignore_index=True)
     # The angle the damper sees at each resonance: one more steady state per row, at the located peak.
-    at_peak = sine_response(frame["resonance_hz"], frame["current_A"], frame["amplitude_mm"] / 1000, p)
+    at_peak = sine_response(frame["resonance_hz"], frame["current_A"], frame["amplitude_mm"] / 1000, p, device=device)
     frame["pendulum_angle_rad"] = np.arcsin(np.clip(at_peak.relative_amplitude / p[L_P], -1.0, 1.0))
     return frame[list(MAP_COLUMNS)]
 

@@ -14,7 +14,15 @@ from importlib import resources
 import pandas as pd
 
 TESTS = ("beats_off", "beats_on", "alike_on", "on_beats_off", "on_worse_than_off")
-CLAIM_COLUMNS = ("claim", "source", "published", "ours", "holds")
+CLAIM_COLUMNS = ("id", "claim", "source", "published", "ours", "holds")
+
+
+def uses_only(claim: dict, columns: set[tuple[str, str]]) -> bool:
+    """Whether a claim is decided by the given (record, column) pairs alone, e.g. the columns a model was fitted on."""
+    needed = {"beats_off": ("passive_off", "semi_active"), "beats_on": ("passive_on", "semi_active")}
+    needed |= {"alike_on": ("passive_on", "semi_active"), "on_beats_off": ("passive_off", "passive_on")}
+    needed |= {"on_worse_than_off": ("passive_off", "passive_on")}
+    return all((claim["record"], column) in columns for column in needed[claim["test"]])
 
 
 def load_claims() -> list[dict]:
@@ -70,6 +78,7 @@ def evaluate(
             holds = ours_value < float(claim["threshold_pct"])
         rows.append(
             {
+                "id": claim["id"],
                 "claim": f"{label}{claim['claim']}",
                 "source": claim["source"],
                 "published": published_value,

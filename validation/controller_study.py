@@ -15,6 +15,7 @@ import pandas as pd
 import scipy.optimize
 
 from . import claims, seismic
+from .device_forms import PUBLISHED
 from .stft_controller import AmplitudeAwareController, StftController
 
 CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "paper_stft", "amplitude_aware", "best_constant")
@@ -29,18 +30,23 @@ def _objective(run) -> float:
     return float(seismic.floor_metrics(run)[quantity][floor - 1])
 
 
-def best_constant_current(record, p, similitude, grid_step_a: float = 0.1) -> tuple[float, int]:
+def best_constant_current(record, p, similitude, grid_step_a: float = 0.1, device=PUBLISHED) -> tuple[float, int]:
     """The constant current minimising the 5th-floor RMS displacement: a grid, then Brent around its best point.
 
     The response is not unimodal in the current (a detuned stiff pendulum can have a second, shallower minimum),
     so the grid finds the basin and the bounded search only polishes it. Returns (current [A], runs made).
     """
     grid = np.round(np.arange(0.0, 3.0 + grid_step_a / 2, grid_step_a), 6)
-    values = [_objective(seismic.simulate(record, seismic.CONSTANT_CURRENT, p, similitude, current_a=c)) for c in grid]
+
+    def objective(current):
+        run = seismic.simulate(record, seismic.CONSTANT_CURRENT, p, similitude, current_a=float(current), device=device)
+        return _objective(run)
+
+    values = [objective(c) for c in grid]
     best = int(np.argmin(values))
     low, high = grid[max(best - 1, 0)], grid[min(best + 1, grid.size - 1)]
     result = scipy.optimize.minimize_scalar(
-        lambda c: _objective(seismic.simulate(record, seismic.CONSTANT_CURRENT, p, similitude, current_a=float(c))),
+        objective,
         bounds=(low, high),
         method="bounded",
         options={"xatol": 0.005},
@@ -61,7 +67,9 @@ def _rows(record_name, scale, controller, run, p, baseline) -> list[tuple]:
     return rows
 
 
-def run_controller_study(loaded, p, similitude, law, scales=SCALES, grid_step_a=0.1, log=print) -> dict:
+def run_controller_study(
+    loaded, p, similitude, law, scales=SCALES, grid_step_a=0.1, log=print, device=PUBLISHED
+) -> dict:
     """Every record x scale x controller on one building; returns the comparison, best currents and traces."""
     for scale in scales:
         if not (np.isfinite(scale) and scale > 0):
@@ -74,13 +82,15 @@ def run_controller_study(loaded, p, similitude, law, scales=SCALES, grid_step_a=
             sim = replace(similitude, amplitude_factor=similitude.amplitude_factor * scale)
             runs = {
                 "no_tmd": seismic.simulate(record, "no_tmd", p, sim),
-                "passive_off": seismic.simulate(record, "passive_off", p, sim),
-                "passive_on": seismic.simulate(record, "passive_on", p, sim),
-                "paper_stft": seismic.simulate(record, "semi_active", p, sim, paper),
-                "amplitude_aware": seismic.simulate(record, "semi_active", p, sim, aware),
+                "passive_off": seismic.simulate(record, "passive_off", p, sim, device=device),
+                "passive_on": seismic.simulate(record, "passive_on", p, sim, device=device),
+                "paper_stft": seismic.simulate(record, "semi_active", p, sim, paper, device=device),
+                "amplitude_aware": seismic.simulate(record, "semi_active", p, sim, aware, device=device),
             }
-            current, evaluations = best_constant_current(record, p, sim, grid_step_a)
-            runs["best_constant"] = seismic.simulate(record, seismic.CONSTANT_CURRENT, p, sim, current_a=current)
+            current, evaluations = best_constant_current(record, p, sim, grid_step_a, device)
+            runs["best_constant"] = seismic.simulate(
+                record, seismic.CONSTANT_CURRENT, p, sim, current_a=current, device=device
+            )
             best.append({"record": name, "scale": scale, "current_A": current, "runs": evaluations})
             baseline = seismic.benchmark_responses(runs["no_tmd"], p)
             for controller in CONTROLLERS:

@@ -8,14 +8,15 @@ column ``z`` so that a chunk of RK4 steps is a plain ``casadi.Function.fold`` an
     x = (q, qd, theta_s)         q = (theta_p) rigid coupling, (x_a, theta_p) finite coupling
     extremes = (max, min) of the relative mass displacement l_p*sin(theta_p), then of the absolute one
     phase = (sin, cos) of 2*pi*tau, tau the time in excitation cycles
-    e = (p (PARAM_NAMES), amplitude [m], frequency [Hz], k_p [N*m/rad], T_y,p [N*m], h, cos(pi*h), sin(pi*h))
+    e = (p (PARAM_NAMES), amplitude [m], frequency [Hz], k_p [N*m/rad], T_y,p [N*m], h, cos(pi*h), sin(pi*h), n_BW)
 
 with h = 1/steps_per_cycle. What is constant over a run is computed once per run (``excitation``): the
 element's stiffness and yield torque from the generated MR chain, and the rotation that advances the
 phase by half a step, which spares the stepper the MR chain and three sines per step.
 
-The step is the fast path's: RK4 with the clipped Jenkin torque, the slider
-theta_s held within the step, then the return map. ``Phi`` carries d x(tau)/d x(0) through the same
+The step is the fast path's: RK4 with the clipped element torque, the slider
+theta_s held within the step, then the element's update (``hysteresis``: the Jenkin return map, or the
+Bouc-Wen law of a device form). ``Phi`` carries d x(tau)/d x(0) through the same
 discrete map (its exact derivative, branch by branch), which is what Newton's method on the period map needs.
 """
 
@@ -28,12 +29,14 @@ import casadi as ca
 import numpy as np
 from mrptmd.generated import device_rigid, device_slip, mr_torque
 
+from . import hysteresis
 from .compiled import compiled
+from .device_forms import PUBLISHED, DeviceForm
 
 COUPLINGS = ("rigid", "finite")
 GROUND_FORCINGS = ("exact", "paper")
 N_PARAMS = len(mr_torque.PARAM_NAMES)
-N_EXCITATION = N_PARAMS + 7  # p, amplitude, frequency, k_p, T_y,p, h, cos(pi*h), sin(pi*h)
+N_EXCITATION = N_PARAMS + 8  # p, amplitude, frequency, k_p, T_y,p, h, cos(pi*h), sin(pi*h), n_BW
 CHUNK_STEPS = 50  # steps per compiled call (steps_per_cycle is a multiple): fewer thread start-ups per cycle
 _L_P = mr_torque.PARAM_NAMES.index("l_p")
 
@@ -88,13 +91,13 @@ def _accelerations(coupling, ground_forcing, q, qd, xg_ddot, torque, p):
     return ca.solve(module.mass_matrix_casadi(q, p), forcing)
 
 
-def _step(coupling: str, ground_forcing: str, with_jacobian: bool) -> ca.Function:
+def _step(coupling: str, ground_forcing: str, with_jacobian: bool, law: str = "jenkin") -> ca.Function:
     lay = layout(coupling, with_jacobian)
     n_q, n_x, pend = lay.n_q, lay.n_x, lay.pendulum
     z = ca.SX.sym("z", lay.n_z)
     x, extremes, phase, e = z[:n_x], z[lay.extremes], z[lay.phase], z[lay.excitation]
     p = e[:N_PARAMS]
-    amplitude, frequency, k_p, t_y, h, cos_half, sin_half = (e[N_PARAMS + k] for k in range(7))
+    amplitude, frequency, k_p, t_y, h, cos_half, sin_half, exponent = (e[N_PARAMS + k] for k in range(8))
     omega = 2 * ca.pi * frequency
     theta_s = x[n_x - 1]
 
@@ -115,8 +118,7 @@ def _step(coupling: str, ground_forcing: str, with_jacobian: bool) -> ca.Functio
     k3 = rate(y + h / 2 * k2, sin_mid)
     k4 = rate(y + h * k3, sin_end)
     y_next = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    trial = k_p * (y_next[pend] - theta_s)
-    slider = ca.if_else(ca.fabs(trial) > t_y, y_next[pend] - ca.sign(trial) * t_y / k_p, theta_s)
+    slider = hysteresis.slider_after_step(law, y[pend], y_next[pend], theta_s, k_p, t_y, exponent)
     x_next = ca.vertcat(y_next, slider)
     relative = p[_L_P] * ca.sin(y_next[pend])
     frame = y_next[0] if n_q == 2 else 0
@@ -136,23 +138,26 @@ def _step(coupling: str, ground_forcing: str, with_jacobian: bool) -> ca.Functio
     return ca.Function("step", [z], [ca.cse(ca.vertcat(*parts))])
 
 
-def excitation(p_runs, amplitude_m, frequency_hz, current_a, steps_per_cycle: int) -> np.ndarray:
+def excitation(
+    p_runs, amplitude_m, frequency_hz, current_a, steps_per_cycle: int, device: DeviceForm = PUBLISHED
+) -> np.ndarray:
     """The ``e`` block of z for each run, shape (N_EXCITATION, runs)."""
     h = np.full(np.shape(frequency_hz), 1.0 / steps_per_cycle)
-    k_p = np.broadcast_to(np.asarray(mr_torque.pendulum_stiffness(p_runs), dtype=float), h.shape)
-    t_y = np.broadcast_to(np.asarray(mr_torque.pendulum_yield_torque(current_a, p_runs), dtype=float), h.shape)
-    return np.vstack([p_runs, amplitude_m, frequency_hz, k_p, t_y, h, np.cos(np.pi * h), np.sin(np.pi * h)])
+    k_p = np.broadcast_to(device.stiffness(p_runs), h.shape)
+    t_y = np.broadcast_to(device.yield_torque(current_a, p_runs), h.shape)
+    exponent = np.full(h.shape, min(device.exponent, 1e6))
+    return np.vstack([p_runs, amplitude_m, frequency_hz, k_p, t_y, h, np.cos(np.pi * h), np.sin(np.pi * h), exponent])
 
 
 @cache
-def chunk_functions(coupling: str, ground_forcing: str = "exact") -> dict[str, ca.Function]:
+def chunk_functions(coupling: str, ground_forcing: str = "exact", law: str = "jenkin") -> dict[str, ca.Function]:
     """{"plain": chunk, "jacobian": chunk with Phi}: CHUNK_STEPS steps each, compiled and cached."""
     if ground_forcing not in GROUND_FORCINGS:
         raise ValueError(f"ground_forcing = {ground_forcing!r}: use one of {GROUND_FORCINGS}")
-    name = f"mrptmd_cycle_{coupling}_{ground_forcing}"
+    name = f"mrptmd_cycle_{coupling}_{ground_forcing}" + ("" if law == "jenkin" else f"_{law}")
     functions = []
     for kind, with_jacobian in (("plain", False), ("jacobian", True)):
-        chunk = _step(coupling, ground_forcing, with_jacobian).fold(CHUNK_STEPS)
+        chunk = _step(coupling, ground_forcing, with_jacobian, law).fold(CHUNK_STEPS)
         z = ca.MX.sym("z", chunk.size1_in(0))
         functions.append(ca.Function(f"{name}_{kind}", [z], [chunk(z)]))
     loaded = compiled(name, functions)

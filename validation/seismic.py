@@ -27,9 +27,10 @@ import numpy as np
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import mr_torque
 
-from . import lti
+from . import hysteresis, lti
 from .building import DESIGN_CURRENT_A, rigid_device_matrices
 from .compiled import Buffered, compiled
+from .device_forms import PUBLISHED, DeviceForm
 from .records import G, Record
 from .stft_controller import StftController
 
@@ -71,14 +72,12 @@ class SeismicRun:
     estimate_displacement_m: np.ndarray = field(default_factory=lambda: np.array([]))
 
 
-@lru_cache(maxsize=4)
-def _interval_function(substeps: int) -> ca.Function:
+@lru_cache(maxsize=8)
+def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
     x = ca.SX.sym("x", N_X)
-    a0, a1, current, h = ca.SX.sym("a0"), ca.SX.sym("a1"), ca.SX.sym("I"), ca.SX.sym("h")
+    a0, a1, t_y, h = ca.SX.sym("a0"), ca.SX.sym("a1"), ca.SX.sym("T_y"), ca.SX.sym("h")
+    k_p, exponent = ca.SX.sym("k_p"), ca.SX.sym("n_BW")
     p = ca.SX.sym("p", len(generated_building.PARAM_NAMES))
-    p_device = p[: len(mr_torque.PARAM_NAMES)]
-    k_p = mr_torque.pendulum_stiffness_casadi(p_device)
-    t_y = mr_torque.pendulum_yield_torque_casadi(current, p_device)
 
     def accelerations(y, theta_s, ground):
         q, qd = y[:N_Q], y[N_Q:]
@@ -99,24 +98,24 @@ def _interval_function(substeps: int) -> ca.Function:
         k2 = rhs(y + sub / 2 * k1, theta_s, gm)
         k3 = rhs(y + sub / 2 * k2, theta_s, gm)
         k4 = rhs(y + sub * k3, theta_s, g1)
-        y = y + sub / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        trial = k_p * (y[N_Q - 1] - theta_s)
-        theta_s = ca.if_else(ca.fabs(trial) > t_y, y[N_Q - 1] - ca.sign(trial) * t_y / k_p, theta_s)
+        y_next = y + sub / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        theta_s = hysteresis.slider_after_step(law, y[N_Q - 1], y_next[N_Q - 1], theta_s, k_p, t_y, exponent)
+        y = y_next
     x_next = ca.vertcat(y, theta_s)
     floor_acc = accelerations(y, theta_s, a1)[: N_Q - 1] + a1
     return ca.Function(
         "interval",
-        [x, a0, a1, current, p, h],
+        [x, a0, a1, t_y, k_p, exponent, p, h],
         [x_next, floor_acc],
-        ["x", "a0", "a1", "I", "p", "h"],
+        ["x", "a0", "a1", "T_y", "k_p", "n_BW", "p", "h"],
         ["x_next", "floor_acc"],
     )
 
 
 @lru_cache(maxsize=16)
-def _unrolled(substeps: int, steps: int) -> ca.Function:
-    name = f"mrptmd_building_{substeps}x{steps}"
-    unrolled = _interval_function(substeps).mapaccum("hop", steps)
+def _unrolled(substeps: int, steps: int, law: str = "jenkin") -> ca.Function:
+    name = f"mrptmd_building_{law}_{substeps}x{steps}"
+    unrolled = _interval_function(substeps, law).mapaccum("hop", steps)
     inputs = [ca.MX.sym(unrolled.name_in(k), unrolled.sparsity_in(k)) for k in range(unrolled.n_in())]
     return compiled(name, [ca.Function(name, inputs, unrolled(*inputs))])[name]
 
@@ -151,8 +150,12 @@ def simulate(
     similitude: Similitude | None = None,
     controller: StftController | None = None,
     current_a: float | None = None,
+    device: DeviceForm = PUBLISHED,
 ) -> SeismicRun:
-    """One record through the building in one mode; returns the floor histories."""
+    """One record through the building in one mode; returns the floor histories.
+
+    ``device`` is the damper's law (``device_forms``): the published Jenkin element unless told otherwise.
+    """
     if mode not in (*MODES, CONSTANT_CURRENT):
         raise ValueError(f"mode must be one of {(*MODES, CONSTANT_CURRENT)}, got {mode!r}")
     if (mode == CONSTANT_CURRENT) != (current_a is not None):
@@ -171,9 +174,11 @@ def simulate(
     n = ground.size
     padded = np.concatenate([ground, np.zeros((-(n - 1)) % chunk)])
     n_intervals = padded.size - 1
-    step = Buffered(_unrolled(_substeps_for(p, dt), chunk))
-    x_in, a0_in, a1_in, current_in, p_in, h_in = step.inputs
+    step = Buffered(_unrolled(_substeps_for(p, dt), chunk, device.law))
+    x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, p_in, h_in = step.inputs
     p_in[...], h_in[...] = p, dt
+    k_p_in[...], n_in[...] = float(device.stiffness(p)), min(device.exponent, 1e6)
+    yield_torque = lru_cache(maxsize=64)(lambda current: float(device.yield_torque(current, p)))
     states = np.zeros((padded.size, N_X))
     accs = np.zeros((padded.size, N_Q - 1))
     currents = np.zeros(padded.size)
@@ -182,7 +187,7 @@ def simulate(
     heard = top_floor if controller.source == "top_floor" else padded
     for start in range(0, n_intervals, chunk):
         current = fixed if fixed is not None else schedule.current_at(start)
-        x_in[0], current_in[...] = states[start], current  # mapaccum takes the current once per step
+        x_in[0], t_y_in[...] = states[start], yield_torque(current)  # mapaccum takes T_y once per step
         a0_in[:, 0], a1_in[:, 0] = padded[start : start + chunk], padded[start + 1 : start + chunk + 1]
         xs, acc = step()
         states[start + 1 : start + chunk + 1] = xs

@@ -21,10 +21,11 @@ from functools import lru_cache
 
 import casadi as ca
 import numpy as np
-from mrptmd.generated import device_rigid, mr_torque
+from mrptmd.generated import device_rigid
 
 from . import period_map
 from .batch import MAX_STEPS_PER_CYCLE, _stable_steps_per_cycle, check_runs
+from .device_forms import PUBLISHED, DeviceForm
 from .jenkin import describing_function, slider_angle
 from .parameters import parameter_vector
 
@@ -53,7 +54,9 @@ def _one_cycle(function: ca.Function, z: np.ndarray, steps_per_cycle: int) -> np
     return np.array(out)
 
 
-def describing_function_start(frequency_hz, current_a, amplitude_m, p) -> tuple[np.ndarray, np.ndarray]:
+def describing_function_start(
+    frequency_hz, current_a, amplitude_m, p, device: DeviceForm = PUBLISHED
+) -> tuple[np.ndarray, np.ndarray]:
     """(theta_p, thetad_p, theta_s) at tau = 0 for each run, shape (3, runs), and the predicted amplitude.
 
     Harmonic balance of the rigid pendulum with the Jenkin element's describing function: the largest
@@ -65,8 +68,8 @@ def describing_function_start(frequency_hz, current_a, amplitude_m, p) -> tuple[
         np.broadcast_to(np.asarray(a, dtype=float)[0, 0], omega.shape)[:, None]
         for a in device_rigid.linear_second_order(p)
     )
-    k_p = np.asarray(mr_torque.pendulum_stiffness(p), dtype=float)
-    t_y = np.asarray(mr_torque.pendulum_yield_torque(current_a, p), dtype=float)
+    # A Bouc-Wen form starts from the Jenkin element with its constants: close enough for Newton.
+    k_p, t_y = device.stiffness(p), device.yield_torque(current_a, p)
     trial = np.geomspace(1e-7, 1.5, 250)[None, :]
     k_eq, c_eq = describing_function(trial, k_p[..., None], t_y[..., None], omega[:, None])
     # x_g = X sin(wt) has the phasor -iX, so xg_ddot has i w^2 X.
@@ -134,7 +137,9 @@ class _Runs:
         return out
 
 
-def _prepare(frequency_hz, current_a, amplitude_m, p, coupling, ground_forcing, steps_per_cycle) -> _Runs:
+def _prepare(
+    frequency_hz, current_a, amplitude_m, p, coupling, ground_forcing, steps_per_cycle, device=PUBLISHED
+) -> _Runs:
     freq, current, amplitude = check_runs(frequency_hz, current_a, amplitude_m)
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     n = period_map.N_PARAMS
@@ -153,8 +158,8 @@ def _prepare(frequency_hz, current_a, amplitude_m, p, coupling, ground_forcing, 
         )
     chunk = period_map.CHUNK_STEPS
     steps = int(np.ceil(steps_per_cycle / chunk) * chunk)
-    functions = period_map.chunk_functions(coupling, ground_forcing)
-    excitation = period_map.excitation(p_runs, amplitude, freq, current, steps)
+    functions = period_map.chunk_functions(coupling, ground_forcing, device.law)
+    excitation = period_map.excitation(p_runs, amplitude, freq, current, steps, device)
     return _Runs(freq, current, amplitude, p, steps, excitation, functions, coupling)
 
 
@@ -170,6 +175,7 @@ def steady_state(
     max_newton: int = 12,
     max_march_cycles: int = 200,
     progress: Callable[[float], None] | None = None,
+    device: DeviceForm = PUBLISHED,
 ):
     """Periodic steady state of every run; returns (relative amplitude, absolute amplitude, x0, stats).
 
@@ -178,10 +184,10 @@ def steady_state(
     multiple of ``period_map.CHUNK_STEPS``. ``tolerance`` bounds the scaled residual |P(x0) - x0|;
     amplitudes then agree with a 1e-9 tolerance to about 1e-7.
     """
-    batch = _prepare(frequency_hz, current_a, amplitude_m, p, coupling, ground_forcing, steps_per_cycle)
+    batch = _prepare(frequency_hz, current_a, amplitude_m, p, coupling, ground_forcing, steps_per_cycle, device)
     runs = batch.freq.size
     lay = batch.layout("jacobian")
-    start, _ = describing_function_start(batch.freq, batch.current, batch.amplitude, batch.p)
+    start, _ = describing_function_start(batch.freq, batch.current, batch.amplitude, batch.p, device)
     x = np.zeros((lay.n_x, runs))
     x[lay.pendulum], x[lay.n_q + lay.pendulum], x[-1] = start
     omega = 2 * np.pi * batch.freq

@@ -20,6 +20,7 @@ import numpy as np
 
 from . import hybrid, shooting
 from .batch import SineBatchResult, check_runs, simulate_sine_batch
+from .device_forms import PUBLISHED, DeviceForm
 from .parameters import parameter_vector
 
 BACKENDS = ("shooting", "march", "event")
@@ -40,18 +41,22 @@ def sine_response(
     cycles: int = 40,
     record_cycles: int = 10,
     progress: Callable[[float], None] | None = None,
+    device: DeviceForm = PUBLISHED,
 ) -> SineBatchResult:
     """Steady-state amplitudes of x_g = amplitude*sin(2*pi*f*t) for every (frequency, current) run.
 
     ``cycles`` and ``record_cycles`` apply to the backends that start from rest (march, event): the
     amplitudes are taken over the last ``record_cycles`` of ``cycles``. ``steps_per_cycle`` defaults to
-    200 (shooting) or 400 (march); the event backend chooses its own steps.
+    200 (shooting) or 400 (march); the event backend chooses its own steps. ``device`` (a ``DeviceForm``) runs a
+    candidate device law; only the shooting backend has them.
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend = {backend!r}: use one of {BACKENDS}")
     if coupling not in COUPLINGS:
         raise ValueError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
     steps = steps_per_cycle or DEFAULT_STEPS_PER_CYCLE.get(backend, 0)
+    if device != PUBLISHED and backend != "shooting":
+        raise ValueError(f"device form {device.name!r}: only the shooting backend runs device forms")
     if backend == "march":
         if coupling != "finite":
             raise ValueError("backend 'march' (the NumPy fast path) integrates the finite coupling only")
@@ -70,7 +75,7 @@ def sine_response(
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     if backend == "shooting":
         relative, absolute, _, stats = shooting.steady_state(
-            freq, current, amplitude, p, coupling, ground_forcing, steps, progress=progress
+            freq, current, amplitude, p, coupling, ground_forcing, steps, progress=progress, device=device
         )
         return SineBatchResult(freq, current, amplitude, relative, absolute, stats=stats)
     if ground_forcing != "exact":

@@ -1,0 +1,169 @@
+"""The model-form study's section: which device law explains Tables 1-4, fitted columns and predictions apart."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from . import figures  # noqa: E402
+from .controller_section import LABELS, fifth_floor_beside_paper  # noqa: E402
+from .figures import _save  # noqa: E402
+
+ISSUE_COLUMNS = (
+    "model",
+    "n_fitted",
+    "fitted_on",
+    "calibration_misfit",
+    "prediction_misfit",
+    "largest_prediction_error_pct",
+    "resonance_0A_hz",
+    "resonance_3A_hz",
+    "claims_held",
+)
+QUANTITIES = {"peak_disp_mm": "peak disp. [mm]", "rms_disp_mm": "RMS disp. [mm]", "peak_acc_g": "peak acc. [g]"}
+QUANTITIES |= {"rms_acc_g": "RMS acc. [g]"}
+PUBLISHED_RANGE_HZ = (2.3, 4.6)  # Figures 5-6 and Section 3.3
+
+
+def _misfit_figure(summary: pd.DataFrame, out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 4.6))
+    for k, (form, group) in enumerate(summary.groupby("form", sort=False)):
+        for marker, (_, row) in zip("os", group.iterrows(), strict=False):
+            ax.plot(row["calibration_misfit"], row["prediction_misfit"], f"C{k}{marker}", ms=8)
+        ax.plot([], [], f"C{k}o", label=form)
+    ax.plot([], [], "ko", mfc="none", label="zeta_1 held at 1 %")
+    ax.plot([], [], "ks", mfc="none", label="zeta_1 free")
+    ax.set(
+        xlabel="calibration misfit (RMS log error, 40 fitted numbers)",
+        ylabel="prediction misfit (RMS log error, 80 predicted numbers)",
+        title="Fitting better is not predicting better",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    return _save(fig, out)
+
+
+def _profiles_figure(profiles: pd.DataFrame, damping: str, summary: pd.DataFrame, out: Path) -> Path:
+    models = summary[summary["damping"] == damping]["model"].tolist()
+    combos = list(dict.fromkeys(zip(profiles["record"], profiles["mode"], strict=True)))
+    fig, axes = plt.subplots(len(combos), len(QUANTITIES), figsize=(14, 2.3 * len(combos)), sharey=True)
+    for row, (record, mode) in enumerate(combos):
+        for col, (quantity, label) in enumerate(QUANTITIES.items()):
+            ax = axes[row, col]
+            cells = profiles[(profiles["record"] == record) & (profiles["mode"] == mode)]
+            cells = cells[cells["quantity"] == quantity]
+            reference = cells[cells["model"] == models[0]].sort_values("floor")
+            role = reference["role"].iloc[0] if not reference.empty else ""
+            ax.plot(reference["published"], reference["floor"], "ko", mfc="none", label="published")
+            for k, model in enumerate(models):
+                line = cells[cells["model"] == model].sort_values("floor")
+                ax.plot(line["ours"], line["floor"], f"C{k}-", lw=1, label=model.split(" (")[0])
+            ax.set_title(f"{record} {mode.replace('_', '-')}: {label} [{role}]", fontsize=8)
+            ax.grid(alpha=0.3)
+            ax.set_yticks(range(1, 6))
+    axes[0, -1].legend(fontsize=6)
+    fig.suptitle(f"Per-floor response of each device model ({damping}); circles Tables 1-4", fontsize=10)
+    return _save(fig, out)
+
+
+def _verdict(summary: pd.DataFrame) -> str:
+    best = summary.loc[summary["prediction_misfit"].idxmin()]
+    fitted_best = summary.loc[summary["calibration_misfit"].idxmin()]
+    low, high = PUBLISHED_RANGE_HZ
+    keeps = (summary["resonance_0A_hz"] - low).abs().le(0.3) & (summary["resonance_3A_hz"] - high).abs().le(0.3)
+    published = summary[summary["form"] == "published"]["prediction_misfit"].min()
+    text = (
+        f"The best on the predictions is {best['model']}: RMS log error {best['prediction_misfit']:.3f} on the 80 "
+        f"predicted numbers (the published element: {published:.3f}), largest error "
+        f"{best['largest_prediction_error_pct']:.0f} %, claims {best['claims_held']}, fitted constants "
+        f"{best['device_constants']}. "
+    )
+    if keeps[best.name]:
+        text += "It keeps the published device behaviour at 10 mm. "
+    else:
+        text += (
+            f"It loses Figure 6: at 10 mm its 0 A and 3 A resonances are {best['resonance_0A_hz']:.2f} and "
+            f"{best['resonance_3A_hz']:.2f} Hz against the published {low} and {high} Hz, so it fits the building "
+            "at the device's expense. "
+        )
+    keepers = summary[keeps]
+    if not keepers.empty and not keeps[best.name]:
+        alt = keepers.loc[keepers["prediction_misfit"].idxmin()]
+        text += (
+            f"Of the models that keep Figure 6, the best on the predictions is {alt['model']} "
+            f"({alt['prediction_misfit']:.3f}). "
+        )
+    text += (
+        f"The best fit of the calibration columns, {fitted_best['model']} (misfit "
+        f"{fitted_best['calibration_misfit']:.3f}, the lowest AICc {summary['aicc'].min():.1f} is "
+        f"{summary.loc[summary['aicc'].idxmin(), 'model']}), predicts with {fitted_best['prediction_misfit']:.3f}: "
+        "the information criterion on the fitted columns alone would have picked the wrong model."
+        if fitted_best.name != best.name
+        else ""
+    )
+    return text
+
+
+def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.DataFrame) -> None:
+    path = results / "model_forms.csv"
+    if not path.exists():
+        return
+    summary = pd.read_csv(path)
+    facts = json.loads((results / "model_form_facts.json").read_text())
+    profiles = pd.read_csv(results / "model_form_profiles.csv")
+    doc.heading("Which device model explains Tables 1-4 (model-form study)", 3)
+    doc.paragraph(
+        "Candidates (each derived in derivation/device_forms.py and generated): "
+        + "; ".join(f"{name}: {text}" for name, text in facts["candidates"].items())
+        + ". Each is fitted with the building's first-mode frequency, first-storey stiffness ratio and shaker gain "
+        "to the 40 numbers of the El Centro passive-off and passive-on columns of Tables 1-2 (least squares on "
+        "the log-ratios), with the first-mode damping held at "
+        f"{100 * facts['held_zeta_1']:g} % (a small welded steel shear frame with bolted floor plates: 0.5-2 % in "
+        "free vibration) and, separately, free within "
+        f"{100 * facts['zeta_1_range'][0]:g}-{100 * facts['zeta_1_range'][1]:g} %. Everything else is a prediction: "
+        "El Centro semi-active (the paper's controller) and all of Mexico City. Beside the misfits, the 0 A and 3 A "
+        "resonances at 10 mm say whether the fitted device still shows Figures 5-6."
+    )
+    doc.paragraph(_verdict(summary))
+    doc.figure(
+        _misfit_figure(summary, fig_dir / "model_forms_misfit.png"),
+        "Each model's misfit on the fitted columns against its misfit on the predicted ones.",
+    )
+    for k, damping in enumerate(dict.fromkeys(summary["damping"])):
+        doc.figure(
+            _profiles_figure(profiles, damping, summary, fig_dir / f"model_forms_profiles_{k}.png"),
+            f"Per-floor profiles of every model against Tables 1-4, {damping}; [fitted] and [prediction] marked.",
+        )
+    doc.table(summary[list(ISSUE_COLUMNS)], digits=4)
+    doc.heading("Fitted constants, damping and AICc", 4)
+    doc.table(summary.drop(columns=[c for c in ISSUE_COLUMNS if c != "model"]), digits=4)
+    doc.heading("Errors per table, fitted and predicted cells apart", 4)
+    doc.table(pd.read_csv(results / "model_form_tables.csv"), digits=3)
+    doc.heading("The paper's claims under each model", 4)
+    doc.table(pd.read_csv(results / "model_form_claims.csv"), digits=4)
+
+    doc.heading(f"The best model on the predictions, {facts['best_model']}: its map and its controllers", 4)
+    if (results / "model_form_amplitude_map.csv").exists():
+        doc.figure(
+            figures.amplitude_heat_map(
+                results, fig_dir / "model_form_heat_map.png", "model_form_amplitude_map.csv", " (best device model)"
+            ),
+            "Resonance over current and amplitude with the best device model.",
+        )
+    controllers = results / "model_form_controllers.csv"
+    if controllers.exists():
+        comparison = pd.read_csv(controllers, dtype={"floor": str})
+        beside = fifth_floor_beside_paper(comparison, published)
+        doc.paragraph(
+            "The controller study again on this device (its own I(f, A) for the amplitude-aware controller), 5th floor "
+            "at the records' own scale beside the paper: "
+            + ", ".join(LABELS[c] for c in LABELS if f"ours: {LABELS[c]}" in beside.columns)
+            + "."
+        )
+        doc.table(beside, digits=4)
