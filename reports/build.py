@@ -73,6 +73,17 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
             + ", ".join(f"{(h == 'yes').sum()} of {len(h)} with the {c.replace('_', ' ')} controller" for c, h in held)
             + "; the section 'Controllers across amplitude' says how much of the gap to the experiments each closes."
         )
+    forms_path = results / "model_forms.csv"
+    if forms_path.exists():
+        forms = pd.read_csv(forms_path)
+        best = forms.loc[forms["prediction_misfit"].idxmin()]
+        published_misfit = forms[forms["form"] == "published"]["prediction_misfit"].min()
+        doc.paragraph(
+            f"Model-form study: of {len(forms)} device models (fitted on the El Centro passive columns only), "
+            f"{best['model']} predicts the other 80 published numbers best (RMS log error "
+            f"{best['prediction_misfit']:.3f} against {published_misfit:.3f} for the published element), with its "
+            f"3 A resonance at 10 mm at {best['resonance_3A_hz']:.2f} Hz (published 4.6 Hz)."
+        )
 
     _derivation_section(doc, results)
     _parameter_section(doc, results)

@@ -110,6 +110,35 @@ def _verdict(summary: pd.DataFrame) -> str:
     return text
 
 
+def _headlines(comparison: pd.DataFrame, published: pd.DataFrame) -> str:
+    """The paper's two headline measures on the best device: reductions against passive-off and passive-on."""
+    cells = comparison[(comparison["scale"] == 1.0) & (comparison["floor"].astype(str) == "5")]
+    parts = []
+    for record, quantity, against, label in (
+        ("elcentro", "rms_disp_mm", "passive_off", "El Centro 5th-floor RMS displacement against passive-off"),
+        ("mexico", "peak_disp_mm", "passive_on", "Mexico City 5th-floor peak displacement against passive-on"),
+        ("mexico", "peak_acc_g", "passive_on", "Mexico City 5th-floor peak acceleration against passive-on"),
+    ):
+        mine = cells[(cells["record"] == record) & (cells["quantity"] == quantity)].set_index("controller")["value"]
+        ref = published[(published["record"] == record) & (published["quantity"] == quantity)]
+        ref = ref[ref["floor"] == 5]
+        if mine.empty or ref.empty:
+            continue
+        ref = ref.iloc[0]
+        paper_semi = 100 * (ref[against] - ref["semi_active"]) / ref[against]
+        ours = {
+            c: 100 * (mine[against] - mine[c]) / mine[against] for c in ("passive_on", "paper_stft", "amplitude_aware")
+        }
+        text = f"{label}: semi-active {paper_semi:+.1f} % in the paper; ours, paper's controller "
+        text += f"{ours['paper_stft']:+.1f} %"
+        text += f", amplitude-aware {ours['amplitude_aware']:+.1f} %"
+        if against == "passive_off":
+            paper_on = 100 * (ref["passive_off"] - ref["passive_on"]) / ref["passive_off"]
+            text += f" (passive-on {ours['passive_on']:+.1f} %, paper {paper_on:+.1f} %, a fitted column)"
+        parts.append(text)
+    return "The headlines on this device (positive: the controller is better). " + "; ".join(parts) + "."
+
+
 def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.DataFrame) -> None:
     path = results / "model_forms.csv"
     if not path.exists():
@@ -167,3 +196,4 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
             + "."
         )
         doc.table(beside, digits=4)
+        doc.paragraph(_headlines(comparison, published))
