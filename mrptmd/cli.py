@@ -281,6 +281,46 @@ def _assignment(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE with a numeric value, got {text!r}") from None
 
 
+STUDY_HELP = """\
+Run a study: every motion (the record files of a folder and synthetic families) x scale x controller x
+parameter variant is one building simulation, executed on Dask (a LocalCluster on every core, or
+--scheduler ADDRESS). Each task writes one row per metric and floor (peak and RMS displacement and absolute
+acceleration, peak inter-storey drift ratio, base shear, Ohtori-style indices against the same motion's no-TMD
+run) into OUT/results/part-*.parquet. A re-run skips finished tasks: an interrupted study resumes. A failed
+task is recorded with its reason. --report draws the summary (OUT/report/index.html). See README, 'Studies'.
+"""
+
+
+def _study(args) -> int:
+    from mrptmd.validation.study_config import load_study
+
+    config = load_study(args.config)
+    out = Path(args.out) if args.out else Path("build") / "study" / Path(args.config).stem
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise ValueError(f"--workers {args.workers}: allowed 1-256")
+    if args.max_tasks is not None and args.max_tasks < 1:
+        raise ValueError(f"--max-tasks {args.max_tasks}: allowed >= 1")
+    if args.report:
+        from mrptmd.reports.study_report import build_study_report
+
+        build_study_report(out, config.drift_threshold)
+        return 0
+    out.mkdir(parents=True, exist_ok=True)
+    from mrptmd.validation.study_runner import run_study
+
+    result = run_study(
+        config, out, args.scheduler, args.workers, max_tasks=args.max_tasks, retry_failed=args.retry_failed
+    )
+    if result.tasks_run == 0:
+        print(f"study: nothing to run, all {result.tasks_total} tasks are done; results in {out / 'results'}")
+        return 0
+    print(
+        f"study: {result.tasks_run} tasks run ({result.tasks_failed} failed), {result.tasks_skipped} already done, "
+        f"{result.tasks_per_second:.1f} tasks/s on {result.workers} workers; results in {out / 'results'}"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mrptmd", description="MR-PTMD derivation and validation pipeline")
     debug = argparse.ArgumentParser(add_help=False)
@@ -350,6 +390,21 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-commands", action="store_true", help="skip timing make derive and make validate")
     bench.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
     bench.set_defaults(func=_bench)
+    study = sub.add_parser(
+        "study",
+        parents=[debug],
+        help="run a record-ensemble study on Dask, or draw its summary",
+        description=STUDY_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    study.add_argument("--config", metavar="FILE", required=True, help="the study's TOML file")
+    study.add_argument("--out", metavar="DIR", help="results folder (default: build/study/<config name>)")
+    study.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a LocalCluster)")
+    study.add_argument("--workers", type=int, help="local cluster workers (default: one per core)")
+    study.add_argument("--max-tasks", type=int, help="run at most this many of the unfinished tasks")
+    study.add_argument("--retry-failed", action="store_true", help="run the failed tasks again")
+    study.add_argument("--report", action="store_true", help="draw the summary of the results so far (no run)")
+    study.set_defaults(func=_study)
     return parser
 
 

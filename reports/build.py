@@ -9,6 +9,7 @@ import pandas as pd
 
 from . import figures
 from .document import Document
+from .scorecard import scorecard
 from .seismic_section import add_seismic_section
 
 
@@ -49,6 +50,8 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
 
     checks = _read(results, "checks.csv")
     notes = _read(results, "check_notes.csv")
+    doc.heading("Scorecard")
+    doc.table(scorecard(results))
     doc.heading("Summary")
     doc.paragraph(
         f"{facts['checks_passed']} of {facts['checks_total']} checks against published numbers pass; "

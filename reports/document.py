@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -27,22 +28,48 @@ class Document:
     def paragraph(self, text: str):
         self.blocks.append(("paragraph", text))
 
-    def table(self, frame: pd.DataFrame, digits: int = 4, latex_columns: tuple[str, ...] = ()):
-        self.blocks.append(("table", frame, digits, latex_columns))
+    def table(self, frame: pd.DataFrame, digits: int = 4, latex_columns: tuple[str, ...] = (), summary: str = ""):
+        """A table; one longer than FOLD_ROWS is folded behind a one-line summary (``summary`` or its size)."""
+        fold = summary or (
+            f"{len(frame)} rows: {', '.join(map(str, frame.columns[:4]))}, ..." if len(frame) > FOLD_ROWS else ""
+        )
+        self.blocks.append(("table", frame, digits, latex_columns, fold))
+
+    def anchors(self) -> dict[int, str]:
+        """A unique anchor for each heading block, by block index (repeated titles get -2, -3, ...)."""
+        seen, out = {}, {}
+        for k, block in enumerate(self.blocks):
+            if block[0] == "heading":
+                base = _anchor(block[1]) or "section"
+                seen[base] = seen.get(base, 0) + 1
+                out[k] = base if seen[base] == 1 else f"{base}-{seen[base]}"
+        return out
+
+    def contents(self) -> list[tuple[int, str, str]]:
+        """(level, text, anchor) of every heading of levels 2-3, in order."""
+        anchors = self.anchors()
+        return [(self.blocks[k][2], self.blocks[k][1], a) for k, a in anchors.items() if self.blocks[k][2] <= 3]
 
     def figure(self, path: Path, caption: str):
         self.blocks.append(("figure", path, caption))
 
     def to_html(self) -> str:
-        body = []
-        for block in self.blocks:
+        body = ["<nav><h2>Contents</h2><ul>"]
+        for level, text, anchor in self.contents():
+            indent = ' style="margin-left:1.5em"' if level == 3 else ""
+            body.append(f'<li{indent}><a href="#{anchor}">{html.escape(text)}</a></li>')
+        body.append("</ul></nav>")
+        anchors = self.anchors()
+        for k, block in enumerate(self.blocks):
             kind = block[0]
             if kind == "heading":
-                body.append(f"<h{block[2]}>{html.escape(block[1])}</h{block[2]}>")
+                body.append(f'<h{block[2]} id="{anchors[k]}">{html.escape(block[1])}</h{block[2]}>')
             elif kind == "paragraph":
                 body.append(f"<p>{html.escape(block[1])}</p>")
             elif kind == "table":
-                body.append(_html_table(*block[1:]))
+                table = _html_table(*block[1:4])
+                fold = block[4]
+                body.append(f"<details><summary>{html.escape(fold)}</summary>{table}</details>" if fold else table)
             elif kind == "figure":
                 data = base64.b64encode(block[1].read_bytes()).decode()
                 body.append(
@@ -52,18 +79,33 @@ class Document:
         return _HTML.format(title=html.escape(self.title), body="\n".join(body))
 
     def to_markdown(self, figure_root: Path) -> str:
-        out = [f"# {self.title}", ""]
-        for block in self.blocks:
+        out = [f"# {self.title}", "", "## Contents", ""]
+        for level, text, anchor in self.contents():
+            out.append(f"{'  ' * (level - 2)}- [{text}](#{anchor})")
+        out.append("")
+        anchors = self.anchors()
+        for k, block in enumerate(self.blocks):
             kind = block[0]
             if kind == "heading":
-                out += ["#" * block[2] + " " + block[1], ""]
+                out += [f'<a id="{anchors[k]}"></a>', "", "#" * block[2] + " " + block[1], ""]
             elif kind == "paragraph":
                 out += [block[1], ""]
             elif kind == "table":
-                out += [_markdown_table(*block[1:]), ""]
+                table, fold = _markdown_table(*block[1:4]), block[4]
+                if fold:
+                    out += [f"<details><summary>{html.escape(fold)}</summary>", "", table, "", "</details>", ""]
+                else:
+                    out += [table, ""]
             elif kind == "figure":
                 out += [f"![{block[2]}]({block[1].relative_to(figure_root).as_posix()})", "", f"*{block[2]}*", ""]
         return "\n".join(out)
+
+
+FOLD_ROWS = 12  # a longer table is folded behind its one-line summary
+
+
+def _anchor(text: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
 
 
 def _cell(value, digits):

@@ -225,3 +225,32 @@ def load_record(name: str, folder: Path) -> Record:
     else:
         dt, acc = load_at2(path)
     return Record(spec.name, spec.description, path, dt, acc)
+
+
+RECORD_SUFFIXES = (".dat", ".txt", ".at2", ".csv")
+
+
+def load_file(path: Path) -> Record:
+    """Any record file, its format told by its content: a PEER header (.AT2), a '*** Begin data ***' header
+    (peknold), else time and acceleration columns. A file named as one of ``RECORDS`` reads as that record
+    (the SCT file's E-W column); any other columns file reads its first acceleration column."""
+    path = Path(path)
+    for spec in RECORDS.values():
+        if path.name == spec.filename:
+            return load_record(spec.name, path.parent)
+    lines = _read_lines(path)
+    if path.suffix.lower() == ".at2":
+        dt, acc = load_at2(path)
+    elif any(line.strip().lower().startswith("*** begin data") for line in lines[:50]):
+        dt, acc = load_peknold(path)
+    else:
+        dt, acc = load_columns(path, 1)
+    return Record(path.stem, f"{path.name}", path, dt, acc)
+
+
+def record_files(folder: Path) -> list[Path]:
+    """The record files of a folder (README and other text aside), in name order."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"records folder {folder} does not exist")
+    return sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in RECORD_SUFFIXES)

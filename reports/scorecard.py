@@ -1,0 +1,47 @@
+"""The report's scorecard: for each area, the computed checks that pass out of those made (result files only)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+
+def _share(passed: int, made: int, area: str, what: str) -> dict:
+    return {"area": area, "passed": int(passed), "made": int(made), "what is checked": what}
+
+
+def scorecard(results: Path) -> pd.DataFrame:
+    rows = []
+    equations = results / "equations.json"
+    if equations.exists():
+        table = pd.DataFrame(json.loads(equations.read_text()))
+        rows.append(_share(table["agrees"].sum(), len(table), "derivation", "derived equations equal to the paper's"))
+    checks = results / "checks.csv"
+    if checks.exists():
+        table = pd.read_csv(checks)
+        rows.append(
+            _share((table["verdict"] == "pass").sum(), len(table), "device", "published device numbers reproduced")
+        )
+    for name, area, what in (
+        ("seismic_claims.csv", "seismic", "headline claims, derived device (both buildings, signal switch)"),
+        (
+            "controller_claims.csv",
+            "controllers",
+            "headline claims per controller (paper's, amplitude-aware, best constant)",
+        ),
+    ):
+        path = results / name
+        if path.exists():
+            table = pd.read_csv(path)
+            rows.append(_share((table["holds"] == "yes").sum(), len(table), area, what))
+    forms = results / "model_form_claims.csv"
+    summary = results / "model_forms.csv"
+    if forms.exists() and summary.exists():
+        models = pd.read_csv(summary)
+        best = models.loc[models["prediction_misfit"].idxmin(), "model"]
+        table = pd.read_csv(forms)
+        table = table[table["model"] == best]
+        rows.append(_share((table["holds"] == "yes").sum(), len(table), "model forms", f"headline claims, {best}"))
+    return pd.DataFrame(rows, columns=["area", "passed", "made", "what is checked"])

@@ -1,0 +1,34 @@
+"""The report's document model: contents, folded long tables, unique anchors; and the scorecard's arithmetic."""
+
+import json
+
+import pandas as pd
+from mrptmd.reports.document import FOLD_ROWS, Document
+from mrptmd.reports.scorecard import scorecard
+
+
+def test_contents_link_every_heading_and_long_tables_fold(tmp_path):
+    doc = Document("t")
+    doc.heading("Results")
+    doc.table(pd.DataFrame({"a": range(3)}))
+    doc.heading("Results")  # the same title twice: two anchors
+    doc.heading("Detail", 3)
+    doc.table(pd.DataFrame({"a": range(FOLD_ROWS + 1), "b": 0.5}))
+    anchors = [a for _, _, a in doc.contents()]
+    assert anchors == ["results", "results-2", "detail"]
+    html = doc.to_html()
+    assert html.count("<details>") == 1 and '<a href="#results-2">' in html and 'id="results-2"' in html
+    markdown = doc.to_markdown(tmp_path)
+    assert markdown.count("<details>") == 1 and "- [Results](#results-2)" in markdown
+    assert f"{FOLD_ROWS + 1} rows" in markdown
+
+
+def test_scorecard_counts_what_the_result_files_say(tmp_path):
+    (tmp_path / "equations.json").write_text(json.dumps([{"agrees": True}, {"agrees": False}, {"agrees": True}]))
+    pd.DataFrame({"verdict": ["pass", "fail", "fail", "pass", "pass"]}).to_csv(tmp_path / "checks.csv", index=False)
+    pd.DataFrame({"holds": ["yes", "no"]}).to_csv(tmp_path / "seismic_claims.csv", index=False)
+    card = scorecard(tmp_path).set_index("area")
+    assert card.loc["derivation", ["passed", "made"]].tolist() == [2, 3]
+    assert card.loc["device", ["passed", "made"]].tolist() == [3, 5]
+    assert card.loc["seismic", ["passed", "made"]].tolist() == [1, 2]
+    assert "controllers" not in card.index  # no file, no row: nothing is invented

@@ -1,0 +1,171 @@
+"""The study runner: config checking, task ids, a two-worker in-process Dask cluster, resume, failures, report."""
+
+import io
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from mrptmd.reports import study_report
+from mrptmd.validation import study_tasks
+from mrptmd.validation.study_config import StudyConfigError, load_study, motion_files, tasks
+from mrptmd.validation.study_runner import read_results, run_study
+
+from mrptmd.cli import main
+from tests.test_seismic import SHARED, needs_records
+
+CONFIG = """
+[study]
+records = "{records}"
+scales = [0.5, 1.0]
+controllers = ["passive_off", "passive_on", "stft"]
+chunk_size = 4
+
+[[families]]
+site = "firm"
+count = 1
+seed = 5
+"""
+
+
+@pytest.fixture
+def records_subset(tmp_path):
+    folder = tmp_path / "records"
+    folder.mkdir()
+    (folder / "elcentro_1940_ns.dat").write_bytes((SHARED / "elcentro_1940_ns.dat").read_bytes())
+    return folder
+
+
+@pytest.fixture
+def config_path(tmp_path, records_subset):
+    path = tmp_path / "study.toml"
+    path.write_text(CONFIG.format(records=records_subset))
+    return path
+
+
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None)
+    with Client(cluster) as c:
+        yield c
+    cluster.close()
+
+
+def test_config_problems_are_reported_together(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(
+        '[study]\nscales = [0.0, 1.0]\ncontrollers = ["stf", "passive:7"]\nchunk = 3\n'
+        '[[families]]\nsite = "swamp"\n[[variants]]\nname = "x"\ndevice = { k_t = -1.0 }\n'
+    )
+    with pytest.raises(StudyConfigError) as caught:
+        load_study(path)
+    text = str(caught.value)
+    for piece in ("scales: 0.0", "'stf'", "passive:7", "chunk: unknown key; did you mean chunk_size", "swamp", "k_t"):
+        assert piece in text
+
+
+@needs_records
+def test_task_ids_name_the_work_and_not_the_order(config_path, tmp_path):
+    config = load_study(config_path)
+    files = motion_files(config, tmp_path / "motions")
+    first = [t.id for t in tasks(config, files)]
+    again = [t.id for t in tasks(config, list(reversed(files)))]
+    assert len(first) == 2 * 2 * 3 and len(set(first)) == len(first) and set(first) == set(again)
+
+
+@needs_records
+def test_a_study_runs_on_two_workers_resumes_and_records_failures(config_path, tmp_path, client, monkeypatch):
+    config = load_study(config_path)
+    out = tmp_path / "out"
+    log = []
+    first = run_study(config, out, client=client, max_tasks=5, log=log.append, progress_stream=io.StringIO())
+    assert (first.tasks_total, first.tasks_run, first.workers) == (12, 5, 2)
+    assert len(list((out / "results").glob("part-*.parquet"))) == 2  # chunks of 4: one full, one at the end
+
+    real = study_tasks.seismic.simulate
+
+    def broken_for_stft(record, mode, *args, **kwargs):
+        if mode == "semi_active":
+            raise FloatingPointError("the semi_active simulation diverged (a test)")
+        return real(record, mode, *args, **kwargs)
+
+    monkeypatch.setattr(study_tasks.seismic, "simulate", broken_for_stft)
+    second = run_study(config, out, client=client, log=log.append, progress_stream=io.StringIO())
+    assert (second.tasks_skipped, second.tasks_run) == (5, 7)
+    results = read_results(out)
+    per_task = results.drop_duplicates("task_id")
+    assert len(per_task) == 12 and set(per_task["task_id"]) == {
+        t.id for t in tasks(config, motion_files(config, out / "motions"))
+    }
+    failed = per_task[per_task["status"] == "failed"]
+    assert set(failed["controller"]) <= {"stft"} and len(failed) == second.tasks_failed > 0
+    assert failed["reason"].str.contains("diverged").all()
+
+    monkeypatch.setattr(study_tasks.seismic, "simulate", real)
+    third = run_study(config, out, client=client, retry_failed=True, log=log.append, progress_stream=io.StringIO())
+    assert third.tasks_run == len(failed) and third.tasks_failed == 0
+    ok = read_results(out)
+    ok = ok[ok["status"] == "ok"]
+    assert ok.drop_duplicates("task_id").shape[0] == 12
+    row = ok[(ok["controller"] == "passive_off") & (ok["quantity"] == "J_peak_drift_ratio")]
+    assert (row["value"] > 0).all() and np.isfinite(ok["value"]).all()
+    assert (out / "study.toml").exists() and (out / "provenance.json").exists()
+
+    html, _ = study_report.build_study_report(out, config.drift_threshold, log=lambda *_: None)
+    for figure in ("reductions.png", "reduction_vs_pga.png", "fragility.png"):
+        assert (html.parent / "figures" / figure).stat().st_size > 1000
+
+
+def test_reductions_and_fragility_follow_from_the_rows():
+    rows = []
+    for motion, pga in (("a", 0.1), ("b", 0.4)):
+        for controller, value in (("passive_off", 2.0), ("passive_on", 1.5)):
+            base = {
+                "task_id": motion + controller,
+                "motion": motion,
+                "source": "record",
+                "scale": 1.0,
+                "pga_g": pga,
+                "controller": controller,
+                "variant": "v",
+                "status": "ok",
+                "reason": "",
+            }
+            rows.append({**base, "quantity": "rms_disp_mm", "floor": "5", "value": value})
+            rows.append(
+                {**base, "quantity": "max_peak_drift_ratio", "floor": "all", "value": 0.02 if pga > 0.2 else 0.001}
+            )
+    results = pd.DataFrame(rows)
+    red, baseline = study_report.reductions(results)
+    assert baseline == "passive_off"
+    rms = red[red["metric"] == "5th-floor RMS displacement"]
+    np.testing.assert_allclose(rms["reduction_pct"], 25.0)
+    curves = study_report.fragility(results, threshold=0.01, bins=2)
+    assert set(curves["share_exceeding"]) == {0.0, 1.0}
+
+
+def test_study_cli_refuses_bad_input_with_exit_2(tmp_path, capsys):
+    assert main(["study", "--config", str(tmp_path / "missing.toml")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    path = tmp_path / "s.toml"
+    path.write_text('[[families]]\nsite = "soft"\ncount = 1\n')
+    assert main(["study", "--config", str(path), "--workers", "0"]) == 2
+    assert "--workers 0" in capsys.readouterr().err
+    assert main(["study", "--config", str(path), "--out", str(tmp_path / "none"), "--report"]) == 2
+    assert "run the study first" in capsys.readouterr().err
+
+
+def test_examples_run_at_a_small_size(tmp_path):
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1] / "examples"
+    for script in sorted(root.glob("[a-z]*.py")):
+        out = tmp_path / script.stem
+        done = subprocess.run(
+            [sys.executable, str(script), "--small", "--out", str(out)], capture_output=True, text=True, timeout=300
+        )
+        assert done.returncode == 0, f"{script.name}: {done.stderr[-2000:]}"
+        assert any(p.suffix == ".png" for p in out.rglob("*.png")), script.name

@@ -1,0 +1,203 @@
+"""Run a study on Dask: tasks to workers, results into a Parquet dataset, resumable, with progress.
+
+The dataset is ``OUT/results/part-NNNNN.parquet``, one file per chunk of finished tasks (written atomically),
+beside ``OUT/study.toml`` (the config as given) and ``OUT/provenance.json``. A re-run reads the task ids already
+in the dataset and submits only the others, so an interrupted study resumes where it stopped; a failed task is a
+row with status 'failed' and its reason, and is not retried unless ``retry_failed``.
+
+Executed on ``dask.distributed``: a ``LocalCluster`` with one single-threaded worker process per core unless an
+existing scheduler's address (or a client) is given. The compiled building core is built once on the client
+(cached on disk by hash) before any task is submitted; each worker process then loads it once, on its first task.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import seismic, study_tasks
+from .records import load_file
+from .study_config import StudyConfig, Task, motion_files, parse_controller, tasks
+
+
+@dataclass
+class StudyRun:
+    tasks_total: int
+    tasks_skipped: int
+    tasks_run: int
+    tasks_failed: int
+    seconds: float
+    workers: int
+
+    @property
+    def tasks_per_second(self) -> float:
+        return self.tasks_run / self.seconds if self.seconds > 0 else float("nan")
+
+
+def finished_ids(results: Path, include_failed: bool = True) -> set[str]:
+    parts = sorted(results.glob("part-*.parquet"))
+    if not parts:
+        return set()
+    frame = pd.concat([pd.read_parquet(p, columns=["task_id", "status"]) for p in parts], ignore_index=True)
+    if not include_failed:
+        frame = frame[frame["status"] == "ok"]
+    return set(frame["task_id"])
+
+
+def read_results(out: Path) -> pd.DataFrame:
+    parts = sorted((Path(out) / "results").glob("part-*.parquet"))
+    if not parts:
+        raise FileNotFoundError(f"no study results in {Path(out) / 'results'}: run the study first")
+    return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+
+
+def _write_part(results: Path, frames: list[pd.DataFrame]) -> None:
+    existing = [int(p.stem.split("-")[1]) for p in results.glob("part-*.parquet")]
+    number = max(existing, default=-1) + 1
+    target = results / f"part-{number:05d}.parquet"
+    staging = results / f".part-{number:05d}.parquet.tmp"
+    pd.concat(frames, ignore_index=True).to_parquet(staging, index=False)
+    staging.rename(target)  # a reader (or a resumed run) never sees half a file
+
+
+def _law_map_csv(config: StudyConfig, log) -> str | None:
+    """The coarse resonance map the amplitude-aware controller's law is fitted from on each worker."""
+    if "amplitude_aware" not in config.controllers:
+        return None
+    from .amplitude_map import resonance_map
+    from .seismic_study import FALLBACK_MAP
+
+    log("[study] mapping the resonance over current and amplitude for the amplitude-aware controller")
+    return resonance_map(*FALLBACK_MAP, log=lambda *_: None).to_csv(index=False)
+
+
+def prebuild(config: StudyConfig, work: list[Task]) -> None:
+    """Compile every building core the tasks need, once, here: workers then load them from the disk cache."""
+    seen = set()
+    for task in work:
+        record = study_tasks._record(str(task.motion), task.motion_sha256)
+        p, gain = study_tasks.building_design(config.building, task.variant.device)
+        dt = record.dt * seismic.Similitude().time_scale
+        kind, _ = parse_controller(task.controller)
+        steps = seismic.CONSTANT_CURRENT_CHUNK if kind != "stft" and kind != "amplitude_aware" else None
+        if steps is None:
+            steps = max(1, int(round(0.05 / dt)))  # the controllers' default hop
+        key = (seismic._substeps_for(p, dt), steps, task.variant.device_form().law)
+        if kind != "no_tmd" and key not in seen:
+            seen.add(key)
+            seismic._unrolled(*key)
+
+
+class _Progress:
+    """One line rewritten in place on a terminal; a new line every tenth of the work in a log file."""
+
+    def __init__(self, total: int, stream=sys.stderr):
+        self.total, self.done, self.failed, self.stream = total, 0, 0, stream
+        self.started, self.last, self.decile = time.perf_counter(), 0.0, 0
+        self.terminal = getattr(stream, "isatty", lambda: False)()
+
+    def update(self, failed: bool) -> None:
+        self.done += 1
+        self.failed += failed
+        now = time.perf_counter()
+        decile = 10 * self.done // self.total
+        due = now - self.last > 0.5 if self.terminal else decile > self.decile
+        if not (due or self.done == self.total):
+            return
+        self.last, self.decile = now, decile
+        rate = self.done / max(now - self.started, 1e-9)
+        left = (self.total - self.done) / rate if rate > 0 else float("inf")
+        line = (
+            f"[study] {self.done}/{self.total} done, {self.failed} failed, {rate:.1f} tasks/s, about {left:.0f} s left"
+        )
+        end = "\n" if (self.done == self.total or not self.terminal) else ""
+        self.stream.write(("\r" + line + "   " if self.terminal else line) + end)
+        self.stream.flush()
+
+
+def _client(scheduler: str | None, workers: int | None):
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler)
+    cluster = LocalCluster(
+        n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    return Client(cluster)
+
+
+def run_study(
+    config: StudyConfig,
+    out: Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    client=None,
+    max_tasks: int | None = None,
+    retry_failed: bool = False,
+    log=print,
+    progress_stream=sys.stderr,
+) -> StudyRun:
+    """Every task of ``config`` not yet in ``out``; returns what was run and how fast."""
+    from distributed import as_completed
+
+    from .provenance import write_provenance
+
+    out = Path(out)
+    results = out / "results"
+    results.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(config.path, out / "study.toml")
+    files = motion_files(config, out / "motions")
+    loaded = {f.stem: load_file(f) for f in files}  # every motion read and checked before any work
+    work = tasks(config, files)
+    done = finished_ids(results, include_failed=not retry_failed)
+    todo = [t for t in work if t.id not in done]
+    if max_tasks is not None:
+        todo = todo[:max_tasks]
+    write_provenance(
+        out / "provenance.json",
+        parameter_vector=np.zeros(0),
+        records=loaded,
+        settings={"study": str(config.path), "tasks": len(work)},
+    )
+    skipped = sum(t.id in done for t in work)
+    log(f"[study] {len(work)} tasks: {skipped} already done, {len(todo)} to run")
+    if not todo:
+        return StudyRun(len(work), skipped, 0, 0, 0.0, 0)
+    law_csv = _law_map_csv(config, log)
+    prebuild(config, todo)
+    own = client is None
+    if own:
+        client = _client(scheduler, workers)
+    n_workers = len(client.scheduler_info().get("workers", {}))
+    log(f"[study] {n_workers} workers ({'scheduler ' + scheduler if scheduler else 'local cluster'})")
+    started = time.perf_counter()
+    progress = _Progress(len(todo), progress_stream)
+    buffer, failed = [], 0
+    try:
+        futures = client.map(study_tasks.run, todo, config_building=config.building, law_map_csv=law_csv, pure=False)
+        for future in as_completed(futures):
+            frame = future.result()
+            bad = bool((frame["status"] == "failed").any())
+            failed += bad
+            progress.update(bad)
+            buffer.append(frame)
+            if len(buffer) >= config.chunk_size:
+                _write_part(results, buffer)
+                buffer = []
+    finally:
+        if buffer:  # an interrupted run keeps what finished
+            _write_part(results, buffer)
+        if own:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    seconds = time.perf_counter() - started
+    return StudyRun(len(work), skipped, len(todo), failed, seconds, n_workers)
