@@ -169,3 +169,21 @@ def test_examples_run_at_a_small_size(tmp_path):
         )
         assert done.returncode == 0, f"{script.name}: {done.stderr[-2000:]}"
         assert any(p.suffix == ".png" for p in out.rglob("*.png")), script.name
+
+
+@needs_records
+def test_variants_change_the_device_and_the_building(tmp_path, records_subset):
+    path = tmp_path / "variants.toml"
+    path.write_text(
+        f'[study]\nrecords = "{records_subset}"\ncontrollers = ["passive_on"]\n'
+        '[[variants]]\nname = "as derived"\n'
+        '[[variants]]\nname = "soft damper, damped frame"\nbuilding = { zeta_1 = 0.05 }\n'
+        'form = { name = "torque_scale", kappa = 0.2, torque_offset_nm = 0.1 }\n'
+    )
+    config = load_study(path)
+    work = tasks(config, motion_files(config, tmp_path / "motions"))
+    assert [t.variant.name for t in work] == ["as derived", "soft damper, damped frame"]
+    rows = [study_tasks.run(t, config.building) for t in work]
+    assert all((r["status"] == "ok").all() for r in rows)
+    rms = [r[(r["quantity"] == "rms_disp_mm") & (r["floor"] == "5")]["value"].iloc[0] for r in rows]
+    assert rms[1] < 0.8 * rms[0]  # a softer damper and a more damped frame: a smaller response

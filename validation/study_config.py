@@ -21,6 +21,7 @@
     [[variants]]                     # parameter variants; one "as derived" variant unless given
     name = "torque scale"
     device = { k_t = 0.5 }           # device parameter table entries
+    building = { zeta_1 = 0.02 }     # over the study's [building]
     form = { name = "torque_scale", kappa = 0.11, torque_offset_nm = 0.12 }   # a device form
 
 Every problem of a file is reported at once, each naming the key and what is allowed.
@@ -43,7 +44,7 @@ from .synthetic_motions import SITES
 STUDY_KEYS = ("records", "scales", "controllers", "chunk_size", "drift_threshold")
 BUILDING_KEYS = ("f_1_hz", "zeta_1", "first_storey_ratio", "amplitude_factor")
 FAMILY_KEYS = ("site", "count", "seed")
-VARIANT_KEYS = ("name", "device", "form")
+VARIANT_KEYS = ("name", "device", "form", "building")
 NAMED_CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "stft", "amplitude_aware")
 MAX_SCALE = 20.0
 
@@ -61,6 +62,7 @@ class Variant:
     name: str
     device: dict = field(default_factory=dict)
     form: dict = field(default_factory=dict)
+    building: dict = field(default_factory=dict)  # over the study's [building]
 
     def device_form(self) -> DeviceForm:
         return DeviceForm(**self.form) if self.form else DeviceForm()
@@ -91,7 +93,7 @@ class Task:
     def id(self) -> str:
         """Names the work, not the order: the same motion, scale, controller and variant keep their id."""
         key = [self.motion_sha256, repr(float(self.scale)), self.controller, self.variant.name]
-        key += [json.dumps(self.variant.device, sort_keys=True), json.dumps(self.variant.form, sort_keys=True)]
+        key += [json.dumps(getattr(self.variant, part), sort_keys=True) for part in ("device", "form", "building")]
         return hashlib.sha256("|".join(key).encode()).hexdigest()[:20]
 
 
@@ -188,22 +190,23 @@ def _check_variants(path, variants, problems) -> list[Variant]:
                 DeviceForm(**form)
             except (TypeError, ValueError) as err:
                 problems.append(f"{where} form: {err}")
-        out.append(Variant(str(name), device, form))
+        building = _check_building(f"{where} building", dict(variant.get("building", {})), problems)
+        out.append(Variant(str(name), device, form, building))
     names = [v.name for v in out]
     if len(set(names)) != len(names):
         problems.append(f"{path}: [[variants]] names must differ, got {names}")
     return out or [Variant("as derived")]
 
 
-def _check_building(path, building, problems) -> dict:
+def _check_building(where, building, problems) -> dict:
     for key, value in building.items():
         if key not in BUILDING_KEYS:
-            problems.append(_unknown(f"{path}: [building]", key, BUILDING_KEYS))
+            problems.append(_unknown(where, key, BUILDING_KEYS))
         elif not (isinstance(value, int | float) and value > 0):
-            problems.append(f"{path}: [building] {key} = {value!r}: a number > 0")
+            problems.append(f"{where} {key} = {value!r}: a number > 0")
     zeta = building.get("zeta_1")
     if zeta is not None and not 0 < zeta < 1:
-        problems.append(f"{path}: [building] zeta_1 = {zeta!r}: a damping ratio in (0, 1)")
+        problems.append(f"{where} zeta_1 = {zeta!r}: a damping ratio in (0, 1)")
     return dict(building)
 
 
@@ -222,7 +225,7 @@ def load_study(path: str | Path) -> StudyConfig:
     study = _check_study(path, data.get("study", {}), problems)
     families = _check_families(path, data.get("families", []), problems)
     variants = _check_variants(path, data.get("variants", []), problems)
-    building = _check_building(path, data.get("building", {}), problems)
+    building = _check_building(f"{path}: [building]", data.get("building", {}), problems)
     records = data.get("study", {}).get("records")
     folder = None
     if records is not None:

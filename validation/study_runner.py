@@ -19,10 +19,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from . import seismic, study_tasks
+from .parameters import parameter_vector
 from .records import load_file
 from .study_config import StudyConfig, Task, motion_files, parse_controller, tasks
 
@@ -83,7 +83,7 @@ def prebuild(config: StudyConfig, work: list[Task]) -> None:
     seen = set()
     for task in work:
         record = study_tasks._record(str(task.motion), task.motion_sha256)
-        p, gain = study_tasks.building_design(config.building, task.variant.device)
+        p, _ = study_tasks.building_design({**config.building, **task.variant.building}, task.variant.device)
         dt = record.dt * seismic.Similitude().time_scale
         kind, _ = parse_controller(task.controller)
         steps = seismic.CONSTANT_CURRENT_CHUNK if kind != "stft" and kind != "amplitude_aware" else None
@@ -162,9 +162,14 @@ def run_study(
         todo = todo[:max_tasks]
     write_provenance(
         out / "provenance.json",
-        parameter_vector=np.zeros(0),
+        parameter_vector=parameter_vector(),
         records=loaded,
-        settings={"study": str(config.path), "tasks": len(work)},
+        settings={
+            "study": str(config.path),
+            "tasks": len(work),
+            "variants": [vars(v) for v in config.variants],
+            "building": config.building,
+        },
     )
     skipped = sum(t.id in done for t in work)
     log(f"[study] {len(work)} tasks: {skipped} already done, {len(todo)} to run")

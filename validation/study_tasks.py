@@ -90,7 +90,7 @@ def run(task: Task, config_building: dict, law_map_csv: str | None = None) -> pd
     try:
         record = _record(str(task.motion), task.motion_sha256)
         base["pga_g"] = record.pga_g * task.scale
-        p, gain = building_design(config_building, task.variant.device)
+        p, gain = building_design({**config_building, **task.variant.building}, task.variant.device)
         similitude = seismic.Similitude(amplitude_factor=gain * task.scale)
         device = task.variant.device_form()
         kind, current = parse_controller(task.controller)
