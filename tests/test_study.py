@@ -187,3 +187,35 @@ def test_variants_change_the_device_and_the_building(tmp_path, records_subset):
     assert all((r["status"] == "ok").all() for r in rows)
     rms = [r[(r["quantity"] == "rms_disp_mm") & (r["floor"] == "5")]["value"].iloc[0] for r in rows]
     assert rms[1] < 0.8 * rms[0]  # a softer damper and a more damped frame: a smaller response
+
+
+@needs_records
+def test_a_bad_record_fails_its_tasks_and_not_the_study(tmp_path, records_subset, client):
+    (records_subset / "broken.AT2").write_text("not\na\nPEER\nfile\n1 2 3\n")
+    path = tmp_path / "s.toml"
+    path.write_text(f'[study]\nrecords = "{records_subset}"\ncontrollers = ["passive_off"]\n')
+    config = load_study(path)
+    log = []
+    result = run_study(config, tmp_path / "out", client=client, log=log.append, progress_stream=io.StringIO())
+    assert (result.tasks_run, result.tasks_failed) == (2, 1)
+    rows = read_results(tmp_path / "out").drop_duplicates("task_id").set_index("motion")
+    assert rows.loc["broken.AT2", "status"] == "failed" and "UNITS OF G" in rows.loc["broken.AT2", "reason"]
+    assert rows.loc["elcentro_1940_ns.dat", "status"] == "ok"
+    assert any("broken.AT2" in line for line in log)
+
+
+@needs_records
+def test_amplitude_aware_tasks_fit_their_law_from_the_map_they_are_given(tmp_path, records_subset):
+    from mrptmd.validation.amplitude_map import resonance_map
+
+    path = tmp_path / "aware.toml"
+    path.write_text(f'[study]\nrecords = "{records_subset}"\ncontrollers = ["amplitude_aware"]\n')
+    config = load_study(path)
+    (task,) = tasks(config, motion_files(config, tmp_path / "motions"))
+    without = study_tasks.run(task, config.building)
+    assert without["status"].iloc[0] == "failed" and "needs a resonance map" in without["reason"].iloc[0]
+    law_map = resonance_map((0.0, 1.0, 2.0, 3.0), (1.0, 10.0), log=lambda *_: None).to_csv(index=False)
+    rows = study_tasks.run(task, config.building, law_map)
+    assert (rows["status"] == "ok").all()
+    median = rows[rows["quantity"] == "median_current_A"]["value"].iloc[0]
+    assert 0.0 <= median < 1.8  # at building amplitudes the law asks for less than the 10 mm passive-on setting

@@ -154,7 +154,13 @@ def run_study(
     results.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(config.path, out / "study.toml")
     files = motion_files(config, out / "motions")
-    loaded = {f.stem: load_file(f) for f in files}  # every motion read and checked before any work
+    loaded, unreadable = {}, {}
+    for f in files:  # read and checked once here; a bad file's tasks become failed rows, the study goes on
+        try:
+            loaded[f.stem] = load_file(f)
+        except (ValueError, OSError) as err:
+            unreadable[f] = str(err)
+            log(f"[study] {f.name}: {err}; its tasks are recorded as failed")
     work = tasks(config, files)
     done = finished_ids(results, include_failed=not retry_failed)
     todo = [t for t in work if t.id not in done]
@@ -176,7 +182,7 @@ def run_study(
     if not todo:
         return StudyRun(len(work), skipped, 0, 0, 0.0, 0)
     law_csv = _law_map_csv(config, log)
-    prebuild(config, todo)
+    prebuild(config, [t for t in todo if t.motion not in unreadable])
     own = client is None
     if own:
         client = _client(scheduler, workers)
