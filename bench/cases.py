@@ -144,6 +144,53 @@ def building_cases(table: Table, folder: Path, repeat: int, log) -> dict[str, Re
     return records
 
 
+STUDY_CONFIG = """
+[study]
+records = "{records}"
+scales = [0.5, 1.0]
+controllers = ["passive_off", "passive_on", "stft"]
+chunk_size = 10
+
+[[families]]
+site = "firm"
+count = 3
+seed = 1
+"""
+
+
+def study_cases(table: Table, folder: Path, repeat: int, log) -> None:
+    """A 36-task study: a plain loop over the tasks (the baseline), then Dask with one and with two workers."""
+    from distributed import Client, LocalCluster
+    from mrptmd.validation import study_tasks
+    from mrptmd.validation.study_config import load_study, motion_files, tasks
+    from mrptmd.validation.study_runner import run_study
+
+    case = "study: 3 records + 3 synthetic motions x 2 scales x 3 controllers"
+    log(f"[{case}]")
+    with tempfile.TemporaryDirectory() as tmp:
+        config_path = Path(tmp) / "bench_study.toml"
+        config_path.write_text(STUDY_CONFIG.format(records=Path(folder).resolve()))
+        config = load_study(config_path)
+        work = tasks(config, motion_files(config, Path(tmp) / "motions"))
+        size = f"{len(work)} tasks"
+        serial = time_call(lambda: [study_tasks.run(t, config.building) for t in work], repeat)
+        table.add(case, "plain loop, one process (no Dask)", size, serial, baseline=True)
+        for workers in (1, 2):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            with Client(cluster) as client:
+                runs = iter(range(10**6))
+                quiet = open(os.devnull, "w")  # noqa: SIM115 - kept open for every timed run
+
+                def study(client=client, workers=workers, runs=runs, quiet=quiet):
+                    out = Path(tmp) / f"out-{workers}-{next(runs)}"  # a fresh folder: every run does all tasks
+                    return run_study(config, out, client=client, log=lambda *_: None, progress_stream=quiet)
+
+                timing = time_call(study, repeat)
+            cluster.close()
+            table.add(case, f"Dask LocalCluster, {workers} worker{'s' * (workers > 1)}", size, timing)
+            table.rows[-1]["tasks_per_s"] = len(work) / timing.median_s
+
+
 def command_cases(table: Table, folder: Path | None, repeat: int, log) -> None:
     """Whole commands, as a user runs them: make derive and make validate (after install)."""
     executable = Path(sys.executable).with_name("mrptmd")
@@ -220,6 +267,8 @@ def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False
     table = Table(log)
     device_cases(table, repeat, quick, log)
     records = building_cases(table, folder, repeat, log) if folder else None
+    if folder:
+        study_cases(table, folder, min(repeat, 3), log)
     if folder is None:
         log("building cases skipped: no records folder (--records DIR or MRPTMD_RECORDS)")
     if commands and not quick:

@@ -28,7 +28,6 @@ ISSUE_COLUMNS = (
 )
 QUANTITIES = {"peak_disp_mm": "peak disp. [mm]", "rms_disp_mm": "RMS disp. [mm]", "peak_acc_g": "peak acc. [g]"}
 QUANTITIES |= {"rms_acc_g": "RMS acc. [g]"}
-PUBLISHED_RANGE_HZ = (2.3, 4.6)  # Figures 5-6 and Section 3.3
 
 
 def _misfit_figure(summary: pd.DataFrame, out: Path) -> Path:
@@ -72,11 +71,10 @@ def _profiles_figure(profiles: pd.DataFrame, damping: str, summary: pd.DataFrame
     return _save(fig, out)
 
 
-def _verdict(summary: pd.DataFrame) -> str:
+def _verdict(summary: pd.DataFrame, published_range: str) -> str:
     best = summary.loc[summary["prediction_misfit"].idxmin()]
     fitted_best = summary.loc[summary["calibration_misfit"].idxmin()]
-    low, high = PUBLISHED_RANGE_HZ
-    keeps = (summary["resonance_0A_hz"] - low).abs().le(0.3) & (summary["resonance_3A_hz"] - high).abs().le(0.3)
+    keeps = summary["keeps_figure_6"].astype(bool)
     published = summary[summary["form"] == "published"]["prediction_misfit"].min()
     text = (
         f"The best on the predictions is {best['model']}: RMS log error {best['prediction_misfit']:.3f} on the 80 "
@@ -89,7 +87,7 @@ def _verdict(summary: pd.DataFrame) -> str:
     else:
         text += (
             f"It loses Figure 6: at 10 mm its 0 A and 3 A resonances are {best['resonance_0A_hz']:.2f} and "
-            f"{best['resonance_3A_hz']:.2f} Hz against the published {low} and {high} Hz, so it fits the building "
+            f"{best['resonance_3A_hz']:.2f} Hz against the published {published_range}, so it fits the building "
             "at the device's expense. "
         )
     keepers = summary[keeps]
@@ -159,7 +157,9 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
         "El Centro semi-active (the paper's controller) and all of Mexico City. Beside the misfits, the 0 A and 3 A "
         "resonances at 10 mm say whether the fitted device still shows Figures 5-6."
     )
-    doc.paragraph(_verdict(summary))
+    checks = pd.read_csv(results / "checks.csv").set_index("id")["published"]
+    published_range = f"{checks['resonance_0A']:g} and {checks['resonance_3A']:g} Hz"
+    doc.paragraph(_verdict(summary, published_range))
     doc.figure(
         _misfit_figure(summary, fig_dir / "model_forms_misfit.png"),
         "Each model's misfit on the fitted columns against its misfit on the predicted ones.",
@@ -169,9 +169,9 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
             _profiles_figure(profiles, damping, summary, fig_dir / f"model_forms_profiles_{k}.png"),
             f"Per-floor profiles of every model against Tables 1-4, {damping}; [fitted] and [prediction] marked.",
         )
-    doc.table(summary[list(ISSUE_COLUMNS)], digits=4)
+    doc.table(summary[[*ISSUE_COLUMNS, "keeps_figure_6"]], digits=4)
     doc.heading("Fitted constants, damping and AICc", 4)
-    doc.table(summary.drop(columns=[c for c in ISSUE_COLUMNS if c != "model"]), digits=4)
+    doc.table(summary.drop(columns=[c for c in (*ISSUE_COLUMNS, "keeps_figure_6") if c != "model"]), digits=4)
     doc.heading("Errors per table, fitted and predicted cells apart", 4)
     doc.table(pd.read_csv(results / "model_form_tables.csv"), digits=3)
     doc.heading("The paper's claims under each model", 4)

@@ -154,3 +154,9 @@ def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_pa
     assert published["resonance_3A_hz"] == pytest.approx(4.69, abs=0.02)
     controllers = pd.read_csv(tmp_path / "model_form_controllers.csv", dtype={"floor": str})
     assert set(controllers["record"]) == set(loaded)
+
+
+def test_keeping_figure_6_means_both_ends_near_the_published_range():
+    assert model_form_study.keeps_figure_6(2.18, 4.69)  # the derived element: 5 % and 2 % off
+    assert not model_form_study.keeps_figure_6(2.19, 2.67)  # a 3 A resonance 42 % low
+    assert not model_form_study.keeps_figure_6(1.9, 4.6)

@@ -8,6 +8,8 @@ samples. A transition matrix too close to defective for its eigenvectors falls b
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import scipy.linalg
 import scipy.signal
@@ -15,11 +17,10 @@ import scipy.signal
 _MAX_CONDITION = 1e8
 
 
-def first_order_hold(a, b, c, d, u, dt: float) -> np.ndarray:
-    """Outputs y (samples, outputs) of xd = A x + B u, y = C x + D u from rest, for u (samples,) at spacing dt."""
-    a, b, c, d = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (a, b, c, d))
-    u = np.asarray(u, dtype=float)
-    n, m = a.shape[0], b.shape[1]
+@lru_cache(maxsize=32)  # a study runs one building at one sample spacing many times: discretise it once
+def _modal_discretisation(a_bytes: bytes, b_bytes: bytes, n: int, m: int, dt: float):
+    a = np.frombuffer(a_bytes).reshape(n, n)
+    b = np.frombuffer(b_bytes).reshape(n, m)
     block = np.zeros((n + 2 * m, n + 2 * m))
     block[:n, :n], block[:n, n : n + m], block[n : n + m, n + m :] = a * dt, b * dt, np.eye(m)
     transition = scipy.linalg.expm(block)
@@ -27,10 +28,21 @@ def first_order_hold(a, b, c, d, u, dt: float) -> np.ndarray:
     b_now = transition[:n, n : n + m] - b_next
     eigenvalues, vectors = np.linalg.eig(a_d)
     if np.linalg.cond(vectors) > _MAX_CONDITION:
+        return None
+    inverse = np.linalg.inv(vectors)
+    return eigenvalues, vectors, (inverse @ b_now)[:, 0], (inverse @ b_next)[:, 0]
+
+
+def first_order_hold(a, b, c, d, u, dt: float) -> np.ndarray:
+    """Outputs y (samples, outputs) of xd = A x + B u, y = C x + D u from rest, for u (samples,) at spacing dt."""
+    a, b, c, d = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (a, b, c, d))
+    u = np.asarray(u, dtype=float)
+    n, m = a.shape[0], b.shape[1]
+    modes = _modal_discretisation(np.ascontiguousarray(a).tobytes(), np.ascontiguousarray(b).tobytes(), n, m, float(dt))
+    if modes is None:
         t = np.arange(u.size) * dt
         return scipy.signal.lsim((a, b, c, d), u, t, interp=True)[1].reshape(u.size, -1)
-    inverse = np.linalg.inv(vectors)
-    g_now, g_next = (inverse @ b_now)[:, 0], (inverse @ b_next)[:, 0]
+    eigenvalues, vectors, g_now, g_next = modes
     modal = np.empty((n, u.size), dtype=complex)
     for k in range(n):
         # x_{j+1} = lambda x_j + g_now u_j + g_next u_{j+1}; the initial condition cancels lfilter's

@@ -25,6 +25,9 @@ from .sine import sine_response
 from .stft_controller import StftController
 
 HELD_ZETA_1 = 0.01
+# "Keeps Figures 5-6": both ends of the 10 mm resonance range within this share of the published 2.3 and 4.6 Hz.
+# Our reading (the paper gives the range to 0.1 Hz); the derived element itself is 5 % and 2 % off.
+FIGURE_6_TOLERANCE = 0.10
 ZETA_1_RANGE = (0.005, 0.05)
 FITTED_ON = (("elcentro", "passive_off"), ("elcentro", "passive_on"))
 PREDICTED = (
@@ -192,6 +195,15 @@ def _held_to_free(x_held: np.ndarray, candidate: Candidate) -> np.ndarray:
     return np.concatenate([x_held[:n], [np.log(HELD_ZETA_1)], x_held[n:]])
 
 
+def keeps_figure_6(resonance_0a_hz: float, resonance_3a_hz: float) -> bool:
+    """Whether a device's 10 mm resonance range is the published one (Section 3.2, Figures 5-6) within tolerance."""
+    from .published import load_published
+
+    published = load_published()
+    ends = ((resonance_0a_hz, published["resonance_0A"].value), (resonance_3a_hz, published["resonance_3A"].value))
+    return all(abs(ours - theirs) <= FIGURE_6_TOLERANCE * theirs for ours, theirs in ends)
+
+
 def resonance_at_10mm(device: DeviceForm, current_a: float) -> float:
     """The absolute-reading resonance at 10 mm base amplitude: 0.05 Hz sweep, then 0.01 Hz around its peak."""
     coarse = np.round(np.arange(1.0, 12.0 + 1e-9, 0.05), 6)
@@ -291,9 +303,10 @@ def run_model_form_study(
                     "calibration_misfit": verdict["calibration_misfit"],
                     "prediction_misfit": verdict["prediction_misfit"],
                     "largest_prediction_error_pct": verdict["largest_prediction_error_pct"],
-                    "resonance_0A_hz": resonance_at_10mm(device, 0.0),
-                    "resonance_3A_hz": resonance_at_10mm(device, 3.0),
+                    "resonance_0A_hz": (low := resonance_at_10mm(device, 0.0)),
+                    "resonance_3A_hz": (high := resonance_at_10mm(device, 3.0)),
                     "claims_held": _claims_held(verdict["claims"]),
+                    "keeps_figure_6": keeps_figure_6(low, high),
                     "form": candidate.name,
                     "damping": setting.label,
                     "aicc": _aic(fit["cost"], 2 * 20, n_fitted),

@@ -148,10 +148,16 @@ class BandSpectrum:
         frequency = float(self.freqs @ density / energy)
         if amplitude_from == "band_energy":
             return Estimate(frequency, float(np.sqrt(energy / self.power_gain)))
-        nearest = int(np.argmin(np.abs(self.freqs - frequency)))
-        offset = (frequency - self.freqs[nearest]) / self.bin_hz
-        hann_response = np.sinc(offset) / (1 - offset**2) if abs(offset) < 0.999 else 0.5
-        return Estimate(frequency, float(np.sqrt(density[nearest]) / (self.coherent_gain * hann_response)))
+        # Scalar arithmetic: this runs every hop of every controlled simulation.
+        nearest = min(max(round((frequency - self.freqs[0]) / self.bin_hz), 0), self.freqs.size - 1)
+        offset = (frequency - float(self.freqs[nearest])) / self.bin_hz
+        if offset == 0:
+            hann_response = 1.0
+        elif abs(offset) < 0.999:
+            hann_response = math.sin(math.pi * offset) / (math.pi * offset) / (1 - offset**2)
+        else:
+            hann_response = 0.5
+        return Estimate(frequency, math.sqrt(float(density[nearest])) / (self.coherent_gain * hann_response))
 
 
 @lru_cache(maxsize=32)

@@ -42,6 +42,12 @@ def _record(path: str, sha256: str):
 
 def building_design(config_building: dict, device: dict) -> tuple[np.ndarray, float]:
     """(building parameter vector, shaker gain) of a study's [building] table with a variant's device overrides."""
+    return _building_design(tuple(sorted(config_building.items())), tuple(sorted(device.items())))
+
+
+@lru_cache(maxsize=64)  # every task of a variant asks for the same building: its modes are solved once per worker
+def _building_design(config_items: tuple, device_items: tuple) -> tuple[np.ndarray, float]:
+    config_building, device = dict(config_items), dict(device_items)
     nominal = building.identify(device_overrides=device or None)
     design = building.design(
         config_building.get("f_1_hz", nominal["f_1_hz"]),
@@ -120,11 +126,11 @@ def run(task: Task, config_building: dict, law_map_csv: str | None = None) -> pd
             ],
             columns=list(ROW_COLUMNS),
         )
-    frame = pd.DataFrame(rows, columns=["quantity", "floor", "value"])
-    for key, value in base.items():
-        frame[key] = value
-    frame["status"], frame["reason"] = "ok", ""
-    return frame[list(ROW_COLUMNS)]
+    quantity, floor, value = (list(column) for column in zip(*rows, strict=True))
+    n = len(rows)
+    columns = {key: [base_value] * n for key, base_value in base.items()}  # one frame built at once, not cell by cell
+    columns |= {"quantity": quantity, "floor": floor, "value": value, "status": ["ok"] * n, "reason": [""] * n}
+    return pd.DataFrame(columns)[list(ROW_COLUMNS)]
 
 
 def _metric_rows(run, reference, p) -> list[tuple]:
