@@ -131,8 +131,7 @@ def load_peknold(path: Path) -> tuple[float, np.ndarray]:
     return _spacing(path, begin, spacing.group(1)), data
 
 
-def load_columns(path: Path, column: int, rel_jitter: float = 1e-3) -> tuple[float, np.ndarray]:
-    lines = _read_lines(path)
+def _rows_line_by_line(path: Path, lines: list[str]) -> list[list[float]]:
     rows = []
     for number, line in enumerate(lines, start=1):
         if not line.strip():
@@ -144,6 +143,20 @@ def load_columns(path: Path, column: int, rel_jitter: float = 1e-3) -> tuple[flo
         if rows and len(row) != len(rows[0]):
             raise RecordFormatError(path, number, f"{len(row)} columns where the file has {len(rows[0])}")
         rows.append(row)
+    return rows
+
+
+def load_columns(path: Path, column: int, rel_jitter: float = 1e-3) -> tuple[float, np.ndarray]:
+    lines = _read_lines(path)
+    # Fast path for a well-formed file: one conversion of every field; any irregularity is found again line by
+    # line, so that the error names its line.
+    fields = [line.split() for line in lines if line.strip()]
+    try:
+        if len({len(f) for f in fields}) != 1:
+            raise ValueError("ragged")
+        rows = np.array(fields, dtype=float)
+    except ValueError:
+        rows = _rows_line_by_line(path, lines)
     if len(rows) < 3:
         raise RecordFormatError(path, None, "fewer than 3 samples")
     table = np.array(rows)

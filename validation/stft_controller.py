@@ -143,7 +143,7 @@ class BandSpectrum:
         """
         density = self._density(samples)
         energy = density.sum()
-        if energy <= 0 or not self.freqs.size:
+        if not (energy > 0) or not self.freqs.size:  # silent, or not finite (a diverging run is refused later)
             return Estimate(float("nan"), float("nan"))
         frequency = float(self.freqs @ density / energy)
         if amplitude_from == "band_energy":

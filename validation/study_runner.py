@@ -12,6 +12,7 @@ existing scheduler's address (or a client) is given. The compiled building core 
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
 import sys
@@ -23,7 +24,6 @@ import pandas as pd
 
 from . import seismic, study_tasks
 from .parameters import parameter_vector
-from .records import load_file
 from .study_config import StudyConfig, Task, motion_files, parse_controller, tasks
 
 
@@ -157,7 +157,7 @@ def run_study(
     loaded, unreadable = {}, {}
     for f in files:  # read and checked once here; a bad file's tasks become failed rows, the study goes on
         try:
-            loaded[f.stem] = load_file(f)
+            loaded[f.stem] = study_tasks._record(str(f), hashlib.sha256(f.read_bytes()).hexdigest())
         except (ValueError, OSError) as err:
             unreadable[f] = str(err)
             log(f"[study] {f.name}: {err}; its tasks are recorded as failed")
