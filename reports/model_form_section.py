@@ -41,7 +41,7 @@ def _misfit_figure(summary: pd.DataFrame, out: Path) -> Path:
     ax.set(
         xlabel="calibration misfit (RMS log error, 40 fitted numbers)",
         ylabel="prediction misfit (RMS log error, 80 predicted numbers)",
-        title="Fitting better is not predicting better",
+        title="Misfit on the fitted columns against misfit on the predictions",
     )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
