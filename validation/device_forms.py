@@ -8,7 +8,7 @@ stick stiffness and yield torque for a device parameter vector, and the law of i
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from mrptmd.generated import device_forms, mr_torque
@@ -64,9 +64,6 @@ class DeviceForm:
         """Yield torque seen by the pendulum at ``current_a`` [N*m] (array in, array out)."""
         p_device = np.asarray(p_device, dtype=float)[:N_DEVICE]
         return np.asarray(device_forms.scaled_yield_torque(current_a, self.q(), p_device), dtype=float)
-
-    def with_values(self, **values) -> DeviceForm:
-        return replace(self, **values)
 
 
 PUBLISHED = DeviceForm()
