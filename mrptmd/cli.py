@@ -312,7 +312,7 @@ def _study(args) -> int:
 
         build_study_report(out, config.drift_threshold)
         return 0
-    out.mkdir(parents=True, exist_ok=True)
+    out = _output_folder(str(out))
     from mrptmd.validation.study_runner import run_study
 
     result = run_study(

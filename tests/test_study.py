@@ -155,6 +155,10 @@ def test_study_cli_refuses_bad_input_with_exit_2(tmp_path, capsys):
     assert "--workers 0" in capsys.readouterr().err
     assert main(["study", "--config", str(path), "--out", str(tmp_path / "none"), "--report"]) == 2
     assert "run the study first" in capsys.readouterr().err
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    assert main(["study", "--config", str(path), "--out", str(a_file)]) == 2
+    assert "is a file" in capsys.readouterr().err
 
 
 def test_examples_run_at_a_small_size(tmp_path):
