@@ -155,6 +155,12 @@ def test_study_cli_refuses_bad_input_with_exit_2(tmp_path, capsys):
     assert "--workers 0" in capsys.readouterr().err
     assert main(["study", "--config", str(path), "--out", str(tmp_path / "none"), "--report"]) == 2
     assert "run the study first" in capsys.readouterr().err
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    no_motions = tmp_path / "no_motions.toml"
+    no_motions.write_text(f'[study]\nrecords = "{empty}"\n')
+    assert main(["study", "--config", str(no_motions), "--out", str(tmp_path / "o")]) == 2
+    assert "no motions" in capsys.readouterr().err
     a_file = tmp_path / "a_file"
     a_file.write_text("")
     assert main(["study", "--config", str(path), "--out", str(a_file)]) == 2

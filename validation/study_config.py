@@ -254,6 +254,11 @@ def motion_files(config: StudyConfig, motions_folder: Path) -> list[Path]:
     from .synthetic_motions import write_family
 
     files = record_files(config.records) if config.records else []
+    if config.records and not files and not config.families:
+        raise ValueError(
+            f"{config.path}: [study] records folder {config.records} holds no record files "
+            "(.dat, .txt, .AT2, .csv) and there are no [[families]]: the study has no motions"
+        )
     for family in config.families:
         files += write_family(motions_folder, SITES[family["site"]], family["count"], family["seed"])
     return files
