@@ -155,6 +155,15 @@ def _residuals(published: pd.DataFrame, metrics: dict, keys) -> tuple[np.ndarray
     return np.array(residuals), rows
 
 
+def _targets(published: pd.DataFrame, keys) -> list[tuple]:
+    """((record, mode), quantity, floor index, published value) of every cell, in ``_residuals``' order."""
+    out = []
+    for record, mode in keys:
+        for r in published[published["record"] == record].itertuples():
+            out.append(((record, mode), r.quantity, r.floor - 1, float(getattr(r, mode))))
+    return out
+
+
 def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60, log=print) -> dict:
     """Least squares (trust-region reflective, bounds in log space) on the 40 log-ratios from every start.
 
@@ -166,13 +175,17 @@ def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60,
     low, high = np.log([n[1] for n in names]), np.log([n[2] for n in names])
     controller, record = StftController(), loaded["elcentro"]
     count = [0]
+    # The 40 published cells once, not a table lookup per evaluation (that was a third of the calibration's time).
+    targets = _targets(published, FITTED_ON)
+    theirs = np.array([t[3] for t in targets])
 
     def residuals(z):
         design, gain, device = _unpack(z, candidate, setting, nominal_f1)
         p, sim = building.vector_of(design), seismic.Similitude(amplitude_factor=gain)
         runs = _columns(record, ("passive_off", "passive_on"), p, sim, device, controller)
         count[0] += 1
-        r, _ = _residuals(published, {("elcentro", m): v for m, v in runs.items()}, FITTED_ON)
+        ours = np.array([runs[key[1]][quantity][floor] for key, quantity, floor, _ in targets])
+        r = np.log(ours / theirs)
         return np.where(np.isfinite(r), r, 10.0)
 
     best = None

@@ -126,6 +126,12 @@ CONSTANT_CURRENT_CHUNK = 200
 
 def _substeps_for(p, dt: float) -> int:
     """RK4 substeps per record interval keeping omega_max*h <= 1 for the stiffest (locked) mode."""
+    return _substeps_cached(np.asarray(p, dtype=float).tobytes(), float(dt))
+
+
+@lru_cache(maxsize=256)  # calibrations and studies run one building many times: its modes once
+def _substeps_cached(p_bytes: bytes, dt: float) -> int:
+    p = np.frombuffer(p_bytes)
     m, c, k, _ = generated_building.linear_second_order(p)
     k = k.copy()
     k[N_Q - 1, N_Q - 1] += float(mr_torque.pendulum_stiffness(p[: len(mr_torque.PARAM_NAMES)]))
