@@ -2,9 +2,9 @@
 
 Every candidate (``device_forms``) is fitted, together with the building's unknowns (first-mode frequency,
 first-storey stiffness ratio, shaker gain and, in one setting, the first-mode damping), to the El Centro
-passive-off and passive-on columns of Tables 1-2 (40 numbers; Nelder-Mead on their log-ratios). The first-mode
-damping is either held at ``HELD_ZETA_1`` (1 %: a small welded steel shear frame with bolted floor plates sits
-at 0.5-2 % in free-vibration tests, and 1 % is the middle of that) or free within 0.5-5 %. Everything else is a
+passive-off and passive-on columns of Tables 1-2 (40 numbers; bounded least squares on their log-ratios). The
+first-mode damping is either held at ``HELD_ZETA_1`` (1 %: small welded steel shear frames with bolted floor plates
+typically sit at 0.5-2 % in free vibration, and 1 % is the middle of that) or free within 0.5-5 %. Everything else is a
 prediction: El Centro semi-active (the paper's controller, Eq. 24 as published) and all of Mexico City
 (Tables 3-4). Beside the misfits: whether the fitted device keeps the published device behaviour, the 0 A and
 3 A resonances at 10 mm (Figures 5-6: 2.3 and 4.6 Hz).
