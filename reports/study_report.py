@@ -38,8 +38,19 @@ def _metric_table(results: pd.DataFrame) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def _grouped(frame: pd.DataFrame) -> pd.DataFrame:
+    """A 'group' column: the controller, with the variant beside it when the study has several."""
+    several = frame["variant"].nunique() > 1
+    return frame.assign(group=frame["controller"] + (" | " + frame["variant"] if several else ""))
+
+
 def reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     """Per task and metric: 100*(1 - value/baseline) [%], and which baseline ('passive_off' or 'no_tmd')."""
+    red, baseline = _reductions(results)
+    return _grouped(red), baseline
+
+
+def _reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     table = _metric_table(results)
     if "passive_off" in set(table["controller"]):
         base = table[table["controller"] == "passive_off"][[*KEY, "metric", "value"]]
@@ -100,14 +111,14 @@ def fragility(results: pd.DataFrame, threshold: float, bins: int = 8) -> pd.Data
     """Share of motions whose peak drift ratio exceeds ``threshold``, per controller and scaled-PGA bin."""
     ok = results[(results["status"] == "ok") & (results["quantity"] == "max_peak_drift_ratio")]
     if ok.empty:
-        return pd.DataFrame(columns=["controller", "pga_g", "share_exceeding", "motions"])
+        return pd.DataFrame(columns=["group", "pga_g", "share_exceeding", "motions"])
     edges = np.geomspace(ok["pga_g"].min() * 0.999, ok["pga_g"].max() * 1.001, bins + 1)
-    ok = ok.assign(bin=np.digitize(ok["pga_g"], edges) - 1)
+    ok = _grouped(ok).assign(bin=np.digitize(ok["pga_g"], edges) - 1)
     rows = []
-    for (controller, b), group in ok.groupby(["controller", "bin"], sort=True):
+    for (label, b), group in ok.groupby(["group", "bin"], sort=True):
         rows.append(
             {
-                "controller": controller,
+                "group": label,
                 "pga_g": float(np.sqrt(edges[b] * edges[b + 1])),
                 "share_exceeding": float((group["value"] > threshold).mean()),
                 "motions": len(group),
@@ -118,8 +129,8 @@ def fragility(results: pd.DataFrame, threshold: float, bins: int = 8) -> pd.Data
 
 def _fragility_figure(curves: pd.DataFrame, threshold: float, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 4))
-    for k, (controller, group) in enumerate(curves.groupby("controller", sort=False)):
-        ax.plot(group["pga_g"], group["share_exceeding"], f"C{k}o-", label=controller)
+    for k, (label, group) in enumerate(curves.groupby("group", sort=False)):
+        ax.plot(group["pga_g"], group["share_exceeding"], f"C{k}o-", label=label)
     ax.set(
         xscale="log",
         ylim=(-0.02, 1.02),
@@ -153,7 +164,7 @@ def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Pa
     )
     red, baseline = reductions(results)
     summary = (
-        red.groupby(["metric", "controller"], sort=False)["reduction_pct"]
+        red.groupby(["metric", "group"], sort=False)["reduction_pct"]
         .describe(percentiles=[0.1, 0.5, 0.9])[["count", "10%", "50%", "90%"]]
         .reset_index()
     )

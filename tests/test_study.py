@@ -143,7 +143,10 @@ def test_reductions_and_fragility_follow_from_the_rows():
     rms = red[red["metric"] == "5th-floor RMS displacement"]
     np.testing.assert_allclose(rms["reduction_pct"], 25.0)
     curves = study_report.fragility(results, threshold=0.01, bins=2)
-    assert set(curves["share_exceeding"]) == {0.0, 1.0}
+    assert set(curves["share_exceeding"]) == {0.0, 1.0} and set(curves["group"]) == {"passive_off", "passive_on"}
+    two_variants = pd.concat([results, results.assign(variant="w", task_id=results["task_id"] + "w")])
+    red, _ = study_report.reductions(two_variants)
+    assert set(red["group"]) == {"passive_on | v", "passive_on | w"}
 
 
 def test_study_cli_refuses_bad_input_with_exit_2(tmp_path, capsys):
@@ -229,3 +232,22 @@ def test_amplitude_aware_tasks_fit_their_law_from_the_map_they_are_given(tmp_pat
     assert (rows["status"] == "ok").all()
     median = rows[rows["quantity"] == "median_current_A"]["value"].iloc[0]
     assert 0.0 <= median < 1.8  # at building amplitudes the law asks for less than the 10 mm passive-on setting
+
+
+def test_each_variant_gets_the_resonance_map_of_its_own_device(tmp_path):
+    from mrptmd.validation.study_runner import _law_maps
+
+    path = tmp_path / "maps.toml"
+    path.write_text(
+        '[study]\ncontrollers = ["amplitude_aware"]\n[[families]]\nsite = "firm"\n'
+        '[[variants]]\nname = "derived"\n'
+        '[[variants]]\nname = "weak"\nform = { name = "torque_scale", kappa = 0.2, torque_offset_nm = 0.05 }\n'
+    )
+    maps = _law_maps(load_study(path), log=lambda *_: None)
+    assert set(maps) == {"derived", "weak"}
+    tables = {name: pd.read_csv(io.StringIO(csv)) for name, csv in maps.items()}
+    at_3a = {
+        name: t[(t["current_A"] == 3.0) & (t["definition"] == "absolute")]["resonance_hz"].max()
+        for name, t in tables.items()
+    }
+    assert at_3a["weak"] < at_3a["derived"]  # a weaker damper is softer at full current

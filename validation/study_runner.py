@@ -67,15 +67,22 @@ def _write_part(results: Path, frames: list[pd.DataFrame]) -> None:
     staging.rename(target)  # a reader (or a resumed run) never sees half a file
 
 
-def _law_map_csv(config: StudyConfig, log) -> str | None:
-    """The coarse resonance map the amplitude-aware controller's law is fitted from on each worker."""
+def _law_maps(config: StudyConfig, log) -> dict[str, str] | None:
+    """Per variant, the coarse resonance map (CSV) its amplitude-aware controller's law is fitted from on a worker:
+    the law belongs to the variant's own device (parameters and device form)."""
     if "amplitude_aware" not in config.controllers:
         return None
     from .amplitude_map import resonance_map
     from .seismic_study import FALLBACK_MAP
 
-    log("[study] mapping the resonance over current and amplitude for the amplitude-aware controller")
-    return resonance_map(*FALLBACK_MAP, log=lambda *_: None).to_csv(index=False)
+    maps = {}
+    for variant in config.variants:
+        log(f"[study] mapping the resonance over current and amplitude for {variant.name!r} (amplitude-aware law)")
+        table = resonance_map(
+            *FALLBACK_MAP, p=parameter_vector(variant.device), device=variant.device_form(), log=lambda *_: None
+        )
+        maps[variant.name] = table.to_csv(index=False)
+    return maps
 
 
 def prebuild(config: StudyConfig, work: list[Task]) -> None:
@@ -181,7 +188,7 @@ def run_study(
     log(f"[study] {len(work)} tasks: {skipped} already done, {len(todo)} to run")
     if not todo:
         return StudyRun(len(work), skipped, 0, 0, 0.0, 0)
-    law_csv = _law_map_csv(config, log)
+    law_maps = _law_maps(config, log)
     prebuild(config, [t for t in todo if t.motion not in unreadable])
     own = client is None
     if own:
@@ -192,7 +199,18 @@ def run_study(
     progress = _Progress(len(todo), progress_stream)
     buffer, failed = [], 0
     try:
-        futures = client.map(study_tasks.run, todo, config_building=config.building, law_map_csv=law_csv, pure=False)
+        # Each map travels to the workers once, not with every task.
+        maps = {name: client.scatter(csv, broadcast=True) for name, csv in (law_maps or {}).items()}
+        futures = [
+            client.submit(
+                study_tasks.run,
+                task,
+                config_building=config.building,
+                law_map_csv=maps.get(task.variant.name),
+                pure=False,
+            )
+            for task in todo
+        ]
         for future in as_completed(futures):
             frame = future.result()
             bad = bool((frame["status"] == "failed").any())
