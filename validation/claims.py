@@ -35,7 +35,7 @@ def load_claims() -> list[dict]:
     return claims
 
 
-def _measure(test: str, off: float, on: float, semi: float) -> tuple[float, bool]:
+def _measure(test: str, off: float, on: float, semi: float, threshold_pct: float = 0.0) -> tuple[float, bool]:
     """(the number the claim is about, whether it holds) for one set of 5th-floor values."""
     if test == "beats_off":
         value = 100 * (off - semi) / off
@@ -44,7 +44,8 @@ def _measure(test: str, off: float, on: float, semi: float) -> tuple[float, bool
         value = 100 * (on - semi) / on
         return value, value > 0
     if test == "alike_on":
-        return abs(100 * (on - semi) / on), None
+        value = abs(100 * (on - semi) / on)
+        return value, value < threshold_pct
     if test == "on_beats_off":
         value = 100 * (off - on) / off
         return value, value > 0
@@ -72,10 +73,9 @@ def evaluate(
         if key not in ours.index:
             continue
         mine, ref = ours.loc[key], theirs.loc[key]
-        ours_value, holds = _measure(claim["test"], mine.passive_off, mine.passive_on, mine[column])
+        threshold = float(claim["threshold_pct"] or 0.0)
+        ours_value, holds = _measure(claim["test"], mine.passive_off, mine.passive_on, mine[column], threshold)
         published_value = _published_measure(claim["test"], ref)
-        if claim["test"] == "alike_on":
-            holds = ours_value < float(claim["threshold_pct"])
         rows.append(
             {
                 "id": claim["id"],

@@ -21,7 +21,6 @@ from .stft_controller import AmplitudeAwareController, StftController
 CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "paper_stft", "amplitude_aware", "best_constant")
 SCALES = (0.25, 0.5, 1.0, 2.0)
 COMPARISON_COLUMNS = ("record", "scale", "controller", "quantity", "floor", "value")
-INDICES = ("peak_drift_ratio", "rms_drift_ratio", "peak_acceleration", "rms_acceleration", "peak_base_shear")
 SEARCH_OBJECTIVE = ("rms_disp_mm", 5)
 
 
@@ -57,14 +56,7 @@ def best_constant_current(record, p, similitude, grid_step_a: float = 0.1, devic
 
 
 def _rows(record_name, scale, controller, run, p, baseline) -> list[tuple]:
-    rows = []
-    for quantity, values in seismic.floor_metrics(run).items():
-        rows += [(record_name, scale, controller, quantity, str(floor + 1), float(v)) for floor, v in enumerate(values)]
-    responses = seismic.benchmark_responses(run, p)
-    for name in INDICES:
-        rows.append((record_name, scale, controller, f"J_{name}", "all", responses[name] / baseline[name]))
-    rows.append((record_name, scale, controller, "median_current_A", "all", float(np.median(run.current))))
-    return rows
+    return [(record_name, scale, controller, *row) for row in seismic.metric_rows(run, p, baseline)]
 
 
 def run_controller_study(

@@ -134,27 +134,6 @@ def _columns(record, modes, p, similitude, device, controller) -> dict:
     return out
 
 
-def _residuals(published: pd.DataFrame, metrics: dict, keys) -> tuple[np.ndarray, list[dict]]:
-    rows, residuals = [], []
-    for record, mode in keys:
-        for r in published[published["record"] == record].itertuples():
-            ours, theirs = metrics[(record, mode)][r.quantity][r.floor - 1], getattr(r, mode)
-            residuals.append(np.log(ours / theirs))
-            rows.append(
-                {
-                    "record": record,
-                    "mode": mode,
-                    "quantity": r.quantity,
-                    "floor": r.floor,
-                    "table": TABLE_OF[(record, r.quantity)],
-                    "published": theirs,
-                    "ours": ours,
-                    "error_pct": 100 * (ours / theirs - 1),
-                }
-            )
-    return np.array(residuals), rows
-
-
 def _targets(published: pd.DataFrame, keys) -> list[tuple]:
     """((record, mode), quantity, floor index, published value) of every cell, in ``_residuals``' order."""
     out = []
@@ -162,6 +141,26 @@ def _targets(published: pd.DataFrame, keys) -> list[tuple]:
         for r in published[published["record"] == record].itertuples():
             out.append(((record, mode), r.quantity, r.floor - 1, float(getattr(r, mode))))
     return out
+
+
+def _residuals(published: pd.DataFrame, metrics: dict, keys) -> tuple[np.ndarray, list[dict]]:
+    rows, residuals = [], []
+    for (record, mode), quantity, floor, theirs in _targets(published, keys):
+        ours = metrics[(record, mode)][quantity][floor]
+        residuals.append(np.log(ours / theirs))
+        rows.append(
+            {
+                "record": record,
+                "mode": mode,
+                "quantity": quantity,
+                "floor": floor + 1,
+                "table": TABLE_OF[(record, quantity)],
+                "published": theirs,
+                "ours": ours,
+                "error_pct": 100 * (ours / theirs - 1),
+            }
+        )
+    return np.array(residuals), rows
 
 
 def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60, log=print) -> dict:
@@ -255,24 +254,13 @@ def judge(fit: dict, loaded, published) -> dict:
 
 
 def _tables_layout(metrics: dict) -> pd.DataFrame:
-    rows = []
-    for record in {r for r, _ in metrics}:
-        for quantity in seismic.QUANTITIES:
-            for floor in range(5):
-                off, on, semi = (
-                    metrics[(record, m)][quantity][floor] for m in ("passive_off", "passive_on", "semi_active")
-                )
-                rows.append(
-                    {
-                        "record": record,
-                        "quantity": quantity,
-                        "floor": floor + 1,
-                        "passive_off": off,
-                        "passive_on": on,
-                        "semi_active": semi,
-                    }
-                )
-    return pd.DataFrame(rows)
+    from .seismic_study import _tables
+
+    records = sorted({record for record, _ in metrics})
+    return pd.concat(
+        [_tables(r, {m: metrics[(r, m)] for m in ("passive_off", "passive_on", "semi_active")}) for r in records],
+        ignore_index=True,
+    )
 
 
 def _claims_held(table: pd.DataFrame) -> str:

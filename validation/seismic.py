@@ -149,6 +149,20 @@ def _substeps_cached(p_bytes: bytes, dt: float) -> int:
 MAX_SUBSTEPS = 1000  # beyond this a run takes minutes: the inputs, not the integrator, are wrong
 
 
+def _core(p, dt: float, controller: StftController | None, device: DeviceForm) -> tuple[ca.Function, int]:
+    """The compiled interval function a run uses and its steps per call: one controller hop, or a long chunk."""
+    chunk = CONSTANT_CURRENT_CHUNK if controller is None else max(1, int(round(controller.hop_s / dt)))
+    return _unrolled(_substeps_for(p, dt), chunk, device.law), chunk
+
+
+def prepare(record: Record, mode: str, p, similitude: Similitude | None = None, controller=None, device=PUBLISHED):
+    """Build (or load from the disk cache) the compiled core ``simulate`` would use for this run, and nothing else."""
+    if mode == "no_tmd":
+        return
+    dt = record.dt * (similitude or Similitude()).time_scale
+    _core(np.asarray(p, dtype=float), dt, (controller or StftController()) if mode == "semi_active" else None, device)
+
+
 def simulate(
     record: Record,
     mode: str,
@@ -176,11 +190,11 @@ def simulate(
     controller = controller or StftController()
     fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A, CONSTANT_CURRENT: current_a}.get(mode)
     schedule = controller.new_schedule(dt) if mode == "semi_active" else None
-    chunk = CONSTANT_CURRENT_CHUNK if schedule is None else max(1, int(round(controller.hop_s / dt)))
+    core, chunk = _core(p, dt, controller if schedule is not None else None, device)
     n = ground.size
     padded = np.concatenate([ground, np.zeros((-(n - 1)) % chunk)])
     n_intervals = padded.size - 1
-    step = Buffered(_unrolled(_substeps_for(p, dt), chunk, device.law))
+    step = Buffered(core)
     x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, p_in, h_in = step.inputs
     p_in[...], h_in[...] = p, dt
     k_p_in[...], n_in[...] = float(device.stiffness(p)), min(device.exponent, 1e6)
@@ -290,3 +304,19 @@ def benchmark_responses(run: SeismicRun, p) -> dict[str, float]:
         "peak_base_shear": float(np.abs(shear).max()),
         "rms_base_shear": float(np.sqrt((shear**2).mean())),
     }
+
+
+# The Ohtori-style indices the studies report, each a response over the same motion's no-TMD response.
+INDICES = ("peak_drift_ratio", "rms_drift_ratio", "peak_acceleration", "rms_acceleration", "peak_base_shear")
+
+
+def metric_rows(run: SeismicRun, p, reference: dict[str, float]) -> list[tuple[str, str, float]]:
+    """(quantity, floor, value) rows of a run: the Tables 1-4 quantities per floor ("1".."5"), then the indices
+    against ``reference`` (``benchmark_responses`` of the no-TMD run) and the median current (floor "all")."""
+    rows = []
+    for quantity, values in floor_metrics(run).items():
+        rows += [(quantity, str(floor + 1), float(v)) for floor, v in enumerate(values)]
+    responses = benchmark_responses(run, p)
+    rows += [(f"J_{name}", "all", responses[name] / reference[name]) for name in INDICES]
+    rows.append(("median_current_A", "all", float(np.median(run.current))))
+    return rows

@@ -127,11 +127,7 @@ class BandSpectrum:
 
     def centroid(self, samples: np.ndarray) -> float:
         """The energy-weighted mean frequency of Eq. 23 [Hz]; NaN for a silent window."""
-        density = self._density(samples)
-        energy = density.sum()
-        if energy <= 0:
-            return float("nan")
-        return float(self.freqs @ density / energy)
+        return self.estimate(samples, "band_energy").frequency_hz  # band_energy: the amplitude is one square root
 
     def estimate(self, samples: np.ndarray, amplitude_from: str = "dominant_bin") -> Estimate:
         """Eq. 23's frequency and the amplitude of the sinusoid that would give this window's spectrum.

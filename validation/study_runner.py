@@ -87,19 +87,12 @@ def _law_maps(config: StudyConfig, log) -> dict[str, str] | None:
 
 def prebuild(config: StudyConfig, work: list[Task]) -> None:
     """Compile every building core the tasks need, once, here: workers then load them from the disk cache."""
-    seen = set()
     for task in work:
         record = study_tasks._record(str(task.motion), task.motion_sha256)
         p, _ = study_tasks.building_design({**config.building, **task.variant.building}, task.variant.device)
-        dt = record.dt * seismic.Similitude().time_scale
         kind, _ = parse_controller(task.controller)
-        steps = seismic.CONSTANT_CURRENT_CHUNK if kind != "stft" and kind != "amplitude_aware" else None
-        if steps is None:
-            steps = max(1, int(round(0.05 / dt)))  # the controllers' default hop
-        key = (seismic._substeps_for(p, dt), steps, task.variant.device_form().law)
-        if kind != "no_tmd" and key not in seen:
-            seen.add(key)
-            seismic._unrolled(*key)
+        mode = {"no_tmd": "no_tmd", "stft": "semi_active", "amplitude_aware": "semi_active"}.get(kind, "passive_off")
+        seismic.prepare(record, mode, p, device=task.variant.device_form())  # cached: a repeat costs a lookup
 
 
 class _Progress:

@@ -32,7 +32,6 @@ ROW_COLUMNS = (
     "status",
     "reason",
 )
-INDEX_NAMES = ("peak_drift_ratio", "rms_drift_ratio", "peak_acceleration", "rms_acceleration", "peak_base_shear")
 
 
 @lru_cache(maxsize=256)
@@ -134,15 +133,12 @@ def run(task: Task, config_building: dict, law_map_csv: str | None = None) -> pd
 
 
 def _metric_rows(run, reference, p) -> list[tuple]:
-    rows = []
-    for quantity, values in seismic.floor_metrics(run).items():
-        rows += [(quantity, str(k + 1), float(v)) for k, v in enumerate(values)]
+    """The studies' common rows (``seismic.metric_rows``) and a study's extras: drift per storey, base shear."""
+    rows = seismic.metric_rows(run, p, seismic.benchmark_responses(reference, p))
     h_f = float(p[seismic.generated_building.PARAM_NAMES.index("h_f")])
     drift = np.abs(np.diff(np.vstack([np.zeros_like(run.t), run.displacement]), axis=0)).max(axis=1) / h_f
     rows += [("peak_drift_ratio", str(k + 1), float(v)) for k, v in enumerate(drift)]
-    ours, theirs = seismic.benchmark_responses(run, p), seismic.benchmark_responses(reference, p)
+    ours = seismic.benchmark_responses(run, p)
     rows.append(("peak_base_shear_N", "all", ours["peak_base_shear"]))
     rows.append(("max_peak_drift_ratio", "all", ours["peak_drift_ratio"]))
-    rows += [(f"J_{name}", "all", ours[name] / theirs[name]) for name in INDEX_NAMES]
-    rows.append(("median_current_A", "all", float(np.median(run.current))))
     return rows
