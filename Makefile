@@ -3,15 +3,22 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
+# The editable install is strict: build/__editable__.*/ holds a link per module, so that static tools (ruff,
+# import-linter) see one package. A module added or removed, or the link tree deleted, means installing again.
+MODULES := $(VENV)/.modules
+MODULE_FILES := $(sort $(wildcard cli/*.py derivation/*.py generated/*.py validation/*.py validation/*/*.py \
+	validation/*/data/*.csv reports/*.py bench/*.py))
+$(shell mkdir -p $(VENV) && echo '$(MODULE_FILES)' | cmp -s - $(MODULES) || echo '$(MODULE_FILES)' > $(MODULES))
+LINK_TREE := $(wildcard build/__editable__.mrptmd-*)
 # Earthquake records are read in place, never copied: MRPTMD_RECORDS, else ../shared/records when present.
 RECORDS ?= $(or $(MRPTMD_RECORDS),$(wildcard ../shared/records))
 
-.PHONY: validate derive test lint bench clean
+.PHONY: validate derive test lint bench clean FORCE
 
-$(INSTALLED): pyproject.toml
+$(INSTALLED): pyproject.toml $(MODULES) $(if $(LINK_TREE),,FORCE)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev]' --config-settings editable_mode=strict
 	touch $@
 
 validate: $(INSTALLED)

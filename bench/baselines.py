@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.integrate
+
 from mrptmd.generated import device_slip, mr_torque
 from mrptmd.validation.parameters import parameter_vector
 

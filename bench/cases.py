@@ -19,10 +19,13 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from mrptmd.validation import building, integrator_checks, seismic, seismic_study
-from mrptmd.validation.records import Record, load_record
-from mrptmd.validation.sine import sine_response
-from mrptmd.validation.stft_controller import StftController
+
+from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.building.records import Record, load_record
+from mrptmd.validation.device import integrator_checks
+from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.studies import seismic_study
 
 from .baselines import sine_run_solve_ivp
 from .harness import Table, time_call
@@ -57,14 +60,14 @@ class _References:
 
 def _vm(enabled: bool):
     """Switch the compiled core to CasADi's virtual machine (the baseline of what compiling buys) or back."""
-    from mrptmd.validation import period_map
+    from mrptmd.validation.device import period_map
 
     if enabled:
         os.environ["MRPTMD_COMPILE"] = "0"
     else:
         os.environ.pop("MRPTMD_COMPILE", None)
     period_map.chunk_functions.cache_clear()
-    seismic._unrolled.cache_clear()
+    simulation._unrolled.cache_clear()
 
 
 def device_cases(table: Table, repeat: int, quick: bool, log) -> None:
@@ -105,24 +108,24 @@ def device_cases(table: Table, repeat: int, quick: bool, log) -> None:
 
 
 def _metrics_error(run, reference) -> float:
-    ours, ref = seismic.floor_metrics(run), seismic.floor_metrics(reference)
-    return float(max(np.max(np.abs(ours[q] / ref[q] - 1)) for q in seismic.QUANTITIES))
+    ours, ref = simulation.floor_metrics(run), simulation.floor_metrics(reference)
+    return float(max(np.max(np.abs(ours[q] / ref[q] - 1)) for q in simulation.QUANTITIES))
 
 
 def building_cases(table: Table, folder: Path, repeat: int, log) -> dict[str, Record]:
-    p = building.vector_of(building.identify())
+    p = identification.vector_of(identification.identify())
     records = {name: load_record(name, folder) for name in ("elcentro", "mexico")}
     for name, record in records.items():
         case = f"building + MR-PTMD + STFT controller, {name}"
         log(f"[{case}]")
         _vm(True)
-        vm = time_call(lambda r=record: seismic.simulate(r, "semi_active", p), repeat)
+        vm = time_call(lambda r=record: simulation.simulate(r, "semi_active", p), repeat)
         _vm(False)
-        compiled = time_call(lambda r=record: seismic.simulate(r, "semi_active", p), repeat)
+        compiled = time_call(lambda r=record: simulation.simulate(r, "semi_active", p), repeat)
         size = f"{record.acceleration_g.size} samples"
         table.add(case, "compiled C, buffered calls", size, compiled, _metrics_error(compiled.result, vm.result))
         table.add(case, "CasADi VM", size, vm, 0.0, True)
-        passive = time_call(lambda r=record: seismic.simulate(r, "passive_off", p), repeat)
+        passive = time_call(lambda r=record: simulation.simulate(r, "passive_off", p), repeat)
         table.add(f"building + MR-PTMD at 0 A (no controller), {name}", "compiled C", size, passive)
     case = "El Centro calibration (400 building runs)"
     log(f"[{case}]")
@@ -130,7 +133,7 @@ def building_cases(table: Table, folder: Path, repeat: int, log) -> dict[str, Re
 
     def calibrate():
         return seismic_study.calibrate(
-            records["elcentro"], published, seismic.Similitude(), StftController(), 400, log=lambda *_: None
+            records["elcentro"], published, simulation.Similitude(), StftController(), 400, log=lambda *_: None
         )
 
     compiled = time_call(calibrate, repeat, warmup=0)
@@ -161,9 +164,10 @@ seed = 1
 def study_cases(table: Table, folder: Path, repeat: int, log) -> None:
     """A 36-task study: a plain loop over the tasks (the baseline), then Dask with one and with two workers."""
     from distributed import Client, LocalCluster
-    from mrptmd.validation import study_tasks
-    from mrptmd.validation.study_config import load_study, motion_files, tasks
-    from mrptmd.validation.study_runner import run_study
+
+    from mrptmd.validation.ensemble import tasks as ensemble_tasks
+    from mrptmd.validation.ensemble.config import load_study, motion_files, tasks
+    from mrptmd.validation.ensemble.runner import run_study
 
     case = "study: 3 records + 3 synthetic motions x 2 scales x 3 controllers"
     log(f"[{case}]")
@@ -173,7 +177,7 @@ def study_cases(table: Table, folder: Path, repeat: int, log) -> None:
         config = load_study(config_path)
         work = tasks(config, motion_files(config, Path(tmp) / "motions"))
         size = f"{len(work)} tasks"
-        serial = time_call(lambda: [study_tasks.run(t, config.building) for t in work], repeat)
+        serial = time_call(lambda: [ensemble_tasks.run(t, config.building) for t in work], repeat)
         table.add(case, "plain loop, one process (no Dask)", size, serial, baseline=True)
         for workers in (1, 2):
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
@@ -220,12 +224,12 @@ def scaling(out_dir: Path, records: dict[str, Record] | None, repeat: int, log) 
         timing = time_call(lambda f=freqs, c=currents: sine_response(f, c), repeat)
         rows.append({"series": "frequency points (shooting)", "size": n, "median_s": timing.median_s})
     if records:
-        p = building.vector_of(building.identify())
+        p = identification.vector_of(identification.identify())
         base = records["elcentro"]
         log("[scaling] record length x1 to x8 (El Centro tiled, semi-active)")
         for factor in (1, 2, 4, 8):
             tiled = replace(base, acceleration_g=np.tile(base.acceleration_g, factor))
-            timing = time_call(lambda r=tiled: seismic.simulate(r, "semi_active", p), repeat)
+            timing = time_call(lambda r=tiled: simulation.simulate(r, "semi_active", p), repeat)
             rows.append({"series": "record length (building)", "size": factor, "median_s": timing.median_s})
     frame = pd.DataFrame(rows)
     exponents = {s: _exponent(g["size"], g["median_s"]) for s, g in frame.groupby("series")}

@@ -9,6 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import sympy as sp
 from _common import arguments
+
 from mrptmd.derivation import lagrangian
 from mrptmd.derivation.symbols import gearbox_torque
 

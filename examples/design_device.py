@@ -12,8 +12,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from _common import arguments
+
+from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_values, parameter_vector
-from mrptmd.validation.sine import sine_response
 
 
 def resonance(p, current, frequencies):

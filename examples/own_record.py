@@ -11,10 +11,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from _common import arguments
-from mrptmd.validation import building, seismic
-from mrptmd.validation.records import load_file
-from mrptmd.validation.stft_controller import StftController
-from mrptmd.validation.synthetic_motions import SITES, motion, write_columns
+
+from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.building.records import load_file
+from mrptmd.validation.building.synthetic_motions import SITES, motion, write_columns
 
 
 def main():
@@ -30,11 +31,11 @@ def main():
         path = write_columns(args.out / "synthetic_firm.txt", *motion(site, seed=7))
     record = load_file(path)
     print(f"{record.name}: {record.acceleration_g.size} samples at {record.dt} s, PGA {record.pga_g:.3f} g")
-    p = building.vector_of(building.identify())
+    p = identification.vector_of(identification.identify())
     fig, ax = plt.subplots(figsize=(9, 3.5))
     for mode in ("passive_off", "passive_on", "semi_active"):
-        run = seismic.simulate(record, mode, p, controller=StftController())
-        metrics = seismic.floor_metrics(run)
+        run = simulation.simulate(record, mode, p, controller=StftController())
+        metrics = simulation.floor_metrics(run)
         peak, rms = metrics["peak_disp_mm"][4], metrics["rms_disp_mm"][4]
         print(f"  {mode:12s} 5th floor: peak {peak:.2f} mm, RMS {rms:.2f} mm")
         ax.plot(run.t, 1000 * run.displacement[4], lw=0.8, label=mode.replace("_", "-"))

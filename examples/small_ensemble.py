@@ -10,9 +10,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 from _common import arguments
+
 from mrptmd.reports.study_report import build_study_report
-from mrptmd.validation.study_config import load_study
-from mrptmd.validation.study_runner import run_study
+from mrptmd.validation.ensemble.config import load_study
+from mrptmd.validation.ensemble.runner import run_study
 
 CONFIG = """
 [study]

@@ -10,7 +10,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
-from mrptmd.validation.model_form_study import MODEL_FORM_COLUMNS  # noqa: E402
+
+from mrptmd.validation.studies.model_form_study import MODEL_FORM_COLUMNS  # noqa: E402
 
 from . import figures  # noqa: E402
 from .controller_section import LABELS, fifth_floor_beside_paper  # noqa: E402

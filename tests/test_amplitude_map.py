@@ -3,8 +3,9 @@
 import numpy as np
 import pandas as pd
 import pytest
-from mrptmd.validation import amplitude_map
-from mrptmd.validation.resonance import resonance_curve
+
+from mrptmd.validation.device import amplitude_map
+from mrptmd.validation.device.resonance import resonance_curve
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +56,7 @@ def law_map():
 
 
 def test_current_law_returns_the_map_and_saturates(law_map):
-    from mrptmd.validation import current_law
+    from mrptmd.validation.device import current_law
 
     law = current_law.fit(law_map)
     interior = law_map[(law_map["definition"] == "absolute") & (law_map["current_A"].between(0.5, 2.5))]
@@ -71,8 +72,8 @@ def test_current_law_returns_the_map_and_saturates(law_map):
 
 
 def test_eq24_is_nearest_to_its_own_10_mm_slice(law_map):
-    from mrptmd.validation import current_law
-    from mrptmd.validation.building import EQ24
+    from mrptmd.validation.building.identification import EQ24
+    from mrptmd.validation.device import current_law
 
     law = current_law.fit(law_map)
     gaps = current_law.eq24_gaps(law, law_map, lambda f: np.polyval(EQ24, f)).set_index("amplitude_mm")
@@ -81,7 +82,7 @@ def test_eq24_is_nearest_to_its_own_10_mm_slice(law_map):
 
 
 def test_current_law_refuses_a_map_too_small_for_a_spline(small_map):
-    from mrptmd.validation import current_law
+    from mrptmd.validation.device import current_law
 
     with pytest.raises(ValueError, match="at least 2 amplitudes"):
         current_law.fit(small_map)

@@ -148,7 +148,7 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
     out = tmp_path / "out"
     (out / "results").mkdir(parents=True)
     (out / "results" / "seismic_tables.csv").write_text("from an earlier run\n")
-    from mrptmd.validation import device_study
+    from mrptmd.validation.studies import device_study
 
     def fails_halfway(results, *_args, **_kwargs):
         results.mkdir(parents=True, exist_ok=True)
@@ -173,18 +173,18 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
 
 
 def test_a_diverging_building_run_names_the_time_mode_and_state():
-    from mrptmd.validation import building, seismic
-    from mrptmd.validation.records import load_record
+    from mrptmd.validation.building import identification, simulation
+    from mrptmd.validation.building.records import load_record
 
     record = load_record("elcentro", SHARED)
-    p = building.vector_of(building.identify())
+    p = identification.vector_of(identification.identify())
     for mode in ("passive_on", "semi_active"):
         with pytest.raises(FloatingPointError, match=rf"the {mode} simulation diverged at t = 0.005 s .* state \["):
-            seismic.simulate(record, mode, p, seismic.Similitude(amplitude_factor=1e200))
+            simulation.simulate(record, mode, p, simulation.Similitude(amplitude_factor=1e200))
 
 
 def test_an_internal_error_exits_1_and_debug_shows_the_traceback(monkeypatch, capsys):
-    from mrptmd.validation import records
+    from mrptmd.validation.building import records
 
     def broken(*_args):
         raise KeyError("boom")
@@ -240,9 +240,8 @@ def test_a_bad_parameter_file_is_refused_before_any_work(tmp_path, capsys, monke
 
 
 def test_the_nominal_parameter_file_round_trips_and_set_overrides_it(tmp_path, capsys):
-    from mrptmd.generated import parameters as table
-
     from mrptmd.cli import _device_overrides, build_parser
+    from mrptmd.generated import parameters as table
 
     assert main(["params", "--dump"]) == 0
     path = tmp_path / "nominal.toml"
@@ -261,7 +260,7 @@ def test_the_nominal_parameter_file_round_trips_and_set_overrides_it(tmp_path, c
     [(1e5, "more than max_events = 32 events"), (1e200, "event integrator stopped (f = 3 Hz, I = 1 A")],
 )
 def test_the_event_integrator_turns_chattering_and_overflow_into_errors(amplitude, message):
-    from mrptmd.validation import hybrid
+    from mrptmd.validation.device import hybrid
 
     with pytest.raises(FloatingPointError, match=message.replace("(", r"\(")):
         hybrid.simulate_sine(3.0, 1.0, amplitude_m=amplitude, cycles=2)

@@ -3,6 +3,7 @@
 import itertools
 
 import pytest
+
 from mrptmd.bench import harness
 
 

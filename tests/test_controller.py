@@ -2,7 +2,8 @@
 
 import numpy as np
 import pytest
-from mrptmd.validation.stft_controller import StftController
+
+from mrptmd.validation.building.controllers import StftController
 
 FS = 200.0
 
@@ -73,7 +74,7 @@ def test_bad_controller_settings_are_refused(kwargs, message):
 
 def test_band_dft_equals_the_fft_of_the_windowed_signal():
     """Eq. 20-23 through the band's DFT rows give what the full FFT of the mean-removed, Hann-windowed window gives."""
-    from mrptmd.validation.stft_controller import band_spectrum
+    from mrptmd.validation.building.controllers import band_spectrum
 
     rng = np.random.default_rng(11)
     for size, fs, band in ((200, 200.0, (1.0, 10.0)), (333, 150.0, (0.5, 7.5))):
@@ -104,7 +105,7 @@ def test_both_estimates_recover_a_known_sinusoid(frequency, how):
 
 def test_the_bin_estimate_without_the_scalloping_correction_would_be_low():
     """Half a bin off, a Hann window's bin reads 0.85 of the amplitude: the correction is what fixes it."""
-    from mrptmd.validation.stft_controller import band_spectrum
+    from mrptmd.validation.building.controllers import band_spectrum
 
     t = np.arange(200) / FS_SYNTH
     samples = np.sin(2 * np.pi * 3.5 * t)
@@ -133,7 +134,7 @@ class _RecordingLaw:
 
 
 def test_amplitude_aware_controller_asks_the_law_at_the_estimated_frequency_and_displacement():
-    from mrptmd.validation.stft_controller import AmplitudeAwareController
+    from mrptmd.validation.building.controllers import AmplitudeAwareController
 
     law = _RecordingLaw()
     controller = AmplitudeAwareController(law=law)
@@ -150,7 +151,7 @@ def test_amplitude_aware_controller_asks_the_law_at_the_estimated_frequency_and_
 
 
 def test_amplitude_aware_controller_refuses_bad_settings():
-    from mrptmd.validation.stft_controller import AmplitudeAwareController
+    from mrptmd.validation.building.controllers import AmplitudeAwareController
 
     with pytest.raises(ValueError, match="needs a current law"):
         AmplitudeAwareController()

@@ -3,10 +3,12 @@
 import numpy as np
 import pandas as pd
 import pytest
-from mrptmd.validation import building, claims, controller_study, seismic
-from mrptmd.validation.records import load_record
-from mrptmd.validation.seismic_study import load_published_tables
 
+from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building.records import load_record
+from mrptmd.validation.published import claims
+from mrptmd.validation.studies import controller_study
+from mrptmd.validation.studies.seismic_study import load_published_tables
 from tests.test_seismic import SHARED, needs_records
 
 
@@ -17,25 +19,25 @@ def elcentro():
 
 @needs_records
 def test_constant_current_mode_is_passive_on_at_1p8_amps_and_refuses_bad_currents(elcentro):
-    p = building.vector_of(building.identify())
-    on = seismic.simulate(elcentro, "passive_on", p)
-    same = seismic.simulate(elcentro, seismic.CONSTANT_CURRENT, p, current_a=1.8)
+    p = identification.vector_of(identification.identify())
+    on = simulation.simulate(elcentro, "passive_on", p)
+    same = simulation.simulate(elcentro, simulation.CONSTANT_CURRENT, p, current_a=1.8)
     np.testing.assert_array_equal(on.displacement, same.displacement)
     for bad in (-0.1, 3.5, float("nan")):
         with pytest.raises(ValueError, match="current_a"):
-            seismic.simulate(elcentro, seismic.CONSTANT_CURRENT, p, current_a=bad)
+            simulation.simulate(elcentro, simulation.CONSTANT_CURRENT, p, current_a=bad)
     with pytest.raises(ValueError, match="current_a goes with mode"):
-        seismic.simulate(elcentro, "passive_on", p, current_a=1.0)
+        simulation.simulate(elcentro, "passive_on", p, current_a=1.0)
 
 
 @pytest.fixture(scope="module")
 def study(elcentro):
-    from mrptmd.validation.seismic_study import current_law_for
+    from mrptmd.validation.studies.seismic_study import current_law_for
 
     law = current_law_for(SHARED / "no-such-folder", log=lambda *_: None)  # the coarse fallback map
-    p = building.vector_of(building.identify())
+    p = identification.vector_of(identification.identify())
     result = controller_study.run_controller_study(
-        {"elcentro": elcentro}, p, seismic.Similitude(), law, scales=(0.5, 1.0), grid_step_a=0.5, log=lambda *_: None
+        {"elcentro": elcentro}, p, simulation.Similitude(), law, scales=(0.5, 1.0), grid_step_a=0.5, log=lambda *_: None
     )
     return result, p
 
@@ -73,16 +75,16 @@ def test_best_constant_is_no_worse_than_any_constant_it_searched(study, elcentro
     best = result["best_constant"].set_index("scale").loc[1.0]
     assert 0.0 <= best["current_A"] <= 3.0 and best["runs"] >= 7
     for current in (0.5, 1.5, 3.0):
-        run = seismic.simulate(elcentro, seismic.CONSTANT_CURRENT, p, current_a=current)
-        assert rms5.loc["best_constant", "value"] <= seismic.floor_metrics(run)["rms_disp_mm"][4] + 1e-12
+        run = simulation.simulate(elcentro, simulation.CONSTANT_CURRENT, p, current_a=current)
+        assert rms5.loc["best_constant", "value"] <= simulation.floor_metrics(run)["rms_disp_mm"][4] + 1e-12
 
 
 @needs_records
 def test_paper_controller_column_is_the_seismic_studys_semi_active(study, elcentro):
     result, p = study
     layout = controller_study.tables_layout(result["comparison"], "paper_stft")
-    semi = seismic.floor_metrics(seismic.simulate(elcentro, "semi_active", p))
-    for quantity in seismic.QUANTITIES:
+    semi = simulation.floor_metrics(simulation.simulate(elcentro, "semi_active", p))
+    for quantity in simulation.QUANTITIES:
         rows = layout[layout["quantity"] == quantity].sort_values("floor")
         np.testing.assert_allclose(rows["semi_active"], semi[quantity], rtol=1e-12)
 

@@ -5,9 +5,11 @@ import casadi as ca
 import numpy as np
 import pytest
 import scipy.signal
-from mrptmd.validation import compiled, hybrid, integrator_checks, jenkin, lti, period_map, shooting
-from mrptmd.validation.resonance import resonance_curve
-from mrptmd.validation.sine import sine_response
+
+from mrptmd.validation.device import hybrid, integrator_checks, jenkin, period_map, shooting
+from mrptmd.validation.device.resonance import resonance_curve
+from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.numerics import compiled, lti
 
 FIGURE5_CURRENTS = (0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.5, 3.0)
 

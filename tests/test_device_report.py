@@ -4,9 +4,10 @@ import json
 
 import pandas as pd
 import pytest
+
 from mrptmd.reports.build import build_report
-from mrptmd.validation.device_study import DeviceStudyConfig, run_device_study
-from mrptmd.validation.published import CHECK_COLUMNS, verdict
+from mrptmd.validation.published.registry import CHECK_COLUMNS, verdict
+from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +49,7 @@ def test_results_files_have_the_documented_columns(built):
 
 def test_every_verdict_follows_from_its_numbers(built):
     root, _, _, _ = built
-    from mrptmd.validation.published import load_published
+    from mrptmd.validation.published.registry import load_published
 
     published = load_published()
     checks = pd.read_csv(root / "results" / "checks.csv")

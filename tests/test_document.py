@@ -3,6 +3,7 @@
 import json
 
 import pandas as pd
+
 from mrptmd.reports.document import FOLD_ROWS, Document
 from mrptmd.reports.scorecard import scorecard
 

@@ -1,6 +1,7 @@
 """Derived Eq. 12, 14, 15, 18, 19 against the paper's as published."""
 
 import sympy as sp
+
 from mrptmd.derivation import lagrangian, paper_equations
 from mrptmd.derivation.symbols import P, gearbox_torque, thp_s, xg_ddot
 

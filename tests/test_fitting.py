@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
-from mrptmd.validation import fit_study
-from mrptmd.validation.fitting import fit_polynomial
+
+from mrptmd.validation.numerics.fitting import fit_polynomial
 from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.studies import fit_study
 
 EQ24 = {3: 0.4855, 2: -4.7813, 1: 16.076, 0: -17.376}
 

@@ -1,6 +1,7 @@
 """The planetary gearbox from rolling contact and virtual work against Eq. 6-9, 16-17."""
 
 import sympy as sp
+
 from mrptmd.derivation import gearbox, paper_equations
 from mrptmd.derivation.symbols import P
 

@@ -7,6 +7,7 @@ import casadi
 import numpy as np
 import pytest
 import sympy as sp
+
 from mrptmd.derivation.derive import default_output_dir, stale_files
 from mrptmd.generated import parameters as generated_parameters
 from mrptmd.validation.parameters import parameter_vector

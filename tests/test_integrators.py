@@ -2,11 +2,12 @@
 
 import numpy as np
 import pytest
+
 from mrptmd.generated import mr_torque
-from mrptmd.validation import hybrid, integrator_checks
-from mrptmd.validation.batch import simulate_sine_batch, switch_times
+from mrptmd.validation.device import hybrid, integrator_checks
+from mrptmd.validation.device.march import simulate_sine_batch, switch_times
+from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.sine import sine_response
 
 CASES = ((2.2, 0.0), (4.3, 1.8))
 

@@ -1,9 +1,10 @@
 """Two independent routes to the equations of motion agree, and energy is conserved without losses."""
 
 import sympy as sp
+from sympy.physics.mechanics import dynamicsymbols
+
 from mrptmd.derivation import lagrangian
 from mrptmd.derivation.symbols import P, thpd_s, xad_s, xg_ddot
-from sympy.physics.mechanics import dynamicsymbols
 
 
 def test_lagranges_method_equals_own_euler_lagrange():

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
-from mrptmd.validation import linear_analysis
+
+from mrptmd.validation.device import linear_analysis
+from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.sine import sine_response
 
 
 def test_mode_systems_have_the_analytic_rigid_frame_frequencies():

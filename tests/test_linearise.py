@@ -2,6 +2,7 @@
 
 import numpy as np
 import sympy as sp
+
 from mrptmd.derivation import lagrangian, linearise
 from mrptmd.generated import device_slip, device_stick
 from mrptmd.validation.parameters import parameter_vector

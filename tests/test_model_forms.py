@@ -6,16 +6,17 @@ import numpy as np
 import pandas as pd
 import pytest
 import sympy as sp
+
 from mrptmd.derivation import device_forms as derived
 from mrptmd.derivation import gearbox
 from mrptmd.derivation.symbols import P
 from mrptmd.generated import mr_torque
-from mrptmd.validation import building, model_form_study, seismic
-from mrptmd.validation.device_forms import DeviceForm
+from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building.records import load_record
+from mrptmd.validation.device.forms import DeviceForm
+from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.records import load_record
-from mrptmd.validation.sine import sine_response
-
+from mrptmd.validation.studies import model_form_study
 from tests.test_seismic import SHARED, needs_records
 
 
@@ -79,10 +80,10 @@ def test_device_forms_need_the_shooting_backend():
 @needs_records
 def test_building_with_a_sharp_bouc_wen_element_is_the_published_building():
     record = load_record("elcentro", SHARED)
-    p = building.vector_of(building.identify())
-    jenkin = seismic.floor_metrics(seismic.simulate(record, "passive_on", p))
-    sharp = seismic.floor_metrics(
-        seismic.simulate(record, "passive_on", p, device=DeviceForm("bouc_wen", exponent=200.0))
+    p = identification.vector_of(identification.identify())
+    jenkin = simulation.floor_metrics(simulation.simulate(record, "passive_on", p))
+    sharp = simulation.floor_metrics(
+        simulation.simulate(record, "passive_on", p, device=DeviceForm("bouc_wen", exponent=200.0))
     )
     np.testing.assert_allclose(sharp["rms_disp_mm"], jenkin["rms_disp_mm"], rtol=0.03)
 
@@ -92,15 +93,15 @@ def test_calibration_recovers_known_device_and_building_constants():
     """Tables made by our own model with known constants: the fit must find them again from a perturbed start."""
     record = load_record("elcentro", SHARED)
     truth_device = DeviceForm("torque_scale", kappa=0.3, torque_offset_nm=0.05)
-    nominal_f1 = building.identify()["f_1_hz"]
-    truth = building.design(1.1 * nominal_f1, model_form_study.HELD_ZETA_1, 1.5)
-    p, sim = building.vector_of(truth), seismic.Similitude(amplitude_factor=0.9)
+    nominal_f1 = identification.identify()["f_1_hz"]
+    truth = identification.design(1.1 * nominal_f1, model_form_study.HELD_ZETA_1, 1.5)
+    p, sim = identification.vector_of(truth), simulation.Similitude(amplitude_factor=0.9)
     rows = []
     metrics = {
-        m: seismic.floor_metrics(seismic.simulate(record, m, p, sim, device=truth_device))
+        m: simulation.floor_metrics(simulation.simulate(record, m, p, sim, device=truth_device))
         for m in ("passive_off", "passive_on")
     }
-    for quantity in seismic.QUANTITIES:
+    for quantity in simulation.QUANTITIES:
         for floor in range(5):
             rows.append(
                 {
@@ -127,7 +128,7 @@ def test_calibration_recovers_known_device_and_building_constants():
 @needs_records
 def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_path):
     loaded = {name: load_record(name, SHARED) for name in ("elcentro", "mexico", "northridge")}
-    calibrated = dict(building.identify(), amplitude_factor=1.0)
+    calibrated = dict(identification.identify(), amplitude_factor=1.0)
     candidates = tuple(c for c in model_form_study.CANDIDATES if c.name in ("published", "torque_scale"))
     facts = model_form_study.write_model_form_study(
         tmp_path,

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+
 from mrptmd.generated import mr_torque
 from mrptmd.validation.parameters import parameter_vector
 

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from mrptmd.derivation.parameters import PARAMETERS
 from mrptmd.generated import parameters as generated
 from mrptmd.validation.parameters import ParameterError, check_current, parameter_values, parameter_vector

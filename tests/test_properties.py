@@ -7,10 +7,17 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
 from mrptmd.generated import mr_torque
-from mrptmd.validation.batch import simulate_sine_batch
+from mrptmd.validation.building.records import (
+    DT_RANGE_S,
+    MAX_ABS_ACCELERATION_G,
+    RecordFormatError,
+    load_at2,
+    load_columns,
+)
+from mrptmd.validation.device.march import simulate_sine_batch
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.records import DT_RANGE_S, MAX_ABS_ACCELERATION_G, RecordFormatError, load_at2, load_columns
 
 SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
 

@@ -1,7 +1,8 @@
 """The published-value data file and the computed verdicts."""
 
 import pytest
-from mrptmd.validation.published import check_row, load_published, verdict
+
+from mrptmd.validation.published.registry import check_row, load_published, verdict
 
 
 def test_every_published_value_has_source_unit_tolerance_and_how_read():

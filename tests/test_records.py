@@ -5,7 +5,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mrptmd.validation.records import RecordFormatError, load_at2, load_columns, load_peknold, load_record, records_dir
+
+from mrptmd.validation.building.records import (
+    RecordFormatError,
+    load_at2,
+    load_columns,
+    load_peknold,
+    load_record,
+    records_dir,
+)
 
 SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
 pytestmark = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")

@@ -7,9 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 import scipy.linalg
-from mrptmd.validation import building, seismic
-from mrptmd.validation.records import load_record
-from mrptmd.validation.seismic_study import TABLE_COLUMNS, load_published_tables, run_seismic_study
+
+from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building.records import load_record
+from mrptmd.validation.studies.seismic_study import TABLE_COLUMNS, load_published_tables, run_seismic_study
 
 SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
 needs_records = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
@@ -18,7 +19,7 @@ needs_records = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/
 def test_modal_frequencies_match_an_independent_eigen_solution():
     k = np.array([9.0e4, 5.0e4, 4.5e4, 4.0e4, 3.0e4])
     m_f, device = 5.0, 3.2 + 1.75
-    p = building.building_vector(k, 0.0)
+    p = identification.building_vector(k, 0.0)
     mass = np.diag([m_f] * 4 + [m_f + device])
     stiffness = np.zeros((5, 5))
     for storey in range(5):  # storey s joins floor s-1 (or the ground) and floor s
@@ -28,39 +29,43 @@ def test_modal_frequencies_match_an_independent_eigen_solution():
             stiffness[storey - 1, storey] -= k[storey]
             stiffness[storey, storey - 1] -= k[storey]
     reference = np.sqrt(scipy.linalg.eigh(stiffness, mass, eigvals_only=True)) / (2 * np.pi)
-    np.testing.assert_allclose(building.modal_frequencies_hz(p), reference, rtol=1e-10)
+    np.testing.assert_allclose(identification.modal_frequencies_hz(p), reference, rtol=1e-10)
 
 
 def test_identification_puts_the_first_mode_at_eq24_for_1p8_amps():
-    identified = building.identify()
-    f_target = building.eq24_frequency(1.8)
+    identified = identification.identify()
+    f_target = identification.eq24_frequency(1.8)
     assert 0.4855 * f_target**3 - 4.7813 * f_target**2 + 16.076 * f_target - 17.376 == pytest.approx(1.8)
-    assert building.modal_frequencies_hz(building.vector_of(identified))[0] == pytest.approx(f_target, rel=1e-10)
-    stiff_base = building.design(f_target, 0.02, first_storey_ratio=2.0)
-    assert building.modal_frequencies_hz(building.vector_of(stiff_base))[0] == pytest.approx(f_target, rel=1e-10)
+    assert identification.modal_frequencies_hz(identification.vector_of(identified))[0] == pytest.approx(
+        f_target, rel=1e-10
+    )
+    stiff_base = identification.design(f_target, 0.02, first_storey_ratio=2.0)
+    assert identification.modal_frequencies_hz(identification.vector_of(stiff_base))[0] == pytest.approx(
+        f_target, rel=1e-10
+    )
     assert stiff_base["stiffness"][0] == pytest.approx(2 * stiff_base["stiffness"][1])
 
 
 def test_similitude_and_modes_refuse_bad_input():
     with pytest.raises(ValueError, match="time_scale"):
-        seismic.Similitude(time_scale=0).scaled(None)
+        simulation.Similitude(time_scale=0).scaled(None)
     with pytest.raises(ValueError, match="stiffness"):
-        building.building_vector(-1.0, 0.0)
+        identification.building_vector(-1.0, 0.0)
     with pytest.raises(ValueError, match="zeta_1"):
-        building.design(4.0, -0.1)
+        identification.design(4.0, -0.1)
 
 
 @needs_records
 def test_a_huge_yield_torque_makes_every_mode_the_same():
     record = load_record("elcentro", SHARED)
-    identified = building.identify()
-    p = building.vector_of(identified, {"tau_0": 1.0e7})
-    off = seismic.floor_metrics(seismic.simulate(record, "passive_off", p))
-    on = seismic.floor_metrics(seismic.simulate(record, "passive_on", p))
-    for q in seismic.QUANTITIES:
+    identified = identification.identify()
+    p = identification.vector_of(identified, {"tau_0": 1.0e7})
+    off = simulation.floor_metrics(simulation.simulate(record, "passive_off", p))
+    on = simulation.floor_metrics(simulation.simulate(record, "passive_on", p))
+    for q in simulation.QUANTITIES:
         np.testing.assert_allclose(off[q], on[q], rtol=1e-12)
     with pytest.raises(ValueError, match="mode must be one of"):
-        seismic.simulate(record, "active", p)
+        simulation.simulate(record, "active", p)
 
 
 @needs_records

@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from mrptmd.reports import study_report
-from mrptmd.validation import study_tasks
-from mrptmd.validation.study_config import StudyConfigError, load_study, motion_files, tasks
-from mrptmd.validation.study_runner import read_results, run_study
 
 from mrptmd.cli import main
+from mrptmd.reports import study_report
+from mrptmd.validation.ensemble import tasks as ensemble_tasks
+from mrptmd.validation.ensemble.config import StudyConfigError, load_study, motion_files, tasks
+from mrptmd.validation.ensemble.runner import read_results, run_study
 from tests.test_seismic import SHARED, needs_records
 
 CONFIG = """
@@ -84,14 +84,14 @@ def test_a_study_runs_on_two_workers_resumes_and_records_failures(config_path, t
     assert (first.tasks_total, first.tasks_run, first.workers) == (12, 5, 2)
     assert len(list((out / "results").glob("part-*.parquet"))) == 2  # chunks of 4: one full, one at the end
 
-    real = study_tasks.seismic.simulate
+    real = ensemble_tasks.simulation.simulate
 
     def broken_for_stft(record, mode, *args, **kwargs):
         if mode == "semi_active":
             raise FloatingPointError("the semi_active simulation diverged (a test)")
         return real(record, mode, *args, **kwargs)
 
-    monkeypatch.setattr(study_tasks.seismic, "simulate", broken_for_stft)
+    monkeypatch.setattr(ensemble_tasks.simulation, "simulate", broken_for_stft)
     second = run_study(config, out, client=client, log=log.append, progress_stream=io.StringIO())
     assert (second.tasks_skipped, second.tasks_run) == (5, 7)
     results = read_results(out)
@@ -103,7 +103,7 @@ def test_a_study_runs_on_two_workers_resumes_and_records_failures(config_path, t
     assert set(failed["controller"]) <= {"stft"} and len(failed) == second.tasks_failed > 0
     assert failed["reason"].str.contains("diverged").all()
 
-    monkeypatch.setattr(study_tasks.seismic, "simulate", real)
+    monkeypatch.setattr(ensemble_tasks.simulation, "simulate", real)
     third = run_study(config, out, client=client, retry_failed=True, log=log.append, progress_stream=io.StringIO())
     assert third.tasks_run == len(failed) and third.tasks_failed == 0
     ok = read_results(out)
@@ -196,7 +196,7 @@ def test_variants_change_the_device_and_the_building(tmp_path, records_subset):
     config = load_study(path)
     work = tasks(config, motion_files(config, tmp_path / "motions"))
     assert [t.variant.name for t in work] == ["as derived", "soft damper, damped frame"]
-    rows = [study_tasks.run(t, config.building) for t in work]
+    rows = [ensemble_tasks.run(t, config.building) for t in work]
     assert all((r["status"] == "ok").all() for r in rows)
     rms = [r[(r["quantity"] == "rms_disp_mm") & (r["floor"] == "5")]["value"].iloc[0] for r in rows]
     assert rms[1] < 0.8 * rms[0]  # a softer damper and a more damped frame: a smaller response
@@ -219,23 +219,23 @@ def test_a_bad_record_fails_its_tasks_and_not_the_study(tmp_path, records_subset
 
 @needs_records
 def test_amplitude_aware_tasks_fit_their_law_from_the_map_they_are_given(tmp_path, records_subset):
-    from mrptmd.validation.amplitude_map import resonance_map
+    from mrptmd.validation.device.amplitude_map import resonance_map
 
     path = tmp_path / "aware.toml"
     path.write_text(f'[study]\nrecords = "{records_subset}"\ncontrollers = ["amplitude_aware"]\n')
     config = load_study(path)
     (task,) = tasks(config, motion_files(config, tmp_path / "motions"))
-    without = study_tasks.run(task, config.building)
+    without = ensemble_tasks.run(task, config.building)
     assert without["status"].iloc[0] == "failed" and "needs a resonance map" in without["reason"].iloc[0]
     law_map = resonance_map((0.0, 1.0, 2.0, 3.0), (1.0, 10.0), log=lambda *_: None).to_csv(index=False)
-    rows = study_tasks.run(task, config.building, law_map)
+    rows = ensemble_tasks.run(task, config.building, law_map)
     assert (rows["status"] == "ok").all()
     median = rows[rows["quantity"] == "median_current_A"]["value"].iloc[0]
     assert 0.0 <= median < 1.8  # at building amplitudes the law asks for less than the 10 mm passive-on setting
 
 
 def test_each_variant_gets_the_resonance_map_of_its_own_device(tmp_path):
-    from mrptmd.validation.study_runner import _law_maps
+    from mrptmd.validation.ensemble.runner import _law_maps
 
     path = tmp_path / "maps.toml"
     path.write_text(

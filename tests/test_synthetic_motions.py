@@ -5,8 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import scipy.signal
-from mrptmd.validation import synthetic_motions as sm
-from mrptmd.validation.records import load_file
+
+from mrptmd.validation.building import synthetic_motions as sm
+from mrptmd.validation.building.records import load_file
 
 
 @pytest.mark.parametrize("site_name", ["soft", "firm"])

@@ -11,6 +11,7 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
+
 from mrptmd.generated import parameters as table
 
 _BY_NAME = {row["name"]: row for row in table.PARAMETER_TABLE}

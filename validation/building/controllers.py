@@ -1,0 +1,218 @@
+"""The STFT semi-active controller (Section 3.3, Eq. 20-24).
+
+Every ``hop_s`` the controller takes the last ``window_s`` of the top-floor absolute acceleration,
+applies a Hann window h(t - tau) (Eq. 20), Fourier transforms it (Eq. 21), forms the energy density
+P = |X|^2 (Eq. 22) and takes the dominant frequency as the energy-weighted mean frequency over
+``band_hz`` (Eq. 23, with the integrals restricted to the band). The current follows Eq. 24 with the
+published saturation: 0 A below 2.3 Hz, 3 A above 4.6 Hz (Eq. 24 itself is clipped to 0-3 A in
+between). The new current takes effect ``delay_s`` after the estimate (rounded to whole hops); the
+window adds about ``window_s/2`` of delay of its own. Before the first full window the current stays
+at ``initial_current_a`` (the passive-on tuning). ``source`` = "ground" listens to the shaker-table
+acceleration instead of the top floor's (the paper uses the top floor; the switch shows how much the
+building's own resonance in that signal pulls the estimate).
+
+``AmplitudeAwareController`` keeps all of that and reads a second number off the same transform: the response
+amplitude at the dominant frequency, which sets the current through I(f, A) (``current_law``) instead of Eq. 24.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+
+from mrptmd.validation.building.identification import EQ24
+
+AMPLITUDE_ESTIMATES = ("dominant_bin", "band_energy")
+
+
+class Estimate(NamedTuple):
+    """What one window says: Eq. 23's frequency [Hz] and the acceleration amplitude there [signal units]."""
+
+    frequency_hz: float
+    amplitude: float
+
+    @property
+    def displacement_amplitude(self) -> float:
+        """The displacement amplitude of a harmonic motion with this acceleration amplitude and frequency."""
+        return self.amplitude / (2 * np.pi * self.frequency_hz) ** 2
+
+
+# What the controller listens to: the paper's top-floor acceleration, or (a switch) the table's.
+SOURCES = ("top_floor", "ground")
+
+
+@dataclass(frozen=True)
+class StftController:
+    window_s: float = 1.0
+    hop_s: float = 0.05
+    band_hz: tuple[float, float] = (1.0, 10.0)
+    delay_s: float = 0.0
+    initial_current_a: float = 1.8
+    saturation_hz: tuple[float, float] = (2.3, 4.6)
+    source: str = "top_floor"
+    amplitude_estimate: str = "dominant_bin"  # recorded for every controller, used by the amplitude-aware one
+
+    def __post_init__(self):
+        if self.source not in SOURCES:
+            raise ValueError(f"source = {self.source!r}: must be one of {SOURCES}")
+        if not (np.isfinite(self.window_s) and self.window_s > 0):
+            raise ValueError(f"window_s = {self.window_s!r}: must be > 0 s")
+        if not (0 < self.hop_s <= self.window_s):
+            raise ValueError(f"hop_s = {self.hop_s!r}: must be in (0, window_s = {self.window_s}] s")
+        lo, hi = self.band_hz
+        if not (0 <= lo < hi):
+            raise ValueError(f"band_hz = {self.band_hz!r}: need 0 <= low < high [Hz]")
+        if not (np.isfinite(self.delay_s) and self.delay_s >= 0):
+            raise ValueError(f"delay_s = {self.delay_s!r}: must be >= 0 s")
+        if not 0 <= self.initial_current_a <= 3:
+            raise ValueError(f"initial_current_a = {self.initial_current_a!r}: must be in [0, 3] A")
+        if self.amplitude_estimate not in AMPLITUDE_ESTIMATES:
+            raise ValueError(f"amplitude_estimate = {self.amplitude_estimate!r}: must be one of {AMPLITUDE_ESTIMATES}")
+
+    def dominant_frequency(self, samples, fs: float) -> float:
+        """Eq. 20-23 on one window of samples at sampling rate ``fs`` [Hz]; NaN for a silent window."""
+        samples = np.asarray(samples, dtype=float)
+        return band_spectrum(samples.size, float(fs), tuple(self.band_hz)).centroid(samples)
+
+    def estimate(self, samples, fs: float) -> Estimate:
+        """Frequency (Eq. 23) and amplitude on one window; NaN for a silent window."""
+        spectrum = band_spectrum(np.size(samples), float(fs), tuple(self.band_hz))
+        return spectrum.estimate(np.asarray(samples, dtype=float), self.amplitude_estimate)
+
+    def current_from(self, estimate: Estimate) -> float:
+        return self.current_for(estimate.frequency_hz)
+
+    def current_for(self, frequency_hz: float) -> float:
+        """Eq. 24 with the published saturation; NaN keeps the previous current."""
+        lo, hi = self.saturation_hz
+        if frequency_hz < lo:
+            return 0.0
+        if frequency_hz > hi:
+            return 3.0
+        a3, a2, a1, a0 = EQ24
+        return float(np.clip(a3 * frequency_hz**3 + a2 * frequency_hz**2 + a1 * frequency_hz + a0, 0.0, 3.0))
+
+    def new_schedule(self, dt: float) -> ControlSchedule:
+        return ControlSchedule(self, dt)
+
+
+class BandSpectrum:
+    """Eq. 20-23 for windows of one length: the Hann-windowed DFT at the rfft bins inside the band only.
+
+    Only the band's bins enter Eq. 23, so one small matrix product per hop replaces the whole FFT (the same
+    numbers as ``rfft`` of the windowed, mean-removed samples at those bins). The mean is removed through
+    rows themselves (removing the mean is linear), so a window is used as it lies in the signal.
+    """
+
+    def __init__(self, size: int, fs: float, band_hz: tuple[float, float]):
+        freqs = np.fft.rfftfreq(size, 1.0 / fs)
+        bins = np.nonzero((freqs >= band_hz[0]) & (freqs <= band_hz[1]))[0]
+        phase = -2 * np.pi * np.outer(bins, np.arange(size)) / size
+        window = np.hanning(size)
+        rows = np.vstack([np.cos(phase) * window, np.sin(phase) * window])  # real parts, then imaginary
+        self.rows = rows - rows.sum(axis=1, keepdims=True) / size  # rows @ x == rows_raw @ (x - mean(x))
+        self.freqs = freqs[bins]
+
+        self.bin_hz = fs / size
+        self.coherent_gain = window.sum() / 2  # |X| of a unit sinusoid on a bin
+        self.power_gain = size * (window**2).sum() / 4  # its energy summed over the positive bins (Parseval)
+
+    def _density(self, samples):
+        parts = self.rows @ samples
+        return (parts * parts).reshape(2, -1).sum(axis=0)
+
+    def centroid(self, samples: np.ndarray) -> float:
+        """The energy-weighted mean frequency of Eq. 23 [Hz]; NaN for a silent window."""
+        return self.estimate(samples, "band_energy").frequency_hz  # band_energy: the amplitude is one square root
+
+    def estimate(self, samples: np.ndarray, amplitude_from: str = "dominant_bin") -> Estimate:
+        """Eq. 23's frequency and the amplitude of the sinusoid that would give this window's spectrum.
+
+        ``dominant_bin``: |X| at the bin nearest the dominant frequency over the Hann window's gain at that
+        frequency's offset from the bin (its scalloping, sinc(d)/(1 - d^2), corrected with the estimated
+        frequency). ``band_energy``: the band's whole energy through the window's power gain (Parseval), the
+        amplitude of one sinusoid carrying all of it.
+        """
+        density = self._density(samples)
+        energy = density.sum()
+        if not (energy > 0) or not self.freqs.size:  # silent, or not finite (a diverging run is refused later)
+            return Estimate(float("nan"), float("nan"))
+        frequency = float(self.freqs @ density / energy)
+        if amplitude_from == "band_energy":
+            return Estimate(frequency, float(np.sqrt(energy / self.power_gain)))
+        # Scalar arithmetic: this runs every hop of every controlled simulation.
+        nearest = min(max(round((frequency - self.freqs[0]) / self.bin_hz), 0), self.freqs.size - 1)
+        offset = (frequency - float(self.freqs[nearest])) / self.bin_hz
+        if offset == 0:
+            hann_response = 1.0
+        elif abs(offset) < 0.999:
+            hann_response = math.sin(math.pi * offset) / (math.pi * offset) / (1 - offset**2)
+        else:
+            hann_response = 0.5
+        return Estimate(frequency, math.sqrt(float(density[nearest])) / (self.coherent_gain * hann_response))
+
+
+@lru_cache(maxsize=32)
+def band_spectrum(size: int, fs: float, band_hz: tuple[float, float]) -> BandSpectrum:
+    return BandSpectrum(size, fs, band_hz)
+
+
+class ControlSchedule:
+    """The controller's state over one run: estimates so far and the currents waiting for their delay."""
+
+    def __init__(self, controller: StftController, dt: float):
+        self.controller, self.dt = controller, dt
+        self.window = max(8, int(round(controller.window_s / dt)))
+        self.delay_steps = int(round(controller.delay_s / controller.hop_s)) * max(1, int(round(controller.hop_s / dt)))
+        self.spectrum = band_spectrum(self.window, 1.0 / dt, tuple(controller.band_hz))
+        self.current = controller.initial_current_a
+        self.pending: list[tuple[int, float]] = []
+        self.times: list[float] = []
+        self.freqs: list[float] = []
+        self.amplitudes: list[float] = []
+
+    def observe(self, step: int, top_acceleration: np.ndarray) -> None:
+        if top_acceleration.size < self.window:
+            return
+        estimate = self.spectrum.estimate(top_acceleration[-self.window :], self.controller.amplitude_estimate)
+        self.times.append(step * self.dt)
+        self.freqs.append(estimate.frequency_hz)
+        self.amplitudes.append(estimate.displacement_amplitude)
+        if math.isfinite(estimate.frequency_hz):
+            self.pending.append((step + self.delay_steps, self.controller.current_from(estimate)))
+
+    def current_at(self, step: int) -> float:
+        while self.pending and self.pending[0][0] <= step:
+            self.current = self.pending.pop(0)[1]
+        return self.current
+
+    def estimates(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array(self.times), np.array(self.freqs)
+
+    def displacement_amplitudes(self) -> np.ndarray:
+        """Per estimate: the displacement amplitude at the dominant frequency [m, for a signal in m/s^2]."""
+        return np.array(self.amplitudes)
+
+
+@dataclass(frozen=True)
+class AmplitudeAwareController(StftController):
+    """Eq. 20-23 for the frequency, the same window's amplitude for A, and I(f, A) for the current.
+
+    The amplitude is the top floor's absolute displacement at the dominant frequency, which is the base motion
+    the damper's pendulum feels, the A of the device map (the law's amplitudes are in mm at the device's
+    scale, the scale of the building model). The law saturates by itself, so ``saturation_hz`` is unused.
+    """
+
+    law: object = field(default=None, compare=False)  # current_law.CurrentLaw
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.law is None:
+            raise ValueError("law: the amplitude-aware controller needs a current law I(f, A) (current_law.fit)")
+
+    def current_from(self, estimate: Estimate) -> float:
+        return float(self.law.current(estimate.frequency_hz, 1000.0 * estimate.displacement_amplitude))

@@ -1,0 +1,323 @@
+"""Simulation of the building with the MR-PTMD under a scaled earthquake record, in any control mode.
+
+Integration: RK4 on the generated building model with the Jenkin element (clipped torque, return map
+after each substep), a CasADi Function of one record interval unrolled with ``mapaccum`` over a controller
+hop (semi-active) or a longer chunk (constant current), generated as C and compiled once (``compiled``).
+Between hops the STFT controller reads the top-floor acceleration and schedules the next current. The
+building without the pendulum (``no_tmd``) is linear: its exact first-order-hold response is summed mode
+by mode with recursive filters, as ``scipy.signal.lsim`` computes it but without its Python loop.
+
+Modes: ``no_tmd`` (pendulum held rigid: the device is a mass on
+floor 5), ``passive_off`` (0 A), ``passive_on`` (1.8 A) and ``semi_active`` (STFT control, the paper's controller
+or any other with its interface, such as the amplitude-aware one); besides them ``constant_current`` at any
+``current_a``.
+
+Similitude (Section 4.2): the record's time axis is compressed by ``time_scale`` (1:4). Accelerations
+are multiplied by ``acceleration_scale`` (default L/T^2 = (1/20)/(1/4)^2 = 0.8; gravity similitude
+would be 1.0) and by ``amplitude_factor`` (the shaker's gain, 1 unless calibrated).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from mrptmd.generated import building as generated_building
+from mrptmd.generated import mr_torque
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.building.identification import DESIGN_CURRENT_A, rigid_device_matrices
+from mrptmd.validation.building.records import G, Record
+from mrptmd.validation.device import hysteresis
+from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
+from mrptmd.validation.numerics import lti
+from mrptmd.validation.numerics.compiled import Buffered, compiled
+
+MODES = ("no_tmd", "passive_off", "passive_on", "semi_active")
+CONSTANT_CURRENT = "constant_current"
+LENGTH_SCALE, TIME_SCALE = 1 / 20, 1 / 4
+N_Q = 6
+N_X = 2 * N_Q + 1  # q, qd, theta_s
+
+
+@dataclass(frozen=True)
+class Similitude:
+    time_scale: float = TIME_SCALE
+    acceleration_scale: float = LENGTH_SCALE / TIME_SCALE**2
+    amplitude_factor: float = 1.0
+
+    def scaled(self, record: Record) -> tuple[float, np.ndarray]:
+        """(dt [s], ground acceleration [m/s^2]) on the model's time axis."""
+        for name in ("time_scale", "acceleration_scale", "amplitude_factor"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}: must be finite and > 0")
+        return record.dt * self.time_scale, record.acceleration_g * G * self.acceleration_scale * self.amplitude_factor
+
+
+@dataclass
+class SeismicRun:
+    mode: str
+    t: np.ndarray
+    displacement: np.ndarray  # (5, n) floor displacement relative to the table [m]
+    velocity: np.ndarray  # (5, n) floor velocity relative to the table [m/s]
+    acceleration: np.ndarray  # (5, n) absolute floor acceleration [m/s^2]
+    theta_p: np.ndarray
+    current: np.ndarray
+    ground_acceleration: np.ndarray
+    slip_fraction: float = 0.0  # share of record steps in which the damper slipped
+    estimate_hz: np.ndarray = field(default_factory=lambda: np.array([]))
+    estimate_t: np.ndarray = field(default_factory=lambda: np.array([]))
+    estimate_displacement_m: np.ndarray = field(default_factory=lambda: np.array([]))
+
+
+@lru_cache(maxsize=8)
+def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
+    x = ca.SX.sym("x", N_X)
+    a0, a1, t_y, h = ca.SX.sym("a0"), ca.SX.sym("a1"), ca.SX.sym("T_y"), ca.SX.sym("h")
+    k_p, exponent = ca.SX.sym("k_p"), ca.SX.sym("n_BW")
+    p = ca.SX.sym("p", len(generated_building.PARAM_NAMES))
+
+    def accelerations(y, theta_s, ground):
+        q, qd = y[:N_Q], y[N_Q:]
+        torque = ca.fmin(ca.fmax(k_p * (q[N_Q - 1] - theta_s), -t_y), t_y)
+        force = generated_building.forcing_with_torque_casadi(q, qd, ca.vertcat(ground, torque), p)
+        return ca.solve(generated_building.mass_matrix_casadi(q, p), force)
+
+    def rhs(y, theta_s, ground):
+        return ca.vertcat(y[N_Q:], accelerations(y, theta_s, ground))
+
+    y, theta_s = x[: 2 * N_Q], x[2 * N_Q]
+    sub = h / substeps
+    for j in range(substeps):
+        g0 = a0 + (a1 - a0) * j / substeps
+        gm = a0 + (a1 - a0) * (j + 0.5) / substeps
+        g1 = a0 + (a1 - a0) * (j + 1) / substeps
+        k1 = rhs(y, theta_s, g0)
+        k2 = rhs(y + sub / 2 * k1, theta_s, gm)
+        k3 = rhs(y + sub / 2 * k2, theta_s, gm)
+        k4 = rhs(y + sub * k3, theta_s, g1)
+        y_next = y + sub / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        theta_s = hysteresis.slider_after_step(law, y[N_Q - 1], y_next[N_Q - 1], theta_s, k_p, t_y, exponent)
+        y = y_next
+    x_next = ca.vertcat(y, theta_s)
+    floor_acc = accelerations(y, theta_s, a1)[: N_Q - 1] + a1
+    return ca.Function(
+        "interval",
+        [x, a0, a1, t_y, k_p, exponent, p, h],
+        [x_next, floor_acc],
+        ["x", "a0", "a1", "T_y", "k_p", "n_BW", "p", "h"],
+        ["x_next", "floor_acc"],
+    )
+
+
+@lru_cache(maxsize=16)
+def _unrolled(substeps: int, steps: int, law: str = "jenkin") -> ca.Function:
+    name = f"mrptmd_building_{law}_{substeps}x{steps}"
+    unrolled = _interval_function(substeps, law).mapaccum("hop", steps)
+    inputs = [ca.MX.sym(unrolled.name_in(k), unrolled.sparsity_in(k)) for k in range(unrolled.n_in())]
+    return compiled(name, [ca.Function(name, inputs, unrolled(*inputs))])[name]
+
+
+# Intervals per compiled call at constant current: long enough that the call overhead vanishes.
+CONSTANT_CURRENT_CHUNK = 200
+
+
+def _substeps_for(p, dt: float) -> int:
+    """RK4 substeps per record interval keeping omega_max*h <= 1 for the stiffest (locked) mode."""
+    return _substeps_cached(np.asarray(p, dtype=float).tobytes(), float(dt))
+
+
+@lru_cache(maxsize=256)  # calibrations and studies run one building many times: its modes once
+def _substeps_cached(p_bytes: bytes, dt: float) -> int:
+    p = np.frombuffer(p_bytes)
+    m, c, k, _ = generated_building.linear_second_order(p)
+    k = k.copy()
+    k[N_Q - 1, N_Q - 1] += float(mr_torque.pendulum_stiffness(p[: len(mr_torque.PARAM_NAMES)]))
+    omega_max = float(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, k))).max()))
+    substeps = max(2, int(np.ceil(omega_max * dt / 1.0)))
+    if not np.isfinite(omega_max) or substeps > MAX_SUBSTEPS:
+        raise ValueError(
+            f"the stiffest mode of this building ({omega_max / (2 * np.pi):.4g} Hz) needs {substeps} RK4 substeps per "
+            f"record interval of {dt:g} s, more than {MAX_SUBSTEPS}: storey stiffness, masses or device parameters "
+            "are outside a meaningful range for the scale building"
+        )
+    return substeps
+
+
+MAX_SUBSTEPS = 1000  # beyond this a run takes minutes: the inputs, not the integrator, are wrong
+
+
+def _core(p, dt: float, controller: StftController | None, device: DeviceForm) -> tuple[ca.Function, int]:
+    """The compiled interval function a run uses and its steps per call: one controller hop, or a long chunk."""
+    chunk = CONSTANT_CURRENT_CHUNK if controller is None else max(1, int(round(controller.hop_s / dt)))
+    return _unrolled(_substeps_for(p, dt), chunk, device.law), chunk
+
+
+def prepare(record: Record, mode: str, p, similitude: Similitude | None = None, controller=None, device=PUBLISHED):
+    """Build (or load from the disk cache) the compiled core ``simulate`` would use for this run, and nothing else."""
+    if mode == "no_tmd":
+        return
+    dt = record.dt * (similitude or Similitude()).time_scale
+    _core(np.asarray(p, dtype=float), dt, (controller or StftController()) if mode == "semi_active" else None, device)
+
+
+def simulate(
+    record: Record,
+    mode: str,
+    p,
+    similitude: Similitude | None = None,
+    controller: StftController | None = None,
+    current_a: float | None = None,
+    device: DeviceForm = PUBLISHED,
+) -> SeismicRun:
+    """One record through the building in one mode; returns the floor histories.
+
+    ``device`` is the damper's law (``device_forms``): the published Jenkin element unless told otherwise.
+    """
+    if mode not in (*MODES, CONSTANT_CURRENT):
+        raise ValueError(f"mode must be one of {(*MODES, CONSTANT_CURRENT)}, got {mode!r}")
+    if (mode == CONSTANT_CURRENT) != (current_a is not None):
+        raise ValueError(f"current_a goes with mode {CONSTANT_CURRENT!r} and only with it (got {current_a!r})")
+    if current_a is not None and not (np.isfinite(current_a) and 0.0 <= current_a <= 3.0):
+        raise ValueError(f"current_a = {current_a!r}: must be in [0, 3] A")
+    similitude = similitude or Similitude()
+    dt, ground = similitude.scaled(record)
+    p = np.asarray(p, dtype=float)
+    if mode == "no_tmd":
+        return _simulate_rigid(dt, ground, p)
+    controller = controller or StftController()
+    fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A, CONSTANT_CURRENT: current_a}.get(mode)
+    schedule = controller.new_schedule(dt) if mode == "semi_active" else None
+    core, chunk = _core(p, dt, controller if schedule is not None else None, device)
+    n = ground.size
+    padded = np.concatenate([ground, np.zeros((-(n - 1)) % chunk)])
+    n_intervals = padded.size - 1
+    step = Buffered(core)
+    x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, p_in, h_in = step.inputs
+    p_in[...], h_in[...] = p, dt
+    k_p_in[...], n_in[...] = float(device.stiffness(p)), min(device.exponent, 1e6)
+    yield_torque = lru_cache(maxsize=64)(lambda current: float(device.yield_torque(current, p)))
+    states = np.zeros((padded.size, N_X))
+    accs = np.zeros((padded.size, N_Q - 1))
+    currents = np.zeros(padded.size)
+    top_floor = np.zeros(padded.size)
+    top_floor[0] = padded[0]  # at rest the top floor moves with the table: that is what the sensor reads first
+    heard = top_floor if controller.source == "top_floor" else padded
+    for start in range(0, n_intervals, chunk):
+        current = fixed if fixed is not None else schedule.current_at(start)
+        x_in[0], t_y_in[...] = states[start], yield_torque(current)  # mapaccum takes T_y once per step
+        a0_in[:, 0], a1_in[:, 0] = padded[start : start + chunk], padded[start + 1 : start + chunk + 1]
+        xs, acc = step()
+        states[start + 1 : start + chunk + 1] = xs
+        accs[start + 1 : start + chunk + 1] = acc
+        top_floor[start + 1 : start + chunk + 1] = accs[start + 1 : start + chunk + 1, N_Q - 2]
+        currents[start : start + chunk] = current
+        if schedule is not None:
+            schedule.observe(start + chunk, heard[: start + chunk + 1])
+    states, accs, current_trace = states[:n], accs[:n], np.concatenate([currents[:1], currents[: n - 1]])
+    _refuse_non_finite(mode, dt, states, accs)
+    slipped = np.abs(np.diff(states[:, 2 * N_Q])) > 0
+    run = SeismicRun(
+        mode,
+        np.arange(n) * dt,
+        states[:, : N_Q - 1].T,
+        states[:, N_Q : 2 * N_Q - 1].T,
+        accs.T,
+        states[:, N_Q - 1],
+        current_trace,
+        ground,
+        float(slipped.mean()),
+    )
+    if schedule is not None:
+        run.estimate_t, run.estimate_hz = schedule.estimates()
+        run.estimate_displacement_m = schedule.displacement_amplitudes()
+    return run
+
+
+def _refuse_non_finite(mode, dt, *histories):
+    """A diverged run must not become a table of NaN: name the time and the state where it happened."""
+    for history in histories:
+        bad = ~np.isfinite(history).all(axis=1)
+        if bad.any():
+            first = int(np.argmax(bad))
+            raise FloatingPointError(
+                f"the {mode} simulation diverged at t = {first * dt:.4g} s (model time, sample {first}): "
+                f"state {np.array2string(history[first], precision=3, max_line_width=200)} is not finite; "
+                "check the record's scale and the building parameters"
+            )
+
+
+def _simulate_rigid(dt, ground, p) -> SeismicRun:
+    m, c, k, g = rigid_device_matrices(p)
+    m_inv = np.linalg.inv(m)
+    n = N_Q - 1
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv @ k, -m_inv @ c]])
+    b = np.concatenate([np.zeros(n), m_inv @ g])[:, None]
+    c_out = np.block([[np.eye(2 * n)], [-m_inv @ k, -m_inv @ c]])
+    d_out = np.concatenate([np.zeros(2 * n), m_inv @ g])[:, None]
+    t = np.arange(ground.size) * dt
+    y = lti.first_order_hold(a, b, c_out, d_out, ground, dt)
+    _refuse_non_finite("no_tmd", dt, y)
+    return SeismicRun(
+        "no_tmd",
+        t,
+        y[:, :n].T,
+        y[:, n : 2 * n].T,
+        y[:, 2 * n :].T + ground[None, :],
+        np.zeros_like(t),
+        np.zeros_like(t),
+        ground,
+    )
+
+
+QUANTITIES = ("peak_disp_mm", "rms_disp_mm", "peak_acc_g", "rms_acc_g")
+
+
+def floor_metrics(run: SeismicRun) -> dict[str, np.ndarray]:
+    """Per floor (1..5): peak and RMS displacement relative to the table [mm], absolute acceleration [g]."""
+    disp_mm = run.displacement * 1000.0
+    acc_g = run.acceleration / G
+    return {
+        "peak_disp_mm": np.abs(disp_mm).max(axis=1),
+        "rms_disp_mm": np.sqrt((disp_mm**2).mean(axis=1)),
+        "peak_acc_g": np.abs(acc_g).max(axis=1),
+        "rms_acc_g": np.sqrt((acc_g**2).mean(axis=1)),
+    }
+
+
+def benchmark_responses(run: SeismicRun, p) -> dict[str, float]:
+    """Peak and RMS of the largest inter-storey drift ratio, floor acceleration and base shear."""
+    names = generated_building.PARAM_NAMES
+    h_f, k_s, c_s = (float(p[names.index(n)]) for n in ("h_f", "k_1", "c_1"))
+    drift = np.diff(np.vstack([np.zeros_like(run.t), run.displacement]), axis=0) / h_f
+    shear = k_s * run.displacement[0] + c_s * run.velocity[0]
+    acc = np.abs(run.acceleration)
+    return {
+        "slip_fraction": run.slip_fraction,
+        "peak_pendulum_angle_rad": float(np.abs(run.theta_p).max()),
+        "peak_drift_ratio": float(np.abs(drift).max()),
+        "rms_drift_ratio": float(np.sqrt((drift**2).mean(axis=1)).max()),
+        "peak_acceleration": float(acc.max()),
+        "rms_acceleration": float(np.sqrt((run.acceleration**2).mean(axis=1)).max()),
+        "peak_base_shear": float(np.abs(shear).max()),
+        "rms_base_shear": float(np.sqrt((shear**2).mean())),
+    }
+
+
+# The Ohtori-style indices the studies report, each a response over the same motion's no-TMD response.
+INDICES = ("peak_drift_ratio", "rms_drift_ratio", "peak_acceleration", "rms_acceleration", "peak_base_shear")
+
+
+def metric_rows(run: SeismicRun, p, reference: dict[str, float]) -> list[tuple[str, str, float]]:
+    """(quantity, floor, value) rows of a run: the Tables 1-4 quantities per floor ("1".."5"), then the indices
+    against ``reference`` (``benchmark_responses`` of the no-TMD run) and the median current (floor "all")."""
+    rows = []
+    for quantity, values in floor_metrics(run).items():
+        rows += [(quantity, str(floor + 1), float(v)) for floor, v in enumerate(values)]
+    responses = benchmark_responses(run, p)
+    rows += [(f"J_{name}", "all", responses[name] / reference[name]) for name in INDICES]
+    rows.append(("median_current_A", "all", float(np.median(run.current))))
+    return rows

@@ -1,0 +1,117 @@
+"""Synthetic accelerograms: Kanai-Tajimi filtered white noise with a Clough-Penzien high-pass and an envelope.
+
+A stationary Gaussian white noise of one-sided density G_0 [(m/s^2)^2/Hz] is shaped in the frequency domain by
+
+    H_KT(w) = (w_g^2 + 2i zeta_g w_g w) / (w_g^2 - w^2 + 2i zeta_g w_g w)      (the soil layer, Kanai-Tajimi)
+    H_CP(w) = -w^2 / (w_f^2 - w^2 + 2i zeta_f w_f w)                          (Clough-Penzien: no drift at 0 Hz)
+
+so its one-sided density is G(f) = G_0 |H_KT|^2 |H_CP|^2 (``density``), then multiplied by a deterministic
+envelope (quadratic rise to ``rise_s``, flat to ``strong_end_s``, exponential decay) and scaled to a target PGA.
+Each motion is seeded (``numpy.random.default_rng(seed)``): the same seed writes the same file, byte for byte.
+``write_columns`` writes the loaders' two-column format (time [s], acceleration [g]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mrptmd.validation.building.records import DT_RANGE_S
+
+
+@dataclass(frozen=True)
+class Site:
+    """A site and its motion's shape: soil frequency and damping (Kanai-Tajimi), the high-pass, envelope, PGA."""
+
+    name: str
+    site_frequency_hz: float
+    site_damping: float
+    highpass_frequency_hz: float
+    highpass_damping: float
+    duration_s: float
+    rise_s: float
+    strong_end_s: float
+    decay_per_s: float
+    pga_g: float
+    dt_s: float = 0.01
+
+    def __post_init__(self):
+        positive = ("site_frequency_hz", "site_damping", "highpass_frequency_hz", "highpass_damping", "duration_s")
+        for name in (*positive, "decay_per_s", "pga_g"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"site {self.name}: {name} = {value!r} must be finite and > 0")
+        if not 0 <= self.rise_s <= self.strong_end_s <= self.duration_s:
+            raise ValueError(
+                f"site {self.name}: need 0 <= rise_s ({self.rise_s}) <= strong_end_s ({self.strong_end_s}) "
+                f"<= duration_s ({self.duration_s})"
+            )
+        lo, hi = DT_RANGE_S
+        if not lo <= self.dt_s <= hi:
+            raise ValueError(f"site {self.name}: dt_s = {self.dt_s!r} outside [{lo:g}, {hi:g}] s")
+        if self.site_frequency_hz >= 0.5 / self.dt_s:
+            nyquist = 0.5 / self.dt_s
+            raise ValueError(f"site {self.name}: site_frequency_hz must lie below the Nyquist frequency {nyquist:g} Hz")
+
+
+# Soft soil as at Mexico City's lake bed (the SCT record's 0.5 Hz, narrow band, long) and firm soil as at El
+# Centro (broadband, 1-3 Hz, short); damping and envelope values of the kind used in the literature for each.
+SITES = {
+    "soft": Site("soft", 0.5, 0.1, 0.1, 0.6, 120.0, 10.0, 70.0, 0.08, 0.17),
+    "firm": Site("firm", 2.0, 0.6, 0.2, 0.6, 30.0, 2.0, 12.0, 0.3, 0.32),
+}
+
+
+def transfer(site: Site, frequency_hz) -> np.ndarray:
+    """H_KT(w) * H_CP(w) at ``frequency_hz``."""
+    w = 2 * np.pi * np.asarray(frequency_hz, dtype=float)
+    wg, zg = 2 * np.pi * site.site_frequency_hz, site.site_damping
+    wf, zf = 2 * np.pi * site.highpass_frequency_hz, site.highpass_damping
+    kanai_tajimi = (wg**2 + 2j * zg * wg * w) / (wg**2 - w**2 + 2j * zg * wg * w)
+    highpass = -(w**2) / (wf**2 - w**2 + 2j * zf * wf * w)
+    return kanai_tajimi * highpass
+
+
+def density(site: Site, frequency_hz, white_density: float) -> np.ndarray:
+    """The analytical one-sided density G_0 |H_KT|^2 |H_CP|^2 of the stationary (unenveloped) motion."""
+    return white_density * np.abs(transfer(site, frequency_hz)) ** 2
+
+
+def envelope(site: Site, t) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    rise = np.clip(t / site.rise_s, 0, 1) ** 2 if site.rise_s > 0 else np.ones_like(t)
+    return np.where(t <= site.strong_end_s, rise, np.exp(-site.decay_per_s * (t - site.strong_end_s)))
+
+
+def stationary(site: Site, seed: int, n: int | None = None, white_density: float = 1.0) -> np.ndarray:
+    """Filtered noise without envelope or scaling [m/s^2 for G_0 in (m/s^2)^2/Hz]: what ``density`` describes."""
+    n = n or int(round(site.duration_s / site.dt_s)) + 1
+    rng = np.random.default_rng(seed)
+    sigma = np.sqrt(white_density / (2 * site.dt_s))  # one-sided G_0 = 2 sigma^2 dt
+    padded = 2 * n  # zero padding keeps the circular filter's wrap-around out of the record
+    noise = np.zeros(padded)
+    noise[:n] = rng.normal(0.0, sigma, n)
+    spectrum = np.fft.rfft(noise) * transfer(site, np.fft.rfftfreq(padded, site.dt_s))
+    return np.fft.irfft(spectrum, padded)[:n]
+
+
+def motion(site: Site, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(t [s], acceleration [g]) of one motion: enveloped, scaled to the site's PGA."""
+    shaped = stationary(site, seed)
+    t = np.arange(shaped.size) * site.dt_s
+    accel = shaped * envelope(site, t)
+    return t, accel / np.abs(accel).max() * site.pga_g
+
+
+def write_columns(path: Path, t: np.ndarray, acceleration_g: np.ndarray) -> Path:
+    lines = [f"{ti:.4f} {ai:.8f}" for ti, ai in zip(t, acceleration_g, strict=True)]
+    Path(path).write_text("\n".join(lines) + "\n")
+    return Path(path)
+
+
+def write_family(folder: Path, site: Site, count: int, seed: int) -> list[Path]:
+    """``count`` motions of one site into ``folder`` as ``{site}_{k:03d}.txt`` (seeds seed, seed + 1, ...)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return [write_columns(folder / f"{site.name}_{k:03d}.txt", *motion(site, seed + k)) for k in range(count)]

@@ -1,0 +1,227 @@
+"""Reference path: the hybrid stick/slip MR-PTMD integrated by CasADi with located events.
+
+State (HYBRID_STATE_NAMES): x_a, theta_p, xd_a, thetad_p, theta_s, mode, W_in, W_diss, t_event, where
+mode is 0 (stick), +1 or -1 (slip in that direction), W_in and W_diss integrate the input and the
+dissipated power (for the energy balance), and t_event holds the time of the last event. Time is
+scaled to excitation cycles (tau = f*t) so one integrator serves every frequency.
+
+CasADi's event support (``zero`` in the DAE plus a ``transition`` Function, experimental in 3.8) has
+three pitfalls, each guarded here:
+
+1. Events fire only where an indicator crosses from positive to negative. Every indicator is written
+   to be positive while its mode is valid: in stick T_y,p -+ T_GB, in slip mode*thetad_p; indicators
+   of inactive modes are held at +1.
+2. After an event the indicators of the new mode must start strictly positive, or the integrator stalls
+   silently. On slip -> stick the transition places the slider with a relative hysteresis EPSILON,
+   |T_GB| = (1 - EPSILON)*T_y,p, so the stick indicators start at EPSILON*T_y,p > 0.
+3. CVODES locates an event only within its last internal step, so on an output grid coarser than its
+   steps it fails (seen here: CV_ILL_INPUT, "tout too far back") or misses the event. The default
+   plugin is therefore ``erk`` (adaptive RK45), which locates events on the dense output of the step
+   in which the indicator turns negative; ``plugin="cvodes"`` stays available. The output grid has
+   ``points_per_cycle`` points (>= 100), and ``check_invariants`` refuses a trajectory in which an
+   active-mode indicator is negative at an output point (a missed event) or |T_GB| exceeds T_y,p.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from mrptmd.generated import device_rigid, device_slip, device_stick, mr_torque
+from mrptmd.validation.parameters import check_current, parameter_vector
+
+HYBRID_STATE_NAMES = ("x_a", "theta_p", "xd_a", "thetad_p", "theta_s", "mode", "W_in", "W_diss", "t_event")
+EXCITATION_NAMES = ("amplitude_m", "frequency_hz", "current_a")
+EPSILON = 1e-9
+_N_PARAMS = len(device_stick.PARAM_NAMES)
+
+
+def _param(p, name):
+    return p[device_stick.PARAM_NAMES.index(name)]
+
+
+COUPLINGS = ("finite", "rigid")
+
+
+def _accelerations(coupling, q, qd, xg_ddot, torque, p):
+    """qdd of the finite-coupling model, or of the rigid one (x_a held at 0: the frame moves with the ground)."""
+    if coupling == "finite":
+        forcing = device_slip.forcing_with_torque_casadi(q, qd, ca.vertcat(xg_ddot, torque), p)
+        return ca.solve(device_stick.mass_matrix_casadi(q, p), forcing)
+    forcing = device_rigid.forcing_with_torque_casadi(q[1], qd[1], ca.vertcat(xg_ddot, torque), p)
+    return ca.vertcat(0, forcing / device_rigid.mass_matrix_casadi(q[1], p))
+
+
+@lru_cache(maxsize=8)
+def _integrator(cycles: int, points_per_cycle: int, abstol: float, reltol: float, plugin: str, coupling: str):
+    x = ca.SX.sym("x", len(HYBRID_STATE_NAMES))
+    p = ca.SX.sym("p", _N_PARAMS)
+    excitation = ca.SX.sym("e", len(EXCITATION_NAMES))
+    tau = ca.SX.sym("tau")
+    amplitude, freq, current = excitation[0], excitation[1], excitation[2]
+    omega = 2 * ca.pi * freq
+    t = tau / freq
+    xg_ddot = -amplitude * omega**2 * ca.sin(omega * t)
+    q, qd, theta_s, mode = x[0:2], x[2:4], x[4], x[5]
+    stick = mode == 0
+    t_y = mr_torque.pendulum_yield_torque_casadi(current, p)
+    k_p = mr_torque.pendulum_stiffness_casadi(p)
+    torque = k_p * (q[1] - theta_s)
+    qdd = _accelerations(coupling, q, qd, xg_ddot, ca.if_else(stick, torque, mode * t_y), p)
+    m_a, m_p, l_p = _param(p, "m_a"), _param(p, "m_p"), _param(p, "l_p")
+    input_power = -xg_ddot * ((m_a + m_p) * qd[0] + m_p * l_p * ca.cos(q[1]) * qd[1])
+    dissipated_power = (
+        _param(p, "c_a") * qd[0] ** 2 + _param(p, "c_GB") * qd[1] ** 2 + ca.fabs(mode) * t_y * ca.fabs(qd[1])
+    )
+    rates = ca.vertcat(qd, qdd, ca.fabs(mode) * qd[1], 0, input_power, dissipated_power, 0)
+    zero = ca.vertcat(
+        ca.if_else(stick, t_y - torque, 1),
+        ca.if_else(stick, t_y + torque, 1),
+        ca.if_else(stick, 1, mode * qd[1]),
+    )
+    p_all = ca.vertcat(p, excitation)
+    dae = {"x": x, "p": p_all, "t": tau, "ode": rates / freq, "zero": zero}
+
+    index = ca.SX.sym("index")
+    new_mode = ca.if_else(index == 0, 1, ca.if_else(index == 1, -1, 0))
+    new_theta_s = ca.if_else(index == 2, q[1] - mode * (1 - EPSILON) * t_y / k_p, theta_s)
+    post_x = ca.vertcat(x[0:4], new_theta_s, new_mode, x[6:8], t)
+    transition = ca.Function(
+        "transition", {"index": index, "t": tau, "x": x, "p": p_all, "post_x": post_x}, ca.event_in(), ca.event_out()
+    )
+    grid = np.linspace(0.0, float(cycles), cycles * points_per_cycle + 1)
+    options = {
+        "transition": transition,
+        "max_events": 8 * cycles + 16,
+        "abstol": abstol,
+        "reltol": reltol,
+    }
+    if plugin == "cvodes":
+        options["max_num_steps"] = 100000
+    return ca.integrator("mrptmd_hybrid", plugin, dae, 0.0, grid, options), grid
+
+
+@dataclass(frozen=True)
+class HybridRun:
+    """One event-located run: ``states`` has shape (len(HYBRID_STATE_NAMES), points); ``t`` in seconds."""
+
+    t: np.ndarray
+    states: np.ndarray
+    p: np.ndarray
+    amplitude_m: float
+    frequency_hz: float
+    current_a: float
+
+    def state(self, name: str) -> np.ndarray:
+        return self.states[HYBRID_STATE_NAMES.index(name)]
+
+    @property
+    def yield_torque(self) -> float:
+        return float(mr_torque.pendulum_yield_torque(self.current_a, self.p))
+
+    def gearbox_torque(self) -> np.ndarray:
+        k_p = float(mr_torque.pendulum_stiffness(self.p))
+        mode = self.state("mode")
+        elastic = k_p * (self.state("theta_p") - self.state("theta_s"))
+        return np.where(mode == 0, elastic, mode * self.yield_torque)
+
+    def switch_times(self) -> np.ndarray:
+        """Times of the located events (each mode change between output points reports its event time)."""
+        changed = np.nonzero(np.diff(self.state("mode")))[0] + 1
+        return self.state("t_event")[changed]
+
+    def mechanical_energy(self) -> np.ndarray:
+        q = self.states[0:2]
+        qd = self.states[2:4]
+        u = np.array([np.zeros_like(self.t), self.state("theta_s")])
+        return device_stick.kinetic_energy(q, qd, self.p) + device_stick.potential_energy(q, u, self.p)
+
+    def energy_balance_error(self) -> float:
+        """|E(t) - E(0) - W_in + W_diss| at the end, relative to the larger of W_in and W_diss."""
+        energy = self.mechanical_energy()
+        w_in, w_diss = self.state("W_in"), self.state("W_diss")
+        residual = energy[-1] - energy[0] - w_in[-1] + w_diss[-1]
+        return float(abs(residual) / max(abs(w_in[-1]), abs(w_diss[-1]), 1e-300))
+
+    def amplitudes(self, record_cycles: int) -> tuple[float, float]:
+        """Half peak-to-peak relative (l_p*sin(theta_p)) and absolute mass displacement over the last cycles [m]."""
+        keep = self.t >= self.t[-1] - record_cycles / self.frequency_hz - 1e-12
+        l_p = float(_param(self.p, "l_p"))
+        rel = l_p * np.sin(self.state("theta_p")[keep])
+        x_g = self.amplitude_m * np.sin(2 * np.pi * self.frequency_hz * self.t[keep])
+        absolute = x_g + self.state("x_a")[keep] + rel
+        return float(np.ptp(rel) / 2), float(np.ptp(absolute) / 2)
+
+
+class MissedEventError(RuntimeError):
+    """The event integrator left a mode without reporting the event (see the module docstring)."""
+
+
+def check_invariants(run: HybridRun, rel_tol: float = 1e-6) -> None:
+    """Refuse a trajectory with a missed event: stick torque above yield, or slip against its direction."""
+    t_y = run.yield_torque
+    mode = run.state("mode")
+    torque = run.gearbox_torque()
+    over = (mode == 0) & (np.abs(torque) > t_y * (1 + rel_tol) + 1e-12)
+    scale = max(np.abs(run.state("thetad_p")).max(), 1e-12)
+    backwards = (mode != 0) & (mode * run.state("thetad_p") < -rel_tol * scale)
+    if over.any() or backwards.any():
+        first = run.t[np.argmax(over | backwards)]
+        raise MissedEventError(
+            f"event missed near t = {first:.6f} s (f = {run.frequency_hz} Hz, I = {run.current_a} A): "
+            "refine points_per_cycle or tighten the tolerances"
+        )
+
+
+def simulate_sine(
+    frequency_hz: float,
+    current_a: float,
+    amplitude_m: float = 0.01,
+    p=None,
+    cycles: int = 40,
+    points_per_cycle: int = 200,
+    abstol: float = 1e-11,
+    reltol: float = 1e-10,
+    plugin: str = "erk",
+    coupling: str = "finite",
+) -> HybridRun:
+    """Base excitation x_g = amplitude*sin(2*pi*f*t) from rest, with located stick/slip events.
+
+    ``coupling`` "finite" is the paper's model with the frame on k_a, c_a; "rigid" holds x_a = 0.
+    """
+    if not (np.isfinite(frequency_hz) and frequency_hz > 0):
+        raise ValueError(f"frequency_hz = {frequency_hz!r}: must be finite and > 0 Hz")
+    if not (np.isfinite(amplitude_m) and amplitude_m > 0):
+        raise ValueError(f"amplitude_m = {amplitude_m!r} m: must be > 0 m")
+    if points_per_cycle < 100:
+        raise ValueError(f"points_per_cycle = {points_per_cycle}: at least 100, or CVODES may miss events")
+    current = float(check_current(current_a))
+    p = parameter_vector() if p is None else np.asarray(p, dtype=float)
+    if plugin not in ("erk", "cvodes"):
+        raise ValueError(f"plugin = {plugin!r}: use 'erk' (default) or 'cvodes'")
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
+    integrator, grid = _integrator(int(cycles), int(points_per_cycle), float(abstol), float(reltol), plugin, coupling)
+    excitation = [amplitude_m, frequency_hz, current]
+    where = f"f = {frequency_hz:g} Hz, I = {current:g} A, amplitude {amplitude_m:g} m, {coupling} coupling"
+    try:
+        result = integrator(x0=np.zeros(len(HYBRID_STATE_NAMES)), p=np.concatenate([p, excitation]))
+    except RuntimeError as err:
+        # CasADi stops at its event or step limits: chattering (switches piling up) or a stiff, meaningless setting.
+        first = str(err).strip().splitlines()[-1][:200]
+        raise FloatingPointError(f"event integrator stopped ({where}): {first}") from None
+    states = np.array(result["xf"])
+    finite = np.isfinite(states).all(axis=0)
+    if not finite.all():
+        k = int(np.argmax(~finite))
+        mode = {0: "stick", 1: "slip +", -1: "slip -"}.get(states[5, k - 1] if k else 0, "unknown")
+        raise FloatingPointError(
+            f"event integrator diverged ({where}) at t = {grid[k] / frequency_hz:.4g} s in {mode}: state "
+            f"{np.array2string(states[:5, k], precision=3)} is not finite"
+        )
+    run = HybridRun(grid / frequency_hz, states, p, float(amplitude_m), float(frequency_hz), current)
+    check_invariants(run)
+    return run

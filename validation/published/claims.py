@@ -1,0 +1,89 @@
+"""The paper's headline claims (``data/published_claims.csv``) evaluated on any controller's tables.
+
+Each claim names a cell of Tables 1-4 (record, quantity, floor) and a test between the passive columns and the
+semi-active one. ``evaluate`` computes the published value from the published tables and ours from ours, with
+whatever controller stands in the semi-active column, so one registry serves the paper's controller, the
+amplitude-aware one and the best constant current alike.
+"""
+
+from __future__ import annotations
+
+import csv
+from importlib import resources
+
+import pandas as pd
+
+TESTS = ("beats_off", "beats_on", "alike_on", "on_beats_off", "on_worse_than_off")
+CLAIM_COLUMNS = ("id", "claim", "source", "published", "ours", "holds")
+
+
+def uses_only(claim: dict, columns: set[tuple[str, str]]) -> bool:
+    """Whether a claim is decided by the given (record, column) pairs alone, e.g. the columns a model was fitted on."""
+    needed = {"beats_off": ("passive_off", "semi_active"), "beats_on": ("passive_on", "semi_active")}
+    needed |= {"alike_on": ("passive_on", "semi_active"), "on_beats_off": ("passive_off", "passive_on")}
+    needed |= {"on_worse_than_off": ("passive_off", "passive_on")}
+    return all((claim["record"], column) in columns for column in needed[claim["test"]])
+
+
+def load_claims() -> list[dict]:
+    text = resources.files("mrptmd.validation.published").joinpath("data", "published_claims.csv").read_text()
+    claims = list(csv.DictReader(text.splitlines()))
+    for line, claim in enumerate(claims, start=2):
+        if claim["test"] not in TESTS:
+            raise ValueError(f"published_claims.csv, line {line}: test {claim['test']!r} not one of {TESTS}")
+        claim["floor"] = int(claim["floor"])
+    return claims
+
+
+def _measure(test: str, off: float, on: float, semi: float, threshold_pct: float = 0.0) -> tuple[float, bool]:
+    """(the number the claim is about, whether it holds) for one set of 5th-floor values."""
+    if test == "beats_off":
+        value = 100 * (off - semi) / off
+        return value, value > 0
+    if test == "beats_on":
+        value = 100 * (on - semi) / on
+        return value, value > 0
+    if test == "alike_on":
+        value = abs(100 * (on - semi) / on)
+        return value, value < threshold_pct
+    if test == "on_beats_off":
+        value = 100 * (off - on) / off
+        return value, value > 0
+    return on / off, on > off  # on_worse_than_off
+
+
+def _published_measure(test: str, ref) -> float:
+    """The paper's own percentage where Tables 1-4 print one (from unrounded data), else from the magnitudes."""
+    if test == "beats_off":
+        return float(ref.red_vs_off_pct)
+    if test in ("beats_on", "alike_on"):
+        return float(ref.red_vs_on_pct) if test == "beats_on" else abs(float(ref.red_vs_on_pct))
+    return _measure(test, ref.passive_off, ref.passive_on, ref.semi_active)[0]
+
+
+def evaluate(
+    tables: pd.DataFrame, published: pd.DataFrame, column: str = "semi_active", label: str = ""
+) -> pd.DataFrame:
+    """Every claim whose cell is in ``tables`` (columns record, quantity, floor, passive_off, passive_on, column)."""
+    ours = tables.set_index(["record", "quantity", "floor"])
+    theirs = published.set_index(["record", "quantity", "floor"])
+    rows = []
+    for claim in load_claims():
+        key = (claim["record"], claim["quantity"], claim["floor"])
+        if key not in ours.index:
+            continue
+        mine, ref = ours.loc[key], theirs.loc[key]
+        threshold = float(claim["threshold_pct"] or 0.0)
+        ours_value, holds = _measure(claim["test"], mine.passive_off, mine.passive_on, mine[column], threshold)
+        published_value = _published_measure(claim["test"], ref)
+        rows.append(
+            {
+                "id": claim["id"],
+                "claim": f"{label}{claim['claim']}",
+                "source": claim["source"],
+                "published": published_value,
+                "ours": ours_value,
+                "holds": "yes" if holds else "no",
+            }
+        )
+    return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))

@@ -1,0 +1,145 @@
+"""The controller study on the building: records x amplitude scales x controllers (``controller_comparison.csv``).
+
+Controllers: no TMD, passive-off (0 A), passive-on (1.8 A), the paper's STFT controller (Eq. 20-24), the
+amplitude-aware controller (the same transform, I(f, A) from ``current_law``), and the best constant current for
+that record and scale (a one-dimensional search on the 5th-floor RMS displacement, the quantity of the paper's
+El Centro headline): the upper bound a passive setting reaches. Scales multiply the calibrated shaker gain.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+import scipy.optimize
+
+from mrptmd.validation.building import simulation
+from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
+from mrptmd.validation.device.forms import PUBLISHED
+from mrptmd.validation.published import claims
+
+CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "paper_stft", "amplitude_aware", "best_constant")
+SCALES = (0.25, 0.5, 1.0, 2.0)
+COMPARISON_COLUMNS = ("record", "scale", "controller", "quantity", "floor", "value")
+SEARCH_OBJECTIVE = ("rms_disp_mm", 5)
+
+
+def _objective(run) -> float:
+    quantity, floor = SEARCH_OBJECTIVE
+    return float(simulation.floor_metrics(run)[quantity][floor - 1])
+
+
+def best_constant_current(record, p, similitude, grid_step_a: float = 0.1, device=PUBLISHED) -> tuple[float, int]:
+    """The constant current minimising the 5th-floor RMS displacement: a grid, then Brent around its best point.
+
+    The response is not unimodal in the current (a detuned stiff pendulum can have a second, shallower minimum),
+    so the grid finds the basin and the bounded search only polishes it. Returns (current [A], runs made).
+    """
+    grid = np.round(np.arange(0.0, 3.0 + grid_step_a / 2, grid_step_a), 6)
+
+    def objective(current):
+        run = simulation.simulate(
+            record, simulation.CONSTANT_CURRENT, p, similitude, current_a=float(current), device=device
+        )
+        return _objective(run)
+
+    values = [objective(c) for c in grid]
+    best = int(np.argmin(values))
+    low, high = grid[max(best - 1, 0)], grid[min(best + 1, grid.size - 1)]
+    result = scipy.optimize.minimize_scalar(
+        objective,
+        bounds=(low, high),
+        method="bounded",
+        options={"xatol": 0.005},
+    )
+    if result.fun <= values[best]:
+        return float(result.x), grid.size + int(result.nfev)
+    return float(grid[best]), grid.size + int(result.nfev)
+
+
+def _rows(record_name, scale, controller, run, p, baseline) -> list[tuple]:
+    return [(record_name, scale, controller, *row) for row in simulation.metric_rows(run, p, baseline)]
+
+
+def run_controller_study(
+    loaded, p, similitude, law, scales=SCALES, grid_step_a=0.1, log=print, device=PUBLISHED
+) -> dict:
+    """Every record x scale x controller on one building; returns the comparison, best currents and traces."""
+    for scale in scales:
+        if not (np.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale {scale!r}: must be finite and > 0")
+    paper = StftController()
+    aware = AmplitudeAwareController(law=law)
+    rows, best, traces = [], [], []
+    for name, record in loaded.items():
+        for scale in scales:
+            sim = replace(similitude, amplitude_factor=similitude.amplitude_factor * scale)
+            runs = {
+                "no_tmd": simulation.simulate(record, "no_tmd", p, sim),
+                "passive_off": simulation.simulate(record, "passive_off", p, sim, device=device),
+                "passive_on": simulation.simulate(record, "passive_on", p, sim, device=device),
+                "paper_stft": simulation.simulate(record, "semi_active", p, sim, paper, device=device),
+                "amplitude_aware": simulation.simulate(record, "semi_active", p, sim, aware, device=device),
+            }
+            current, evaluations = best_constant_current(record, p, sim, grid_step_a, device)
+            runs["best_constant"] = simulation.simulate(
+                record, simulation.CONSTANT_CURRENT, p, sim, current_a=current, device=device
+            )
+            best.append({"record": name, "scale": scale, "current_A": current, "runs": evaluations})
+            baseline = simulation.benchmark_responses(runs["no_tmd"], p)
+            for controller in CONTROLLERS:
+                rows += _rows(name, scale, controller, runs[controller], p, baseline)
+            if scale == 1.0:
+                for controller in ("paper_stft", "amplitude_aware"):
+                    run = runs[controller]
+                    traces.append(
+                        pd.DataFrame(
+                            {
+                                "record": name,
+                                "controller": controller,
+                                "t_s": run.estimate_t,
+                                "estimate_hz": run.estimate_hz,
+                                "estimate_mm": 1000 * run.estimate_displacement_m,
+                                "current_A": np.interp(run.estimate_t, run.t, run.current),
+                            }
+                        )
+                    )
+            log(f"[controllers] {name} x{scale:g}: best constant current {current:.2f} A ({evaluations} runs)")
+    return {
+        "comparison": pd.DataFrame(rows, columns=list(COMPARISON_COLUMNS)),
+        "best_constant": pd.DataFrame(best),
+        "traces": pd.concat(traces, ignore_index=True) if traces else pd.DataFrame(),
+    }
+
+
+def tables_layout(comparison: pd.DataFrame, controller: str, scale: float = 1.0) -> pd.DataFrame:
+    """One controller in the semi-active column of Tables 1-4, with the paper's reductions."""
+    cells = comparison[(comparison["scale"] == scale) & (comparison["floor"] != "all")]
+    wide = cells.pivot_table(index=["record", "quantity", "floor"], columns="controller", values="value").reset_index()
+    wide["floor"] = wide["floor"].astype(int)
+    out = wide[["record", "quantity", "floor", "passive_off", "passive_on"]].copy()
+    out["semi_active"] = wide[controller]
+    out["red_vs_off_pct"] = 100 * (out["passive_off"] - out["semi_active"]) / out["passive_off"]
+    out["red_vs_on_pct"] = 100 * (out["passive_on"] - out["semi_active"]) / out["passive_on"]
+    return out
+
+
+def all_tables_layout(comparison: pd.DataFrame, scale: float = 1.0) -> pd.DataFrame:
+    """Tables 1-4 once per controller that can stand in the semi-active column."""
+    frames = []
+    for controller in ("paper_stft", "amplitude_aware", "best_constant"):
+        table = tables_layout(comparison, controller, scale)
+        table.insert(0, "controller", controller)
+        frames.append(table)
+    return pd.concat(frames, ignore_index=True)
+
+
+def controller_claims(comparison: pd.DataFrame, published: pd.DataFrame, scale: float = 1.0) -> pd.DataFrame:
+    """The headline claims with each controller in the semi-active column (at the records' published scale)."""
+    frames = []
+    for controller in ("paper_stft", "amplitude_aware", "best_constant"):
+        table = claims.evaluate(tables_layout(comparison, controller, scale), published)
+        table.insert(0, "controller", controller)
+        frames.append(table)
+    return pd.concat(frames, ignore_index=True)

@@ -1,0 +1,419 @@
+"""Which device law explains Tables 1-4: each candidate calibrated on two columns, judged on the rest.
+
+Every candidate (``device_forms``) is fitted, together with the building's unknowns (first-mode frequency,
+first-storey stiffness ratio, shaker gain and, in one setting, the first-mode damping), to the El Centro
+passive-off and passive-on columns of Tables 1-2 (40 numbers; bounded least squares on their log-ratios). The
+first-mode damping is either held at ``HELD_ZETA_1`` (1 %: small welded steel shear frames with bolted floor plates
+typically sit at 0.5-2 % in free vibration, and 1 % is the middle of that) or free within 0.5-5 %. Everything else is a
+prediction: El Centro semi-active (the paper's controller, Eq. 24 as published) and all of Mexico City
+(Tables 3-4). Beside the misfits: whether the fitted device keeps the published device behaviour, the 0 A and
+3 A resonances at 10 mm (Figures 5-6: 2.3 and 4.6 Hz).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import scipy.optimize
+
+from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.device.forms import DeviceForm
+from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.published import claims
+
+HELD_ZETA_1 = 0.01
+# "Keeps Figures 5-6": both ends of the 10 mm resonance range within this share of the published 2.3 and 4.6 Hz.
+# Our reading (the paper gives the range to 0.1 Hz); the derived element itself is 5 % and 2 % off.
+FIGURE_6_TOLERANCE = 0.10
+ZETA_1_RANGE = (0.005, 0.05)
+FITTED_ON = (("elcentro", "passive_off"), ("elcentro", "passive_on"))
+PREDICTED = (
+    ("elcentro", "semi_active"),
+    ("mexico", "passive_off"),
+    ("mexico", "passive_on"),
+    ("mexico", "semi_active"),
+)
+TABLE_OF = {
+    ("elcentro", "peak_disp_mm"): "Table 1",
+    ("elcentro", "rms_disp_mm"): "Table 1",
+    ("elcentro", "peak_acc_g"): "Table 2",
+    ("elcentro", "rms_acc_g"): "Table 2",
+    ("mexico", "peak_disp_mm"): "Table 3",
+    ("mexico", "rms_disp_mm"): "Table 3",
+    ("mexico", "peak_acc_g"): "Table 4",
+    ("mexico", "rms_acc_g"): "Table 4",
+}
+MODEL_FORM_COLUMNS = (
+    "model",
+    "n_fitted",
+    "fitted_on",
+    "calibration_misfit",
+    "prediction_misfit",
+    "largest_prediction_error_pct",
+    "resonance_0A_hz",
+    "resonance_3A_hz",
+    "claims_held",
+)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A device form and the constants fitted for it: (attribute, lower, upper, start), fitted in log."""
+
+    name: str
+    description: str
+    free: tuple[tuple[str, float, float, float], ...] = ()
+
+
+CANDIDATES = (
+    Candidate("published", "Jenkin element with the Eq. 1-5 yield torque (the derived model)"),
+    Candidate(
+        "torque_scale",
+        "Jenkin element, yield torque kappa*T_Eq5(I) + T_0",
+        (("kappa", 0.01, 3.0, 0.5), ("torque_offset_nm", 1e-4, 1.0, 0.02)),
+    ),
+    Candidate(
+        "compliance",
+        "Jenkin element with a pre-yield carrier spring k_c in series",
+        (("carrier_stiffness_nm_per_rad", 0.5, 1e4, 30.0),),
+    ),
+    Candidate(
+        "bouc_wen", "Bouc-Wen element (beta = gamma = 1/2) in place of the slider", (("exponent", 0.3, 200.0, 2.0),)
+    ),
+    Candidate(
+        "torque_scale_compliance",
+        "torque scale and pre-yield compliance together",
+        (
+            ("kappa", 0.01, 3.0, 0.5),
+            ("torque_offset_nm", 1e-4, 1.0, 0.02),
+            ("carrier_stiffness_nm_per_rad", 0.5, 1e4, 30.0),
+        ),
+    ),
+)
+BUILDING_FREE = (("f_factor", 0.5, 2.0, 1.0), ("first_storey_ratio", 0.3, 5.0, 1.0), ("gain", 0.2, 5.0, 1.0))
+
+
+@dataclass(frozen=True)
+class Setting:
+    label: str
+    zeta_free: bool
+
+
+SETTINGS = (Setting(f"zeta_1 held at {100 * HELD_ZETA_1:g} %", False), Setting("zeta_1 free in 0.5-5 %", True))
+
+
+def _names(candidate: Candidate, setting: Setting):
+    return [*BUILDING_FREE, *(("zeta_1", *ZETA_1_RANGE, HELD_ZETA_1),) * setting.zeta_free, *candidate.free]
+
+
+def _unpack(z, candidate: Candidate, setting: Setting, nominal_f1: float):
+    values = {name: float(np.exp(zk)) for zk, (name, *_) in zip(z, _names(candidate, setting), strict=True)}
+    zeta = values.pop("zeta_1", HELD_ZETA_1)
+    design = identification.design(nominal_f1 * values.pop("f_factor"), zeta, values.pop("first_storey_ratio"))
+    gain = values.pop("gain")
+    device = DeviceForm(candidate.name if candidate.free else "published", **values)
+    return design, gain, device
+
+
+def _start(candidate: Candidate, setting: Setting, calibrated: dict, nominal_f1: float) -> np.ndarray:
+    """From the seismic study's calibrated building: the search then starts near a fit of passive-off."""
+    start = [calibrated["f_1_hz"] / nominal_f1, calibrated["first_storey_ratio"], calibrated["amplitude_factor"]]
+    if setting.zeta_free:
+        start.append(float(np.clip(calibrated["zeta_1"], *ZETA_1_RANGE)))
+    start += [s for *_, s in candidate.free]
+    return np.log(start)
+
+
+def _columns(record, modes, p, similitude, device, controller) -> dict:
+    out = {}
+    for mode in modes:
+        out[mode] = simulation.floor_metrics(
+            simulation.simulate(record, mode, p, similitude, controller, device=device)
+        )
+    return out
+
+
+def _targets(published: pd.DataFrame, keys) -> list[tuple]:
+    """((record, mode), quantity, floor index, published value) of every cell, in ``_residuals``' order."""
+    out = []
+    for record, mode in keys:
+        for r in published[published["record"] == record].itertuples():
+            out.append(((record, mode), r.quantity, r.floor - 1, float(getattr(r, mode))))
+    return out
+
+
+def _residuals(published: pd.DataFrame, metrics: dict, keys) -> tuple[np.ndarray, list[dict]]:
+    rows, residuals = [], []
+    for (record, mode), quantity, floor, theirs in _targets(published, keys):
+        ours = metrics[(record, mode)][quantity][floor]
+        residuals.append(np.log(ours / theirs))
+        rows.append(
+            {
+                "record": record,
+                "mode": mode,
+                "quantity": quantity,
+                "floor": floor + 1,
+                "table": TABLE_OF[(record, quantity)],
+                "published": theirs,
+                "ours": ours,
+                "error_pct": 100 * (ours / theirs - 1),
+            }
+        )
+    return np.array(residuals), rows
+
+
+def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60, log=print) -> dict:
+    """Least squares (trust-region reflective, bounds in log space) on the 40 log-ratios from every start.
+
+    Several starts because the misfit has local minima (a stiff-and-light and a soft-and-damped building
+    explain passive-off alike); the best end point is kept.
+    """
+    nominal_f1 = identification.identify()["f_1_hz"]
+    names = _names(candidate, setting)
+    low, high = np.log([n[1] for n in names]), np.log([n[2] for n in names])
+    controller, record = StftController(), loaded["elcentro"]
+    count = [0]
+    # The 40 published cells once, not a table lookup per evaluation (that was a third of the calibration's time).
+    targets = _targets(published, FITTED_ON)
+    theirs = np.array([t[3] for t in targets])
+
+    def residuals(z):
+        design, gain, device = _unpack(z, candidate, setting, nominal_f1)
+        p, sim = identification.vector_of(design), simulation.Similitude(amplitude_factor=gain)
+        runs = _columns(record, ("passive_off", "passive_on"), p, sim, device, controller)
+        count[0] += 1
+        ours = np.array([runs[key[1]][quantity][floor] for key, quantity, floor, _ in targets])
+        r = np.log(ours / theirs)
+        return np.where(np.isfinite(r), r, 10.0)
+
+    best = None
+    for start in starts:
+        x0 = np.clip(start, low + 1e-9, high - 1e-9)
+        result = scipy.optimize.least_squares(
+            residuals, x0, bounds=(low, high), diff_step=0.01, max_nfev=max_evaluations
+        )
+        if best is None or result.cost < best.cost:
+            best = result
+    design, gain, device = _unpack(best.x, candidate, setting, nominal_f1)
+    cost = 2 * float(best.cost)
+    log(f"[model forms] {candidate.name}, {setting.label}: cost {cost:.4f} after {count[0]} evaluations")
+    return {"design": design, "gain": gain, "device": device, "cost": cost, "evaluations": count[0], "x": best.x}
+
+
+def _held_to_free(x_held: np.ndarray, candidate: Candidate) -> np.ndarray:
+    """A held-damping solution as a start for the free setting (zeta_1 inserted after the building's)."""
+    n = len(BUILDING_FREE)
+    return np.concatenate([x_held[:n], [np.log(HELD_ZETA_1)], x_held[n:]])
+
+
+def keeps_figure_6(resonance_0a_hz: float, resonance_3a_hz: float) -> bool:
+    """Whether a device's 10 mm resonance range is the published one (Section 3.2, Figures 5-6) within tolerance."""
+    from mrptmd.validation.published.registry import load_published
+
+    published = load_published()
+    ends = ((resonance_0a_hz, published["resonance_0A"].value), (resonance_3a_hz, published["resonance_3A"].value))
+    return all(abs(ours - theirs) <= FIGURE_6_TOLERANCE * theirs for ours, theirs in ends)
+
+
+def resonance_at_10mm(device: DeviceForm, current_a: float) -> float:
+    """The absolute-reading resonance at 10 mm base amplitude: 0.05 Hz sweep, then 0.01 Hz around its peak."""
+    coarse = np.round(np.arange(1.0, 12.0 + 1e-9, 0.05), 6)
+    response = sine_response(coarse, current_a, 0.01, device=device).absolute_transmissibility
+    peak = coarse[int(np.argmax(response))]
+    fine = np.round(np.arange(peak - 0.05, peak + 0.05 + 1e-9, 0.01), 6)
+    return float(fine[int(np.argmax(sine_response(fine, current_a, 0.01, device=device).absolute_transmissibility))])
+
+
+def judge(fit: dict, loaded, published) -> dict:
+    """Predictions of the fitted model against every column it was not fitted on, and its claims."""
+    p, sim = identification.vector_of(fit["design"]), simulation.Similitude(amplitude_factor=fit["gain"])
+    controller = StftController()
+    metrics = {}
+    for record in ("elcentro", "mexico"):
+        if record in loaded:
+            modes = ("passive_off", "passive_on", "semi_active")
+            for mode, value in _columns(loaded[record], modes, p, sim, fit["device"], controller).items():
+                metrics[(record, mode)] = value
+    fitted_res, fitted_rows = _residuals(published, metrics, FITTED_ON)
+    keys = [k for k in PREDICTED if k in metrics]
+    predicted_res, predicted_rows = _residuals(published, metrics, keys)
+    for row in fitted_rows:
+        row["role"] = "fitted"
+    for row in predicted_rows:
+        row["role"] = "prediction"
+    tables = _tables_layout(metrics)
+    held = claims.evaluate(tables, published)
+    return {
+        "rows": fitted_rows + predicted_rows,
+        "calibration_misfit": float(np.sqrt(np.mean(fitted_res**2))),
+        "prediction_misfit": float(np.sqrt(np.mean(predicted_res**2))),
+        "largest_prediction_error_pct": float(np.max(np.abs(np.expm1(predicted_res)) * 100)),
+        "claims": held,
+    }
+
+
+def _tables_layout(metrics: dict) -> pd.DataFrame:
+    from mrptmd.validation.studies.seismic_study import _tables
+
+    records = sorted({record for record, _ in metrics})
+    return pd.concat(
+        [_tables(r, {m: metrics[(r, m)] for m in ("passive_off", "passive_on", "semi_active")}) for r in records],
+        ignore_index=True,
+    )
+
+
+def _claims_held(table: pd.DataFrame) -> str:
+    """'k of n', and of them the claims that are predictions (not decided by the fitted columns alone)."""
+    fitted_only = {c["id"] for c in claims.load_claims() if claims.uses_only(c, set(FITTED_ON))}
+    predicted = table[~table["id"].isin(fitted_only)]
+    held, held_predicted = (table["holds"] == "yes").sum(), (predicted["holds"] == "yes").sum()
+    return f"{held} of {len(table)} ({held_predicted} of {len(predicted)} predicted)"
+
+
+def _aic(cost: float, n_data: int, n_fitted: int) -> float:
+    """Akaike's criterion for Gaussian log-ratio errors, with the small-sample correction (AICc)."""
+    aic = n_data * math.log(cost / n_data) + 2 * n_fitted
+    return aic + 2 * n_fitted * (n_fitted + 1) / max(n_data - n_fitted - 1, 1)
+
+
+def run_model_form_study(
+    loaded, published, calibrated, max_evaluations=60, candidates=CANDIDATES, settings=SETTINGS, log=print
+) -> dict:
+    """Every candidate in every damping setting: the summary table, the per-cell profiles and each fit."""
+    summary, profiles, fits = [], [], {}
+    nominal_f1 = identification.identify()["f_1_hz"]
+    for candidate in candidates:
+        held_x = None
+        for setting in settings:
+            starts = [_start(candidate, setting, calibrated, nominal_f1)]
+            if setting.zeta_free and held_x is not None:
+                starts.append(_held_to_free(held_x, candidate))  # the free fit can only improve on the held one
+            fit = calibrate(candidate, setting, loaded, published, starts, max_evaluations, log)
+            if not setting.zeta_free:
+                held_x = fit["x"]
+            verdict = judge(fit, loaded, published)
+            label = f"{candidate.name} ({setting.label})"
+            n_fitted = len(BUILDING_FREE) + setting.zeta_free + len(candidate.free)
+            device = fit["device"]
+            summary.append(
+                {
+                    "model": label,
+                    "n_fitted": n_fitted,
+                    "fitted_on": "El Centro passive-off and passive-on, Tables 1-2 (40 numbers)",
+                    "calibration_misfit": verdict["calibration_misfit"],
+                    "prediction_misfit": verdict["prediction_misfit"],
+                    "largest_prediction_error_pct": verdict["largest_prediction_error_pct"],
+                    "resonance_0A_hz": (low := resonance_at_10mm(device, 0.0)),
+                    "resonance_3A_hz": (high := resonance_at_10mm(device, 3.0)),
+                    "claims_held": _claims_held(verdict["claims"]),
+                    "keeps_figure_6": keeps_figure_6(low, high),
+                    "form": candidate.name,
+                    "damping": setting.label,
+                    "aicc": _aic(fit["cost"], 2 * 20, n_fitted),
+                    "zeta_1": fit["design"]["zeta_1"],
+                    "f_1_hz": fit["design"]["f_1_hz"],
+                    "first_storey_ratio": fit["design"]["first_storey_ratio"],
+                    "gain": fit["gain"],
+                    "device_constants": "; ".join(
+                        f"{name} = {getattr(device, name):.4g}" for name, *_ in candidate.free
+                    )
+                    or "none",
+                    "evaluations": fit["evaluations"],
+                }
+            )
+            for row in verdict["rows"]:
+                profiles.append({"model": label, **row})
+            fits[label] = (fit, verdict)
+    return {"summary": pd.DataFrame(summary), "profiles": pd.DataFrame(profiles), "fits": fits}
+
+
+def per_table_errors(profiles: pd.DataFrame) -> pd.DataFrame:
+    """RMS log error and the largest error of each model on each table, fitted and predicted cells apart."""
+    grouped = profiles.groupby(["model", "table", "role"], sort=False)
+    return grouped.apply(
+        lambda g: pd.Series(
+            {
+                "cells": len(g),
+                "rms_log_error": float(np.sqrt(np.mean(np.log(g["ours"] / g["published"]) ** 2))),
+                "largest_error_pct": float(g["error_pct"].abs().max()),
+            }
+        ),
+        include_groups=False,
+    ).reset_index()
+
+
+def best_model(summary: pd.DataFrame) -> str:
+    return str(summary.loc[summary["prediction_misfit"].idxmin(), "model"])
+
+
+def with_device(fit: dict):
+    """(building vector, similitude, device) of a fit, for the studies that redo their work on it."""
+    return identification.vector_of(fit["design"]), simulation.Similitude(amplitude_factor=fit["gain"]), fit["device"]
+
+
+def write_model_form_study(
+    out_dir,
+    loaded,
+    calibrated,
+    max_evaluations=60,
+    map_currents=None,
+    map_amplitudes_mm=None,
+    controller_scales=None,
+    log=print,
+    candidates=CANDIDATES,
+    settings=SETTINGS,
+    constant_current_step_a=0.1,
+) -> dict:
+    """The study into ``out_dir``, then the best model's resonance map, current law and controller study."""
+    import json
+
+    from mrptmd.validation.device import amplitude_map, current_law
+    from mrptmd.validation.studies import controller_study
+    from mrptmd.validation.studies.seismic_study import load_published_tables
+
+    if not {"elcentro", "mexico"} <= set(loaded):
+        log("[model forms] skipped: needs the El Centro and Mexico City records")
+        return {}
+    published = load_published_tables()
+    study = run_model_form_study(loaded, published, calibrated, max_evaluations, candidates, settings, log)
+    summary, profiles = study["summary"], study["profiles"]
+    summary.to_csv(out_dir / "model_forms.csv", index=False)
+    profiles.to_csv(out_dir / "model_form_profiles.csv", index=False)
+    per_table_errors(profiles).to_csv(out_dir / "model_form_tables.csv", index=False)
+    claim_tables = []
+    for label, (_, verdict) in study["fits"].items():
+        claim_tables.append(verdict["claims"].assign(model=label))
+    pd.concat(claim_tables, ignore_index=True).to_csv(out_dir / "model_form_claims.csv", index=False)
+
+    best = best_model(summary)
+    fit, _ = study["fits"][best]
+    p, similitude, device = with_device(fit)
+    log(f"[model forms] best on the predictions: {best}; its resonance map, current law and controller study")
+    currents = map_currents or tuple(np.round(np.arange(0.0, 3.0 + 1e-9, 0.2), 6))
+    amplitudes = map_amplitudes_mm or amplitude_map.AMPLITUDES_MM
+    table = amplitude_map.resonance_map(currents, amplitudes, device=device, log=lambda *_: None)
+    table.to_csv(out_dir / "model_form_amplitude_map.csv", index=False)
+    law = current_law.fit(table)
+    scales = controller_scales or controller_study.SCALES
+    controllers = controller_study.run_controller_study(
+        loaded, p, similitude, law, scales, constant_current_step_a, log=log, device=device
+    )
+    controllers["comparison"].to_csv(out_dir / "model_form_controllers.csv", index=False)
+    facts = {
+        "best_model": best,
+        "held_zeta_1": HELD_ZETA_1,
+        "zeta_1_range": list(ZETA_1_RANGE),
+        "candidates": {c.name: c.description for c in CANDIDATES},
+        "best_device": {name: getattr(device, name) for name in ("name", "kappa", "torque_offset_nm")}
+        | {
+            "carrier_stiffness_nm_per_rad": min(device.carrier_stiffness_nm_per_rad, 1e300),
+            "exponent": min(device.exponent, 1e300),
+        },
+        "controller_scales": list(scales),
+    }
+    (out_dir / "model_form_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
+    return facts

@@ -1,0 +1,148 @@
+"""Parameter files: model and run settings in TOML, checked against the parameter table as a whole.
+
+Tables: ``[device]`` (or the top level) with the device parameters, names and units as in
+``generated/parameters.py``; ``[building]`` with m_f, h_f and the storeys' k_1..k_5, c_1..c_5; ``[controller]``
+with the fields of ``StftController`` (window_s, hop_s, band_hz, delay_s, initial_current_a, saturation_hz,
+source); ``[similitude]`` with time_scale, acceleration_scale, amplitude_factor. ``mrptmd params --dump``
+writes the nominal file. Every problem in a file is collected (unknown key with the nearest known names, a
+value that is not a number, out of range, impossible tooth counts, a controller window shorter than its
+hop) and reported together, each naming the file, the key, the value, the unit and the allowed range.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from pathlib import Path
+
+from mrptmd.generated import parameters as table
+from mrptmd.validation.parameters import ParameterError, allowed_range, parameter_values
+
+SECTIONS = ("device", "building", "controller", "similitude")
+SIMILITUDE_KEYS = ("time_scale", "acceleration_scale", "amplitude_factor")
+
+
+def load_parameter_file(path: str | Path) -> dict[str, float]:
+    """The device overrides of a file for ``validate``, which identifies and calibrates its own building."""
+    settings = load_settings(path)
+    extra = [name for name in SECTIONS[1:] if settings[name]]
+    if extra:
+        tables = ", ".join(f"[{name}]" for name in extra)
+        raise ParameterError(
+            [f"{path}: {tables} apply to `mrptmd seismic`; validate identifies and calibrates its own building"]
+        )
+    return settings["device"]
+
+
+def _number_problem(path, section, key, value, row) -> str | None:
+    allowed = f"allowed {allowed_range(row)} {row['unit']} ({row['description']})"
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return f"{path}: [{section}] {key} = {value!r}: not a number; {allowed}"
+    if not math.isfinite(value):
+        return f"{path}: [{section}] {key} = {value!r}: not finite; {allowed}"
+    below = value <= row["lower"] if row["lower_open"] else value < row["lower"]
+    if below or value > row["upper"]:
+        return f"{path}: [{section}] {key} = {value!r} {row['unit']}: out of range; {allowed}"
+    return None
+
+
+def _unknown(path, section, key, known) -> str:
+    close = difflib.get_close_matches(key, known, n=3)
+    hint = f"; did you mean {' or '.join(close)}?" if close else f"; known keys: {', '.join(known)}"
+    return f"{path}: [{section}] {key}: unknown key{hint}"
+
+
+def _tabled(path, section, values, rows, problems) -> dict[str, float]:
+    """The values of a table whose keys are parameter-table rows, each checked against its row."""
+    known = {row["name"]: row for row in rows}
+    checked = {}
+    for key, value in values.items():
+        if key not in known:
+            problems.append(_unknown(path, section, key, known))
+        elif problem := _number_problem(path, section, key, value, known[key]):
+            problems.append(problem)
+        else:
+            checked[key] = float(value)
+    return checked
+
+
+def _controller(path, values, problems) -> dict:
+    from mrptmd.validation.building.controllers import StftController
+
+    known = tuple(StftController.__dataclass_fields__)
+    unknown = [key for key in values if key not in known]
+    problems += [_unknown(path, "controller", key, known) for key in unknown]
+    given = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if k in known}
+    try:
+        StftController(**given)  # its own checks: ranges, a window no shorter than the hop, the signal source
+    except (ValueError, TypeError) as err:
+        problems.append(f"{path}: [controller] {err}")
+    return given
+
+
+def _similitude(path, values, problems) -> dict[str, float]:
+    checked = {}
+    for key, value in values.items():
+        if key not in SIMILITUDE_KEYS:
+            problems.append(_unknown(path, "similitude", key, SIMILITUDE_KEYS))
+        elif isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
+            problems.append(f"{path}: [similitude] {key} = {value!r}: must be a finite number > 0")
+        else:
+            checked[key] = float(value)
+    return checked
+
+
+def load_settings(path: str | Path) -> dict[str, dict]:
+    """Every table of a parameter file, checked: {"device", "building", "controller", "similitude"} -> values.
+
+    Raises ParameterError listing every problem in the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        what = "is a folder, not a file" if path.is_dir() else "does not exist"
+        raise FileNotFoundError(f"parameter file {path} {what}")
+    try:
+        document = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise ParameterError([f"{path}: not a TOML file ({err})"]) from None
+    values = {k: v for k, v in document.items() if not isinstance(v, dict)}
+    problems = []
+    tables = {name: {} for name in SECTIONS[1:]}
+    for section, content in document.items():
+        if not isinstance(content, dict):
+            continue
+        if section == "device":
+            values.update(content)
+        elif section in tables:
+            tables[section] = content
+        else:
+            problems.append(f"{path}: [{section}]: unknown table; known tables: {', '.join(SECTIONS)}")
+    overrides = _tabled(path, "device", values, table.PARAMETER_TABLE, problems)
+    if not problems:
+        try:
+            parameter_values(overrides)  # the combinations: tooth counts
+        except ParameterError as err:
+            problems += [f"{path}: [device] {problem}" for problem in err.problems]
+    settings = {
+        "device": overrides,
+        "building": _tabled(path, "building", tables["building"], table.BUILDING_PARAMETER_TABLE, problems),
+        "controller": _controller(path, tables["controller"], problems),
+        "similitude": _similitude(path, tables["similitude"], problems),
+    }
+    if problems:
+        raise ParameterError(problems)
+    return settings
+
+
+def nominal_file() -> str:
+    """The nominal parameter file: every device parameter with its unit, range and source as comments."""
+    lines = [
+        "# MR-PTMD device parameters (mrptmd params --dump). Edit values; remove lines to keep the nominal.",
+        "# Use with: mrptmd validate --params FILE (values given with --set override the file).",
+        "[device]",
+    ]
+    for row in table.PARAMETER_TABLE:
+        lines.append(f"# {row['description']} [{row['unit']}], allowed {allowed_range(row)}; {row['source']}")
+        lines.append(f"{row['name']} = {row['value']!r}")
+    return "\n".join(lines) + "\n"
