@@ -9,6 +9,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from mrptmd.errors import InputError
+
 DERIVE_HELP = """\
 Derive the MR-PTMD model with SymPy and write generated/.
 
@@ -70,13 +72,13 @@ def _output_folder(text: str, option: str = "--out") -> Path:
     """The output folder, created and probed for writing before any work starts."""
     path = Path(text)
     if path.exists() and not path.is_dir():
-        raise ValueError(f"{option} {text}: is a file; give a folder for the output")
+        raise InputError(f"{option} {text}: is a file; give a folder for the output")
     try:
         path.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=path):
             pass
     except OSError as err:
-        raise ValueError(f"{option} {text}: cannot write there ({err.strerror or err})") from None
+        raise InputError(f"{option} {text}: cannot write there ({err.strerror or err})") from None
     return path
 
 
@@ -107,7 +109,7 @@ def _in_range(option: str, value: float, low: float, high: float, unit: str, clo
     above_low = value >= low if closed_low else value > low
     if not (math.isfinite(value) and above_low and value <= high):
         bracket = "[" if closed_low else "("
-        raise ValueError(f"{option} {value:g}: allowed {bracket}{low:g}, {high:g}]{unit}")
+        raise InputError(f"{option} {value:g}: allowed {bracket}{low:g}, {high:g}]{unit}")
 
 
 def _load_records(folder: Path | None) -> dict:
@@ -118,56 +120,28 @@ def _load_records(folder: Path | None) -> dict:
 
 
 def _validate(args) -> int:
-    from dataclasses import replace
-
     from mrptmd.validation.building.records import records_dir
+    from mrptmd.validation.parameters import parameter_vector
+    from mrptmd.validation.studies.pipeline import PipelineSettings
 
     # Every input is checked before the studies (and their heavy imports) start, so a refusal is quick.
+    settings = PipelineSettings.quick_look() if args.quick else PipelineSettings.reference()
     overrides = _device_overrides(args)
     folder = records_dir(args.records)
     records = _load_records(folder)
     from mrptmd.validation.device.sensitivity import check_resolvable
-    from mrptmd.validation.parameters import parameter_vector
 
-    # DeviceStudyConfig's lowest sweep frequency (quick: 1.5 Hz), without importing the studies yet.
-    check_resolvable(parameter_vector(overrides), 1.5 if args.quick else 1.0)
+    check_resolvable(parameter_vector(overrides), settings.lowest_frequency_hz)
     out = _output_folder(args.out)
 
     from mrptmd.reports.build import build_report
-    from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study
+    from mrptmd.validation.studies.pipeline import run_pipeline
 
     # Build into a staging folder beside the output and swap it in only when complete: a failed run leaves
     # the previous output as it was, and nothing of an earlier run (a seismic study not run now) stays behind.
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
     try:
-        config = DeviceStudyConfig.quick() if args.quick else DeviceStudyConfig()
-        run_device_study(staging / "results", replace(config, overrides=overrides))
-        if records:
-            from mrptmd.validation.studies.model_form_study import write_model_form_study
-            from mrptmd.validation.studies.seismic_study import run_seismic_study
-
-            quick = {"controller_scales": (0.5, 1.0), "constant_current_step_a": 0.25} if args.quick else {}
-            seismic_facts = run_seismic_study(
-                staging / "results", folder, calibration_evaluations=60 if args.quick else 400, loaded=records, **quick
-            )
-            forms_quick = {"max_evaluations": 8, "map_currents": (0.0, 1.0, 2.0, 3.0), "map_amplitudes_mm": (1.0, 10.0)}
-            write_model_form_study(
-                staging / "results",
-                records,
-                seismic_facts["calibrated_building"],
-                controller_scales=(1.0,) if args.quick else None,
-                **(forms_quick if args.quick else {}),
-            )
-        else:
-            print(NO_RECORDS)
-        from mrptmd.validation.studies.provenance import write_provenance
-
-        write_provenance(
-            staging / "results" / "provenance.json",
-            parameter_vector=parameter_vector(overrides),
-            records=records,
-            settings={"quick": bool(args.quick), "overrides": overrides},
-        )
+        run_pipeline(staging / "results", settings, overrides, records, folder)
         build_report(staging / "results", staging / "report", log=lambda *_: None)
         for part in ("results", "report"):
             final = out / part
@@ -180,17 +154,10 @@ def _validate(args) -> int:
     return 0
 
 
-NO_RECORDS = (
-    "seismic study skipped: it needs the earthquake records. Point --records DIR (or the MRPTMD_RECORDS "
-    "environment variable) at a folder holding elcentro_1940_ns.dat, mexico_sct_1985_ns_ew_v.txt and "
-    "northridge_1994_newhall_360.AT2."
-)
-
-
 def _seismic(args) -> int:
     from mrptmd.validation.building import identification, simulation
     from mrptmd.validation.building.controllers import StftController
-    from mrptmd.validation.building.records import load_record, records_dir
+    from mrptmd.validation.building.records import NO_RECORDS, load_record, records_dir
     from mrptmd.validation.parameters import parameter_values
     from mrptmd.validation.studies.parameter_files import load_settings
 
@@ -212,7 +179,7 @@ def _seismic(args) -> int:
     _in_range("--amplitude", amplitude, 0.0, 100.0, " (the shaker's gain)")
     folder = records_dir(args.records)
     if folder is None:
-        raise ValueError(NO_RECORDS)
+        raise InputError(NO_RECORDS)
     record = load_record(args.record, folder)
     base = StftController(**controller_file)
     window = chosen(args.window, controller_file, "window_s", base.window_s)
@@ -223,7 +190,7 @@ def _seismic(args) -> int:
     _in_range("--window", window, hop, model_duration, " s (from one controller hop to the record's model time)")
     _in_range("--delay", delay, 0.0, model_duration, " s (up to the record's model time)", closed_low=True)
     if 0 < delay < hop:
-        raise ValueError(f"--delay {delay:g}: shorter than one controller hop ({hop:g} s), it would round to 0")
+        raise InputError(f"--delay {delay:g}: shorter than one controller hop ({hop:g} s), it would round to 0")
     controller = StftController(**{**controller_file, "window_s": window, "delay_s": delay})
     identified = identification.identify(device_overrides=device)
     storeys = settings["building"]
@@ -273,7 +240,7 @@ def _bench(args) -> int:
 
     folder = records_dir(args.records)
     if args.repeat < 1:
-        raise ValueError(f"--repeat {args.repeat}: need at least 1")
+        raise InputError(f"--repeat {args.repeat}: need at least 1")
     run(_output_folder(args.out), folder, repeat=args.repeat, quick=args.quick, commands=not args.no_commands)
     return 0
 
@@ -304,9 +271,9 @@ def _study(args) -> int:
     config = load_study(args.config)
     out = Path(args.out) if args.out else Path("build") / "study" / Path(args.config).stem
     if args.workers is not None and not 1 <= args.workers <= 256:
-        raise ValueError(f"--workers {args.workers}: allowed 1-256")
+        raise InputError(f"--workers {args.workers}: allowed 1-256")
     if args.max_tasks is not None and args.max_tasks < 1:
-        raise ValueError(f"--max-tasks {args.max_tasks}: allowed >= 1")
+        raise InputError(f"--max-tasks {args.max_tasks}: allowed >= 1")
     if args.report:
         from mrptmd.reports.study_report import build_study_report
 
@@ -415,16 +382,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-# Errors that bad input causes (a value out of range, a missing or malformed file, a run that the inputs
-# make diverge): one line naming the input, exit 2. Anything else is ours: exit 1, traceback with --debug.
-BAD_INPUT = (ValueError, OSError, FloatingPointError)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except BAD_INPUT as err:
+    # Bad input (a value out of range, a missing or malformed file, a run the inputs make diverge) is one line
+    # naming the input, exit 2. Anything else is ours: exit 1, its traceback with --debug.
+    except InputError as err:
         if args.debug:
             raise
         print(f"mrptmd: {err}", file=sys.stderr)

@@ -7,15 +7,15 @@ import tempfile
 import time
 from pathlib import Path
 
+from mrptmd.paths import generated_folder
+
 from .codegen import write_modules
 from .model import all_modules
 
 
 def default_output_dir() -> Path:
-    """The ``generated/`` folder of the source tree (the package ``mrptmd.generated``)."""
-    import mrptmd.generated
-
-    return Path(mrptmd.generated.__file__).resolve().parent
+    """The ``generated/`` folder of the project checkout being worked in (``mrptmd.paths``)."""
+    return generated_folder()
 
 
 def derive(out_dir: Path, log=print) -> list[tuple[Path, int]]:

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from mrptmd.errors import MissingInputError
+
 from . import figures
 from .document import Document
 from .scorecard import scorecard
@@ -36,7 +38,7 @@ def _provenance_section(doc, results: Path) -> None:
 def _read(results: Path, name: str) -> pd.DataFrame:
     path = results / name
     if not path.exists():
-        raise FileNotFoundError(f"{path} is missing: run `mrptmd validate` (or `make validate`) first")
+        raise MissingInputError(f"{path} is missing: run `mrptmd validate` (or `make validate`) first")
     return pd.read_csv(path)
 
 

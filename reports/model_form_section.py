@@ -11,8 +11,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from mrptmd.validation.studies.model_form_study import MODEL_FORM_COLUMNS  # noqa: E402
-
 from . import figures  # noqa: E402
 from .controller_section import LABELS, fifth_floor_beside_paper  # noqa: E402
 from .figures import _save  # noqa: E402
@@ -160,9 +158,10 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
             _profiles_figure(profiles, damping, summary, fig_dir / f"model_forms_profiles_{k}.png"),
             f"Per-floor profiles of every model against Tables 1-4, {damping}; [fitted] and [prediction] marked.",
         )
-    doc.table(summary[[*MODEL_FORM_COLUMNS, "keeps_figure_6"]], digits=4)
+    headline = facts["summary_columns"]
+    doc.table(summary[[*headline, "keeps_figure_6"]], digits=4)
     doc.heading("Fitted constants, damping and AICc", 4)
-    doc.table(summary.drop(columns=[c for c in (*MODEL_FORM_COLUMNS, "keeps_figure_6") if c != "model"]), digits=4)
+    doc.table(summary.drop(columns=[c for c in (*headline, "keeps_figure_6") if c != "model"]), digits=4)
     doc.heading("Errors per table, fitted and predicted cells apart", 4)
     doc.table(pd.read_csv(results / "model_form_tables.csv"), digits=3)
     doc.heading("The paper's claims under each model", 4)

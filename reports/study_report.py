@@ -144,7 +144,7 @@ def _fragility_figure(curves: pd.DataFrame, threshold: float, out: Path) -> Path
 
 
 def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Path]:
-    from mrptmd.validation.ensemble.runner import read_results  # reads the dataset; no physics
+    from mrptmd.validation.ensemble.dataset import read_results
 
     out = Path(out)
     results = read_results(out)

@@ -148,15 +148,16 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
     out = tmp_path / "out"
     (out / "results").mkdir(parents=True)
     (out / "results" / "seismic_tables.csv").write_text("from an earlier run\n")
-    from mrptmd.validation.studies import device_study
+    from mrptmd.errors import DivergedError
+    from mrptmd.validation.studies import pipeline
 
     def fails_halfway(results, *_args, **_kwargs):
         results.mkdir(parents=True, exist_ok=True)
         (results / "checks.csv").write_text("half written\n")
-        raise FloatingPointError("the sweep diverged at 3 Hz")
+        raise DivergedError("the sweep diverged at 3 Hz")
 
     with monkeypatch.context() as patch:
-        patch.setattr(device_study, "run_device_study", fails_halfway)
+        patch.setattr(pipeline, "run_device_study", fails_halfway)
         assert main(["validate", "--quick", "--out", str(out)]) == 2
     assert (out / "results" / "seismic_tables.csv").read_text() == "from an earlier run\n"
     assert not (out / "results" / "checks.csv").exists()

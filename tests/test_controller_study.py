@@ -32,7 +32,7 @@ def test_constant_current_mode_is_passive_on_at_1p8_amps_and_refuses_bad_current
 
 @pytest.fixture(scope="module")
 def study(elcentro):
-    from mrptmd.validation.studies.seismic_study import current_law_for
+    from mrptmd.validation.studies.controller_study import current_law_for
 
     law = current_law_for(SHARED / "no-such-folder", log=lambda *_: None)  # the coarse fallback map
     p = identification.vector_of(identification.identify())

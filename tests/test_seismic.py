@@ -10,6 +10,7 @@ import scipy.linalg
 
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.records import load_record
+from mrptmd.validation.studies.controller_study import write_controller_study
 from mrptmd.validation.studies.seismic_study import TABLE_COLUMNS, load_published_tables, run_seismic_study
 
 SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
@@ -69,16 +70,16 @@ def test_a_huge_yield_torque_makes_every_mode_the_same():
 
 
 @needs_records
-def test_study_writes_tables_in_the_published_layout(tmp_path):
+def test_seismic_and_controller_studies_write_tables_in_the_published_layout(tmp_path):
     facts = run_seismic_study(
         tmp_path,
         SHARED,
         log=lambda *_: None,
         calibration_evaluations=12,
         records=("elcentro", "mexico"),
-        controller_scales=(1.0,),
-        constant_current_step_a=0.5,
     )
+    loaded = {name: load_record(name, SHARED) for name in ("elcentro", "mexico")}
+    write_controller_study(tmp_path, loaded, facts["calibrated_building"], (1.0,), 0.5, log=lambda *_: None)
     ours = pd.read_csv(tmp_path / "seismic_tables.csv")
     assert tuple(ours.columns) == TABLE_COLUMNS
     published = load_published_tables()

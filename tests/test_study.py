@@ -11,7 +11,8 @@ from mrptmd.cli import main
 from mrptmd.reports import study_report
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import StudyConfigError, load_study, motion_files, tasks
-from mrptmd.validation.ensemble.runner import read_results, run_study
+from mrptmd.validation.ensemble.dataset import read_results
+from mrptmd.validation.ensemble.runner import run_study
 from tests.test_seismic import SHARED, needs_records
 
 CONFIG = """

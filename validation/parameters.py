@@ -12,12 +12,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.generated import parameters as table
 
 _BY_NAME = {row["name"]: row for row in table.PARAMETER_TABLE}
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """One or more parameters are unknown or outside their allowed range; ``problems`` lists each."""
 
     def __init__(self, problems: list[str]):
@@ -93,7 +94,7 @@ def check_current(current_a) -> np.ndarray:
     bad = ~np.isfinite(values) | (values < lo) | (values > hi)
     if np.any(bad):
         first = values[bad].flat[0]
-        raise ValueError(
+        raise InputError(
             f"damper current I = {first!r} A is outside the fitted range [{lo:g}, {hi:g}] A of Eq. 1-2 (or not finite)"
         )
     return values

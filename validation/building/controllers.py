@@ -24,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.validation.building.identification import EQ24
 
 AMPLITUDE_ESTIMATES = ("dominant_bin", "band_energy")
@@ -58,20 +59,20 @@ class StftController:
 
     def __post_init__(self):
         if self.source not in SOURCES:
-            raise ValueError(f"source = {self.source!r}: must be one of {SOURCES}")
+            raise InputError(f"source = {self.source!r}: must be one of {SOURCES}")
         if not (np.isfinite(self.window_s) and self.window_s > 0):
-            raise ValueError(f"window_s = {self.window_s!r}: must be > 0 s")
+            raise InputError(f"window_s = {self.window_s!r}: must be > 0 s")
         if not (0 < self.hop_s <= self.window_s):
-            raise ValueError(f"hop_s = {self.hop_s!r}: must be in (0, window_s = {self.window_s}] s")
+            raise InputError(f"hop_s = {self.hop_s!r}: must be in (0, window_s = {self.window_s}] s")
         lo, hi = self.band_hz
         if not (0 <= lo < hi):
-            raise ValueError(f"band_hz = {self.band_hz!r}: need 0 <= low < high [Hz]")
+            raise InputError(f"band_hz = {self.band_hz!r}: need 0 <= low < high [Hz]")
         if not (np.isfinite(self.delay_s) and self.delay_s >= 0):
-            raise ValueError(f"delay_s = {self.delay_s!r}: must be >= 0 s")
+            raise InputError(f"delay_s = {self.delay_s!r}: must be >= 0 s")
         if not 0 <= self.initial_current_a <= 3:
-            raise ValueError(f"initial_current_a = {self.initial_current_a!r}: must be in [0, 3] A")
+            raise InputError(f"initial_current_a = {self.initial_current_a!r}: must be in [0, 3] A")
         if self.amplitude_estimate not in AMPLITUDE_ESTIMATES:
-            raise ValueError(f"amplitude_estimate = {self.amplitude_estimate!r}: must be one of {AMPLITUDE_ESTIMATES}")
+            raise InputError(f"amplitude_estimate = {self.amplitude_estimate!r}: must be one of {AMPLITUDE_ESTIMATES}")
 
     def dominant_frequency(self, samples, fs: float) -> float:
         """Eq. 20-23 on one window of samples at sampling rate ``fs`` [Hz]; NaN for a silent window."""
@@ -212,7 +213,7 @@ class AmplitudeAwareController(StftController):
     def __post_init__(self):
         super().__post_init__()
         if self.law is None:
-            raise ValueError("law: the amplitude-aware controller needs a current law I(f, A) (current_law.fit)")
+            raise InputError("law: the amplitude-aware controller needs a current law I(f, A) (current_law.fit)")
 
     def current_from(self, estimate: Estimate) -> float:
         return float(self.law.current(estimate.frequency_hz, 1000.0 * estimate.displacement_amplitude))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import parameters as table
 from mrptmd.validation.parameters import parameter_vector
@@ -29,7 +30,7 @@ def eq24_frequency(current_a: float) -> float:
     roots = np.roots([a3, a2, a1, a0 - current_a])
     real = [r.real for r in roots if abs(r.imag) < 1e-9 and 2.0 <= r.real <= 5.0]
     if not real:
-        raise ValueError(f"Eq. 24 does not reach {current_a} A between 2 and 5 Hz")
+        raise InputError(f"Eq. 24 does not reach {current_a} A between 2 and 5 Hz")
     return float(min(real))
 
 
@@ -37,7 +38,7 @@ def _per_storey(name, value, allow_zero):
     values = np.broadcast_to(np.asarray(value, dtype=float), (FLOORS,))
     ok = np.isfinite(values) & ((values >= 0) if allow_zero else (values > 0))
     if not ok.all():
-        raise ValueError(
+        raise InputError(
             f"{name} = {value!r}: each storey's value must be finite and {'>= 0' if allow_zero else '> 0'}"
         )
     return values
@@ -56,7 +57,7 @@ def building_vector(stiffness, damping, device_overrides=None, m_f=None, h_f=Non
     values.update({f"c_{i + 1}": c[i] for i in range(FLOORS)})
     for name in ("m_f", "h_f"):
         if not (np.isfinite(values[name]) and values[name] > 0):
-            raise ValueError(f"{name} = {values[name]!r}: must be finite and > 0")
+            raise InputError(f"{name} = {values[name]!r}: must be finite and > 0")
     return np.concatenate([parameter_vector(device_overrides), [values[n] for n in _BUILDING_NAMES]])
 
 
@@ -79,7 +80,7 @@ def design(f_1_hz: float, zeta_1: float, first_storey_ratio: float = 1.0, device
         ("first_storey_ratio", first_storey_ratio, 0.0),
     ):
         if not (np.isfinite(value) and value > low):
-            raise ValueError(f"{name} = {value!r}: must be finite and > {low:g}")
+            raise InputError(f"{name} = {value!r}: must be finite and > {low:g}")
     profile = np.array([first_storey_ratio] + [1.0] * (FLOORS - 1))
     unit = modal_frequencies_hz(building_vector(profile, 0.0, device_overrides))[0]  # f_1 scales with sqrt(k)
     stiffness = profile * (f_1_hz / unit) ** 2

@@ -23,10 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
+from mrptmd.errors import InputError, MissingInputError, read_input
+
 G = 9.80665  # m/s^2 per g
 
 
-class RecordFormatError(ValueError):
+class RecordFormatError(InputError):
     def __init__(self, path: Path, line: int | None, problem: str):
         where = f"{path}, line {line}" if line else str(path)
         super().__init__(f"{where}: {problem}")
@@ -56,16 +58,24 @@ class Record:
 MAX_ABS_ACCELERATION_G = 10.0
 DT_RANGE_S = (1e-4, 1.0)
 
+NO_RECORDS = (
+    "seismic study skipped: it needs the earthquake records. Point --records DIR (or the MRPTMD_RECORDS "
+    "environment variable) at a folder holding elcentro_1940_ns.dat, mexico_sct_1985_ns_ew_v.txt and "
+    "northridge_1994_newhall_360.AT2."
+)
+
+
 
 def _read_lines(path: Path) -> list[str]:
     if path.is_dir():
         raise RecordFormatError(path, None, "is a folder; a record file is expected here")
     if not path.is_file():
-        raise FileNotFoundError(f"record file {path} does not exist")
+        raise MissingInputError(f"record file {path} does not exist")
+    raw = read_input(path, "record file", binary=True)
     try:
-        return path.read_text(errors="strict").splitlines()
+        return raw.decode("utf-8", errors="strict").splitlines()
     except UnicodeDecodeError as err:
-        line = path.read_bytes()[: err.start].count(b"\n") + 1
+        line = raw[: err.start].count(b"\n") + 1
         raise RecordFormatError(path, line, f"not UTF-8 text (byte 0x{err.object[err.start]:02x})") from None
 
 
@@ -222,14 +232,14 @@ def records_dir(explicit: str | os.PathLike | None = None) -> Path | None:
         return None
     path = Path(chosen)
     if not path.is_dir():
-        raise FileNotFoundError(f"records folder {path} does not exist (from --records or MRPTMD_RECORDS)")
+        raise MissingInputError(f"records folder {path} does not exist (from --records or MRPTMD_RECORDS)")
     return path
 
 
 def load_record(name: str, folder: Path) -> Record:
     spec = RECORDS.get(name)
     if spec is None:
-        raise ValueError(f"unknown record {name!r}; known records: {', '.join(RECORDS)}")
+        raise InputError(f"unknown record {name!r}; known records: {', '.join(RECORDS)}")
     path = Path(folder) / spec.filename
     if spec.loader == "peknold":
         dt, acc = load_peknold(path)
@@ -265,5 +275,5 @@ def record_files(folder: Path) -> list[Path]:
     """The record files of a folder (README and other text aside), in name order."""
     folder = Path(folder)
     if not folder.is_dir():
-        raise FileNotFoundError(f"records folder {folder} does not exist")
+        raise MissingInputError(f"records folder {folder} does not exist")
     return sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in RECORD_SUFFIXES)

@@ -25,6 +25,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from mrptmd.errors import DivergedError, InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import mr_torque
 from mrptmd.validation.building.controllers import StftController
@@ -53,7 +54,7 @@ class Similitude:
         for name in ("time_scale", "acceleration_scale", "amplitude_factor"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: must be finite and > 0")
+                raise InputError(f"{name} = {value!r}: must be finite and > 0")
         return record.dt * self.time_scale, record.acceleration_g * G * self.acceleration_scale * self.amplitude_factor
 
 
@@ -139,7 +140,7 @@ def _substeps_cached(p_bytes: bytes, dt: float) -> int:
     omega_max = float(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, k))).max()))
     substeps = max(2, int(np.ceil(omega_max * dt / 1.0)))
     if not np.isfinite(omega_max) or substeps > MAX_SUBSTEPS:
-        raise ValueError(
+        raise InputError(
             f"the stiffest mode of this building ({omega_max / (2 * np.pi):.4g} Hz) needs {substeps} RK4 substeps per "
             f"record interval of {dt:g} s, more than {MAX_SUBSTEPS}: storey stiffness, masses or device parameters "
             "are outside a meaningful range for the scale building"
@@ -178,11 +179,11 @@ def simulate(
     ``device`` is the damper's law (``device_forms``): the published Jenkin element unless told otherwise.
     """
     if mode not in (*MODES, CONSTANT_CURRENT):
-        raise ValueError(f"mode must be one of {(*MODES, CONSTANT_CURRENT)}, got {mode!r}")
+        raise InputError(f"mode must be one of {(*MODES, CONSTANT_CURRENT)}, got {mode!r}")
     if (mode == CONSTANT_CURRENT) != (current_a is not None):
-        raise ValueError(f"current_a goes with mode {CONSTANT_CURRENT!r} and only with it (got {current_a!r})")
+        raise InputError(f"current_a goes with mode {CONSTANT_CURRENT!r} and only with it (got {current_a!r})")
     if current_a is not None and not (np.isfinite(current_a) and 0.0 <= current_a <= 3.0):
-        raise ValueError(f"current_a = {current_a!r}: must be in [0, 3] A")
+        raise InputError(f"current_a = {current_a!r}: must be in [0, 3] A")
     similitude = similitude or Similitude()
     dt, ground = similitude.scaled(record)
     p = np.asarray(p, dtype=float)
@@ -243,7 +244,7 @@ def _refuse_non_finite(mode, dt, *histories):
         bad = ~np.isfinite(history).all(axis=1)
         if bad.any():
             first = int(np.argmax(bad))
-            raise FloatingPointError(
+            raise DivergedError(
                 f"the {mode} simulation diverged at t = {first * dt:.4g} s (model time, sample {first}): "
                 f"state {np.array2string(history[first], precision=3, max_line_width=200)} is not finite; "
                 "check the record's scale and the building parameters"

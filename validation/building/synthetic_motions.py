@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.validation.building.records import DT_RANGE_S
 
 
@@ -42,18 +43,18 @@ class Site:
         for name in (*positive, "decay_per_s", "pga_g"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"site {self.name}: {name} = {value!r} must be finite and > 0")
+                raise InputError(f"site {self.name}: {name} = {value!r} must be finite and > 0")
         if not 0 <= self.rise_s <= self.strong_end_s <= self.duration_s:
-            raise ValueError(
+            raise InputError(
                 f"site {self.name}: need 0 <= rise_s ({self.rise_s}) <= strong_end_s ({self.strong_end_s}) "
                 f"<= duration_s ({self.duration_s})"
             )
         lo, hi = DT_RANGE_S
         if not lo <= self.dt_s <= hi:
-            raise ValueError(f"site {self.name}: dt_s = {self.dt_s!r} outside [{lo:g}, {hi:g}] s")
+            raise InputError(f"site {self.name}: dt_s = {self.dt_s!r} outside [{lo:g}, {hi:g}] s")
         if self.site_frequency_hz >= 0.5 / self.dt_s:
             nyquist = 0.5 / self.dt_s
-            raise ValueError(f"site {self.name}: site_frequency_hz must lie below the Nyquist frequency {nyquist:g} Hz")
+            raise InputError(f"site {self.name}: site_frequency_hz must lie below the Nyquist frequency {nyquist:g} Hz")
 
 
 # Soft soil as at Mexico City's lake bed (the SCT record's 0.5 Hz, narrow band, long) and firm soil as at El

@@ -28,6 +28,8 @@ import pandas as pd
 import scipy.sparse as sparse
 from scipy.interpolate import PchipInterpolator
 
+from mrptmd.errors import InputError
+
 CURRENT_RANGE_A = (0.0, 3.0)
 DEGREE = (3, 1)  # in f, in log10 A
 SMOOTHING = 1e-4  # weight of the coefficients' second differences: picks one solution where data are silent
@@ -84,7 +86,7 @@ def fit(
     rows = amplitude_map_table[amplitude_map_table["definition"] == definition]
     amplitudes = np.sort(rows["amplitude_mm"].unique())
     if amplitudes.size < 2 or rows.groupby("amplitude_mm").size().min() < 4:
-        raise ValueError("the current law needs a map of at least 2 amplitudes with at least 4 currents each")
+        raise InputError("the current law needs a map of at least 2 amplitudes with at least 4 currents each")
     f_low, f_high = float(rows["resonance_hz"].min()), float(rows["resonance_hz"].max())
     grid = np.linspace(f_low, f_high, int(np.ceil((f_high - f_low) / grid_step_hz)) + 1)
     values = _saturated_inverses(rows, amplitudes, grid)

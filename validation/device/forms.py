@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.generated import device_forms, mr_torque
 
 FORMS = ("published", "torque_scale", "compliance", "bouc_wen", "torque_scale_compliance")
@@ -32,7 +33,7 @@ class DeviceForm:
 
     def __post_init__(self):
         if self.name not in FORMS:
-            raise ValueError(f"device form {self.name!r}: must be one of {FORMS}")
+            raise InputError(f"device form {self.name!r}: must be one of {FORMS}")
         checks = (
             ("kappa", self.kappa, 0.0, False),
             ("torque_offset_nm", self.torque_offset_nm, 0.0, True),
@@ -42,7 +43,7 @@ class DeviceForm:
         for label, value, low, closed in checks:
             if math.isnan(value) or value < low or (value == low and not closed):
                 bracket = "[" if closed else "("
-                raise ValueError(f"{label} = {value!r}: allowed {bracket}{low:g}, inf)")
+                raise InputError(f"{label} = {value!r}: allowed {bracket}{low:g}, inf)")
 
     @property
     def law(self) -> str:

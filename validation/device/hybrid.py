@@ -30,6 +30,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from mrptmd.errors import DivergedError, InputError
 from mrptmd.generated import device_rigid, device_slip, device_stick, mr_torque
 from mrptmd.validation.parameters import check_current, parameter_vector
 
@@ -193,17 +194,17 @@ def simulate_sine(
     ``coupling`` "finite" is the paper's model with the frame on k_a, c_a; "rigid" holds x_a = 0.
     """
     if not (np.isfinite(frequency_hz) and frequency_hz > 0):
-        raise ValueError(f"frequency_hz = {frequency_hz!r}: must be finite and > 0 Hz")
+        raise InputError(f"frequency_hz = {frequency_hz!r}: must be finite and > 0 Hz")
     if not (np.isfinite(amplitude_m) and amplitude_m > 0):
-        raise ValueError(f"amplitude_m = {amplitude_m!r} m: must be > 0 m")
+        raise InputError(f"amplitude_m = {amplitude_m!r} m: must be > 0 m")
     if points_per_cycle < 100:
-        raise ValueError(f"points_per_cycle = {points_per_cycle}: at least 100, or CVODES may miss events")
+        raise InputError(f"points_per_cycle = {points_per_cycle}: at least 100, or CVODES may miss events")
     current = float(check_current(current_a))
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     if plugin not in ("erk", "cvodes"):
-        raise ValueError(f"plugin = {plugin!r}: use 'erk' (default) or 'cvodes'")
+        raise InputError(f"plugin = {plugin!r}: use 'erk' (default) or 'cvodes'")
     if coupling not in COUPLINGS:
-        raise ValueError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
+        raise InputError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
     integrator, grid = _integrator(int(cycles), int(points_per_cycle), float(abstol), float(reltol), plugin, coupling)
     excitation = [amplitude_m, frequency_hz, current]
     where = f"f = {frequency_hz:g} Hz, I = {current:g} A, amplitude {amplitude_m:g} m, {coupling} coupling"
@@ -212,13 +213,13 @@ def simulate_sine(
     except RuntimeError as err:
         # CasADi stops at its event or step limits: chattering (switches piling up) or a stiff, meaningless setting.
         first = str(err).strip().splitlines()[-1][:200]
-        raise FloatingPointError(f"event integrator stopped ({where}): {first}") from None
+        raise DivergedError(f"event integrator stopped ({where}): {first}") from None
     states = np.array(result["xf"])
     finite = np.isfinite(states).all(axis=0)
     if not finite.all():
         k = int(np.argmax(~finite))
         mode = {0: "stick", 1: "slip +", -1: "slip -"}.get(states[5, k - 1] if k else 0, "unknown")
-        raise FloatingPointError(
+        raise DivergedError(
             f"event integrator diverged ({where}) at t = {grid[k] / frequency_hz:.4g} s in {mode}: state "
             f"{np.array2string(states[:5, k], precision=3)} is not finite"
         )

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from mrptmd.errors import InputError
 from mrptmd.generated import device_forms
 
 SUBSTEPS = 8
@@ -33,7 +34,7 @@ def slider_after_step(law: str, theta_old, theta_new, theta_s, k, t_y, n):
         trial = k * (theta_new - theta_s)
         return ca.if_else(ca.fabs(trial) > t_y, theta_new - ca.sign(trial) * t_y / k, theta_s)
     if law != "bouc_wen":
-        raise ValueError(f"law = {law!r}: use 'jenkin' or 'bouc_wen'")
+        raise InputError(f"law = {law!r}: use 'jenkin' or 'bouc_wen'")
     z = ca.fmin(ca.fmax(k * (theta_old - theta_s) / t_y, -1), 1)
     du = k * (theta_new - theta_old) / t_y / SUBSTEPS
     for _ in range(SUBSTEPS):

@@ -14,6 +14,7 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.generated import device_slip, device_stick, mr_torque
 from mrptmd.validation.device.jenkin import describing_function
 
@@ -28,7 +29,7 @@ def mode_system(mode: str, p) -> ct.StateSpace:
     """Linear mode as a python-control system: input xg_ddot, outputs (x_a, theta_p)."""
     module = {"stick": device_stick, "slip": device_slip}.get(mode)
     if module is None:
-        raise ValueError(f"mode must be 'stick' or 'slip', got {mode!r}")
+        raise InputError(f"mode must be 'stick' or 'slip', got {mode!r}")
     a, b = module.linear_state_space(p)
     c = np.eye(4)[:2]
     return ct.ss(a, b[:, :1], c, np.zeros((2, 1)), inputs=["xg_ddot"], outputs=["x_a", "theta_p"])

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mrptmd.errors import DivergedError, InputError
 from mrptmd.generated import device_slip, device_stick, mr_torque
 from mrptmd.validation.parameters import check_current, parameter_vector
 
@@ -53,20 +54,20 @@ def check_runs(frequency_hz, current_a, amplitude_m) -> tuple[np.ndarray, np.nda
     """(frequency [Hz], current [A], amplitude [m]) as arrays of one shape, each refused by name if out of range."""
     freq = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     if freq.size == 0 or not np.all(np.isfinite(freq)) or np.any(freq <= 0):
-        raise ValueError("frequency_hz must be finite and > 0 Hz for every run")
+        raise InputError("frequency_hz must be finite and > 0 Hz for every run")
     current = np.broadcast_to(check_current(current_a), freq.shape).astype(float)
     amplitude = np.broadcast_to(np.asarray(amplitude_m, dtype=float), freq.shape).astype(float)
     if not np.all(np.isfinite(amplitude) & (amplitude > 0)):
-        raise ValueError(f"amplitude_m = {amplitude_m!r} m: the base displacement amplitude must be > 0 m")
+        raise InputError(f"amplitude_m = {amplitude_m!r} m: the base displacement amplitude must be > 0 m")
     return freq, current, amplitude
 
 
 def _check_inputs(frequency_hz, current_a, amplitude_m, cycles, record_cycles, steps_per_cycle):
     freq, current, amplitude = check_runs(frequency_hz, current_a, amplitude_m)
     if not (isinstance(cycles, int) and isinstance(record_cycles, int) and 0 < record_cycles <= cycles):
-        raise ValueError(f"cycles = {cycles!r}, record_cycles = {record_cycles!r}: need integers 0 < record <= cycles")
+        raise InputError(f"cycles = {cycles!r}, record_cycles = {record_cycles!r}: need integers 0 < record <= cycles")
     if not (isinstance(steps_per_cycle, int) and steps_per_cycle >= 20):
-        raise ValueError(f"steps_per_cycle = {steps_per_cycle!r}: need an integer >= 20")
+        raise InputError(f"steps_per_cycle = {steps_per_cycle!r}: need an integer >= 20")
     return freq, current, amplitude
 
 
@@ -149,19 +150,19 @@ def simulate_sine_batch(
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     n_params = len(device_slip.PARAM_NAMES)
     if p.shape not in ((n_params,), (n_params, freq.size)):
-        raise ValueError(
+        raise InputError(
             f"p has shape {p.shape}: expected ({n_params},) or ({n_params}, {freq.size}) for {freq.size} runs"
         )
     omega = 2 * np.pi * freq
     steps_per_cycle = max(steps_per_cycle, _stable_steps_per_cycle(p, freq))
     if steps_per_cycle > MAX_STEPS_PER_CYCLE:
-        raise ValueError(
+        raise InputError(
             f"{steps_per_cycle} steps per cycle needed to keep RK4 stable for the frame mode at {freq.min():g} Hz, "
             f"more than {MAX_STEPS_PER_CYCLE}: k_a or the masses are outside a meaningful range"
         )
     dt = 1.0 / (freq * steps_per_cycle)
     if ground_forcing not in GROUND_FORCING:
-        raise ValueError(f"ground_forcing = {ground_forcing!r}: use one of {tuple(GROUND_FORCING)}")
+        raise InputError(f"ground_forcing = {ground_forcing!r}: use one of {tuple(GROUND_FORCING)}")
     model = _Model(p, current, amplitude_m, omega, ground_forcing)
     l_p = p[device_slip.PARAM_NAMES.index("l_p")]
     runs = freq.size
@@ -197,7 +198,7 @@ def simulate_sine_batch(
         if progress and (n + 1) % report_every == 0:
             progress((n + 1) / n_steps)
     if not np.all(np.isfinite(y)):
-        raise FloatingPointError("the batch integration diverged; reduce the step (raise steps_per_cycle)")
+        raise DivergedError("the batch integration diverged; reduce the step (raise steps_per_cycle)")
     return SineBatchResult(freq, current, amplitude_m, (rel_max - rel_min) / 2, (abs_max - abs_min) / 2, history)
 
 
@@ -209,7 +210,7 @@ def switch_times(result: SineBatchResult, p=None, run: int = 0) -> np.ndarray:
     during a slip, interpolated linearly.
     """
     if result.history is None:
-        raise ValueError("switch_times needs a result simulated with keep_history=True")
+        raise InputError("switch_times needs a result simulated with keep_history=True")
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     p = p[:, run] if p.ndim == 2 else p
     h = {k: v[:, run] for k, v in result.history.items()}

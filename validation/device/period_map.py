@@ -28,6 +28,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.generated import device_rigid, device_slip, mr_torque
 from mrptmd.validation.device import hysteresis
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
@@ -80,7 +81,7 @@ class Layout:
 
 def layout(coupling: str, with_jacobian: bool) -> Layout:
     if coupling not in COUPLINGS:
-        raise ValueError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
+        raise InputError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
     return Layout(1 if coupling == "rigid" else 2, with_jacobian)
 
 
@@ -153,7 +154,7 @@ def excitation(
 def chunk_functions(coupling: str, ground_forcing: str = "exact", law: str = "jenkin") -> dict[str, ca.Function]:
     """{"plain": chunk, "jacobian": chunk with Phi}: CHUNK_STEPS steps each, compiled and cached."""
     if ground_forcing not in GROUND_FORCINGS:
-        raise ValueError(f"ground_forcing = {ground_forcing!r}: use one of {GROUND_FORCINGS}")
+        raise InputError(f"ground_forcing = {ground_forcing!r}: use one of {GROUND_FORCINGS}")
     name = f"mrptmd_cycle_{coupling}_{ground_forcing}" + ("" if law == "jenkin" else f"_{law}")
     functions = []
     for kind, with_jacobian in (("plain", False), ("jacobian", True)):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from mrptmd.errors import InputError
 from mrptmd.generated import parameters as table
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_vector
@@ -44,7 +45,7 @@ def check_resolvable(p, f_min_hz: float) -> None:
         p_var = parameter_vector({k: nominal[k] * f for k, f in factors.items()})
         steps = _stable_steps_per_cycle(p_var, np.array([f_min_hz]))
         if steps > MAX_STEPS_PER_CYCLE:
-            raise ValueError(
+            raise InputError(
                 f"k_a = {nominal['k_a']:g} N/m: the sensitivity variant {name!r} needs {steps} steps per cycle at "
                 f"{f_min_hz:g} Hz to keep RK4 stable for the frame mode, more than {MAX_STEPS_PER_CYCLE}; the paper's "
                 "'arbitrarily high' coupling is met by 1e6 N/m (and exactly by the rigid coupling)"
@@ -78,7 +79,7 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
         values = result.absolute_transmissibility[start : start + grid.size]
         start += grid.size
         if np.argmax(values) in (0, grid.size - 1):
-            raise ValueError(
+            raise InputError(
                 f"variant {name!r} at {current:g} A: resonance outside +-{span} Hz of {grid.mean():.2f} Hz; parameters "
                 "far from the paper's move the peak out of the window this study searches"
             )

@@ -22,6 +22,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from mrptmd.errors import DivergedError, InputError
 from mrptmd.generated import device_rigid
 from mrptmd.validation.device import period_map
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
@@ -130,7 +131,7 @@ class _Runs:
         if not np.all(np.isfinite(out)):
             bad = int(np.argmax(~np.isfinite(out).all(axis=0)))
             k = runs[bad]
-            raise FloatingPointError(
+            raise DivergedError(
                 f"the {self.coupling}-coupling stepper diverged at f = {self.freq[k]:g} Hz, I = {self.current[k]:g} A,"
                 f" amplitude {self.amplitude[k]:g} m: non-finite state after one cycle; raise steps_per_cycle"
             )
@@ -144,14 +145,14 @@ def _prepare(
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     n = period_map.N_PARAMS
     if p.shape not in ((n,), (n, freq.size)):
-        raise ValueError(f"p has shape {p.shape}: expected ({n},) or ({n}, {freq.size}) for {freq.size} runs")
+        raise InputError(f"p has shape {p.shape}: expected ({n},) or ({n}, {freq.size}) for {freq.size} runs")
     if not (isinstance(steps_per_cycle, int | np.integer) and steps_per_cycle >= 20):
-        raise ValueError(f"steps_per_cycle = {steps_per_cycle!r}: need an integer >= 20")
+        raise InputError(f"steps_per_cycle = {steps_per_cycle!r}: need an integer >= 20")
     p_runs = np.broadcast_to(p[:, None], (p.size, freq.size)) if p.ndim == 1 else p
     if coupling == "finite":  # the 71 Hz frame mode bounds the step, as on the NumPy path
         steps_per_cycle = max(steps_per_cycle, _stable_steps_per_cycle(p, freq))
     if steps_per_cycle > MAX_STEPS_PER_CYCLE:
-        raise ValueError(
+        raise InputError(
             f"{steps_per_cycle} steps per cycle needed to keep RK4 stable for the frame mode at {freq.min():g} Hz, "
             f"more than {MAX_STEPS_PER_CYCLE}: k_a or the masses are outside a meaningful range "
             "(or use the rigid coupling)"
@@ -244,7 +245,7 @@ def march(
     Returns (relative amplitude, absolute amplitude, final state (n_x, runs)).
     """
     if not (isinstance(cycles, int) and isinstance(record_cycles, int) and 0 < record_cycles <= cycles):
-        raise ValueError(f"cycles = {cycles!r}, record_cycles = {record_cycles!r}: need integers 0 < record <= cycles")
+        raise InputError(f"cycles = {cycles!r}, record_cycles = {record_cycles!r}: need integers 0 < record <= cycles")
     batch = _prepare(frequency_hz, current_a, amplitude_m, p, coupling, ground_forcing, steps_per_cycle)
     lay = batch.layout("plain")
     runs = np.arange(batch.freq.size)

@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.validation.device import hybrid, shooting
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
 from mrptmd.validation.device.march import SineBatchResult, check_runs, simulate_sine_batch
@@ -51,15 +52,15 @@ def sine_response(
     candidate device law; only the shooting backend has them.
     """
     if backend not in BACKENDS:
-        raise ValueError(f"backend = {backend!r}: use one of {BACKENDS}")
+        raise InputError(f"backend = {backend!r}: use one of {BACKENDS}")
     if coupling not in COUPLINGS:
-        raise ValueError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
+        raise InputError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
     steps = steps_per_cycle or DEFAULT_STEPS_PER_CYCLE.get(backend, 0)
     if device != PUBLISHED and backend != "shooting":
-        raise ValueError(f"device form {device.name!r}: only the shooting backend runs device forms")
+        raise InputError(f"device form {device.name!r}: only the shooting backend runs device forms")
     if backend == "march":
         if coupling != "finite":
-            raise ValueError("backend 'march' (the NumPy fast path) integrates the finite coupling only")
+            raise InputError("backend 'march' (the NumPy fast path) integrates the finite coupling only")
         return simulate_sine_batch(
             frequency_hz,
             current_a,
@@ -79,7 +80,7 @@ def sine_response(
         )
         return SineBatchResult(freq, current, amplitude, relative, absolute, stats=stats)
     if ground_forcing != "exact":
-        raise ValueError("backend 'event' integrates the exact ground forcing only")
+        raise InputError("backend 'event' integrates the exact ground forcing only")
     relative, absolute = np.empty(freq.size), np.empty(freq.size)
     for k in range(freq.size):
         column = p if p.ndim == 1 else p[:, k]

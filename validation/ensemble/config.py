@@ -36,6 +36,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mrptmd.errors import InputError, MissingInputError, read_input
 from mrptmd.validation.building.records import record_files
 from mrptmd.validation.building.synthetic_motions import SITES
 from mrptmd.validation.device.forms import FORMS, DeviceForm
@@ -49,7 +50,7 @@ NAMED_CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "stft", "amplitude_a
 MAX_SCALE = 20.0
 
 
-class StudyConfigError(ValueError):
+class StudyConfigError(InputError):
     """A study file with problems; ``problems`` lists each, naming the key and what is allowed."""
 
     def __init__(self, problems: list[str]):
@@ -109,12 +110,12 @@ def parse_controller(text: str) -> tuple[str, float | None]:
         try:
             current = float(text.split(":", 1)[1])
         except ValueError:
-            raise ValueError(f"controller {text!r}: 'passive:' takes a current in A, e.g. 'passive:0.3'") from None
+            raise InputError(f"controller {text!r}: 'passive:' takes a current in A, e.g. 'passive:0.3'") from None
         if not 0.0 <= current <= 3.0:
-            raise ValueError(f"controller {text!r}: current {current:g} A outside the damper's 0-3 A")
+            raise InputError(f"controller {text!r}: current {current:g} A outside the damper's 0-3 A")
         return "passive", current
     if text not in NAMED_CONTROLLERS:
-        raise ValueError(f"controller {text!r}: use one of {', '.join(NAMED_CONTROLLERS)} or 'passive:<A>'")
+        raise InputError(f"controller {text!r}: use one of {', '.join(NAMED_CONTROLLERS)} or 'passive:<A>'")
     return text, None
 
 
@@ -186,7 +187,7 @@ def _check_variants(path, variants, problems) -> list[Variant]:
         if form:
             try:
                 if form.get("name") not in FORMS:
-                    raise ValueError(f"name {form.get('name')!r}: one of {', '.join(FORMS)}")
+                    raise InputError(f"name {form.get('name')!r}: one of {', '.join(FORMS)}")
                 DeviceForm(**form)
             except (TypeError, ValueError) as err:
                 problems.append(f"{where} form: {err}")
@@ -213,11 +214,11 @@ def _check_building(where, building, problems) -> dict:
 def load_study(path: str | Path) -> StudyConfig:
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"study config {path} does not exist")
+        raise MissingInputError(f"study config {path} does not exist")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(read_input(path, "study config"))
     except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{path}: not valid TOML ({err})") from None
+        raise InputError(f"{path}: not valid TOML ({err})") from None
     problems = []
     for key in data:
         if key not in ("study", "building", "families", "variants"):
@@ -255,7 +256,7 @@ def motion_files(config: StudyConfig, motions_folder: Path) -> list[Path]:
 
     files = record_files(config.records) if config.records else []
     if config.records and not files and not config.families:
-        raise ValueError(
+        raise InputError(
             f"{config.path}: [study] records folder {config.records} holds no record files "
             "(.dat, .txt, .AT2, .csv) and there are no [[families]]: the study has no motions"
         )
@@ -265,7 +266,7 @@ def motion_files(config: StudyConfig, motions_folder: Path) -> list[Path]:
 
 
 def tasks(config: StudyConfig, files: list[Path]) -> list[Task]:
-    digests = {f: hashlib.sha256(Path(f).read_bytes()).hexdigest() for f in files}
+    digests = {f: hashlib.sha256(read_input(Path(f), "motion file", binary=True)).hexdigest() for f in files}
     return [
         Task(Path(f), scale, controller, variant, digests[f])
         for f in files

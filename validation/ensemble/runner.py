@@ -25,6 +25,7 @@ import pandas as pd
 from mrptmd.validation.building import simulation
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import StudyConfig, Task, motion_files, parse_controller, tasks
+from mrptmd.validation.ensemble.dataset import finished_ids
 from mrptmd.validation.parameters import parameter_vector
 
 
@@ -42,23 +43,6 @@ class StudyRun:
         return self.tasks_run / self.seconds if self.seconds > 0 else float("nan")
 
 
-def finished_ids(results: Path, include_failed: bool = True) -> set[str]:
-    parts = sorted(results.glob("part-*.parquet"))
-    if not parts:
-        return set()
-    frame = pd.concat([pd.read_parquet(p, columns=["task_id", "status"]) for p in parts], ignore_index=True)
-    if not include_failed:
-        frame = frame[frame["status"] == "ok"]
-    return set(frame["task_id"])
-
-
-def read_results(out: Path) -> pd.DataFrame:
-    parts = sorted((Path(out) / "results").glob("part-*.parquet"))
-    if not parts:
-        raise FileNotFoundError(f"no study results in {Path(out) / 'results'}: run the study first")
-    return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
-
-
 def _write_part(results: Path, frames: list[pd.DataFrame]) -> None:
     existing = [int(p.stem.split("-")[1]) for p in results.glob("part-*.parquet")]
     number = max(existing, default=-1) + 1
@@ -74,7 +58,7 @@ def _law_maps(config: StudyConfig, log) -> dict[str, str] | None:
     if "amplitude_aware" not in config.controllers:
         return None
     from mrptmd.validation.device.amplitude_map import resonance_map
-    from mrptmd.validation.studies.seismic_study import FALLBACK_MAP
+    from mrptmd.validation.studies.controller_study import FALLBACK_MAP
 
     maps = {}
     for variant in config.variants:

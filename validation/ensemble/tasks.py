@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mrptmd.errors import InputError
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
 from mrptmd.validation.building.records import load_file
@@ -69,7 +70,7 @@ def _law(map_csv: str):
 def _controller(name: str, law_map_csv: str | None):
     if name == "amplitude_aware":
         if law_map_csv is None:
-            raise ValueError("the amplitude-aware controller needs a resonance map (the study maps one first)")
+            raise InputError("the amplitude-aware controller needs a resonance map (the study maps one first)")
         return AmplitudeAwareController(law=_law(law_map_csv))
     return StftController()
 

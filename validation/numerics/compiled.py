@@ -24,14 +24,15 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from mrptmd.paths import compiled_cache
+
 # -O2 is where gcc stops paying off for CasADi's straight-line code; -O3 compiles slower for nothing here.
 CFLAGS = ("-O2", "-fPIC", "-shared")
 
 
 def cache_dir() -> Path:
-    """Where compiled libraries live: $MRPTMD_CACHE, else the project's build/cache/compiled."""
-    configured = os.environ.get("MRPTMD_CACHE")
-    folder = Path(configured) if configured else Path(__file__).resolve().parents[1] / "build" / "cache" / "compiled"
+    """Where compiled libraries live (``mrptmd.paths.compiled_cache``), else a temporary folder if unwritable."""
+    folder = compiled_cache()
     try:
         folder.mkdir(parents=True, exist_ok=True)
         probe = folder / ".writable"

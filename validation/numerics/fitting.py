@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from mrptmd.errors import InputError
+
 
 @dataclass(frozen=True)
 class FitResult:
@@ -38,13 +40,13 @@ def _validated(x, y, powers):
     x = np.asarray(x, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()
     if x.shape != y.shape:
-        raise ValueError(f"x and y must have the same length, got {x.size} and {y.size}")
+        raise InputError(f"x and y must have the same length, got {x.size} and {y.size}")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ValueError("x and y must be finite (no NaN or inf)")
+        raise InputError("x and y must be finite (no NaN or inf)")
     if len(set(powers)) != len(powers) or any(int(k) != k or k < 0 for k in powers):
-        raise ValueError(f"powers must be distinct non-negative integers, got {powers!r}")
+        raise InputError(f"powers must be distinct non-negative integers, got {powers!r}")
     if x.size <= len(powers):
-        raise ValueError(f"need more samples ({x.size}) than coefficients ({len(powers)})")
+        raise InputError(f"need more samples ({x.size}) than coefficients ({len(powers)})")
     return x, y
 
 
@@ -64,7 +66,7 @@ def fit_polynomial(
     powers = tuple(range(1 if through_origin else 0, degree + 1))
     x, y = _validated(x, y, powers)
     if monotone not in (None, "increasing", "decreasing"):
-        raise ValueError(f"monotone must be None, 'increasing' or 'decreasing', got {monotone!r}")
+        raise InputError(f"monotone must be None, 'increasing' or 'decreasing', got {monotone!r}")
     design = np.column_stack([x**k for k in powers])
     # Scale the columns so IPOPT sees a well-conditioned problem; unscale afterwards.
     scale = np.maximum(np.abs(design).max(axis=0), 1e-300)

@@ -6,6 +6,8 @@ import csv
 from dataclasses import dataclass
 from importlib import resources
 
+from mrptmd.errors import InputError
+
 CHECK_COLUMNS = ("id", "quantity", "source", "published", "reproduced", "unit", "tolerance", "verdict")
 COMPARISONS = ("abs", "rel", "below")
 
@@ -67,7 +69,7 @@ def verdict(published: float, reproduced: float, tolerance: float, comparison: s
     elif comparison == "below":
         ok = reproduced < published
     else:
-        raise ValueError(f"comparison must be one of {COMPARISONS}, got {comparison!r}")
+        raise InputError(f"comparison must be one of {COMPARISONS}, got {comparison!r}")
     return "pass" if ok else "fail"
 
 

@@ -9,15 +9,18 @@ El Centro headline): the upper bound a passive setting reaches. Scales multiply 
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import scipy.optimize
 
-from mrptmd.validation.building import simulation
+from mrptmd.errors import InputError
+from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
 from mrptmd.validation.device.forms import PUBLISHED
 from mrptmd.validation.published import claims
+from mrptmd.validation.studies.seismic_study import load_published_tables
 
 CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "paper_stft", "amplitude_aware", "best_constant")
 SCALES = (0.25, 0.5, 1.0, 2.0)
@@ -58,6 +61,21 @@ def best_constant_current(record, p, similitude, grid_step_a: float = 0.1, devic
     return float(grid[best]), grid.size + int(result.nfev)
 
 
+# When the device study has not written its map into the same folder: a coarse one, enough for the law.
+FALLBACK_MAP = ((0.0, 0.5, 1.0, 1.8, 3.0), (0.5, 2.0, 5.0, 10.0, 20.0))
+
+
+def current_law_for(out_dir: Path, log=print):
+    """I(f, A) from the device study's map in ``out_dir`` (``amplitude_map.csv``), else from a coarse map."""
+    from mrptmd.validation.device import amplitude_map, current_law
+
+    path = out_dir / "amplitude_map.csv"
+    if path.exists():
+        return current_law.fit(pd.read_csv(path))
+    log("[controllers] no amplitude map from the device study here: mapping a coarse one for the current law")
+    return current_law.fit(amplitude_map.resonance_map(*FALLBACK_MAP, log=lambda *_: None))
+
+
 def _rows(record_name, scale, controller, run, p, baseline) -> list[tuple]:
     return [(record_name, scale, controller, *row) for row in simulation.metric_rows(run, p, baseline)]
 
@@ -68,7 +86,7 @@ def run_controller_study(
     """Every record x scale x controller on one building; returns the comparison, best currents and traces."""
     for scale in scales:
         if not (np.isfinite(scale) and scale > 0):
-            raise ValueError(f"scale {scale!r}: must be finite and > 0")
+            raise InputError(f"scale {scale!r}: must be finite and > 0")
     paper = StftController()
     aware = AmplitudeAwareController(law=law)
     rows, best, traces = [], [], []
@@ -111,6 +129,25 @@ def run_controller_study(
         "best_constant": pd.DataFrame(best),
         "traces": pd.concat(traces, ignore_index=True) if traces else pd.DataFrame(),
     }
+
+
+def write_controller_study(out_dir: Path, loaded, calibrated: dict, scales=SCALES, grid_step_a=0.1, log=print):
+    """The study on the calibrated building (``seismic_study``'s ``calibrated_building``) into ``out_dir``.
+
+    The amplitude-aware controller's law comes from the device study's map in the same folder when it is there.
+    """
+    p = identification.vector_of(calibrated)
+    similitude = replace(simulation.Similitude(), amplitude_factor=calibrated["amplitude_factor"])
+    log(f"[controllers] {len(loaded)} records x {len(scales)} scales x {len(CONTROLLERS)} controllers")
+    study = run_controller_study(loaded, p, similitude, current_law_for(out_dir, log), scales, grid_step_a, log)
+    study["comparison"].to_csv(out_dir / "controller_comparison.csv", index=False)
+    study["best_constant"].to_csv(out_dir / "controller_best_constant.csv", index=False)
+    study["traces"].to_csv(out_dir / "controller_traces.csv", index=False)
+    if 1.0 in scales:
+        published = load_published_tables()
+        controller_claims(study["comparison"], published).to_csv(out_dir / "controller_claims.csv", index=False)
+        all_tables_layout(study["comparison"]).to_csv(out_dir / "controller_tables.csv", index=False)
+    return study
 
 
 def tables_layout(comparison: pd.DataFrame, controller: str, scale: float = 1.0) -> pd.DataFrame:

@@ -414,6 +414,7 @@ def write_model_form_study(
             "exponent": min(device.exponent, 1e300),
         },
         "controller_scales": list(scales),
+        "summary_columns": list(MODEL_FORM_COLUMNS),  # the headline columns of model_forms.csv, for the report
     }
     (out_dir / "model_form_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
     return facts

@@ -16,6 +16,7 @@ import math
 import tomllib
 from pathlib import Path
 
+from mrptmd.errors import MissingInputError, read_input
 from mrptmd.generated import parameters as table
 from mrptmd.validation.parameters import ParameterError, allowed_range, parameter_values
 
@@ -101,9 +102,9 @@ def load_settings(path: str | Path) -> dict[str, dict]:
     path = Path(path)
     if not path.is_file():
         what = "is a folder, not a file" if path.is_dir() else "does not exist"
-        raise FileNotFoundError(f"parameter file {path} {what}")
+        raise MissingInputError(f"parameter file {path} {what}")
     try:
-        document = tomllib.loads(path.read_text())
+        document = tomllib.loads(read_input(path, "parameter file"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ParameterError([f"{path}: not a TOML file ({err})"]) from None
     values = {k: v for k, v in document.items() if not isinstance(v, dict)}

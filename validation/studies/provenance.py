@@ -10,13 +10,16 @@ from pathlib import Path
 
 import numpy as np
 
+from mrptmd.paths import project_folder
 from mrptmd.validation.numerics.compiled import compiler
 
 PACKAGES = ("sympy", "casadi", "control", "numpy", "pandas", "scipy", "matplotlib")
 
 
 def _git(*arguments) -> str | None:
-    root = Path(__file__).resolve().parents[1]
+    root = project_folder()
+    if root is None:  # an installed package run outside a checkout: no commit to name
+        return None
     try:
         result = subprocess.run(["git", *arguments], cwd=root, capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.TimeoutExpired):

@@ -23,7 +23,6 @@ from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import RECORDS, load_record
 from mrptmd.validation.published import claims
-from mrptmd.validation.studies import controller_study
 
 TABLE_COLUMNS = (
     "record",
@@ -96,21 +95,6 @@ def calibrate(record, published, similitude, controller, max_evaluations=400, lo
     return fitted
 
 
-# When the device study has not written its map into the same folder: a coarse one, enough for the law.
-FALLBACK_MAP = ((0.0, 0.5, 1.0, 1.8, 3.0), (0.5, 2.0, 5.0, 10.0, 20.0))
-
-
-def current_law_for(out_dir: Path, log=print):
-    """I(f, A) from the device study's map in ``out_dir`` (``amplitude_map.csv``), else from a coarse map."""
-    from mrptmd.validation.device import amplitude_map, current_law
-
-    path = out_dir / "amplitude_map.csv"
-    if path.exists():
-        return current_law.fit(pd.read_csv(path))
-    log("[seismic] no amplitude map from the device study here: mapping a coarse one for the current law")
-    return current_law.fit(amplitude_map.resonance_map(*FALLBACK_MAP, log=lambda *_: None))
-
-
 def run_seismic_study(
     out_dir: Path,
     folder: Path,
@@ -118,8 +102,6 @@ def run_seismic_study(
     calibration_evaluations=400,
     records=tuple(RECORDS),
     loaded=None,
-    controller_scales=controller_study.SCALES,
-    constant_current_step_a=0.1,
 ) -> dict:
     """The whole seismic study into ``out_dir``; ``loaded`` holds records already read (name -> Record)."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -212,27 +194,6 @@ def run_seismic_study(
     _traces(traces).to_csv(out_dir / "seismic_traces.csv", index=False)
     _controller_trace(traces).to_csv(out_dir / "seismic_controller.csv", index=False)
     _similitude_sensitivity(loaded, buildings).to_csv(out_dir / "seismic_similitude.csv", index=False)
-    log(
-        f"[controllers] {len(loaded)} records x {len(controller_scales)} scales x "
-        f"{len(controller_study.CONTROLLERS)} controllers"
-    )
-    study = controller_study.run_controller_study(
-        loaded,
-        *buildings["calibrated"],
-        current_law_for(out_dir, log),
-        controller_scales,
-        constant_current_step_a,
-        log,
-    )
-    study["comparison"].to_csv(out_dir / "controller_comparison.csv", index=False)
-    study["best_constant"].to_csv(out_dir / "controller_best_constant.csv", index=False)
-    study["traces"].to_csv(out_dir / "controller_traces.csv", index=False)
-    if 1.0 in controller_scales:
-        controller_study.controller_claims(study["comparison"], published).to_csv(
-            out_dir / "controller_claims.csv", index=False
-        )
-        controller_study.all_tables_layout(study["comparison"]).to_csv(out_dir / "controller_tables.csv", index=False)
-    facts["controller_scales"] = list(controller_scales)
     facts["seconds_per_simulation_median"] = float(np.median(timings))
     facts["seconds_per_simulation_max"] = float(np.max(timings))
     facts["wall_time_s"] = time.perf_counter() - started

@@ -1,0 +1,89 @@
+"""What ``make validate`` runs, in order, into one results folder: the device study, then (with the records) the
+seismic study, the controller study and the model-form study, then the provenance.
+
+Every size that differs between the reference run and ``--quick`` is in ``PipelineSettings``; nothing else
+knows about quick mode. The report is built from the results folder by ``mrptmd.reports`` (which the command
+line calls after this): this layer writes numbers only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from mrptmd.validation.building.records import NO_RECORDS
+from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.studies import controller_study, model_form_study, seismic_study
+from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study
+from mrptmd.validation.studies.provenance import write_provenance
+
+
+@dataclass(frozen=True)
+class PipelineSettings:
+    """The sizes of one validation run (``reference()`` is the run the report is judged on)."""
+
+    device: DeviceStudyConfig = field(default_factory=DeviceStudyConfig)
+    calibration_evaluations: int = 400
+    controller_scales: tuple[float, ...] = controller_study.SCALES
+    constant_current_step_a: float = 0.1
+    model_form_evaluations: int = 60
+    model_form_map_currents: tuple[float, ...] | None = None  # None: the study's own grid
+    model_form_map_amplitudes_mm: tuple[float, ...] | None = None
+    model_form_controller_scales: tuple[float, ...] | None = None  # None: the controller study's scales
+    quick: bool = False
+
+    @classmethod
+    def reference(cls) -> PipelineSettings:
+        return cls()
+
+    @classmethod
+    def quick_look(cls) -> PipelineSettings:
+        """Coarse grids and short searches: the same pipeline in about 20 s, not the reference run."""
+        return cls(
+            device=DeviceStudyConfig.quick(),
+            calibration_evaluations=60,
+            controller_scales=(0.5, 1.0),
+            constant_current_step_a=0.25,
+            model_form_evaluations=8,
+            model_form_map_currents=(0.0, 1.0, 2.0, 3.0),
+            model_form_map_amplitudes_mm=(1.0, 10.0),
+            model_form_controller_scales=(1.0,),
+            quick=True,
+        )
+
+    @property
+    def lowest_frequency_hz(self) -> float:
+        return self.device.f_min
+
+
+def run_pipeline(results: Path, settings: PipelineSettings, overrides: dict, records: dict, folder, log=print) -> dict:
+    """Every study into ``results``; ``records`` are the loaded records (empty: the device half only)."""
+    run_device_study(results, replace(settings.device, overrides=overrides), log=log)
+    facts = {}
+    if records:
+        facts["seismic"] = seismic_study.run_seismic_study(
+            results, folder, calibration_evaluations=settings.calibration_evaluations, loaded=records, log=log
+        )
+        calibrated = facts["seismic"]["calibrated_building"]
+        controller_study.write_controller_study(
+            results, records, calibrated, settings.controller_scales, settings.constant_current_step_a, log
+        )
+        facts["model_forms"] = model_form_study.write_model_form_study(
+            results,
+            records,
+            calibrated,
+            max_evaluations=settings.model_form_evaluations,
+            map_currents=settings.model_form_map_currents,
+            map_amplitudes_mm=settings.model_form_map_amplitudes_mm,
+            controller_scales=settings.model_form_controller_scales,
+            log=log,
+        )
+    else:
+        log(NO_RECORDS)
+    write_provenance(
+        results / "provenance.json",
+        parameter_vector=parameter_vector(overrides),
+        records=records,
+        settings={"quick": settings.quick, "overrides": overrides},
+    )
+    return facts
