@@ -1,5 +1,5 @@
 """Where the project's folders are: from the working directory or an explicit setting, never from where the
-code happens to be installed (in a wheel, ``__file__`` is inside site-packages).
+code happens to be installed (in a wheel, a module lies inside site-packages).
 
 - ``MRPTMD_PROJECT``: the project folder (a checkout: its ``pyproject.toml`` names the project ``mrptmd``);
   unset, the working directory or the nearest folder above it that is one.

@@ -1,0 +1,74 @@
+"""The house rules that import-linter cannot state: the rooms of validation/, no study reaching into another
+study's private names, no package path from ``__file__``, and bad input told apart from our own bugs."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from mrptmd.cli import main
+from mrptmd.errors import DivergedError, InputError, MissingInputError
+
+ROOT = Path(__file__).resolve().parents[1]
+ROOMS = {"building", "device", "ensemble", "numerics", "published", "studies"}
+
+
+def test_validation_is_rooms_and_at_most_three_top_level_modules():
+    validation = ROOT / "validation"
+    rooms = {p.name for p in validation.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    modules = {p.name for p in validation.glob("*.py")} - {"__init__.py"}
+    assert rooms == ROOMS
+    assert len(modules) <= 3, sorted(modules)
+
+
+def _imports(path: Path):
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            for alias in node.names:
+                yield node.module, alias.name
+
+
+def test_no_study_imports_another_studys_private_names():
+    studies = ROOT / "validation" / "studies"
+    offences = []
+    for path in studies.glob("*.py"):
+        for module, name in _imports(path):
+            other = module.rsplit(".", 1)[-1]
+            if module.startswith("mrptmd.validation.studies.") and other != path.stem and name.startswith("_"):
+                offences.append(f"{path.name}: {module}.{name}")
+    assert not offences
+
+
+def test_the_check_above_finds_a_private_import(tmp_path):
+    planted = tmp_path / "a_study.py"
+    planted.write_text("from mrptmd.validation.studies.seismic_study import _tables\n")
+    assert list(_imports(planted)) == [("mrptmd.validation.studies.seismic_study", "_tables")]
+
+
+@pytest.mark.parametrize("package", ["validation", "derivation", "reports", "cli"])
+def test_no_package_code_finds_its_folders_from_its_own_file(package):
+    """In an installed wheel ``__file__`` lies in site-packages: folders come from ``mrptmd.paths``."""
+    users = [p.name for p in (ROOT / package).rglob("*.py") if "__file__" in p.read_text()]
+    assert users == []
+
+
+def test_every_bad_input_kind_is_an_input_error_and_its_builtin_kind():
+    assert issubclass(MissingInputError, FileNotFoundError) and issubclass(MissingInputError, InputError)
+    assert issubclass(DivergedError, FloatingPointError) and issubclass(DivergedError, InputError)
+    assert issubclass(InputError, ValueError)
+
+
+def test_a_bug_of_ours_exits_1_and_bad_input_exits_2(monkeypatch, capsys):
+    from mrptmd.validation.studies import parameter_files
+
+    def buggy(*_args, **_kwargs):
+        raise ValueError("an internal slip, not the user's input")
+
+    monkeypatch.setattr(parameter_files, "load_settings", buggy)
+    assert main(["params", "--check", "whatever.toml"]) == 1
+    assert "internal error (ValueError" in capsys.readouterr().err
+    monkeypatch.undo()
+    assert main(["params", "--check", "no-such-file.toml"]) == 2
+    assert "no-such-file.toml" in capsys.readouterr().err
