@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from mrptmd.errors import InputError
 from mrptmd.validation.building import simulation
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import StudyConfig, Task, motion_files, parse_controller, tasks
@@ -111,7 +112,10 @@ def _client(scheduler: str | None, workers: int | None):
     from distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler)
+        try:
+            return Client(scheduler)
+        except (OSError, TimeoutError, ValueError) as err:  # refused, unreachable, or not an address at all
+            raise InputError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({err})") from None
     cluster = LocalCluster(
         n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True, dashboard_address=None
     )
