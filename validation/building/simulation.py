@@ -7,6 +7,10 @@ Between hops the STFT controller reads the top-floor acceleration and schedules 
 building without the pendulum (``no_tmd``) is linear: its exact first-order-hold response is summed mode
 by mode with recursive filters, as ``scipy.signal.lsim`` computes it but without its Python loop.
 
+``p_building`` is always the building vector (``identification.vector_of``, ``generated/building.py``'s
+PARAM_NAMES): the device's entries, then the floors' and storeys' (m_f, h_f, k_1..k_5, c_1..c_5); the device
+alone is ``p`` in ``device/`` (``parameters.parameter_vector``).
+
 Modes: ``no_tmd`` (pendulum held rigid: the device is a mass on
 floor 5), ``passive_off`` (0 A), ``passive_on`` (1.8 A) and ``semi_active`` (STFT control, the paper's controller
 or any other with its interface, such as the amplitude-aware one); besides them ``constant_current`` at any
@@ -79,13 +83,13 @@ def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
     x = ca.SX.sym("x", N_X)
     a0, a1, t_y, h = ca.SX.sym("a0"), ca.SX.sym("a1"), ca.SX.sym("T_y"), ca.SX.sym("h")
     k_p, exponent = ca.SX.sym("k_p"), ca.SX.sym("n_BW")
-    p = ca.SX.sym("p", len(generated_building.PARAM_NAMES))
+    p_building = ca.SX.sym("p", len(generated_building.PARAM_NAMES))
 
     def accelerations(y, theta_s, ground):
         q, qd = y[:N_Q], y[N_Q:]
         torque = ca.fmin(ca.fmax(k_p * (q[N_Q - 1] - theta_s), -t_y), t_y)
-        force = generated_building.forcing_with_torque_casadi(q, qd, ca.vertcat(ground, torque), p)
-        return ca.solve(generated_building.mass_matrix_casadi(q, p), force)
+        force = generated_building.forcing_with_torque_casadi(q, qd, ca.vertcat(ground, torque), p_building)
+        return ca.solve(generated_building.mass_matrix_casadi(q, p_building), force)
 
     def rhs(y, theta_s, ground):
         return ca.vertcat(y[N_Q:], accelerations(y, theta_s, ground))
@@ -107,7 +111,7 @@ def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
     floor_acc = accelerations(y, theta_s, a1)[: N_Q - 1] + a1
     return ca.Function(
         "interval",
-        [x, a0, a1, t_y, k_p, exponent, p, h],
+        [x, a0, a1, t_y, k_p, exponent, p_building, h],
         [x_next, floor_acc],
         ["x", "a0", "a1", "T_y", "k_p", "n_BW", "p", "h"],
         ["x_next", "floor_acc"],
@@ -126,17 +130,17 @@ def _unrolled(substeps: int, steps: int, law: str = "jenkin") -> ca.Function:
 CONSTANT_CURRENT_CHUNK = 200
 
 
-def _substeps_for(p, dt: float) -> int:
+def _substeps_for(p_building, dt: float) -> int:
     """RK4 substeps per record interval keeping omega_max*h <= 1 for the stiffest (locked) mode."""
-    return _substeps_cached(np.asarray(p, dtype=float).tobytes(), float(dt))
+    return _substeps_cached(np.asarray(p_building, dtype=float).tobytes(), float(dt))
 
 
 @lru_cache(maxsize=256)  # calibrations and studies run one building many times: its modes once
 def _substeps_cached(p_bytes: bytes, dt: float) -> int:
-    p = np.frombuffer(p_bytes)
-    m, c, k, _ = generated_building.linear_second_order(p)
+    p_building = np.frombuffer(p_bytes)
+    m, c, k, _ = generated_building.linear_second_order(p_building)
     k = k.copy()
-    k[N_Q - 1, N_Q - 1] += float(mr_torque.pendulum_stiffness(p[: len(mr_torque.PARAM_NAMES)]))
+    k[N_Q - 1, N_Q - 1] += float(mr_torque.pendulum_stiffness(p_building[: len(mr_torque.PARAM_NAMES)]))
     omega_max = float(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, k))).max()))
     substeps = max(2, int(np.ceil(omega_max * dt / 1.0)))
     if not np.isfinite(omega_max) or substeps > MAX_SUBSTEPS:
@@ -151,24 +155,27 @@ def _substeps_cached(p_bytes: bytes, dt: float) -> int:
 MAX_SUBSTEPS = 1000  # beyond this a run takes minutes: the inputs, not the integrator, are wrong
 
 
-def _core(p, dt: float, controller: StftController | None, device: DeviceForm) -> tuple[ca.Function, int]:
+def _core(p_building, dt: float, controller: StftController | None, device: DeviceForm) -> tuple[ca.Function, int]:
     """The compiled interval function a run uses and its steps per call: one controller hop, or a long chunk."""
     chunk = CONSTANT_CURRENT_CHUNK if controller is None else max(1, int(round(controller.hop_s / dt)))
-    return _unrolled(_substeps_for(p, dt), chunk, device.law), chunk
+    return _unrolled(_substeps_for(p_building, dt), chunk, device.law), chunk
 
 
-def prepare(record: Record, mode: str, p, similitude: Similitude | None = None, controller=None, device=PUBLISHED):
+def prepare(
+    record: Record, mode: str, p_building, similitude: Similitude | None = None, controller=None, device=PUBLISHED
+):
     """Build (or load from the disk cache) the compiled core ``simulate`` would use for this run, and nothing else."""
     if mode == "no_tmd":
         return
     dt = record.dt * (similitude or Similitude()).time_scale
-    _core(np.asarray(p, dtype=float), dt, (controller or StftController()) if mode == "semi_active" else None, device)
+    controller = (controller or StftController()) if mode == "semi_active" else None
+    _core(np.asarray(p_building, dtype=float), dt, controller, device)
 
 
 def simulate(
     record: Record,
     mode: str,
-    p,
+    p_building,
     similitude: Similitude | None = None,
     controller: StftController | None = None,
     current_a: float | None = None,
@@ -186,21 +193,21 @@ def simulate(
         raise InputError(f"current_a = {current_a!r}: must be in [0, 3] A")
     similitude = similitude or Similitude()
     dt, ground = similitude.scaled(record)
-    p = np.asarray(p, dtype=float)
+    p_building = np.asarray(p_building, dtype=float)
     if mode == "no_tmd":
-        return _simulate_rigid(dt, ground, p)
+        return _simulate_rigid(dt, ground, p_building)
     controller = controller or StftController()
     fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A, CONSTANT_CURRENT: current_a}.get(mode)
     schedule = controller.new_schedule(dt) if mode == "semi_active" else None
-    core, chunk = _core(p, dt, controller if schedule is not None else None, device)
+    core, chunk = _core(p_building, dt, controller if schedule is not None else None, device)
     n = ground.size
     padded = np.concatenate([ground, np.zeros((-(n - 1)) % chunk)])
     n_intervals = padded.size - 1
     step = Buffered(core)
     x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, p_in, h_in = step.inputs
-    p_in[...], h_in[...] = p, dt
-    k_p_in[...], n_in[...] = float(device.stiffness(p)), min(device.exponent, 1e6)
-    yield_torque = lru_cache(maxsize=64)(lambda current: float(device.yield_torque(current, p)))
+    p_in[...], h_in[...] = p_building, dt
+    k_p_in[...], n_in[...] = float(device.stiffness(p_building)), min(device.exponent, 1e6)
+    yield_torque = lru_cache(maxsize=64)(lambda current: float(device.yield_torque(current, p_building)))
     states = np.zeros((padded.size, N_X))
     accs = np.zeros((padded.size, N_Q - 1))
     currents = np.zeros(padded.size)
@@ -251,8 +258,8 @@ def _refuse_non_finite(mode, dt, *histories):
             )
 
 
-def _simulate_rigid(dt, ground, p) -> SeismicRun:
-    m, c, k, g = rigid_device_matrices(p)
+def _simulate_rigid(dt, ground, p_building) -> SeismicRun:
+    m, c, k, g = rigid_device_matrices(p_building)
     m_inv = np.linalg.inv(m)
     n = N_Q - 1
     a = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv @ k, -m_inv @ c]])
@@ -289,10 +296,10 @@ def floor_metrics(run: SeismicRun) -> dict[str, np.ndarray]:
     }
 
 
-def benchmark_responses(run: SeismicRun, p) -> dict[str, float]:
+def benchmark_responses(run: SeismicRun, p_building) -> dict[str, float]:
     """Peak and RMS of the largest inter-storey drift ratio, floor acceleration and base shear."""
     names = generated_building.PARAM_NAMES
-    h_f, k_s, c_s = (float(p[names.index(n)]) for n in ("h_f", "k_1", "c_1"))
+    h_f, k_s, c_s = (float(p_building[names.index(n)]) for n in ("h_f", "k_1", "c_1"))
     drift = np.diff(np.vstack([np.zeros_like(run.t), run.displacement]), axis=0) / h_f
     shear = k_s * run.displacement[0] + c_s * run.velocity[0]
     acc = np.abs(run.acceleration)
@@ -312,13 +319,13 @@ def benchmark_responses(run: SeismicRun, p) -> dict[str, float]:
 INDICES = ("peak_drift_ratio", "rms_drift_ratio", "peak_acceleration", "rms_acceleration", "peak_base_shear")
 
 
-def metric_rows(run: SeismicRun, p, reference: dict[str, float]) -> list[tuple[str, str, float]]:
+def metric_rows(run: SeismicRun, p_building, reference: dict[str, float]) -> list[tuple[str, str, float]]:
     """(quantity, floor, value) rows of a run: the Tables 1-4 quantities per floor ("1".."5"), then the indices
     against ``reference`` (``benchmark_responses`` of the no-TMD run) and the median current (floor "all")."""
     rows = []
     for quantity, values in floor_metrics(run).items():
         rows += [(quantity, str(floor + 1), float(v)) for floor, v in enumerate(values)]
-    responses = benchmark_responses(run, p)
+    responses = benchmark_responses(run, p_building)
     rows += [(f"J_{name}", "all", responses[name] / reference[name]) for name in INDICES]
     rows.append(("median_current_A", "all", float(np.median(run.current))))
     return rows
