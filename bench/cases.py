@@ -25,6 +25,7 @@ from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import Record, load_record
 from mrptmd.validation.device import integrator_checks
 from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import seismic_study
 
 from .baselines import sine_run_solve_ivp
@@ -129,7 +130,7 @@ def building_cases(table: Table, folder: Path, repeat: int, log) -> dict[str, Re
         table.add(f"building + MR-PTMD at 0 A (no controller), {name}", "compiled C", size, passive)
     case = "El Centro calibration (400 building runs)"
     log(f"[{case}]")
-    published = seismic_study.load_published_tables()
+    published = load_published_tables()
 
     def calibrate():
         return seismic_study.calibrate(

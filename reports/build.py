@@ -79,7 +79,8 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
     forms_path = results / "model_forms.csv"
     if forms_path.exists():
         forms = pd.read_csv(forms_path)
-        best = forms.loc[forms["prediction_misfit"].idxmin()]
+        best_model = json.loads((results / "model_form_facts.json").read_text())["best_model"]
+        best = forms[forms["model"] == best_model].iloc[0]
         published_misfit = forms[forms["form"] == "published"]["prediction_misfit"].min()
         doc.paragraph(
             f"Model-form study: of {len(forms)} device models (fitted on the El Centro passive columns only), "

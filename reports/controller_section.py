@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
+
 from .figures import _save  # noqa: E402
 
 LABELS = {
@@ -87,7 +89,7 @@ def fifth_floor_beside_paper(comparison: pd.DataFrame, published: pd.DataFrame) 
 
 
 def _reduction(values: pd.Series, column: str) -> float:
-    return 100 * (values["passive_off"] - values[column]) / values["passive_off"]
+    return reduction_pct(values["passive_off"], values[column])
 
 
 def _gap_paragraph(comparison: pd.DataFrame, published: pd.DataFrame) -> str:

@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 from mrptmd.validation.studies.model_form_study import MODEL_FORM_COLUMNS  # noqa: E402
 
 from . import figures  # noqa: E402
@@ -62,8 +63,8 @@ def _profiles_figure(profiles: pd.DataFrame, damping: str, summary: pd.DataFrame
     return _save(fig, out)
 
 
-def _verdict(summary: pd.DataFrame, published_range: str) -> str:
-    best = summary.loc[summary["prediction_misfit"].idxmin()]
+def _verdict(summary: pd.DataFrame, best_model: str, published_range: str) -> str:
+    best = summary[summary["model"] == best_model].iloc[0]
     fitted_best = summary.loc[summary["calibration_misfit"].idxmin()]
     keeps = summary["keeps_figure_6"].astype(bool)
     published = summary[summary["form"] == "published"]["prediction_misfit"].min()
@@ -114,15 +115,13 @@ def _headlines(comparison: pd.DataFrame, published: pd.DataFrame) -> str:
         if mine.empty or ref.empty:
             continue
         ref = ref.iloc[0]
-        paper_semi = 100 * (ref[against] - ref["semi_active"]) / ref[against]
-        ours = {
-            c: 100 * (mine[against] - mine[c]) / mine[against] for c in ("passive_on", "paper_stft", "amplitude_aware")
-        }
+        paper_semi = reduction_pct(ref[against], ref["semi_active"])
+        ours = {c: reduction_pct(mine[against], mine[c]) for c in ("passive_on", "paper_stft", "amplitude_aware")}
         text = f"{label}: semi-active {paper_semi:+.1f} % in the paper; ours, paper's controller "
         text += f"{ours['paper_stft']:+.1f} %"
         text += f", amplitude-aware {ours['amplitude_aware']:+.1f} %"
         if against == "passive_off":
-            paper_on = 100 * (ref["passive_off"] - ref["passive_on"]) / ref["passive_off"]
+            paper_on = reduction_pct(ref["passive_off"], ref["passive_on"])
             text += f" (passive-on {ours['passive_on']:+.1f} %, paper {paper_on:+.1f} %, a fitted column)"
         parts.append(text)
     return "The headlines on this device (positive: the controller is better). " + "; ".join(parts) + "."
@@ -150,7 +149,7 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
     )
     checks = pd.read_csv(results / "checks.csv").set_index("id")["published"]
     published_range = f"{checks['resonance_0A']:g} and {checks['resonance_3A']:g} Hz"
-    doc.paragraph(_verdict(summary, published_range))
+    doc.paragraph(_verdict(summary, facts["best_model"], published_range))
     doc.figure(
         _misfit_figure(summary, fig_dir / "model_forms_misfit.png"),
         "Each model's misfit on the fitted columns against its misfit on the predicted ones.",

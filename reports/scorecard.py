@@ -37,10 +37,9 @@ def scorecard(results: Path) -> pd.DataFrame:
             table = pd.read_csv(path)
             rows.append(_share((table["holds"] == "yes").sum(), len(table), area, what))
     forms = results / "model_form_claims.csv"
-    summary = results / "model_forms.csv"
-    if forms.exists() and summary.exists():
-        models = pd.read_csv(summary)
-        best = models.loc[models["prediction_misfit"].idxmin(), "model"]
+    facts = results / "model_form_facts.json"
+    if forms.exists() and facts.exists():
+        best = json.loads(facts.read_text())["best_model"]
         table = pd.read_csv(forms)
         table = table[table["model"] == best]
         rows.append(_share((table["holds"] == "yes").sum(), len(table), "model forms", f"headline claims, {best}"))

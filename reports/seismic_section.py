@@ -122,7 +122,7 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     )
     traces = pd.read_csv(results / "seismic_traces.csv")
     ours = pd.read_csv(results / "seismic_tables.csv")
-    from mrptmd.validation.studies.seismic_study import load_published_tables  # data file only, no physics
+    from mrptmd.validation.published.registry import load_published_tables  # data file only, no physics
 
     published = load_published_tables()
     for record, figure_numbers in (("elcentro", "8, 10-11"), ("mexico", "9, 12-13")):

@@ -16,6 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
+
 from .document import Document  # noqa: E402
 from .figures import _save  # noqa: E402
 
@@ -45,7 +47,7 @@ def _grouped(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
-    """Per task and metric: 100*(1 - value/baseline) [%], and which baseline ('passive_off' or 'no_tmd')."""
+    """Per task and metric: the reduction against the baseline [%], and which baseline ('passive_off' or 'no_tmd')."""
     red, baseline = _reductions(results)
     return _grouped(red), baseline
 
@@ -55,14 +57,14 @@ def _reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     if "passive_off" in set(table["controller"]):
         base = table[table["controller"] == "passive_off"][[*KEY, "metric", "value"]]
         merged = table[table["controller"] != "passive_off"].merge(base, on=[*KEY, "metric"], suffixes=("", "_base"))
-        merged["reduction_pct"] = 100 * (1 - merged["value"] / merged["value_base"])
+        merged["reduction_pct"] = reduction_pct(merged["value_base"], merged["value"])
         return merged, "passive_off"
     ok = results[results["status"] == "ok"]
     index = {"peak inter-storey drift ratio": "J_peak_drift_ratio", "peak base shear": "J_peak_base_shear"}
     rows = []
     for label, quantity in index.items():
         cells = ok[ok["quantity"] == quantity].assign(metric=label)
-        cells = cells.assign(reduction_pct=100 * (1 - cells["value"]))
+        cells = cells.assign(reduction_pct=reduction_pct(1.0, cells["value"]))  # J indices: already over no-TMD
         rows.append(cells)
     return pd.concat(rows, ignore_index=True), "no_tmd"
 

@@ -72,11 +72,10 @@ def test_current_law_returns_the_map_and_saturates(law_map):
 
 
 def test_eq24_is_nearest_to_its_own_10_mm_slice(law_map):
-    from mrptmd.validation.building.identification import EQ24
     from mrptmd.validation.device import current_law
 
     law = current_law.fit(law_map)
-    gaps = current_law.eq24_gaps(law, law_map, lambda f: np.polyval(EQ24, f)).set_index("amplitude_mm")
+    gaps = current_law.eq24_gaps(law, law_map).set_index("amplitude_mm")
     assert gaps["eq24_max_gap_A"].idxmin() == 10.0
     assert gaps.loc[10.0, "eq24_max_gap_A"] < 0.5 < gaps.loc[2.0, "eq24_max_gap_A"]
 

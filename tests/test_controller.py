@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.published.eq24 import COEFFICIENTS
 
 FS = 200.0
 
@@ -43,7 +44,7 @@ def test_current_follows_eq24_with_saturation():
     assert controller.current_for(2.0) == 0.0
     assert controller.current_for(5.0) == 3.0
     f = 3.5
-    assert controller.current_for(f) == pytest.approx(0.4855 * f**3 - 4.7813 * f**2 + 16.076 * f - 17.376)
+    assert controller.current_for(f) == pytest.approx(np.polyval([COEFFICIENTS[k] for k in (3, 2, 1, 0)], f))
     assert 0.0 <= controller.current_for(4.6) <= 3.0
 
 

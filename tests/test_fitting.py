@@ -5,9 +5,8 @@ import pytest
 
 from mrptmd.validation.numerics.fitting import fit_polynomial
 from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.published.eq24 import COEFFICIENTS as EQ24
 from mrptmd.validation.studies import fit_study
-
-EQ24 = {3: 0.4855, 2: -4.7813, 1: 16.076, 0: -17.376}
 
 
 def test_every_curve_fit_recovers_synthetic_truth_within_four_standard_errors():

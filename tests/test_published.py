@@ -1,5 +1,6 @@
 """The published-value data file and the computed verdicts."""
 
+import numpy as np
 import pytest
 
 from mrptmd.validation.published.registry import check_row, load_published, verdict
@@ -38,3 +39,24 @@ def test_a_malformed_file_is_refused_with_its_line(tmp_path):
     )
     with pytest.raises(ValueError, match=r"bad.csv, line 3: malformed row"):
         load_published(path=bad)
+
+
+def test_eq24_is_the_printed_cubic_read_both_ways():
+    from mrptmd.validation.published import eq24
+
+    published = load_published()
+    assert all(published[f"eq24_a{k}"].how_read == "Eq. 24 as printed" for k in (3, 2, 1, 0))
+    assert eq24.COEFFICIENTS == {k: published[f"eq24_a{k}"].value for k in (3, 2, 1, 0)}
+    f = np.linspace(1.0, 6.0, 51)
+    assert np.all(np.diff(eq24.current(f)) > 0)  # increasing: one frequency per current
+    np.testing.assert_allclose(eq24.current(f), np.polyval([eq24.COEFFICIENTS[k] for k in (3, 2, 1, 0)], f))
+    for current in (0.0, 0.5, 1.8, 3.0):
+        assert eq24.current(eq24.frequency(current)) == pytest.approx(current, abs=1e-9)
+    assert 4.6 < eq24.frequency(3.0) < 4.8  # the published cubic reaches 3 A only above its 4.6 Hz saturation
+
+
+def test_reduction_is_positive_when_the_value_is_smaller():
+    from mrptmd.validation.published.layout import reduction_pct
+
+    assert reduction_pct(4.0, 3.0) == pytest.approx(25.0)
+    assert reduction_pct(4.0, 5.0) == pytest.approx(-25.0)

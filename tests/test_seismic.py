@@ -10,7 +10,10 @@ import scipy.linalg
 
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.records import load_record
-from mrptmd.validation.studies.seismic_study import TABLE_COLUMNS, load_published_tables, run_seismic_study
+from mrptmd.validation.published import eq24
+from mrptmd.validation.published.layout import TABLE_COLUMNS
+from mrptmd.validation.published.registry import load_published_tables
+from mrptmd.validation.studies.seismic_study import run_seismic_study
 
 SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
 needs_records = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
@@ -34,8 +37,8 @@ def test_modal_frequencies_match_an_independent_eigen_solution():
 
 def test_identification_puts_the_first_mode_at_eq24_for_1p8_amps():
     identified = identification.identify()
-    f_target = identification.eq24_frequency(1.8)
-    assert 0.4855 * f_target**3 - 4.7813 * f_target**2 + 16.076 * f_target - 17.376 == pytest.approx(1.8)
+    f_target = eq24.frequency(1.8)
+    assert np.polyval([eq24.COEFFICIENTS[k] for k in (3, 2, 1, 0)], f_target) == pytest.approx(1.8)
     assert identification.modal_frequencies_hz(identification.vector_of(identified))[0] == pytest.approx(
         f_target, rel=1e-10
     )

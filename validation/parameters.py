@@ -3,10 +3,13 @@
 ``parameter_vector(overrides)`` is the one way the numeric layer builds ``p``: it starts from the
 nominal values in ``generated/parameters.py``, applies overrides by name and checks every value
 against its unit and allowed range, collecting all problems before raising one ``ParameterError``.
+``value_problem`` (one value against its parameter-table row) and ``unknown_key`` (an unknown name with the
+nearest known ones) are the checks every input file (parameter files, study files) uses as well.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Mapping
 
@@ -33,25 +36,38 @@ def allowed_range(row: Mapping) -> str:
     return f"{kind}{left}{lower:g}, {upper:g}{right}"
 
 
-def _problem(name: str, value, reason: str) -> str:
-    row = _BY_NAME[name]
-    return (
-        f"{name} = {value!r} {row['unit']}: {reason}; allowed {allowed_range(row)} {row['unit']} ({row['description']})"
-    )
+def allowed(row: Mapping) -> str:
+    """'allowed <range> <unit> (<description>)': what a refusal of a value of this row says is allowed."""
+    return f"allowed {allowed_range(row)} {row['unit']} ({row['description']})"
+
+
+def value_problem(row: Mapping, value) -> str | None:
+    """Why ``value`` cannot stand for the parameter-table ``row`` ('not a number', 'not finite', 'not a whole
+    number', 'out of range'), or None."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        return "not a number"
+    if not math.isfinite(value):
+        return "not finite"
+    if row["integer"] and float(value) != round(float(value)):
+        return "not a whole number"
+    below = value <= row["lower"] if row["lower_open"] else value < row["lower"]
+    if below or value > row["upper"]:
+        return "out of range"
+    return None
+
+
+def unknown_key(where: str, key: str, known) -> str:
+    """'<where> <key>: unknown key; did you mean ...?' with the nearest known keys (else all of them)."""
+    known = list(known)
+    close = difflib.get_close_matches(key, known, n=3)
+    hint = f"; did you mean {' or '.join(close)}?" if close else f"; known keys: {', '.join(known)}"
+    return f"{where} {key}: unknown key{hint}"
 
 
 def _check_one(name: str, value) -> str | None:
     row = _BY_NAME[name]
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        return _problem(name, value, "not a number")
-    if not math.isfinite(value):
-        return _problem(name, value, "not finite")
-    if row["integer"] and float(value) != round(float(value)):
-        return _problem(name, value, "not a whole number")
-    below = value <= row["lower"] if row["lower_open"] else value < row["lower"]
-    if below or value > row["upper"]:
-        return _problem(name, value, "out of range")
-    return None
+    reason = value_problem(row, value)
+    return f"{name} = {value!r} {row['unit']}: {reason}; {allowed(row)}" if reason else None
 
 
 def parameter_values(overrides: Mapping[str, float] | None = None) -> dict[str, float]:

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mrptmd.validation.building.identification import EQ24
+from mrptmd.validation.published import eq24
 
 AMPLITUDE_ESTIMATES = ("dominant_bin", "band_energy")
 
@@ -93,8 +93,7 @@ class StftController:
             return 0.0
         if frequency_hz > hi:
             return 3.0
-        a3, a2, a1, a0 = EQ24
-        return float(np.clip(a3 * frequency_hz**3 + a2 * frequency_hz**2 + a1 * frequency_hz + a0, 0.0, 3.0))
+        return float(np.clip(eq24.current(frequency_hz), 0.0, 3.0))
 
     def new_schedule(self, dt: float) -> ControlSchedule:
         return ControlSchedule(self, dt)

@@ -15,22 +15,12 @@ import numpy as np
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import parameters as table
 from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.published import eq24
 
-EQ24 = (0.4855, -4.7813, 16.076, -17.376)  # Eq. 24, highest power first; also in data/published_device.csv
 DESIGN_CURRENT_A = 1.8  # Section 4.2: passive-on, tuned to the 5th-floor resonance
 ASSUMED_ZETA_1 = 0.02
 FLOORS = table.FLOORS
 _BUILDING_NAMES = tuple(r["name"] for r in table.BUILDING_PARAMETER_TABLE)
-
-
-def eq24_frequency(current_a: float) -> float:
-    """The frequency (Hz, within 2-5 Hz) at which Eq. 24 gives ``current_a``."""
-    a3, a2, a1, a0 = EQ24
-    roots = np.roots([a3, a2, a1, a0 - current_a])
-    real = [r.real for r in roots if abs(r.imag) < 1e-9 and 2.0 <= r.real <= 5.0]
-    if not real:
-        raise ValueError(f"Eq. 24 does not reach {current_a} A between 2 and 5 Hz")
-    return float(min(real))
 
 
 def _per_storey(name, value, allow_zero):
@@ -95,7 +85,7 @@ def design(f_1_hz: float, zeta_1: float, first_storey_ratio: float = 1.0, device
 
 def identify(target_hz: float | None = None, zeta_1: float = ASSUMED_ZETA_1, device_overrides=None) -> dict:
     """The nominal building: uniform storeys, first mode at ``target_hz`` (default Eq. 24 at 1.8 A)."""
-    return design(target_hz or eq24_frequency(DESIGN_CURRENT_A), zeta_1, 1.0, device_overrides)
+    return design(target_hz or eq24.frequency(DESIGN_CURRENT_A), zeta_1, 1.0, device_overrides)
 
 
 def vector_of(design_result: dict, device_overrides=None) -> np.ndarray:

@@ -28,6 +28,8 @@ import pandas as pd
 import scipy.sparse as sparse
 from scipy.interpolate import PchipInterpolator
 
+from mrptmd.validation.published import eq24
+
 CURRENT_RANGE_A = (0.0, 3.0)
 DEGREE = (3, 1)  # in f, in log10 A
 SMOOTHING = 1e-4  # weight of the coefficients' second differences: picks one solution where data are silent
@@ -146,11 +148,12 @@ def resonance_errors(law: CurrentLaw, amplitude_map_table: pd.DataFrame, definit
     return pd.concat(out, ignore_index=True)
 
 
-def eq24_gaps(law: CurrentLaw, amplitude_map_table: pd.DataFrame, eq24, definition: str = "absolute") -> pd.DataFrame:
+def eq24_gaps(law: CurrentLaw, amplitude_map_table: pd.DataFrame, definition: str = "absolute") -> pd.DataFrame:
     """Per amplitude: the largest |I_Eq24(f) - I(f, A)| over 2.3-4.6 Hz, and the law's error on the map points."""
     rows = amplitude_map_table[amplitude_map_table["definition"] == definition]
     errors = resonance_errors(law, amplitude_map_table, definition)
     published = np.linspace(2.3, 4.6, 47)
+    eq24_current = np.clip(eq24.current(published), *CURRENT_RANGE_A)
     out = []
     for amplitude, group in rows.groupby("amplitude_mm"):
         own = errors[errors["amplitude_mm"] == amplitude]
@@ -158,9 +161,7 @@ def eq24_gaps(law: CurrentLaw, amplitude_map_table: pd.DataFrame, eq24, definiti
             {
                 "amplitude_mm": amplitude,
                 "slice_range_hz": f"{group['resonance_hz'].min():.2f}-{group['resonance_hz'].max():.2f}",
-                "eq24_max_gap_A": float(
-                    np.max(np.abs(np.clip(eq24(published), *CURRENT_RANGE_A) - law.current(published, amplitude)))
-                ),
+                "eq24_max_gap_A": float(np.max(np.abs(eq24_current - law.current(published, amplitude)))),
                 "law_max_error_on_map_A": float(np.max(np.abs(own["law_current_A"] - own["current_A"]))),
                 "law_max_resonance_error_hz": float(np.max(np.abs(own["resonance_error_hz"]))),
             }

@@ -29,7 +29,6 @@ Every problem of a file is reported at once, each naming the key and what is all
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import json
 import tomllib
@@ -39,7 +38,7 @@ from pathlib import Path
 from mrptmd.validation.building.records import record_files
 from mrptmd.validation.building.synthetic_motions import SITES
 from mrptmd.validation.device.forms import FORMS, DeviceForm
-from mrptmd.validation.parameters import ParameterError, parameter_values
+from mrptmd.validation.parameters import ParameterError, parameter_values, unknown_key
 
 STUDY_KEYS = ("records", "scales", "controllers", "chunk_size", "drift_threshold")
 BUILDING_KEYS = ("f_1_hz", "zeta_1", "first_storey_ratio", "amplitude_factor")
@@ -97,12 +96,6 @@ class Task:
         return hashlib.sha256("|".join(key).encode()).hexdigest()[:20]
 
 
-def _unknown(where, key, known) -> str:
-    close = difflib.get_close_matches(key, known, n=2)
-    hint = f"; did you mean {' or '.join(close)}?" if close else f"; known: {', '.join(known)}"
-    return f"{where} {key}: unknown key{hint}"
-
-
 def parse_controller(text: str) -> tuple[str, float | None]:
     """('passive', current) for 'passive:0.3'; (name, None) for a named controller; ValueError otherwise."""
     if isinstance(text, str) and text.startswith("passive:"):
@@ -121,7 +114,7 @@ def parse_controller(text: str) -> tuple[str, float | None]:
 def _check_study(path, study, problems) -> dict:
     for key in study:
         if key not in STUDY_KEYS:
-            problems.append(_unknown(f"{path}: [study]", key, STUDY_KEYS))
+            problems.append(unknown_key(f"{path}: [study]", key, STUDY_KEYS))
     scales = study.get("scales", [1.0])
     if not (
         isinstance(scales, list)
@@ -157,7 +150,7 @@ def _check_families(path, families, problems) -> list[dict]:
         where = f"{path}: [[families]] #{k + 1}"
         for key in family:
             if key not in FAMILY_KEYS:
-                problems.append(_unknown(where, key, FAMILY_KEYS))
+                problems.append(unknown_key(where, key, FAMILY_KEYS))
         site = family.get("site")
         if site not in SITES:
             problems.append(f"{where} site = {site!r}: one of {', '.join(SITES)}")
@@ -176,7 +169,7 @@ def _check_variants(path, variants, problems) -> list[Variant]:
         where = f"{path}: [[variants]] #{k + 1}"
         for key in variant:
             if key not in VARIANT_KEYS:
-                problems.append(_unknown(where, key, VARIANT_KEYS))
+                problems.append(unknown_key(where, key, VARIANT_KEYS))
         name = variant.get("name", f"variant {k + 1}")
         device, form = dict(variant.get("device", {})), dict(variant.get("form", {}))
         try:
@@ -201,7 +194,7 @@ def _check_variants(path, variants, problems) -> list[Variant]:
 def _check_building(where, building, problems) -> dict:
     for key, value in building.items():
         if key not in BUILDING_KEYS:
-            problems.append(_unknown(where, key, BUILDING_KEYS))
+            problems.append(unknown_key(where, key, BUILDING_KEYS))
         elif not (isinstance(value, int | float) and value > 0):
             problems.append(f"{where} {key} = {value!r}: a number > 0")
     zeta = building.get("zeta_1")
@@ -221,7 +214,7 @@ def load_study(path: str | Path) -> StudyConfig:
     problems = []
     for key in data:
         if key not in ("study", "building", "families", "variants"):
-            problems.append(_unknown(f"{path}:", key, ("study", "building", "families", "variants")))
+            problems.append(unknown_key(f"{path}:", key, ("study", "building", "families", "variants")))
     study = _check_study(path, data.get("study", {}), problems)
     families = _check_families(path, data.get("families", []), problems)
     variants = _check_variants(path, data.get("variants", []), problems)

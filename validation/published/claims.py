@@ -8,12 +8,11 @@ amplitude-aware one and the best constant current alike.
 
 from __future__ import annotations
 
-import csv
-from importlib import resources
-
 import pandas as pd
 
-TESTS = ("beats_off", "beats_on", "alike_on", "on_beats_off", "on_worse_than_off")
+from mrptmd.validation.published.layout import reduction_pct
+from mrptmd.validation.published.registry import load_claims
+
 CLAIM_COLUMNS = ("id", "claim", "source", "published", "ours", "holds")
 
 
@@ -25,29 +24,31 @@ def uses_only(claim: dict, columns: set[tuple[str, str]]) -> bool:
     return all((claim["record"], column) in columns for column in needed[claim["test"]])
 
 
-def load_claims() -> list[dict]:
-    text = resources.files("mrptmd.validation.published").joinpath("data", "published_claims.csv").read_text()
-    claims = list(csv.DictReader(text.splitlines()))
-    for line, claim in enumerate(claims, start=2):
-        if claim["test"] not in TESTS:
-            raise ValueError(f"published_claims.csv, line {line}: test {claim['test']!r} not one of {TESTS}")
-        claim["floor"] = int(claim["floor"])
-    return claims
+def claim_row(claim_id: str | None, claim: str, source: str, published: float, ours: float, holds: bool) -> dict:
+    """One row of a claims table (``CLAIM_COLUMNS``)."""
+    return {
+        "id": claim_id,
+        "claim": claim,
+        "source": source,
+        "published": published,
+        "ours": ours,
+        "holds": "yes" if holds else "no",
+    }
 
 
 def _measure(test: str, off: float, on: float, semi: float, threshold_pct: float = 0.0) -> tuple[float, bool]:
     """(the number the claim is about, whether it holds) for one set of 5th-floor values."""
     if test == "beats_off":
-        value = 100 * (off - semi) / off
+        value = reduction_pct(off, semi)
         return value, value > 0
     if test == "beats_on":
-        value = 100 * (on - semi) / on
+        value = reduction_pct(on, semi)
         return value, value > 0
     if test == "alike_on":
-        value = abs(100 * (on - semi) / on)
+        value = abs(reduction_pct(on, semi))
         return value, value < threshold_pct
     if test == "on_beats_off":
-        value = 100 * (off - on) / off
+        value = reduction_pct(off, on)
         return value, value > 0
     return on / off, on > off  # on_worse_than_off
 
@@ -77,13 +78,6 @@ def evaluate(
         ours_value, holds = _measure(claim["test"], mine.passive_off, mine.passive_on, mine[column], threshold)
         published_value = _published_measure(claim["test"], ref)
         rows.append(
-            {
-                "id": claim["id"],
-                "claim": f"{label}{claim['claim']}",
-                "source": claim["source"],
-                "published": published_value,
-                "ours": ours_value,
-                "holds": "yes" if holds else "no",
-            }
+            claim_row(claim["id"], f"{label}{claim['claim']}", claim["source"], published_value, ours_value, holds)
         )
     return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))

@@ -1,4 +1,8 @@
-"""Published values (``data/published_device.csv``) and the computed verdicts against them."""
+"""The one loader of the published data (``data/``) and the computed verdicts against the published values.
+
+``load_published``: the device values (``published_device.csv``); ``load_published_tables``: Tables 1-4 as
+transcribed (``published_tables.csv``); ``load_claims``: the headline claims (``published_claims.csv``).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ from importlib import resources
 
 CHECK_COLUMNS = ("id", "quantity", "source", "published", "reproduced", "unit", "tolerance", "verdict")
 COMPARISONS = ("abs", "rel", "below")
+CLAIM_TESTS = ("beats_off", "beats_on", "alike_on", "on_beats_off", "on_worse_than_off")
 
 
 @dataclass(frozen=True)
@@ -23,6 +28,10 @@ class Published:
     how_read: str
 
 
+def _read(name: str) -> str:
+    return resources.files("mrptmd.validation.published").joinpath("data", name).read_text()
+
+
 def load_published(name: str = "published_device.csv", path=None) -> dict[str, Published]:
     """The published values keyed by id; refuses a malformed file with the row and the problem.
 
@@ -33,7 +42,7 @@ def load_published(name: str = "published_device.csv", path=None) -> dict[str, P
 
         text, name = Path(path).read_text(), str(path)
     else:
-        text = resources.files("mrptmd.validation.published").joinpath("data", name).read_text()
+        text = _read(name)
     out = {}
     for line, row in enumerate(csv.DictReader(text.splitlines()), start=2):
         try:
@@ -56,6 +65,25 @@ def load_published(name: str = "published_device.csv", path=None) -> dict[str, P
             raise ValueError(f"{name}, line {line}: comparison {item.comparison!r} not one of {COMPARISONS}")
         out[item.id] = item
     return out
+
+
+def load_published_tables():
+    """Tables 1-4 as transcribed (a DataFrame): record, quantity, floor, the three columns, the paper's reductions."""
+    from io import StringIO
+
+    import pandas as pd
+
+    return pd.read_csv(StringIO(_read("published_tables.csv")))
+
+
+def load_claims() -> list[dict]:
+    """The headline claims, each naming a cell of Tables 1-4 and a test (one of ``CLAIM_TESTS``)."""
+    claims = list(csv.DictReader(_read("published_claims.csv").splitlines()))
+    for line, claim in enumerate(claims, start=2):
+        if claim["test"] not in CLAIM_TESTS:
+            raise ValueError(f"published_claims.csv, line {line}: test {claim['test']!r} not one of {CLAIM_TESTS}")
+        claim["floor"] = int(claim["floor"])
+    return claims
 
 
 def verdict(published: float, reproduced: float, tolerance: float, comparison: str) -> str:

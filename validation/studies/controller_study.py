@@ -17,12 +17,13 @@ import scipy.optimize
 from mrptmd.validation.building import simulation
 from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
 from mrptmd.validation.device.forms import PUBLISHED
-from mrptmd.validation.published import claims
+from mrptmd.validation.published import claims, layout
 
 CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "paper_stft", "amplitude_aware", "best_constant")
 SCALES = (0.25, 0.5, 1.0, 2.0)
 COMPARISON_COLUMNS = ("record", "scale", "controller", "quantity", "floor", "value")
 SEARCH_OBJECTIVE = ("rms_disp_mm", 5)
+SEMI_ACTIVE_STAND_INS = ("paper_stft", "amplitude_aware", "best_constant")
 
 
 def _objective(run) -> float:
@@ -118,28 +119,24 @@ def tables_layout(comparison: pd.DataFrame, controller: str, scale: float = 1.0)
     cells = comparison[(comparison["scale"] == scale) & (comparison["floor"] != "all")]
     wide = cells.pivot_table(index=["record", "quantity", "floor"], columns="controller", values="value").reset_index()
     wide["floor"] = wide["floor"].astype(int)
-    out = wide[["record", "quantity", "floor", "passive_off", "passive_on"]].copy()
-    out["semi_active"] = wide[controller]
-    out["red_vs_off_pct"] = 100 * (out["passive_off"] - out["semi_active"]) / out["passive_off"]
-    out["red_vs_on_pct"] = 100 * (out["passive_on"] - out["semi_active"]) / out["passive_on"]
-    return out
+    return layout.tables(wide.assign(semi_active=wide[controller]))
+
+
+def _per_semi_active(make) -> pd.DataFrame:
+    """``make(controller)`` for each controller that can stand in the semi-active column, one frame, named."""
+    frames = []
+    for controller in SEMI_ACTIVE_STAND_INS:
+        table = make(controller)
+        table.insert(0, "controller", controller)
+        frames.append(table)
+    return pd.concat(frames, ignore_index=True)
 
 
 def all_tables_layout(comparison: pd.DataFrame, scale: float = 1.0) -> pd.DataFrame:
     """Tables 1-4 once per controller that can stand in the semi-active column."""
-    frames = []
-    for controller in ("paper_stft", "amplitude_aware", "best_constant"):
-        table = tables_layout(comparison, controller, scale)
-        table.insert(0, "controller", controller)
-        frames.append(table)
-    return pd.concat(frames, ignore_index=True)
+    return _per_semi_active(lambda controller: tables_layout(comparison, controller, scale))
 
 
 def controller_claims(comparison: pd.DataFrame, published: pd.DataFrame, scale: float = 1.0) -> pd.DataFrame:
     """The headline claims with each controller in the semi-active column (at the records' published scale)."""
-    frames = []
-    for controller in ("paper_stft", "amplitude_aware", "best_constant"):
-        table = claims.evaluate(tables_layout(comparison, controller, scale), published)
-        table.insert(0, "controller", controller)
-        frames.append(table)
-    return pd.concat(frames, ignore_index=True)
+    return _per_semi_active(lambda controller: claims.evaluate(tables_layout(comparison, controller, scale), published))

@@ -24,6 +24,7 @@ from mrptmd.generated import parameters as generated_parameters
 from mrptmd.validation.device import amplitude_map, current_law, integrator_checks, linear_analysis, sensitivity
 from mrptmd.validation.device.resonance import DEFINITIONS, resonance_curve
 from mrptmd.validation.parameters import allowed_range, parameter_vector
+from mrptmd.validation.published import eq24
 from mrptmd.validation.published.registry import Published, check_row, load_published
 from mrptmd.validation.studies import fit_study
 
@@ -72,21 +73,6 @@ class DeviceStudyConfig:
             map_currents=(0.0, 1.0, 1.8, 3.0),
             map_amplitudes_mm=(0.5, 2.0, 5.0, 10.0),
         )
-
-
-def _eq24_coefficients(published) -> dict[int, float]:
-    return {k: published[f"eq24_a{k}"].value for k in (3, 2, 1, 0)}
-
-
-def _eq24(coefficients, f):
-    return sum(c * np.asarray(f, dtype=float) ** k for k, c in coefficients.items())
-
-
-def _eq24_inverse(coefficients, current):
-    """Frequency in 2.3-4.6 Hz where Eq. 24 gives ``current`` (the published curve read backwards)."""
-    poly = [coefficients[3], coefficients[2], coefficients[1], coefficients[0] - current]
-    roots = [r.real for r in np.roots(poly) if abs(r.imag) < 1e-9 and 1.5 <= r.real <= 6.0]
-    return min(roots, key=lambda r: abs(r - 3.45)) if roots else float("nan")
 
 
 class _Stage:
@@ -148,7 +134,6 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     started = time.perf_counter()
     p = parameter_vector(config.overrides)
     published = load_published()
-    eq24 = _eq24_coefficients(published)
     checks, notes, facts = [], [], {}
     sweep_kw = {
         "backend": config.backend,
@@ -164,7 +149,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
         _mr_chain_table(p).to_csv(out_dir / "mr_chain.csv", index=False)
 
     with stage("curve fits"):
-        specs = fit_study.curve_specs(p, eq24)
+        specs = fit_study.curve_specs(p, eq24.COEFFICIENTS)
         fit_study.synthetic_truth(specs).to_csv(out_dir / "fits_synthetic.csv", index=False)
         fit_study.published_curve_samples(specs).to_csv(out_dir / "fits_published_samples.csv", index=False)
         vertex_h, vertex_tau = fit_study.yield_stress_vertex(p)
@@ -189,7 +174,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
                     "The model uses Eq. 1-2 as published.",
                 )
             )
-        low, high = float(_eq24(eq24, 2.3)), float(_eq24(eq24, 4.6))
+        low, high = float(eq24.current(2.3)), float(eq24.current(4.6))
         checks += [check_row(published["eq24_lower_limit"], low), check_row(published["eq24_upper_limit"], high)]
         notes.append(
             (
@@ -201,8 +186,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
         notes.append(
             (
                 "eq24_upper_limit",
-                f"Eq. 24 gives {high:.3f} A at 4.6 Hz, not 3 A; it reaches 3 A only at "
-                f"{_eq24_inverse(eq24, 3.0):.2f} Hz.",
+                f"Eq. 24 gives {high:.3f} A at 4.6 Hz, not 3 A; it reaches 3 A only at {eq24.frequency(3.0):.2f} Hz.",
             )
         )
         facts["eq24_at_2p3_Hz_A"], facts["eq24_at_4p6_Hz_A"] = low, high
@@ -231,7 +215,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
             "max_newton_iterations": max((s.newton_iterations for s in stats), default=0),
         }
         resonance.to_csv(out_dir / "resonance.csv", index=False)
-        _resonance_checks(resonance, published, eq24, checks, notes)
+        _resonance_checks(resonance, published, checks, notes)
         facts["definition_reproducing_published"] = _closest_definition(resonance, published)
 
     with stage("sensitivity of the end-point resonances to unpublished settings"):
@@ -250,10 +234,10 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
         for k in (3, 2, 1, 0):
             checks.append(check_row(published[f"eq24_a{k}"], fit.coefficient(k)))
         f_grid = np.linspace(2.3, 4.6, 47)
-        pd.DataFrame({"frequency_hz": f_grid, "eq24_A": _eq24(eq24, f_grid), "our_fit_A": fit.predict(f_grid)}).to_csv(
+        pd.DataFrame({"frequency_hz": f_grid, "eq24_A": eq24.current(f_grid), "our_fit_A": fit.predict(f_grid)}).to_csv(
             out_dir / "current_frequency_curves.csv", index=False
         )
-        gap = float(np.abs(fit.predict(f_grid) - _eq24(eq24, f_grid)).max())
+        gap = float(np.abs(fit.predict(f_grid) - eq24.current(f_grid)).max())
         facts["eq24_curve_max_gap_A"] = gap
         facts["our_if_fit_rmse_A"] = fit.rmse
         notes.append(
@@ -317,9 +301,7 @@ def _amplitude_studies(out_dir, p, config, log) -> dict:
     gap = (absolute["resonance_hz_df"] - absolute["resonance_hz"]).abs()
     worst = absolute.loc[gap.idxmax()]
     law = current_law.fit(table)
-    current_law.eq24_gaps(law, table, lambda f: _eq24(_eq24_coefficients(load_published()), f)).to_csv(
-        out_dir / "current_law.csv", index=False
-    )
+    current_law.eq24_gaps(law, table).to_csv(out_dir / "current_law.csv", index=False)
     fine_f = np.linspace(*law.frequency_range_hz, 2000)
     drops = [float(-np.diff(law.current(fine_f, a)).min()) for a in np.geomspace(*law.amplitude_grid_mm[[0, -1]], 25)]
     return {
@@ -353,7 +335,7 @@ def _closest_definition(resonance, published) -> str:
     return min(gaps, key=gaps.get) if gaps else "undetermined"
 
 
-def _resonance_checks(resonance, published, eq24, checks, notes):
+def _resonance_checks(resonance, published, checks, notes):
     for definition in DEFINITIONS:
         suffix = "" if definition == CHOSEN_DEFINITION else f"_{definition}"
         label = f" [{definition} displacement]"
@@ -396,7 +378,7 @@ def _resonance_checks(resonance, published, eq24, checks, notes):
             f"resonance_eq24_{current:g}A",
             f"resonance frequency at {current:g} A against Eq. 24 read backwards",
             "Eq. 24 inverted (a cubic fit to the paper's simulated Figure 6)",
-            _eq24_inverse(eq24, current),
+            eq24.frequency(current),
             "Hz",
             0.1,
             "abs",

@@ -23,7 +23,8 @@ from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
-from mrptmd.validation.published import claims
+from mrptmd.validation.published import claims, layout
+from mrptmd.validation.published.registry import load_claims, load_published, load_published_tables
 
 HELD_ZETA_1 = 0.01
 # "Keeps Figures 5-6": both ends of the 10 mm resonance range within this share of the published 2.3 and 4.6 Hz.
@@ -212,8 +213,6 @@ def _held_to_free(x_held: np.ndarray, candidate: Candidate) -> np.ndarray:
 
 def keeps_figure_6(resonance_0a_hz: float, resonance_3a_hz: float) -> bool:
     """Whether a device's 10 mm resonance range is the published one (Section 3.2, Figures 5-6) within tolerance."""
-    from mrptmd.validation.published.registry import load_published
-
     published = load_published()
     ends = ((resonance_0a_hz, published["resonance_0A"].value), (resonance_3a_hz, published["resonance_3A"].value))
     return all(abs(ours - theirs) <= FIGURE_6_TOLERANCE * theirs for ours, theirs in ends)
@@ -257,18 +256,15 @@ def judge(fit: dict, loaded, published) -> dict:
 
 
 def _tables_layout(metrics: dict) -> pd.DataFrame:
-    from mrptmd.validation.studies.seismic_study import _tables
-
     records = sorted({record for record, _ in metrics})
     return pd.concat(
-        [_tables(r, {m: metrics[(r, m)] for m in ("passive_off", "passive_on", "semi_active")}) for r in records],
-        ignore_index=True,
+        [layout.from_metrics(r, {m: metrics[(r, m)] for m in layout.COLUMNS}) for r in records], ignore_index=True
     )
 
 
 def _claims_held(table: pd.DataFrame) -> str:
     """'k of n', and of them the claims that are predictions (not decided by the fitted columns alone)."""
-    fitted_only = {c["id"] for c in claims.load_claims() if claims.uses_only(c, set(FITTED_ON))}
+    fitted_only = {c["id"] for c in load_claims() if claims.uses_only(c, set(FITTED_ON))}
     predicted = table[~table["id"].isin(fitted_only)]
     held, held_predicted = (table["holds"] == "yes").sum(), (predicted["holds"] == "yes").sum()
     return f"{held} of {len(table)} ({held_predicted} of {len(predicted)} predicted)"
@@ -373,7 +369,6 @@ def write_model_form_study(
 
     from mrptmd.validation.device import amplitude_map, current_law
     from mrptmd.validation.studies import controller_study
-    from mrptmd.validation.studies.seismic_study import load_published_tables
 
     if not {"elcentro", "mexico"} <= set(loaded):
         log("[model forms] skipped: needs the El Centro and Mexico City records")

@@ -11,13 +11,19 @@ hop) and reported together, each naming the file, the key, the value, the unit a
 
 from __future__ import annotations
 
-import difflib
 import math
 import tomllib
 from pathlib import Path
 
 from mrptmd.generated import parameters as table
-from mrptmd.validation.parameters import ParameterError, allowed_range, parameter_values
+from mrptmd.validation.parameters import (
+    ParameterError,
+    allowed,
+    allowed_range,
+    parameter_values,
+    unknown_key,
+    value_problem,
+)
 
 SECTIONS = ("device", "building", "controller", "similitude")
 SIMILITUDE_KEYS = ("time_scale", "acceleration_scale", "amplitude_factor")
@@ -36,21 +42,11 @@ def load_parameter_file(path: str | Path) -> dict[str, float]:
 
 
 def _number_problem(path, section, key, value, row) -> str | None:
-    allowed = f"allowed {allowed_range(row)} {row['unit']} ({row['description']})"
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return f"{path}: [{section}] {key} = {value!r}: not a number; {allowed}"
-    if not math.isfinite(value):
-        return f"{path}: [{section}] {key} = {value!r}: not finite; {allowed}"
-    below = value <= row["lower"] if row["lower_open"] else value < row["lower"]
-    if below or value > row["upper"]:
-        return f"{path}: [{section}] {key} = {value!r} {row['unit']}: out of range; {allowed}"
-    return None
-
-
-def _unknown(path, section, key, known) -> str:
-    close = difflib.get_close_matches(key, known, n=3)
-    hint = f"; did you mean {' or '.join(close)}?" if close else f"; known keys: {', '.join(known)}"
-    return f"{path}: [{section}] {key}: unknown key{hint}"
+    reason = value_problem(row, value)
+    if reason is None:
+        return None
+    unit = f" {row['unit']}" if reason in ("out of range", "not a whole number") else ""  # after a number only
+    return f"{path}: [{section}] {key} = {value!r}{unit}: {reason}; {allowed(row)}"
 
 
 def _tabled(path, section, values, rows, problems) -> dict[str, float]:
@@ -59,7 +55,7 @@ def _tabled(path, section, values, rows, problems) -> dict[str, float]:
     checked = {}
     for key, value in values.items():
         if key not in known:
-            problems.append(_unknown(path, section, key, known))
+            problems.append(unknown_key(f"{path}: [{section}]", key, known))
         elif problem := _number_problem(path, section, key, value, known[key]):
             problems.append(problem)
         else:
@@ -72,7 +68,7 @@ def _controller(path, values, problems) -> dict:
 
     known = tuple(StftController.__dataclass_fields__)
     unknown = [key for key in values if key not in known]
-    problems += [_unknown(path, "controller", key, known) for key in unknown]
+    problems += [unknown_key(f"{path}: [controller]", key, known) for key in unknown]
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if k in known}
     try:
         StftController(**given)  # its own checks: ranges, a window no shorter than the hop, the signal source
@@ -85,7 +81,7 @@ def _similitude(path, values, problems) -> dict[str, float]:
     checked = {}
     for key, value in values.items():
         if key not in SIMILITUDE_KEYS:
-            problems.append(_unknown(path, "similitude", key, SIMILITUDE_KEYS))
+            problems.append(unknown_key(f"{path}: [similitude]", key, SIMILITUDE_KEYS))
         elif isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
             problems.append(f"{path}: [similitude] {key} = {value!r}: must be a finite number > 0")
         else:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import replace
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -22,36 +21,12 @@ import scipy.optimize
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import RECORDS, load_record
-from mrptmd.validation.published import claims
+from mrptmd.validation.published import claims, layout
+from mrptmd.validation.published.layout import TABLE_COLUMNS
+from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import controller_study
 
-TABLE_COLUMNS = (
-    "record",
-    "quantity",
-    "floor",
-    "passive_off",
-    "passive_on",
-    "semi_active",
-    "red_vs_off_pct",
-    "red_vs_on_pct",
-)
 PUBLISHED_RECORDS = ("elcentro", "mexico")
-
-
-def load_published_tables() -> pd.DataFrame:
-    text = resources.files("mrptmd.validation.published").joinpath("data", "published_tables.csv").read_text()
-    from io import StringIO
-
-    return pd.read_csv(StringIO(text))
-
-
-def _tables(record: str, metrics: dict[str, dict[str, np.ndarray]]) -> pd.DataFrame:
-    rows = []
-    for quantity in simulation.QUANTITIES:
-        for floor in range(5):
-            off, on, semi = (metrics[m][quantity][floor] for m in ("passive_off", "passive_on", "semi_active"))
-            rows.append((record, quantity, floor + 1, off, on, semi, 100 * (off - semi) / off, 100 * (on - semi) / on))
-    return pd.DataFrame(rows, columns=TABLE_COLUMNS)
 
 
 def _calibration_residuals(published: pd.DataFrame, metrics: dict[str, np.ndarray]) -> np.ndarray:
@@ -188,7 +163,7 @@ def run_seismic_study(
                 )
                 if bname == "calibrated":
                     traces[(rname, mode)] = run
-            table = _tables(rname, metrics)
+            table = layout.from_metrics(rname, metrics)
             table["building"] = bname
             for mode in ("no_tmd",):
                 for q in simulation.QUANTITIES:
@@ -295,16 +270,6 @@ def _comparison(tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _claim(claim, source, published_value, ours_value, holds):
-    return {
-        "claim": claim,
-        "source": source,
-        "published": published_value,
-        "ours": ours_value,
-        "holds": "yes" if holds else "no",
-    }
-
-
 def _claims(tables: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:
     return pd.concat(
         [
@@ -329,10 +294,11 @@ def _switch_claims(settings: pd.DataFrame, tables: pd.DataFrame, published: pd.D
         ("peak_acc_g", "floor5_peak_acc_g", "peak acceleration"),
     ):
         on = t.loc[("mexico", quantity, 5)].passive_on
-        ours = 100 * (on - float(semi[column].iloc[0])) / on
+        ours = layout.reduction_pct(on, float(semi[column].iloc[0]))
         ref = pub.loc[("mexico", quantity, 5)].red_vs_on_pct
         rows.append(
-            _claim(
+            claims.claim_row(
+                None,
                 f"[calibrated, controller on the table signal] Mexico City: semi-active beats passive-on "
                 f"in 5th-floor {label} (%)",
                 "Section 4.2, Tables 3-4",
