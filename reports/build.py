@@ -5,7 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+
+from mrptmd.validation.device.sensitivity import PAPER_FORCING  # a variant's label, to find its row
 
 from . import figures
 from .document import Document
@@ -42,10 +45,23 @@ def _read(results: Path, name: str) -> pd.DataFrame:
 
 def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path]:
     """Render the report; returns (html path, markdown path)."""
+    doc = report_document(results, report_dir)
+    report_dir.mkdir(parents=True, exist_ok=True)
+    html_path, md_path = report_dir / "index.html", report_dir / "report.md"
+    html_path.write_text(doc.to_html())
+    md_path.write_text(doc.to_markdown(report_dir))
+    log(f"report: {html_path} and {md_path}")
+    return html_path, md_path
+
+
+def report_document(results: Path, report_dir: Path) -> Document:
+    """The report as a document; its figures are drawn into ``report_dir/figures`` only when it is written.
+
+    Every number in its text is read from the files in ``results``, or is a definition: an equation, table,
+    figure or section number, a floor, the paper's 0-3 A current range and the currents its claims name."""
     facts = json.loads((results / "facts.json").read_text())
     published = _read(results, "checks.csv").set_index("id")["published"].to_dict()
     fig_dir = report_dir / "figures"
-    fig_dir.mkdir(parents=True, exist_ok=True)
     doc = Document("mrptmd: MR-PTMD derivation, device validation and seismic study")
 
     checks = _read(results, "checks.csv")
@@ -56,9 +72,10 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
     doc.paragraph(
         f"{facts['checks_passed']} of {facts['checks_total']} checks against published numbers pass; "
         f"the device study took {facts['wall_time_s']:.0f} s. The reading of 'transmissibility' whose resonances lie "
-        f"closest to the published 2.3 Hz and 4.6 Hz is the {facts['definition_reproducing_published']} mass "
-        "displacement; it is the one used for the I(f) fit and the Eq. 24 comparisons. Every verdict below is computed "
-        "from the result files; where a check fails, the note says by how much and why."
+        f"closest to the published {published['resonance_0A']:g} Hz and {published['resonance_3A']:g} Hz is the "
+        f"{facts['definition_reproducing_published']} mass displacement; the I(f) fit and the Eq. 24 comparisons use "
+        f"the {facts['definition_used']} one. Every verdict below is computed from the result files; where a check "
+        "fails, the note says by how much and why."
     )
     claims_path = results / "seismic_claims.csv"
     if (results / "seismic_facts.json").exists() and claims_path.exists():
@@ -81,11 +98,13 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
         forms = pd.read_csv(forms_path)
         best = forms.loc[forms["prediction_misfit"].idxmin()]
         published_misfit = forms[forms["form"] == "published"]["prediction_misfit"].min()
+        form_facts = json.loads((results / "model_form_facts.json").read_text())
         doc.paragraph(
             f"Model-form study: of {len(forms)} device models (fitted on the El Centro passive columns only), "
-            f"{best['model']} predicts the other 80 published numbers best (RMS log error "
-            f"{best['prediction_misfit']:.3f} against {published_misfit:.3f} for the published element), with its "
-            f"3 A resonance at 10 mm at {best['resonance_3A_hz']:.2f} Hz (published 4.6 Hz)."
+            f"{best['model']} predicts the other {form_facts['predicted_numbers']} published numbers best (RMS log "
+            f"error {best['prediction_misfit']:.3f} against {published_misfit:.3f} for the published element), with "
+            f"its 3 A resonance at {form_facts['resonance_amplitude_mm']:g} mm at {best['resonance_3A_hz']:.2f} Hz "
+            f"(published {published['resonance_3A']:g} Hz)."
         )
 
     _derivation_section(doc, results)
@@ -104,13 +123,7 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
     doc.heading("Timing", 3)
     doc.table(pd.DataFrame(json.loads((results / "timing.json").read_text())), digits=3)
     _provenance_section(doc, results)
-
-    report_dir.mkdir(parents=True, exist_ok=True)
-    html_path, md_path = report_dir / "index.html", report_dir / "report.md"
-    html_path.write_text(doc.to_html())
-    md_path.write_text(doc.to_markdown(report_dir))
-    log(f"report: {html_path} and {md_path}")
-    return html_path, md_path
+    return doc
 
 
 def _derivation_section(doc, results):
@@ -146,7 +159,7 @@ def _parameter_section(doc, results):
 def _mr_section(doc, results, facts, published, fig_dir):
     doc.heading("MR damper: flux, B-H, yield stress and torque (Eq. 1-5)")
     doc.figure(
-        figures.flux_curves(results, published, fig_dir / "flux.png"),
+        lambda: figures.flux_curves(results, published, fig_dir / "flux.png"),
         "Gap flux from Eq. 1-2 with the FEM point values of Section 2.2, and the yield torque chain.",
     )
     doc.paragraph(
@@ -169,77 +182,137 @@ def _mr_section(doc, results, facts, published, fig_dir):
 
 
 def _resonance_section(doc, results, facts, published, fig_dir):
+    amplitude = facts["device_settings"]["amplitude_mm"]
     doc.heading("Frequency response and resonance shift (Figures 5-6, Eq. 24)")
     doc.paragraph(
-        "10 mm sinusoidal base displacement, the frame rigidly coupled to the shaker (the paper's 'arbitrarily "
-        "high' k_a, c_a as the constraint x_a = 0), periodic steady state found by shooting; transmissibility = half "
-        "the peak-to-peak mass displacement over the steady cycle / 10 mm, for both readings of the paper's "
-        "definition: relative to the frame and absolute. The sensitivity table keeps the finite coupling, so that "
-        "k_a and c_a can be varied, and shows the rigid coupling as a variant against it."
+        f"{amplitude:g} mm sinusoidal base displacement, the frame rigidly coupled to the shaker (the paper's "
+        "'arbitrarily high' k_a, c_a as the constraint x_a = 0), periodic steady state found by shooting; "
+        "transmissibility = half the peak-to-peak mass displacement over the steady cycle / "
+        f"{amplitude:g} mm, for both readings of the paper's definition: relative to the frame and absolute. The "
+        "sensitivity table keeps the finite coupling, so that k_a and c_a can be varied, and shows the rigid coupling "
+        "as a variant against it."
     )
-    doc.figure(figures.figure5(results, fig_dir / "figure5.png"), "Figure 5 reproduced, both definitions.")
+    doc.figure(lambda: figures.figure5(results, fig_dir / "figure5.png"), "Figure 5 reproduced, both definitions.")
     doc.figure(
-        figures.figure6(results, published, fig_dir / "figure6.png"),
+        lambda: figures.figure6(results, published, fig_dir / "figure6.png"),
         "Figure 6 reproduced: resonance against current, time domain and describing function, with the "
         "published end points and Eq. 24.",
     )
     doc.heading("Where the resonances differ from the paper, and why", 3)
-    doc.paragraph(
-        "The relative reading puts the 3 A resonance near 6.6 Hz, far from the published 4.6 Hz, so the paper's "
-        "'peak absolute pendulum mass displacement' is read as absolute (ground-frame) displacement. With it, the "
-        "remaining gaps at 0 A and 3 A are about 0.1 Hz. The resonance of this stick/slip system is amplitude "
-        "dependent: the table below re-locates it with one unpublished or loosely stated setting changed at a time. "
-        f"These move the 0 A resonance by up to {facts.get('sensitivity_max_shift_0A_hz', float('nan')):.2f} Hz and "
-        f"the 3 A one by up to {facts.get('sensitivity_max_shift_3A_hz', float('nan')):.2f} Hz, more than the gaps; "
-        "the paper's Figure 5 also gives no frequency step. The last variant uses the paper's Q_2 (Eq. 15 without "
-        "cos(theta_p)): it leaves the resonances where they are, so that difference does not explain the gap. "
-        "Between 2.5 A and 3 A our torque still rises "
-        "(Eq. 1-5 do not saturate), so the two curves do not become identical as the paper states."
-    )
-    doc.table(_read(results, "sensitivity.csv"), digits=4)
+    sensitivity = _read(results, "sensitivity.csv")
+    doc.paragraph(_gaps_paragraph(facts, published, sensitivity, _read(results, "checks.csv"), results))
+    doc.table(sensitivity, digits=4)
     doc.heading("Resonance table", 3)
     doc.table(_read(results, "resonance.csv"), digits=4)
     doc.heading("Equivalent-linear (describing function) prediction against the time domain", 3)
     doc.table(_read(results, "df_resonance.csv"), digits=4)
     doc.heading("I(f): our fit against Eq. 24", 3)
     doc.figure(
-        figures.current_frequency(results, fig_dir / "current_frequency.png"),
+        lambda: figures.current_frequency(results, fig_dir / "current_frequency.png"),
         "Current needed for a target resonance: our simulated curve and its cubic fit against Eq. 24.",
     )
+    low, high = facts["eq24_range_hz"]
     doc.paragraph(
-        f"Over 2.3-4.6 Hz our cubic and Eq. 24 differ by at most {facts['eq24_curve_max_gap_A']:.2f} A "
+        f"Over {low:g}-{high:g} Hz our cubic and Eq. 24 differ by at most {facts['eq24_curve_max_gap_A']:.2f} A "
         f"(our fit's RMS residual {facts['our_if_fit_rmse_A']:.3f} A). Eq. 24 itself gives "
-        f"{facts['eq24_at_2p3_Hz_A']:.3f} A at 2.3 Hz and {facts['eq24_at_4p6_Hz_A']:.3f} A at 4.6 Hz, not the 0 A and "
-        "3 A of its stated saturation."
+        f"{facts['eq24_at_2p3_Hz_A']:.3f} A at {low:g} Hz and {facts['eq24_at_4p6_Hz_A']:.3f} A at {high:g} Hz, not "
+        f"the {published['eq24_lower_limit']:g} A and {published['eq24_upper_limit']:g} A of its stated saturation."
     )
     doc.table(_read(results, "fit_current_frequency.csv"), digits=5)
     doc.heading("Linear modes (python-control)", 3)
     doc.table(_read(results, "linear_modes.csv"), digits=5)
     doc.figure(
-        figures.linear_response(results, fig_dir / "linear_response.png"),
+        lambda: figures.linear_response(results, fig_dir / "linear_response.png"),
         "Frequency response of the linear stick (spring engaged) and slip (spring free) modes.",
     )
+
+
+READINGS = {"absolute": "absolute (ground-frame)", "relative": "relative (to the frame)"}
+
+
+def _gaps_paragraph(facts, published, sensitivity, checks, results) -> str:
+    """Which reading, how far each end point lies from the paper, and what the unpublished settings move."""
+    ends, gaps, used = facts["end_point_resonances_hz"], facts["end_point_gaps_hz"], facts["definition_used"]
+    if not all("3A" in ends.get(d, {}) and "0A" in gaps.get(d, {}) for d in READINGS):
+        return "The 0 A and 3 A resonances were not both located in this run; the tables below show what was."
+    other = next(d for d in READINGS if d != used)
+    gap0, gap3 = gaps[used]["0A"], gaps[used]["3A"]
+    text = (
+        f"The {other} reading puts the 3 A resonance at {ends[other]['3A']:.2f} Hz, {abs(gaps[other]['3A']):.2f} Hz "
+        f"from the published {published['resonance_3A']:g} Hz, so the paper's 'peak absolute pendulum mass "
+        f"displacement' is read as {READINGS[used]} displacement"
+    )
+    if facts["definition_reproducing_published"] != used:
+        text += f" (although here the {facts['definition_reproducing_published']} reading lies closer)"
+    text += (
+        f". With it, the remaining gaps are {gap0:+.2f} Hz at 0 A and {gap3:+.2f} Hz at 3 A. The resonance of this "
+        "stick/slip system is amplitude dependent: the table below re-locates it with one unpublished or loosely "
+        "stated setting changed at a time."
+    )
+    shifts = {c: facts.get(f"sensitivity_max_shift_{c}A_hz") for c in ("0", "3")}
+    if None not in shifts.values():
+        larger = [shifts["0"] > abs(gap0), shifts["3"] > abs(gap3)]
+        verdict = "more than the gaps" if all(larger) else ("less than the gaps" if not any(larger) else "")
+        verdict = verdict or f"more than the gap at {'0' if larger[0] else '3'} A only"
+        text += (
+            f" These move the 0 A resonance by up to {shifts['0']:.2f} Hz and the 3 A one by up to "
+            f"{shifts['3']:.2f} Hz, {verdict}; the paper's Figure 5 also gives no frequency step."
+        )
+        paper_q2 = sensitivity[sensitivity["variant"] == PAPER_FORCING]["shift_hz"].abs()
+        if not paper_q2.empty:
+            explains = "may explain part of" if paper_q2.max() >= min(abs(gap0), abs(gap3)) else "does not explain"
+            text += (
+                " One variant uses the paper's Q_2 (Eq. 15 without cos(theta_p)): it moves the resonances by at most "
+                f"{paper_q2.max():.2f} Hz, so that difference {explains} the gap."
+            )
+    merge = checks.set_index("id")
+    if "resonance_2p5_vs_3A" in merge.index:
+        row = merge.loc["resonance_2p5_vs_3A"]
+        chain = _read(results, "mr_chain.csv")
+        t25, t3 = (chain.loc[(chain["current_A"] - c).abs().idxmin(), "damper_yield_torque"] for c in (2.5, 3.0))
+        rise = f" (the damper's yield torque {t25:.3f} N m at 2.5 A, {t3:.3f} N m at 3 A)"
+        if row["verdict"] == "pass":
+            text += (
+                f" Between 2.5 A and 3 A our resonance moves by {row['reproduced']:.2f} Hz{rise}: the two curves are "
+                "as good as identical, as the paper states."
+            )
+        else:
+            text += (
+                f" Between 2.5 A and 3 A our resonance still rises by {row['reproduced']:.2f} Hz{rise}: Eq. 1-5 do not "
+                "saturate, so the two curves do not become identical as the paper states."
+            )
+    return text
 
 
 def _amplitude_section(doc, results, facts, fig_dir):
     table = _read(results, "amplitude_map.csv")
     absolute = table[table["definition"] == "absolute"]
+    linear = _read(results, "linear_modes.csv")
+    modes = linear[linear["index"] == 1].set_index("mode")["natural_frequency_hz"]
     doc.heading("Resonance over current and amplitude")
     doc.paragraph(
         "The paper's Figures 5-6 and Eq. 24 are at 10 mm base amplitude only. The same steady-state resonance "
         f"search at {absolute['amplitude_mm'].nunique()} amplitudes from {absolute['amplitude_mm'].min():g} to "
         f"{absolute['amplitude_mm'].max():g} mm and {absolute['current_A'].nunique()} currents (both readings, "
         "amplitude_map.csv) shows how strongly the resonance depends on amplitude: small swings leave the damper "
-        "stuck (the pendulum on its spring, near 10 Hz), large ones let it slip (the free pendulum, near 1.9 Hz)."
+        f"stuck (the pendulum on its spring: linear stick mode {modes['stick']:.1f} Hz, the map's highest resonance "
+        f"{absolute['resonance_hz'].max():.1f} Hz), large ones let it slip (the free pendulum: linear slip mode "
+        f"{modes['slip']:.1f} Hz, the map's lowest {absolute['resonance_hz'].min():.1f} Hz)."
     )
     doc.figure(
-        figures.amplitude_heat_map(results, fig_dir / "amplitude_heat_map.png"),
+        lambda: figures.amplitude_heat_map(results, fig_dir / "amplitude_heat_map.png"),
         "Resonance (absolute reading) over current and base amplitude; Eq. 24 knows only the dashed row.",
     )
-    doc.figure(
-        figures.figure6_by_amplitude(results, fig_dir / "figure6_by_amplitude.png"),
-        "Figure 6 at each amplitude, with Eq. 24: at building amplitudes (a few mm) 1.8 A is far above 4.2 Hz.",
-    )
+    on = facts["passive_on"]
+    design = absolute[np.isclose(absolute["current_A"], on["current_A"])]
+    caption = "Figure 6 at each amplitude, with Eq. 24"
+    if not design.empty:
+        small = design.loc[design["amplitude_mm"].idxmin()]
+        caption += (
+            f": at {small['amplitude_mm']:g} mm, {on['current_A']:g} A puts the resonance at "
+            f"{small['resonance_hz']:.1f} Hz, where Eq. 24 expects {on['eq24_frequency_hz']:.1f} Hz"
+        )
+    doc.figure(lambda: figures.figure6_by_amplitude(results, fig_dir / "figure6_by_amplitude.png"), caption + ".")
     collapse = {c["definition"]: c for c in facts["amplitude_collapse"]}
     c, gap = collapse["absolute"], facts["amplitude_df_gap_hz"]
     doc.paragraph(
@@ -254,12 +327,13 @@ def _amplitude_section(doc, results, facts, fig_dir):
         f"(at {gap['worst_current_A']:g} A, {gap['worst_amplitude_mm']:g} mm)."
     )
     doc.figure(
-        figures.amplitude_collapse(results, fig_dir / "amplitude_collapse.png"),
+        lambda: figures.amplitude_collapse(results, fig_dir / "amplitude_collapse.png"),
         "Resonance of every current and amplitude against the yield ratio r: one curve.",
     )
     gaps = _read(results, "current_law.csv")
     doc.heading("I(f, A): the current for a target resonance at a given amplitude", 3)
-    ten = gaps.loc[(gaps["amplitude_mm"] - 10.0).abs().idxmin()]
+    closest = gaps.loc[gaps["eq24_max_gap_A"].idxmin()]
+    low, high = facts["eq24_range_hz"]
     doc.paragraph(
         "Each amplitude's slice of the map is inverted shape-preservingly (PCHIP) and saturated at 0 and 3 A. The law "
         "is a B-spline, cubic in f and linear in log A, whose coefficients are the least-squares fit to those slices "
@@ -268,15 +342,15 @@ def _amplitude_section(doc, results, facts, fig_dir):
         f"the law's currents give the mapped resonances within {gaps['law_max_resonance_error_hz'].max():.3f} Hz "
         f"(currents within {gaps['law_max_error_on_map_A'].max():.2f} A, the larger ones where the resonance hardly "
         f"moves with the current); its largest fall in f anywhere is {facts['current_law_largest_decrease_A']:.1e} A. "
-        f"Eq. 24 is closest to the {ten['amplitude_mm']:g} mm slice (at most "
-        f"{ten['eq24_max_gap_A']:.2f} A apart over 2.3-4.6 Hz) and up to {gaps['eq24_max_gap_A'].max():.2f} A from "
-        "the others: at building amplitudes it asks for far more current than the resonance it aims at needs."
+        f"Eq. 24 is closest to the {closest['amplitude_mm']:g} mm slice (at most "
+        f"{closest['eq24_max_gap_A']:.2f} A apart over {low:g}-{high:g} Hz) and up to "
+        f"{gaps['eq24_max_gap_A'].max():.2f} A from the others: at building amplitudes it asks for far more current "
+        "than the resonance it aims at needs."
     )
     doc.table(gaps, digits=3)
-    design = absolute[absolute["current_A"].round(6) == 1.8][["amplitude_mm", "resonance_hz", "pendulum_angle_rad"]]
     if not design.empty:
-        doc.heading("The passive-on setting (1.8 A) at each amplitude", 3)
-        doc.table(design, digits=4)
+        doc.heading(f"The passive-on setting ({on['current_A']:g} A) at each amplitude", 3)
+        doc.table(design[["amplitude_mm", "resonance_hz", "pendulum_angle_rad"]], digits=4)
 
 
 def _integrator_section(doc, results, facts, fig_dir):
@@ -284,7 +358,8 @@ def _integrator_section(doc, results, facts, fig_dir):
     doc.heading("Integrators")
     doc.paragraph(
         "Reference: CasADi's event integrator (erk plugin) with stick/slip as zero-crossing indicators and a "
-        "transition function, run from rest for 40 cycles. Compiled core (what the sweeps use): RK4 with the clipped "
+        f"transition function, run from rest for {facts['device_settings']['reference_cycles']} cycles. Compiled core "
+        "(what the sweeps use): RK4 with the clipped "
         "Jenkin element and a return map over one excitation cycle, generated by CasADi as C, compiled with the "
         "machine's compiler and mapped over runs on every core; Newton's method on that one-cycle map, with its "
         "Jacobian carried through the same steps, finds the periodic steady state, started from the "
@@ -301,13 +376,18 @@ def _integrator_section(doc, results, facts, fig_dir):
         "steps, energy balance of the reference and the bound |T_GB| <= T_y,p:"
     )
     doc.table(_read(results, "agreement.csv"), digits=5)
-    doc.heading("Steady state: a run from rest after 40 and 60 cycles against the periodic solution", 3)
-    doc.table(_read(results, "steady_state.csv"), digits=3)
+    steady = _read(results, "steady_state.csv")
+    doc.heading(
+        f"Steady state: a run from rest after {steady['cycles'].iloc[0]} and {steady['long_cycles'].iloc[0]} cycles "
+        "against the periodic solution",
+        3,
+    )
+    doc.table(steady, digits=3)
     doc.heading("Locked and free limits against the linear modes", 3)
     doc.table(_read(results, "linear_limits.csv"), digits=5)
     doc.heading("Step refinement", 3)
     doc.table(_read(results, "convergence.csv"), digits=4)
     doc.figure(
-        figures.convergence(results, fig_dir / "convergence.png"),
+        lambda: figures.convergence(results, fig_dir / "convergence.png"),
         "Fourth order where the element does not switch (locked, free); lower and erratic where it does.",
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import matplotlib
@@ -129,6 +130,7 @@ def add_controller_section(doc, results: Path, fig_dir: Path, published: pd.Data
         return
     comparison = pd.read_csv(path, dtype={"floor": str})
     best = pd.read_csv(results / "controller_best_constant.csv")
+    step = json.loads((results / "seismic_facts.json").read_text())["constant_current_step_a"]
     doc.heading("Controllers across amplitude: Eq. 24, I(f, A) and the best constant current", 3)
     doc.paragraph(
         "On the calibrated building, each record scaled by "
@@ -139,17 +141,17 @@ def add_controller_section(doc, results: Path, fig_dir: Path, published: pd.Data
         "reads the acceleration amplitude at the dominant frequency (the bin nearest to it, over the Hann window's "
         "gain at that offset), turns it into the 5th floor's displacement amplitude (over (2 pi f)^2), which is the "
         "base motion the pendulum feels, and sets the current from I(f, A) fitted to the resonance map. The best "
-        "constant current is searched per record and scale on the 5th-floor RMS displacement (a 0-3 A grid, then "
-        "a bounded Brent search): the most any passive setting reaches on that measure."
+        "constant current is searched per record and scale on the 5th-floor RMS displacement (a grid over 0-3 A in "
+        f"steps of {step:g} A, then a bounded Brent search): the most any passive setting reaches on that measure."
     )
     doc.figure(
-        _scale_figure(comparison, fig_dir / "controllers_by_scale.png"),
+        lambda: _scale_figure(comparison, fig_dir / "controllers_by_scale.png"),
         "Each controller over no TMD against the record's scale (below 1: the TMD helps).",
     )
     traces_path = results / "controller_traces.csv"
     if traces_path.exists() and traces_path.stat().st_size > 1:
         doc.figure(
-            _trace_figure(pd.read_csv(traces_path), fig_dir / "controllers_traces.png"),
+            lambda: _trace_figure(pd.read_csv(traces_path), fig_dir / "controllers_traces.png"),
             "What the two controllers estimate and command over time (records at their own scale).",
         )
     beside = fifth_floor_beside_paper(comparison, published)

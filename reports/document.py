@@ -6,6 +6,7 @@ import base64
 import html
 import io
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -50,8 +51,21 @@ class Document:
         anchors = self.anchors()
         return [(self.blocks[k][2], self.blocks[k][1], a) for k, a in anchors.items() if self.blocks[k][2] <= 3]
 
-    def figure(self, path: Path, caption: str):
+    def figure(self, path: Path | Callable[[], Path], caption: str):
+        """A figure: its file, or a function that draws it and returns the file, called when the document is
+        written (so a document read only for its text draws nothing)."""
         self.blocks.append(("figure", path, caption))
+
+    def prose(self) -> list[tuple[str, str]]:
+        """(kind, text) of every heading, paragraph and figure caption, in order: the report's sentences."""
+        return [(b[0], b[2] if b[0] == "figure" else b[1]) for b in self.blocks if b[0] != "table"]
+
+    def _figure_file(self, k: int) -> Path:
+        _, path, caption = self.blocks[k]
+        if callable(path):
+            path = path()
+            self.blocks[k] = ("figure", path, caption)
+        return path
 
     def to_html(self) -> str:
         body = ["<nav><h2>Contents</h2><ul>"]
@@ -71,7 +85,7 @@ class Document:
                 fold = block[4]
                 body.append(f"<details><summary>{html.escape(fold)}</summary>{table}</details>" if fold else table)
             elif kind == "figure":
-                data = base64.b64encode(block[1].read_bytes()).decode()
+                data = base64.b64encode(self._figure_file(k).read_bytes()).decode()
                 body.append(
                     f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(block[2])}">'
                     f"<figcaption>{html.escape(block[2])}</figcaption></figure>"
@@ -97,7 +111,8 @@ class Document:
                 else:
                     out += [table, ""]
             elif kind == "figure":
-                out += [f"![{block[2]}]({block[1].relative_to(figure_root).as_posix()})", "", f"*{block[2]}*", ""]
+                path = self._figure_file(k).relative_to(figure_root).as_posix()
+                out += [f"![{block[2]}]({path})", "", f"*{block[2]}*", ""]
         return "\n".join(out)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import matplotlib
@@ -14,6 +15,7 @@ FIGURE5_CURRENTS = (0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.5, 3.0)
 
 
 def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata={"Software": None})
     plt.close(fig)
@@ -25,8 +27,8 @@ def flux_curves(results: Path, published: dict, out: Path) -> Path:
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
     ax1.plot(chain["current_A"], chain["flux_inner"], label="B_i, Eq. 1")
     ax1.plot(chain["current_A"], chain["flux_outer"], label="B_o, Eq. 2")
-    ax1.plot([3.0], [published["flux_inner_3A"]], "C0o", label="B_i(3 A) = 1.184 T, Section 2.2")
-    ax1.plot([3.0], [published["flux_outer_3A"]], "C1s", label="B_o(3 A) = 0.637 T, Section 2.2")
+    for key, style, name in (("flux_inner_3A", "C0o", "B_i"), ("flux_outer_3A", "C1s", "B_o")):
+        ax1.plot([3.0], [published[key]], style, label=f"{name}(3 A) = {published[key]:g} T, Section 2.2")
     ax1.set(xlabel="current I [A]", ylabel="mean flux density [T]", title="Figure 3(a): gap flux")
     ax1.legend(fontsize=8)
     ax2.plot(chain["current_A"], chain["damper_yield_torque"], label="T_MR,y (damper, Eq. 5)")
@@ -40,13 +42,14 @@ def flux_curves(results: Path, published: dict, out: Path) -> Path:
 
 def figure5(results: Path, out: Path) -> Path:
     sweep = pd.read_csv(results / "sweep.csv")
+    amplitude = json.loads((results / "facts.json").read_text())["device_settings"]["amplitude_mm"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, definition in zip(axes, ("relative", "absolute"), strict=True):
         for current in FIGURE5_CURRENTS:
             curve = sweep[(sweep["current_A"] - current).abs() < 1e-9]
             if not curve.empty:
                 ax.plot(curve["frequency_hz"], curve[definition], label=f"{current:g} A")
-        ax.set(xlabel="frequency [Hz]", title=f"Figure 5, {definition} mass displacement / 10 mm")
+        ax.set(xlabel="frequency [Hz]", title=f"Figure 5, {definition} mass displacement / {amplitude:g} mm")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("transmissibility [-]")
     axes[1].legend(fontsize=8, ncol=2)
@@ -75,7 +78,7 @@ def figure6(results: Path, published: dict, out: Path) -> Path:
         [published["resonance_0A"], published["resonance_3A"]],
         "r*",
         ms=12,
-        label="published: 2.3 Hz at 0 A, 4.6 Hz at 3 A",
+        label=f"published: {published['resonance_0A']:g} Hz at 0 A, {published['resonance_3A']:g} Hz at 3 A",
     )
     ax.set(xlabel="current I [A]", ylabel="resonance frequency [Hz]", title="Figure 6: resonance against current")
     ax.grid(alpha=0.3)

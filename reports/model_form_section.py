@@ -21,17 +21,17 @@ QUANTITIES = {"peak_disp_mm": "peak disp. [mm]", "rms_disp_mm": "RMS disp. [mm]"
 QUANTITIES |= {"rms_acc_g": "RMS acc. [g]"}
 
 
-def _misfit_figure(summary: pd.DataFrame, out: Path) -> Path:
+def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 4.6))
     for k, (form, group) in enumerate(summary.groupby("form", sort=False)):
         for marker, (_, row) in zip("os", group.iterrows(), strict=False):
             ax.plot(row["calibration_misfit"], row["prediction_misfit"], f"C{k}{marker}", ms=8)
         ax.plot([], [], f"C{k}o", label=form)
-    ax.plot([], [], "ko", mfc="none", label="zeta_1 held at 1 %")
+    ax.plot([], [], "ko", mfc="none", label=f"zeta_1 held at {100 * facts['held_zeta_1']:g} %")
     ax.plot([], [], "ks", mfc="none", label="zeta_1 free")
     ax.set(
-        xlabel="calibration misfit (RMS log error, 40 fitted numbers)",
-        ylabel="prediction misfit (RMS log error, 80 predicted numbers)",
+        xlabel=f"calibration misfit (RMS log error, {facts['fitted_numbers']} fitted numbers)",
+        ylabel=f"prediction misfit (RMS log error, {facts['predicted_numbers']} predicted numbers)",
         title="Misfit on the fitted columns against misfit on the predictions",
     )
     ax.grid(alpha=0.3)
@@ -62,22 +62,23 @@ def _profiles_figure(profiles: pd.DataFrame, damping: str, summary: pd.DataFrame
     return _save(fig, out)
 
 
-def _verdict(summary: pd.DataFrame, published_range: str) -> str:
+def _verdict(summary: pd.DataFrame, facts: dict, published_range: str) -> str:
     best = summary.loc[summary["prediction_misfit"].idxmin()]
     fitted_best = summary.loc[summary["calibration_misfit"].idxmin()]
     keeps = summary["keeps_figure_6"].astype(bool)
     published = summary[summary["form"] == "published"]["prediction_misfit"].min()
     text = (
-        f"The best on the predictions is {best['model']}: RMS log error {best['prediction_misfit']:.3f} on the 80 "
-        f"predicted numbers (the published element: {published:.3f}), largest error "
+        f"The best on the predictions is {best['model']}: RMS log error {best['prediction_misfit']:.3f} on the "
+        f"{facts['predicted_numbers']} predicted numbers (the published element: {published:.3f}), largest error "
         f"{best['largest_prediction_error_pct']:.0f} %, claims {best['claims_held']}, fitted constants "
         f"{best['device_constants']}. "
     )
+    amplitude = f"{facts['resonance_amplitude_mm']:g} mm"
     if keeps[best.name]:
-        text += "It keeps the published device behaviour at 10 mm. "
+        text += f"It keeps the published device behaviour at {amplitude}. "
     else:
         text += (
-            f"It loses Figure 6: at 10 mm its 0 A and 3 A resonances are {best['resonance_0A_hz']:.2f} and "
+            f"It loses Figure 6: at {amplitude} its 0 A and 3 A resonances are {best['resonance_0A_hz']:.2f} and "
             f"{best['resonance_3A_hz']:.2f} Hz against the published {published_range}, so it fits the building "
             "at the device's expense. "
         )
@@ -140,24 +141,26 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
         "Candidates (each derived in derivation/device_forms.py and generated): "
         + "; ".join(f"{name}: {text}" for name, text in facts["candidates"].items())
         + ". Each is fitted with the building's first-mode frequency, first-storey stiffness ratio and shaker gain "
-        "to the 40 numbers of the El Centro passive-off and passive-on columns of Tables 1-2 (least squares on "
-        "the log-ratios), with the first-mode damping held at "
+        f"to the {facts['fitted_numbers']} numbers of the El Centro passive-off and passive-on columns of Tables 1-2 "
+        "(least squares on the log-ratios), with the first-mode damping held at "
         f"{100 * facts['held_zeta_1']:g} % (small welded steel shear frames with bolted floor plates typically show "
         "0.5-2 % in free vibration) and, separately, free within "
         f"{100 * facts['zeta_1_range'][0]:g}-{100 * facts['zeta_1_range'][1]:g} %. Everything else is a prediction: "
         "El Centro semi-active (the paper's controller) and all of Mexico City. Beside the misfits, the 0 A and 3 A "
-        "resonances at 10 mm say whether the fitted device still shows Figures 5-6."
+        f"resonances at {facts['resonance_amplitude_mm']:g} mm say whether the fitted device still shows Figures 5-6."
     )
     checks = pd.read_csv(results / "checks.csv").set_index("id")["published"]
     published_range = f"{checks['resonance_0A']:g} and {checks['resonance_3A']:g} Hz"
-    doc.paragraph(_verdict(summary, published_range))
+    doc.paragraph(_verdict(summary, facts, published_range))
     doc.figure(
-        _misfit_figure(summary, fig_dir / "model_forms_misfit.png"),
+        lambda: _misfit_figure(summary, facts, fig_dir / "model_forms_misfit.png"),
         "Each model's misfit on the fitted columns against its misfit on the predicted ones.",
     )
     for k, damping in enumerate(dict.fromkeys(summary["damping"])):
         doc.figure(
-            _profiles_figure(profiles, damping, summary, fig_dir / f"model_forms_profiles_{k}.png"),
+            lambda damping=damping, k=k: _profiles_figure(
+                profiles, damping, summary, fig_dir / f"model_forms_profiles_{k}.png"
+            ),
             f"Per-floor profiles of every model against Tables 1-4, {damping}; [fitted] and [prediction] marked.",
         )
     doc.table(summary[[*MODEL_FORM_COLUMNS, "keeps_figure_6"]], digits=4)
@@ -171,7 +174,7 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
     doc.heading(f"The best model on the predictions, {facts['best_model']}: its map and its controllers", 4)
     if (results / "model_form_amplitude_map.csv").exists():
         doc.figure(
-            figures.amplitude_heat_map(
+            lambda: figures.amplitude_heat_map(
                 results, fig_dir / "model_form_heat_map.png", "model_form_amplitude_map.csv", " (best device model)"
             ),
             "Resonance over current and amplitude with the best device model.",

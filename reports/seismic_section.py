@@ -9,7 +9,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .controller_section import add_controller_section  # noqa: E402
@@ -73,6 +72,74 @@ def _controller_figure(controller: pd.DataFrame, out: Path) -> Path:
     return _save(fig, out)
 
 
+def _span(values: pd.Series) -> str:
+    """'low-high' of a column, or the one value when they agree at the printed precision."""
+    low, high = f"{values.min():.2f}", f"{values.max():.2f}"
+    return low if low == high else f"{low}-{high}"
+
+
+def _overrides_note(results: Path) -> str:
+    """Under ``--set`` only the device study sees the changed parameters (provenance.json records them)."""
+    path = results / "provenance.json"
+    overrides = json.loads(path.read_text())["settings"].get("overrides", {}) if path.exists() else {}
+    if not overrides:
+        return ""
+    return (
+        "This run set "
+        + ", ".join(f"{name} = {value:g}" for name, value in sorted(overrides.items()))
+        + " for the device study only: the building studies below simulate the device with its published "
+        "parameters (the amplitude-aware controller's I(f, A) excepted, fitted to the device study's map)."
+    )
+
+
+def _mechanism(results: Path, facts: dict, settings: pd.DataFrame) -> str:
+    """Why the derived device misses the headlines: stick/slip at building amplitudes, and the controller's signal."""
+    on, ctrl = facts["passive_on_current_A"], facts["controller"]
+    state = pd.read_csv(results / "seismic_damper_state.csv")
+    slip = state[state["building"] == "calibrated"].groupby("mode")["slip_fraction"].max()
+    modes = pd.read_csv(results / "linear_modes.csv")
+    stick = modes[(modes["mode"] == "stick") & (modes["index"] == 1)]["natural_frequency_hz"].iloc[0]
+    amplitude = json.loads((results / "facts.json").read_text())["device_settings"]["amplitude_mm"]
+    text = (
+        "Mechanism. At building-level amplitudes the pendulum's inertial torque is of the order of the damper's "
+        f"yield torque: at {on:g} A the element slips in at most {100 * slip['passive_on']:.1f} % of the record steps "
+        f"(calibrated building), so the 'tuned' TMD behaves as a stiff pendulum (its stick mode is at {stick:.1f} Hz) "
+        "and absorbs little, while at 0 A the low yield torque lets the pendulum slip (in up to "
+        f"{100 * slip['passive_off']:.0f} % of the steps) and dissipate as a friction damper. The tuned resonance of "
+        f"the device study ({amplitude:g} mm excitation) is therefore not the resonance at these amplitudes, and the "
+        "controller's Eq. 24 mapping, read off the paper's Figure 6, detunes it. The slip shares below show it."
+    )
+    claims = pd.read_csv(results / "seismic_claims.csv")
+    alike = claims[(claims["id"] == "elcentro_rms_disp_alike_on") & claims["claim"].str.startswith("[calibrated]")]
+    estimate = pd.read_csv(results / "seismic_controller.csv")["estimate_hz"].dropna()
+    chosen = settings[(settings["window_s"] == ctrl["window_s"]) & (settings["delay_s"] == ctrl["delay_s"])]
+    top = chosen[chosen["source"] == "top_floor"]["median_current_A"]
+    if alike.empty or estimate.empty or top.empty:
+        return text
+    alike = alike.iloc[0]
+    text += (
+        " A second, independent gap: with the paper's top-floor signal our controller hears the building's own "
+        f"mode (f_1 = {facts['calibrated_building']['f_1_hz']:.2f} Hz; its estimate's median {estimate.median():.2f} "
+        f"Hz) and holds the median current at {_span(top)} A, near passive-on's {on:g} A, so "
+        f"semi-active and passive-on {'nearly coincide' if alike['holds'] == 'yes' else 'still differ'} "
+        f"({alike['ours']:.1f} % apart in El Centro's 5th-floor RMS displacement)"
+    )
+    switch = claims[claims["claim"].str.contains("controller on the table signal", regex=False)]
+    ground = chosen[(chosen["source"] == "ground") & (chosen["record"] == "mexico")]["median_current_A"]
+    if not switch.empty and not ground.empty:
+        beats = (switch["holds"] == "yes").all()
+        text += (
+            "; with the controller listening to the table (a switch, last rows of the claims) the Mexico City record "
+            f"drives the median current to {ground.iloc[0]:.2f} A and the semi-active case "
+            f"{'beats' if beats else 'does not beat'} passive-on ("
+            + " and ".join(f"{v:+.1f} %" for v in switch["ours"])
+            + " in 5th-floor peak displacement and acceleration; the paper: "
+            + " and ".join(f"{v:+.1f} %" for v in switch["published"])
+            + ")"
+        )
+    return text + "."
+
+
 def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     doc.heading("Scale-building seismic study (Section 4, Tables 1-4, Figures 8-13)")
     facts_path = results / "seismic_facts.json"
@@ -84,26 +151,33 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
         )
         return
     facts = json.loads(facts_path.read_text())
+    if note := _overrides_note(results):
+        doc.paragraph(note)
     nominal, calibrated = facts["nominal_building"], facts["calibrated_building"]
+    floors, on = len(nominal["stiffness"]), facts["passive_on_current_A"]
+    building = pd.read_csv(results / "parameters.csv").set_index("name")["value"]
+    similitude = facts["similitude"]
     doc.paragraph(
-        "Building: five floors of 5.0 kg at 180 mm (Section 4.1), the device frame on floor 5. Storey stiffness and "
-        f"damping are not published. Nominal (identified): uniform storeys of {nominal['stiffness'][0]:.0f} N/m put "
-        f"the first mode, device held rigid, at {nominal['f_1_hz']:.3f} Hz, Eq. 24's frequency for the 1.8 A "
-        f"passive-on tuning; stiffness-proportional damping with an assumed zeta_1 = {nominal['zeta_1']:.3f}. "
+        f"Building: {floors} floors of {building['m_f']:g} kg at {1000 * building['h_f']:g} mm (Section 4.1), the "
+        f"device frame on floor {floors}. Storey stiffness and damping are not published. Nominal (identified): "
+        f"uniform storeys of {nominal['stiffness'][0]:.0f} N/m put the first mode, device held rigid, at "
+        f"{nominal['f_1_hz']:.3f} Hz, Eq. 24's frequency for the {on:g} A passive-on tuning; stiffness-proportional "
+        f"damping with an assumed zeta_1 = {nominal['zeta_1']:.3f}. "
         "Calibrated on the El Centro passive-off columns of Tables 1-2 only (first-mode frequency, first-storey "
         f"stiffness ratio, zeta_1 and shaker gain): f_1 = {calibrated['f_1_hz']:.3f} Hz, first storey "
         f"x{calibrated['first_storey_ratio']:.2f}, zeta_1 = {calibrated['zeta_1']:.4f}, gain "
         f"{calibrated['amplitude_factor']:.3f} ({calibrated['evaluations']} evaluations; RMS log error "
-        f"{calibrated['rms_log_error']:.3f}, from {np.sqrt(calibrated['nominal_cost'] / 20):.3f} for the nominal "
-        "building). Those 20 numbers are fitted; everything else is a prediction. Records are compressed 1:4 in "
-        "time; accelerations are scaled by L/T^2 = 0.8 (gravity similitude, 1.0, is shown below). 'No TMD' holds "
-        "the pendulum rigid: the device is a mass on floor 5. "
+        f"{calibrated['rms_log_error']:.3f}, from {calibrated['nominal_rms_log_error']:.3f} for the nominal "
+        f"building). Those {calibrated['fitted_numbers']} numbers are fitted; everything else is a prediction. "
+        f"Records are compressed 1:{1 / similitude['time_scale']:g} in time; accelerations are scaled by L/T^2 = "
+        f"{similitude['acceleration_scale']:g} (gravity similitude, 1.0, is shown below). 'No TMD' holds the "
+        f"pendulum rigid: the device is a mass on floor {floors}. "
         f"One simulation takes {1000 * facts['seconds_per_simulation_median']:.0f} ms (median)."
     )
     doc.table(
         pd.DataFrame(
             {
-                "storey": range(1, 6),
+                "storey": range(1, floors + 1),
                 "nominal k [N/m]": nominal["stiffness"],
                 "nominal c [N s/m]": nominal["damping"],
                 "calibrated k [N/m]": calibrated["stiffness"],
@@ -116,7 +190,8 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     doc.paragraph(
         f"Controller defaults (model time): window {ctrl['window_s']} s (Hann), hop {ctrl['hop_s']} s, Eq. 23 over "
         f"{ctrl['band_hz'][0]}-{ctrl['band_hz'][1]} Hz, extra delay {ctrl['delay_s']} s (the window itself adds about "
-        f"half its length, so about 0.5 s in all, the delay the paper measured), {ctrl['initial_current_a']} A until "
+        f"half its length, so about {ctrl['window_s'] / 2 + ctrl['delay_s']:g} s in all; the paper, Section 3.3, "
+        f"measured 'a time delay of up to ~500 ms'), {ctrl['initial_current_a']} A until "
         f"the first full window, saturation below {ctrl['saturation_hz'][0]} Hz and above {ctrl['saturation_hz'][1]} "
         "Hz as Section 3.3 states. The paper gives no window, hop or band; these are ours."
     )
@@ -128,35 +203,26 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     for record, figure_numbers in (("elcentro", "8, 10-11"), ("mexico", "9, 12-13")):
         if record in set(traces["record"]):
             doc.figure(
-                _traces_figure(traces, record, fig_dir / f"traces_{record}.png"),
+                lambda record=record: _traces_figure(traces, record, fig_dir / f"traces_{record}.png"),
                 f"Figure {figure_numbers.split(',')[0]} reproduced: {TITLES[record]}, 5th floor.",
             )
             doc.figure(
-                _profiles_figure(ours, published, record, fig_dir / f"profiles_{record}.png"),
+                lambda record=record: _profiles_figure(ours, published, record, fig_dir / f"profiles_{record}.png"),
                 f"Figures {figure_numbers.split(', ')[1]} reproduced: {TITLES[record]} per floor.",
             )
     if "northridge" in set(traces["record"]):
         doc.figure(
-            _traces_figure(traces, "northridge", fig_dir / "traces_northridge.png"),
+            lambda: _traces_figure(traces, "northridge", fig_dir / "traces_northridge.png"),
             "Northridge (the authors' earlier record), 5th floor: no published table to compare.",
         )
     doc.figure(
-        _controller_figure(pd.read_csv(results / "seismic_controller.csv"), fig_dir / "controller.png"),
+        lambda: _controller_figure(pd.read_csv(results / "seismic_controller.csv"), fig_dir / "controller.png"),
         "The controller's frequency estimate and current over time (calibrated building).",
     )
     doc.heading("The paper's headline claims, computed", 3)
     doc.table(pd.read_csv(results / "seismic_claims.csv"), digits=4)
-    doc.paragraph(
-        "Mechanism. At building-level amplitudes the pendulum's inertial torque is of the order of the damper's "
-        "yield torque: at 1.8 A the element mostly sticks, so the 'tuned' TMD behaves as a stiff (about 10 Hz) "
-        "pendulum and absorbs little, while at 0 A the low yield torque lets the pendulum slip and dissipate as a "
-        "friction damper. The tuned resonance of the device study (10 mm excitation) is therefore not the "
-        "resonance at these amplitudes, and the controller's Eq. 24 mapping, derived at 10 mm, detunes it. The slip "
-        "shares below show it. A second, independent gap: with the paper's top-floor signal our controller hears "
-        "the building's own mode (about 4 Hz) and holds the current near passive-on, so semi-active and passive-on "
-        "nearly coincide; with the controller listening to the table (a switch, last rows of the claims) the Mexico "
-        "City record drives the current to 0 A and the semi-active case beats passive-on, as the paper reports."
-    )
+    settings = pd.read_csv(results / "seismic_controller_settings.csv")
+    doc.paragraph(_mechanism(results, facts, settings))
     add_controller_section(doc, results, fig_dir, published)
     add_model_form_section(doc, results, fig_dir, published)
     doc.heading("How often the damper slips (share of record steps) and the largest pendulum angle", 3)
@@ -171,9 +237,17 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     doc.heading("Acceleration similitude: L/T^2 against gravity similitude (nominal building)", 3)
     doc.table(pd.read_csv(results / "seismic_similitude.csv"), digits=4)
     doc.heading("Controller window, delay and signal (calibrated building, semi-active)", 3)
-    doc.paragraph(
+    top, ground = (settings[settings["source"] == source] for source in ("top_floor", "ground"))
+    text = (
         "With the paper's top-floor signal the estimate sits near the building's own first mode, whatever the "
-        "record, so the current stays near the passive-on value; listening to the table (source 'ground') lets the "
-        "low-frequency Mexico City record drive the current down, as the paper describes its controller doing."
+        f"record, so the median current stays at {_span(top['median_current_A'])} A over these windows and delays "
+        f"(passive-on: {on:g} A)"
     )
-    doc.table(pd.read_csv(results / "seismic_controller_settings.csv"), digits=4)
+    low = ground[ground["record"] == "mexico"]["median_current_A"]
+    if not low.empty:
+        text += (
+            "; listening to the table (source 'ground') lets the low-frequency Mexico City record drive the median "
+            f"current to {_span(low)} A, as the paper describes its controller doing"
+        )
+    doc.paragraph(text + ".")
+    doc.table(settings, digits=4)

@@ -29,6 +29,7 @@ import scipy.sparse as sparse
 from scipy.interpolate import PchipInterpolator
 
 CURRENT_RANGE_A = (0.0, 3.0)
+EQ24_RANGE_HZ = (2.3, 4.6)  # Section 3.3: Eq. 24 between its stated saturation frequencies (0 A below, 3 A above)
 DEGREE = (3, 1)  # in f, in log10 A
 SMOOTHING = 1e-4  # weight of the coefficients' second differences: picks one solution where data are silent
 
@@ -147,10 +148,10 @@ def resonance_errors(law: CurrentLaw, amplitude_map_table: pd.DataFrame, definit
 
 
 def eq24_gaps(law: CurrentLaw, amplitude_map_table: pd.DataFrame, eq24, definition: str = "absolute") -> pd.DataFrame:
-    """Per amplitude: the largest |I_Eq24(f) - I(f, A)| over 2.3-4.6 Hz, and the law's error on the map points."""
+    """Per amplitude: the largest |I_Eq24(f) - I(f, A)| over EQ24_RANGE_HZ, and the law's error on the map points."""
     rows = amplitude_map_table[amplitude_map_table["definition"] == definition]
     errors = resonance_errors(law, amplitude_map_table, definition)
-    published = np.linspace(2.3, 4.6, 47)
+    published = np.linspace(*EQ24_RANGE_HZ, 47)
     out = []
     for amplitude, group in rows.groupby("amplitude_mm"):
         own = errors[errors["amplitude_mm"] == amplitude]

@@ -41,7 +41,7 @@ def check_resolvable(p, f_min_hz: float) -> None:
 
     nominal = dict(zip(table.PARAM_NAMES, p, strict=True))
     for name, factors, _ in VARIANTS:
-        p_var = parameter_vector({k: nominal[k] * f for k, f in factors.items()})
+        p_var = parameter_vector({**nominal, **{k: nominal[k] * f for k, f in factors.items()}})
         steps = _stable_steps_per_cycle(p_var, np.array([f_min_hz]))
         if steps > MAX_STEPS_PER_CYCLE:
             raise ValueError(
@@ -62,7 +62,7 @@ def resonance_sensitivity(centres: dict[float, float], amplitude_m=0.01, span=0.
     offsets = np.round(np.arange(-span, span + step / 2, step), 10)
     freqs, currents, amplitudes, columns, labels = [], [], [], [], []
     for name, factors, scale in VARIANTS:
-        p_var = parameter_vector({k: nominal[k] * f for k, f in factors.items()})
+        p_var = parameter_vector({**nominal, **{k: nominal[k] * f for k, f in factors.items()}})
         for current, centre in centres.items():
             grid = np.round(centre + offsets, 10)
             freqs.append(grid)

@@ -21,6 +21,7 @@ import pandas as pd
 from mrptmd.generated import equations as generated_equations
 from mrptmd.generated import mr_torque
 from mrptmd.generated import parameters as generated_parameters
+from mrptmd.validation.building.identification import DESIGN_CURRENT_A, eq24_frequency
 from mrptmd.validation.device import amplitude_map, current_law, integrator_checks, linear_analysis, sensitivity
 from mrptmd.validation.device.resonance import DEFINITIONS, resonance_curve
 from mrptmd.validation.parameters import allowed_range, parameter_vector
@@ -150,6 +151,14 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     published = load_published()
     eq24 = _eq24_coefficients(published)
     checks, notes, facts = [], [], {}
+    # The settings the report's prose quotes (the rest of the configuration is in the tables' columns).
+    facts["device_settings"] = {
+        "amplitude_mm": 1000 * config.amplitude_m,
+        "reference_cycles": config.cycles,
+        "backend": config.backend,
+        "coupling": config.coupling,
+    }
+    facts["passive_on"] = {"current_A": DESIGN_CURRENT_A, "eq24_frequency_hz": float(eq24_frequency(DESIGN_CURRENT_A))}
     sweep_kw = {
         "backend": config.backend,
         "coupling": config.coupling,
@@ -189,7 +198,7 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
                     "The model uses Eq. 1-2 as published.",
                 )
             )
-        low, high = float(_eq24(eq24, 2.3)), float(_eq24(eq24, 4.6))
+        low, high = (float(_eq24(eq24, f)) for f in current_law.EQ24_RANGE_HZ)
         checks += [check_row(published["eq24_lower_limit"], low), check_row(published["eq24_upper_limit"], high)]
         notes.append(
             (
@@ -233,6 +242,8 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
         resonance.to_csv(out_dir / "resonance.csv", index=False)
         _resonance_checks(resonance, published, eq24, checks, notes)
         facts["definition_reproducing_published"] = _closest_definition(resonance, published)
+        facts["definition_used"] = CHOSEN_DEFINITION
+        facts.update(_end_points(resonance, published))
 
     with stage("sensitivity of the end-point resonances to unpublished settings"):
         centres = {c: _resonance_at(resonance, c, CHOSEN_DEFINITION)[0] for c in (0.0, 3.0) if c in config.currents}
@@ -249,12 +260,13 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
         table.to_csv(out_dir / "fit_current_frequency.csv", index=False)
         for k in (3, 2, 1, 0):
             checks.append(check_row(published[f"eq24_a{k}"], fit.coefficient(k)))
-        f_grid = np.linspace(2.3, 4.6, 47)
+        f_grid = np.linspace(*current_law.EQ24_RANGE_HZ, 47)
         pd.DataFrame({"frequency_hz": f_grid, "eq24_A": _eq24(eq24, f_grid), "our_fit_A": fit.predict(f_grid)}).to_csv(
             out_dir / "current_frequency_curves.csv", index=False
         )
         gap = float(np.abs(fit.predict(f_grid) - _eq24(eq24, f_grid)).max())
         facts["eq24_curve_max_gap_A"] = gap
+        facts["eq24_range_hz"] = [float(f_grid[0]), float(f_grid[-1])]
         facts["our_if_fit_rmse_A"] = fit.rmse
         notes.append(
             (
@@ -339,6 +351,19 @@ def _resonance_at(resonance, current, definition):
     if row.empty:
         return None
     return float(row["resonance_hz"].iloc[0]), float(row["peak_transmissibility"].iloc[0])
+
+
+def _end_points(resonance, published) -> dict:
+    """The 0 A and 3 A resonances of each reading, and their gaps to the published ones [Hz]."""
+    out = {"end_point_resonances_hz": {}, "end_point_gaps_hz": {}}
+    for definition in DEFINITIONS:
+        for current, key in ((0.0, "resonance_0A"), (3.0, "resonance_3A")):
+            found = _resonance_at(resonance, current, definition)
+            if found:
+                label = f"{current:g}A"
+                out["end_point_resonances_hz"].setdefault(definition, {})[label] = found[0]
+                out["end_point_gaps_hz"].setdefault(definition, {})[label] = found[0] - published[key].value
+    return out
 
 
 def _closest_definition(resonance, published) -> str:

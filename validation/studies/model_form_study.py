@@ -219,13 +219,17 @@ def keeps_figure_6(resonance_0a_hz: float, resonance_3a_hz: float) -> bool:
     return all(abs(ours - theirs) <= FIGURE_6_TOLERANCE * theirs for ours, theirs in ends)
 
 
+RESONANCE_AMPLITUDE_M = 0.01  # Figures 5-6: 10 mm base amplitude
+
+
 def resonance_at_10mm(device: DeviceForm, current_a: float) -> float:
     """The absolute-reading resonance at 10 mm base amplitude: 0.05 Hz sweep, then 0.01 Hz around its peak."""
     coarse = np.round(np.arange(1.0, 12.0 + 1e-9, 0.05), 6)
-    response = sine_response(coarse, current_a, 0.01, device=device).absolute_transmissibility
+    response = sine_response(coarse, current_a, RESONANCE_AMPLITUDE_M, device=device).absolute_transmissibility
     peak = coarse[int(np.argmax(response))]
     fine = np.round(np.arange(peak - 0.05, peak + 0.05 + 1e-9, 0.01), 6)
-    return float(fine[int(np.argmax(sine_response(fine, current_a, 0.01, device=device).absolute_transmissibility))])
+    response = sine_response(fine, current_a, RESONANCE_AMPLITUDE_M, device=device).absolute_transmissibility
+    return float(fine[int(np.argmax(response))])
 
 
 def judge(fit: dict, loaded, published) -> dict:
@@ -414,6 +418,10 @@ def write_model_form_study(
             "exponent": min(device.exponent, 1e300),
         },
         "controller_scales": list(scales),
+        "resonance_amplitude_mm": 1000 * RESONANCE_AMPLITUDE_M,
+        # How many published cells each model is fitted on and judged on (the same for every model).
+        "fitted_numbers": int((profiles[profiles["model"] == best]["role"] == "fitted").sum()),
+        "predicted_numbers": int((profiles[profiles["model"] == best]["role"] == "prediction").sum()),
     }
     (out_dir / "model_form_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
     return facts

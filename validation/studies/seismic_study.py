@@ -84,13 +84,17 @@ def calibrate(record, published, similitude, controller, max_evaluations=400, lo
     )
     f_1, first_ratio, zeta, gain = unpack(result.x)
     fitted = identification.design(f_1, zeta, first_ratio)
+    numbers = int((published["record"] == "elcentro").sum())  # the passive-off cells the cost sums over
+    nominal_cost = float(evaluations[0]) if evaluations else float("nan")
     fitted.update(
         {
             "amplitude_factor": gain,
             "cost": float(result.fun),
             "evaluations": len(evaluations),
-            "rms_log_error": float(np.sqrt(result.fun / 20)),
-            "nominal_cost": float(evaluations[0]) if evaluations else float("nan"),
+            "fitted_numbers": numbers,
+            "rms_log_error": float(np.sqrt(result.fun / numbers)),
+            "nominal_cost": nominal_cost,
+            "nominal_rms_log_error": float(np.sqrt(nominal_cost / numbers)),
         }
     )
     return fitted
@@ -150,9 +154,11 @@ def run_seismic_study(
             nominal,
             amplitude_factor=1.0,
             evaluations=0,
+            fitted_numbers=0,
             cost=float("nan"),
             rms_log_error=float("nan"),
             nominal_cost=float("nan"),
+            nominal_rms_log_error=float("nan"),
         )
     buildings = {
         "nominal": (identification.vector_of(nominal), similitude),
@@ -171,6 +177,7 @@ def run_seismic_study(
         "saturation_hz": list(controller.saturation_hz),
     }
     facts["similitude"] = {"time_scale": similitude.time_scale, "acceleration_scale": similitude.acceleration_scale}
+    facts["passive_on_current_A"] = identification.DESIGN_CURRENT_A
     for name, (p, _) in buildings.items():
         facts[f"{name}_modes_hz"] = list(identification.modal_frequencies_hz(p))
 
@@ -233,6 +240,7 @@ def run_seismic_study(
         )
         controller_study.all_tables_layout(study["comparison"]).to_csv(out_dir / "controller_tables.csv", index=False)
     facts["controller_scales"] = list(controller_scales)
+    facts["constant_current_step_a"] = constant_current_step_a
     facts["seconds_per_simulation_median"] = float(np.median(timings))
     facts["seconds_per_simulation_max"] = float(np.max(timings))
     facts["wall_time_s"] = time.perf_counter() - started
