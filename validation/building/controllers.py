@@ -53,7 +53,7 @@ class StftController:
     band_hz: tuple[float, float] = (1.0, 10.0)
     delay_s: float = 0.0
     initial_current_a: float = 1.8
-    saturation_hz: tuple[float, float] = (2.3, 4.6)
+    saturation_hz: tuple[float, float] = eq24.SATURATION_HZ
     source: str = "top_floor"
     amplitude_estimate: str = "dominant_bin"  # recorded for every controller, used by the amplitude-aware one
 

@@ -150,10 +150,11 @@ def resonance_errors(law: CurrentLaw, amplitude_map_table: pd.DataFrame, definit
 
 
 def eq24_gaps(law: CurrentLaw, amplitude_map_table: pd.DataFrame, definition: str = "absolute") -> pd.DataFrame:
-    """Per amplitude: the largest |I_Eq24(f) - I(f, A)| over 2.3-4.6 Hz, and the law's error on the map points."""
+    """Per amplitude: the largest |I_Eq24(f) - I(f, A)| between the saturation frequencies, and the law's error on
+    the map points."""
     rows = amplitude_map_table[amplitude_map_table["definition"] == definition]
     errors = resonance_errors(law, amplitude_map_table, definition)
-    published = np.linspace(2.3, 4.6, 47)
+    published = np.linspace(*eq24.SATURATION_HZ, 47)
     eq24_current = np.clip(eq24.current(published), *CURRENT_RANGE_A)
     out = []
     for amplitude, group in rows.groupby("amplitude_mm"):

@@ -14,6 +14,8 @@ import numpy as np
 from mrptmd.validation.published.registry import load_published
 
 POWERS = (3, 2, 1, 0)
+SATURATION_HZ = (2.3, 4.6)
+"""Section 3.3: 'an output of 0 A when f < 2.3 Hz and 3 A when f > 4.6 Hz' [Hz]: where the controller saturates."""
 COEFFICIENTS: dict[int, float] = {k: load_published()[f"eq24_a{k}"].value for k in POWERS}
 """The published coefficients by power [A/Hz^k]."""
 

@@ -8,6 +8,7 @@ El Centro headline): the upper bound a passive setting reaches. Scales multiply 
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -148,6 +149,8 @@ def write_controller_study(out_dir: Path, loaded, calibrated: dict, scales=SCALE
         published = load_published_tables()
         controller_claims(study["comparison"], published).to_csv(out_dir / "controller_claims.csv", index=False)
         all_tables_layout(study["comparison"]).to_csv(out_dir / "controller_tables.csv", index=False)
+    facts = {"controller_scales": list(scales), "constant_current_step_a": grid_step_a}
+    (out_dir / "controller_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
     return study
 
 

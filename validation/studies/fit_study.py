@@ -16,6 +16,7 @@ import pandas as pd
 
 from mrptmd.generated import mr_torque
 from mrptmd.validation.numerics.fitting import FitResult, fit_polynomial
+from mrptmd.validation.published import eq24
 
 SEED = 20261213
 NOISE_FRACTION = 0.01  # noise standard deviation as a fraction of the curve's range
@@ -77,7 +78,7 @@ def curve_specs(p, published_eq24: dict[int, float]) -> list[CurveSpec]:
             False,
             None,
         ),
-        CurveSpec("current_frequency", "Eq. 24", "f [Hz]", "I [A]", (2.3, 4.6), published_eq24, False, None),
+        CurveSpec("current_frequency", "Eq. 24", "f [Hz]", "I [A]", eq24.SATURATION_HZ, published_eq24, False, None),
     ]
 
 
