@@ -4,8 +4,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mrptmd.validation.device import amplitude_map
+from mrptmd.validation.device import amplitude_map, linear_analysis
 from mrptmd.validation.device.resonance import resonance_curve
+from mrptmd.validation.parameters import parameter_vector
 
 
 @pytest.fixture(scope="module")
@@ -23,12 +24,25 @@ def test_map_has_its_columns_and_the_physical_trends(small_map):
     assert (small_map["pendulum_angle_rad"] > 0).all()
 
 
-def test_the_10_mm_slice_is_figure_6(small_map):
-    _, table = resonance_curve((0.0, 1.0, 2.0), 1.0, 12.0, 0.1, 0.01, 0.01, log=lambda *_: None)
+def test_the_10_mm_slice_is_figure_6_found_again_on_another_grid(small_map):
+    """Figure 6's curve searched afresh: another band (1.55-7.05 Hz) and a coarse step of 0.25 Hz, not 0.1 Hz."""
+    _, table = resonance_curve((0.0, 1.0, 2.0), 1.55, 7.05, 0.25, 0.01, 0.01, log=lambda *_: None)
     ten = small_map[small_map["amplitude_mm"] == 10.0].drop(columns=["amplitude_mm", "pendulum_angle_rad"])
     merged = ten.merge(table, on=["current_A", "definition"], suffixes=("", "_figure6"))
     assert len(merged) == 6
-    np.testing.assert_allclose(merged["resonance_hz"], merged["resonance_hz_figure6"])
+    np.testing.assert_allclose(merged["resonance_hz"], merged["resonance_hz_figure6"], atol=0.01 + 1e-9)
+    np.testing.assert_allclose(merged["peak_transmissibility"], merged["peak_transmissibility_figure6"], rtol=1e-3)
+
+
+def test_every_resonance_lies_between_the_free_and_the_locked_linear_mode(small_map):
+    """Slipping throughout, the pendulum is free (sqrt(g/l)); stuck throughout, it is locked to the spring. At
+    these swings (well below a radian, where the pendulum itself would soften) every resonance lies between."""
+    p = parameter_vector()
+    free = linear_analysis.natural_frequencies("slip", p)[0][0]
+    locked = linear_analysis.natural_frequencies("stick", p)[0][0]
+    assert free == pytest.approx(1.884, abs=1e-3) and locked == pytest.approx(10.254, abs=1e-3)
+    assert (small_map["pendulum_angle_rad"] < 0.3).all()
+    assert (small_map["resonance_hz"] > free).all() and (small_map["resonance_hz"] < locked).all()
 
 
 def test_collapse_is_perfect_for_a_function_of_the_yield_ratio_and_not_otherwise(small_map):

@@ -1,11 +1,11 @@
 """generated/ against the derivation: values, CasADi twins, headers and staleness."""
 
+import hashlib
 import importlib
-from pathlib import Path
+from dataclasses import replace
 
 import casadi
 import numpy as np
-import pytest
 import sympy as sp
 
 from mrptmd.derivation.derive import default_output_dir, stale_files
@@ -98,12 +98,31 @@ def test_every_generated_file_has_the_provenance_header():
             assert "Model hash" in text.splitlines()[2], path.name
 
 
-def test_modules_export_their_contract():
-    for name in ("mr_torque", "device_stick", "device_slip", "building"):
+def _argument(module, function_names, argument):
+    """The symbol names of ``argument`` in the first of ``function_names`` the derivation's module defines."""
+    functions = {fn.name: fn for fn in module.functions}
+    fn = next(functions[name] for name in function_names if name in functions)
+    return tuple(s.name for a in fn.args if a.name == argument for s in a.symbols)
+
+
+def test_modules_export_their_contract(modules):
+    """PARAM_NAMES, STATE_NAMES and INPUT_NAMES name the arguments the derived expressions are functions of."""
+    derived = {m.name: m for m in modules}
+    for name in ("mr_torque", "device_stick", "device_slip", "device_rigid", "building"):
         module = importlib.import_module(f"mrptmd.generated.{name}")
         expected = generated_parameters.BUILDING_PARAM_NAMES if name == "building" else generated_parameters.PARAM_NAMES
         assert module.PARAM_NAMES == expected
-        assert isinstance(module.STATE_NAMES, tuple) and isinstance(module.INPUT_NAMES, tuple)
+        source = derived[name]
+        if name == "mr_torque":
+            assert module.STATE_NAMES == ()
+            assert module.INPUT_NAMES == _argument(source, ["damper_yield_torque"], "current")
+            continue
+        dynamics = ["forcing", "forcing_with_torque"]
+        coordinates, rates = _argument(source, dynamics, "q"), _argument(source, dynamics, "qd")
+        assert module.STATE_NAMES == coordinates + rates, name
+        mass = next(fn for fn in source.functions if fn.name == "mass_matrix").outputs[0]
+        assert mass.shape == (len(coordinates), len(coordinates)), name
+        assert module.INPUT_NAMES == _argument(source, dynamics, "u"), name
 
 
 def test_generated_code_is_not_stale():
@@ -144,6 +163,27 @@ def test_casadi_twins_accept_symbolic_arguments():
     assert jac.shape == (2, 2)
 
 
-@pytest.mark.parametrize("path", sorted(p.name for p in Path(GENERATED).glob("*.py")))
-def test_generated_files_compile(path):
-    compile((GENERATED / path).read_text(), path, "exec")
+def test_every_header_carries_the_hash_the_derivation_computes_now(modules):
+    """Each file's header names the SHA-256 of the expressions and constants derived in this session (of its own
+    code for the helpers), so an edited expression or a file left from an older derivation shows in its header."""
+    from mrptmd.derivation.codegen import HEADER, HELPERS_BODY, model_hash
+
+    expected = sorted([m.name for m in modules] + ["__init__", "_helpers"])
+    assert sorted(p.stem for p in GENERATED.glob("*.py")) == expected
+    for module in modules:
+        lines = (GENERATED / f"{module.name}.py").read_text().splitlines()
+        assert lines[0] == HEADER.rstrip("\n"), module.name
+        assert lines[1] == f"# Generator: mrptmd.derivation.codegen with SymPy {sp.__version__}.", module.name
+        assert lines[2] == f"# Model hash (SHA-256 of the generated expressions and constants): {model_hash(module)}"
+    helpers = (GENERATED / "_helpers.py").read_text()
+    digest = hashlib.sha256(HELPERS_BODY.encode()).hexdigest()
+    assert helpers.splitlines()[2] == f"# Model hash (SHA-256 of this file's code): {digest}"
+    assert helpers.split("\n", 3)[3] == HELPERS_BODY
+    # The hash moves with any expression and any constant.
+    stick = next(m for m in modules if m.name == "device_stick")
+    forcing = next(k for k, fn in enumerate(stick.functions) if fn.name == "forcing")
+    changed = list(stick.functions)
+    changed[forcing] = replace(changed[forcing], outputs=(changed[forcing].outputs[0] * 2,))
+    assert model_hash(replace(stick, functions=changed)) != model_hash(stick)
+    constants = {**stick.constants, "STATE_NAMES": tuple(reversed(stick.constants["STATE_NAMES"]))}
+    assert model_hash(replace(stick, constants=constants)) != model_hash(stick)
