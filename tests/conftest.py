@@ -1,13 +1,35 @@
-"""Shared fixtures: the derivation is built once per test session (about 3 s)."""
+"""Shared fixtures, each built once per test session.
+
+In this process: the derivation, the records, the identified building and the coarse resonance map. In processes
+of their own, started as the session begins and running beside the tests on the machine's second core (a test
+that needs one waits for it): the examples as a user runs them, `mrptmd validate --quick`, and a second quick
+device study for the byte-identical check.
+
+Only the tests that need the earthquake records ask for ``shared_records``; without them those tests skip and
+say where the records were looked for.
+"""
 
 from __future__ import annotations
+
+import contextlib
+import io
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+ROOT = Path(__file__).resolve().parents[1]
+# Read in place, never copied into the repository: $MRPTMD_RECORDS, else ../shared/records beside the project.
+RECORDS = Path(os.environ.get("MRPTMD_RECORDS") or ROOT.parent / "shared" / "records")
+RECORD_NAMES = ("elcentro", "mexico", "northridge")
+
 
 @pytest.fixture(scope="session")
 def modules():
+    """The derivation (about 4 s): every generated module's expressions."""
     from mrptmd.derivation.model import all_modules
 
     return all_modules()
@@ -23,3 +45,170 @@ def comparisons():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+@pytest.fixture(scope="session")
+def shared_records() -> Path:
+    """The earthquake records folder; a test that asks for it skips when the folder is absent."""
+    if not RECORDS.is_dir():
+        source = "MRPTMD_RECORDS" if os.environ.get("MRPTMD_RECORDS") else "../shared/records"
+        pytest.skip(
+            f"needs the earthquake records: no folder at {RECORDS} (from {source}); set MRPTMD_RECORDS "
+            "or put elcentro, mexico and northridge in ../shared/records"
+        )
+    return RECORDS
+
+
+@pytest.fixture(scope="session")
+def loaded_records(shared_records) -> dict:
+    """The three records, read once (name -> Record)."""
+    from mrptmd.validation.building.records import load_record
+
+    return {name: load_record(name, shared_records) for name in RECORD_NAMES}
+
+
+@pytest.fixture(scope="session")
+def building_p():
+    """The identified scale building's parameter vector (first mode at Eq. 24's 1.8 A frequency)."""
+    from mrptmd.validation.building import identification
+
+    return identification.vector_of(identification.identify())
+
+
+@pytest.fixture(scope="session")
+def fallback_map():
+    """The coarse resonance map over current and amplitude that a study without a device-study map falls back to."""
+    from mrptmd.validation.device.amplitude_map import resonance_map
+    from mrptmd.validation.studies.seismic_study import FALLBACK_MAP
+
+    return resonance_map(*FALLBACK_MAP, log=lambda *_: None)
+
+
+class Job:
+    """A command started now, its output into a log file beside ``out``; ``result()`` waits for it.
+
+    It runs at a lower priority than the tests, so it takes the core they leave idle and never slows them."""
+
+    def __init__(self, argv: list[str], out: Path, env: dict | None = None):
+        self.out = out
+        self.log = out.parent / f"{out.name}.log"
+        with self.log.open("w") as log:
+            self.process = subprocess.Popen(
+                argv, stdout=log, stderr=subprocess.STDOUT, env=env, preexec_fn=lambda: os.nice(10)
+            )
+
+    def result(self, timeout: float = 300) -> tuple[int, str]:
+        """(exit code, combined output); a job still running after ``timeout`` seconds is killed."""
+        try:
+            self.process.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.stop()
+        return self.process.returncode, self.log.read_text()
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+
+
+def _examples(folder: Path) -> dict[str, Job]:
+    """Every example as a user runs it: `python examples/X.py --small --out DIR`."""
+    jobs = {}
+    for script in sorted((ROOT / "examples").glob("[a-z]*.py")):
+        out = folder / script.stem
+        jobs[script.name] = Job([sys.executable, str(script), "--small", "--out", str(out)], out)
+    return jobs
+
+
+DEVICE_STUDY = (
+    "import sys; from pathlib import Path; "
+    "from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study; "
+    "run_device_study(Path(sys.argv[1]), DeviceStudyConfig.quick(), log=lambda *_: None)"
+)
+
+
+def _device_study(folder: Path) -> Job:
+    """The quick device study on its own, in a fresh process (nothing shared with `validate`'s)."""
+    return Job([sys.executable, "-c", DEVICE_STUDY, str(folder / "results")], folder / "results")
+
+
+def _quick_validate(folder: Path) -> dict:
+    """`mrptmd validate --quick` without records, twice into one folder that holds an earlier run's seismic table:
+    here, a run whose device study fails halfway; then the command itself, complete, in its own process. Returns
+    what the first left and the second's job; its results and report serve the device-report tests too."""
+    from mrptmd.cli import main
+    from mrptmd.validation.studies import device_study
+
+    out = folder / "out"
+    (out / "results").mkdir(parents=True)
+    (out / "results" / "seismic_tables.csv").write_text("from an earlier run\n")
+
+    def fails_halfway(results, *_args, **_kwargs):
+        results.mkdir(parents=True, exist_ok=True)
+        (results / "checks.csv").write_text("half written\n")
+        raise FloatingPointError("the sweep diverged at 3 Hz")
+
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        mp.delenv("MRPTMD_RECORDS", raising=False)
+        mp.setattr(device_study, "run_device_study", fails_halfway)
+        code = main(["validate", "--quick", "--out", str(out)])
+    failed = {
+        "code": code,
+        "err": stderr.getvalue(),
+        "entries": sorted(p.name for p in out.iterdir()),
+        "results": sorted(p.name for p in (out / "results").iterdir()),
+        "seismic_tables": (out / "results" / "seismic_tables.csv").read_text(),
+    }
+    env = {k: v for k, v in os.environ.items() if k != "MRPTMD_RECORDS"}
+    complete = Job([sys.executable, "-m", "mrptmd", "validate", "--quick", "--out", str(out)], folder / "complete", env)
+    return {"out": out, "failed": failed, "complete": complete}
+
+
+# Fixture name -> what starts it. Each starts as the session begins when a selected test uses that fixture.
+BACKGROUND = {"quick_validate": _quick_validate, "device_study_again": _device_study, "examples": _examples}
+
+
+def _waits(item) -> bool:
+    return bool(set(getattr(item, "fixturenames", ())) & set(BACKGROUND))
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests that wait for work in other processes run last (in their order), when that work is done."""
+    items[:] = [item for item in items if not _waits(item)] + [item for item in items if _waits(item)]
+
+
+def _jobs(started):
+    for value in started.values():
+        items = value.values() if isinstance(value, dict) else [value]
+        yield from (item for item in items if isinstance(item, Job))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _background(request, tmp_path_factory):
+    wanted = {name for item in request.session.items for name in getattr(item, "fixturenames", ())} & set(BACKGROUND)
+    started = {name: start(tmp_path_factory.mktemp(name)) for name, start in BACKGROUND.items() if name in wanted}
+    yield started
+    for job in _jobs(started):
+        job.stop()
+
+
+def _started(name: str, background: dict, tmp_path_factory):
+    if name not in background:  # not foreseen at the start (e.g. asked for through getfixturevalue): start it now
+        background[name] = BACKGROUND[name](tmp_path_factory.mktemp(name))
+    return background[name]
+
+
+@pytest.fixture(scope="session")
+def quick_validate(_background, tmp_path_factory) -> dict:
+    return _started("quick_validate", _background, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def device_study_again(_background, tmp_path_factory) -> Job:
+    return _started("device_study_again", _background, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def examples(_background, tmp_path_factory) -> dict[str, Job]:
+    return _started("examples", _background, tmp_path_factory)

@@ -2,7 +2,6 @@
 names the input, never a traceback, a hang or a table of NaN."""
 
 import json
-import os
 import shutil
 from pathlib import Path
 
@@ -10,22 +9,19 @@ import pytest
 
 from mrptmd.cli import main
 
-SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
-pytestmark = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
-
 ELCENTRO, MEXICO, NORTHRIDGE = "elcentro_1940_ns.dat", "mexico_sct_1985_ns_ew_v.txt", "northridge_1994_newhall_360.AT2"
 
 
-def _records(tmp_path, name=None, transform=None, raw=None) -> Path:
+def _records(shared: Path, tmp_path, name=None, transform=None, raw=None) -> Path:
     """A records folder holding the shared records, one of them changed by ``transform`` (text) or ``raw``."""
     folder = tmp_path / "records"
     folder.mkdir()
     for file in (ELCENTRO, MEXICO, NORTHRIDGE):
-        shutil.copyfile(SHARED / file, folder / file)
+        shutil.copyfile(shared / file, folder / file)
     if transform:
-        (folder / name).write_text(transform((SHARED / name).read_text()))
+        (folder / name).write_text(transform((shared / name).read_text()))
     if raw:
-        (folder / name).write_bytes(raw((SHARED / name).read_bytes()))
+        (folder / name).write_bytes(raw((shared / name).read_bytes()))
     return folder
 
 
@@ -52,8 +48,8 @@ RECORD_CASES = [
 
 
 @pytest.mark.parametrize(("file", "change", "record", "message"), RECORD_CASES)
-def test_a_bad_record_is_refused_with_its_file(tmp_path, capsys, file, change, record, message):
-    folder = _records(tmp_path, file, change)
+def test_a_bad_record_is_refused_with_its_file(shared_records, tmp_path, capsys, file, change, record, message):
+    folder = _records(shared_records, tmp_path, file, change)
     code = main(["seismic", "--record", record, "--mode", "passive_off", "--records", str(folder)])
     err = capsys.readouterr().err
     assert code == 2, err
@@ -61,23 +57,23 @@ def test_a_bad_record_is_refused_with_its_file(tmp_path, capsys, file, change, r
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
-def test_non_utf8_bytes_name_the_file_and_line(tmp_path, capsys):
-    folder = _records(tmp_path, NORTHRIDGE, raw=lambda b: b.replace(b"Newhall", b"New\xffhall", 1))
+def test_non_utf8_bytes_name_the_file_and_line(shared_records, tmp_path, capsys):
+    folder = _records(shared_records, tmp_path, NORTHRIDGE, raw=lambda b: b.replace(b"Newhall", b"New\xffhall", 1))
     assert main(["seismic", "--record", "northridge", "--records", str(folder)]) == 2
     err = capsys.readouterr().err
     assert NORTHRIDGE in err and "line 2" in err and "not UTF-8" in err
 
 
-def test_a_folder_given_where_a_record_file_is_expected(tmp_path, capsys):
-    folder = _records(tmp_path)
+def test_a_folder_given_where_a_record_file_is_expected(shared_records, tmp_path, capsys):
+    folder = _records(shared_records, tmp_path)
     (folder / ELCENTRO).unlink()
     (folder / ELCENTRO).mkdir()
     assert main(["seismic", "--record", "elcentro", "--records", str(folder)]) == 2
     assert "is a folder; a record file is expected" in capsys.readouterr().err
 
 
-def test_validate_refuses_a_bad_record_before_the_device_study(tmp_path, capsys):
-    folder = _records(tmp_path, MEXICO, lambda t: t.replace("-0.00314", "1e30", 1))
+def test_validate_refuses_a_bad_record_before_the_device_study(shared_records, tmp_path, capsys):
+    folder = _records(shared_records, tmp_path, MEXICO, lambda t: t.replace("-0.00314", "1e30", 1))
     out = tmp_path / "out"
     assert main(["validate", "--quick", "--records", str(folder), "--out", str(out)]) == 2
     captured = capsys.readouterr()
@@ -102,10 +98,10 @@ def test_validate_refuses_a_bad_record_before_the_device_study(tmp_path, capsys)
         (["--c-s", "-5"], "damping = -5.0"),
     ],
 )
-def test_seismic_refuses_meaningless_settings(capsys, arguments, message):
-    base = ["seismic", "--record", "elcentro", "--records", str(SHARED)]
+def test_seismic_refuses_meaningless_settings(shared_records, capsys, arguments, message):
+    base = ["seismic", "--record", "elcentro", "--records", str(shared_records)]
     if "--record" in arguments:
-        base = ["seismic", "--records", str(SHARED)]
+        base = ["seismic", "--records", str(shared_records)]
     assert main(base + arguments) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err, err
@@ -143,26 +139,14 @@ def test_output_that_is_a_file_or_cannot_be_made_is_refused(tmp_path, capsys):
     assert "is a file" in capsys.readouterr().err
 
 
-def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files(tmp_path, capsys, monkeypatch):
-    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
-    out = tmp_path / "out"
-    (out / "results").mkdir(parents=True)
-    (out / "results" / "seismic_tables.csv").write_text("from an earlier run\n")
-    from mrptmd.validation.studies import device_study
-
-    def fails_halfway(results, *_args, **_kwargs):
-        results.mkdir(parents=True, exist_ok=True)
-        (results / "checks.csv").write_text("half written\n")
-        raise FloatingPointError("the sweep diverged at 3 Hz")
-
-    with monkeypatch.context() as patch:
-        patch.setattr(device_study, "run_device_study", fails_halfway)
-        assert main(["validate", "--quick", "--out", str(out)]) == 2
-    assert (out / "results" / "seismic_tables.csv").read_text() == "from an earlier run\n"
-    assert not (out / "results" / "checks.csv").exists()
-    assert "the sweep diverged at 3 Hz" in capsys.readouterr().err
-    assert [p.name for p in out.iterdir()] == ["results"]  # no staging folder left behind
-    assert main(["validate", "--quick", "--out", str(out)]) == 0
+def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files(quick_validate):
+    """The session's two `validate --quick` runs (no records) into a folder with an earlier seismic table."""
+    out, failed = quick_validate["out"], quick_validate["failed"]
+    assert failed["code"] == 2 and "the sweep diverged at 3 Hz" in failed["err"], failed["err"]
+    assert failed["seismic_tables"] == "from an earlier run\n" and "checks.csv" not in failed["results"]
+    assert failed["entries"] == ["results"]  # no staging folder left behind
+    code, output = quick_validate["complete"].result(timeout=300)
+    assert code == 0, output[-2000:]
     assert not (out / "results" / "seismic_tables.csv").exists()  # no records this time: no seismic output
     assert (out / "report" / "index.html").exists()
     provenance = json.loads((out / "results" / "provenance.json").read_text())
@@ -172,25 +156,24 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
     assert "### Provenance" in report and provenance["parameter_sha256"] in report
 
 
-def test_a_diverging_building_run_names_the_time_mode_and_state():
-    from mrptmd.validation.building import identification, simulation
-    from mrptmd.validation.building.records import load_record
+def test_a_diverging_building_run_names_the_time_mode_and_state(loaded_records, building_p):
+    from mrptmd.validation.building import simulation
 
-    record = load_record("elcentro", SHARED)
-    p = identification.vector_of(identification.identify())
     for mode in ("passive_on", "semi_active"):
         with pytest.raises(FloatingPointError, match=rf"the {mode} simulation diverged at t = 0.005 s .* state \["):
-            simulation.simulate(record, mode, p, simulation.Similitude(amplitude_factor=1e200))
+            simulation.simulate(
+                loaded_records["elcentro"], mode, building_p, simulation.Similitude(amplitude_factor=1e200)
+            )
 
 
-def test_an_internal_error_exits_1_and_debug_shows_the_traceback(monkeypatch, capsys):
+def test_an_internal_error_exits_1_and_debug_shows_the_traceback(tmp_path, monkeypatch, capsys):
     from mrptmd.validation.building import records
 
     def broken(*_args):
         raise KeyError("boom")
 
-    monkeypatch.setattr(records, "load_record", broken)
-    arguments = ["seismic", "--record", "elcentro", "--records", str(SHARED)]
+    monkeypatch.setattr(records, "load_record", broken)  # the loader fails before it reads a file: no records needed
+    arguments = ["seismic", "--record", "elcentro", "--records", str(tmp_path)]
     assert main(arguments) == 1
     assert "internal error (KeyError" in capsys.readouterr().err
     with pytest.raises(KeyError):
@@ -266,10 +249,10 @@ def test_the_event_integrator_turns_chattering_and_overflow_into_errors(amplitud
         hybrid.simulate_sine(3.0, 1.0, amplitude_m=amplitude, cycles=2)
 
 
-def test_seismic_settings_from_a_file_equal_the_same_settings_on_the_command_line(tmp_path, capsys):
+def test_seismic_settings_from_a_file_equal_the_same_settings_on_the_command_line(shared_records, tmp_path, capsys):
     path = tmp_path / "mine.toml"
     path.write_text("[device]\nc_GB = 0.02\n[controller]\nwindow_s = 2.0\n[similitude]\namplitude_factor = 0.8\n")
-    base = ["seismic", "--record", "elcentro", "--records", str(SHARED)]
+    base = ["seismic", "--record", "elcentro", "--records", str(shared_records)]
     assert main(base + ["--params", str(path)]) == 0
     from_file = capsys.readouterr().out
     assert main(base + ["--set", "c_GB=0.02", "--window", "2.0", "--amplitude", "0.8"]) == 0

@@ -4,22 +4,23 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mrptmd.validation.building import identification, simulation
-from mrptmd.validation.building.records import load_record
+from mrptmd.validation.building import simulation
+from mrptmd.validation.device import current_law
 from mrptmd.validation.published import claims
 from mrptmd.validation.studies import controller_study
 from mrptmd.validation.studies.seismic_study import load_published_tables
-from tests.test_seismic import SHARED, needs_records
+
+GRID_STEP_A = 0.6  # the best-constant grid 0, 0.6, ..., 3 A holds both passive settings, 0 A and 1.8 A
+SCALES = (0.5, 1.0)
 
 
 @pytest.fixture(scope="module")
-def elcentro():
-    return load_record("elcentro", SHARED)
+def elcentro(loaded_records):
+    return loaded_records["elcentro"]
 
 
-@needs_records
-def test_constant_current_mode_is_passive_on_at_1p8_amps_and_refuses_bad_currents(elcentro):
-    p = identification.vector_of(identification.identify())
+def test_constant_current_mode_is_passive_on_at_1p8_amps_and_refuses_bad_currents(elcentro, building_p):
+    p = building_p
     on = simulation.simulate(elcentro, "passive_on", p)
     same = simulation.simulate(elcentro, simulation.CONSTANT_CURRENT, p, current_a=1.8)
     np.testing.assert_array_equal(on.displacement, same.displacement)
@@ -31,18 +32,20 @@ def test_constant_current_mode_is_passive_on_at_1p8_amps_and_refuses_bad_current
 
 
 @pytest.fixture(scope="module")
-def study(elcentro):
-    from mrptmd.validation.studies.seismic_study import current_law_for
-
-    law = current_law_for(SHARED / "no-such-folder", log=lambda *_: None)  # the coarse fallback map
-    p = identification.vector_of(identification.identify())
+def study(elcentro, building_p, fallback_map):
+    law = current_law.fit(fallback_map)  # the law a study without a device-study map uses
     result = controller_study.run_controller_study(
-        {"elcentro": elcentro}, p, simulation.Similitude(), law, scales=(0.5, 1.0), grid_step_a=0.5, log=lambda *_: None
+        {"elcentro": elcentro},
+        building_p,
+        simulation.Similitude(),
+        law,
+        scales=SCALES,
+        grid_step_a=GRID_STEP_A,
+        log=lambda *_: None,
     )
-    return result, p
+    return result, building_p
 
 
-@needs_records
 def test_comparison_has_every_controller_scale_and_floor(study):
     result, _ = study
     comparison = result["comparison"]
@@ -56,7 +59,6 @@ def test_comparison_has_every_controller_scale_and_floor(study):
     np.testing.assert_allclose(no_tmd["value"], 1.0)
 
 
-@needs_records
 def test_scale_multiplies_the_linear_building_response(study):
     result, _ = study
     c = result["comparison"]
@@ -66,20 +68,23 @@ def test_scale_multiplies_the_linear_building_response(study):
     np.testing.assert_allclose(no_tmd[1.0], 2 * no_tmd[0.5], rtol=1e-9)
 
 
-@needs_records
 def test_best_constant_is_no_worse_than_any_constant_it_searched(study, elcentro):
     result, p = study
     c = result["comparison"]
-    rms5 = c[(c["quantity"] == "rms_disp_mm") & (c["floor"] == "5") & (c["scale"] == 1.0)].set_index("controller")
-    assert rms5.loc["best_constant", "value"] <= rms5.loc["passive_off", "value"] + 1e-12  # 0 A is on the grid
+    rms5 = c[(c["quantity"] == "rms_disp_mm") & (c["floor"] == "5")].pivot(
+        index="scale", columns="controller", values="value"
+    )
+    assert list(rms5.index) == list(SCALES)
+    # Both passive settings are constants on the searched grid, at every scale.
+    assert (rms5["best_constant"] <= rms5["passive_off"] + 1e-12).all()
+    assert (rms5["best_constant"] <= rms5["passive_on"] + 1e-12).all()
     best = result["best_constant"].set_index("scale").loc[1.0]
-    assert 0.0 <= best["current_A"] <= 3.0 and best["runs"] >= 7
-    for current in (0.5, 1.5, 3.0):
+    assert 0.0 <= best["current_A"] <= 3.0 and best["runs"] >= 7  # six grid points and at least one polish
+    for current in (0.6, 1.2, 2.4, 3.0):  # the rest of the grid
         run = simulation.simulate(elcentro, simulation.CONSTANT_CURRENT, p, current_a=current)
-        assert rms5.loc["best_constant", "value"] <= simulation.floor_metrics(run)["rms_disp_mm"][4] + 1e-12
+        assert rms5.loc[1.0, "best_constant"] <= simulation.floor_metrics(run)["rms_disp_mm"][4] + 1e-12
 
 
-@needs_records
 def test_paper_controller_column_is_the_seismic_studys_semi_active(study, elcentro):
     result, p = study
     layout = controller_study.tables_layout(result["comparison"], "paper_stft")
@@ -109,4 +114,8 @@ def test_claims_skip_cells_a_table_does_not_have():
     only_mexico = published[published["record"] == "mexico"]
     result = claims.evaluate(only_mexico, published)
     assert len(result) and result["claim"].str.startswith("Mexico").all()
-    assert isinstance(result, pd.DataFrame)
+    mexico = [c["id"] for c in claims.load_claims() if c["record"] == "mexico"]
+    assert sorted(result["id"]) == sorted(mexico)
+    # A claim reads its own cells only: the Mexico rows are those of the evaluation on all three records.
+    everything = claims.evaluate(published, published).set_index("id")
+    pd.testing.assert_frame_equal(result.set_index("id"), everything.loc[result["id"]])

@@ -1,4 +1,4 @@
-"""The device study on coarse grids and the report built from its files."""
+"""The device study on coarse grids and the report built from its files (the session's `validate --quick` run)."""
 
 import json
 
@@ -6,20 +6,19 @@ import pandas as pd
 import pytest
 
 from mrptmd.reports.build import build_report
-from mrptmd.validation.published.registry import CHECK_COLUMNS, verdict
-from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study
+from mrptmd.validation.published.registry import CHECK_COLUMNS
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    root = tmp_path_factory.mktemp("validate")
-    facts = run_device_study(root / "results", DeviceStudyConfig.quick(), log=lambda *_: None)
-    html, md = build_report(root / "results", root / "report", log=lambda *_: None)
-    return root, facts, html, md
+def built(quick_validate):
+    code, output = quick_validate["complete"].result(timeout=300)
+    assert code == 0, output[-2000:]
+    out = quick_validate["out"]
+    return out, out / "report" / "index.html", out / "report" / "report.md"
 
 
 def test_results_files_have_the_documented_columns(built):
-    root, _, _, _ = built
+    root, _, _ = built
     results = root / "results"
     checks = pd.read_csv(results / "checks.csv")
     assert tuple(checks.columns) == CHECK_COLUMNS
@@ -47,23 +46,39 @@ def test_results_files_have_the_documented_columns(built):
     assert any(e["equation"] == "Eq. 15" and not e["agrees"] for e in equations)
 
 
-def test_every_verdict_follows_from_its_numbers(built):
-    root, _, _, _ = built
-    from mrptmd.validation.published.registry import load_published
-
-    published = load_published()
-    checks = pd.read_csv(root / "results" / "checks.csv")
-    for row in checks.itertuples(index=False):
-        base = published.get(row.id) or published.get(row.id.rsplit("_", 1)[0])
-        if base is None:  # Eq. 24 read backwards: +-0.1 Hz
-            expected = verdict(row.published, row.reproduced, 0.1, "abs")
+def _restated_verdict(published: float, reproduced: float, tolerance: str, unit: str) -> str:
+    """The verdict read back from the tolerance column as printed: '±x unit', '±x %' or '< x'."""
+    if tolerance.startswith("< "):
+        ok = reproduced < float(tolerance[2:])
+    else:
+        assert tolerance.startswith("±"), tolerance
+        number, tolerance_unit = tolerance[1:].split(" ", 1)
+        if tolerance_unit == "%":
+            ok = abs(reproduced - published) <= float(number) / 100 * abs(published)
         else:
-            expected = verdict(row.published, row.reproduced, base.tolerance, base.comparison)
-        assert row.verdict == expected, row.id
+            assert tolerance_unit == unit, (tolerance, unit)
+            ok = abs(reproduced - published) <= float(number)
+    return "pass" if ok else "fail"
+
+
+def test_every_verdict_follows_from_its_published_reproduced_and_tolerance_columns(built):
+    root, _, _ = built
+    checks = pd.read_csv(root / "results" / "checks.csv").set_index("id")
+    assert checks.index.is_unique and set(checks["verdict"]) == {"pass", "fail"}
+    for check_id, row in checks.iterrows():
+        restated = _restated_verdict(row.published, row.reproduced, row.tolerance, row.unit)
+        assert row.verdict == restated, (check_id, row.published, row.reproduced, row.tolerance)
+    # Rows whose verdict is known by hand: the 3 A inner-gap flux is 0.044 T (3.7 %) below the FEM value, far
+    # outside +-0.0005 T; Eq. 24 at its own 4.6 Hz saturation gives 2.66 A, not 3 A; the peak at 0.5 A is below 1.
+    assert checks.loc["flux_inner_3A", "tolerance"] == "±0.0005 T" and checks.loc["flux_inner_3A", "verdict"] == "fail"
+    assert checks.loc["eq24_upper_limit", "tolerance"] == "±0.05 A"
+    assert checks.loc["eq24_upper_limit", "verdict"] == "fail"
+    drop = checks.loc["peak_drop_0p5A"]
+    assert drop["tolerance"] == "< 1" and drop["reproduced"] < 1 and drop["verdict"] == "pass"
 
 
 def test_point_values_disagree_by_the_stated_amounts(built):
-    root, _, _, _ = built
+    root, _, _ = built
     checks = pd.read_csv(root / "results" / "checks.csv").set_index("id")
     assert checks.loc["flux_inner_3A", "reproduced"] == pytest.approx(1.1403, abs=1e-4)
     assert checks.loc["flux_outer_3A", "reproduced"] == pytest.approx(0.6468, abs=1e-4)
@@ -74,20 +89,21 @@ def test_point_values_disagree_by_the_stated_amounts(built):
 
 
 def test_report_embeds_figures_and_lists_every_check(built):
-    root, facts, html, md = built
+    root, html, md = built
     text = html.read_text()
     assert text.count("data:image/png;base64,") >= 6
     assert "<script" not in text and 'class="eq"' in text  # self-contained: equations typeset offline
     checks = pd.read_csv(root / "results" / "checks.csv")
     for check_id in checks["id"]:
         assert check_id in text and check_id in md.read_text()
-    assert f"{facts['checks_passed']} of {facts['checks_total']} checks" in text
+    passed = int((checks["verdict"] == "pass").sum())  # counted here from the checks, not taken from facts.json
+    assert f"{passed} of {len(checks)} checks" in text
     for figure in (root / "report" / "figures").glob("*.png"):
         assert f"figures/{figure.name}" in md.read_text()
 
 
 def test_report_without_records_says_how_to_supply_them(built):
-    _, _, html, md = built
+    _, html, md = built
     for text in (html.read_text(), md.read_text()):
         assert "needs the earthquake records" in text and "MRPTMD_RECORDS" in text
 
@@ -98,10 +114,12 @@ def test_report_refuses_missing_results(tmp_path):
         build_report(tmp_path, tmp_path / "report", log=lambda *_: None)
 
 
-def test_the_same_inputs_give_byte_identical_csvs(built, tmp_path):
+def test_the_same_inputs_give_byte_identical_csvs(built, device_study_again):
+    """The quick device study run again in a fresh process writes the CSVs `validate --quick` wrote, byte for byte."""
     root, *_ = built
-    again = tmp_path / "again"
-    run_device_study(again, DeviceStudyConfig.quick(), log=lambda *_: None)
+    code, output = device_study_again.result(timeout=300)
+    assert code == 0, output[-2000:]
+    again = device_study_again.out
     first = sorted(p.name for p in (root / "results").glob("*.csv"))
     assert first == sorted(p.name for p in again.glob("*.csv")) and len(first) > 10
     for name in first:

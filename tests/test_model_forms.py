@@ -12,12 +12,10 @@ from mrptmd.derivation import gearbox
 from mrptmd.derivation.symbols import P
 from mrptmd.generated import mr_torque
 from mrptmd.validation.building import identification, simulation
-from mrptmd.validation.building.records import load_record
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import model_form_study
-from tests.test_seismic import SHARED, needs_records
 
 
 def test_carrier_compliance_is_a_spring_in_series_seen_through_the_gearbox():
@@ -77,10 +75,8 @@ def test_device_forms_need_the_shooting_backend():
         sine_response([3.0], 1.0, 0.01, backend="event", device=DeviceForm("torque_scale", kappa=0.5))
 
 
-@needs_records
-def test_building_with_a_sharp_bouc_wen_element_is_the_published_building():
-    record = load_record("elcentro", SHARED)
-    p = identification.vector_of(identification.identify())
+def test_building_with_a_sharp_bouc_wen_element_is_the_published_building(loaded_records, building_p):
+    record, p = loaded_records["elcentro"], building_p
     jenkin = simulation.floor_metrics(simulation.simulate(record, "passive_on", p))
     sharp = simulation.floor_metrics(
         simulation.simulate(record, "passive_on", p, device=DeviceForm("bouc_wen", exponent=200.0))
@@ -88,10 +84,9 @@ def test_building_with_a_sharp_bouc_wen_element_is_the_published_building():
     np.testing.assert_allclose(sharp["rms_disp_mm"], jenkin["rms_disp_mm"], rtol=0.03)
 
 
-@needs_records
-def test_calibration_recovers_known_device_and_building_constants():
+def test_calibration_recovers_known_device_and_building_constants(loaded_records):
     """Tables made by our own model with known constants: the fit must find them again from a perturbed start."""
-    record = load_record("elcentro", SHARED)
+    record = loaded_records["elcentro"]
     truth_device = DeviceForm("torque_scale", kappa=0.3, torque_offset_nm=0.05)
     nominal_f1 = identification.identify()["f_1_hz"]
     truth = identification.design(1.1 * nominal_f1, model_form_study.HELD_ZETA_1, 1.5)
@@ -125,9 +120,8 @@ def test_calibration_recovers_known_device_and_building_constants():
     assert math.isclose(fit["design"]["first_storey_ratio"], 1.5, rel_tol=0.02)
 
 
-@needs_records
-def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_path):
-    loaded = {name: load_record(name, SHARED) for name in ("elcentro", "mexico", "northridge")}
+def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_path, loaded_records):
+    loaded = loaded_records
     calibrated = dict(identification.identify(), amplitude_factor=1.0)
     candidates = tuple(c for c in model_form_study.CANDIDATES if c.name in ("published", "torque_scale"))
     facts = model_form_study.write_model_form_study(

@@ -1,8 +1,5 @@
 """Property tests (hypothesis): the stick/slip element on the NumPy path, and the record loaders on any text."""
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -18,8 +15,6 @@ from mrptmd.validation.building.records import (
 )
 from mrptmd.validation.device.march import simulate_sine_batch
 from mrptmd.validation.parameters import parameter_vector
-
-SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
 
 runs = st.tuples(
     st.floats(1.0, 10.0),  # frequency [Hz]
@@ -56,7 +51,6 @@ def _check_loaded(dt, values):
 _edits = st.tuples(st.integers(0, 60), st.text(st.characters(codec="utf-8"), max_size=40))
 
 
-@pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
 @pytest.mark.parametrize(
     ("file", "load"),
     [
@@ -66,8 +60,10 @@ _edits = st.tuples(st.integers(0, 60), st.text(st.characters(codec="utf-8"), max
 )
 @settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edits=st.lists(_edits, min_size=1, max_size=3))
-def test_any_text_parses_to_a_finite_uniform_record_or_is_refused_with_the_file_name(tmp_path, file, load, edits):
-    lines = (SHARED / file).read_text().splitlines()[:60]
+def test_any_text_parses_to_a_finite_uniform_record_or_is_refused_with_the_file_name(
+    shared_records, tmp_path, file, load, edits
+):
+    lines = (shared_records / file).read_text().splitlines()[:60]
     if file.endswith(".AT2"):
         lines[3] = "NPTS=    280, DT=   .0200 SEC"  # 56 data lines of 5 values in the kept part
     for index, text in edits:

@@ -1,8 +1,5 @@
 """Record loaders on the shared records and on malformed copies."""
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -15,80 +12,82 @@ from mrptmd.validation.building.records import (
     records_dir,
 )
 
-SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
-pytestmark = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
-
 
 @pytest.mark.parametrize(
     ("name", "points", "pga"),
     [("elcentro", 1560, 0.31882), ("mexico", 8171, 0.17117), ("northridge", 2000, 0.5904105)],
 )
-def test_shared_records_load_with_the_documented_figures(name, points, pga):
-    record = load_record(name, SHARED)
+def test_shared_records_load_with_the_documented_figures(shared_records, name, points, pga):
+    record = load_record(name, shared_records)
     assert record.acceleration_g.size == points
     assert record.dt == pytest.approx(0.02, abs=1e-9)
     assert record.pga_g == pytest.approx(pga, abs=1e-5)
 
 
-def _copy(tmp_path, name, transform):
-    text = (SHARED / name).read_text()
-    path = tmp_path / name
-    path.write_text(transform(text))
-    return path
+@pytest.fixture
+def copy(shared_records, tmp_path):
+    """A changed copy of a shared record in ``tmp_path``."""
+
+    def changed(name, transform):
+        path = tmp_path / name
+        path.write_text(transform((shared_records / name).read_text()))
+        return path
+
+    return changed
 
 
-def test_peknold_refuses_wrong_count(tmp_path):
-    path = _copy(tmp_path, "elcentro_1940_ns.dat", lambda t: t.replace("1560 points", "1561 points"))
+def test_peknold_refuses_wrong_count(copy):
+    path = copy("elcentro_1940_ns.dat", lambda t: t.replace("1560 points", "1561 points"))
     with pytest.raises(RecordFormatError, match="header says 1561 points, file holds 1560"):
         load_peknold(path)
 
 
-def test_peknold_refuses_missing_header_fields_and_units(tmp_path):
-    path = _copy(tmp_path, "elcentro_1940_ns.dat", lambda t: t.replace("equal spacing of 0.02 sec", "equal steps"))
+def test_peknold_refuses_missing_header_fields_and_units(copy):
+    path = copy("elcentro_1940_ns.dat", lambda t: t.replace("equal spacing of 0.02 sec", "equal steps"))
     with pytest.raises(RecordFormatError, match="header lacks spacing"):
         load_peknold(path)
-    path = _copy(tmp_path, "elcentro_1940_ns.dat", lambda t: t.replace("The units are (g)", "The units are (gal)"))
+    path = copy("elcentro_1940_ns.dat", lambda t: t.replace("The units are (g)", "The units are (gal)"))
     with pytest.raises(RecordFormatError, match="unknown units"):
         load_peknold(path)
 
 
-def test_peknold_refuses_nan_with_its_line(tmp_path):
+def test_peknold_refuses_nan_with_its_line(copy):
     def poison(text):
         lines = text.splitlines(keepends=True)
         lines[7] = "       nan" + lines[7][10:]
         return "".join(lines)
 
-    path = _copy(tmp_path, "elcentro_1940_ns.dat", poison)
+    path = copy("elcentro_1940_ns.dat", poison)
     with pytest.raises(RecordFormatError, match=r"line 8: value is not a finite number"):
         load_peknold(path)
 
 
-def test_columns_refuses_non_uniform_time_and_ragged_rows(tmp_path):
+def test_columns_refuses_non_uniform_time_and_ragged_rows(copy):
     def jitter(text):
         lines = text.splitlines(keepends=True)
         lines[10] = lines[10].replace("0.22000", "0.23000", 1)
         return "".join(lines)
 
-    path = _copy(tmp_path, "mexico_sct_1985_ns_ew_v.txt", jitter)
+    path = copy("mexico_sct_1985_ns_ew_v.txt", jitter)
     with pytest.raises(RecordFormatError, match="non-uniform time step"):
         load_columns(path, 2)
-    path = _copy(tmp_path, "mexico_sct_1985_ns_ew_v.txt", lambda t: t.replace("\n", " 1.0\n", 1))
+    path = copy("mexico_sct_1985_ns_ew_v.txt", lambda t: t.replace("\n", " 1.0\n", 1))
     with pytest.raises(RecordFormatError, match="line 2: 4 columns where the file has 5"):
         load_columns(path, 2)
 
 
-def test_at2_refuses_unknown_units_and_bad_npts(tmp_path):
-    path = _copy(tmp_path, "northridge_1994_newhall_360.AT2", lambda t: t.replace("UNITS OF G", "UNITS OF CM/S2"))
+def test_at2_refuses_unknown_units_and_bad_npts(copy):
+    path = copy("northridge_1994_newhall_360.AT2", lambda t: t.replace("UNITS OF G", "UNITS OF CM/S2"))
     with pytest.raises(RecordFormatError, match="line 3: units line"):
         load_at2(path)
-    path = _copy(tmp_path, "northridge_1994_newhall_360.AT2", lambda t: t.replace("NPTS=   2000", "NPTS=   2001"))
+    path = copy("northridge_1994_newhall_360.AT2", lambda t: t.replace("NPTS=   2000", "NPTS=   2001"))
     with pytest.raises(RecordFormatError, match="header says NPTS=2001, file holds 2000"):
         load_at2(path)
 
 
-def test_unknown_record_and_missing_folder_are_refused(tmp_path):
+def test_unknown_record_and_missing_folder_are_refused(shared_records, tmp_path):
     with pytest.raises(ValueError, match="unknown record 'kobe'"):
-        load_record("kobe", SHARED)
+        load_record("kobe", shared_records)
     with pytest.raises(FileNotFoundError, match="records folder .* does not exist"):
         records_dir(tmp_path / "nowhere")
-    assert np.isfinite(load_record("mexico", SHARED).duration)
+    assert np.isfinite(load_record("mexico", shared_records).duration)

@@ -1,19 +1,12 @@
 """The building model, the seismic simulation and the study's output layout."""
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
 import scipy.linalg
 
 from mrptmd.validation.building import identification, simulation
-from mrptmd.validation.building.records import load_record
 from mrptmd.validation.studies.seismic_study import TABLE_COLUMNS, load_published_tables, run_seismic_study
-
-SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
-needs_records = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
 
 
 def test_modal_frequencies_match_an_independent_eigen_solution():
@@ -55,9 +48,8 @@ def test_similitude_and_modes_refuse_bad_input():
         identification.design(4.0, -0.1)
 
 
-@needs_records
-def test_a_huge_yield_torque_makes_every_mode_the_same():
-    record = load_record("elcentro", SHARED)
+def test_a_huge_yield_torque_makes_every_mode_the_same(loaded_records):
+    record = loaded_records["elcentro"]
     identified = identification.identify()
     p = identification.vector_of(identified, {"tau_0": 1.0e7})
     off = simulation.floor_metrics(simulation.simulate(record, "passive_off", p))
@@ -68,11 +60,10 @@ def test_a_huge_yield_torque_makes_every_mode_the_same():
         simulation.simulate(record, "active", p)
 
 
-@needs_records
-def test_study_writes_tables_in_the_published_layout(tmp_path):
+def test_study_writes_tables_in_the_published_layout(tmp_path, shared_records):
     facts = run_seismic_study(
         tmp_path,
-        SHARED,
+        shared_records,
         log=lambda *_: None,
         calibration_evaluations=12,
         records=("elcentro", "mexico"),

@@ -12,7 +12,6 @@ from mrptmd.reports import study_report
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import StudyConfigError, load_study, motion_files, tasks
 from mrptmd.validation.ensemble.runner import read_results, run_study
-from tests.test_seismic import SHARED, needs_records
 
 CONFIG = """
 [study]
@@ -29,10 +28,10 @@ seed = 5
 
 
 @pytest.fixture
-def records_subset(tmp_path):
+def records_subset(tmp_path, shared_records):
     folder = tmp_path / "records"
     folder.mkdir()
-    (folder / "elcentro_1940_ns.dat").write_bytes((SHARED / "elcentro_1940_ns.dat").read_bytes())
+    (folder / "elcentro_1940_ns.dat").write_bytes((shared_records / "elcentro_1940_ns.dat").read_bytes())
     return folder
 
 
@@ -66,7 +65,6 @@ def test_config_problems_are_reported_together(tmp_path):
         assert piece in text
 
 
-@needs_records
 def test_task_ids_name_the_work_and_not_the_order(config_path, tmp_path):
     config = load_study(config_path)
     files = motion_files(config, tmp_path / "motions")
@@ -75,7 +73,6 @@ def test_task_ids_name_the_work_and_not_the_order(config_path, tmp_path):
     assert len(first) == 2 * 2 * 3 and len(set(first)) == len(first) and set(first) == set(again)
 
 
-@needs_records
 def test_a_study_runs_on_two_workers_resumes_and_records_failures(config_path, tmp_path, client, monkeypatch):
     config = load_study(config_path)
     out = tmp_path / "out"
@@ -170,21 +167,16 @@ def test_study_cli_refuses_bad_input_with_exit_2(tmp_path, capsys):
     assert "is a file" in capsys.readouterr().err
 
 
-def test_examples_run_at_a_small_size(tmp_path):
-    import subprocess
-    import sys
-
+def test_examples_run_at_a_small_size(examples):
+    """Every example as a user runs it, `python examples/X.py --small --out DIR` (started as the session began)."""
     root = Path(__file__).resolve().parents[1] / "examples"
-    for script in sorted(root.glob("[a-z]*.py")):
-        out = tmp_path / script.stem
-        done = subprocess.run(
-            [sys.executable, str(script), "--small", "--out", str(out)], capture_output=True, text=True, timeout=300
-        )
-        assert done.returncode == 0, f"{script.name}: {done.stderr[-2000:]}"
-        assert any(p.suffix == ".png" for p in out.rglob("*.png")), script.name
+    assert set(examples) == {p.name for p in root.glob("[a-z]*.py")} and len(examples) >= 4
+    for name, job in examples.items():
+        code, output = job.result(timeout=300)
+        assert code == 0, f"{name}: {output[-2000:]}"
+        assert any(p.suffix == ".png" for p in job.out.rglob("*.png")), name
 
 
-@needs_records
 def test_variants_change_the_device_and_the_building(tmp_path, records_subset):
     path = tmp_path / "variants.toml"
     path.write_text(
@@ -202,7 +194,6 @@ def test_variants_change_the_device_and_the_building(tmp_path, records_subset):
     assert rms[1] < 0.8 * rms[0]  # a softer damper and a more damped frame: a smaller response
 
 
-@needs_records
 def test_a_bad_record_fails_its_tasks_and_not_the_study(tmp_path, records_subset, client):
     (records_subset / "broken.AT2").write_text("not\na\nPEER\nfile\n1 2 3\n")
     path = tmp_path / "s.toml"
@@ -217,26 +208,24 @@ def test_a_bad_record_fails_its_tasks_and_not_the_study(tmp_path, records_subset
     assert any("broken.AT2" in line for line in log)
 
 
-@needs_records
-def test_amplitude_aware_tasks_fit_their_law_from_the_map_they_are_given(tmp_path, records_subset):
-    from mrptmd.validation.device.amplitude_map import resonance_map
-
+def test_amplitude_aware_tasks_fit_their_law_from_the_map_they_are_given(tmp_path, records_subset, fallback_map):
     path = tmp_path / "aware.toml"
     path.write_text(f'[study]\nrecords = "{records_subset}"\ncontrollers = ["amplitude_aware"]\n')
     config = load_study(path)
     (task,) = tasks(config, motion_files(config, tmp_path / "motions"))
     without = ensemble_tasks.run(task, config.building)
     assert without["status"].iloc[0] == "failed" and "needs a resonance map" in without["reason"].iloc[0]
-    law_map = resonance_map((0.0, 1.0, 2.0, 3.0), (1.0, 10.0), log=lambda *_: None).to_csv(index=False)
-    rows = ensemble_tasks.run(task, config.building, law_map)
+    rows = ensemble_tasks.run(task, config.building, fallback_map.to_csv(index=False))
     assert (rows["status"] == "ok").all()
     median = rows[rows["quantity"] == "median_current_A"]["value"].iloc[0]
     assert 0.0 <= median < 1.8  # at building amplitudes the law asks for less than the 10 mm passive-on setting
 
 
-def test_each_variant_gets_the_resonance_map_of_its_own_device(tmp_path):
+def test_each_variant_gets_the_resonance_map_of_its_own_device(tmp_path, monkeypatch, fallback_map):
     from mrptmd.validation.ensemble.runner import _law_maps
+    from mrptmd.validation.studies import seismic_study
 
+    monkeypatch.setattr(seismic_study, "FALLBACK_MAP", ((0.0, 3.0), (10.0,)))  # small: the point is whose map it is
     path = tmp_path / "maps.toml"
     path.write_text(
         '[study]\ncontrollers = ["amplitude_aware"]\n[[families]]\nsite = "firm"\n'
@@ -251,3 +240,5 @@ def test_each_variant_gets_the_resonance_map_of_its_own_device(tmp_path):
         for name, t in tables.items()
     }
     assert at_3a["weak"] < at_3a["derived"]  # a weaker damper is softer at full current
+    nominal = fallback_map[(fallback_map["amplitude_mm"] == 10.0) & (fallback_map["definition"] == "absolute")]
+    assert at_3a["derived"] == pytest.approx(nominal.set_index("current_A").loc[3.0, "resonance_hz"], abs=0.01 + 1e-9)
