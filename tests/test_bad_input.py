@@ -128,7 +128,8 @@ def test_validate_refuses_bad_settings_before_any_work(tmp_path, capsys, monkeyp
     assert not out.exists()
 
 
-def test_output_that_is_a_file_or_cannot_be_made_is_refused(tmp_path, capsys):
+def test_output_that_is_a_file_or_cannot_be_made_is_refused(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)  # the output is checked, whatever the records setting
     a_file = tmp_path / "a_file"
     a_file.write_text("")
     assert main(["validate", "--quick", "--out", str(a_file)]) == 2
