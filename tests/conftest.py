@@ -93,9 +93,9 @@ class Job:
         self.out = out
         self.log = out.parent / f"{out.name}.log"
         with self.log.open("w") as log:
-            self.process = subprocess.Popen(
-                argv, stdout=log, stderr=subprocess.STDOUT, env=env, preexec_fn=lambda: os.nice(10)
-            )
+            self.process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=env)
+        with contextlib.suppress(AttributeError, OSError):  # inherited by what it starts (the examples' workers)
+            os.setpriority(os.PRIO_PROCESS, self.process.pid, 10)
 
     def result(self, timeout: float = 300) -> tuple[int, str]:
         """(exit code, combined output); a job still running after ``timeout`` seconds is killed."""
@@ -187,7 +187,13 @@ def _jobs(started):
 @pytest.fixture(scope="session", autouse=True)
 def _background(request, tmp_path_factory):
     wanted = {name for item in request.session.items for name in getattr(item, "fixturenames", ())} & set(BACKGROUND)
-    started = {name: start(tmp_path_factory.mktemp(name)) for name, start in BACKGROUND.items() if name in wanted}
+    started = {}
+    for name, start in BACKGROUND.items():
+        if name in wanted:
+            try:
+                started[name] = start(tmp_path_factory.mktemp(name))
+            except Exception as err:  # raised again in the tests that use it, not in every test
+                started[name] = err
     yield started
     for job in _jobs(started):
         job.stop()
@@ -196,6 +202,8 @@ def _background(request, tmp_path_factory):
 def _started(name: str, background: dict, tmp_path_factory):
     if name not in background:  # not foreseen at the start (e.g. asked for through getfixturevalue): start it now
         background[name] = BACKGROUND[name](tmp_path_factory.mktemp(name))
+    if isinstance(background[name], Exception):
+        raise background[name]
     return background[name]
 
 
