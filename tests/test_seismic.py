@@ -1,8 +1,5 @@
 """The building model, the seismic simulation and the study's output layout."""
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -15,9 +12,6 @@ from mrptmd.validation.published.layout import TABLE_COLUMNS
 from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies.controller_study import write_controller_study
 from mrptmd.validation.studies.seismic_study import run_seismic_study
-
-SHARED = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
-needs_records = pytest.mark.skipif(not SHARED.is_dir(), reason="needs ../shared/records (present in CI)")
 
 
 def test_modal_frequencies_match_an_independent_eigen_solution():
@@ -59,9 +53,8 @@ def test_similitude_and_modes_refuse_bad_input():
         identification.design(4.0, -0.1)
 
 
-@needs_records
-def test_a_huge_yield_torque_makes_every_mode_the_same():
-    record = load_record("elcentro", SHARED)
+def test_a_huge_yield_torque_makes_every_mode_the_same(loaded_records):
+    record = loaded_records["elcentro"]
     identified = identification.identify()
     p = identification.vector_of(identified, {"tau_0": 1.0e7})
     off = simulation.floor_metrics(simulation.simulate(record, "passive_off", p))
@@ -72,16 +65,15 @@ def test_a_huge_yield_torque_makes_every_mode_the_same():
         simulation.simulate(record, "active", p)
 
 
-@needs_records
-def test_seismic_and_controller_studies_write_tables_in_the_published_layout(tmp_path):
+def test_seismic_and_controller_studies_write_tables_in_the_published_layout(tmp_path, shared_records):
     facts = run_seismic_study(
         tmp_path,
-        SHARED,
+        shared_records,
         log=lambda *_: None,
         calibration_evaluations=12,
         records=("elcentro", "mexico"),
     )
-    loaded = {name: load_record(name, SHARED) for name in ("elcentro", "mexico")}
+    loaded = {name: load_record(name, shared_records) for name in ("elcentro", "mexico")}
     write_controller_study(tmp_path, loaded, facts["calibrated_building"], (1.0,), 0.5, log=lambda *_: None)
     ours = pd.read_csv(tmp_path / "seismic_tables.csv")
     assert tuple(ours.columns) == TABLE_COLUMNS
