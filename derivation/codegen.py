@@ -259,23 +259,28 @@ def _casadi_scalar(value):
 '''
 
 
-def write_modules(modules: list[Module], out_dir: Path) -> list[tuple[Path, int]]:
-    """Write every module (and the package ``__init__``) into ``out_dir``; return (path, functions)."""
+def rendered_files(modules: list[Module]) -> list[tuple[str, str, int]]:
+    """Every file of ``generated/`` as (file name, text, generated functions): the modules and the package's own."""
+    names = ", ".join(m.name for m in modules)
+    body_hash = hashlib.sha256(HELPERS_BODY.encode()).hexdigest()
+    files = [
+        ("__init__.py", f'{HEADER}"""Machine-written model code ({names}). Regenerate with `make derive`."""\n', 0),
+        (
+            "_helpers.py",
+            f"{HEADER}# Generator: mrptmd.derivation.codegen with SymPy {sp.__version__}.\n"
+            f"# Model hash (SHA-256 of this file's code): {body_hash}\n{HELPERS_BODY}",
+            0,
+        ),
+    ]
+    return files + [(f"{m.name}.py", render(m), 2 * len(m.functions)) for m in modules]
+
+
+def write_files(files: list[tuple[str, str, int]], out_dir: Path) -> list[tuple[Path, int]]:
+    """Write rendered files into ``out_dir``; return (path, functions)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
-    init = out_dir / "__init__.py"
-    names = ", ".join(m.name for m in modules)
-    init.write_text(f'{HEADER}"""Machine-written model code ({names}). Regenerate with `make derive`."""\n')
-    written.append((init, 0))
-    helpers = out_dir / "_helpers.py"
-    body_hash = hashlib.sha256(HELPERS_BODY.encode()).hexdigest()
-    helpers.write_text(
-        f"{HEADER}# Generator: mrptmd.derivation.codegen with SymPy {sp.__version__}.\n"
-        f"# Model hash (SHA-256 of this file's code): {body_hash}\n{HELPERS_BODY}"
-    )
-    written.append((helpers, 0))
-    for module in modules:
-        path = out_dir / f"{module.name}.py"
-        path.write_text(render(module))
-        written.append((path, 2 * len(module.functions)))
+    for name, text, count in files:
+        (out_dir / name).write_text(text)
+        written.append((out_dir / name, count))
     return written
+

@@ -5,11 +5,12 @@ from __future__ import annotations
 import filecmp
 import tempfile
 import time
+from functools import cache
 from pathlib import Path
 
 from mrptmd.paths import generated_folder
 
-from .codegen import write_modules
+from .codegen import rendered_files, write_files
 from .model import all_modules
 
 
@@ -18,13 +19,20 @@ def default_output_dir() -> Path:
     return generated_folder()
 
 
+@cache
+def _files() -> tuple[tuple[str, str, int], ...]:
+    # As all_modules: a second derive or --check in one process (the tests make several) writes what the first
+    # rendered.
+    return tuple(rendered_files(all_modules()))
+
+
 def derive(out_dir: Path, log=print) -> list[tuple[Path, int]]:
     """Derive the model and write every generated module to ``out_dir``; return (path, functions)."""
     start = time.perf_counter()
     log("deriving the MR-PTMD model (Lagrange, gearbox, linearisation, comparison with the paper) ...")
-    modules = all_modules()
-    log(f"  derivation done in {time.perf_counter() - start:.1f} s; writing {len(modules)} modules")
-    written = write_modules(modules, out_dir)
+    files = _files()
+    log(f"  derivation done in {time.perf_counter() - start:.1f} s; writing {len(files)} files")
+    written = write_files(list(files), out_dir)
     for path, count in written:
         log(f"  wrote {path} ({count} functions)")
     total = sum(count for _, count in written)

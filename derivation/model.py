@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 from . import gearbox, lagrangian, linearise, mr_torque
 from .codegen import Arg, Function, Module, param_arg
 from .parameters import PARAM_NAMES
@@ -331,10 +333,16 @@ def device_forms_module() -> Module:
 
 
 def all_modules() -> list[Module]:
+    """Every generated module, derived once per process (the derivation reads only the source tree)."""
+    return list(_all_modules())
+
+
+@cache
+def _all_modules() -> tuple[Module, ...]:
     from .codegen import parameter_module
     from .equations_report import equations_module
 
-    return [
+    return (
         parameter_module(),
         mr_torque_module(),
         stick_module(),
@@ -343,4 +351,4 @@ def all_modules() -> list[Module]:
         building_module(),
         device_forms_module(),
         equations_module(),
-    ]
+    )

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import os
 import subprocess
 import sys
@@ -120,16 +121,10 @@ def _examples(folder: Path) -> dict[str, Job]:
     return jobs
 
 
-DEVICE_STUDY = (
-    "import sys; from pathlib import Path; "
-    "from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study; "
-    "run_device_study(Path(sys.argv[1]), DeviceStudyConfig.quick(), log=lambda *_: None)"
-)
-
-
 def _device_study(folder: Path) -> Job:
-    """The quick device study on its own, in a fresh process (nothing shared with `validate`'s)."""
-    return Job([sys.executable, "-c", DEVICE_STUDY, str(folder / "results")], folder / "results")
+    """The report-prose test's nominal device study once more, in a fresh process of its own (nothing shared)."""
+    settings = json.dumps(PROSE_DEVICE_SETTINGS)
+    return Job([sys.executable, "-c", PROSE_DEVICE_STUDY, str(folder / "results"), settings], folder / "results")
 
 
 def _quick_validate(folder: Path) -> dict:
@@ -166,8 +161,73 @@ def _quick_validate(folder: Path) -> dict:
     return {"out": out, "failed": failed, "complete": complete}
 
 
+# The report-prose test's runs: the quick device study on a wider band (the relative 3 A resonance lies above its
+# 6 Hz), fewer reference cycles and a smaller map, at the nominal parameters and with a shorter pendulum (Section
+# 2.1 gives 70 mm), which moves every resonance; and, with the records, one small seismic and controller study.
+PROSE_DEVICE_SETTINGS = {
+    "f_max": 9.0,
+    "cycles": 8,
+    "record_cycles": 3,
+    "convergence_steps": [100, 200],
+    "map_currents": [0.0, 1.0, 1.8, 3.0],
+    "map_amplitudes_mm": [0.5, 10.0],
+}
+PROSE_CHANGE = {"l_p": 0.05}
+PROSE_DEVICE_STUDY = (
+    "import json, sys; from dataclasses import replace; from pathlib import Path; "
+    "from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study; "
+    "settings = {k: tuple(v) if isinstance(v, list) else v for k, v in json.loads(sys.argv[2]).items()}; "
+    "run_device_study(Path(sys.argv[1]), replace(DeviceStudyConfig.quick(), **settings), log=lambda *_: None)"
+)
+PROSE_SEISMIC_STUDY = """
+import json, shutil, sys, time
+from pathlib import Path
+from mrptmd.validation.building.records import load_record
+from mrptmd.validation.studies.controller_study import write_controller_study
+from mrptmd.validation.studies.seismic_study import run_seismic_study
+out, records, device_map = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
+out.mkdir(parents=True)
+names = ("elcentro", "mexico")
+facts = run_seismic_study(out, records, log=lambda *_: None, calibration_evaluations=5, records=names)
+deadline = time.monotonic() + 240  # the controller study's law comes from the nominal device study's map
+while not device_map.exists() and time.monotonic() < deadline:
+    time.sleep(0.2)
+time.sleep(0.5)  # the map is written whole by then (pandas writes it in one go)
+shutil.copy(device_map, out / "amplitude_map.csv")
+loaded = {name: load_record(name, records) for name in names}
+write_controller_study(out, loaded, facts["calibrated_building"], (1.0,), 1.5, log=lambda *_: None)
+(out / "amplitude_map.csv").unlink()
+"""
+
+
+def _records_complete() -> Path | None:
+    from mrptmd.validation.building.records import RECORDS
+
+    folder = Path(os.environ.get("MRPTMD_RECORDS") or ROOT.parent / "shared" / "records")
+    return folder if all((folder / spec.filename).is_file() for spec in RECORDS.values()) else None
+
+
+def _prose_runs(folder: Path) -> dict:
+    runs = {"change": PROSE_CHANGE}
+    for name, overrides in (("nominal", {}), ("changed", {"overrides": PROSE_CHANGE})):
+        settings = json.dumps({**PROSE_DEVICE_SETTINGS, **overrides})
+        out = folder / name / "results"
+        out.parent.mkdir(parents=True)
+        runs[name] = Job([sys.executable, "-c", PROSE_DEVICE_STUDY, str(out), settings], out)
+    records = _records_complete()
+    if records is not None:
+        out, device_map = folder / "seismic", folder / "nominal" / "results" / "amplitude_map.csv"
+        runs["seismic"] = Job([sys.executable, "-c", PROSE_SEISMIC_STUDY, str(out), str(records), str(device_map)], out)
+    return runs
+
+
 # Fixture name -> what starts it. Each starts as the session begins when a selected test uses that fixture.
-BACKGROUND = {"quick_validate": _quick_validate, "device_study_again": _device_study, "examples": _examples}
+BACKGROUND = {
+    "quick_validate": _quick_validate,
+    "device_study_again": _device_study,
+    "examples": _examples,
+    "prose_runs": _prose_runs,
+}
 
 
 def _waits(item) -> bool:
@@ -216,6 +276,11 @@ def quick_validate(_background, tmp_path_factory) -> dict:
 @pytest.fixture(scope="session")
 def device_study_again(_background, tmp_path_factory) -> Job:
     return _started("device_study_again", _background, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def prose_runs(_background, tmp_path_factory) -> dict:
+    return _started("prose_runs", _background, tmp_path_factory)
 
 
 @pytest.fixture(scope="session")

@@ -114,13 +114,14 @@ def test_report_refuses_missing_results(tmp_path):
         build_report(tmp_path, tmp_path / "report", log=lambda *_: None)
 
 
-def test_the_same_inputs_give_byte_identical_csvs(built, device_study_again):
-    """The quick device study run again in a fresh process writes the CSVs `validate --quick` wrote, byte for byte."""
-    root, *_ = built
-    code, output = device_study_again.result(timeout=300)
-    assert code == 0, output[-2000:]
-    again = device_study_again.out
-    first = sorted(p.name for p in (root / "results").glob("*.csv"))
-    assert first == sorted(p.name for p in again.glob("*.csv")) and len(first) > 10
+def test_the_same_inputs_give_byte_identical_csvs(prose_runs, device_study_again):
+    """The same small device study in two fresh processes writes the same CSVs, byte for byte."""
+    results = {}
+    for job in (prose_runs["nominal"], device_study_again):
+        code, output = job.result(timeout=300)
+        assert code == 0, output[-2000:]
+        results[job] = {p.name: p.read_bytes() for p in job.out.glob("*.csv")}
+    first, again = results.values()
+    assert sorted(first) == sorted(again) and len(first) > 10
     for name in first:
-        assert (root / "results" / name).read_bytes() == (again / name).read_bytes(), name
+        assert first[name] == again[name], name

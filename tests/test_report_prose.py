@@ -12,79 +12,36 @@ from __future__ import annotations
 
 import ast
 import json
-import os
 import re
 import shutil
-from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from mrptmd.reports.build import report_document
-from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study
 
-CHANGE = {"l_p": 0.05}  # Section 2.1 gives 70 mm: a shorter pendulum, every resonance higher
 SEISMIC_HEADING = "Scale-building seismic study"
 NUMBER = r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?"
 HZ = re.compile(rf"({NUMBER})(?:-({NUMBER}))?\s*Hz")
 
 
-def _small_config() -> DeviceStudyConfig:
-    """DeviceStudyConfig.quick() on a wider band (the relative 3 A resonance lies above its 6 Hz), fewer reference
-    cycles and a smaller map: the same files, in about half the time."""
-    return replace(
-        DeviceStudyConfig.quick(),
-        f_max=9.0,
-        cycles=8,
-        record_cycles=3,
-        convergence_steps=(100, 200),
-        map_currents=(0.0, 1.0, 1.8, 3.0),
-        map_amplitudes_mm=(0.5, 10.0),
-    )
-
-
-def _records_folder() -> Path | None:
-    """$MRPTMD_RECORDS, else ../shared/records beside the project (as the Makefile finds them), if complete."""
-    from mrptmd.validation.building.records import RECORDS
-
-    folder = Path(os.environ.get("MRPTMD_RECORDS") or Path(__file__).resolve().parents[2] / "shared" / "records")
-    return folder if all((folder / spec.filename).is_file() for spec in RECORDS.values()) else None
-
-
 @pytest.fixture(scope="module")
-def reports(tmp_path_factory):
-    """(nominal document, changed document, nominal results folder)."""
-    root = tmp_path_factory.mktemp("prose")
-    runs = {}
-    for name, overrides in (("nominal", {}), ("changed", CHANGE)):
-        run_device_study(root / name / "results", replace(_small_config(), overrides=overrides), log=lambda *_: None)
-    folder = _records_folder()
-    if folder is not None:
-        from mrptmd.validation.building.records import load_record
-        from mrptmd.validation.studies.controller_study import write_controller_study
-        from mrptmd.validation.studies.seismic_study import run_seismic_study
-
-        seismic = root / "seismic"
-        seismic.mkdir()
-        shutil.copy(root / "nominal" / "results" / "amplitude_map.csv", seismic / "amplitude_map.csv")
-        run_seismic_study(
-            seismic,
-            folder,
-            log=lambda *_: None,
-            calibration_evaluations=5,
-            records=("elcentro", "mexico"),
-        )
-        loaded = {name: load_record(name, folder) for name in ("elcentro", "mexico")}
-        calibrated = json.loads((seismic / "seismic_facts.json").read_text())["calibrated_building"]
-        write_controller_study(seismic, loaded, calibrated, (1.0,), 1.5, log=lambda *_: None)
-        for path in seismic.iterdir():
-            if path.name != "amplitude_map.csv":
-                for name in ("nominal", "changed"):
-                    shutil.copy(path, root / name / "results" / path.name)
-    for name in ("nominal", "changed"):
-        runs[name] = report_document(root / name / "results", root / name / "report")
-    return runs["nominal"], runs["changed"], root / "nominal" / "results"
+def reports(prose_runs):
+    """(nominal document, changed document, nominal results folder), from the session's background runs
+    (``conftest.PROSE_DEVICE_SETTINGS``: the quick device study on a wider band, nominal and with l_p = 50 mm)."""
+    folders = {}
+    for name in ("nominal", "changed", "seismic"):
+        if name in prose_runs:
+            code, output = prose_runs[name].result(timeout=300)
+            assert code == 0, output[-3000:]
+            folders[name] = prose_runs[name].out
+    if "seismic" in folders:  # the seismic studies run on the published device whatever --set says: one serves both
+        for path in folders["seismic"].iterdir():
+            for name in ("nominal", "changed"):
+                shutil.copy(path, folders[name] / path.name)
+    nominal, changed = (report_document(folders[n], folders[n].parent / "report") for n in ("nominal", "changed"))
+    return nominal, changed, folders["nominal"]
 
 
 def _sentences(text: str) -> list[str]:
@@ -133,7 +90,7 @@ def stale_sentences(nominal, changed, fixed: list[float]) -> list[str]:
 def test_no_sentence_keeps_a_frequency_the_change_moved(reports):
     nominal, changed, results = reports
     stale = stale_sentences(nominal, changed, _fixed_values(results))
-    assert not stale, f"sentences that did not follow {CHANGE}:\n" + "\n".join(stale)
+    assert not stale, "sentences that did not follow l_p = 50 mm (from 70 mm):\n" + "\n".join(stale)
 
 
 def test_the_change_reaches_the_resonance_sentences(reports):
