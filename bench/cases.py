@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -22,7 +23,7 @@ import pandas as pd
 
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
-from mrptmd.validation.building.records import Record, load_record
+from mrptmd.validation.building.records import RECORDS, Record, load_record
 from mrptmd.validation.device import integrator_checks
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.published.registry import load_published_tables
@@ -113,9 +114,9 @@ def _metrics_error(run, reference) -> float:
     return float(max(np.max(np.abs(ours[q] / ref[q] - 1)) for q in simulation.QUANTITIES))
 
 
-def building_cases(table: Table, folder: Path, repeat: int, log) -> dict[str, Record]:
+def building_cases(table: Table, records: dict[str, Record], repeat: int, log) -> dict[str, Record]:
     p = identification.vector_of(identification.identify())
-    records = {name: load_record(name, folder) for name in ("elcentro", "mexico")}
+    records = {name: records[name] for name in ("elcentro", "mexico")}
     for name, record in records.items():
         case = f"building + MR-PTMD + STFT controller, {name}"
         log(f"[{case}]")
@@ -266,22 +267,34 @@ def _scaling_figure(frame: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
+OUTPUTS = ("bench.csv", "scaling.csv", "scaling.png")
+
+
 def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False, commands: bool = True, log=print):
+    # Every record is read and checked before anything is timed, so a bad one is refused in a second, not after
+    # the device cases; the outputs are written beside the old ones and swapped in only when all are complete.
+    loaded = {name: load_record(name, folder) for name in RECORDS} if folder else None
     out_dir.mkdir(parents=True, exist_ok=True)
     repeat = min(repeat, 2) if quick else repeat
     table = Table(log)
     device_cases(table, repeat, quick, log)
-    records = building_cases(table, folder, repeat, log) if folder else None
-    if folder:
+    records = building_cases(table, loaded, repeat, log) if loaded else None
+    if loaded:
         study_cases(table, folder, min(repeat, 3), log)
-    if folder is None:
+    else:
         log("building cases skipped: no records folder (--records DIR or MRPTMD_RECORDS)")
     if commands and not quick:
         command_cases(table, folder, repeat, log)
     frame = table.frame()
-    frame.to_csv(out_dir / "bench.csv", index=False)
-    scaling(out_dir, records, 3 if quick else repeat, log)
+    staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out_dir))
+    try:
+        frame.to_csv(staging / "bench.csv", index=False)
+        scaling(staging, records, 3 if quick else repeat, log)
+        for name in OUTPUTS:
+            os.replace(staging / name, out_dir / name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     with pd.option_context("display.width", 200, "display.max_colwidth", 60):
         log(frame.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    log(f"bench: {out_dir / 'bench.csv'}, {out_dir / 'scaling.csv'}, {out_dir / 'scaling.png'}")
+    log(f"bench: {', '.join(str(out_dir / name) for name in OUTPUTS)}")
     return frame

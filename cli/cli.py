@@ -234,13 +234,18 @@ Writes build/bench/bench.csv, scaling.csv and scaling.png.
 """
 
 
+MAX_BENCH_REPEAT = 50
+
+
 def _bench(args) -> int:
+    if not 1 <= args.repeat <= MAX_BENCH_REPEAT:
+        raise InputError(
+            f"--repeat {args.repeat}: allowed 1-{MAX_BENCH_REPEAT} (at full size each repeat adds about 2 minutes)"
+        )
     from mrptmd.bench.cases import run
     from mrptmd.validation.building.records import records_dir
 
     folder = records_dir(args.records)
-    if args.repeat < 1:
-        raise InputError(f"--repeat {args.repeat}: need at least 1")
     run(_output_folder(args.out), folder, repeat=args.repeat, quick=args.quick, commands=not args.no_commands)
     return 0
 

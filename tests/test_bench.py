@@ -26,3 +26,56 @@ def test_ratios_are_against_the_baseline_of_the_same_case():
     ratios = dict(zip(frame["implementation"], frame["ratio_vs_baseline"], strict=True))
     assert ratios["fast"] == pytest.approx(20.0) and ratios["slow"] == 1.0
     assert ratios["only"] != ratios["only"]  # NaN: no baseline in that case
+
+
+@pytest.mark.parametrize("repeat", ["0", "51", "-3"])
+def test_a_repeat_outside_its_bound_is_refused_before_anything_runs(repeat, tmp_path, capsys):
+    from mrptmd.cli import main
+
+    assert main(["bench", "--repeat", repeat, "--out", str(tmp_path / "out")]) == 2
+    assert f"--repeat {repeat}: allowed 1-50" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_bad_record_is_refused_before_any_case_is_timed(tmp_path, shared_records, monkeypatch, capsys):
+    import shutil
+    import time
+
+    from mrptmd.bench import cases
+    from mrptmd.cli import main
+
+    folder = tmp_path / "records"
+    shutil.copytree(shared_records, folder)
+    (folder / "mexico_sct_1985_ns_ew_v.txt").write_text("not a record\n")
+    timed = []
+    monkeypatch.setattr(cases, "device_cases", lambda *args: timed.append(args))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "bench.csv").write_text("an earlier run\n")
+    started = time.perf_counter()
+    assert main(["bench", "--records", str(folder), "--out", str(out), "--quick"]) == 2
+    assert time.perf_counter() - started < 10 and timed == []
+    assert "mexico_sct_1985_ns_ew_v.txt" in capsys.readouterr().err
+    assert (out / "bench.csv").read_text() == "an earlier run\n" and sorted(p.name for p in out.iterdir()) == [
+        "bench.csv"
+    ]
+
+
+def test_outputs_replace_the_earlier_ones_only_when_all_are_written(tmp_path, monkeypatch):
+    from mrptmd.bench import cases
+
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in cases.OUTPUTS:
+        (out / name).write_text("an earlier run\n")
+    one_case = harness.Timing(1.0, 1.0, 1.0, None)
+    monkeypatch.setattr(cases, "device_cases", lambda table, *_: table.add("case", "one", "n", one_case))
+
+    def interrupted(folder, *_args):
+        (folder / "scaling.csv").write_text("half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cases, "scaling", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        cases.run(out, None, repeat=1, quick=True, commands=False, log=lambda *_: None)
+    assert {p.name: p.read_text() for p in out.iterdir()} == dict.fromkeys(cases.OUTPUTS, "an earlier run\n")
