@@ -2,8 +2,9 @@
 
 In this process: the derivation, the records, the identified building and the coarse resonance map. In processes
 of their own, started as the session begins and running beside the tests on the machine's second core (a test
-that needs one waits for it): the examples as a user runs them, `mrptmd validate --quick`, and a second quick
-device study for the byte-identical check.
+that needs one waits for it): the examples as a user runs them, `mrptmd validate --quick`, the report-prose
+test's small studies (nominal, a changed parameter, one seismic study) and the nominal one again for the
+byte-identical check.
 
 Only the tests that need the earthquake records ask for ``shared_records``; without them those tests skip and
 say where the records were looked for.
@@ -200,13 +201,6 @@ write_controller_study(out, loaded, facts["calibrated_building"], (1.0,), 1.5, l
 """
 
 
-def _records_complete() -> Path | None:
-    from mrptmd.validation.building.records import RECORDS
-
-    folder = Path(os.environ.get("MRPTMD_RECORDS") or ROOT.parent / "shared" / "records")
-    return folder if all((folder / spec.filename).is_file() for spec in RECORDS.values()) else None
-
-
 def _prose_runs(folder: Path) -> dict:
     runs = {"change": PROSE_CHANGE}
     for name, overrides in (("nominal", {}), ("changed", {"overrides": PROSE_CHANGE})):
@@ -214,10 +208,9 @@ def _prose_runs(folder: Path) -> dict:
         out = folder / name / "results"
         out.parent.mkdir(parents=True)
         runs[name] = Job([sys.executable, "-c", PROSE_DEVICE_STUDY, str(out), settings], out)
-    records = _records_complete()
-    if records is not None:
+    if RECORDS.is_dir():
         out, device_map = folder / "seismic", folder / "nominal" / "results" / "amplitude_map.csv"
-        runs["seismic"] = Job([sys.executable, "-c", PROSE_SEISMIC_STUDY, str(out), str(records), str(device_map)], out)
+        runs["seismic"] = Job([sys.executable, "-c", PROSE_SEISMIC_STUDY, str(out), str(RECORDS), str(device_map)], out)
     return runs
 
 
