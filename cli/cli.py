@@ -284,12 +284,24 @@ def _study(args) -> int:
 
         build_study_report(out, config.drift_threshold)
         return 0
-    out = _output_folder(str(out))
-    from mrptmd.validation.ensemble.runner import run_study
+    from mrptmd.validation.ensemble.runner import connect, run_study
 
-    result = run_study(
-        config, out, args.scheduler, args.workers, max_tasks=args.max_tasks, retry_failed=args.retry_failed
-    )
+    # A scheduler is reached (or refused) before the output folder is touched or any motion is written.
+    client = connect(args.scheduler) if args.scheduler else None
+    out = _output_folder(str(out))
+    try:
+        result = run_study(
+            config,
+            out,
+            args.scheduler,
+            args.workers,
+            client=client,
+            max_tasks=args.max_tasks,
+            retry_failed=args.retry_failed,
+        )
+    finally:
+        if client is not None:
+            client.close()
     if result.tasks_run == 0:
         print(f"study: nothing to run, all {result.tasks_total} tasks are done; results in {out / 'results'}")
         return 0

@@ -16,6 +16,7 @@ import hashlib
 import os
 import shutil
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -108,14 +109,41 @@ class _Progress:
         self.stream.flush()
 
 
+CONNECT_TIMEOUT_S = 10.0
+
+
+def connect(scheduler: str, timeout_s: float | None = None):
+    """A client of the scheduler at ``scheduler``, or an ``InputError`` within about ``timeout_s`` seconds.
+
+    distributed's own timeout bounds the TCP connect but not the handshake: a port that accepts and never speaks
+    Dask would hold ``Client`` forever. So the attempt runs in a thread of its own and is given up at the deadline.
+    """
+    from distributed import Client
+
+    timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
+    outcome = {}
+
+    def attempt():
+        try:
+            outcome["client"] = Client(scheduler, timeout=timeout_s)
+        except Exception as err:  # refused, unreachable, not an address: all the same answer to the user
+            outcome["error"] = err
+
+    thread = threading.Thread(target=attempt, name="mrptmd-connect", daemon=True)
+    thread.start()
+    thread.join(timeout_s + 2.0)
+    if "client" in outcome:
+        return outcome["client"]
+    error = outcome.get("error")
+    reason = f"{type(error).__name__}: {error}" if error else f"no Dask handshake within {timeout_s:g} s"
+    raise InputError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({reason})")
+
+
 def _client(scheduler: str | None, workers: int | None):
     from distributed import Client, LocalCluster
 
     if scheduler:
-        try:
-            return Client(scheduler)
-        except (OSError, TimeoutError, ValueError) as err:  # refused, unreachable, or not an address at all
-            raise InputError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({err})") from None
+        return connect(scheduler)
     cluster = LocalCluster(
         n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True, dashboard_address=None
     )
