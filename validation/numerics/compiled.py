@@ -5,19 +5,35 @@ into a shared library and loads each Function back with ``casadi.external``. The
 ``build/cache/compiled/`` (or ``$MRPTMD_CACHE``) by a SHA-256 of the C source, the compiler command and the
 CasADi version, so a Function is compiled once per machine and loaded in milliseconds afterwards.
 
-Where no C compiler is found, or compiling fails, or ``MRPTMD_COMPILE=0`` is set, the Functions run in
-CasADi's virtual machine instead: the same expressions, slower, never a different answer. One line on
-standard error says so, once per process.
+The cache heals itself. Beside each library ``NAME-KEY.so`` lies its record ``NAME-KEY.so.json`` (the
+library's SHA-256 and size, the compiler command, the CasADi version), written when it is built. A library
+is hashed and checked against its record *before* ``casadi.external`` opens it, so a truncated or
+overwritten file is never mapped (mapping one dies with SIGBUS). A mismatch, a missing or unreadable record,
+or a library that fails to load is rebuilt. Builds of one library are serialised across processes by a lock
+file (``.NAME-KEY.so.lock``) and happen in a private folder inside the cache; the library and then its record
+are moved into place with ``os.replace``, so a concurrent process sees the old complete file or the new
+complete one, never half of one.
+
+Where no C compiler is found, ``CC`` names one that does not exist or cannot compile, compiling or loading
+fails even after a rebuild, or ``MRPTMD_COMPILE=0`` is set, the Functions run in CasADi's virtual machine
+instead: the same expressions, slower, never a different answer. One line on standard error says so and why,
+once per process and reason. A cache folder that cannot be used (a file, not writable) is said so in one line
+and a temporary folder is used instead.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import json
 import os
+import shlex
 import shutil
 import subprocess
 import sys
 import tempfile
+import time
+from collections.abc import Iterator
 from functools import cache
 from pathlib import Path
 
@@ -28,32 +44,84 @@ from mrptmd.paths import compiled_cache
 
 # -O2 is where gcc stops paying off for CasADi's straight-line code; -O3 compiles slower for nothing here.
 CFLAGS = ("-O2", "-fPIC", "-shared")
+COMPILE_TIMEOUT_S = 900  # the largest core compiles in seconds; a compiler that hangs is not waited for
+STALE_S = 3600  # build folders and temporary files older than this were left by a killed process
+RECORD_FORMAT = 1
 
 
-def cache_dir() -> Path:
-    """Where compiled libraries live (``mrptmd.paths.compiled_cache``), else a temporary folder if unwritable."""
-    folder = compiled_cache()
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / ".writable"
-        probe.touch()
-    except OSError:
-        folder = Path(tempfile.gettempdir()) / "mrptmd-compiled"
-        folder.mkdir(parents=True, exist_ok=True)
-    return folder
-
-
-def compiler() -> str | None:
-    """The C compiler to use ($CC, else cc or gcc on the PATH), or None."""
-    for name in (os.environ.get("CC"), "cc", "gcc"):
-        if name and shutil.which(name):
-            return shutil.which(name)
-    return None
+@cache
+def _say(message: str) -> None:
+    print(f"mrptmd: {message}", file=sys.stderr)
 
 
 @cache
 def _notice(reason: str) -> None:
     print(f"mrptmd: {reason}; running CasADi's virtual machine instead (same results, slower)", file=sys.stderr)
+
+
+def _unusable(folder: Path) -> str | None:
+    """Why compiled libraries cannot be written into ``folder`` (created if absent), or None."""
+    if folder.exists() and not folder.is_dir():
+        return "not a folder"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        return f"cannot be created ({err.strerror or err})"
+    try:
+        handle, probe = tempfile.mkstemp(dir=folder, prefix=".probe-")
+        os.close(handle)
+        os.unlink(probe)
+    except OSError as err:
+        return f"not writable ({err.strerror or err})"
+    return None
+
+
+def cache_dir() -> Path | None:
+    """Where compiled libraries live (``mrptmd.paths.compiled_cache``), else a temporary folder if that is
+    unusable (one notice), else None (the virtual machine, one notice)."""
+    folder = compiled_cache()
+    problem = _unusable(folder)
+    if problem is None:
+        return folder
+    configured = os.environ.get("MRPTMD_CACHE")
+    named = f"MRPTMD_CACHE={configured}" if configured else str(folder)
+    fallback = Path(tempfile.gettempdir()) / f"mrptmd-compiled-{_user()}"
+    fallback_problem = _unusable(fallback)
+    if fallback_problem is None:
+        _say(f"{named}: {problem}; caching compiled libraries in {fallback} instead")
+        return fallback
+    _notice(f"{named}: {problem}, and the fallback {fallback}: {fallback_problem}")
+    return None
+
+
+def _user() -> str:
+    getuid = getattr(os, "getuid", None)
+    return str(getuid()) if getuid else (os.environ.get("USERNAME") or "user")
+
+
+def _compiler_command() -> tuple[list[str] | None, str]:
+    """The compiler command ($CC, which may carry arguments, else cc or gcc on the PATH) or None and why."""
+    configured = os.environ.get("CC", "").strip()
+    if configured:
+        try:
+            words = shlex.split(configured)
+        except ValueError as err:
+            return None, f"CC={configured}: cannot be read as a command ({err})"
+        found = shutil.which(words[0]) if words else None
+        if found is None:
+            return None, f"CC={configured}: no such compiler (not an executable file, nor on the PATH)"
+        return [found, *words[1:]], ""
+    for name in ("cc", "gcc"):
+        found = shutil.which(name)
+        if found:
+            return [found], ""
+    return None, "no C compiler found (set CC)"
+
+
+def compiler() -> str | None:
+    """The C compiler command to use ($CC, else cc or gcc on the PATH), or None."""
+    command, _ = _compiler_command()
+    return shlex.join(command) if command else None
 
 
 def _c_source(name: str, functions: list[ca.Function]) -> str:
@@ -65,6 +133,15 @@ def _c_source(name: str, functions: list[ca.Function]) -> str:
         return (Path(tmp) / f"{name}.c").read_text()
 
 
+def record_path(library: Path) -> Path:
+    """The record written beside a library when it is built: its SHA-256, size, compiler command, CasADi."""
+    return library.with_name(library.name + ".json")
+
+
+def _key(source: str, command: list[str]) -> str:
+    return hashlib.sha256("\n".join([source, *command, *CFLAGS, ca.__version__]).encode()).hexdigest()[:16]
+
+
 def compiled(name: str, functions: list[ca.Function]) -> dict[str, ca.Function]:
     """The Functions (keyed by their names) loaded from a compiled, cached library, or the originals."""
     originals = {f.name(): f for f in functions}
@@ -73,25 +150,153 @@ def compiled(name: str, functions: list[ca.Function]) -> dict[str, ca.Function]:
         return originals
     cc = compiler()
     if cc is None:
-        _notice("no C compiler found (set CC)")
+        _notice(_compiler_command()[1] or "no C compiler found (set CC)")
         return originals
+    folder = cache_dir()
+    if folder is None:
+        return originals
+    command = shlex.split(cc)
     source = _c_source(name, functions)
-    key = hashlib.sha256("\n".join([source, cc, *CFLAGS, ca.__version__]).encode()).hexdigest()[:16]
-    library = cache_dir() / f"{name}-{key}.so"
-    if not library.exists():
-        with tempfile.TemporaryDirectory() as tmp:
-            c_file, built = Path(tmp) / f"{name}.c", Path(tmp) / f"{name}.so"
+    library = folder / f"{name}-{_key(source, command)}.so"
+    loaded, _ = _load_checked(library, originals)
+    if loaded is not None:
+        return loaded
+    with _build_lock(library):
+        # Another process may have built it while this one waited for the lock.
+        loaded, damage = _load_checked(library, originals)
+        if loaded is not None:
+            return loaded
+        failure = _build(library, source, command)
+        if failure is not None:
+            _notice(f"{library}: {damage}; rebuilding it failed ({failure})" if damage else f"{library}: {failure}")
+            return originals
+        loaded, problem = _load_checked(library, originals)
+    if loaded is None:
+        _notice(f"{library}: built, but {problem}")
+        return originals
+    if damage:
+        _say(f"{library}: {damage}; rebuilt it")
+    return loaded
+
+
+def _load_checked(library: Path, originals: dict) -> tuple[dict[str, ca.Function] | None, str | None]:
+    """The Functions loaded from ``library`` if its bytes match its record, else None and what is wrong
+    (None where the library or its record is simply absent: built for the first time, no notice)."""
+    try:
+        data = library.read_bytes()
+    except FileNotFoundError:
+        return None, None
+    except OSError as err:
+        return None, f"cannot be read ({err.strerror or err})"
+    try:
+        record = json.loads(record_path(library).read_text())
+        expected, size = record["sha256"], record["bytes"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None, None  # no record (or an unreadable one): rebuilt without a word
+    if len(data) != size:
+        return None, f"damaged ({len(data)} bytes where {size} were built: truncated or overwritten)"
+    if hashlib.sha256(data).hexdigest() != expected:
+        return None, "damaged (its SHA-256 differs from the one recorded when it was built)"
+    try:
+        return {n: ca.external(n, str(library)) for n in originals}, None
+    except Exception as err:  # CasADi raises RuntimeError with the loader's whole search log
+        return None, f"cannot be loaded ({_loader_reason(err, library)})"
+
+
+def _loader_reason(err: Exception, library: Path) -> str:
+    """The dynamic loader's own reason from CasADi's multi-line message, else its first line."""
+    text = str(err)
+    for line in text.splitlines():
+        line = line.strip()
+        prefix = f"Error code: {library}: "
+        if line.startswith(prefix):
+            return line[len(prefix) :]
+    first = (text.strip().splitlines() or [type(err).__name__])[0]
+    return first[:200]
+
+
+@contextlib.contextmanager
+def _build_lock(library: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``.NAME.so.lock`` (POSIX ``flock``; released if the process dies)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: unique build folders and os.replace keep concurrent builds safe anyway
+        fcntl = None
+    handle = None
+    if fcntl is not None:
+        try:
+            handle = open(library.with_name(f".{library.name}.lock"), "a")  # held across the yield
+            fcntl.flock(handle, fcntl.LOCK_EX)
+        except OSError:
+            pass  # a filesystem without locks: still safe, at worst built twice
+    try:
+        yield
+    finally:
+        if handle is not None:
+            handle.close()
+
+
+def _build(library: Path, source: str, command: list[str]) -> str | None:
+    """Compile ``source`` into ``library`` and write its record, each atomically; None, or why it failed."""
+    folder = library.parent
+    _remove_stale(folder)
+    try:
+        with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+            c_file, built = Path(tmp) / f"{library.stem}.c", Path(tmp) / library.name
             c_file.write_text(source)
-            result = subprocess.run([cc, *CFLAGS, str(c_file), "-o", str(built), "-lm"], capture_output=True, text=True)
-            if result.returncode != 0:
-                first = (result.stderr.strip().splitlines() or ["(no output)"])[0]
-                _notice(f"compiling {name} failed ({first})")
-                return originals
-            # Move into place atomically so a concurrent process never loads a half-written library.
-            staged = library.with_suffix(f".{os.getpid()}.tmp")
-            shutil.copyfile(built, staged)
-            os.replace(staged, library)
-    return {n: ca.external(n, str(library)) for n in originals}
+            arguments = [*command, *CFLAGS, str(c_file), "-o", str(built), "-lm"]
+            try:
+                result = subprocess.run(arguments, capture_output=True, text=True, timeout=COMPILE_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                return f"{shlex.join(command)} took more than {COMPILE_TIMEOUT_S} s"
+            except OSError as err:
+                return f"{shlex.join(command)} cannot be run ({err.strerror or err})"
+            if result.returncode != 0 or not built.is_file():
+                lines = (result.stderr or result.stdout).strip().splitlines()
+                said = lines[0] if lines else f"exit code {result.returncode}, no output"
+                return f"compiling with {shlex.join(command)} failed: {said}"
+            data = built.read_bytes()
+            with open(built, "rb+") as handle:
+                os.fsync(handle.fileno())
+            record = {
+                "format": RECORD_FORMAT,
+                "library": library.name,
+                "sha256": hashlib.sha256(data).hexdigest(),
+                "bytes": len(data),
+                "command": [*command, *CFLAGS, "SOURCE.c", "-o", library.name, "-lm"],
+                "casadi": ca.__version__,
+                "built": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            }
+            # The library first, then its record: a reader that sees the new record sees the new library.
+            os.replace(built, library)
+            _write_atomically(record_path(library), (json.dumps(record, indent=1) + "\n").encode())
+    except OSError as err:
+        return f"writing into {folder} failed ({err.strerror or err})"
+    return None
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    handle, staged = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(data)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.chmod(staged, 0o644)
+        os.replace(staged, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(staged)
+        raise
+
+
+def _remove_stale(folder: Path) -> None:
+    """Build folders and temporary files left by a process killed mid-build, once they are an hour old."""
+    cutoff = time.time() - STALE_S
+    for leftover in [*folder.glob(".build-*"), *folder.glob(".*.tmp")]:
+        with contextlib.suppress(OSError):
+            if leftover.lstat().st_mtime < cutoff:
+                shutil.rmtree(leftover) if leftover.is_dir() else leftover.unlink()
 
 
 class Buffered:
