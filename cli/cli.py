@@ -120,6 +120,9 @@ def _load_records(folder: Path | None) -> dict:
 
 
 def _validate(args) -> int:
+    from mrptmd.locks import refuse_if_locked
+
+    refuse_if_locked(args.out)  # another run writing there: refused before anything else
     from mrptmd.validation.building.records import records_dir
     from mrptmd.validation.parameters import parameter_vector
     from mrptmd.validation.studies.pipeline import PipelineSettings
@@ -133,23 +136,30 @@ def _validate(args) -> int:
 
     check_resolvable(parameter_vector(overrides), settings.lowest_frequency_hz)
     out = _output_folder(args.out)
+    from mrptmd.locks import output_lock
 
-    from mrptmd.reports.build import build_report
-    from mrptmd.validation.studies.pipeline import run_pipeline
+    with output_lock(out, "validate"):
+        from mrptmd.reports.build import build_report
+        from mrptmd.validation.studies.pipeline import run_pipeline
 
-    # Build into a staging folder beside the output and swap it in only when complete: a failed run leaves
-    # the previous output as it was, and nothing of an earlier run (a seismic study not run now) stays behind.
-    staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
-    try:
-        run_pipeline(staging / "results", settings, overrides, records, folder)
-        build_report(staging / "results", staging / "report", log=lambda *_: None)
-        for part in ("results", "report"):
-            final = out / part
-            if final.exists():
-                final.rename(staging / f"previous-{part}")
-            (staging / part).rename(final)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        # Holding the lock, any staging folder here is a dead run's (killed before its own clean-up): removed.
+        for leftover in sorted(out.glob(".staging-*")):
+            if leftover.is_dir():
+                shutil.rmtree(leftover, ignore_errors=True)
+                print(f"mrptmd: removed {leftover}, left by an earlier validate that did not finish", file=sys.stderr)
+        # Build into a staging folder beside the output and swap it in only when complete: a failed run leaves
+        # the previous output as it was, and nothing of an earlier run (a seismic study not run now) stays behind.
+        staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+        try:
+            run_pipeline(staging / "results", settings, overrides, records, folder)
+            build_report(staging / "results", staging / "report", log=lambda *_: None)
+            for part in ("results", "report"):
+                final = out / part
+                if final.exists():
+                    final.rename(staging / f"previous-{part}")
+                (staging / part).rename(final)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
     print(f"report: {out / 'report' / 'index.html'} and {out / 'report' / 'report.md'}")
     return 0
 
@@ -262,6 +272,11 @@ parameter variant is one building simulation, executed on Dask (a LocalCluster o
 acceleration, peak inter-storey drift ratio, base shear, Ohtori-style indices against the same motion's no-TMD
 run) into OUT/results/part-*.parquet. A re-run skips finished tasks: an interrupted study resumes. A failed
 task is recorded with its reason. --report draws the summary (OUT/report/index.html). See README, 'Studies'.
+
+Task ids come from content (motion bytes, scale, controller, variant, building, similitude, code version) and
+OUT/study_identity.json records what the results are of: a re-run with a changed config, record files or code
+is refused, saying what changed (use another --out, or --fresh to empty OUT first). One run writes into OUT at
+a time (OUT/.mrptmd.lock); SIGTERM stops a study as Ctrl-C does, keeping what finished.
 """
 
 
@@ -275,16 +290,29 @@ def _study(args) -> int:
     if args.max_tasks is not None and args.max_tasks < 1:
         raise InputError(f"--max-tasks {args.max_tasks}: allowed >= 1")
     if args.report:
+        if args.fresh:
+            raise InputError("--fresh with --report: --report draws the results there, --fresh would remove them")
         from mrptmd.reports.study_report import build_study_report
 
         build_study_report(out, config.drift_threshold)
         return 0
     out = _output_folder(str(out))
-    from mrptmd.validation.ensemble.runner import run_study
+    from mrptmd.locks import output_lock, terminate_as_interrupt
 
-    result = run_study(
-        config, out, args.scheduler, args.workers, max_tasks=args.max_tasks, retry_failed=args.retry_failed
-    )
+    # SIGTERM as Ctrl-C: the finished chunk written, the cluster and the lock let go. The lock is taken before
+    # the heavy imports, so a second study into the folder is refused at once.
+    with terminate_as_interrupt(), output_lock(out, f"study --config {args.config}"):
+        from mrptmd.validation.ensemble.runner import run_study
+
+        result = run_study(
+            config,
+            out,
+            args.scheduler,
+            args.workers,
+            max_tasks=args.max_tasks,
+            retry_failed=args.retry_failed,
+            fresh=args.fresh,
+        )
     if result.tasks_run == 0:
         print(f"study: nothing to run, all {result.tasks_total} tasks are done; results in {out / 'results'}")
         return 0
@@ -378,6 +406,9 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--max-tasks", type=int, help="run at most this many of the unfinished tasks")
     study.add_argument("--retry-failed", action="store_true", help="run the failed tasks again")
     study.add_argument("--report", action="store_true", help="draw the summary of the results so far (no run)")
+    study.add_argument(
+        "--fresh", action="store_true", help="empty the results folder of its study first (a changed config)"
+    )
     study.set_defaults(func=_study)
     return parser
 
@@ -395,7 +426,12 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"mrptmd: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
+        from mrptmd.locks import Terminated
+
+        if isinstance(err, Terminated):
+            print("mrptmd: terminated (SIGTERM); earlier complete output is left as it was", file=sys.stderr)
+            return 143
         print("mrptmd: interrupted; earlier complete output is left as it was", file=sys.stderr)
         return 130
     except Exception as err:

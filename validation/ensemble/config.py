@@ -88,13 +88,19 @@ class Task:
     controller: str
     variant: Variant
     motion_sha256: str
+    study_building: dict = field(default_factory=dict)  # the study's [building]; the variant's goes over it
+    id: str = field(default="", compare=False)  # from content (``identity.task_id``), computed when not given
+
+    def __post_init__(self):
+        if not self.id:
+            from mrptmd.validation.ensemble.identity import task_id
+
+            object.__setattr__(self, "id", task_id(self))
 
     @property
-    def id(self) -> str:
-        """Names the work, not the order: the same motion, scale, controller and variant keep their id."""
-        key = [self.motion_sha256, repr(float(self.scale)), self.controller, self.variant.name]
-        key += [json.dumps(getattr(self.variant, part), sort_keys=True) for part in ("device", "form", "building")]
-        return hashlib.sha256("|".join(key).encode()).hexdigest()[:20]
+    def building(self) -> dict:
+        """The building as simulated: the study's [building] table with the variant's over it."""
+        return {**self.study_building, **self.variant.building}
 
 
 def parse_controller(text: str) -> tuple[str, float | None]:
@@ -204,6 +210,40 @@ def _check_building(where, building, problems) -> dict:
     return dict(building)
 
 
+def _check_duplicates(path, study, families, variants, problems) -> None:
+    """A controller, scale, family site or variant given twice would run the same tasks twice."""
+    seen: dict = {}
+    for c in study["controllers"]:
+        try:
+            kind, current = parse_controller(c)
+        except (TypeError, ValueError):
+            continue  # reported by _check_study
+        seen.setdefault((kind, current), []).append(c)
+    for given in seen.values():
+        if len(given) > 1:
+            problems.append(f"{path}: [study] controllers: {' and '.join(map(repr, given))} are one controller twice")
+    scales = [float(s) for s in study["scales"] if isinstance(s, int | float) and not isinstance(s, bool)]
+    twice = sorted({s for s in scales if scales.count(s) > 1})
+    if twice:
+        problems.append(f"{path}: [study] scales: {', '.join(f'{s:g}' for s in twice)} given twice")
+    sites = [f["site"] if isinstance(f["site"], str) else None for f in families]
+    for site in sorted({s for s in sites if sites.count(s) > 1 and s in SITES}):
+        numbers = [str(k + 1) for k, s in enumerate(sites) if s == site]
+        problems.append(
+            f"{path}: [[families]] #{', #'.join(numbers)} are all site {site!r}: their motion files would share names "
+            f"({site}_000.txt, ...); give one family of that site with a larger count"
+        )
+    contents: dict = {}
+    for v in variants:
+        key = json.dumps([v.device, v.form, v.building], sort_keys=True, default=str)
+        contents.setdefault(key, []).append(v.name)
+    for names in contents.values():
+        if len(names) > 1:
+            problems.append(
+                f"{path}: [[variants]] {' and '.join(map(repr, names))} are the same variant (device, form, building)"
+            )
+
+
 def load_study(path: str | Path) -> StudyConfig:
     path = Path(path)
     if not path.is_file():
@@ -220,6 +260,7 @@ def load_study(path: str | Path) -> StudyConfig:
     families = _check_families(path, data.get("families", []), problems)
     variants = _check_variants(path, data.get("variants", []), problems)
     building = _check_building(f"{path}: [building]", data.get("building", {}), problems)
+    _check_duplicates(path, study, families, variants, problems)
     records = data.get("study", {}).get("records")
     folder = None
     if records is not None:
@@ -259,9 +300,21 @@ def motion_files(config: StudyConfig, motions_folder: Path) -> list[Path]:
 
 
 def tasks(config: StudyConfig, files: list[Path]) -> list[Task]:
-    digests = {f: hashlib.sha256(read_input(Path(f), "motion file", binary=True)).hexdigest() for f in files}
+    """Every motion x scale x controller x variant; a motion listed twice or two files of one motion (the same
+    bytes under two names) are refused: their tasks would be one task twice."""
+    files = [Path(f) for f in files]
+    twice = sorted({f.name for f in files if files.count(f) > 1})
+    if twice:
+        raise InputError(f"{config.path}: motion files listed twice: {', '.join(twice)}")
+    digests = {f: hashlib.sha256(read_input(f, "motion file", binary=True)).hexdigest() for f in files}
+    by_digest: dict[str, list[str]] = {}
+    for f, digest in digests.items():
+        by_digest.setdefault(digest, []).append(f.name)
+    same = [" and ".join(names) for names in by_digest.values() if len(names) > 1]
+    if same:
+        raise InputError(f"{config.path}: {'; '.join(same)} are the same motion (identical bytes); keep one of each")
     return [
-        Task(Path(f), scale, controller, variant, digests[f])
+        Task(f, scale, controller, variant, digests[f], config.building)
         for f in files
         for scale in config.scales
         for controller in config.controllers

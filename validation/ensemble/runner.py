@@ -1,9 +1,12 @@
 """Run a study on Dask: tasks to workers, results into a Parquet dataset, resumable, with progress.
 
 The dataset is ``OUT/results/part-NNNNN.parquet``, one file per chunk of finished tasks (written atomically),
-beside ``OUT/study.toml`` (the config as given) and ``OUT/provenance.json``. A re-run reads the task ids already
-in the dataset and submits only the others, so an interrupted study resumes where it stopped; a failed task is a
-row with status 'failed' and its reason, and is not retried unless ``retry_failed``.
+beside ``OUT/study.toml`` (the config as given), ``OUT/study_identity.json`` (what the results are the results
+of, ``identity``) and ``OUT/provenance.json``. A re-run reads the task ids already in the dataset and submits
+only the others, so an interrupted study resumes where it stopped; a re-run with a config (records, code) of
+another identity is refused, unless ``fresh`` empties the folder first. A failed task is a row with status
+'failed' and its reason, and is not retried unless ``retry_failed``; a retried task's new rows replace its old
+ones. One run at a time writes into a folder (``mrptmd.locks``): a second is refused at once.
 
 Executed on ``dask.distributed``: a ``LocalCluster`` with one single-threaded worker process per core unless an
 existing scheduler's address (or a client) is given. The compiled building core is built once on the client
@@ -12,7 +15,6 @@ existing scheduler's address (or a client) is given. The compiled building core 
 
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
 import sys
@@ -23,11 +25,16 @@ from pathlib import Path
 import pandas as pd
 
 from mrptmd.errors import InputError
+from mrptmd.locks import output_lock
 from mrptmd.validation.building import simulation
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import StudyConfig, Task, motion_files, parse_controller, tasks
-from mrptmd.validation.ensemble.dataset import finished_ids
+from mrptmd.validation.ensemble.dataset import finished_ids, parts, read_part
+from mrptmd.validation.ensemble.identity import IDENTITY_NAME, check_resume, study_identity, write_identity
 from mrptmd.validation.parameters import parameter_vector
+
+# What a study writes into its folder, and all that ``fresh`` removes (nothing else of the folder is touched).
+STUDY_OUTPUTS = ("results", "motions", "report", "study.toml", "provenance.json", IDENTITY_NAME)
 
 
 @dataclass
@@ -53,6 +60,44 @@ def _write_part(results: Path, frames: list[pd.DataFrame]) -> None:
     staging.rename(target)  # a reader (or a resumed run) never sees half a file
 
 
+def _drop_superseded(results: Path) -> int:
+    """Remove from older parts the rows of tasks that a newer part holds again (a retried task); returns how many
+    tasks' old rows went. Each part is rewritten atomically; a part left empty is removed."""
+    found = parts(results)
+    ids = {part: set(read_part(part, columns=["task_id"])["task_id"]) for part in found}
+    newest = {task_id: part for part in found for task_id in ids[part]}
+    dropped = 0
+    for part in found:
+        stale = {task_id for task_id in ids[part] if newest[task_id] != part}
+        if not stale:
+            continue
+        keep = read_part(part)
+        keep = keep[~keep["task_id"].isin(stale)]
+        if keep.empty:
+            part.unlink()
+        else:
+            staging = part.with_name(f".{part.name}.tmp")
+            keep.to_parquet(staging, index=False)
+            staging.replace(part)
+        dropped += len(stale)
+    return dropped
+
+
+def _empty(out: Path, log) -> None:
+    removed = []
+    for name in STUDY_OUTPUTS:
+        path = out / name
+        if path.is_dir():
+            shutil.rmtree(path)
+        elif path.exists():
+            path.unlink()
+        else:
+            continue
+        removed.append(name)
+    if removed:
+        log(f"[study] --fresh: removed {', '.join(removed)} from {out}")
+
+
 def _law_maps(config: StudyConfig, log) -> dict[str, str] | None:
     """Per variant, the coarse resonance map (CSV) its amplitude-aware controller's law is fitted from on a worker:
     the law belongs to the variant's own device (parameters and device form)."""
@@ -75,7 +120,7 @@ def prebuild(config: StudyConfig, work: list[Task]) -> None:
     """Compile every building core the tasks need, once, here: workers then load them from the disk cache."""
     for task in work:
         record = ensemble_tasks._record(str(task.motion), task.motion_sha256)
-        p, _ = ensemble_tasks.building_design({**config.building, **task.variant.building}, task.variant.device)
+        p, _ = ensemble_tasks.building_design(task.building, task.variant.device)
         kind, _ = parse_controller(task.controller)
         mode = {"no_tmd": "no_tmd", "stft": "semi_active", "amplitude_aware": "semi_active"}.get(kind, "passive_off")
         simulation.prepare(record, mode, p, device=task.variant.device_form())  # cached: a repeat costs a lookup
@@ -132,25 +177,41 @@ def run_study(
     retry_failed: bool = False,
     log=print,
     progress_stream=sys.stderr,
+    fresh: bool = False,
 ) -> StudyRun:
-    """Every task of ``config`` not yet in ``out``; returns what was run and how fast."""
+    """Every task of ``config`` not yet in ``out``; returns what was run and how fast. ``fresh`` empties the
+    study's files from ``out`` first; without it, ``out`` must hold no results or results of this same study."""
+    out = Path(out)
+    with output_lock(out, f"study --config {config.path}", notice=log):
+        return _run_study(config, out, scheduler, workers, client, max_tasks, retry_failed, log, progress_stream, fresh)
+
+
+def _run_study(config, out, scheduler, workers, client, max_tasks, retry_failed, log, progress_stream, fresh):
     from distributed import as_completed
 
     from mrptmd.validation.studies.provenance import write_provenance
 
-    out = Path(out)
+    identity = study_identity(config)
+    if fresh:
+        _empty(out, log)
+    check_resume(out, identity)
     results = out / "results"
     results.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(config.path, out / "study.toml")
     files = motion_files(config, out / "motions")
+    work = tasks(config, files)
+    shutil.copyfile(config.path, out / "study.toml")
+    write_identity(out, identity)
+    stale = _drop_superseded(results)  # an interrupted retry's older rows
+    if stale:
+        log(f"[study] {stale} tasks run again earlier: their older rows removed")
     loaded, unreadable = {}, {}
-    for f in files:  # read and checked once here; a bad file's tasks become failed rows, the study goes on
+    for task in {t.motion: t for t in work}.values():  # read and checked once; a bad file's tasks fail, the rest go on
+        f = task.motion
         try:
-            loaded[f.stem] = ensemble_tasks._record(str(f), hashlib.sha256(f.read_bytes()).hexdigest())
+            loaded[f.stem] = ensemble_tasks._record(str(f), task.motion_sha256)
         except (ValueError, OSError) as err:
             unreadable[f] = str(err)
             log(f"[study] {f.name}: {err}; its tasks are recorded as failed")
-    work = tasks(config, files)
     done = finished_ids(results, include_failed=not retry_failed)
     todo = [t for t in work if t.id not in done]
     if max_tasks is not None:
@@ -164,6 +225,7 @@ def run_study(
             "tasks": len(work),
             "variants": [vars(v) for v in config.variants],
             "building": config.building,
+            "identity_sha256": identity["sha256"],
         },
     )
     skipped = sum(t.id in done for t in work)
@@ -187,7 +249,6 @@ def run_study(
             client.submit(
                 ensemble_tasks.run,
                 task,
-                config_building=config.building,
                 law_map_csv=maps.get(task.variant.name),
                 pure=False,
             )
@@ -195,16 +256,17 @@ def run_study(
         ]
         for future in as_completed(futures):
             frame = future.result()
+            buffer.append(frame)  # first: an interrupt from here on keeps this task (written in ``finally``)
             bad = bool((frame["status"] == "failed").any())
             failed += bad
             progress.update(bad)
-            buffer.append(frame)
             if len(buffer) >= config.chunk_size:
                 _write_part(results, buffer)
                 buffer = []
     finally:
         if buffer:  # an interrupted run keeps what finished
             _write_part(results, buffer)
+        _drop_superseded(results)  # the retried tasks' old rows
         if own:
             cluster = getattr(client, "cluster", None)
             client.close()

@@ -83,8 +83,13 @@ def source_of(motion: Path) -> str:
     return prefix if prefix in SITES and motion.stem[len(prefix) :].lstrip("_").isdigit() else "record"
 
 
-def run(task: Task, config_building: dict, law_map_csv: str | None = None) -> pd.DataFrame:
-    """Metric rows of one task; a failure becomes one row with status 'failed' and its reason, never a raise."""
+def run(task: Task, config_building: dict | None = None, law_map_csv: str | None = None) -> pd.DataFrame:
+    """Metric rows of one task; a failure becomes one row with status 'failed' and its reason, never a raise.
+
+    The building is the task's own (``task.building``, part of its id); ``config_building``, if given, must be
+    the study's [building] the task was made with."""
+    if config_building is not None and dict(config_building) != task.study_building:
+        raise RuntimeError(f"task {task.id} was made with [building] {task.study_building}, not {config_building}")
     base = {
         "task_id": task.id,
         "motion": task.motion.name,
@@ -96,7 +101,7 @@ def run(task: Task, config_building: dict, law_map_csv: str | None = None) -> pd
     try:
         record = _record(str(task.motion), task.motion_sha256)
         base["pga_g"] = record.pga_g * task.scale
-        p, gain = building_design({**config_building, **task.variant.building}, task.variant.device)
+        p, gain = building_design(task.building, task.variant.device)
         similitude = simulation.Similitude(amplitude_factor=gain * task.scale)
         device = task.variant.device_form()
         kind, current = parse_controller(task.controller)
