@@ -9,7 +9,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from mrptmd.errors import InputError
+from mrptmd.errors import DivergedError, InputError
 
 DERIVE_HELP = """\
 Derive the MR-PTMD model with SymPy and write generated/.
@@ -106,10 +106,12 @@ def _params(args) -> int:
 
 
 def _in_range(option: str, value: float, low: float, high: float, unit: str, closed_low: bool = False) -> None:
+    """Refuse ``value`` outside its range, naming it as given: ``option`` is '--name', or a template with {}."""
     above_low = value >= low if closed_low else value > low
     if not (math.isfinite(value) and above_low and value <= high):
         bracket = "[" if closed_low else "("
-        raise InputError(f"{option} {value:g}: allowed {bracket}{low:g}, {high:g}]{unit}")
+        named = option.format(f"{value:g}") if "{}" in option else f"{option} {value:g}"
+        raise InputError(f"{named}: allowed {bracket}{low:g}, {high:g}]{unit}")
 
 
 def _load_records(folder: Path | None) -> dict:
@@ -117,6 +119,41 @@ def _load_records(folder: Path | None) -> dict:
     from mrptmd.validation.building.records import RECORDS, load_record
 
     return {name: load_record(name, folder) for name in RECORDS} if folder else {}
+
+
+def _given(args, overrides: dict) -> str:
+    """The device parameters given, each as the user gave it: '--set k_t=100' or 'FILE: [device] k_t = 100'."""
+    typed = dict(args.set or [])
+    return ", ".join(
+        f"--set {name}={value:g}" if name in typed else f"{args.params}: [device] {name} = {value:g}"
+        for name, value in overrides.items()
+    )
+
+
+def _check_event_reference(args, overrides: dict, settings) -> None:
+    """Run the validation's event-reference cases (a fraction of a second with --quick, a few seconds without) on
+    the given device before any work: a device they cannot follow (a stick mode too fast for their steps, events
+    piling up) is refused at once, naming the parameters, instead of after the sweeps."""
+    import numpy as np
+
+    from mrptmd.generated import device_stick
+    from mrptmd.validation.device import hybrid
+    from mrptmd.validation.parameters import parameter_vector
+
+    def stick_mode_hz(p) -> float:  # the pendulum on the locked damper, the frame on its mount
+        return float(np.abs(np.linalg.eigvals(device_stick.linear_state_space(p)[0])).min() / (2 * np.pi))
+
+    p = parameter_vector(overrides)
+    for coupling in ("rigid", "finite"):
+        for frequency, current in settings.device.agreement_cases:
+            try:
+                hybrid.simulate_sine(frequency, current, p=p, cycles=settings.device.cycles, coupling=coupling)
+            except (FloatingPointError, hybrid.MissedEventError) as err:
+                raise InputError(
+                    f"{_given(args, overrides)}: the validation's event reference cannot follow this device "
+                    f"(its stick mode at {stick_mode_hz(p):.3g} Hz, nominal {stick_mode_hz(parameter_vector()):.3g} "
+                    f"Hz): {err}"
+                ) from None
 
 
 def _validate(args) -> int:
@@ -132,6 +169,8 @@ def _validate(args) -> int:
     from mrptmd.validation.device.sensitivity import check_resolvable
 
     check_resolvable(parameter_vector(overrides), settings.lowest_frequency_hz)
+    if overrides:  # the nominal device passes by construction; a changed one is tried on the event reference first
+        _check_event_reference(args, overrides, settings)
     out = _output_folder(args.out)
 
     from mrptmd.reports.build import build_report
@@ -141,7 +180,12 @@ def _validate(args) -> int:
     # the previous output as it was, and nothing of an earlier run (a seismic study not run now) stays behind.
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
     try:
-        run_pipeline(staging / "results", settings, overrides, records, folder)
+        try:
+            run_pipeline(staging / "results", settings, overrides, records, folder)
+        except DivergedError as err:
+            if not overrides:
+                raise
+            raise DivergedError(f"{err} (with the device parameters given: {_given(args, overrides)})") from None
         build_report(staging / "results", staging / "report", log=lambda *_: None)
         for part in ("results", "report"):
             final = out / part
@@ -154,6 +198,9 @@ def _validate(args) -> int:
     return 0
 
 
+SEISMIC_MODES = ("no_tmd", "passive_off", "passive_on", "semi_active", "constant_current")
+
+
 def _seismic(args) -> int:
     from mrptmd.validation.building import identification, simulation
     from mrptmd.validation.building.controllers import StftController
@@ -161,6 +208,14 @@ def _seismic(args) -> int:
     from mrptmd.validation.parameters import parameter_values
     from mrptmd.validation.studies.parameter_files import load_settings
 
+    if args.mode not in SEISMIC_MODES:
+        raise InputError(f"--mode {args.mode}: allowed {', '.join(SEISMIC_MODES)}")
+    if args.mode == "constant_current" and args.current is None:
+        raise InputError("--mode constant_current needs --current A (the damper's constant current, 0-3 A)")
+    if args.current is not None:
+        if args.mode != "constant_current":
+            raise InputError(f"--current {args.current:g}: only with --mode constant_current (not {args.mode})")
+        _in_range("--current", args.current, 0.0, 3.0, " A (the damper's current)", closed_low=True)
     empty = {"device": {}, "building": {}, "controller": {}, "similitude": {}}
     settings = load_settings(args.params) if args.params else empty
     device = {**settings["device"], **dict(args.set or [])}  # the command line wins over the file
@@ -168,30 +223,58 @@ def _seismic(args) -> int:
     similitude_file, controller_file = settings["similitude"], settings["controller"]
     defaults = simulation.Similitude()
 
-    def chosen(cli_value, file_values, key, default):
-        return cli_value if cli_value is not None else file_values.get(key, default)
+    def chosen(option, cli_value, file_values, section, key, default):
+        """A setting and who gave it (a template for ``_in_range``): the option as typed, else the file's key,
+        else the default."""
+        if cli_value is not None:
+            return cli_value, option + " {}"
+        if key in file_values:
+            return file_values[key], f"{args.params}: [{section}] {key} = {{}}"
+        return default, f"{option} {{}} (the default)"
 
-    acceleration_scale = chosen(
-        args.acceleration_scale, similitude_file, "acceleration_scale", defaults.acceleration_scale
+    acceleration_scale, scale_from = chosen(
+        "--acceleration-scale",
+        args.acceleration_scale,
+        similitude_file,
+        "similitude",
+        "acceleration_scale",
+        defaults.acceleration_scale,
     )
-    amplitude = chosen(args.amplitude, similitude_file, "amplitude_factor", defaults.amplitude_factor)
-    _in_range("--acceleration-scale", acceleration_scale, 0.0, 10.0, "")
-    _in_range("--amplitude", amplitude, 0.0, 100.0, " (the shaker's gain)")
+    amplitude, amplitude_from = chosen(
+        "--amplitude", args.amplitude, similitude_file, "similitude", "amplitude_factor", defaults.amplitude_factor
+    )
+    _in_range(scale_from, acceleration_scale, 0.0, 10.0, "")
+    _in_range(amplitude_from, amplitude, 0.0, 100.0, " (the shaker's gain)")
     folder = records_dir(args.records)
     if folder is None:
         raise InputError(NO_RECORDS)
     record = load_record(args.record, folder)
     base = StftController(**controller_file)
-    window = chosen(args.window, controller_file, "window_s", base.window_s)
-    delay = chosen(args.delay, controller_file, "delay_s", base.delay_s)
+    window, window_from = chosen("--window", args.window, controller_file, "controller", "window_s", base.window_s)
+    delay, delay_from = chosen("--delay", args.delay, controller_file, "controller", "delay_s", base.delay_s)
     time_scale = similitude_file.get("time_scale", defaults.time_scale)
+    model_dt, model_samples = record.dt * time_scale, record.acceleration_g.size
     model_duration = record.duration * time_scale
     hop = base.hop_s
-    _in_range("--window", window, hop, model_duration, " s (from one controller hop to the record's model time)")
-    _in_range("--delay", delay, 0.0, model_duration, " s (up to the record's model time)", closed_low=True)
+    of_record = f"{record.name}'s {model_duration:g} s of model time"
+    controlled = args.mode == "semi_active"  # the controller's settings matter there, or where they were given
+    if controlled or not window_from.endswith("(the default)"):
+        _in_range(window_from, window, hop, model_duration, f" s (from one controller hop to {of_record})")
+    if controlled or not delay_from.endswith("(the default)"):
+        _in_range(delay_from, delay, 0.0, model_duration, f" s (up to {of_record})", closed_low=True)
     if 0 < delay < hop:
-        raise InputError(f"--delay {delay:g}: shorter than one controller hop ({hop:g} s), it would round to 0")
+        named = delay_from.format(f"{delay:g}")
+        raise InputError(f"{named}: shorter than one controller hop ({hop:g} s), it would round to 0")
     controller = StftController(**{**controller_file, "window_s": window, "delay_s": delay})
+    if controlled:  # the band against the record's sampling, before the building is identified
+        try:
+            controller.check_record(model_dt, model_samples, f"record {record.name}")
+        except InputError as err:
+            lines = [
+                f"{args.params}: [controller] {line}" if line.split(" ")[0] in controller_file else line
+                for line in str(err).splitlines()
+            ]
+            raise InputError("\n".join(lines)) from None
     identified = identification.identify(device_overrides=device)
     storeys = settings["building"]
     floors = range(1, identification.FLOORS + 1)
@@ -201,7 +284,7 @@ def _seismic(args) -> int:
     damping = args.c_s if args.c_s is not None else damping
     p = identification.building_vector(stiffness, damping, device, m_f=storeys.get("m_f"), h_f=storeys.get("h_f"))
     similitude = simulation.Similitude(time_scale, acceleration_scale, amplitude)
-    run = simulation.simulate(record, args.mode, p, similitude, controller)
+    run = simulation.simulate(record, args.mode, p, similitude, controller, current_a=args.current)
     metrics = simulation.floor_metrics(run)
     print(f"{record.description}, mode {args.mode}: floor, peak/RMS displacement [mm], peak/RMS acceleration [g]")
     for floor in range(5):
@@ -247,6 +330,8 @@ def _bench(args) -> int:
 
 def _assignment(text: str) -> tuple[str, float]:
     name, sep, value = text.partition("=")
+    if sep and not name.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: the parameter name before '=' is empty; expected NAME=VALUE")
     try:
         if not sep:
             raise ValueError
@@ -332,7 +417,10 @@ def build_parser() -> argparse.ArgumentParser:
     validate.set_defaults(func=_validate)
     seismic = sub.add_parser("seismic", parents=[debug], help="run one record through the building in one mode")
     seismic.add_argument("--record", required=True, help="elcentro, mexico or northridge")
-    seismic.add_argument("--mode", default="semi_active", help="no_tmd, passive_off, passive_on or semi_active")
+    seismic.add_argument(
+        "--mode", default="semi_active", help="no_tmd, passive_off, passive_on, semi_active or constant_current"
+    )
+    seismic.add_argument("--current", type=float, help="the damper's current [A] for --mode constant_current (0-3)")
     seismic.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
     seismic.add_argument("--window", type=float, help="STFT window [s, model time] (default 1.0, or --params)")
     seismic.add_argument("--delay", type=float, help="extra control delay [s] (default 0, or --params)")

@@ -1,7 +1,9 @@
 """The summary of a study (``mrptmd study --report``): distributions, reduction against PGA, fragility curves.
 
 Reads the study's Parquet dataset only. Reductions are against the same motion, scale and variant's
-passive-off run when the study has one, else against its no-TMD building (the task's own J indices).
+passive-off run when the study has one and another controller to compare with it, else against its no-TMD
+building (the task's own J indices). A study with nothing to compare (every task failed) gets its summary and
+failures without the figures.
 """
 
 from __future__ import annotations
@@ -54,7 +56,8 @@ def reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
 
 def _reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     table = _metric_table(results)
-    if "passive_off" in set(table["controller"]):
+    controllers = set(table["controller"])
+    if "passive_off" in controllers and len(controllers) > 1:
         base = table[table["controller"] == "passive_off"][[*KEY, "metric", "value"]]
         merged = table[table["controller"] != "passive_off"].merge(base, on=[*KEY, "metric"], suffixes=("", "_base"))
         merged["reduction_pct"] = reduction_pct(merged["value_base"], merged["value"])
@@ -66,7 +69,8 @@ def _reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
         cells = ok[ok["quantity"] == quantity].assign(metric=label)
         cells = cells.assign(reduction_pct=reduction_pct(1.0, cells["value"]))  # J indices: already over no-TMD
         rows.append(cells)
-    return pd.concat(rows, ignore_index=True), "no_tmd"
+    reduced = pd.concat(rows, ignore_index=True)
+    return (reduced if not reduced.empty else table.assign(reduction_pct=pd.Series(dtype=float))), "no_tmd"
 
 
 def _box_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
@@ -170,12 +174,15 @@ def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Pa
         .describe(percentiles=[0.1, 0.5, 0.9])[["count", "10%", "50%", "90%"]]
         .reset_index()
     )
-    doc.paragraph(
-        f"Reduction of each metric against the same motion's {baseline.replace('_', '-')} run, per controller "
-        "(median and the 10-90 % range over motions, scales and variants):"
-    )
-    doc.figure(_box_figure(red, baseline, figures / "reductions.png"), f"Reductions against {baseline}.")
-    doc.figure(_pga_figure(red, baseline, figures / "reduction_vs_pga.png"), "Reduction against the scaled PGA.")
+    if red.empty:
+        doc.paragraph("No reductions to draw: the study has no finished task with a metric to compare.")
+    else:
+        doc.paragraph(
+            f"Reduction of each metric against the same motion's {baseline.replace('_', '-')} run, per controller "
+            "(median and the 10-90 % range over motions, scales and variants):"
+        )
+        doc.figure(_box_figure(red, baseline, figures / "reductions.png"), f"Reductions against {baseline}.")
+        doc.figure(_pga_figure(red, baseline, figures / "reduction_vs_pga.png"), "Reduction against the scaled PGA.")
     curves = fragility(results, threshold)
     if not curves.empty:
         doc.figure(

@@ -86,7 +86,7 @@ def test_validate_refuses_a_bad_record_before_the_device_study(shared_records, t
     [
         (["--k-s", "1e15"], "needs 135079 RK4 substeps"),
         (["--amplitude", "1e200"], "--amplitude 1e+200: allowed (0, 100]"),
-        (["--mode", "locked"], "mode must be one of"),
+        (["--mode", "locked"], "--mode locked: allowed no_tmd, passive_off"),
         (["--record", "kobe"], "unknown record 'kobe'"),
         (["--window", "-1"], "--window -1: allowed (0.05, 7.795]"),
         (["--window", "0.01"], "--window 0.01: allowed (0.05"),
@@ -198,7 +198,7 @@ def test_a_parameter_file_reports_every_problem_at_once(tmp_path, capsys):
         "[building] k_6: unknown key; did you mean",
         "[building] c_2 = -3 N*s/m: out of range",
         "[controller] hop_s = 0.05: must be in (0, window_s = 0.01]",
-        "[similitude] amplitude_factor = 0: must be a finite number > 0",
+        "[similitude] amplitude_factor = 0: must be a finite number in (0, 100]",
     ):
         assert f"{path}: {piece}" in err, piece
 

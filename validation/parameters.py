@@ -3,19 +3,24 @@
 ``parameter_vector(overrides)`` is the one way the numeric layer builds ``p``: it starts from the
 nominal values in ``generated/parameters.py``, applies overrides by name and checks every value
 against its unit and allowed range, collecting all problems before raising one ``ParameterError``.
-``value_problem`` (one value against its parameter-table row) and ``unknown_key`` (an unknown name with the
-nearest known ones) are the checks every input file (parameter files, study files) uses as well.
+``value_problem`` (one value against its parameter-table row), ``unknown_key`` (an unknown name with the
+nearest known ones), ``is_number`` (a real number and not a boolean: TOML's ``true`` is Python's 1) and
+``read_toml`` (a file as a TOML document, or an ``InputError`` naming it) are the checks every input file
+(parameter files, study files) uses as well.
 """
 
 from __future__ import annotations
 
+import codecs
 import difflib
 import math
+import tomllib
 from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.errors import InputError, MissingInputError, read_input
 from mrptmd.generated import parameters as table
 
 _BY_NAME = {row["name"]: row for row in table.PARAMETER_TABLE}
@@ -42,10 +47,49 @@ def allowed(row: Mapping) -> str:
     return f"allowed {allowed_range(row)} {row['unit']} ({row['description']})"
 
 
+def is_number(value) -> bool:
+    """A real number (int or float, NumPy's too), and not a boolean: Python's bool is an int, TOML's true is 1."""
+    return not isinstance(value, bool | np.bool_) and isinstance(value, int | float | np.integer | np.floating)
+
+
+def shown(value) -> str:
+    """A value as a file wrote it, for a message: TOML's true and false, not Python's True and False."""
+    if isinstance(value, bool | np.bool_):
+        return "true" if value else "false"
+    if isinstance(value, list):
+        return "[" + ", ".join(shown(v) for v in value) + "]"
+    if isinstance(value, tuple):
+        return "(" + ", ".join(shown(v) for v in value) + ("," if len(value) == 1 else "") + ")"
+    return repr(value)
+
+
+def read_toml(path: str | Path, what: str) -> dict:
+    """The TOML document of the file ``what`` names (a UTF-8 byte-order mark is accepted and dropped), or an
+    ``InputError`` naming the file: a folder, missing, not UTF-8 (with the line), or not TOML."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{what} {path} is a folder, not a file: a TOML file is needed")
+    if not path.is_file():
+        raise MissingInputError(f"{what} {path} does not exist")
+    raw = read_input(path, what, binary=True)
+    raw = raw.removeprefix(codecs.BOM_UTF8)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = raw[: err.start].count(b"\n") + 1
+        raise InputError(
+            f"{what} {path}, line {line}: not UTF-8 text (byte 0x{raw[err.start]:02x}); save the file as UTF-8"
+        ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(f"{what} {path}: not a TOML file ({err})") from None
+
+
 def value_problem(row: Mapping, value) -> str | None:
     """Why ``value`` cannot stand for the parameter-table ``row`` ('not a number', 'not finite', 'not a whole
     number', 'out of range'), or None."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+    if not is_number(value):
         return "not a number"
     if not math.isfinite(value):
         return "not finite"
@@ -68,7 +112,7 @@ def unknown_key(where: str, key: str, known) -> str:
 def _check_one(name: str, value) -> str | None:
     row = _BY_NAME[name]
     reason = value_problem(row, value)
-    return f"{name} = {value!r} {row['unit']}: {reason}; {allowed(row)}" if reason else None
+    return f"{name} = {shown(value)} {row['unit']}: {reason}; {allowed(row)}" if reason else None
 
 
 def parameter_values(overrides: Mapping[str, float] | None = None) -> dict[str, float]:

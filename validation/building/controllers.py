@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mrptmd.errors import InputError
+from mrptmd.validation.parameters import is_number, shown
 from mrptmd.validation.published import eq24
 
 AMPLITUDE_ESTIMATES = ("dominant_bin", "band_energy")
@@ -58,21 +59,38 @@ class StftController:
     amplitude_estimate: str = "dominant_bin"  # recorded for every controller, used by the amplitude-aware one
 
     def __post_init__(self):
-        if self.source not in SOURCES:
-            raise InputError(f"source = {self.source!r}: must be one of {SOURCES}")
-        if not (np.isfinite(self.window_s) and self.window_s > 0):
-            raise InputError(f"window_s = {self.window_s!r}: must be > 0 s")
-        if not (0 < self.hop_s <= self.window_s):
-            raise InputError(f"hop_s = {self.hop_s!r}: must be in (0, window_s = {self.window_s}] s")
+        problems = _setting_problems(self)
+        if problems:
+            raise InputError("\n".join(problems))
+
+    def check_record(self, dt: float, samples: int, record: str = "the record") -> None:
+        """Refuse settings that a record sampled every ``dt`` [s, model time] with ``samples`` samples cannot serve:
+        a band above its Nyquist frequency or holding no bin of the window, a window or delay longer than it."""
+        problems = []
+        nyquist, duration = 0.5 / dt, dt * (samples - 1)
         lo, hi = self.band_hz
-        if not (0 <= lo < hi):
-            raise InputError(f"band_hz = {self.band_hz!r}: need 0 <= low < high [Hz]")
-        if not (np.isfinite(self.delay_s) and self.delay_s >= 0):
-            raise InputError(f"delay_s = {self.delay_s!r}: must be >= 0 s")
-        if not 0 <= self.initial_current_a <= 3:
-            raise InputError(f"initial_current_a = {self.initial_current_a!r}: must be in [0, 3] A")
-        if self.amplitude_estimate not in AMPLITUDE_ESTIMATES:
-            raise InputError(f"amplitude_estimate = {self.amplitude_estimate!r}: must be one of {AMPLITUDE_ESTIMATES}")
+        if hi > nyquist:
+            problems.append(
+                f"band_hz = {self.band_hz!r} Hz: above the Nyquist frequency {nyquist:g} Hz of {record}'s "
+                f"model-time sampling (every {dt:g} s); the band must end at or below {nyquist:g} Hz"
+            )
+        if self.window_s > duration:
+            problems.append(
+                f"window_s = {self.window_s:g} s: longer than {record} ({duration:g} s of model time); "
+                "the controller would never see a full window"
+            )
+        elif hi <= nyquist:
+            size = max(8, int(round(self.window_s / dt)))  # as ControlSchedule takes it
+            freqs = np.fft.rfftfreq(size, dt)
+            if not np.any((freqs >= lo) & (freqs <= hi)):
+                problems.append(
+                    f"band_hz = {self.band_hz!r} Hz holds no frequency bin of the window_s = {self.window_s:g} s "
+                    f"window (bins every {1 / (size * dt):g} Hz): widen the band or lengthen the window"
+                )
+        if self.delay_s > duration:
+            problems.append(f"delay_s = {self.delay_s:g} s: longer than {record} ({duration:g} s of model time)")
+        if problems:
+            raise InputError("\n".join(problems))
 
     def dominant_frequency(self, samples, fs: float) -> float:
         """Eq. 20-23 on one window of samples at sampling rate ``fs`` [Hz]; NaN for a silent window."""
@@ -98,6 +116,47 @@ class StftController:
 
     def new_schedule(self, dt: float) -> ControlSchedule:
         return ControlSchedule(self, dt)
+
+
+# The settings a controller takes from a file or a study (the amplitude-aware controller's law is fitted, not given).
+SETTINGS = tuple(StftController.__dataclass_fields__)
+
+
+def _number(value) -> bool:
+    return is_number(value) and math.isfinite(value)
+
+
+def _frequency_range(name: str, value, problems: list[str]) -> None:
+    """A (low, high) pair of frequencies [Hz] with 0 <= low < high: not reversed, not negative."""
+    if not (isinstance(value, tuple | list) and len(value) == 2 and all(_number(v) for v in value)):
+        problems.append(f"{name} = {shown(value)}: a pair [low, high] of finite numbers in Hz")
+    elif not 0 <= value[0] < value[1]:
+        problems.append(f"{name} = {shown(value)}: need 0 <= low < high [Hz] (not reversed, not negative)")
+
+
+def _setting_problems(c: StftController) -> list[str]:
+    """Each setting checked by type and range; every problem, each naming its setting and what is allowed."""
+    problems = []
+    if not (isinstance(c.source, str) and c.source in SOURCES):
+        problems.append(f"source = {shown(c.source)}: must be one of {SOURCES}")
+    window_ok = _number(c.window_s) and c.window_s > 0
+    if not window_ok:
+        problems.append(f"window_s = {shown(c.window_s)}: must be a finite number > 0 s")
+    if not _number(c.hop_s):
+        problems.append(f"hop_s = {shown(c.hop_s)}: must be a finite number in (0, window_s] s")
+    elif window_ok and not 0 < c.hop_s <= c.window_s:
+        problems.append(f"hop_s = {shown(c.hop_s)}: must be in (0, window_s = {c.window_s}] s")
+    elif not c.hop_s > 0:
+        problems.append(f"hop_s = {shown(c.hop_s)}: must be > 0 s")
+    _frequency_range("band_hz", c.band_hz, problems)
+    if not (_number(c.delay_s) and c.delay_s >= 0):
+        problems.append(f"delay_s = {shown(c.delay_s)}: must be a finite number >= 0 s")
+    if not (_number(c.initial_current_a) and 0 <= c.initial_current_a <= 3):
+        problems.append(f"initial_current_a = {shown(c.initial_current_a)}: must be a number in [0, 3] A")
+    _frequency_range("saturation_hz", c.saturation_hz, problems)
+    if not (isinstance(c.amplitude_estimate, str) and c.amplitude_estimate in AMPLITUDE_ESTIMATES):
+        problems.append(f"amplitude_estimate = {shown(c.amplitude_estimate)}: must be one of {AMPLITUDE_ESTIMATES}")
+    return problems
 
 
 class BandSpectrum:

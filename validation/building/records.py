@@ -11,7 +11,10 @@ variable and never copied into the project. Formats:
 - ``at2``: PEER NGA-West2: 4 header lines, the third naming the units ("UNITS OF G"), the fourth
   ``NPTS= n, DT= dt SEC``; then the values. (Northridge 1994.)
 
-A malformed file raises ``RecordFormatError`` naming the file, the line and the problem.
+A malformed file raises ``RecordFormatError`` naming the file, the line and the problem. A record is also
+refused at the door (``load_record``, ``load_file``) when it cannot be an earthquake: fewer than ``MIN_SAMPLES``
+(100) samples, shorter than ``MIN_DURATION_S`` (2 s of record time, 0.5 s of model time at the 1:4 similitude),
+or no motion (every sample within ``MIN_MOTION_G`` of the first: all zero, or constant).
 """
 
 from __future__ import annotations
@@ -57,6 +60,13 @@ class Record:
 # records are sampled between about 1 kHz and 10 Hz. Outside these the file is not a record (or not in g).
 MAX_ABS_ACCELERATION_G = 10.0
 DT_RANGE_S = (1e-4, 1.0)
+# The least a record must hold to be a motion: 100 samples over at least 2 s of record time (the shortest useful
+# strong-motion window; the controller's default 1 s window of model time needs 4 s), and a variation of more
+# than 1e-6 g, a tenth of the 1e-5 g resolution of the shared records' files (else it is all zero or constant,
+# and a building at rest makes every Ohtori index 0/0).
+MIN_SAMPLES = 100
+MIN_DURATION_S = 2.0
+MIN_MOTION_G = 1e-6
 
 NO_RECORDS = (
     "seismic study skipped: it needs the earthquake records. Point --records DIR (or the MRPTMD_RECORDS "
@@ -225,14 +235,36 @@ RECORDS = {
 }
 
 
+def check_motion(path: Path, dt: float, acceleration_g: np.ndarray) -> None:
+    """Refuse a record that cannot be an earthquake: too few samples, too short, or no motion at all."""
+    n = int(np.size(acceleration_g))
+    duration = dt * (n - 1)
+    if n < MIN_SAMPLES or duration < MIN_DURATION_S:
+        raise RecordFormatError(
+            path,
+            None,
+            f"{n} samples over {duration:g} s: too short for a record; need at least {MIN_SAMPLES} samples "
+            f"and {MIN_DURATION_S:g} s of record time",
+        )
+    first = float(acceleration_g[0])
+    if float(np.abs(acceleration_g - first).max()) <= MIN_MOTION_G:
+        what = "all zero" if abs(first) <= MIN_MOTION_G else f"constant at {first:g} g"
+        raise RecordFormatError(
+            path, None, f"no motion: the acceleration is {what}; a record must vary by more than {MIN_MOTION_G:g} g"
+        )
+
+
 def records_dir(explicit: str | os.PathLike | None = None) -> Path | None:
     """The records folder: ``explicit``, else $MRPTMD_RECORDS, else None (no seismic studies)."""
+    source = "--records" if explicit else "MRPTMD_RECORDS"
     chosen = explicit or os.environ.get("MRPTMD_RECORDS")
     if not chosen:
         return None
     path = Path(chosen)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"records folder {path} (from {source}) is a file; a folder of record files is needed")
     if not path.is_dir():
-        raise MissingInputError(f"records folder {path} does not exist (from --records or MRPTMD_RECORDS)")
+        raise MissingInputError(f"records folder {path} (from {source}) does not exist")
     return path
 
 
@@ -247,6 +279,7 @@ def load_record(name: str, folder: Path) -> Record:
         dt, acc = load_columns(path, spec.column)
     else:
         dt, acc = load_at2(path)
+    check_motion(path, dt, acc)
     return Record(spec.name, spec.description, path, dt, acc)
 
 
@@ -268,12 +301,15 @@ def load_file(path: Path) -> Record:
         dt, acc = load_peknold(path)
     else:
         dt, acc = load_columns(path, 1)
+    check_motion(path, dt, acc)
     return Record(path.stem, f"{path.name}", path, dt, acc)
 
 
 def record_files(folder: Path) -> list[Path]:
     """The record files of a folder (README and other text aside), in name order."""
     folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"records folder {folder} is a file; a folder of record files is needed")
     if not folder.is_dir():
         raise MissingInputError(f"records folder {folder} does not exist")
     return sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in RECORD_SUFFIXES)

@@ -23,6 +23,7 @@ would be 1.0) and by ``amplitude_factor`` (the shaker's gain, 1 unless calibrate
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -198,6 +199,8 @@ def simulate(
         return _simulate_rigid(dt, ground, p_building)
     controller = controller or StftController()
     fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A, CONSTANT_CURRENT: current_a}.get(mode)
+    if mode == "semi_active":
+        controller.check_record(dt, ground.size, f"record {record.name}")
     schedule = controller.new_schedule(dt) if mode == "semi_active" else None
     core, chunk = _core(p_building, dt, controller if schedule is not None else None, device)
     n = ground.size
@@ -319,6 +322,18 @@ def benchmark_responses(run: SeismicRun, p_building) -> dict[str, float]:
 INDICES = ("peak_drift_ratio", "rms_drift_ratio", "peak_acceleration", "rms_acceleration", "peak_base_shear")
 
 
+def index_ratio(value: float, reference: float) -> float:
+    """An Ohtori-style index ``value / reference``; NaN where the reference is 0 or not finite (a building the motion
+    leaves at rest has no index), never a division by zero."""
+    reference = float(reference)
+    return float(value) / reference if math.isfinite(reference) and reference != 0 else float("nan")
+
+
+def zero_references(reference: dict[str, float]) -> list[str]:
+    """The indices whose no-TMD reference is 0 or not finite (their index is undefined)."""
+    return [name for name in INDICES if not (math.isfinite(reference[name]) and reference[name] != 0)]
+
+
 def metric_rows(run: SeismicRun, p_building, reference: dict[str, float]) -> list[tuple[str, str, float]]:
     """(quantity, floor, value) rows of a run: the Tables 1-4 quantities per floor ("1".."5"), then the indices
     against ``reference`` (``benchmark_responses`` of the no-TMD run) and the median current (floor "all")."""
@@ -326,6 +341,6 @@ def metric_rows(run: SeismicRun, p_building, reference: dict[str, float]) -> lis
     for quantity, values in floor_metrics(run).items():
         rows += [(quantity, str(floor + 1), float(v)) for floor, v in enumerate(values)]
     responses = benchmark_responses(run, p_building)
-    rows += [(f"J_{name}", "all", responses[name] / reference[name]) for name in INDICES]
+    rows += [(f"J_{name}", "all", index_ratio(responses[name], reference[name])) for name in INDICES]
     rows.append(("median_current_A", "all", float(np.median(run.current))))
     return rows

@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from mrptmd.errors import InputError
-from mrptmd.validation.building.records import DT_RANGE_S
+from mrptmd.validation.building.records import DT_RANGE_S, MAX_ABS_ACCELERATION_G, MIN_DURATION_S, MIN_SAMPLES
+from mrptmd.validation.parameters import is_number
 
 
 @dataclass(frozen=True)
@@ -39,10 +40,16 @@ class Site:
     dt_s: float = 0.01
 
     def __post_init__(self):
+        if not (isinstance(self.name, str) and self.name):
+            raise InputError(f"site name = {self.name!r}: a non-empty string")
         positive = ("site_frequency_hz", "site_damping", "highpass_frequency_hz", "highpass_damping", "duration_s")
+        for name in (*positive, "decay_per_s", "pga_g", "rise_s", "strong_end_s", "dt_s"):
+            value = getattr(self, name)
+            if not (is_number(value) and np.isfinite(value)):
+                raise InputError(f"site {self.name}: {name} = {value!r} must be a finite number")
         for name in (*positive, "decay_per_s", "pga_g"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
+            if not value > 0:
                 raise InputError(f"site {self.name}: {name} = {value!r} must be finite and > 0")
         if not 0 <= self.rise_s <= self.strong_end_s <= self.duration_s:
             raise InputError(
@@ -52,9 +59,22 @@ class Site:
         lo, hi = DT_RANGE_S
         if not lo <= self.dt_s <= hi:
             raise InputError(f"site {self.name}: dt_s = {self.dt_s!r} outside [{lo:g}, {hi:g}] s")
-        if self.site_frequency_hz >= 0.5 / self.dt_s:
-            nyquist = 0.5 / self.dt_s
-            raise InputError(f"site {self.name}: site_frequency_hz must lie below the Nyquist frequency {nyquist:g} Hz")
+        samples = int(round(self.duration_s / self.dt_s)) + 1
+        if self.duration_s < MIN_DURATION_S or samples < MIN_SAMPLES:
+            raise InputError(
+                f"site {self.name}: duration_s = {self.duration_s!r} at dt_s = {self.dt_s!r} gives {samples} samples; "
+                f"a motion needs at least {MIN_DURATION_S:g} s and {MIN_SAMPLES} samples (as a record does)"
+            )
+        nyquist = 0.5 / self.dt_s
+        for name in ("site_frequency_hz", "highpass_frequency_hz"):
+            if getattr(self, name) >= nyquist:
+                raise InputError(
+                    f"site {self.name}: {name} = {getattr(self, name)!r} must lie below the Nyquist frequency "
+                    f"{nyquist:g} Hz of dt_s = {self.dt_s:g} s"
+                )
+        if self.pga_g > MAX_ABS_ACCELERATION_G:
+            limit = MAX_ABS_ACCELERATION_G
+            raise InputError(f"site {self.name}: pga_g = {self.pga_g!r} above the records' limit of {limit:g} g")
 
 
 # Soft soil as at Mexico City's lake bed (the SCT record's 0.5 Hz, narrow band, long) and firm soil as at El

@@ -31,18 +31,27 @@ from __future__ import annotations
 
 import hashlib
 import json
-import tomllib
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from mrptmd.errors import InputError, MissingInputError, read_input
+from mrptmd.errors import InputError, read_input
 from mrptmd.validation.building.records import record_files
 from mrptmd.validation.building.synthetic_motions import SITES
 from mrptmd.validation.device.forms import FORMS, DeviceForm
-from mrptmd.validation.parameters import ParameterError, parameter_values, unknown_key
+from mrptmd.validation.parameters import ParameterError, is_number, parameter_values, read_toml, shown, unknown_key
 
 STUDY_KEYS = ("records", "scales", "controllers", "chunk_size", "drift_threshold")
-BUILDING_KEYS = ("f_1_hz", "zeta_1", "first_storey_ratio", "amplitude_factor")
+# What each [building] value may be: (low, high, meaning). The first mode of the scale building within the band
+# its controller listens to and its integrator resolves (the nominal building's is 4.2 Hz); a damping ratio; the
+# first storey's stiffness relative to the others; the shaker's gain (as `seismic --amplitude`).
+BUILDING_RANGES = {
+    "f_1_hz": (0.0, 50.0, "Hz (the first mode of the building, device rigid; nominal 4.2 Hz)"),
+    "zeta_1": (0.0, 1.0, "(the first mode's damping ratio)"),
+    "first_storey_ratio": (0.0, 100.0, "(the first storey's stiffness over the others')"),
+    "amplitude_factor": (0.0, 100.0, "(the shaker's gain)"),
+}
+BUILDING_KEYS = tuple(BUILDING_RANGES)
 FAMILY_KEYS = ("site", "count", "seed")
 VARIANT_KEYS = ("name", "device", "form", "building")
 NAMED_CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "stft", "amplitude_aware")
@@ -112,37 +121,73 @@ def parse_controller(text: str) -> tuple[str, float | None]:
     return text, None
 
 
+def _integer(value, low: int, high: float) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
+
+
+def _table(where: str, key: str, value, problems) -> dict:
+    """A value that must be a TOML table ([key] or key = { ... }); {} and a problem otherwise."""
+    if isinstance(value, dict):
+        return value
+    problems.append(f"{where} {key} = {shown(value)}: must be a table ([{key}] or {key} = {{ ... }})")
+    return {}
+
+
+def _array_of_tables(path, key: str, value, problems) -> list[dict]:
+    """A value that must be an array of tables ([[key]] sections); the tables that are, and a problem for the rest."""
+    if isinstance(value, dict):
+        problems.append(f"{path}: [{key}] is a table; write [[{key}]] (an array of tables), one per entry")
+        return []
+    if not isinstance(value, list):
+        problems.append(f"{path}: {key} = {shown(value)}: must be an array of tables, written as [[{key}]] sections")
+        return []
+    for k, entry in enumerate(value):
+        if not isinstance(entry, dict):
+            problems.append(f"{path}: [[{key}]] #{k + 1} = {shown(entry)}: must be a table ([[{key}]] section)")
+    return [entry for entry in value if isinstance(entry, dict)]
+
+
 def _check_study(path, study, problems) -> dict:
     for key in study:
         if key not in STUDY_KEYS:
             problems.append(unknown_key(f"{path}: [study]", key, STUDY_KEYS))
     scales = study.get("scales", [1.0])
-    if not (
-        isinstance(scales, list)
-        and scales
-        and all(isinstance(s, int | float) and not isinstance(s, bool) for s in scales)
-    ):
-        problems.append(f"{path}: [study] scales = {scales!r}: a non-empty list of numbers")
+    if not (isinstance(scales, list) and scales and all(is_number(s) for s in scales)):
+        problems.append(f"{path}: [study] scales = {shown(scales)}: a non-empty list of numbers")
         scales = [1.0]
     for s in scales:
         if not 0 < s <= MAX_SCALE:
             problems.append(f"{path}: [study] scales: {s!r} outside (0, {MAX_SCALE:g}]")
     controllers = study.get("controllers", ["passive_off", "passive_on", "stft"])
     if not (isinstance(controllers, list) and controllers):
-        problems.append(f"{path}: [study] controllers = {controllers!r}: a non-empty list")
+        problems.append(f"{path}: [study] controllers = {shown(controllers)}: a non-empty list of controller names")
         controllers = []
     for c in controllers:
+        if not isinstance(c, str):
+            problems.append(f"{path}: [study] controllers: {shown(c)} is not a name; use one of "
+                            f"{', '.join(NAMED_CONTROLLERS)} or 'passive:<A>'")
+            continue
         try:
             parse_controller(c)
         except ValueError as err:
             problems.append(f"{path}: [study] {err}")
     chunk = study.get("chunk_size", 25)
-    if not (isinstance(chunk, int) and not isinstance(chunk, bool) and 1 <= chunk <= 10000):
-        problems.append(f"{path}: [study] chunk_size = {chunk!r}: an integer in 1-10000")
+    if not _integer(chunk, 1, 10000):
+        problems.append(f"{path}: [study] chunk_size = {shown(chunk)}: an integer in 1-10000")
     threshold = study.get("drift_threshold", 0.01)
-    if not (isinstance(threshold, int | float) and 0 < threshold < 0.5):
-        problems.append(f"{path}: [study] drift_threshold = {threshold!r}: a drift ratio in (0, 0.5)")
-    return {"scales": scales, "controllers": controllers, "chunk_size": chunk, "drift_threshold": threshold}
+    if not (is_number(threshold) and 0 < threshold < 0.5):
+        problems.append(f"{path}: [study] drift_threshold = {shown(threshold)}: a drift ratio in (0, 0.5)")
+    records = study.get("records")
+    if records is not None and not (isinstance(records, str) and records):
+        problems.append(f"{path}: [study] records = {shown(records)}: a folder, as a string (relative to the file)")
+        records = None
+    return {
+        "scales": scales,
+        "controllers": [c for c in controllers if isinstance(c, str)],
+        "chunk_size": chunk,
+        "drift_threshold": threshold,
+        "records": records,
+    }
 
 
 def _check_families(path, families, problems) -> list[dict]:
@@ -153,15 +198,40 @@ def _check_families(path, families, problems) -> list[dict]:
             if key not in FAMILY_KEYS:
                 problems.append(unknown_key(where, key, FAMILY_KEYS))
         site = family.get("site")
-        if site not in SITES:
-            problems.append(f"{where} site = {site!r}: one of {', '.join(SITES)}")
+        if not (isinstance(site, str) and site in SITES):
+            problems.append(f"{where} site = {shown(site)}: one of {', '.join(SITES)}")
         count, seed = family.get("count", 1), family.get("seed", 0)
-        if not (isinstance(count, int) and 1 <= count <= 10000):
-            problems.append(f"{where} count = {count!r}: an integer in 1-10000")
-        if not (isinstance(seed, int) and seed >= 0):
-            problems.append(f"{where} seed = {seed!r}: an integer >= 0")
+        if not _integer(count, 1, 10000):
+            problems.append(f"{where} count = {shown(count)}: an integer in 1-10000")
+        if not _integer(seed, 0, 2**63 - 1):
+            problems.append(f"{where} seed = {shown(seed)}: an integer in 0-{2**63 - 1}")
         out.append({"site": site, "count": count, "seed": seed})
     return out
+
+
+def _check_form(where, form, problems) -> None:
+    name = form.get("name")
+    if not (isinstance(name, str) and name in FORMS):
+        problems.append(f"{where} form: name = {shown(name)}: one of {', '.join(FORMS)}")
+        return
+    known = ("name", *(f.name for f in fields(DeviceForm) if f.name != "name"))
+    unknown = [key for key in form if key not in known]
+    problems += [unknown_key(f"{where} form:", key, known) for key in unknown]
+    may_be_infinite = ("carrier_stiffness_nm_per_rad", "exponent")  # inf: no carrier spring, the Jenkin slider
+    bad = [
+        key
+        for key in form
+        if key in known
+        and key != "name"
+        and not (is_number(form[key]) and (math.isfinite(form[key]) or key in may_be_infinite))
+    ]
+    problems += [f"{where} form: {key} = {shown(form[key])}: not a finite number" for key in bad]
+    if unknown or bad:
+        return
+    try:
+        DeviceForm(**form)
+    except ValueError as err:
+        problems.append(f"{where} form: {err}")
 
 
 def _check_variants(path, variants, problems) -> list[Variant]:
@@ -172,19 +242,20 @@ def _check_variants(path, variants, problems) -> list[Variant]:
             if key not in VARIANT_KEYS:
                 problems.append(unknown_key(where, key, VARIANT_KEYS))
         name = variant.get("name", f"variant {k + 1}")
-        device, form = dict(variant.get("device", {})), dict(variant.get("form", {}))
+        if not (isinstance(name, str) and name.strip()):
+            problems.append(f"{where} name = {shown(name)}: a non-empty string")
+            name = f"variant {k + 1}"
+        device = dict(_table(where, "device", variant.get("device", {}), problems))
+        form = dict(_table(where, "form", variant.get("form", {}), problems))
         try:
             parameter_values(device)
         except ParameterError as err:
             problems += [f"{where} device: {p}" for p in err.problems]
         if form:
-            try:
-                if form.get("name") not in FORMS:
-                    raise InputError(f"name {form.get('name')!r}: one of {', '.join(FORMS)}")
-                DeviceForm(**form)
-            except (TypeError, ValueError) as err:
-                problems.append(f"{where} form: {err}")
-        building = _check_building(f"{where} building", dict(variant.get("building", {})), problems)
+            _check_form(where, form, problems)
+        building = _check_building(
+            f"{where} building", dict(_table(where, "building", variant.get("building", {}), problems)), problems
+        )
         out.append(Variant(str(name), device, form, building))
     names = [v.name for v in out]
     if len(set(names)) != len(names):
@@ -193,40 +264,45 @@ def _check_variants(path, variants, problems) -> list[Variant]:
 
 
 def _check_building(where, building, problems) -> dict:
+    checked = {}
     for key, value in building.items():
         if key not in BUILDING_KEYS:
             problems.append(unknown_key(where, key, BUILDING_KEYS))
-        elif not (isinstance(value, int | float) and value > 0):
-            problems.append(f"{where} {key} = {value!r}: a number > 0")
-    zeta = building.get("zeta_1")
-    if zeta is not None and not 0 < zeta < 1:
-        problems.append(f"{where} zeta_1 = {zeta!r}: a damping ratio in (0, 1)")
-    return dict(building)
+            continue
+        low, high, what = BUILDING_RANGES[key]
+        closed_high = key != "zeta_1"  # a damping ratio of 1 is no longer a vibration
+        allowed = f"allowed ({low:g}, {high:g}{']' if closed_high else ')'} {what}"
+        if not (is_number(value) and math.isfinite(value)):
+            problems.append(f"{where} {key} = {shown(value)}: not a finite number; {allowed}")
+        elif not (low < value and (value <= high if closed_high else value < high)):
+            problems.append(f"{where} {key} = {value!r}: out of range; {allowed}")
+        else:
+            checked[key] = value
+    return checked
 
 
 def load_study(path: str | Path) -> StudyConfig:
     path = Path(path)
-    if not path.is_file():
-        raise MissingInputError(f"study config {path} does not exist")
-    try:
-        data = tomllib.loads(read_input(path, "study config"))
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"{path}: not valid TOML ({err})") from None
+    data = read_toml(path, "study config")
     problems = []
     for key in data:
         if key not in ("study", "building", "families", "variants"):
             problems.append(unknown_key(f"{path}:", key, ("study", "building", "families", "variants")))
-    study = _check_study(path, data.get("study", {}), problems)
-    families = _check_families(path, data.get("families", []), problems)
-    variants = _check_variants(path, data.get("variants", []), problems)
-    building = _check_building(f"{path}: [building]", data.get("building", {}), problems)
-    records = data.get("study", {}).get("records")
+    study = _check_study(path, _table(f"{path}:", "study", data.get("study", {}), problems), problems)
+    families = _check_families(path, _array_of_tables(path, "families", data.get("families", []), problems), problems)
+    variants = _check_variants(path, _array_of_tables(path, "variants", data.get("variants", []), problems), problems)
+    building = _check_building(
+        f"{path}: [building]", _table(f"{path}:", "building", data.get("building", {}), problems), problems
+    )
+    records = study["records"]
     folder = None
     if records is not None:
         folder = (path.parent / records).resolve()
-        if not folder.is_dir():
+        if folder.exists() and not folder.is_dir():
+            problems.append(f"{path}: [study] records = {records!r}: {folder} is a file, a folder of records is needed")
+        elif not folder.is_dir():
             problems.append(f"{path}: [study] records = {records!r}: no folder {folder}")
-    if folder is None and not families:
+    if folder is None and not families and not any("families" in p for p in problems):
         problems.append(f"{path}: no motions: give [study] records (a folder) or [[families]] of synthetic motions")
     if problems:
         raise StudyConfigError(problems)

@@ -114,20 +114,9 @@ def run(task: Task, config_building: dict, law_map_csv: str | None = None) -> pd
             run_ = simulation.simulate(record, "semi_active", p, similitude, controller, device=device)
         rows = _metric_rows(run_, reference, p)
     except (ValueError, FloatingPointError, OSError) as err:
-        return pd.DataFrame(
-            [
-                {
-                    **base,
-                    "pga_g": base.get("pga_g", float("nan")),
-                    "quantity": "",
-                    "floor": "",
-                    "value": float("nan"),
-                    "status": "failed",
-                    "reason": f"{type(err).__name__}: {err}",
-                }
-            ],
-            columns=list(ROW_COLUMNS),
-        )
+        return _failed(base, f"{type(err).__name__}: {err}")
+    except Exception as err:  # a bug of ours: one task's failure must not stop the study nor print on the worker
+        return _failed(base, f"internal error ({type(err).__name__}: {err}); a bug")
     quantity, floor, value = (list(column) for column in zip(*rows, strict=True))
     n = len(rows)
     columns = {key: [base_value] * n for key, base_value in base.items()}  # one frame built at once, not cell by cell
@@ -135,9 +124,21 @@ def run(task: Task, config_building: dict, law_map_csv: str | None = None) -> pd
     return pd.DataFrame(columns)[list(ROW_COLUMNS)]
 
 
+def _failed(base: dict, reason: str) -> pd.DataFrame:
+    row = {**base, "pga_g": base.get("pga_g", float("nan")), "quantity": "", "floor": "", "value": float("nan")}
+    return pd.DataFrame([{**row, "status": "failed", "reason": reason}], columns=list(ROW_COLUMNS))
+
+
 def _metric_rows(run, reference, p) -> list[tuple]:
     """The studies' common rows (``simulation.metric_rows``) and a study's extras: drift per storey, base shear."""
-    rows = simulation.metric_rows(run, p, simulation.benchmark_responses(reference, p))
+    baseline = simulation.benchmark_responses(reference, p)
+    undefined = simulation.zero_references(baseline)
+    if undefined:  # a motion that leaves the building at rest: its indices would be 0/0
+        raise InputError(
+            f"the no-TMD run of this motion has {', '.join(f'{n} = {baseline[n]:g}' for n in undefined)}: "
+            "the building does not move, so its Ohtori indices are undefined"
+        )
+    rows = simulation.metric_rows(run, p, baseline)
     h_f = float(p[simulation.generated_building.PARAM_NAMES.index("h_f")])
     drift = np.abs(np.diff(np.vstack([np.zeros_like(run.t), run.displacement]), axis=0)).max(axis=1) / h_f
     rows += [("peak_drift_ratio", str(k + 1), float(v)) for k, v in enumerate(drift)]

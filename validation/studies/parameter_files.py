@@ -12,22 +12,26 @@ hop) and reported together, each naming the file, the key, the value, the unit a
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
-from mrptmd.errors import MissingInputError, read_input
 from mrptmd.generated import parameters as table
 from mrptmd.validation.parameters import (
     ParameterError,
     allowed,
     allowed_range,
+    is_number,
     parameter_values,
+    read_toml,
+    shown,
     unknown_key,
     value_problem,
 )
 
 SECTIONS = ("device", "building", "controller", "similitude")
-SIMILITUDE_KEYS = ("time_scale", "acceleration_scale", "amplitude_factor")
+# What each similitude factor may be: the time compression of the scale model (1 keeps the record's time; the
+# paper's 1:4 is 0.25), and the two acceleration factors within the ranges of `seismic`'s own options.
+SIMILITUDE_RANGES = {"time_scale": (0.01, 10.0), "acceleration_scale": (0.0, 10.0), "amplitude_factor": (0.0, 100.0)}
+SIMILITUDE_KEYS = tuple(SIMILITUDE_RANGES)
 
 
 def load_parameter_file(path: str | Path) -> dict[str, float]:
@@ -47,7 +51,7 @@ def _number_problem(path, section, key, value, row) -> str | None:
     if reason is None:
         return None
     unit = f" {row['unit']}" if reason in ("out of range", "not a whole number") else ""  # after a number only
-    return f"{path}: [{section}] {key} = {value!r}{unit}: {reason}; {allowed(row)}"
+    return f"{path}: [{section}] {key} = {shown(value)}{unit}: {reason}; {allowed(row)}"
 
 
 def _tabled(path, section, values, rows, problems) -> dict[str, float]:
@@ -65,16 +69,16 @@ def _tabled(path, section, values, rows, problems) -> dict[str, float]:
 
 
 def _controller(path, values, problems) -> dict:
-    from mrptmd.validation.building.controllers import StftController
+    from mrptmd.validation.building.controllers import SETTINGS, StftController
 
-    known = tuple(StftController.__dataclass_fields__)
+    known = SETTINGS  # the settings a file may give (the amplitude-aware controller's law is fitted, not given)
     unknown = [key for key in values if key not in known]
     problems += [unknown_key(f"{path}: [controller]", key, known) for key in unknown]
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if k in known}
     try:
-        StftController(**given)  # its own checks: ranges, a window no shorter than the hop, the signal source
-    except (ValueError, TypeError) as err:
-        problems.append(f"{path}: [controller] {err}")
+        StftController(**given)  # its own checks: types, ranges, a window no shorter than the hop, the source
+    except ValueError as err:
+        problems += [f"{path}: [controller] {line}" for line in str(err).splitlines()]
     return given
 
 
@@ -83,8 +87,11 @@ def _similitude(path, values, problems) -> dict[str, float]:
     for key, value in values.items():
         if key not in SIMILITUDE_KEYS:
             problems.append(unknown_key(f"{path}: [similitude]", key, SIMILITUDE_KEYS))
-        elif isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
-            problems.append(f"{path}: [similitude] {key} = {value!r}: must be a finite number > 0")
+            continue
+        low, high = SIMILITUDE_RANGES[key]
+        if not (is_number(value) and math.isfinite(value) and low < value <= high):
+            allowed_values = f"must be a finite number in ({low:g}, {high:g}]"
+            problems.append(f"{path}: [similitude] {key} = {shown(value)}: {allowed_values}")
         else:
             checked[key] = float(value)
     return checked
@@ -96,15 +103,12 @@ def load_settings(path: str | Path) -> dict[str, dict]:
     Raises ParameterError listing every problem in the file.
     """
     path = Path(path)
-    if not path.is_file():
-        what = "is a folder, not a file" if path.is_dir() else "does not exist"
-        raise MissingInputError(f"parameter file {path} {what}")
-    try:
-        document = tomllib.loads(read_input(path, "parameter file"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
-        raise ParameterError([f"{path}: not a TOML file ({err})"]) from None
-    values = {k: v for k, v in document.items() if not isinstance(v, dict)}
+    document = read_toml(path, "parameter file")
     problems = []
+    for name in SECTIONS:  # a table's name given a value: `device = 5` is not a device parameter called "device"
+        if name in document and not isinstance(document[name], dict):
+            problems.append(f"{path}: {name} = {shown(document[name])}: [{name}] must be a table")
+    values = {k: v for k, v in document.items() if not isinstance(v, dict) and k not in SECTIONS}
     tables = {name: {} for name in SECTIONS[1:]}
     for section, content in document.items():
         if not isinstance(content, dict):
