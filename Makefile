@@ -28,8 +28,10 @@ validate: $(INSTALLED)
 derive: $(INSTALLED)
 	$(BIN)/mrptmd derive
 
+# Python's default of caching bytecode, even where the environment turns it off: otherwise every run compiles the
+# project and its tests again (pytest's assertion rewriting included), several seconds of the suite.
 test: $(INSTALLED)
-	$(BIN)/python -m pytest
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest
 
 bench: $(INSTALLED)
 	@$(BIN)/mrptmd derive --check || $(BIN)/mrptmd derive

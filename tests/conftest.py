@@ -122,12 +122,6 @@ def _examples(folder: Path) -> dict[str, Job]:
     return jobs
 
 
-def _device_study(folder: Path) -> Job:
-    """The report-prose test's nominal device study once more, in a fresh process of its own (nothing shared)."""
-    settings = json.dumps(PROSE_DEVICE_SETTINGS)
-    return Job([sys.executable, "-c", PROSE_DEVICE_STUDY, str(folder / "results"), settings], folder / "results")
-
-
 def _quick_validate(folder: Path) -> dict:
     """`mrptmd validate --quick` without records, twice into one folder that holds an earlier run's seismic table:
     here, a run whose device study fails halfway; then the command itself, complete, in its own process. Returns
@@ -162,23 +156,15 @@ def _quick_validate(folder: Path) -> dict:
     return {"out": out, "failed": failed, "complete": complete}
 
 
-# The report-prose test's runs: the quick device study on a wider band (the relative 3 A resonance lies above its
-# 6 Hz), fewer reference cycles and a smaller map, at the nominal parameters and with a shorter pendulum (Section
-# 2.1 gives 70 mm), which moves every resonance; and, with the records, one small seismic and controller study.
-PROSE_DEVICE_SETTINGS = {
-    "f_max": 9.0,
-    "cycles": 8,
-    "record_cycles": 3,
-    "convergence_steps": [100, 200],
-    "map_currents": [0.0, 1.0, 1.8, 3.0],
-    "map_amplitudes_mm": [0.5, 10.0],
-}
+# The report-prose test's runs: the quick device study at the nominal parameters and with a shorter pendulum
+# (Section 2.1 gives 70 mm), which moves every resonance; and, with the records, one small seismic and controller
+# study. The nominal one is also the byte-identical check's second process (beside `validate --quick`'s).
 PROSE_CHANGE = {"l_p": 0.05}
 PROSE_DEVICE_STUDY = (
     "import json, sys; from dataclasses import replace; from pathlib import Path; "
     "from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study; "
-    "settings = {k: tuple(v) if isinstance(v, list) else v for k, v in json.loads(sys.argv[2]).items()}; "
-    "run_device_study(Path(sys.argv[1]), replace(DeviceStudyConfig.quick(), **settings), log=lambda *_: None)"
+    "overrides = json.loads(sys.argv[2]); "
+    "run_device_study(Path(sys.argv[1]), replace(DeviceStudyConfig.quick(), overrides=overrides), log=lambda *_: None)"
 )
 PROSE_SEISMIC_STUDY = """
 import json, shutil, sys, time
@@ -203,11 +189,10 @@ write_controller_study(out, loaded, facts["calibrated_building"], (1.0,), 1.5, l
 
 def _prose_runs(folder: Path) -> dict:
     runs = {"change": PROSE_CHANGE}
-    for name, overrides in (("nominal", {}), ("changed", {"overrides": PROSE_CHANGE})):
-        settings = json.dumps({**PROSE_DEVICE_SETTINGS, **overrides})
+    for name, overrides in (("nominal", {}), ("changed", PROSE_CHANGE)):
         out = folder / name / "results"
         out.parent.mkdir(parents=True)
-        runs[name] = Job([sys.executable, "-c", PROSE_DEVICE_STUDY, str(out), settings], out)
+        runs[name] = Job([sys.executable, "-c", PROSE_DEVICE_STUDY, str(out), json.dumps(overrides)], out)
     if RECORDS.is_dir():
         out, device_map = folder / "seismic", folder / "nominal" / "results" / "amplitude_map.csv"
         runs["seismic"] = Job([sys.executable, "-c", PROSE_SEISMIC_STUDY, str(out), str(RECORDS), str(device_map)], out)
@@ -217,7 +202,6 @@ def _prose_runs(folder: Path) -> dict:
 # Fixture name -> what starts it. Each starts as the session begins when a selected test uses that fixture.
 BACKGROUND = {
     "quick_validate": _quick_validate,
-    "device_study_again": _device_study,
     "examples": _examples,
     "prose_runs": _prose_runs,
 }
@@ -264,11 +248,6 @@ def _started(name: str, background: dict, tmp_path_factory):
 @pytest.fixture(scope="session")
 def quick_validate(_background, tmp_path_factory) -> dict:
     return _started("quick_validate", _background, tmp_path_factory)
-
-
-@pytest.fixture(scope="session")
-def device_study_again(_background, tmp_path_factory) -> Job:
-    return _started("device_study_again", _background, tmp_path_factory)
 
 
 @pytest.fixture(scope="session")

@@ -54,14 +54,32 @@ def cache(tmp_path, monkeypatch):
     return folder
 
 
+@pytest.fixture(scope="module")
+def template(tmp_path_factory):
+    """The test Functions compiled once for the module (folder, their values); each test gets a copy."""
+    folder = tmp_path_factory.mktemp("template-cache")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("MRPTMD_CACHE", str(folder))
+        patch.delenv("CC", raising=False)
+        patch.delenv("MRPTMD_COMPILE", raising=False)
+        if compiled.compiler() is None:
+            pytest.skip("needs a C compiler")
+        loaded = compiled.compiled(NAME, _functions())
+        assert all(f.is_a("External") for f in loaded.values())
+        values = _stacked(loaded)
+        del loaded
+        gc.collect()
+    return folder, values
+
+
 @pytest.fixture
-def built(cache):
-    """The test Functions compiled into the cache: (library, their values), the library closed again."""
-    loaded = compiled.compiled(NAME, _functions())
-    assert all(f.is_a("External") for f in loaded.values())
-    values = _stacked(loaded)
-    del loaded
-    gc.collect()
+def built(cache, template):
+    """The test Functions compiled into this test's cache: (library, their values), the library not open here."""
+    folder, values = template
+    cache.mkdir(parents=True, exist_ok=True)
+    for path in folder.iterdir():
+        if path.is_file():
+            shutil.copy2(path, cache / path.name)
     (library,) = cache.glob("*.so")
     assert not _mapped(library)  # this process does not hold it: the next load really opens the file
     return library, values

@@ -114,14 +114,14 @@ def test_report_refuses_missing_results(tmp_path):
         build_report(tmp_path, tmp_path / "report", log=lambda *_: None)
 
 
-def test_the_same_inputs_give_byte_identical_csvs(prose_runs, device_study_again):
-    """The same small device study in two fresh processes writes the same CSVs, byte for byte."""
-    results = {}
-    for job in (prose_runs["nominal"], device_study_again):
-        code, output = job.result(timeout=300)
-        assert code == 0, output[-2000:]
-        results[job] = {p.name: p.read_bytes() for p in job.out.glob("*.csv")}
-    first, again = results.values()
+def test_the_same_inputs_give_byte_identical_csvs(built, prose_runs):
+    """The quick device study in a fresh process of its own writes the CSVs `validate --quick` wrote, byte for
+    byte (without records, `validate` writes the device study's files only)."""
+    root, *_ = built
+    code, output = prose_runs["nominal"].result(timeout=300)
+    assert code == 0, output[-2000:]
+    first = {p.name: p.read_bytes() for p in (root / "results").glob("*.csv")}
+    again = {p.name: p.read_bytes() for p in prose_runs["nominal"].out.glob("*.csv")}
     assert sorted(first) == sorted(again) and len(first) > 10
     for name in first:
         assert first[name] == again[name], name

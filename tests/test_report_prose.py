@@ -29,7 +29,7 @@ HZ = re.compile(rf"({NUMBER})(?:-({NUMBER}))?\s*Hz")
 @pytest.fixture(scope="module")
 def reports(prose_runs):
     """(nominal document, changed document, nominal results folder), from the session's background runs
-    (``conftest.PROSE_DEVICE_SETTINGS``: the quick device study on a wider band, nominal and with l_p = 50 mm)."""
+    (the quick device study, nominal and with l_p = 50 mm; with the records, one small seismic study)."""
     folders = {}
     for name in ("nominal", "changed", "seismic"):
         if name in prose_runs:

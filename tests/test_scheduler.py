@@ -42,7 +42,7 @@ def silent_port():
 
 
 def test_a_port_that_never_speaks_dask_is_refused_at_the_deadline(silent_port, tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 0.3)
     config = tmp_path / "study.toml"
     config.write_text('[study]\ncontrollers = ["passive_off"]\n[[families]]\nsite = "firm"\n')
     out = tmp_path / "out"
@@ -51,12 +51,12 @@ def test_a_port_that_never_speaks_dask_is_refused_at_the_deadline(silent_port, t
     assert main(["study", "--config", str(config), "--scheduler", address, "--out", str(out)]) == 2
     assert time.monotonic() - started < 8
     err = capsys.readouterr().err
-    assert f"--scheduler {address}: cannot connect" in err and "no Dask handshake within 1 s" in err
+    assert f"--scheduler {address}: cannot connect" in err and "no Dask handshake within 0.3 s" in err
     assert not out.exists()
 
 
 def test_nothing_listening_is_refused_naming_the_address(monkeypatch):
-    monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 0.3)
     with socket.socket() as probe:  # a port that was free a moment ago: nothing listens there
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]

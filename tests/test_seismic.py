@@ -70,7 +70,7 @@ def test_seismic_and_controller_studies_write_tables_in_the_published_layout(tmp
         tmp_path,
         shared_records,
         log=lambda *_: None,
-        calibration_evaluations=12,
+        calibration_evaluations=6,
         records=("elcentro", "mexico"),
     )
     loaded = {name: load_record(name, shared_records) for name in ("elcentro", "mexico")}

@@ -176,7 +176,7 @@ def connect(scheduler: str, timeout_s: float | None = None):
 
     thread = threading.Thread(target=attempt, name="mrptmd-connect", daemon=True)
     thread.start()
-    thread.join(timeout_s + 2.0)
+    thread.join(timeout_s + min(timeout_s, 2.0))  # a refusal arrives at the timeout; a silent port is given up
     if "client" in outcome:
         return outcome["client"]
     error = outcome.get("error")

@@ -63,7 +63,7 @@ class DeviceStudyConfig:
             coarse_step=0.25,
             fine_step=0.05,
             f_min=1.5,
-            f_max=6.0,
+            f_max=9.0,  # the relative reading's 3 A resonance lies above 6 Hz: a lower ceiling would be reported as it
             cycles=12,
             record_cycles=4,
             march_steps_per_cycle=200,
