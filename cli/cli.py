@@ -335,11 +335,16 @@ def _bench(args) -> int:
         raise InputError(
             f"--repeat {args.repeat}: allowed 1-{MAX_BENCH_REPEAT} (at full size each repeat adds about 2 minutes)"
         )
+    from mrptmd.locks import output_lock, refuse_if_locked
+
+    refuse_if_locked(args.out)
     from mrptmd.bench.cases import run
     from mrptmd.validation.building.records import records_dir
 
     folder = records_dir(args.records)
-    run(_output_folder(args.out), folder, repeat=args.repeat, quick=args.quick, commands=not args.no_commands)
+    out = _output_folder(args.out)
+    with output_lock(out, "bench"):
+        run(out, folder, repeat=args.repeat, quick=args.quick, commands=not args.no_commands)
     return 0
 
 

@@ -352,7 +352,9 @@ def test_two_studies_into_one_folder_end_with_one_refused(tmp_path, holder, clie
     monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
     assert main(["validate", "--quick", "--out", str(out)]) == 2
     assert f"pid {child.pid}" in capsys.readouterr().err
-    assert not (out / "results").exists()
+    assert main(["bench", "--quick", "--no-commands", "--out", str(out)]) == 2
+    assert f"pid {child.pid}" in capsys.readouterr().err
+    assert not (out / "results").exists() and not (out / "bench.csv").exists()
     child.kill()
     child.wait()  # killed: its lock file stays, naming a process that is gone
     assert json.loads((out / LOCK_NAME).read_text())["pid"] == child.pid
