@@ -9,8 +9,10 @@ import pytest
 
 from mrptmd.cli import main
 from mrptmd.reports import study_report
+from mrptmd.validation.building import synthetic_motions
+from mrptmd.validation.building.records import load_file
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
-from mrptmd.validation.ensemble.config import StudyConfigError, load_study, motion_files, tasks
+from mrptmd.validation.ensemble.config import Ahead, StudyConfigError, load_study, motion_files, tasks
 from mrptmd.validation.ensemble.dataset import read_results
 from mrptmd.validation.ensemble.runner import run_study
 
@@ -243,3 +245,68 @@ def test_each_variant_gets_the_resonance_map_of_its_own_device(tmp_path, monkeyp
     assert at_3a["weak"] < at_3a["derived"]  # a weaker damper is softer at full current
     nominal = fallback_map[(fallback_map["amplitude_mm"] == 10.0) & (fallback_map["definition"] == "absolute")]
     assert at_3a["derived"] == pytest.approx(nominal.set_index("current_A").loc[3.0, "resonance_hz"], abs=0.01 + 1e-9)
+
+
+# -- synthetic motions made lazily, by their tasks ---------------------------------------------------------------
+
+
+def test_a_large_family_makes_only_the_motions_of_the_tasks_that_run(tmp_path, client):
+    """count = 10000 with max_tasks 1: one motion file, in seconds (it used to write 10000 files first); a resumed
+    study computes the same ids, and each run adds the motions of its own tasks only."""
+    import time
+
+    path = tmp_path / "big.toml"
+    path.write_text(
+        '[study]\ncontrollers = ["passive_off"]\nscales = [1.0]\n[[families]]\nsite = "firm"\ncount = 10000\nseed = 5\n'
+    )
+    config = load_study(path)
+    out = tmp_path / "out"
+    started = time.perf_counter()
+    first = run_study(config, out, client=client, max_tasks=1, log=lambda *_: None, progress_stream=io.StringIO())
+    seconds = time.perf_counter() - started
+    assert (first.tasks_total, first.tasks_run, first.tasks_failed) == (10000, 1, 0)
+    assert sorted(p.name for p in (out / "motions").iterdir()) == ["firm_000.txt"]  # no temporary file left
+    assert seconds < 20, seconds
+    reference = synthetic_motions.write_family(tmp_path / "reference", synthetic_motions.SITES["firm"], 2, 5)
+    assert (out / "motions" / "firm_000.txt").read_bytes() == reference[0].read_bytes()
+
+    again = load_study(path)
+    ids = [t.id for t in tasks(again, motion_files(again, out / "motions"))]
+    assert set(read_results(out)["task_id"]) == {ids[0]}
+    second = run_study(again, out, client=client, max_tasks=1, log=lambda *_: None, progress_stream=io.StringIO())
+    assert (second.tasks_skipped, second.tasks_run) == (1, 1)
+    assert sorted(p.name for p in (out / "motions").iterdir()) == ["firm_000.txt", "firm_001.txt"]
+    assert (out / "motions" / "firm_001.txt").read_bytes() == reference[1].read_bytes()
+    assert set(read_results(out)["task_id"]) == set(ids[:2])
+
+
+def test_a_synthetic_task_is_known_by_its_generator_inputs_and_writes_the_family_file(tmp_path):
+    site = synthetic_motions.SITES["firm"]
+    spec = synthetic_motions.family(tmp_path / "lazy", site, 3, 7)[2]
+    assert not (tmp_path / "lazy").exists()  # nothing made to name it
+    assert spec.sha256 == synthetic_motions.family(tmp_path / "other", site, 3, 7)[2].sha256
+    make = synthetic_motions.SyntheticMotion
+    others = [make(site, 8, 2, spec.folder), make(site, 7, 1, spec.folder)]
+    changed = synthetic_motions.Site(**{**vars(site), "pga_g": 0.3})
+    others.append(make(changed, 7, 2, spec.folder))
+    assert len({spec.sha256, *(o.sha256 for o in others)}) == 4
+    written = spec.write()
+    (family_file,) = synthetic_motions.write_family(tmp_path / "family", site, 3, 7)[2:]
+    assert written.name == family_file.name and written.read_bytes() == family_file.read_bytes()
+    for name in synthetic_motions.SITES:  # the prebuild's time step is the one the worker reads from the file
+        motion = synthetic_motions.family(tmp_path / name, synthetic_motions.SITES[name], 1, 0)[0]
+        assert load_file(motion.write()).dt == motion.dt
+
+
+def test_progress_before_the_first_task_comes_every_tenth():
+    stream = io.StringIO()
+    ahead = Ahead("computing task ids", 100, stream, quiet_s=0.0)
+    for _ in range(100):
+        ahead.step()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 11 and lines[-1].startswith("[study] computing task ids: 100/100 (100 %)"), lines
+    quiet = io.StringIO()
+    fast = Ahead("reading record files", 5, quiet)  # done within the first second: nothing to say
+    for _ in range(5):
+        fast.step()
+    assert quiet.getvalue() == ""

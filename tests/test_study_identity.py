@@ -128,6 +128,7 @@ def test_the_code_version_covers_the_generated_package_and_the_simulation_core()
         "validation/numerics/compiled.py",
         "validation/ensemble/tasks.py",
         "validation/published/data/published_device.csv",
+        "validation/building/synthetic_motions.py",  # what makes a synthetic motion: its id is its inputs
     ):
         assert name in files, name
     assert all(len(digest) == 64 for digest in files.values())
@@ -160,6 +161,12 @@ def test_other_changes_are_named_too(tmp_path, client):
     text = str(caught.value)
     for piece in ("[study] scales: [1.0] -> [1.0, 2.0]", "[study] controllers", "[[variants]] 'damped' added"):
         assert piece in text, text
+    _write(path, seed=6)
+    with pytest.raises(InputError, match=r"\[\[families\]\] site 'firm' seed: 5 -> 6"):
+        _run(path, out, client)
+    path.write_text(_config_text(**BASE).replace("count = 1", "count = 2"))
+    with pytest.raises(InputError, match=r"\[\[families\]\] site 'firm' count: 1 -> 2"):
+        _run(path, out, client)
     _write(path)
     (out / "study_identity.json").write_text(
         json.dumps({**json.loads((out / "study_identity.json").read_text()), "sha256": "x", "code": {"a.py": "1"}})

@@ -8,11 +8,20 @@ A stationary Gaussian white noise of one-sided density G_0 [(m/s^2)^2/Hz] is sha
 so its one-sided density is G(f) = G_0 |H_KT|^2 |H_CP|^2 (``density``), then multiplied by a deterministic
 envelope (quadratic rise to ``rise_s``, flat to ``strong_end_s``, exponential decay) and scaled to a target PGA.
 Each motion is seeded (``numpy.random.default_rng(seed)``): the same seed writes the same file, byte for byte.
-``write_columns`` writes the loaders' two-column format (time [s], acceleration [g]).
+``write_columns`` writes the loaders' two-column format (time [s], acceleration [g]), atomically.
+
+A motion of a family is known by its generator inputs (``SyntheticMotion``: the site's parameters, the family's
+seed and the motion's index), hashed canonically, not by its file's bytes: a study writes its file only when
+one of its tasks runs (``SyntheticMotion.write``), exactly as ``write_family`` writes it.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -126,13 +135,72 @@ def motion(site: Site, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return t, accel / np.abs(accel).max() * site.pga_g
 
 
+def columns_text(t: np.ndarray, acceleration_g: np.ndarray) -> str:
+    """The two-column text of a motion: time [s] and acceleration [g], one sample a line."""
+    return "\n".join(f"{ti:.4f} {ai:.8f}" for ti, ai in zip(t, acceleration_g, strict=True)) + "\n"
+
+
 def write_columns(path: Path, t: np.ndarray, acceleration_g: np.ndarray) -> Path:
-    lines = [f"{ti:.4f} {ai:.8f}" for ti, ai in zip(t, acceleration_g, strict=True)]
-    Path(path).write_text("\n".join(lines) + "\n")
-    return Path(path)
+    """The two-column file, written under a temporary name and renamed: a reader never sees half a file."""
+    path = Path(path)
+    text = columns_text(t, acceleration_g)
+    handle, staging = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w") as stream:
+            stream.write(text)
+        os.replace(staging, path)
+    except BaseException:
+        Path(staging).unlink(missing_ok=True)
+        raise
+    return path
+
+
+@dataclass(frozen=True)
+class SyntheticMotion:
+    """One motion of a family by its generator inputs: the site, the family's seed and the motion's index ``k``
+    (its seed is ``seed + k``, its file ``{site}_{k:03d}.txt`` in ``folder``). Nothing is made until asked."""
+
+    site: Site
+    seed: int
+    index: int
+    folder: Path
+
+    @property
+    def name(self) -> str:
+        return f"{self.site.name}_{self.index:03d}.txt"
+
+    @property
+    def path(self) -> Path:
+        return Path(self.folder) / self.name
+
+    @property
+    def sha256(self) -> str:
+        """The motion's identity: its generator inputs as sorted JSON, hashed (the code is in the study's identity)."""
+        key = {"synthetic": dataclasses.asdict(self.site), "seed": int(self.seed), "index": int(self.index)}
+        return hashlib.sha256(json.dumps(key, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+    @property
+    def samples(self) -> int:
+        return int(round(self.site.duration_s / self.site.dt_s)) + 1
+
+    @property
+    def dt(self) -> float:
+        """The time step the loader reads from the written file (its last time as written, over the steps)."""
+        n = self.samples
+        last = float(f"{(n - 1) * self.site.dt_s:.4f}")
+        return float(repr(last / (n - 1)))
+
+    def write(self) -> Path:
+        """Make the motion and write its two-column file (atomically); the same inputs write the same bytes."""
+        Path(self.folder).mkdir(parents=True, exist_ok=True)
+        return write_columns(self.path, *motion(self.site, self.seed + self.index))
+
+
+def family(folder: Path, site: Site, count: int, seed: int) -> list[SyntheticMotion]:
+    """The ``count`` motions of one site (seeds seed, seed + 1, ...), to be written into ``folder``: none is made."""
+    return [SyntheticMotion(site, seed, k, Path(folder)) for k in range(count)]
 
 
 def write_family(folder: Path, site: Site, count: int, seed: int) -> list[Path]:
     """``count`` motions of one site into ``folder`` as ``{site}_{k:03d}.txt`` (seeds seed, seed + 1, ...)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    return [write_columns(folder / f"{site.name}_{k:03d}.txt", *motion(site, seed + k)) for k in range(count)]
+    return [m.write() for m in family(folder, site, count, seed)]

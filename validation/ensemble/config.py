@@ -13,10 +13,10 @@
     first_storey_ratio = 1.25
     amplitude_factor = 0.81
 
-    [[families]]                     # synthetic motions (synthetic_motions.SITES), written into the study folder
+    [[families]]                     # synthetic motions (synthetic_motions.SITES), each written into the study
     site = "soft"
     count = 7
-    seed = 100
+    seed = 100                       # folder when its first task runs (motions/soft_000.txt, ...)
 
     [[variants]]                     # parameter variants; one "as derived" variant unless given
     name = "torque scale"
@@ -32,12 +32,15 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import time
+from collections import Counter
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from mrptmd.errors import InputError, read_input
+from mrptmd.validation.building import synthetic_motions
 from mrptmd.validation.building.records import record_files
-from mrptmd.validation.building.synthetic_motions import SITES
+from mrptmd.validation.building.synthetic_motions import SITES, SyntheticMotion
 from mrptmd.validation.device.forms import FORMS, DeviceForm
 from mrptmd.validation.parameters import ParameterError, is_number, parameter_values, read_toml, shown, unknown_key
 
@@ -98,6 +101,7 @@ class Task:
     variant: Variant
     motion_sha256: str
     study_building: dict = field(default_factory=dict)  # the study's [building]; the variant's goes over it
+    synthetic: SyntheticMotion | None = None  # a synthetic motion, made on the worker (``motion`` is its file)
     id: str = field(default="", compare=False)  # from content (``identity.task_id``), computed when not given
 
     def __post_init__(self):
@@ -360,39 +364,80 @@ def load_study(path: str | Path) -> StudyConfig:
     )
 
 
-def motion_files(config: StudyConfig, motions_folder: Path) -> list[Path]:
-    """The record files of the folder, then every synthetic family written into ``motions_folder``."""
-    from mrptmd.validation.building.synthetic_motions import write_family
+class Ahead:
+    """Progress of what a study does before its first task (reading record files, computing task ids), on
+    ``stream``: quiet for the first second, then a line at each tenth of the work or every 3 s, whichever comes
+    first, and one at the end. ``stream=None`` prints nothing."""
 
-    files = record_files(config.records) if config.records else []
+    def __init__(self, what: str, total: int, stream=None, quiet_s: float = 1.0, every_s: float = 3.0):
+        self.what, self.total, self.stream, self.quiet_s, self.every_s = what, total, stream, quiet_s, every_s
+        self.done, self.decile, self.started = 0, 0, time.perf_counter()
+        self.last = self.started
+        self.spoke = False
+
+    def step(self, n: int = 1) -> None:
+        self.done += n
+        if self.stream is None:
+            return
+        now = time.perf_counter()
+        decile = 10 * self.done // max(self.total, 1)
+        finished = self.done >= self.total
+        if now - self.started < self.quiet_s and not (finished and self.spoke):
+            return
+        if not (finished or decile > self.decile or now - self.last >= self.every_s or not self.spoke):
+            return
+        self.decile, self.last, self.spoke = decile, now, True
+        share = 100 * self.done / max(self.total, 1)
+        elapsed = now - self.started
+        self.stream.write(f"[study] {self.what}: {self.done}/{self.total} ({share:.0f} %), {elapsed:.0f} s\n")
+        self.stream.flush()
+
+
+def motion_files(config: StudyConfig, motions_folder: Path) -> list[Path | SyntheticMotion]:
+    """The record files of the folder, then every synthetic family's motions, by their generator inputs: nothing is
+    written here; a motion's file is written into ``motions_folder`` when one of its tasks runs."""
+    files: list = record_files(config.records) if config.records else []
     if config.records and not files and not config.families:
         raise InputError(
             f"{config.path}: [study] records folder {config.records} holds no record files "
             "(.dat, .txt, .AT2, .csv) and there are no [[families]]: the study has no motions"
         )
-    for family in config.families:
-        files += write_family(motions_folder, SITES[family["site"]], family["count"], family["seed"])
+    for entry in config.families:
+        files += synthetic_motions.family(motions_folder, SITES[entry["site"]], entry["count"], entry["seed"])
     return files
 
 
-def tasks(config: StudyConfig, files: list[Path]) -> list[Task]:
+def tasks(config: StudyConfig, files: list, stream=None) -> list[Task]:
     """Every motion x scale x controller x variant; a motion listed twice or two files of one motion (the same
-    bytes under two names) are refused: their tasks would be one task twice."""
-    files = [Path(f) for f in files]
-    twice = sorted({f.name for f in files if files.count(f) > 1})
+    bytes under two names) are refused: their tasks would be one task twice. A record file is known by its bytes,
+    a synthetic motion by its generator inputs (``SyntheticMotion.sha256``); progress lines go to ``stream``."""
+    motions = [m if isinstance(m, SyntheticMotion) else Path(m) for m in files]
+    files = [m for m in motions if isinstance(m, Path)]
+    listed = Counter(m if isinstance(m, Path) else m.path for m in motions)
+    twice = sorted({f.name for f, n in listed.items() if n > 1})
     if twice:
         raise InputError(f"{config.path}: motion files listed twice: {', '.join(twice)}")
-    digests = {f: hashlib.sha256(read_input(f, "motion file", binary=True)).hexdigest() for f in files}
+    reading = Ahead("reading record files", len(files), stream)
+    digests = {}
+    for f in files:
+        digests[f] = hashlib.sha256(read_input(f, "motion file", binary=True)).hexdigest()
+        reading.step()
     by_digest: dict[str, list[str]] = {}
     for f, digest in digests.items():
         by_digest.setdefault(digest, []).append(f.name)
     same = [" and ".join(names) for names in by_digest.values() if len(names) > 1]
     if same:
         raise InputError(f"{config.path}: {'; '.join(same)} are the same motion (identical bytes); keep one of each")
-    return [
-        Task(f, scale, controller, variant, digests[f], config.building)
-        for f in files
-        for scale in config.scales
-        for controller in config.controllers
-        for variant in config.variants
-    ]
+    per_motion = len(config.scales) * len(config.controllers) * len(config.variants)
+    ids = Ahead("computing task ids", len(motions) * per_motion, stream)
+    work = []
+    for m in motions:
+        path, digest, spec = (m.path, m.sha256, m) if isinstance(m, SyntheticMotion) else (m, digests[m], None)
+        work += [
+            Task(path, scale, controller, variant, digest, config.building, spec)
+            for scale in config.scales
+            for controller in config.controllers
+            for variant in config.variants
+        ]
+        ids.step(per_motion)
+    return work

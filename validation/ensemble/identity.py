@@ -6,6 +6,10 @@ constant) and building (the study's [building] with the variant's over it), the 
 the code that computes them (``code_files``: the generated package, the building, device, numerics and
 published rooms, the parameter vector and the task itself, each file by its hash).
 
+A synthetic motion's "bytes" are its generator inputs (``SyntheticMotion.sha256``: the site's parameters, the
+family's seed, the motion's index), so that no motion is made to name a task; the code that makes it
+(``building/synthetic_motions.py``) is among the code files.
+
 A results folder records its study's identity in ``study_identity.json`` beside ``study.toml``: the tables that
 change results (scales, controllers, building, families, variants), every record file by its hash, and the code
 files. A run into a folder that holds results of another identity is refused, saying what changed (``changes``);
@@ -138,13 +142,18 @@ def task_id(task) -> str:
     return _digest(_canonical(key).encode())[:20]
 
 
-def study_identity(config) -> dict:
-    """The identity of a ``config.StudyConfig``: what its results depend on, table by table."""
+def study_identity(config, stream=None) -> dict:
+    """The identity of a ``config.StudyConfig``: what its results depend on, table by table (progress lines of
+    reading the record files to ``stream``)."""
     from mrptmd.validation.building.records import record_files
+    from mrptmd.validation.ensemble.config import Ahead
 
     records = {}
-    for path in record_files(config.records) if config.records else []:
+    files = record_files(config.records) if config.records else []
+    reading = Ahead("hashing record files", len(files), stream)
+    for path in files:
         records[path.name] = _digest(read_input(path, "record file", binary=True))
+        reading.step()
     same = {}
     for name, digest in records.items():
         same.setdefault(digest, []).append(name)
@@ -196,13 +205,29 @@ def _named_changes(where: str, old: dict, new: dict, what: str) -> list[str]:
     return out
 
 
+def _family_changes(old: list, new: list) -> list[str]:
+    """Per site (one family a site): added, removed, or its count or seed changed."""
+    if old == new:
+        return []
+    try:
+        old_sites, new_sites = ({f["site"]: f for f in families} for families in (old, new))
+    except (TypeError, KeyError):
+        return [f"[[families]]: {old} -> {new}"]
+    found = []
+    for site in sorted(set(old_sites) | set(new_sites), key=str):
+        if site not in old_sites or site not in new_sites:
+            found.append(f"[[families]] site {site!r} {'added' if site not in old_sites else 'removed'}")
+        else:
+            found += _table_changes(f"[[families]] site {site!r}", old_sites[site], new_sites[site])
+    return found or [f"[[families]]: {old} -> {new}"]
+
+
 def changes(old: dict, new: dict) -> list[str]:
     """What differs between two identities, one entry per table key, record, variant or code file."""
     found = []
     found += _table_changes("[study]", old.get("study", {}), new.get("study", {}))
     found += _table_changes("[building]", old.get("building", {}), new.get("building", {}))
-    if old.get("families") != new.get("families"):
-        found.append(f"[[families]]: {old.get('families')} -> {new.get('families')}")
+    found += _family_changes(old.get("families", []), new.get("families", []))
     old_variants, new_variants = old.get("variants", {}), new.get("variants", {})
     for name in sorted(set(old_variants) | set(new_variants)):
         if name not in old_variants or name not in new_variants:

@@ -2,11 +2,13 @@
 
 The dataset is ``OUT/results/part-NNNNN.parquet``, one file per chunk of finished tasks (written atomically),
 beside ``OUT/study.toml`` (the config as given), ``OUT/study_identity.json`` (what the results are the results
-of, ``identity``) and ``OUT/provenance.json``. A re-run reads the task ids already in the dataset and submits
-only the others, so an interrupted study resumes where it stopped; a re-run with a config (records, code) of
-another identity is refused, unless ``fresh`` empties the folder first. A failed task is a row with status
-'failed' and its reason, and is not retried unless ``retry_failed``; a retried task's new rows replace its old
-ones. One run at a time writes into a folder (``mrptmd.locks``): a second is refused at once.
+of, ``identity``) and ``OUT/provenance.json``; a synthetic motion's file is written into ``OUT/motions/`` by its
+tasks as they run, so an interrupted study's folder holds the motions of the tasks that ran, and no more. A
+re-run reads the task ids already in the dataset and submits only the others, so an interrupted study resumes
+where it stopped; a re-run with a config (records, code) of another identity is refused, unless ``fresh`` empties
+the folder first. A failed task is a row with status 'failed' and its reason, and is not retried unless
+``retry_failed``; a retried task's new rows replace its old ones. One run at a time writes into a folder
+(``mrptmd.locks``): a second is refused at once.
 
 Executed on ``dask.distributed``: a ``LocalCluster`` with one single-threaded worker process per core unless an
 existing scheduler's address (or a client) is given. The compiled building core is built once on the client
@@ -29,7 +31,7 @@ from mrptmd.errors import InputError
 from mrptmd.locks import output_lock
 from mrptmd.validation.building import simulation
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
-from mrptmd.validation.ensemble.config import StudyConfig, Task, motion_files, parse_controller, tasks
+from mrptmd.validation.ensemble.config import Ahead, StudyConfig, Task, motion_files, parse_controller, tasks
 from mrptmd.validation.ensemble.dataset import finished_ids, parts, read_part
 from mrptmd.validation.ensemble.identity import IDENTITY_NAME, check_resume, study_identity, write_identity
 from mrptmd.validation.parameters import parameter_vector
@@ -117,13 +119,32 @@ def _law_maps(config: StudyConfig, log) -> dict[str, str] | None:
     return maps
 
 
+@dataclass(frozen=True)
+class _Step:
+    """All a compiled core needs of a motion: its time step."""
+
+    dt: float
+
+
 def prebuild(config: StudyConfig, work: list[Task]) -> None:
-    """Compile every building core the tasks need, once, here: workers then load them from the disk cache."""
+    """Compile every building core the tasks need, once, here: workers then load them from the disk cache. A core
+    depends on the motion only through its time step: a record's as read, a synthetic motion's as its file will
+    be read (``SyntheticMotion.dt``), without making the motion."""
+    seen = set()
     for task in work:
-        record = ensemble_tasks._record(str(task.motion), task.motion_sha256)
-        p, _ = ensemble_tasks.building_design(task.building, task.variant.device)
         kind, _ = parse_controller(task.controller)
         mode = {"no_tmd": "no_tmd", "stft": "semi_active", "amplitude_aware": "semi_active"}.get(kind, "passive_off")
+        if mode == "no_tmd":
+            continue
+        if task.synthetic is not None:
+            record = _Step(task.synthetic.dt)
+        else:
+            record = ensemble_tasks._record(str(task.motion), task.motion_sha256)
+        key = (record.dt, mode, tuple(sorted(task.building.items())), task.variant.name)
+        if key in seen:
+            continue
+        seen.add(key)
+        p, _ = ensemble_tasks.building_design(task.building, task.variant.device)
         simulation.prepare(record, mode, p, device=task.variant.device_form())  # cached: a repeat costs a lookup
 
 
@@ -219,27 +240,29 @@ def _run_study(config, out, scheduler, workers, client, max_tasks, retry_failed,
 
     from mrptmd.validation.studies.provenance import write_provenance
 
-    identity = study_identity(config)
+    identity = study_identity(config, progress_stream)
     if fresh:
         _empty(out, log)
     check_resume(out, identity)
     results = out / "results"
     results.mkdir(parents=True, exist_ok=True)
-    files = motion_files(config, out / "motions")
-    work = tasks(config, files)
+    work = tasks(config, motion_files(config, out / "motions"), progress_stream)  # no synthetic motion made here
     shutil.copyfile(config.path, out / "study.toml")
     write_identity(out, identity)
     stale = _drop_superseded(results)  # an interrupted retry's older rows
     if stale:
         log(f"[study] {stale} tasks run again earlier: their older rows removed")
     loaded, unreadable = {}, {}
-    for task in {t.motion: t for t in work}.values():  # read and checked once; a bad file's tasks fail, the rest go on
+    records = {t.motion: t for t in work if t.synthetic is None}.values()  # synthetic motions are made by their tasks
+    reading = Ahead("reading records", len(records), progress_stream)
+    for task in records:  # read and checked once; a bad file's tasks fail, the rest go on
         f = task.motion
         try:
             loaded[f.stem] = ensemble_tasks._record(str(f), task.motion_sha256)
         except (ValueError, OSError) as err:
             unreadable[f] = str(err)
             log(f"[study] {f.name}: {err}; its tasks are recorded as failed")
+        reading.step()
     done = finished_ids(results, include_failed=not retry_failed)
     todo = [t for t in work if t.id not in done]
     if max_tasks is not None:
@@ -253,6 +276,7 @@ def _run_study(config, out, scheduler, workers, client, max_tasks, retry_failed,
             "tasks": len(work),
             "variants": [vars(v) for v in config.variants],
             "building": config.building,
+            "families": list(config.families),  # synthetic motions: written into motions/ as their tasks run
             "identity_sha256": identity["sha256"],
         },
     )

@@ -2,7 +2,9 @@
 
 A task also runs the same motion's no-TMD building (a few milliseconds, linear) for the Ohtori-style indices,
 so that every task stands alone and any subset of a study can run, fail or resume independently. What a
-worker builds once (records read, the building vector, current laws) is cached per process.
+worker builds once (records read, the building vector, current laws) is cached per process. A synthetic motion
+is made here, when its task runs: its two-column file is written into the study's ``motions/`` (atomically, the
+bytes ``write_family`` writes) and read back as a record file is.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from mrptmd.errors import InputError
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
 from mrptmd.validation.building.records import load_file
+from mrptmd.validation.building.synthetic_motions import SyntheticMotion
 from mrptmd.validation.ensemble.config import Task, parse_controller
 
 ROW_COLUMNS = (
@@ -38,6 +41,21 @@ ROW_COLUMNS = (
 @lru_cache(maxsize=256)
 def _record(path: str, sha256: str):
     return load_file(Path(path))
+
+
+@lru_cache(maxsize=256)
+def _synthetic(spec: SyntheticMotion):
+    return load_file(spec.path)
+
+
+def motion_record(task: Task):
+    """The task's motion as a record: a record file read (once per worker), or a synthetic motion written into its
+    study's folder (each time one of its tasks runs: the file is there whatever became of the folder) and read."""
+    spec = task.synthetic
+    if spec is None:
+        return _record(str(task.motion), task.motion_sha256)
+    spec.write()
+    return _synthetic(spec)
 
 
 def building_design(config_building: dict, device: dict) -> tuple[np.ndarray, float]:
@@ -99,7 +117,7 @@ def run(task: Task, config_building: dict | None = None, law_map_csv: str | None
         "variant": task.variant.name,
     }
     try:
-        record = _record(str(task.motion), task.motion_sha256)
+        record = motion_record(task)
         base["pga_g"] = record.pga_g * task.scale
         p, gain = building_design(task.building, task.variant.device)
         similitude = simulation.Similitude(amplitude_factor=gain * task.scale)
