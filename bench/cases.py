@@ -286,6 +286,8 @@ def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False
     if commands and not quick:
         command_cases(table, folder, repeat, log)
     frame = table.frame()
+    for leftover in out_dir.glob(".staging-*"):  # a killed bench's (the command line holds the folder's lock)
+        shutil.rmtree(leftover, ignore_errors=True)
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out_dir))
     try:
         frame.to_csv(staging / "bench.csv", index=False)

@@ -156,6 +156,44 @@ def _check_event_reference(args, overrides: dict, settings) -> None:
                 ) from None
 
 
+OUTPUT_PARTS = ("results", "report")
+
+
+def _swap_in(staging: Path, out: Path) -> None:
+    """Each finished part of ``staging`` into ``out``, the old one kept aside in ``staging`` until all are in; a
+    failure (or a signal) half-way puts every old part back, so ``out`` holds either the old run or the new."""
+    swapped = []
+    try:
+        for part in OUTPUT_PARTS:
+            final = out / part
+            if final.exists():
+                final.rename(staging / f"previous-{part}")
+            swapped.append(part)
+            (staging / part).rename(final)
+    except BaseException:
+        for part in reversed(swapped):
+            previous = staging / f"previous-{part}"
+            if previous.exists():
+                if (out / part).exists():
+                    (out / part).rename(staging / f"abandoned-{part}")
+                previous.rename(out / part)
+        raise
+
+
+def _clear_leftovers(out: Path) -> None:
+    """Staging folders of a validate that was killed (this one holds the lock): an old part it had set aside
+    and not yet replaced goes back first, then the folder is removed."""
+    for leftover in sorted(out.glob(".staging-*")):
+        if not leftover.is_dir():
+            continue
+        for part in OUTPUT_PARTS:
+            previous = leftover / f"previous-{part}"
+            if previous.is_dir() and not (out / part).exists():
+                previous.rename(out / part)
+        shutil.rmtree(leftover, ignore_errors=True)
+        print(f"mrptmd: removed {leftover}, left by an earlier validate that did not finish", file=sys.stderr)
+
+
 def _validate(args) -> int:
     from mrptmd.locks import refuse_if_locked
 
@@ -175,17 +213,13 @@ def _validate(args) -> int:
     if overrides:  # the nominal device passes by construction; a changed one is tried on the event reference first
         _check_event_reference(args, overrides, settings)
     out = _output_folder(args.out)
-    from mrptmd.locks import output_lock
+    from mrptmd.locks import output_lock, terminate_as_interrupt
 
-    with output_lock(out, "validate"):
+    with terminate_as_interrupt(), output_lock(out, "validate"):
         from mrptmd.reports.build import build_report
         from mrptmd.validation.studies.pipeline import run_pipeline
 
-        # Holding the lock, any staging folder here is a dead run's (killed before its own clean-up): removed.
-        for leftover in sorted(out.glob(".staging-*")):
-            if leftover.is_dir():
-                shutil.rmtree(leftover, ignore_errors=True)
-                print(f"mrptmd: removed {leftover}, left by an earlier validate that did not finish", file=sys.stderr)
+        _clear_leftovers(out)
         # Build into a staging folder beside the output and swap it in only when complete: a failed run leaves
         # the previous output as it was, and nothing of an earlier run (a seismic study not run now) stays behind.
         staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
@@ -197,11 +231,7 @@ def _validate(args) -> int:
                     raise
                 raise DivergedError(f"{err} (with the device parameters given: {_given(args, overrides)})") from None
             build_report(staging / "results", staging / "report", log=lambda *_: None)
-            for part in ("results", "report"):
-                final = out / part
-                if final.exists():
-                    final.rename(staging / f"previous-{part}")
-                (staging / part).rename(final)
+            _swap_in(staging, out)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
     print(f"report: {out / 'report' / 'index.html'} and {out / 'report' / 'report.md'}")
@@ -387,9 +417,11 @@ def _study(args) -> int:
     if args.report:
         if args.fresh:
             raise InputError("--fresh with --report: --report draws the results there, --fresh would remove them")
+        from mrptmd.locks import output_lock
         from mrptmd.reports.study_report import build_study_report
 
-        build_study_report(out, config.drift_threshold)
+        with output_lock(out, "study --report"):  # not while a study is writing the results it would draw
+            build_study_report(out, config.drift_threshold)
         return 0
     client = None
     if args.scheduler:  # reached (or refused) before the output folder is touched or any motion is written

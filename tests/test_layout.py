@@ -30,21 +30,28 @@ def _imports(path: Path):
                 yield node.module, alias.name
 
 
-def test_no_study_imports_another_studys_private_names():
-    studies = ROOT / "validation" / "studies"
+def _private_imports(path: Path) -> list[str]:
+    """Another study's underscore names that the study at ``path`` imports."""
     offences = []
-    for path in studies.glob("*.py"):
-        for module, name in _imports(path):
-            other = module.rsplit(".", 1)[-1]
-            if module.startswith("mrptmd.validation.studies.") and other != path.stem and name.startswith("_"):
-                offences.append(f"{path.name}: {module}.{name}")
+    for module, name in _imports(path):
+        other = module.rsplit(".", 1)[-1]
+        if module.startswith("mrptmd.validation.studies.") and other != path.stem and name.startswith("_"):
+            offences.append(f"{path.name}: {module}.{name}")
+    return offences
+
+
+def test_no_study_imports_another_studys_private_names():
+    offences = [o for path in (ROOT / "validation" / "studies").glob("*.py") for o in _private_imports(path)]
     assert not offences
 
 
-def test_the_check_above_finds_a_private_import(tmp_path):
+def test_the_check_above_finds_a_private_import_and_passes_a_public_or_own_one(tmp_path):
     planted = tmp_path / "a_study.py"
-    planted.write_text("from mrptmd.validation.studies.seismic_study import _tables\n")
-    assert list(_imports(planted)) == [("mrptmd.validation.studies.seismic_study", "_tables")]
+    planted.write_text(
+        "from mrptmd.validation.studies.seismic_study import _tables, run_seismic_study\n"
+        "from mrptmd.validation.studies.a_study import _own\n"
+    )
+    assert _private_imports(planted) == ["a_study.py: mrptmd.validation.studies.seismic_study._tables"]
 
 
 @pytest.mark.parametrize("package", ["validation", "derivation", "reports", "cli"])
@@ -72,3 +79,23 @@ def test_a_bug_of_ours_exits_1_and_bad_input_exits_2(monkeypatch, capsys):
     monkeypatch.undo()
     assert main(["params", "--check", "no-such-file.toml"]) == 2
     assert "no-such-file.toml" in capsys.readouterr().err
+
+
+def test_a_validate_killed_mid_swap_loses_no_output_and_a_failed_swap_rolls_back(tmp_path, capsys):
+    from mrptmd.cli import _clear_leftovers, _swap_in
+
+    out = tmp_path / "out"
+    (out / "results").mkdir(parents=True)
+    (out / "results" / "a.csv").write_text("old")
+    killed = out / ".staging-killed"  # killed between setting the old results aside and moving the new in
+    killed.mkdir()
+    (out / "results").rename(killed / "previous-results")
+    _clear_leftovers(out)
+    assert (out / "results" / "a.csv").read_text() == "old" and not killed.exists()
+    assert "left by an earlier validate" in capsys.readouterr().err
+    staging = out / ".staging-new"
+    (staging / "results").mkdir(parents=True)
+    (staging / "results" / "a.csv").write_text("new")  # no report: the second rename fails
+    with pytest.raises(FileNotFoundError):
+        _swap_in(staging, out)
+    assert (out / "results" / "a.csv").read_text() == "old" and not (out / "report").exists()

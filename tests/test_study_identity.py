@@ -129,9 +129,15 @@ def test_the_code_version_covers_the_generated_package_and_the_simulation_core()
         "validation/ensemble/tasks.py",
         "validation/published/data/published_device.csv",
         "validation/building/synthetic_motions.py",  # what makes a synthetic motion: its id is its inputs
+        "validation/ensemble/config.py",  # a variant's building merged into the study's
+        "validation/ensemble/runner.py",  # the map behind the amplitude-aware law
     ):
         assert name in files, name
-    assert all(len(digest) == 64 for digest in files.values())
+    code = {name: digest for name, digest in files.items() if not name.startswith("library ")}
+    assert all(len(digest) == 64 for digest in code.values())
+    import casadi
+
+    assert files["library casadi"] == casadi.__version__
 
 
 # -- a changed config: refused, or --fresh; never mixed ---------------------------------------------------------

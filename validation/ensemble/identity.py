@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib.metadata
 import importlib.util
 import json
 from functools import lru_cache
@@ -37,7 +38,14 @@ CODE_PACKAGES = (
     "mrptmd.validation.numerics",
     "mrptmd.validation.published",
 )
-CODE_MODULES = ("mrptmd.validation.parameters", "mrptmd.validation.ensemble.tasks")
+CODE_MODULES = (
+    "mrptmd.validation.parameters",
+    "mrptmd.validation.ensemble.tasks",
+    "mrptmd.validation.ensemble.config",  # merges a variant's building into the study's, parses controllers
+    "mrptmd.validation.ensemble.runner",  # maps the resonance the amplitude-aware law is fitted from
+)
+# The libraries whose numbers the rows are: another version is another code version.
+LIBRARIES = ("casadi", "numpy", "scipy", "pandas")
 
 
 def _digest(data: bytes) -> str:
@@ -75,6 +83,8 @@ def code_files() -> dict[str, str]:
     for name in CODE_MODULES:
         spec = importlib.util.find_spec(name)
         files[_label(spec) + ".py"] = _digest(Path(spec.origin).read_bytes())
+    for library in LIBRARIES:
+        files[f"library {library}"] = importlib.metadata.version(library)
     return files
 
 

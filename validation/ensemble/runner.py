@@ -259,7 +259,7 @@ def _run_study(config, out, scheduler, workers, client, max_tasks, retry_failed,
         f = task.motion
         try:
             loaded[f.stem] = ensemble_tasks._record(str(f), task.motion_sha256)
-        except (ValueError, OSError) as err:
+        except (InputError, OSError) as err:
             unreadable[f] = str(err)
             log(f"[study] {f.name}: {err}; its tasks are recorded as failed")
         reading.step()

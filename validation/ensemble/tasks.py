@@ -136,7 +136,7 @@ def run(task: Task, config_building: dict | None = None, law_map_csv: str | None
             controller = _controller(kind, law_map_csv)
             run_ = simulation.simulate(record, "semi_active", p, similitude, controller, device=device)
         rows = _metric_rows(run_, reference, p)
-    except (ValueError, FloatingPointError, OSError) as err:
+    except (InputError, OSError) as err:
         return _failed(base, f"{type(err).__name__}: {err}")
     except Exception as err:  # a bug of ours: one task's failure must not stop the study nor print on the worker
         return _failed(base, f"internal error ({type(err).__name__}: {err}); a bug")
