@@ -140,6 +140,46 @@ def _mechanism(results: Path, facts: dict, settings: pd.DataFrame) -> str:
     return text + "."
 
 
+def _calibration_note(results: Path, calibrated: dict) -> str:
+    """The calibration's convergence record (seismic_calibration.csv and the facts), and the model-form check."""
+    path, c = results / "seismic_calibration.csv", calibrated.get("convergence") or {}
+    if not path.exists() or not c:
+        return ""
+    starts = pd.read_csv(path)
+    ends = ", ".join(f"{r.cost:.3f}{' (best)' if r.best else ''}" for r in starts.itertuples())
+    bounds = ", ".join(c["active_bounds"]) or "none"
+    verdict = "converged" if c["converged"] else "stopped at its budget"
+    note = (
+        f"Calibration: bounded least squares from {len(starts)} starts ({int(starts['converged'].sum())} converged "
+        f"to the relative tolerance {c['tolerance']:g}, budget {c['max_evaluations_per_start']} evaluations per "
+        f"start, finite-difference step {c['diff_step']:g} in log space); end costs {ends}. The best start "
+        f"{verdict} ({c['status']}) after {c['evaluations']} evaluations in all, final step {c['final_step']:.2g}, "
+        f"cost change over its last {c['last_iterations']} iterations {c['cost_change_last_iterations']:.3g}; "
+        f"bounds active: {bounds}. The starts end in different minima: the misfit is multimodal, and the "
+        "lowest end is kept."
+    )
+    model_forms = results / "model_form_facts.json"
+    mf = json.loads(model_forms.read_text()) if model_forms.exists() else {}
+    if check := mf.get("published_building"):
+        b = check["building"]
+        note += (
+            f" The model-form study calibrates the published device on the same problem with the same routine "
+            f"({check['starts']} starts): f_1 = {b['f_1_hz']:.3f} Hz, gain {b['amplitude_factor']:.3f}, "
+            f"{'the same building' if check['same_as_seismic'] else 'not the same building'} (largest relative "
+            f"difference {check['largest_relative_difference']:.1e}, tolerance {check['rtol']:g})."
+        )
+        if other := check.get("from_own_fit"):
+            o = other["building"]
+            note += (
+                f" Started instead from its own fit of the published element ({other['model']}, "
+                f"{mf['fitted_numbers']} numbers), the routine ends at cost {o['cost']:.4f} (the shared starts' best: "
+                f"{b['cost']:.4f}), f_1 = {o['f_1_hz']:.3f} Hz, "
+                f"gain {o['amplitude_factor']:.3f}: {100 * other['largest_relative_difference']:.1f} % away at most, "
+                "which is how sharply the 20 passive-off numbers fix the building."
+            )
+    return note
+
+
 def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     doc.heading("Scale-building seismic study (Section 4, Tables 1-4, Figures 8-13)")
     facts_path = results / "seismic_facts.json"
@@ -174,6 +214,8 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
         f"pendulum rigid: the device is a mass on floor {floors}. "
         f"One simulation takes {1000 * facts['seconds_per_simulation_median']:.0f} ms (median)."
     )
+    if line := _calibration_note(results, calibrated):
+        doc.paragraph(line)
     doc.table(
         pd.DataFrame(
             {

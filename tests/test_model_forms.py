@@ -112,7 +112,11 @@ def test_calibration_recovers_known_device_and_building_constants(loaded_records
     candidate = next(c for c in model_form_study.CANDIDATES if c.name == "torque_scale")
     held = model_form_study.SETTINGS[0]
     start = np.log([1.1 * 1.05, 1.5 * 0.9, 0.9 * 1.1, 0.3 * 1.3, 0.05 * 0.7])
-    fit = model_form_study.calibrate(candidate, held, {"elcentro": record}, synthetic, [start], 40, log=lambda *_: None)
+    # 240: the budget counts every residual call now, the finite differences too (6 per Jacobian here); 40 were
+    # least_squares' own evaluations, the Jacobian's not counted.
+    fit = model_form_study.calibrate(
+        candidate, held, {"elcentro": record}, synthetic, [start], 240, log=lambda *_: None
+    )
     assert fit["cost"] < 1e-6
     assert fit["device"].kappa == pytest.approx(0.3, rel=0.02)
     assert fit["device"].torque_offset_nm == pytest.approx(0.05, rel=0.05)
@@ -128,7 +132,7 @@ def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_pa
         tmp_path,
         loaded,
         calibrated,
-        max_evaluations=4,
+        max_evaluations=8,  # every residual call counted now: at least one Jacobian (6 calls for torque_scale)
         map_currents=(0.0, 1.0, 2.0, 3.0),
         map_amplitudes_mm=(1.0, 10.0),
         controller_scales=(1.0,),

@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-import scipy.optimize
 
-from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building import calibration, identification, simulation
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.numerics import calibration as fitting_calibration
 from mrptmd.validation.published import claims, layout
 from mrptmd.validation.published.registry import load_claims, load_published, load_published_tables
 
@@ -168,7 +168,7 @@ def _residuals(published: pd.DataFrame, metrics: dict, keys) -> tuple[np.ndarray
 
 
 def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60, log=print) -> dict:
-    """Least squares (trust-region reflective, bounds in log space) on the 40 log-ratios from every start.
+    """The shared routine (``numerics.calibration``: bounded least squares in log space) on the 40 log-ratios.
 
     Several starts because the misfit has local minima (a stiff-and-light and a soft-and-damped building
     explain passive-off alike); the best end point is kept.
@@ -191,18 +191,30 @@ def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60,
         r = np.log(ours / theirs)
         return np.where(np.isfinite(r), r, 10.0)
 
-    best = None
-    for start in starts:
-        x0 = np.clip(start, low + 1e-9, high - 1e-9)
-        result = scipy.optimize.least_squares(
-            residuals, x0, bounds=(low, high), diff_step=0.01, max_nfev=max_evaluations
-        )
-        if best is None or result.cost < best.cost:
-            best = result
+    best = fitting_calibration.calibrate(
+        residuals,
+        low,
+        high,
+        starts,
+        tolerance=calibration.TOLERANCE,
+        max_evaluations=max_evaluations,
+        diff_step=calibration.DIFF_STEP,
+        names=[n[0] for n in names],
+    )
     design, gain, device = _unpack(best.x, candidate, setting, nominal_f1)
-    cost = 2 * float(best.cost)
-    log(f"[model forms] {candidate.name}, {setting.label}: cost {cost:.4f} after {count[0]} evaluations")
-    return {"design": design, "gain": gain, "device": device, "cost": cost, "evaluations": count[0], "x": best.x}
+    cost = float(best.cost)
+    log(
+        f"[model forms] {candidate.name}, {setting.label}: cost {cost:.4f} after {count[0]} evaluations ({best.status})"
+    )
+    return {
+        "design": design,
+        "gain": gain,
+        "device": device,
+        "cost": cost,
+        "evaluations": count[0],
+        "x": best.x,
+        "convergence": best.record(),
+    }
 
 
 def _held_to_free(x_held: np.ndarray, candidate: Candidate) -> np.ndarray:
@@ -331,6 +343,46 @@ def run_model_form_study(
     return {"summary": pd.DataFrame(summary), "profiles": pd.DataFrame(profiles), "fits": fits}
 
 
+def published_building(loaded, published, calibrated, fits=None, max_evaluations=calibration.MAX_EVALUATIONS) -> dict:
+    """The published device's building on the seismic study's problem (``building.calibration``), beside its own.
+
+    The same routine, residuals, bounds and starts as the seismic study: the same device must give the same
+    building (``same_as_seismic``). Then, when this study has fitted the published element, one start more from
+    its building (the 40-number fit): where that start ends says how sharply the 20 numbers fix the building.
+    """
+    args = (loaded["elcentro"], published, simulation.Similitude(), StftController())
+    ours = calibration.calibrate_to_passive_off(*args, max_evaluations=max_evaluations)
+    same, worst = calibration.same_building(ours, calibrated)
+    keys = ("f_1_hz", "first_storey_ratio", "zeta_1", "amplitude_factor", "cost")
+    out = {
+        "building": {k: float(ours[k]) for k in keys},
+        "seismic_building": {k: float(calibrated.get(k, float("nan"))) for k in keys},
+        "same_as_seismic": bool(same),
+        "largest_relative_difference": float(worst),
+        "rtol": calibration.SAME_BUILDING_RTOL,
+        "starts": len(ours["starts"]),
+        "convergence": ours["convergence"],
+    }
+    for label, (fit, _) in (fits or {}).items():
+        if label.startswith("published ("):
+            d = fit["design"]
+            point = (
+                d["f_1_hz"] / identification.identify()["f_1_hz"],
+                d["first_storey_ratio"],
+                d["zeta_1"],
+                fit["gain"],
+            )
+            other = calibration.calibrate_to_passive_off(*args, max_evaluations=max_evaluations, starts=(point,))
+            out["from_own_fit"] = {
+                "model": label,
+                "building": {k: float(other[k]) for k in keys},
+                "largest_relative_difference": float(calibration.same_building(other, ours)[1]),
+                "converged": bool(other["convergence"]["converged"]),
+            }
+            break
+    return out
+
+
 def per_table_errors(profiles: pd.DataFrame) -> pd.DataFrame:
     """RMS log error and the largest error of each model on each table, fitted and predicted cells apart."""
     grouped = profiles.groupby(["model", "table", "role"], sort=False)
@@ -367,6 +419,7 @@ def write_model_form_study(
     candidates=CANDIDATES,
     settings=SETTINGS,
     constant_current_step_a=0.1,
+    calibration_evaluations=calibration.MAX_EVALUATIONS,
 ) -> dict:
     """The study into ``out_dir``, then the best model's resonance map, current law and controller study."""
     import json
@@ -388,6 +441,12 @@ def write_model_form_study(
         claim_tables.append(verdict["claims"].assign(model=label))
     pd.concat(claim_tables, ignore_index=True).to_csv(out_dir / "model_form_claims.csv", index=False)
 
+    check = published_building(loaded, published, calibrated, study["fits"], calibration_evaluations)
+    log(
+        f"[model forms] the published device on the seismic problem: f_1 = {check['building']['f_1_hz']:.3f} Hz, "
+        f"gain {check['building']['amplitude_factor']:.3f}; the same building as the seismic study's: "
+        f"{'yes' if check['same_as_seismic'] else 'no'} (largest difference {check['largest_relative_difference']:.1e})"
+    )
     best = best_model(summary)
     fit, _ = study["fits"][best]
     p, similitude, device = with_device(fit)
@@ -415,6 +474,8 @@ def write_model_form_study(
         "controller_scales": list(scales),
         "summary_columns": list(MODEL_FORM_COLUMNS),  # the headline columns of model_forms.csv, for the report
         "resonance_amplitude_mm": 1000 * RESONANCE_AMPLITUDE_M,
+        "published_building": check,
+        "calibrations": {label: fit["convergence"] for label, (fit, _) in study["fits"].items()},
         # How many published cells each model is fitted on and judged on (the same for every model).
         "fitted_numbers": int((profiles[profiles["model"] == best]["role"] == "fitted").sum()),
         "predicted_numbers": int((profiles[profiles["model"] == best]["role"] == "prediction").sum()),

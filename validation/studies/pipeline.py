@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from mrptmd.validation.building import calibration
 from mrptmd.validation.building.records import NO_RECORDS
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import controller_study, model_form_study, seismic_study
@@ -23,10 +24,10 @@ class PipelineSettings:
     """The sizes of one validation run (``reference()`` is the run the report is judged on)."""
 
     device: DeviceStudyConfig = field(default_factory=DeviceStudyConfig)
-    calibration_evaluations: int = 400
+    calibration_evaluations: int = calibration.MAX_EVALUATIONS  # per start
     controller_scales: tuple[float, ...] = controller_study.SCALES
     constant_current_step_a: float = 0.1
-    model_form_evaluations: int = 60
+    model_form_evaluations: int = 150  # per start, every residual call (finite differences too)
     model_form_map_currents: tuple[float, ...] | None = None  # None: the study's own grid
     model_form_map_amplitudes_mm: tuple[float, ...] | None = None
     model_form_controller_scales: tuple[float, ...] | None = None  # None: the controller study's scales
@@ -76,6 +77,7 @@ def run_pipeline(results: Path, settings: PipelineSettings, overrides: dict, rec
             map_currents=settings.model_form_map_currents,
             map_amplitudes_mm=settings.model_form_map_amplitudes_mm,
             controller_scales=settings.model_form_controller_scales,
+            calibration_evaluations=settings.calibration_evaluations,
             log=log,
         )
     else:

@@ -2,7 +2,8 @@
 
 1. Identify the building (``identification.identify``): the nominal building.
 2. Calibrate f_1, the first-storey stiffness ratio, zeta_1 and the shaker gain to the El Centro passive-off columns of
-   Tables 1-2 only (Nelder-Mead on the log-ratios of the 20 published numbers).
+   Tables 1-2 only (``building.calibration``: bounded least squares on the log-ratios of the 20 published numbers
+   from several starts; its convergence record goes to ``seismic_calibration.csv`` and the facts).
 3. Predict everything else (passive-on, semi-active, all of Mexico City, Northridge) with both buildings;
    only predictions are judged against the paper.
 """
@@ -16,9 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import scipy.optimize
 
-from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building import calibration, identification, simulation
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import RECORDS, load_record
 from mrptmd.validation.published import claims, layout
@@ -28,48 +28,19 @@ from mrptmd.validation.published.registry import load_published_tables
 PUBLISHED_RECORDS = ("elcentro", "mexico")
 
 
-def _calibration_residuals(published: pd.DataFrame, metrics: dict[str, np.ndarray]) -> np.ndarray:
-    rows = published[published["record"] == "elcentro"]
-    return np.array([np.log(metrics[r.quantity][r.floor - 1] / r.passive_off) for r in rows.itertuples()])
-
-
-def calibrate(record, published, similitude, controller, max_evaluations=400, log=print) -> dict:
-    """Fit the first-mode frequency, the first-storey stiffness ratio, zeta_1 and the shaker gain."""
-    nominal = identification.identify()
-    evaluations = []
-
-    def unpack(z):
-        f_factor, first_ratio, zeta, gain = np.exp(z)
-        return nominal["f_1_hz"] * f_factor, first_ratio, zeta, gain
-
-    def objective(z):
-        f_1, first_ratio, zeta, gain = unpack(z)
-        p = identification.vector_of(identification.design(f_1, zeta, first_ratio))
-        run = simulation.simulate(record, "passive_off", p, replace(similitude, amplitude_factor=gain), controller)
-        cost = float(np.sum(_calibration_residuals(published, simulation.floor_metrics(run)) ** 2))
-        evaluations.append(cost)
-        if len(evaluations) % 50 == 0:
-            log(f"    calibration: {len(evaluations)} evaluations, cost {min(evaluations):.4f}")
-        return cost
-
-    start = np.log([1.0, 1.0, nominal["zeta_1"], 1.0])
-    result = scipy.optimize.minimize(
-        objective, start, method="Nelder-Mead", options={"maxfev": max_evaluations, "xatol": 1e-3, "fatol": 1e-5}
+def calibrate(
+    record, published, similitude, controller, max_evaluations=calibration.MAX_EVALUATIONS, log=print
+) -> dict:
+    """Fit the first-mode frequency, the first-storey stiffness ratio, zeta_1 and the shaker gain (shared routine)."""
+    fitted = calibration.calibrate_to_passive_off(
+        record, published, similitude, controller, max_evaluations=max_evaluations
     )
-    f_1, first_ratio, zeta, gain = unpack(result.x)
-    fitted = identification.design(f_1, zeta, first_ratio)
-    numbers = int((published["record"] == "elcentro").sum())  # the passive-off cells the cost sums over
-    nominal_cost = float(evaluations[0]) if evaluations else float("nan")
-    fitted.update(
-        {
-            "amplitude_factor": gain,
-            "cost": float(result.fun),
-            "evaluations": len(evaluations),
-            "fitted_numbers": numbers,
-            "rms_log_error": float(np.sqrt(result.fun / numbers)),
-            "nominal_cost": nominal_cost,
-            "nominal_rms_log_error": float(np.sqrt(nominal_cost / numbers)),
-        }
+    c = fitted["convergence"]
+    log(
+        f"    calibration: {c['evaluations']} evaluations from {c['starts']} starts "
+        f"({c['starts_converged']} converged), "
+        f"cost {c['cost']:.4f}, {c['status']}, final step {c['final_step']:.2e}, "
+        f"cost change over the last {c['last_iterations']} iterations {c['cost_change_last_iterations']:.2e}"
     )
     return fitted
 
@@ -78,7 +49,7 @@ def run_seismic_study(
     out_dir: Path,
     folder: Path,
     log=print,
-    calibration_evaluations=400,
+    calibration_evaluations=calibration.MAX_EVALUATIONS,
     records=tuple(RECORDS),
     loaded=None,
 ) -> dict:
@@ -116,7 +87,10 @@ def run_seismic_study(
             rms_log_error=float("nan"),
             nominal_cost=float("nan"),
             nominal_rms_log_error=float("nan"),
+            convergence={},
+            starts=[],
         )
+    pd.DataFrame(calibrated["starts"]).to_csv(out_dir / "seismic_calibration.csv", index=False)
     buildings = {
         "nominal": (identification.vector_of(nominal), similitude),
         "calibrated": (

@@ -1,0 +1,96 @@
+"""The one calibration routine (numerics.calibration) and the building calibration both studies share."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mrptmd.errors import InputError
+from mrptmd.validation.building import calibration as building_calibration
+from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.numerics.calibration import calibrate
+from mrptmd.validation.studies import model_form_study, seismic_study
+
+T = np.linspace(0.0, 4.0, 40)
+TRUTH = np.array([2.0, 0.7, 0.3])  # amplitude, decay rate, offset
+
+
+def _decay(x):
+    return x[0] * np.exp(-x[1] * T) + x[2]
+
+
+def test_recovers_known_parameters_from_several_starts_one_far_off():
+    data = _decay(TRUTH)
+    starts = [[1.0, 1.0, 0.0], [3.0, 0.3, 1.0], [9.0, 4.5, -4.0]]  # the last far off, near the bounds
+    result = calibrate(lambda x: _decay(x) - data, [0.1, 0.01, -5.0], [10.0, 5.0, 5.0], starts, 1e-10, 200)
+    assert result.converged and result.cost < 1e-12 and not result.active_bounds
+    np.testing.assert_allclose(result.x, TRUTH, rtol=1e-6)
+    assert len(result.starts) == 3
+    for start in result.starts:  # every start, the far one too, finds the truth
+        assert start.converged
+        np.testing.assert_allclose(start.x, TRUTH, rtol=1e-5)
+    assert result.evaluations == sum(s.evaluations for s in result.starts)
+    record = result.record()
+    assert record["starts_converged"] == 3 and record["final_step"] < 1e-3
+    assert abs(record["cost_change_last_iterations"]) < 1e-3
+
+
+def test_reports_hitting_its_budget_honestly_and_counts_every_call():
+    calls = [0]
+    data = _decay(TRUTH)
+
+    def residuals(x):
+        calls[0] += 1
+        return _decay(x) - data
+
+    result = calibrate(residuals, [0.1, 0.01, -5.0], [10.0, 5.0, 5.0], [[9.0, 4.5, -4.0]], 1e-12, 12)
+    assert not result.converged and result.status == "budget" and result.record()["converged"] is False
+    assert result.evaluations == calls[0] <= 12
+    assert result.cost > 1e-6  # not there yet, and it does not say it is
+    assert result.cost <= float(np.sum(residuals(np.array([9.0, 4.5, -4.0])) ** 2))
+
+
+def test_names_the_active_bounds_and_refuses_bad_input():
+    result = calibrate(lambda x: x - np.array([3.0, -3.0]), [0.0, -1.0], [1.0, 1.0], [[0.5, 0.5]], 1e-10, 100)
+    assert set(result.active_bounds) == {"x0 upper", "x1 lower"}
+    with pytest.raises(InputError):
+        calibrate(lambda x: x, [1.0], [0.0], [[0.5]])
+    with pytest.raises(InputError):
+        calibrate(lambda x: x, [0.0], [1.0], [])
+    with pytest.raises(InputError):
+        calibrate(lambda x: x, [0.0], [1.0], [[0.5]], max_evaluations=1)
+
+
+def _passive_off_tables(record, design, gain):
+    p, sim = identification.vector_of(design), simulation.Similitude(amplitude_factor=gain)
+    metrics = simulation.floor_metrics(simulation.simulate(record, "passive_off", p, sim, StftController()))
+    rows = [
+        {"record": "elcentro", "quantity": q, "floor": k + 1, "passive_off": metrics[q][k], "passive_on": 1.0}
+        for q in simulation.QUANTITIES
+        for k in range(5)
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_seismic_and_model_form_studies_give_the_same_building_for_the_published_device(loaded_records):
+    """Tables from a known building: both studies' calibrations of the published device agree, on a small budget."""
+    record = loaded_records["elcentro"]
+    nominal_f1 = identification.identify()["f_1_hz"]
+    truth = identification.design(0.9 * nominal_f1, 0.01, 1.8)
+    tables = _passive_off_tables(record, truth, 1.2)
+    seismic = seismic_study.calibrate(
+        record, tables, simulation.Similitude(), StftController(), 60, log=lambda *_: None
+    )
+    assert seismic["convergence"]["evaluations"] <= 60 * len(building_calibration.STARTS)
+    # The model-form study also starts once from its own published fit's building (here a perturbed one).
+    own = ({"design": identification.design(nominal_f1, 0.02, 1.2), "gain": 0.9}, None)
+    check = model_form_study.published_building(
+        {"elcentro": record}, tables, seismic, {"published (zeta_1 held at 1 %)": own}, 60
+    )
+    assert check["starts"] == len(building_calibration.STARTS)
+    assert check["same_as_seismic"], check
+    assert check["from_own_fit"]["model"].startswith("published (")  # reported, a different minimum allowed
+    assert seismic["cost"] < 1e-6
+    for key, value in (("f_1_hz", truth["f_1_hz"]), ("first_storey_ratio", 1.8), ("zeta_1", 0.01)):
+        assert seismic[key] == pytest.approx(value, rel=building_calibration.SAME_BUILDING_RTOL)
+    assert seismic["amplitude_factor"] == pytest.approx(1.2, rel=building_calibration.SAME_BUILDING_RTOL)

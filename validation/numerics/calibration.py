@@ -1,0 +1,217 @@
+"""One calibration routine: bounded least squares from several starts, with a convergence record.
+
+``calibrate`` takes a residual function of a parameter vector (no physics here), its bounds, several
+starting points, a tolerance and an evaluation budget. Each start runs ``scipy.optimize.least_squares``
+(trust-region reflective, the bounds, ``x_scale``, forward differences with the relative step ``diff_step``);
+the Jacobian is ours, so every call of the residual function is counted, the finite-difference ones too,
+and the budget is a budget of real evaluations: a start that reaches it stops there, at its best accepted
+point, and says so (``converged`` False, ``status`` "budget"). least_squares stops on its own test (relative
+cost change ``ftol``, relative step ``xtol`` or gradient ``gtol``, all set to ``tolerance``); on a
+piecewise-smooth cost that can be a collapsed trust region with the cost still falling, so the start is
+restarted from its end point, and it has converged when a whole restart lowers the cost by less than
+``tolerance`` (relative).
+The accepted iterates are the points where the Jacobian is taken; from them come the final step and the
+cost change over the last iterations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from mrptmd.errors import InputError
+
+LAST_ITERATIONS = 3  # the cost change is reported over this many accepted iterations
+
+
+@dataclass(frozen=True)
+class StartResult:
+    start: np.ndarray
+    x: np.ndarray
+    cost: float  # sum of squared residuals
+    evaluations: int
+    iterations: int
+    converged: bool
+    status: str  # "converged: <least_squares' message>" or "budget"
+
+
+@dataclass(frozen=True)
+class Calibration:
+    x: np.ndarray
+    cost: float  # sum of squared residuals at x
+    residuals: np.ndarray
+    evaluations: int  # of the residual function, every start and every finite difference
+    iterations: int  # accepted iterations of the best start
+    final_step: float  # Euclidean length of the best start's last accepted step (parameter space)
+    cost_change: float  # cost over the best start's last LAST_ITERATIONS accepted iterations: first minus last
+    converged: bool
+    status: str
+    active_bounds: tuple[str, ...]  # "name lower" / "name upper" for each parameter at a bound
+    tolerance: float
+    max_evaluations: int  # the budget of each start
+    diff_step: float
+    names: tuple[str, ...]
+    starts: tuple[StartResult, ...] = field(default_factory=tuple)
+
+    def record(self) -> dict:
+        """The convergence record as plain numbers (for JSON)."""
+        return {
+            "cost": self.cost,
+            "evaluations": self.evaluations,
+            "iterations": self.iterations,
+            "final_step": self.final_step,
+            "cost_change_last_iterations": self.cost_change,
+            "last_iterations": LAST_ITERATIONS,
+            "converged": self.converged,
+            "status": self.status,
+            "active_bounds": list(self.active_bounds),
+            "tolerance": self.tolerance,
+            "max_evaluations_per_start": self.max_evaluations,
+            "diff_step": self.diff_step,
+            "starts": len(self.starts),
+            "starts_converged": sum(s.converged for s in self.starts),
+        }
+
+
+class _BudgetReached(Exception):
+    pass
+
+
+def calibrate(
+    residuals,
+    lower,
+    upper,
+    starts,
+    tolerance: float = 1e-6,
+    max_evaluations: int = 100,
+    x_scale=1.0,
+    diff_step: float = 1e-3,
+    names=None,
+) -> Calibration:
+    """Minimise sum(residuals(x)**2) within [lower, upper] from every start; the lowest end point wins."""
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    n = lower.size
+    if upper.shape != lower.shape or not np.all(lower < upper):
+        raise InputError("bounds must be two vectors of one length with lower < upper")
+    starts = [np.asarray(s, dtype=float) for s in starts]
+    if not starts or any(s.shape != lower.shape or not np.all(np.isfinite(s)) for s in starts):
+        raise InputError(f"need at least one finite start of length {n}")
+    if not (tolerance > 0 and max_evaluations >= n + 1 and diff_step > 0):
+        raise InputError(
+            f"tolerance and diff_step must be > 0 and the budget at least {n + 1} evaluations (one Jacobian)"
+        )
+    names = tuple(names) if names is not None else tuple(f"x{k}" for k in range(n))
+    results, histories = [], []
+    for start in starts:
+        results_for, history = _one_start(
+            residuals, lower, upper, start, tolerance, max_evaluations, x_scale, diff_step
+        )
+        results.append(results_for)
+        histories.append(history)
+    k = int(np.argmin([r.cost for r in results]))
+    best, history = results[k], histories[k]
+    costs = [c for _, c, _ in history]
+    points = [x for x, _, _ in history]
+    final_step = float(np.linalg.norm(points[-1] - points[-2])) if len(points) > 1 else 0.0
+    window = costs[-(LAST_ITERATIONS + 1) :]
+    span = (upper - lower) * 1e-6
+    active = tuple(
+        f"{name} {side}"
+        for name, x, lo, hi, s in zip(names, best.x, lower, upper, span, strict=True)
+        for side, hit in (("lower", x - lo <= s), ("upper", hi - x <= s))
+        if hit
+    )
+    return Calibration(
+        x=best.x,
+        cost=best.cost,
+        residuals=history[-1][2],
+        evaluations=sum(r.evaluations for r in results),
+        iterations=best.iterations,
+        final_step=final_step,
+        cost_change=float(window[0] - window[-1]),
+        converged=best.converged,
+        status=best.status,
+        active_bounds=active,
+        tolerance=tolerance,
+        max_evaluations=max_evaluations,
+        diff_step=diff_step,
+        names=names,
+        starts=tuple(results),
+    )
+
+
+def _one_start(residuals, lower, upper, start, tolerance, budget, x_scale, diff_step):
+    count = [0]
+    last = {}
+    history = []  # accepted iterates: (x, cost, residuals)
+
+    def fun(x):
+        if count[0] >= budget:
+            raise _BudgetReached
+        count[0] += 1
+        r = np.asarray(residuals(np.array(x, dtype=float)), dtype=float)
+        r = np.where(np.isfinite(r), r, 1e3)
+        last["x"], last["r"] = np.array(x, dtype=float), r
+        return r
+
+    def jac(x):
+        f0 = last["r"] if "x" in last and np.array_equal(last["x"], x) else fun(x)
+        if not history or not np.array_equal(history[-1][0], x):  # a restart begins where the last one ended
+            history.append((np.array(x, dtype=float), float(f0 @ f0), f0))
+        out = np.empty((f0.size, x.size))
+        for i in range(x.size):
+            h = diff_step * max(1.0, abs(x[i]))
+            step = h if x[i] + h <= upper[i] else -h
+            xi = np.array(x, dtype=float)
+            xi[i] += step
+            out[:, i] = (fun(xi) - f0) / step
+        last["x"], last["r"] = np.array(x, dtype=float), f0
+        return out
+
+    x = np.clip(start, lower + 1e-9 * (upper - lower), upper - 1e-9 * (upper - lower))
+    cost, r, converged, status, restarts = np.inf, None, False, "budget", 0
+    try:
+        # least_squares stops when its trust region collapses, which on a piecewise-smooth cost (peaks, a slider)
+        # can happen with the cost still falling: restart from its end point until a restart gains < tolerance.
+        while True:
+            result = scipy.optimize.least_squares(
+                fun,
+                x,
+                jac=jac,
+                bounds=(lower, upper),
+                method="trf",
+                x_scale=x_scale,
+                ftol=tolerance,
+                xtol=tolerance,
+                gtol=tolerance,
+                max_nfev=10 * budget,
+            )
+            x, r = np.array(result.x), np.asarray(result.fun)
+            if not history or not np.array_equal(history[-1][0], x):
+                history.append((x, float(r @ r), r))
+            new_cost = float(r @ r)
+            settled = result.status > 0 and cost - new_cost <= tolerance * max(new_cost, 1e-300)
+            cost, restarts = min(cost, new_cost), restarts + 1
+            if settled:
+                converged, status = True, f"converged after {restarts} restart(s): {result.message}"
+                break
+            if result.status <= 0:
+                status = f"stopped: {result.message}"
+                break
+    except _BudgetReached:
+        if not history:  # not even one Jacobian: the start itself is all we have
+            raise InputError(f"budget of {budget} evaluations too small for one iteration") from None
+        x, _, r = history[-1]  # the accepted iterates only ever lower the cost: the last is the best
+        converged, status = False, "budget"
+    out = StartResult(
+        start=np.array(start, dtype=float),
+        x=x,
+        cost=float(r @ r),
+        evaluations=count[0],
+        iterations=max(len(history) - 1, 0),
+        converged=converged,
+        status=status,
+    )
+    return out, history
