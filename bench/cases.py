@@ -129,13 +129,13 @@ def building_cases(table: Table, records: dict[str, Record], repeat: int, log) -
         table.add(case, "CasADi VM", size, vm, 0.0, True)
         passive = time_call(lambda r=record: simulation.simulate(r, "passive_off", p), repeat)
         table.add(f"building + MR-PTMD at 0 A (no controller), {name}", "compiled C", size, passive)
-    case = "El Centro calibration (400 building runs)"
+    case = "El Centro calibration (the shared routine, every start)"
     log(f"[{case}]")
     published = load_published_tables()
 
     def calibrate():
         return seismic_study.calibrate(
-            records["elcentro"], published, simulation.Similitude(), StftController(), 400, log=lambda *_: None
+            records["elcentro"], published, simulation.Similitude(), StftController(), log=lambda *_: None
         )
 
     compiled = time_call(calibrate, repeat, warmup=0)
