@@ -43,6 +43,29 @@ class CasadiPrinter(PythonCodePrinter):
     def _print_sign(self, expr):
         return f"casadi.sign({self._print(expr.args[0])})"
 
+    def _print_Min(self, expr):
+        return _nested(self, "casadi.fmin", expr.args)
+
+    def _print_Max(self, expr):
+        return _nested(self, "casadi.fmax", expr.args)
+
+
+class NumpyCodePrinter(NumPyPrinter):
+    """NumPy code with Min/Max as nested numpy.minimum/maximum: element-wise, so batches broadcast, no imports."""
+
+    def _print_Min(self, expr):
+        return _nested(self, "numpy.minimum", expr.args)
+
+    def _print_Max(self, expr):
+        return _nested(self, "numpy.maximum", expr.args)
+
+
+def _nested(printer, name, args):
+    # Two-argument element-wise functions: Min(a, b, c) is f(a, f(b, c)).
+    if len(args) == 1:
+        return printer._print(args[0])
+    return f"{name}({printer._print(args[0])}, {_nested(printer, name, args[1:])})"
+
 
 @dataclass(frozen=True)
 class Arg:
@@ -137,7 +160,7 @@ def _docstring(fn: Function, casadi_twin: bool) -> list[str]:
 
 
 def render(module: Module) -> str:
-    numpy_printer = NumPyPrinter({"fully_qualified_modules": True})
+    numpy_printer = NumpyCodePrinter({"fully_qualified_modules": True})
     casadi_printer = CasadiPrinter()
     lines = [
         HEADER.rstrip("\n"),
@@ -283,4 +306,3 @@ def write_files(files: list[tuple[str, str, int]], out_dir: Path) -> list[tuple[
         (out_dir / name).write_text(text)
         written.append((out_dir / name, count))
     return written
-

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from functools import cache
 
+import sympy as sp
+
 from . import gearbox, lagrangian, linearise, mr_torque
 from .codegen import Arg, Function, Module, param_arg
 from .parameters import PARAM_NAMES
@@ -299,8 +301,32 @@ def device_forms_module() -> Module:
     from . import device_forms
 
     p = param_arg()
-    q = Arg("q", device_forms.FORM_SYMBOLS, "form parameters (kappa [-], T_0 [N*m], k_c [N*m/rad], n_BW [-])")
+    q = Arg(
+        "q",
+        device_forms.FORM_SYMBOLS,
+        "form parameters (kappa [-], T_0 [N*m], k_c [N*m/rad], n_BW [-], b [rad], c_a [N*m*s/rad],"
+        " c_b [N*m*s/(rad*A)])",
+    )
     z = Arg("z", (device_forms.normalised_torque,), "normalised element torque z = T/T_y,p [-]", scalar=True)
+    e = Arg("e", (device_forms.deflection,), "element deflection theta_p - theta_s with the play [rad]", scalar=True)
+    k_e = Arg(
+        "k_e", (device_forms.element_stiffness,), "element stick stiffness at the pendulum [N*m/rad]", scalar=True
+    )
+    gap = Arg("b", (device_forms.gap,), "half-width of the gear play at the pendulum [rad]", scalar=True)
+    theta_p = sp.Symbol("theta_p", real=True)
+    sign, t_y = sp.Symbol("s", real=True), sp.Symbol("T_yp", positive=True)
+    theta_arg = Arg("theta_p", (theta_p,), "pendulum angle [rad]", scalar=True)
+    sign_arg = Arg("s", (sign,), "sign of the deflection, +1 or -1", scalar=True)
+    t_y_arg = Arg("T_yp", (t_y,), "yield torque at the pendulum [N*m]", scalar=True)
+    theta_s0 = sp.Symbol("theta_s0", real=True)
+    dz = sp.Symbol("dz", real=True)
+    crept = device_forms.crept_slider()
+    creep_args = (
+        Arg("theta_s0", (theta_s0,), "slider angle at the start of the step [rad]", scalar=True),
+        Arg("dz", (dz,), "engaged deflection dz(e) at the start of the step [rad]", scalar=True),
+        Arg("lambda_c", (device_forms.creep_rate_symbol,), "pre-yield creep rate [1/s]", scalar=True),
+        Arg("h_s", (device_forms.duration,), "step length [s]", scalar=True),
+    )
     functions = [
         Function(
             "scaled_yield_torque",
@@ -323,10 +349,38 @@ def device_forms_module() -> Module:
             (device_forms.bouc_wen_loading_rate(),),
             ("dz_du",),
         ),
+        Function(
+            "engaged_deflection",
+            "dz(e) = e - clip(e, -b, b) [rad]: the spring's share of the deflection with the gear play (a dead zone)",
+            (e, gap),
+            (device_forms.engaged_deflection(),),
+            ("dz",),
+        ),
+        Function(
+            "slider_at_yield",
+            "theta_s with the engaged element at yield, k_e*(|e| - b) = T_y,p, deflection of sign s [rad]",
+            (theta_arg, sign_arg, t_y_arg, k_e, gap),
+            (device_forms.slider_at_yield(theta_p, t_y).subs(sp.Symbol("s", real=True), sign),),
+            ("theta_s",),
+        ),
+        Function(
+            "creep_rate",
+            "lambda = k_e/(c_a + c_b*I) [1/s]: the Maxwell pre-yield element's relaxation rate",
+            (I_ARG, k_e, q),
+            (device_forms.creep_rate(),),
+            ("lambda_c",),
+        ),
+        Function(
+            "crept_slider",
+            "theta_s after a step h with the pendulum held: theta_s0 + dz*(1 - exp(-lambda*h)) [rad]",
+            creep_args,
+            (crept,),
+            ("theta_s",),
+        ),
     ]
     return Module(
         "device_forms",
-        "Candidate device laws of the model-form study: torque scale, pre-yield compliance, Bouc-Wen hysteresis.",
+        "Candidate device laws: torque scale, pre-yield compliance, Bouc-Wen hysteresis, gear backlash, Maxwell creep.",
         {"FORM_PARAM_NAMES": device_forms.FORM_PARAM_NAMES, "PARAM_NAMES": PARAM_NAMES},
         functions,
     )

@@ -75,7 +75,6 @@ NO_RECORDS = (
 )
 
 
-
 def _read_lines(path: Path) -> list[str]:
     if path.is_dir():
         raise RecordFormatError(path, None, "is a folder; a record file is expected here")

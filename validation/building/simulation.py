@@ -84,11 +84,12 @@ def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
     x = ca.SX.sym("x", N_X)
     a0, a1, t_y, h = ca.SX.sym("a0"), ca.SX.sym("a1"), ca.SX.sym("T_y"), ca.SX.sym("h")
     k_p, exponent = ca.SX.sym("k_p"), ca.SX.sym("n_BW")
+    gap, creep = ca.SX.sym("b"), ca.SX.sym("lambda")
     p_building = ca.SX.sym("p", len(generated_building.PARAM_NAMES))
 
     def accelerations(y, theta_s, ground):
         q, qd = y[:N_Q], y[N_Q:]
-        torque = ca.fmin(ca.fmax(k_p * (q[N_Q - 1] - theta_s), -t_y), t_y)
+        torque = hysteresis.element_torque(q[N_Q - 1], theta_s, k_p, t_y, gap)
         force = generated_building.forcing_with_torque_casadi(q, qd, ca.vertcat(ground, torque), p_building)
         return ca.solve(generated_building.mass_matrix_casadi(q, p_building), force)
 
@@ -106,15 +107,17 @@ def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
         k3 = rhs(y + sub / 2 * k2, theta_s, gm)
         k4 = rhs(y + sub * k3, theta_s, g1)
         y_next = y + sub / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        theta_s = hysteresis.slider_after_step(law, y[N_Q - 1], y_next[N_Q - 1], theta_s, k_p, t_y, exponent)
+        theta_s = hysteresis.slider_after_step(
+            law, y[N_Q - 1], y_next[N_Q - 1], theta_s, k_p, t_y, exponent, gap, creep, sub
+        )
         y = y_next
     x_next = ca.vertcat(y, theta_s)
     floor_acc = accelerations(y, theta_s, a1)[: N_Q - 1] + a1
     return ca.Function(
         "interval",
-        [x, a0, a1, t_y, k_p, exponent, p_building, h],
+        [x, a0, a1, t_y, k_p, exponent, gap, creep, p_building, h],
         [x_next, floor_acc],
-        ["x", "a0", "a1", "T_y", "k_p", "n_BW", "p", "h"],
+        ["x", "a0", "a1", "T_y", "k_p", "n_BW", "b", "lambda", "p", "h"],
         ["x_next", "floor_acc"],
     )
 
@@ -207,10 +210,12 @@ def simulate(
     padded = np.concatenate([ground, np.zeros((-(n - 1)) % chunk)])
     n_intervals = padded.size - 1
     step = Buffered(core)
-    x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, p_in, h_in = step.inputs
+    x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, gap_in, creep_in, p_in, h_in = step.inputs
     p_in[...], h_in[...] = p_building, dt
     k_p_in[...], n_in[...] = float(device.stiffness(p_building)), min(device.exponent, 1e6)
+    gap_in[...] = device.gap_rad
     yield_torque = lru_cache(maxsize=64)(lambda current: float(device.yield_torque(current, p_building)))
+    creep_rate = lru_cache(maxsize=64)(lambda current: float(device.creep_rate(current, p_building)))
     states = np.zeros((padded.size, N_X))
     accs = np.zeros((padded.size, N_Q - 1))
     currents = np.zeros(padded.size)
@@ -220,6 +225,7 @@ def simulate(
     for start in range(0, n_intervals, chunk):
         current = fixed if fixed is not None else schedule.current_at(start)
         x_in[0], t_y_in[...] = states[start], yield_torque(current)  # mapaccum takes T_y once per step
+        creep_in[...] = creep_rate(current)
         a0_in[:, 0], a1_in[:, 0] = padded[start : start + chunk], padded[start + 1 : start + chunk + 1]
         xs, acc = step()
         states[start + 1 : start + chunk + 1] = xs

@@ -15,7 +15,17 @@ import numpy as np
 from mrptmd.errors import InputError
 from mrptmd.generated import device_forms, mr_torque
 
-FORMS = ("published", "torque_scale", "compliance", "bouc_wen", "torque_scale_compliance")
+FORMS = (
+    "published",
+    "torque_scale",
+    "compliance",
+    "bouc_wen",
+    "torque_scale_compliance",
+    "backlash",
+    "rate_dependent",
+    "backlash_torque_scale",
+    "backlash_rate_dependent",
+)
 LAWS = ("jenkin", "bouc_wen")
 N_DEVICE = len(mr_torque.PARAM_NAMES)
 # Beyond this exponent the Bouc-Wen element is the Jenkin element (transmissibility within 1e-6 at n = 200, tested)
@@ -30,6 +40,9 @@ class DeviceForm:
     torque_offset_nm: float = 0.0  # T_0, current-independent yield torque at the pendulum [N*m]
     carrier_stiffness_nm_per_rad: float = math.inf  # k_c, pre-yield stiffness at the carrier [N*m/rad]
     exponent: float = math.inf  # n_BW of the Bouc-Wen element [-]; infinite is the Jenkin slider
+    gap_rad: float = 0.0  # b, half-width of the gear play referred to the pendulum [rad]
+    creep_damping_nms: float = math.inf  # c_a, pre-yield dashpot at 0 A, at the pendulum [N*m*s/rad]; inf: none
+    creep_damping_nms_per_a: float = 0.0  # c_b, its growth with current [N*m*s/(rad*A)]
 
     def __post_init__(self):
         if self.name not in FORMS:
@@ -39,21 +52,47 @@ class DeviceForm:
             ("torque_offset_nm", self.torque_offset_nm, 0.0, True),
             ("carrier_stiffness_nm_per_rad", self.carrier_stiffness_nm_per_rad, 0.0, False),
             ("exponent", self.exponent, 0.0, False),
+            ("gap_rad", self.gap_rad, 0.0, True),
+            ("creep_damping_nms", self.creep_damping_nms, 0.0, False),
+            ("creep_damping_nms_per_a", self.creep_damping_nms_per_a, 0.0, True),
         )
         for label, value, low, closed in checks:
             if math.isnan(value) or value < low or (value == low and not closed):
                 bracket = "[" if closed else "("
                 raise InputError(f"{label} = {value!r}: allowed {bracket}{low:g}, inf)")
+        if math.isinf(self.gap_rad):
+            raise InputError(f"gap_rad = {self.gap_rad!r}: allowed [0, inf), a finite play")
+        if self.law == "bouc_wen" and (self.gap_rad > 0 or self.creeps):
+            raise InputError("the gear play and the pre-yield creep go with the Jenkin slider only (exponent > 200)")
 
     @property
     def law(self) -> str:
         return "bouc_wen" if self.exponent <= JENKIN_EXPONENT else "jenkin"
 
+    @property
+    def creeps(self) -> bool:
+        return math.isfinite(self.creep_damping_nms)
+
     def q(self) -> np.ndarray:
-        """The generated functions' form vector (kappa, T_0, k_c, n_BW); infinities stand in as large numbers."""
+        """The generated functions' form vector (kappa, T_0, k_c, n_BW, b, c_a, c_b); infinities as large numbers."""
         return np.array(
-            [self.kappa, self.torque_offset_nm, min(self.carrier_stiffness_nm_per_rad, 1e30), min(self.exponent, 1e6)]
+            [
+                self.kappa,
+                self.torque_offset_nm,
+                min(self.carrier_stiffness_nm_per_rad, 1e30),
+                min(self.exponent, 1e6),
+                self.gap_rad,
+                min(self.creep_damping_nms, 1e30),
+                self.creep_damping_nms_per_a,
+            ]
         )
+
+    def creep_rate(self, current_a, p_device):
+        """lambda = k_e/c(I) [1/s] at ``current_a`` (array in, array out); exactly 0 without the creep dashpot."""
+        current_a = np.asarray(current_a, dtype=float)
+        if not self.creeps:
+            return np.zeros(np.broadcast_shapes(current_a.shape, np.shape(self.stiffness(p_device))))
+        return np.asarray(device_forms.creep_rate(current_a, self.stiffness(p_device), self.q()), dtype=float)
 
     def stiffness(self, p_device):
         """Stick stiffness seen by the pendulum [N*m/rad]; p may be one vector or one column per run."""

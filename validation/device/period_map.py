@@ -8,7 +8,8 @@ column ``z`` so that a chunk of RK4 steps is a plain ``casadi.Function.fold`` an
     x = (q, qd, theta_s)         q = (theta_p) rigid coupling, (x_a, theta_p) finite coupling
     extremes = (max, min) of the relative mass displacement l_p*sin(theta_p), then of the absolute one
     phase = (sin, cos) of 2*pi*tau, tau the time in excitation cycles
-    e = (p (PARAM_NAMES), amplitude [m], frequency [Hz], k_p [N*m/rad], T_y,p [N*m], h, cos(pi*h), sin(pi*h), n_BW)
+    e = (p (PARAM_NAMES), amplitude [m], frequency [Hz], k_p [N*m/rad], T_y,p [N*m], h, cos(pi*h), sin(pi*h), n_BW,
+         b [rad], lambda [1/s])
 
 with h = 1/steps_per_cycle. What is constant over a run is computed once per run (``excitation``): the
 element's stiffness and yield torque from the generated MR chain, and the rotation that advances the
@@ -16,8 +17,9 @@ phase by half a step, which spares the stepper the MR chain and three sines per 
 
 The step is the fast path's: RK4 with the clipped element torque, the slider
 theta_s held within the step, then the element's update (``hysteresis``: the Jenkin return map, or the
-Bouc-Wen law of a device form). ``Phi`` carries d x(tau)/d x(0) through the same
-discrete map (its exact derivative, branch by branch), which is what Newton's method on the period map needs.
+Bouc-Wen law of a device form, with the gear play b and the pre-yield creep rate lambda). ``Phi`` carries
+d x(tau)/d x(0) through the same discrete map (its exact derivative, branch by branch), which is what Newton's
+method on the period map needs.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from mrptmd.validation.numerics.compiled import compiled
 COUPLINGS = ("rigid", "finite")
 GROUND_FORCINGS = ("exact", "paper")
 N_PARAMS = len(mr_torque.PARAM_NAMES)
-N_EXCITATION = N_PARAMS + 8  # p, amplitude, frequency, k_p, T_y,p, h, cos(pi*h), sin(pi*h), n_BW
+N_EXCITATION = N_PARAMS + 10  # p, amplitude, frequency, k_p, T_y,p, h, cos(pi*h), sin(pi*h), n_BW, b, lambda
 CHUNK_STEPS = 50  # steps per compiled call (steps_per_cycle is a multiple): fewer thread start-ups per cycle
 _L_P = mr_torque.PARAM_NAMES.index("l_p")
 
@@ -98,13 +100,13 @@ def _step(coupling: str, ground_forcing: str, with_jacobian: bool, law: str = "j
     z = ca.SX.sym("z", lay.n_z)
     x, extremes, phase, e = z[:n_x], z[lay.extremes], z[lay.phase], z[lay.excitation]
     p = e[:N_PARAMS]
-    amplitude, frequency, k_p, t_y, h, cos_half, sin_half, exponent = (e[N_PARAMS + k] for k in range(8))
+    amplitude, frequency, k_p, t_y, h, cos_half, sin_half, exponent, gap, creep = (e[N_PARAMS + k] for k in range(10))
     omega = 2 * ca.pi * frequency
     theta_s = x[n_x - 1]
 
     def rate(y, sine):  # d/dtau of (q, qd): time in cycles, so every frequency shares one step h
         q, qd = y[:n_q], y[n_q:]
-        torque = ca.fmin(ca.fmax(k_p * (q[pend] - theta_s), -t_y), t_y)
+        torque = hysteresis.element_torque(q[pend], theta_s, k_p, t_y, gap)
         xg_ddot = -amplitude * omega**2 * sine
         return ca.vertcat(qd, _accelerations(coupling, ground_forcing, q, qd, xg_ddot, torque, p)) / frequency
 
@@ -119,7 +121,8 @@ def _step(coupling: str, ground_forcing: str, with_jacobian: bool, law: str = "j
     k3 = rate(y + h / 2 * k2, sin_mid)
     k4 = rate(y + h * k3, sin_end)
     y_next = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    slider = hysteresis.slider_after_step(law, y[pend], y_next[pend], theta_s, k_p, t_y, exponent)
+    duration = h / frequency  # the step in seconds, for the creep
+    slider = hysteresis.slider_after_step(law, y[pend], y_next[pend], theta_s, k_p, t_y, exponent, gap, creep, duration)
     x_next = ca.vertcat(y_next, slider)
     relative = p[_L_P] * ca.sin(y_next[pend])
     frame = y_next[0] if n_q == 2 else 0
@@ -147,7 +150,11 @@ def excitation(
     k_p = np.broadcast_to(device.stiffness(p_runs), h.shape)
     t_y = np.broadcast_to(device.yield_torque(current_a, p_runs), h.shape)
     exponent = np.full(h.shape, min(device.exponent, 1e6))
-    return np.vstack([p_runs, amplitude_m, frequency_hz, k_p, t_y, h, np.cos(np.pi * h), np.sin(np.pi * h), exponent])
+    gap = np.full(h.shape, device.gap_rad)
+    creep = np.broadcast_to(device.creep_rate(current_a, p_runs), h.shape)
+    return np.vstack(
+        [p_runs, amplitude_m, frequency_hz, k_p, t_y, h, np.cos(np.pi * h), np.sin(np.pi * h), exponent, gap, creep]
+    )
 
 
 @cache

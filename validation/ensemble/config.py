@@ -174,8 +174,10 @@ def _check_study(path, study, problems) -> dict:
         controllers = []
     for c in controllers:
         if not isinstance(c, str):
-            problems.append(f"{path}: [study] controllers: {shown(c)} is not a name; use one of "
-                            f"{', '.join(NAMED_CONTROLLERS)} or 'passive:<A>'")
+            problems.append(
+                f"{path}: [study] controllers: {shown(c)} is not a name; use one of "
+                f"{', '.join(NAMED_CONTROLLERS)} or 'passive:<A>'"
+            )
             continue
         try:
             parse_controller(c)
