@@ -12,7 +12,6 @@ prediction: El Centro semi-active (the paper's controller, Eq. 24 as published) 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,34 +19,19 @@ import pandas as pd
 
 from mrptmd.validation.building import calibration, identification, simulation
 from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.device import rig
 from mrptmd.validation.device.forms import DeviceForm
-from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.numerics import calibration as fitting_calibration
-from mrptmd.validation.published import claims, layout
-from mrptmd.validation.published.registry import load_claims, load_published, load_published_tables
+from mrptmd.validation.published import claims
+from mrptmd.validation.published.registry import load_published, load_published_tables
+from mrptmd.validation.studies import cells
+from mrptmd.validation.studies.cells import FITTED_ON, PREDICTED
 
 HELD_ZETA_1 = 0.01
 # "Keeps Figures 5-6": both ends of the 10 mm resonance range within this share of the published 2.3 and 4.6 Hz.
 # Our reading (the paper gives the range to 0.1 Hz); the derived element itself is 5 % and 2 % off.
 FIGURE_6_TOLERANCE = 0.10
 ZETA_1_RANGE = (0.005, 0.05)
-FITTED_ON = (("elcentro", "passive_off"), ("elcentro", "passive_on"))
-PREDICTED = (
-    ("elcentro", "semi_active"),
-    ("mexico", "passive_off"),
-    ("mexico", "passive_on"),
-    ("mexico", "semi_active"),
-)
-TABLE_OF = {
-    ("elcentro", "peak_disp_mm"): "Table 1",
-    ("elcentro", "rms_disp_mm"): "Table 1",
-    ("elcentro", "peak_acc_g"): "Table 2",
-    ("elcentro", "rms_acc_g"): "Table 2",
-    ("mexico", "peak_disp_mm"): "Table 3",
-    ("mexico", "rms_disp_mm"): "Table 3",
-    ("mexico", "peak_acc_g"): "Table 4",
-    ("mexico", "rms_acc_g"): "Table 4",
-}
 MODEL_FORM_COLUMNS = (
     "model",
     "n_fitted",
@@ -138,35 +122,6 @@ def _columns(record, modes, p, similitude, device, controller) -> dict:
     return out
 
 
-def _targets(published: pd.DataFrame, keys) -> list[tuple]:
-    """((record, mode), quantity, floor index, published value) of every cell, in ``_residuals``' order."""
-    out = []
-    for record, mode in keys:
-        for r in published[published["record"] == record].itertuples():
-            out.append(((record, mode), r.quantity, r.floor - 1, float(getattr(r, mode))))
-    return out
-
-
-def _residuals(published: pd.DataFrame, metrics: dict, keys) -> tuple[np.ndarray, list[dict]]:
-    rows, residuals = [], []
-    for (record, mode), quantity, floor, theirs in _targets(published, keys):
-        ours = metrics[(record, mode)][quantity][floor]
-        residuals.append(np.log(ours / theirs))
-        rows.append(
-            {
-                "record": record,
-                "mode": mode,
-                "quantity": quantity,
-                "floor": floor + 1,
-                "table": TABLE_OF[(record, quantity)],
-                "published": theirs,
-                "ours": ours,
-                "error_pct": 100 * (ours / theirs - 1),
-            }
-        )
-    return np.array(residuals), rows
-
-
 def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60, log=print) -> dict:
     """The shared routine (``numerics.calibration``: bounded least squares in log space) on the 40 log-ratios.
 
@@ -179,7 +134,7 @@ def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60,
     controller, record = StftController(), loaded["elcentro"]
     count = [0]
     # The 40 published cells once, not a table lookup per evaluation (that was a third of the calibration's time).
-    targets = _targets(published, FITTED_ON)
+    targets = cells.targets(published, FITTED_ON)
     theirs = np.array([t[3] for t in targets])
 
     def residuals(z):
@@ -230,19 +185,6 @@ def keeps_figure_6(resonance_0a_hz: float, resonance_3a_hz: float) -> bool:
     return all(abs(ours - theirs) <= FIGURE_6_TOLERANCE * theirs for ours, theirs in ends)
 
 
-RESONANCE_AMPLITUDE_M = 0.01  # Figures 5-6: 10 mm base amplitude
-
-
-def resonance_at_10mm(device: DeviceForm, current_a: float) -> float:
-    """The absolute-reading resonance at 10 mm base amplitude: 0.05 Hz sweep, then 0.01 Hz around its peak."""
-    coarse = np.round(np.arange(1.0, 12.0 + 1e-9, 0.05), 6)
-    response = sine_response(coarse, current_a, RESONANCE_AMPLITUDE_M, device=device).absolute_transmissibility
-    peak = coarse[int(np.argmax(response))]
-    fine = np.round(np.arange(peak - 0.05, peak + 0.05 + 1e-9, 0.01), 6)
-    response = sine_response(fine, current_a, RESONANCE_AMPLITUDE_M, device=device).absolute_transmissibility
-    return float(fine[int(np.argmax(response))])
-
-
 def judge(fit: dict, loaded, published) -> dict:
     """Predictions of the fitted model against every column it was not fitted on, and its claims."""
     p, sim = identification.vector_of(fit["design"]), simulation.Similitude(amplitude_factor=fit["gain"])
@@ -253,14 +195,14 @@ def judge(fit: dict, loaded, published) -> dict:
             modes = ("passive_off", "passive_on", "semi_active")
             for mode, value in _columns(loaded[record], modes, p, sim, fit["device"], controller).items():
                 metrics[(record, mode)] = value
-    fitted_res, fitted_rows = _residuals(published, metrics, FITTED_ON)
+    fitted_res, fitted_rows = cells.cell_residuals(published, metrics, FITTED_ON)
     keys = [k for k in PREDICTED if k in metrics]
-    predicted_res, predicted_rows = _residuals(published, metrics, keys)
+    predicted_res, predicted_rows = cells.cell_residuals(published, metrics, keys)
     for row in fitted_rows:
         row["role"] = "fitted"
     for row in predicted_rows:
         row["role"] = "prediction"
-    tables = _tables_layout(metrics)
+    tables = cells.tables_layout(metrics)
     held = claims.evaluate(tables, published)
     return {
         "rows": fitted_rows + predicted_rows,
@@ -269,27 +211,6 @@ def judge(fit: dict, loaded, published) -> dict:
         "largest_prediction_error_pct": float(np.max(np.abs(np.expm1(predicted_res)) * 100)),
         "claims": held,
     }
-
-
-def _tables_layout(metrics: dict) -> pd.DataFrame:
-    records = sorted({record for record, _ in metrics})
-    return pd.concat(
-        [layout.from_metrics(r, {m: metrics[(r, m)] for m in layout.COLUMNS}) for r in records], ignore_index=True
-    )
-
-
-def _claims_held(table: pd.DataFrame) -> str:
-    """'k of n', and of them the claims that are predictions (not decided by the fitted columns alone)."""
-    fitted_only = {c["id"] for c in load_claims() if claims.uses_only(c, set(FITTED_ON))}
-    predicted = table[~table["id"].isin(fitted_only)]
-    held, held_predicted = (table["holds"] == "yes").sum(), (predicted["holds"] == "yes").sum()
-    return f"{held} of {len(table)} ({held_predicted} of {len(predicted)} predicted)"
-
-
-def _aic(cost: float, n_data: int, n_fitted: int) -> float:
-    """Akaike's criterion for Gaussian log-ratio errors, with the small-sample correction (AICc)."""
-    aic = n_data * math.log(cost / n_data) + 2 * n_fitted
-    return aic + 2 * n_fitted * (n_fitted + 1) / max(n_data - n_fitted - 1, 1)
 
 
 def run_model_form_study(
@@ -319,13 +240,13 @@ def run_model_form_study(
                     "calibration_misfit": verdict["calibration_misfit"],
                     "prediction_misfit": verdict["prediction_misfit"],
                     "largest_prediction_error_pct": verdict["largest_prediction_error_pct"],
-                    "resonance_0A_hz": (low := resonance_at_10mm(device, 0.0)),
-                    "resonance_3A_hz": (high := resonance_at_10mm(device, 3.0)),
-                    "claims_held": _claims_held(verdict["claims"]),
+                    "resonance_0A_hz": (low := float((ends := rig.resonances(device, (0.0, 3.0)))[0])),
+                    "resonance_3A_hz": (high := float(ends[1])),
+                    "claims_held": cells.claims_held(verdict["claims"]),
                     "keeps_figure_6": keeps_figure_6(low, high),
                     "form": candidate.name,
                     "damping": setting.label,
-                    "aicc": _aic(fit["cost"], 2 * 20, n_fitted),
+                    "aicc": cells.aicc(fit["cost"], 2 * 20, n_fitted),
                     "zeta_1": fit["design"]["zeta_1"],
                     "f_1_hz": fit["design"]["f_1_hz"],
                     "first_storey_ratio": fit["design"]["first_storey_ratio"],
@@ -473,7 +394,7 @@ def write_model_form_study(
         },
         "controller_scales": list(scales),
         "summary_columns": list(MODEL_FORM_COLUMNS),  # the headline columns of model_forms.csv, for the report
-        "resonance_amplitude_mm": 1000 * RESONANCE_AMPLITUDE_M,
+        "resonance_amplitude_mm": 1000 * rig.RIG_AMPLITUDE_M,
         "published_building": check,
         "calibrations": {label: fit["convergence"] for label, (fit, _) in study["fits"].items()},
         # How many published cells each model is fitted on and judged on (the same for every model).
