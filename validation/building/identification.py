@@ -11,6 +11,7 @@ zeta_1 = 2 % (a typical value for a bolted steel model).
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
 from mrptmd.errors import InputError
 from mrptmd.generated import building as generated_building
@@ -62,8 +63,19 @@ def modal_frequencies_hz(p_building) -> np.ndarray:
     return np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(m, k)).real)) / (2 * np.pi)
 
 
-def design(f_1_hz: float, zeta_1: float, first_storey_ratio: float = 1.0, device_overrides=None) -> dict:
-    """Storey stiffness and damping with the first mode at ``f_1_hz`` and damping ratio ``zeta_1`` there."""
+def design(
+    f_1_hz: float,
+    zeta_1: float,
+    first_storey_ratio: float = 1.0,
+    device_overrides=None,
+    damping: str = "modal",
+    zeta_2: float | None = None,
+) -> dict:
+    """Storey stiffness and damping with the first mode at ``f_1_hz`` and damping ratio ``zeta_1`` there.
+
+    ``damping``: ``"modal"`` (stiffness-proportional storey dampers, mode 2 damped at zeta_1*omega_2/omega_1) or
+    ``"two_mode"`` (storey dampers redistributed to damp mode 2 at ``zeta_2`` as well, ``two_mode_damping``).
+    """
     for name, value, low in (
         ("f_1_hz", f_1_hz, 0.0),
         ("zeta_1", zeta_1, 0.0),
@@ -74,14 +86,85 @@ def design(f_1_hz: float, zeta_1: float, first_storey_ratio: float = 1.0, device
     profile = np.array([first_storey_ratio] + [1.0] * (FLOORS - 1))
     unit = modal_frequencies_hz(building_vector(profile, 0.0, device_overrides))[0]  # f_1 scales with sqrt(k)
     stiffness = profile * (f_1_hz / unit) ** 2
-    damping = 2 * zeta_1 * stiffness / (2 * np.pi * f_1_hz)
-    return {
+    damping_values = 2 * zeta_1 * stiffness / (2 * np.pi * f_1_hz)
+    if damping not in DAMPING_FORMS:
+        raise InputError(f"damping = {damping!r}: must be one of {DAMPING_FORMS}")
+    if (damping == "two_mode") != (zeta_2 is not None):
+        raise InputError(f"zeta_2 goes with damping 'two_mode' and only with it (got zeta_2 = {zeta_2!r})")
+    result = {
         "stiffness": stiffness,
-        "damping": damping,
+        "damping": damping_values,
         "f_1_hz": f_1_hz,
         "zeta_1": zeta_1,
         "first_storey_ratio": first_storey_ratio,
     }
+    if damping == "two_mode":
+        result["damping"] = two_mode_damping(stiffness, damping_values, zeta_1, zeta_2, device_overrides)
+        result.update(damping_form=damping, zeta_2=zeta_2)
+    return result
+
+
+DAMPING_FORMS = ("modal", "two_mode")
+# Damping ratios from the eigenvalues agree with their targets to this (absolute): far below any fitted value.
+_TWO_MODE_TOLERANCE = 1e-12
+
+
+def damped_ratios(p_building, modes: int = 2) -> np.ndarray:
+    """Damping ratios -Re(s)/|s| of the lowest ``modes`` modes of the no-TMD building (the device held rigid), from
+    the eigenvalues s of its damped first-order system: exact for non-proportional damping as well."""
+    m, c, k, _ = rigid_device_matrices(p_building)
+    n = FLOORS
+    system = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(m, k), -np.linalg.solve(m, c)]])
+    eigenvalues = np.linalg.eigvals(system)
+    oscillating = eigenvalues[eigenvalues.imag > 0]
+    oscillating = oscillating[np.argsort(np.abs(oscillating))][:modes]
+    return -oscillating.real / np.abs(oscillating)
+
+
+def two_mode_damping(stiffness, modal_damping, zeta_1, zeta_2, device_overrides=None) -> np.ndarray:
+    """Storey dampers c_k = s_k*c_modal,k giving damping ratio ``zeta_1`` at mode 1 and ``zeta_2`` at mode 2.
+
+    Rayleigh damping (a*M + b*K) would do this, but its mass-proportional part is a dashpot from every floor to the
+    table, which the scale building does not have and the model (storey dashpots c_1..c_5 only) cannot hold. So the
+    stiffness-proportional dampers are redistributed over the storeys instead, by the least change that does it:
+    the scale factors s = 1 + E^T*lambda with E[i, k] the share of storey k's damper in mode i's damping ratio
+    (modal projection), lambda from E*s = (zeta_1, zeta_2); then lambda is corrected until the ratios from the
+    damped eigenvalues (``damped_ratios``: the storey split makes the damping non-proportional) meet the targets.
+    s = 1 (stiffness-proportional) is the solution for zeta_2 = zeta_1*omega_2/omega_1. Reachable zeta_2 is
+    bounded by every damper staying >= 0: about 1.4 to 6 times zeta_1 on the nominal building.
+    """
+    if not (zeta_2 is not None and np.isfinite(zeta_2) and zeta_2 > 0):
+        raise InputError(f"zeta_2 = {zeta_2!r}: must be finite and > 0")
+    stiffness, modal_damping = np.asarray(stiffness, dtype=float), np.asarray(modal_damping, dtype=float)
+    m, _, k, _ = rigid_device_matrices(building_vector(stiffness, modal_damping, device_overrides))
+    omega_squared, shapes = scipy.linalg.eigh(k, m)  # mass-normalised mode shapes
+    drifts = np.vstack([shapes[:1], np.diff(shapes, axis=0)])[:, :2]  # storey drift of modes 1 and 2
+    shares = (modal_damping[:, None] * drifts**2 / (2 * np.sqrt(omega_squared[:2]))).T
+    normal = shares @ shares.T
+    target = np.array([zeta_1, zeta_2])
+    scale = np.ones(FLOORS) + shares.T @ np.linalg.solve(normal, target - shares.sum(axis=1))
+    for _ in range(50):
+        if (scale < 0).any():
+            raise InputError(
+                f"zeta_2 = {zeta_2!r} with zeta_1 = {zeta_1!r}: the 'two_mode' storey dampers would need a negative "
+                f"damper (storey {int(np.argmin(scale)) + 1}); reachable zeta_2 is about "
+                f"{_reach(shares, zeta_1)} on this building"
+            )
+        achieved = damped_ratios(building_vector(stiffness, scale * modal_damping, device_overrides))
+        if np.abs(achieved - target).max() <= _TWO_MODE_TOLERANCE:
+            return scale * modal_damping
+        scale = scale + shares.T @ np.linalg.solve(normal, target - achieved)
+    raise InputError(f"zeta_2 = {zeta_2!r}: the 'two_mode' storey dampers did not converge to zeta_1, zeta_2")
+
+
+def _reach(shares, zeta_1) -> str:
+    """The zeta_2 interval (modal projection) over which every 'two_mode' damper stays >= 0, as text."""
+    normal = shares @ shares.T
+    base = shares.T @ np.linalg.solve(normal, [zeta_1, 0.0]) + 1 - shares.T @ np.linalg.solve(normal, shares.sum(1))
+    slope = shares.T @ np.linalg.solve(normal, [0.0, 1.0])  # scale = base + slope*zeta_2
+    low = max([-b / a for a, b in zip(slope, base, strict=True) if a > 0], default=0.0)
+    high = min([-b / a for a, b in zip(slope, base, strict=True) if a < 0], default=np.inf)
+    return f"{low:.4g} to {high:.4g}"
 
 
 def identify(target_hz: float | None = None, zeta_1: float = ASSUMED_ZETA_1, device_overrides=None) -> dict:
