@@ -36,6 +36,7 @@ from mrptmd.generated import mr_torque
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.identification import DESIGN_CURRENT_A, rigid_device_matrices
 from mrptmd.validation.building.records import G, Record
+from mrptmd.validation.building.test_chain import IDEAL_CHAIN, TestChain
 from mrptmd.validation.device import hysteresis
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
 from mrptmd.validation.numerics import lti
@@ -181,10 +182,13 @@ def simulate(
     controller: StftController | None = None,
     current_a: float | None = None,
     device: DeviceForm = PUBLISHED,
+    chain: TestChain = IDEAL_CHAIN,
 ) -> SeismicRun:
     """One record through the building in one mode; returns the floor histories.
 
     ``device`` is the damper's law (``device_forms``): the published Jenkin element unless told otherwise.
+    ``chain`` is the test chain (``test_chain``): the table's tracking acts on the ground before integration, the
+    accelerometers on the returned accelerations; its damping form is in ``p_building`` already.
     """
     if mode not in (*MODES, CONSTANT_CURRENT):
         raise InputError(f"mode must be one of {(*MODES, CONSTANT_CURRENT)}, got {mode!r}")
@@ -194,9 +198,10 @@ def simulate(
         raise InputError(f"current_a = {current_a!r}: must be in [0, 3] A")
     similitude = similitude or Similitude()
     dt, ground = similitude.scaled(record)
+    ground = chain.table_acceleration(dt, ground)
     p_building = np.asarray(p_building, dtype=float)
     if mode == "no_tmd":
-        return _simulate_rigid(dt, ground, p_building)
+        return chain.measured(_simulate_rigid(dt, ground, p_building), dt)
     controller = controller or StftController()
     fixed = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A, CONSTANT_CURRENT: current_a}.get(mode)
     if mode == "semi_active":
@@ -245,7 +250,7 @@ def simulate(
     if schedule is not None:
         run.estimate_t, run.estimate_hz = schedule.estimates()
         run.estimate_displacement_m = schedule.displacement_amplitudes()
-    return run
+    return chain.measured(run, dt)
 
 
 def _refuse_non_finite(mode, dt, *histories):
