@@ -13,6 +13,7 @@ import pandas as pd  # noqa: E402
 
 from .controller_section import add_controller_section  # noqa: E402
 from .figures import _save  # noqa: E402
+from .mechanism_section import add_mechanism_section  # noqa: E402
 from .model_form_section import add_model_form_section  # noqa: E402
 
 MODES = (("passive_off", "passive-off (0 A)"), ("passive_on", "passive-on (1.8 A)"), ("semi_active", "semi-active"))
@@ -267,6 +268,7 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     doc.paragraph(_mechanism(results, facts, settings))
     add_controller_section(doc, results, fig_dir, published)
     add_model_form_section(doc, results, fig_dir, published)
+    add_mechanism_section(doc, results, fig_dir)
     doc.heading("How often the damper slips (share of record steps) and the largest pendulum angle", 3)
     doc.table(pd.read_csv(results / "seismic_damper_state.csv"), digits=3)
     doc.heading("Ours beside Tables 1-4 (calibrated building; role says fitted or prediction)", 3)

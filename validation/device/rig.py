@@ -4,7 +4,8 @@ Figure 6 sets the simulated resonance-current curve beside the rig's measured on
 4.6 Hz at 3 A, saturating above 2.5 A). A calibration needs these peaks for many devices, and needs them smooth in
 the device's constants (a forward-difference Jacobian cannot see through a 0.01 Hz staircase), so every current
 is swept in one batch of the compiled shooting core (threads on every core): a 0.1 Hz grid over ``BAND_HZ``, then
-0.01 Hz around each peak, and the vertex of the parabola through the finest peak and its neighbours.
+0.02 Hz around each peak, and the vertex of the parabola through the finest peak and its neighbours. A peak at the
+top of the band (a device stiffer than any the rig saw) is swept again over ``WIDE_BAND_HZ``, Figure 5's range.
 """
 
 from __future__ import annotations
@@ -15,8 +16,9 @@ from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
 from mrptmd.validation.device.sine import sine_response
 
 RIG_AMPLITUDE_M = 0.01  # Figures 5-6: 10 mm base amplitude
-BAND_HZ = (1.0, 12.0)  # the sweep of Figure 5; every resonance of the derived device lies inside it
-COARSE_STEP_HZ, FINE_STEP_HZ = 0.1, 0.01
+BAND_HZ = (1.0, 8.0)  # the rig's resonances (2.3-4.6 Hz) with room either side: the calibrations' many sweeps
+WIDE_BAND_HZ = (1.0, 12.0)  # Figure 5's sweep
+COARSE_STEP_HZ, FINE_STEP_HZ = 0.1, 0.02
 
 
 def _peaks(frequencies: np.ndarray, response: np.ndarray) -> np.ndarray:
@@ -26,12 +28,11 @@ def _peaks(frequencies: np.ndarray, response: np.ndarray) -> np.ndarray:
 def resonances(device: DeviceForm = PUBLISHED, currents=(0.0, 3.0), amplitude_m=RIG_AMPLITUDE_M, p=None) -> np.ndarray:
     """The absolute-transmissibility resonance [Hz] at each current, shape (len(currents),)."""
     currents = np.atleast_1d(np.asarray(currents, dtype=float))
-    coarse = np.round(np.arange(BAND_HZ[0], BAND_HZ[1] + 1e-9, COARSE_STEP_HZ), 6)
-    grid = np.broadcast_to(coarse, (currents.size, coarse.size))
-    response = _response(grid, currents, amplitude_m, p, device)
-    peak = _peaks(grid, response)
+    peak = _coarse_peaks(BAND_HZ, currents, amplitude_m, p, device)
+    if np.any(peak >= BAND_HZ[1] - 1e-9):
+        peak = _coarse_peaks(WIDE_BAND_HZ, currents, amplitude_m, p, device)
     offsets = np.round(np.arange(-COARSE_STEP_HZ, COARSE_STEP_HZ + 1e-9, FINE_STEP_HZ), 6)
-    fine = np.clip(peak[:, None] + offsets[None, :], BAND_HZ[0], BAND_HZ[1])
+    fine = np.clip(peak[:, None] + offsets[None, :], WIDE_BAND_HZ[0], WIDE_BAND_HZ[1])
     response = _response(fine, currents, amplitude_m, p, device)
     k = np.clip(np.argmax(response, axis=1), 1, offsets.size - 2)
     rows = np.arange(currents.size)
@@ -40,6 +41,12 @@ def resonances(device: DeviceForm = PUBLISHED, currents=(0.0, 3.0), amplitude_m=
     # The parabola's vertex, kept within the grid step (a flat or one-sided top falls back to the grid point).
     shift = np.where(curvature < 0, 0.5 * (left - right) / np.where(curvature < 0, curvature, -1.0), 0.0)
     return fine[rows, k] + np.clip(shift, -0.5, 0.5) * FINE_STEP_HZ
+
+
+def _coarse_peaks(band, currents, amplitude_m, p, device) -> np.ndarray:
+    coarse = np.round(np.arange(band[0], band[1] + 1e-9, COARSE_STEP_HZ), 6)
+    grid = np.broadcast_to(coarse, (currents.size, coarse.size))
+    return _peaks(grid, _response(grid, currents, amplitude_m, p, device))
 
 
 def _response(frequencies, currents, amplitude_m, p, device) -> np.ndarray:

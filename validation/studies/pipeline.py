@@ -1,5 +1,5 @@
 """What ``make validate`` runs, in order, into one results folder: the device study, then (with the records) the
-seismic study, the controller study and the model-form study, then the provenance.
+seismic study, the controller study, the model-form study and the mechanism study, then the provenance.
 
 Every size that differs between the reference run and ``--quick`` is in ``PipelineSettings``; nothing else
 knows about quick mode. The report is built from the results folder by ``mrptmd.reports`` (which the command
@@ -14,7 +14,7 @@ from pathlib import Path
 from mrptmd.validation.building import calibration
 from mrptmd.validation.building.records import NO_RECORDS
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.studies import controller_study, model_form_study, seismic_study
+from mrptmd.validation.studies import controller_study, mechanism_study, model_form_study, seismic_study
 from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study
 from mrptmd.validation.studies.provenance import write_provenance
 
@@ -31,6 +31,7 @@ class PipelineSettings:
     model_form_map_currents: tuple[float, ...] | None = None  # None: the study's own grid
     model_form_map_amplitudes_mm: tuple[float, ...] | None = None
     model_form_controller_scales: tuple[float, ...] | None = None  # None: the controller study's scales
+    mechanisms: mechanism_study.StudySettings = field(default_factory=mechanism_study.StudySettings)
     quick: bool = False
 
     @classmethod
@@ -49,6 +50,7 @@ class PipelineSettings:
             model_form_map_currents=(0.0, 1.0, 2.0, 3.0),
             model_form_map_amplitudes_mm=(1.0, 10.0),
             model_form_controller_scales=(1.0,),
+            mechanisms=mechanism_study.StudySettings(evaluations=8, profile_evaluations=3, starts=1),
             quick=True,
         )
 
@@ -79,6 +81,9 @@ def run_pipeline(results: Path, settings: PipelineSettings, overrides: dict, rec
             controller_scales=settings.model_form_controller_scales,
             calibration_evaluations=settings.calibration_evaluations,
             log=log,
+        )
+        facts["mechanisms"] = mechanism_study.write_mechanism_study(
+            results, folder, calibrated, settings.mechanisms, log=log
         )
     else:
         log(NO_RECORDS)

@@ -1,0 +1,203 @@
+"""The mechanism study's section: each candidate fitted on the rig and El Centro passive, judged on the rest."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .figures import _save  # noqa: E402
+
+MODES = ("passive_off", "passive_on", "semi_active")
+
+
+def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.4))
+    target = facts["target"]
+    for k, row in enumerate(summary.itertuples()):
+        left.plot(row.calibration_misfit, row.prediction_misfit, f"C{k % 10}o", ms=8, label=row.model)
+        right.plot(row.resonance_0A_hz, row.resonance_3A_hz, f"C{k % 10}o", ms=8)
+    left.axhline(target["prediction_misfit"], color="k", ls=":", lw=1, label="target (prediction)")
+    left.set(
+        xlabel="calibration misfit (RMS log error, 40 fitted numbers)",
+        ylabel="prediction misfit (RMS log error, 80 predicted numbers)",
+        title="Tables 1-4: fitted against predicted",
+    )
+    (f0, _), (f3, _) = facts["rig_targets_hz"][:2]
+    box = target["rig_hz"]
+    right.add_patch(plt.Rectangle((f0 - box, f3 - box), 2 * box, 2 * box, fill=False, ls=":", label="target"))
+    right.plot(f0, f3, "k*", ms=12, label="rig (Figure 6)")
+    right.set(xlabel="resonance at 0 A, 10 mm [Hz]", ylabel="resonance at 3 A, 10 mm [Hz]", title="The rig")
+    for ax in (left, right):
+        ax.grid(alpha=0.3)
+    left.legend(fontsize=7)
+    right.legend(fontsize=7)
+    return _save(fig, out)
+
+
+def _mexico_figure(cells: pd.DataFrame, out: Path) -> Path:
+    """Mexico City peak acceleration per floor, every mechanism beside the paper (the 2-3x of the model-form study)."""
+    peak = cells[(cells["record"] == "mexico") & (cells["quantity"] == "peak_acc_g")]
+    fig, axes = plt.subplots(1, len(MODES), figsize=(12, 3.8), sharey=True)
+    for ax, mode in zip(axes, MODES, strict=True):
+        group = peak[peak["mode"] == mode]
+        reference = group[group["model"] == group["model"].iloc[0]].sort_values("floor")
+        ax.plot(reference["published"], reference["floor"], "ko-", mfc="none", lw=2, label="paper (Table 4)")
+        for k, (model, line) in enumerate(group.groupby("model", sort=False)):
+            line = line.sort_values("floor")
+            ax.plot(line["ours"], line["floor"], f"C{k % 10}-", lw=1, label=model)
+        ax.set(title=f"Mexico City {mode.replace('_', '-')}", xlabel="peak absolute acceleration [g]")
+        ax.set_yticks(range(1, 6))
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("floor")
+    axes[-1].legend(fontsize=6, loc="lower right")
+    return _save(fig, out)
+
+
+def _profiles_figure(profiles: pd.DataFrame, facts: dict, out: Path) -> Path:
+    constants = list(dict.fromkeys(profiles["constant"]))
+    columns = min(3, len(constants))
+    rows = int(np.ceil(len(constants) / columns))
+    fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.0 * rows), squeeze=False)
+    best = {c["constant"]: c["value"] for c in facts["constants"]}
+    for ax, constant in zip(axes.ravel(), constants, strict=False):
+        line = profiles[profiles["constant"] == constant].sort_values("value")
+        ax.plot(line["value"], line["cost"], "C0o-")
+        ax.axvline(best[constant], color="k", lw=0.8, ls=":")
+        ax.set(xscale="log", xlabel=constant, ylabel="calibration cost")
+        ax.grid(alpha=0.3)
+    for ax in axes.ravel()[len(constants) :]:
+        ax.set_visible(False)
+    fig.suptitle(f"Profiles of the calibration cost, {facts['defended']} (the others re-optimised)", fontsize=10)
+    return _save(fig, out)
+
+
+def _bands_figure(bands: pd.DataFrame, out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 5))
+    inside = bands["inside"].astype(bool)
+    ratio_low, ratio_high = bands["q05"] / bands["published"], bands["q95"] / bands["published"]
+    order = np.arange(len(bands))
+    ax.vlines(order, ratio_low, ratio_high, color=np.where(inside, "C2", "C3"), lw=2)
+    ax.plot(order, bands["ours"] / bands["published"], "k.", ms=3)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set(
+        yscale="log",
+        xlabel="predicted cell (El Centro semi-active, then Mexico City off, on, semi-active)",
+        ylabel="ours / published (90 % band)",
+        title=f"Bands on the 80 predicted numbers: {inside.mean():.0%} hold the paper's value",
+    )
+    ax.grid(alpha=0.3)
+    return _save(fig, out)
+
+
+def _verdict(summary: pd.DataFrame, facts: dict) -> str:
+    target = facts["target"]
+    (f0, _), (f3, _) = facts["rig_targets_hz"][:2]
+    if facts["meets_target"]:
+        opening = f"Meeting the target: {', '.join(facts['meets_target'])}."
+    else:
+        opening = (
+            f"No candidate meets the target (both 10 mm resonances within {target['rig_hz']:g} Hz of {f0:g} and "
+            f"{f3:g} Hz, the 80 predicted numbers within an RMS log error of {target['prediction_misfit']:g}, the "
+            f"Mexico City 5th-floor peak accelerations within {100 * target['mexico_peak_share']:g} %)."
+        )
+    misses = []
+    for row in summary.itertuples():
+        fails = []
+        if abs(row.resonance_0A_hz - f0) > target["rig_hz"] or abs(row.resonance_3A_hz - f3) > target["rig_hz"]:
+            fails.append(f"rig {row.resonance_0A_hz:.2f}/{row.resonance_3A_hz:.2f} Hz")
+        if row.prediction_misfit >= target["prediction_misfit"]:
+            fails.append(f"prediction misfit {row.prediction_misfit:.2f}")
+        if row.mexico_peak_acc_5_error_pct > 100 * target["mexico_peak_share"]:
+            fails.append(f"Mexico City floor 5 up to {row.mexico_peak_acc_5_error_pct:.0f} % off")
+        misses.append(f"{row.model}: {', '.join(fails) if fails else 'meets it'}")
+    best = summary.set_index("model").loc[facts["defended"]]
+    lowest = summary.loc[summary["prediction_misfit"].idxmin()]
+    ours = summary["mexico_peak_acc_5_g"].str.split(" / ").apply(lambda v: [float(x) for x in v])
+    paper = summary["mexico_peak_acc_5_paper_g"].str.split(" / ").apply(lambda v: [float(x) for x in v])
+    ratios = np.array([np.array(o) / np.array(p) for o, p in zip(ours, paper, strict=True)])
+    if (ratios > 1).all():
+        closing = (
+            f" Every candidate over-predicts the Mexico City 5th-floor peaks ({ratios.min():.1f}-{ratios.max():.1f} "
+            "times the paper's): the device and test-chain parts tried here move the fitted El Centro numbers, not "
+            "the factor on Mexico City, so the difference lies in what they share (the building, its damping form "
+            "and the similitude of the soft-site record)."
+        )
+    else:
+        closing = f" Mexico City 5th-floor peaks: {ratios.min():.1f}-{ratios.max():.1f} times the paper's."
+    return (
+        f"{opening} Candidate by candidate: {'; '.join(misses)}. The defended model (lowest AICc, chosen on the "
+        f"fitted data only) is {facts['defended']} (AICc {best['aicc']:.1f}, prediction misfit "
+        f"{best['prediction_misfit']:.3f}); the lowest prediction misfit of all is {lowest['model']}'s "
+        f"({lowest['prediction_misfit']:.3f})." + closing
+    )
+
+
+def _constants_paragraph(facts: dict) -> str:
+    parts = []
+    for c in facts["constants"]:
+        bound = " (at its bound)" if c["at_bound"] else ""
+        parts.append(f"{c['constant']} = {c['value']:.4g} (90 %: {c['low_90']:.3g}-{c['high_90']:.3g}){bound}")
+    return (
+        f"{facts['defended']}'s constants with Gauss-Newton (Laplace) 90 % intervals: " + "; ".join(parts) + ". "
+        f"Its linearised 90 % bands hold {100 * facts['band_coverage']:.0f} % of the 80 published predicted values."
+    )
+
+
+def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
+    path = results / "mechanisms.csv"
+    if not path.exists():
+        return
+    summary = pd.read_csv(path)
+    facts = json.loads((results / "mechanism_facts.json").read_text())
+    cells = pd.read_csv(results / "mechanism_cells.csv")
+    doc.heading("Mechanisms: rig and building together (mechanism study)", 3)
+    settings = facts["settings"]
+    doc.paragraph(
+        "Each candidate (derived in derivation/device_forms.py, generated, run by the compiled cores; the test-chain "
+        "parts in validation/building/test_chain.py) is fitted, with the building's four unknowns, on the rig and the "
+        f"El Centro passive columns together ({facts['n_data']} numbers: the 10 mm resonances at 0 A and 3 A and "
+        "2.5 A equal to 3 A, each over its stated precision, and the 40 passive-off and passive-on numbers as "
+        f"log-ratios over a cell scale of {facts['cell_scale']:g}), by the shared least-squares routine from "
+        f"{settings['starts']} start(s) with at most {settings['evaluations']} residual calls each. The 80 other "
+        "numbers (El Centro semi-active, all of Mexico City) are predictions."
+    )
+    doc.paragraph(_verdict(summary, facts))
+    doc.figure(
+        lambda: _misfit_figure(summary, facts, fig_dir / "mechanisms_misfit.png"),
+        "Each mechanism: misfit on the fitted and the predicted numbers (left), and the rig resonances it keeps "
+        "(right).",
+    )
+    doc.figure(
+        lambda: _mexico_figure(cells, fig_dir / "mechanisms_mexico.png"),
+        "Mexico City peak floor accelerations (all predictions) under every mechanism, beside Table 4.",
+    )
+    doc.table(summary[facts["summary_columns"]], digits=4)
+    doc.heading(f"Identifiability and uncertainty of the defended model, {facts['defended']}", 4)
+    doc.paragraph(_constants_paragraph(facts))
+    profiles = pd.read_csv(results / "mechanism_profiles.csv")
+    doc.figure(
+        lambda: _profiles_figure(profiles, facts, fig_dir / "mechanisms_profiles.png"),
+        "The calibration cost along each fitted constant with the others re-optimised: a flat profile is a constant "
+        "the data do not determine.",
+    )
+    bands = pd.read_csv(results / "mechanism_bands.csv")
+    doc.figure(
+        lambda: _bands_figure(bands, fig_dir / "mechanisms_bands.png"),
+        "Linearised 90 % bands of the defended model on every predicted number, as a ratio to the paper's value "
+        "(green: the band holds it).",
+    )
+    doc.heading("Correlation of the fitted constants (Gauss-Newton)", 4)
+    doc.table(pd.read_csv(results / "mechanism_correlation.csv"), digits=3)
+    doc.heading("Every mechanism: constants, Mexico City floor 5, convergence", 4)
+    doc.table(summary.drop(columns=[c for c in facts["summary_columns"] if c != "model"]), digits=4)
+    doc.heading("Errors per table, fitted and predicted cells apart", 4)
+    doc.table(pd.read_csv(results / "mechanism_tables.csv"), digits=3)
+    doc.heading("The paper's claims under each mechanism", 4)
+    doc.table(pd.read_csv(results / "mechanism_claims.csv"), digits=4)

@@ -1,0 +1,256 @@
+"""One calibration problem per candidate mechanism: the rig and the El Centro passive columns together.
+
+A mechanism is a device law (``device.forms``: the published element, the torque scale, gear backlash, Maxwell
+pre-yield creep and their combinations) with, optionally, parts of the test chain (``building.test_chain``). Its
+fitted constants are the building's four (first-mode frequency factor, first-storey stiffness ratio, zeta_1,
+shaker gain; the bounds of ``building.calibration``), the device's and the chain's, all fitted in log space.
+
+The data it is fitted on (Section 3.2 and Tables 1-2):
+- the 40 El Centro passive-off and passive-on numbers, as log-ratios divided by ``CELL_SCALE``;
+- the rig's 10 mm resonances at 0 A and 3 A (2.3 and 4.6 Hz) and 2.5 A equal to 3 A, each as a difference in Hz
+  divided by its stated precision (``published_device.csv``: 0.05 Hz, half the 0.1 Hz the text gives).
+``CELL_SCALE`` sets how a miss on a table cell weighs against a miss on the rig. The published element's building
+fits the 20 El Centro passive-off numbers to an RMS log error of 0.14 (the seismic study's calibration), so a cell
+is given a scale of 0.15: a rig miss of one stated precision weighs as much as a cell off by 15 %. It is a switch
+(``cell_scale``), and the report shows each fit's rig and table misfits apart, so the weighting can be judged.
+
+Everything else (El Centro semi-active and all of Mexico City, 80 numbers) is a prediction: ``predictions(x)``
+gives their logarithms in the order of ``published_predictions``, never used by the fit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+
+from mrptmd.errors import InputError
+from mrptmd.validation.building import calibration, identification, simulation, test_chain
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.building.test_chain import IDEAL_CHAIN, TestChain
+from mrptmd.validation.device import rig
+from mrptmd.validation.device.forms import DeviceForm
+from mrptmd.validation.published.registry import load_published, load_published_tables
+from mrptmd.validation.studies import cells
+from mrptmd.validation.studies.cells import FITTED_ON, PREDICTED
+
+CELL_SCALE = 0.15
+RIG_CURRENTS_A = (0.0, 2.5, 3.0)
+# (name, lower, upper): the building calibration's bounds, so that every study searches the same buildings.
+BUILDING = tuple((name, low, high) for name, (low, high) in zip(calibration.NAMES, calibration.BOUNDS, strict=True))
+NON_FINITE_RESIDUAL = 10.0  # a diverged or silent run: a log-ratio of 10 (a factor of 22 000), never a NaN
+
+
+@dataclass(frozen=True)
+class Mechanism:
+    """A candidate: the device form, its fitted constants and the chain's, each (attribute, lower, upper, start)."""
+
+    name: str
+    form: str
+    description: str
+    device: tuple[tuple[str, float, float, float], ...] = ()
+    chain: tuple[tuple[str, float, float, float], ...] = ()
+    fixed_chain: dict = field(default_factory=dict)
+
+    @property
+    def parts(self) -> str:
+        chain = [name for name, *_ in self.chain]
+        return "; ".join(filter(None, [self.form, ", ".join(chain) and f"test chain: {', '.join(chain)}"]))
+
+
+GAP = ("gap_rad", 1e-4, 0.2, 0.01)  # b [rad]: 0.006 deg (a fine gear's play) to 11 deg (a loose printed train)
+KAPPA, OFFSET = ("kappa", 0.01, 3.0, 0.5), ("torque_offset_nm", 1e-4, 1.0, 0.02)
+# c_a, c_b [N*m*s/rad, per A]: creep rates k_p/c from 0.3/s (locks at every test frequency) to 3000/s (always creeps).
+CREEP = (("creep_damping_nms", 0.01, 100.0, 1.0), ("creep_damping_nms_per_a", 1e-3, 100.0, 1.0))
+
+
+def _chain_constant(name: str, start: float) -> tuple[str, float, float, float]:
+    low, high, *_ = test_chain.BOUNDS[name]  # the chain's physical ranges live with the chain
+    return name, low, high, start
+
+
+SENSOR = (_chain_constant("sensor_hz", 20.0),)
+TABLE = (_chain_constant("table_hz", 20.0), _chain_constant("table_delay_s", 0.005))
+
+MECHANISMS = (
+    Mechanism("published", "published", "Jenkin element with the Eq. 1-5 yield torque (the derived model)"),
+    Mechanism("torque_scale", "torque_scale", "Jenkin element, yield torque kappa*T_Eq5(I) + T_0", (KAPPA, OFFSET)),
+    Mechanism("backlash", "backlash", "gear play of half-width b in series with the Jenkin element", (GAP,)),
+    Mechanism("rate_dependent", "rate_dependent", "Maxwell pre-yield creep, dashpot c_a + c_b*I", CREEP),
+    Mechanism("backlash_torque_scale", "backlash_torque_scale", "gear play and the torque scale", (GAP, KAPPA, OFFSET)),
+    Mechanism("backlash_rate_dependent", "backlash_rate_dependent", "gear play and the pre-yield creep", (GAP, *CREEP)),
+    Mechanism(
+        "backlash_sensor",
+        "backlash",
+        "gear play, and a first-order low-pass on the accelerometers",
+        (GAP,),
+        SENSOR,
+    ),
+    Mechanism(
+        "backlash_table",
+        "backlash",
+        "gear play, and the shake table's tracking (second-order low-pass, damping 0.7, and a delay)",
+        (GAP,),
+        TABLE,
+        {"table_damping": 0.7},
+    ),
+)
+BY_NAME = {m.name: m for m in MECHANISMS}
+
+
+def mechanism(name: str) -> Mechanism:
+    if name not in BY_NAME:
+        import difflib
+
+        close = difflib.get_close_matches(name, BY_NAME, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise InputError(f"mechanism {name!r}{hint}: one of {tuple(BY_NAME)}")
+    return BY_NAME[name]
+
+
+@dataclass(frozen=True)
+class Model:
+    """A point of a mechanism's search: the building, the shaker gain, the device and the test chain."""
+
+    design: dict
+    gain: float
+    device: DeviceForm
+    chain: TestChain
+
+    @property
+    def p_building(self) -> np.ndarray:
+        return identification.vector_of(self.design)
+
+
+class MechanismProblem:
+    """The calibration problem of one mechanism on loaded records (``residuals``, ``predictions``, bounds in log)."""
+
+    def __init__(self, mechanism: Mechanism, loaded: dict, cell_scale: float = CELL_SCALE):
+        if not {"elcentro", "mexico"} <= set(loaded):
+            raise InputError("the mechanism study needs the El Centro and Mexico City records")
+        if not (math.isfinite(cell_scale) and cell_scale > 0):
+            raise InputError(f"cell_scale = {cell_scale!r}: must be finite and > 0")
+        self.mechanism, self.loaded, self.cell_scale = mechanism, loaded, cell_scale
+        constants = (*((n, lo, hi) for n, lo, hi in BUILDING), *mechanism.device, *mechanism.chain)
+        self.names = tuple(c[0] for c in constants)
+        self.low, self.high = np.log([c[1] for c in constants]), np.log([c[2] for c in constants])
+        published_tables = load_published_tables()
+        self.fitted = cells.targets(published_tables, FITTED_ON)
+        self.predicted = cells.targets(published_tables, PREDICTED)
+        self._fitted_theirs = np.array([t[3] for t in self.fitted])
+        self.published_predictions = np.log([t[3] for t in self.predicted])
+        device = load_published()
+        self.rig_targets = (
+            (device["resonance_0A"].value, device["resonance_0A"].tolerance),
+            (device["resonance_3A"].value, device["resonance_3A"].tolerance),
+            (device["resonance_2p5_vs_3A"].value, device["resonance_2p5_vs_3A"].tolerance),
+        )
+        self.nominal_f1 = identification.identify()["f_1_hz"]
+        self.controller = StftController()
+        self._resonances = lru_cache(maxsize=256)(self._resonances_uncached)
+
+    @property
+    def n_data(self) -> int:
+        return len(self.fitted) + len(self.rig_targets)
+
+    def start(self, building: dict) -> np.ndarray:
+        """From a calibrated building (``building.calibration``'s keys) and the mechanism's own starts."""
+        point = [
+            building["f_1_hz"] / self.nominal_f1,
+            building["first_storey_ratio"],
+            building["zeta_1"],
+            building["amplitude_factor"],
+        ]
+        point += [c[3] for c in (*self.mechanism.device, *self.mechanism.chain)]
+        return np.clip(np.log(point), self.low, self.high)
+
+    def unpack(self, x) -> Model:
+        values = dict(zip(self.names, np.exp(np.asarray(x, dtype=float)), strict=True))
+        f_factor, ratio, zeta, gain = (values.pop(n) for n in calibration.NAMES)
+        device_names = [c[0] for c in self.mechanism.device]
+        device = DeviceForm(self.mechanism.form, **{n: float(values.pop(n)) for n in device_names})
+        chain = replace(IDEAL_CHAIN, **self.mechanism.fixed_chain, **{n: float(v) for n, v in values.items()})
+        design = chain.design(self.nominal_f1 * f_factor, float(zeta), float(ratio))
+        return Model(design, float(gain), device, chain)
+
+    def _resonances_uncached(self, device: DeviceForm) -> tuple[float, ...]:
+        return tuple(float(f) for f in rig.resonances(device, RIG_CURRENTS_A))
+
+    def resonances(self, model: Model) -> dict[float, float]:
+        """The rig's 10 mm resonances [Hz] at ``RIG_CURRENTS_A`` (cached: the building's constants do not move them)."""
+        return dict(zip(RIG_CURRENTS_A, self._resonances(model.device), strict=True))
+
+    def metrics(self, model: Model, keys) -> dict:
+        """{(record, mode): floor metrics} of the model's runs."""
+        similitude = simulation.Similitude(amplitude_factor=model.gain)
+        p = model.p_building
+        out = {}
+        for record, mode in keys:
+            run = simulation.simulate(
+                self.loaded[record], mode, p, similitude, self.controller, device=model.device, chain=model.chain
+            )
+            out[(record, mode)] = simulation.floor_metrics(run)
+        return out
+
+    def _logs(self, metrics: dict, targets) -> np.ndarray:
+        ours = np.array([metrics[key][quantity][floor] for key, quantity, floor, _ in targets])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.log(ours)
+
+    def cell_residuals(self, x) -> np.ndarray:
+        """log(ours/theirs) of the 40 fitted cells (unscaled)."""
+        model = self.unpack(x)
+        r = self._logs(self.metrics(model, FITTED_ON), self.fitted) - np.log(self._fitted_theirs)
+        return np.where(np.isfinite(r), r, NON_FINITE_RESIDUAL)
+
+    def rig_residuals(self, x) -> np.ndarray:
+        """(f_0A - 2.3, f_3A - 4.6, f_3A - f_2.5A) over their stated precision."""
+        f = self.resonances(self.unpack(x))
+        ours = (f[0.0], f[3.0], f[3.0] - f[2.5])
+        return np.array([(o - value) / tol for o, (value, tol) in zip(ours, self.rig_targets, strict=True)])
+
+    def residuals(self, x) -> np.ndarray:
+        return np.concatenate([self.cell_residuals(x) / self.cell_scale, self.rig_residuals(x)])
+
+    def predictions(self, x) -> np.ndarray:
+        """log of the 80 predicted cells (``published_predictions``' order)."""
+        model = self.unpack(x)
+        r = self._logs(self.metrics(model, PREDICTED), self.predicted)
+        return np.where(np.isfinite(r), r, self.published_predictions + NON_FINITE_RESIDUAL)
+
+    def all_metrics(self, x) -> dict:
+        return self.metrics(self.unpack(x), (*FITTED_ON, *PREDICTED))
+
+    def cell_rows(self, metrics: dict) -> pd.DataFrame:
+        """Every cell, fitted and predicted, as ``model_form_profiles.csv`` has them."""
+        published = load_published_tables()
+        _, fitted = cells.cell_residuals(published, metrics, FITTED_ON)
+        _, predicted = cells.cell_residuals(published, metrics, PREDICTED)
+        rows = [{**r, "role": "fitted"} for r in fitted] + [{**r, "role": "prediction"} for r in predicted]
+        return pd.DataFrame(rows)
+
+
+@dataclass(frozen=True)
+class ProblemFactory:
+    """What a Dask worker needs to build a problem: picklable, the problem itself is built (and cached) there."""
+
+    mechanism: str
+    records_folder: str
+    cell_scale: float = CELL_SCALE
+
+    def build(self) -> MechanismProblem:
+        return _built(self)
+
+
+@lru_cache(maxsize=8)
+def _built(factory: ProblemFactory) -> MechanismProblem:
+    from pathlib import Path
+
+    from mrptmd.validation.building.records import load_record
+
+    folder = Path(factory.records_folder)
+    loaded = {name: load_record(name, folder) for name in ("elcentro", "mexico")}
+    return MechanismProblem(mechanism(factory.mechanism), loaded, factory.cell_scale)

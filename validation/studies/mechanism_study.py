@@ -1,0 +1,418 @@
+"""Which mechanism makes the real damper soft at building amplitudes: each candidate fitted on the rig and the El
+Centro passive columns together (``mechanism_problem``), judged on the 80 numbers it never saw.
+
+Per mechanism: the calibration (the shared routine, from two starts, a stated budget of residual calls per start),
+its misfits, the rig resonances it gives, the Mexico City 5th-floor peak accelerations beside the paper's, the
+claims it holds and its AICc. The defended mechanism is the one with the lowest AICc: it is chosen on the fitted
+data alone, so its prediction misfit is an honest one. For it: the profile of the calibration cost over each
+fitted constant (the others re-optimised), and a Gauss-Newton (Laplace) covariance with 90 % bands on every
+predicted cell. The fits are independent, so they run as tasks on a Dask client (a LocalCluster by default).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from mrptmd.validation.building import calibration
+from mrptmd.validation.numerics import calibration as least_squares
+from mrptmd.validation.published import claims
+from mrptmd.validation.published.registry import load_published_tables
+from mrptmd.validation.studies import cells
+from mrptmd.validation.studies.mechanism_problem import MECHANISMS, ProblemFactory
+
+MECHANISM_COLUMNS = (
+    "model",
+    "parts",
+    "n_fitted",
+    "fitted_on",
+    "calibration_misfit",
+    "prediction_misfit",
+    "largest_prediction_error_pct",
+    "resonance_0A_hz",
+    "resonance_3A_hz",
+    "mexico_peak_acc_5_g",
+    "claims_held",
+    "aicc",
+)
+FITTED_ON = "rig at 10 mm (0 A, 3 A, 2.5 A = 3 A) and El Centro passive-off and passive-on (Tables 1-2, 40 numbers)"
+# The study's target (what "explains the building and keeps the rig" means here): both 10 mm resonances within this
+# of 2.3 and 4.6 Hz, the 80 predicted numbers within this RMS log error, the Mexico City floor-5 peaks within this.
+TARGET_RIG_HZ = 0.2
+TARGET_PREDICTION_MISFIT = 0.25
+TARGET_MEXICO_PEAK_SHARE = 0.30
+PROFILE_SIGMAS = (-2.0, -1.0, 1.0, 2.0)  # profile points in Laplace standard errors either side of the optimum
+PROFILE_FALLBACK_STEP = 0.5  # in log space, where a constant's standard error is not finite or the bounds are near
+QUANTILE_90 = 1.6448536269514722  # the standard normal's 95th percentile: a two-sided 90 % band
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    evaluations: int = 120  # per start, every residual call (finite differences too)
+    profile_evaluations: int = 30  # per profile point
+    starts: int = 2
+
+
+def _buildings(calibrated: dict, count: int) -> list[dict]:
+    """Starting buildings: the seismic study's calibrated one, then the building calibration's other starts."""
+    out = [calibrated]
+    nominal_f1 = None
+    for f_factor, ratio, zeta, gain in calibration.STARTS[1:]:
+        if len(out) >= count:
+            break
+        if nominal_f1 is None:
+            from mrptmd.validation.building import identification
+
+            nominal_f1 = identification.identify()["f_1_hz"]
+        out.append(
+            {"f_1_hz": nominal_f1 * f_factor, "first_storey_ratio": ratio, "zeta_1": zeta, "amplitude_factor": gain}
+        )
+    return out[:count]
+
+
+def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int) -> dict:
+    """Calibrate one mechanism and judge it (a task: everything it needs comes in, plain data goes out)."""
+    started = time.perf_counter()
+    problem = factory.build()
+    count = [0]
+
+    def residuals(x):
+        count[0] += 1
+        return problem.residuals(x)
+
+    result = least_squares.calibrate(
+        residuals,
+        problem.low,
+        problem.high,
+        [problem.start(b) for b in buildings],
+        tolerance=calibration.TOLERANCE,
+        max_evaluations=evaluations,
+        diff_step=calibration.DIFF_STEP,
+        names=problem.names,
+    )
+    verdict = judge(problem, result.x)
+    return {
+        "mechanism": factory.mechanism,
+        "x": np.asarray(result.x, dtype=float),
+        "cost": float(result.cost),
+        "evaluations": count[0],
+        "convergence": result.record(),
+        "seconds": time.perf_counter() - started,
+        **verdict,
+    }
+
+
+def judge(problem, x) -> dict:
+    """Misfits, rig, Mexico City floor 5 and claims of the point ``x`` of ``problem``."""
+    model = problem.unpack(x)
+    metrics = problem.all_metrics(x)
+    rows = problem.cell_rows(metrics)
+    log_error = np.log(rows["ours"] / rows["published"])
+    fitted, predicted = rows["role"] == "fitted", rows["role"] == "prediction"
+    rig = problem.resonances(model)
+    published = load_published_tables()
+    tables = cells.tables_layout(metrics)
+    held = claims.evaluate(tables, published)
+    floor_5 = published[(published["record"] == "mexico") & (published["quantity"] == "peak_acc_g")]
+    floor_5 = floor_5[floor_5["floor"] == 5].iloc[0]
+    modes = ("passive_off", "passive_on", "semi_active")
+    mexico = {mode: float(metrics[("mexico", mode)]["peak_acc_g"][4]) for mode in modes}
+    mexico_paper = {mode: float(floor_5[mode]) for mode in modes}
+    return {
+        "rows": rows,
+        "claims": held,
+        "calibration_misfit": float(np.sqrt(np.mean(log_error[fitted] ** 2))),
+        "prediction_misfit": float(np.sqrt(np.mean(log_error[predicted] ** 2))),
+        "largest_prediction_error_pct": float(rows.loc[predicted, "error_pct"].abs().max()),
+        "resonances": rig,
+        "mexico_peak_acc_5": mexico,
+        "mexico_peak_acc_5_paper": mexico_paper,
+        "constants": dict(zip(problem.names, np.exp(np.asarray(x, dtype=float)).tolist(), strict=True)),
+    }
+
+
+def meets_target(row: dict) -> bool:
+    """The study's target: the rig kept, the 80 numbers predicted, the Mexico City floor-5 peaks within 30 %."""
+    return bool(
+        abs(row["resonance_0A_hz"] - 2.3) <= TARGET_RIG_HZ
+        and abs(row["resonance_3A_hz"] - 4.6) <= TARGET_RIG_HZ
+        and row["prediction_misfit"] < TARGET_PREDICTION_MISFIT
+        and row["mexico_peak_acc_5_error_pct"] <= 100 * TARGET_MEXICO_PEAK_SHARE
+    )
+
+
+def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
+    problem = factory.build()
+    mechanism = problem.mechanism
+    n_fitted = len(problem.names)
+    mexico, paper = outcome["mexico_peak_acc_5"], outcome["mexico_peak_acc_5_paper"]
+    rig = outcome["resonances"]
+    row = {
+        "model": mechanism.name,
+        "parts": mechanism.parts,
+        "n_fitted": n_fitted,
+        "fitted_on": FITTED_ON,
+        "calibration_misfit": outcome["calibration_misfit"],
+        "prediction_misfit": outcome["prediction_misfit"],
+        "largest_prediction_error_pct": outcome["largest_prediction_error_pct"],
+        "resonance_0A_hz": rig[0.0],
+        "resonance_3A_hz": rig[3.0],
+        "mexico_peak_acc_5_g": " / ".join(f"{mexico[m]:.3f}" for m in mexico),
+        "claims_held": cells.claims_held(outcome["claims"]),
+        "aicc": cells.aicc(outcome["cost"], problem.n_data, n_fitted),
+        "description": mechanism.description,
+        "resonance_2p5A_hz": rig[2.5],
+        "mexico_peak_acc_5_paper_g": " / ".join(f"{paper[m]:.3f}" for m in paper),
+        "mexico_peak_acc_5_error_pct": max(100 * abs(mexico[m] / paper[m] - 1) for m in mexico),
+        "cost": outcome["cost"],
+        "evaluations": outcome["evaluations"],
+        "converged": bool(outcome["convergence"]["converged"]),
+        "seconds": outcome["seconds"],
+        "constants": "; ".join(f"{k} = {v:.4g}" for k, v in outcome["constants"].items()),
+    }
+    row["meets_target"] = meets_target(row)
+    return row
+
+
+def defended(summary: pd.DataFrame) -> str:
+    """The lowest AICc: chosen on the fitted data alone (the predictions judge it, they do not pick it)."""
+    return str(summary.loc[summary["aicc"].idxmin(), "model"])
+
+
+def laplace(problem, x, diff_step: float = calibration.DIFF_STEP) -> dict:
+    """Gauss-Newton covariance at ``x`` and linearised 90 % bands on the predicted cells.
+
+    The residuals are scaled (``mechanism_problem``), so s^2 = SSR/(n - k) rescales them to the scatter they show.
+    A constant at its bound has no curvature there: its row is reported, its band is the others'.
+    """
+    x = np.asarray(x, dtype=float)
+    r0, p0 = problem.residuals(x), problem.predictions(x)
+    jac_r, jac_p = np.empty((r0.size, x.size)), np.empty((p0.size, x.size))
+    for k in range(x.size):
+        step = diff_step * max(1.0, abs(x[k]))
+        trial = x.copy()
+        trial[k] = x[k] + step if x[k] + step <= problem.high[k] else x[k] - step
+        h = trial[k] - x[k]
+        jac_r[:, k] = (problem.residuals(trial) - r0) / h
+        jac_p[:, k] = (problem.predictions(trial) - p0) / h
+    n, k = r0.size, x.size
+    s2 = float(r0 @ r0) / max(n - k, 1)
+    covariance = s2 * np.linalg.pinv(jac_r.T @ jac_r)
+    se = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        correlation = covariance / np.outer(se, se)
+    band = QUANTILE_90 * np.sqrt(np.clip(np.einsum("ij,jk,ik->i", jac_p, covariance, jac_p), 0.0, None))
+    return {"covariance": covariance, "se": se, "correlation": correlation, "predictions": p0, "band": band}
+
+
+def profile_point(factory: ProblemFactory, x_opt, index: int, value: float, evaluations: int) -> dict:
+    """The calibration cost with constant ``index`` held at ``value`` (log), the others re-optimised from x_opt."""
+    problem = factory.build()
+    free = [k for k in range(len(x_opt)) if k != index]
+
+    def full(z):
+        x = np.array(x_opt, dtype=float)
+        x[free] = z
+        x[index] = value
+        return x
+
+    result = least_squares.calibrate(
+        lambda z: problem.residuals(full(z)),
+        problem.low[free],
+        problem.high[free],
+        [np.clip(np.asarray(x_opt, dtype=float)[free], problem.low[free], problem.high[free])],
+        tolerance=calibration.TOLERANCE,
+        max_evaluations=evaluations,
+        diff_step=calibration.DIFF_STEP,
+        names=[problem.names[k] for k in free],
+    )
+    return {
+        "model": factory.mechanism,
+        "constant": problem.names[index],
+        "value": float(np.exp(value)),
+        "cost": float(result.cost),
+        "converged": bool(result.record()["converged"]),
+    }
+
+
+def profile_values(problem, x_opt, se) -> list[tuple[int, float]]:
+    """(index, log value) of every profile point: the optimum's neighbours at PROFILE_SIGMAS standard errors."""
+    points = []
+    for k in range(len(x_opt)):
+        step = se[k] if math.isfinite(se[k]) and 0 < se[k] < 2.0 else PROFILE_FALLBACK_STEP
+        for sigma in PROFILE_SIGMAS:
+            value = float(np.clip(x_opt[k] + sigma * step, problem.low[k], problem.high[k]))
+            if not math.isclose(value, x_opt[k]):
+                points.append((k, value))
+    return points
+
+
+def _gather(client, function, argument_lists, log, label):
+    """Submit every call, gather in order; progress as they finish."""
+    from distributed import as_completed
+
+    futures = [client.submit(function, *args, pure=False) for args in argument_lists]
+    for done, _ in enumerate(as_completed(futures), start=1):
+        log(f"[mechanisms] {label}: {done}/{len(futures)} done")
+    return client.gather(futures)
+
+
+def run_mechanism_study(records_folder, calibrated, client, settings=StudySettings(), mechanisms=MECHANISMS, log=print):
+    """Every mechanism's fit and verdict, then the defended one's profiles and Laplace bands."""
+    buildings = _buildings(calibrated, settings.starts)
+    factories = [ProblemFactory(m.name, str(records_folder)) for m in mechanisms]
+    outcomes = _gather(client, fit, [(f, buildings, settings.evaluations) for f in factories], log, "fits")
+    summary = pd.DataFrame([summary_row(f, o) for f, o in zip(factories, outcomes, strict=True)])
+    best = defended(summary)
+    factory = factories[[f.mechanism for f in factories].index(best)]
+    outcome = outcomes[[f.mechanism for f in factories].index(best)]
+    problem = factory.build()
+    log(f"[mechanisms] defended (lowest AICc): {best}; its Laplace covariance and profiles")
+    band = laplace(problem, outcome["x"])
+    points = profile_values(problem, outcome["x"], band["se"])
+    arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations) for k, v in points]
+    profiles = _gather(client, profile_point, arguments, log, "profiles")
+    optimum = [
+        {
+            "model": best,
+            "constant": n,
+            "value": float(np.exp(outcome["x"][k])),
+            "cost": outcome["cost"],
+            "converged": True,
+        }
+        for k, n in enumerate(problem.names)
+    ]
+    profile_table = pd.DataFrame(profiles + optimum).sort_values(["constant", "value"], ignore_index=True)
+    return {
+        "summary": summary,
+        "outcomes": dict(zip([f.mechanism for f in factories], outcomes, strict=True)),
+        "defended": best,
+        "laplace": band,
+        "problem": problem,
+        "profiles": profile_table,
+    }
+
+
+def per_table_errors(rows: pd.DataFrame) -> pd.DataFrame:
+    """RMS log error and the largest error of each mechanism on each table, fitted and predicted cells apart."""
+    grouped = rows.groupby(["model", "table", "role"], sort=False)
+    return grouped.apply(
+        lambda g: pd.Series(
+            {
+                "cells": len(g),
+                "rms_log_error": float(np.sqrt(np.mean(np.log(g["ours"] / g["published"]) ** 2))),
+                "largest_error_pct": float(g["error_pct"].abs().max()),
+            }
+        ),
+        include_groups=False,
+    ).reset_index()
+
+
+def bands_table(problem, band: dict, model: str) -> pd.DataFrame:
+    """The defended mechanism's linearised 90 % band on every predicted cell, and whether it holds the paper's value."""
+    rows = []
+    for (key, quantity, floor, theirs), centre, half in zip(
+        problem.predicted, band["predictions"], band["band"], strict=True
+    ):
+        low, high = float(np.exp(centre - half)), float(np.exp(centre + half))
+        rows.append(
+            {
+                "model": model,
+                "record": key[0],
+                "mode": key[1],
+                "quantity": quantity,
+                "floor": floor + 1,
+                "published": theirs,
+                "ours": float(np.exp(centre)),
+                "q05": low,
+                "q95": high,
+                "inside": bool(low <= theirs <= high),
+                "method": "Laplace (Gauss-Newton, linearised)",
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _local_client(workers: int):
+    from distributed import Client, LocalCluster
+
+    # One thread per worker: the compiled cores are single-threaded calls, and two processes use both cores.
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    return Client(cluster)
+
+
+def write_mechanism_study(
+    out_dir,
+    records_folder,
+    calibrated,
+    settings=StudySettings(),
+    client=None,
+    workers=2,
+    mechanisms=MECHANISMS,
+    log=print,
+) -> dict:
+    """The study into ``out_dir``: mechanisms.csv, mechanism_profiles.csv, the cells, tables, claims, bands, facts."""
+    import json
+
+    own_client = client is None
+    client = _local_client(workers) if own_client else client
+    try:
+        study = run_mechanism_study(records_folder, calibrated, client, settings, mechanisms, log)
+    finally:
+        if own_client:
+            cluster = client.cluster
+            client.close()
+            cluster.close()
+    summary = study["summary"]
+    summary.to_csv(out_dir / "mechanisms.csv", index=False)
+    study["profiles"].to_csv(out_dir / "mechanism_profiles.csv", index=False)
+    rows = pd.concat([o["rows"].assign(model=name) for name, o in study["outcomes"].items()], ignore_index=True)
+    rows.to_csv(out_dir / "mechanism_cells.csv", index=False)
+    per_table_errors(rows).to_csv(out_dir / "mechanism_tables.csv", index=False)
+    held = pd.concat([o["claims"].assign(model=name) for name, o in study["outcomes"].items()], ignore_index=True)
+    held.to_csv(out_dir / "mechanism_claims.csv", index=False)
+    problem, band, best = study["problem"], study["laplace"], study["defended"]
+    bands = bands_table(problem, band, best)
+    bands.to_csv(out_dir / "mechanism_bands.csv", index=False)
+    names = list(problem.names)
+    correlation = pd.DataFrame(band["correlation"], index=names, columns=names)
+    correlation.to_csv(out_dir / "mechanism_correlation.csv", index_label="constant")
+    x = study["outcomes"][best]["x"]
+    facts = {
+        "defended": best,
+        "selection": "lowest AICc (fitted data only)",
+        "cell_scale": problem.cell_scale,
+        "rig_targets_hz": [list(t) for t in problem.rig_targets],
+        "n_data": problem.n_data,
+        "target": {
+            "rig_hz": TARGET_RIG_HZ,
+            "prediction_misfit": TARGET_PREDICTION_MISFIT,
+            "mexico_peak_share": TARGET_MEXICO_PEAK_SHARE,
+        },
+        "meets_target": [str(m) for m in summary.loc[summary["meets_target"], "model"]],
+        "constants": [
+            {
+                "constant": n,
+                "value": float(np.exp(x[k])),
+                "log_se": float(band["se"][k]),
+                "low_90": float(np.exp(x[k] - QUANTILE_90 * band["se"][k])),
+                "high_90": float(np.exp(x[k] + QUANTILE_90 * band["se"][k])),
+                "at_bound": bool(np.isclose(x[k], problem.low[k]) or np.isclose(x[k], problem.high[k])),
+            }
+            for k, n in enumerate(names)
+        ],
+        "band_coverage": float(bands["inside"].mean()),
+        "settings": {
+            "evaluations": settings.evaluations,
+            "starts": settings.starts,
+            "profile_evaluations": settings.profile_evaluations,
+        },
+        "summary_columns": list(MECHANISM_COLUMNS),
+        "convergence": {name: o["convergence"] for name, o in study["outcomes"].items()},
+    }
+    (out_dir / "mechanism_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=float))
+    return facts
