@@ -1,0 +1,190 @@
+"""The mechanism study: its problems fit only the fitted cells, its pieces mean what they say, and it runs end to end."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mrptmd.errors import InputError
+from mrptmd.validation.building.records import Record
+from mrptmd.validation.device import rig
+from mrptmd.validation.device.forms import DeviceForm
+from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.studies import mechanism_problem, mechanism_study
+from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProblem
+
+
+@pytest.fixture(scope="module")
+def problems(loaded_records):
+    return {name: MechanismProblem(BY_NAME[name], loaded_records) for name in ("published", "backlash_table")}
+
+
+CALIBRATED = {"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3}
+
+
+@pytest.mark.parametrize(
+    ("fields", "name"),
+    [
+        ({"gap_rad": -0.01}, "gap_rad"),
+        ({"gap_rad": math.nan}, "gap_rad"),
+        ({"gap_rad": math.inf}, "gap_rad"),
+        ({"creep_damping_nms": 0.0}, "creep_damping_nms"),
+        ({"creep_damping_nms_per_a": -1.0}, "creep_damping_nms_per_a"),
+    ],
+)
+def test_new_device_constants_are_refused_by_name(fields, name):
+    with pytest.raises(InputError, match=name):
+        DeviceForm("backlash", **fields)
+
+
+def test_the_play_and_the_creep_go_with_the_slider_only():
+    with pytest.raises(InputError, match="Jenkin slider only"):
+        DeviceForm("bouc_wen", exponent=2.0, gap_rad=0.01)
+
+
+def test_a_play_softens_the_3a_rig_resonance_and_the_creep_rate_follows_its_dashpot(building_p):
+    p = building_p[: len(DeviceForm().q()) and 24]
+    published, loose = rig.resonances(DeviceForm(), (3.0,)), rig.resonances(DeviceForm("backlash", gap_rad=0.03), (3.0,))
+    assert loose[0] < published[0] - 0.1  # a play of a third of the 3 A yield angle takes tenths of a Hz off
+    creep = DeviceForm("rate_dependent", creep_damping_nms=2.0, creep_damping_nms_per_a=1.0)
+    k = float(creep.stiffness(p))
+    np.testing.assert_allclose(creep.creep_rate(np.array([0.0, 2.0]), p), [k / 2.0, k / 4.0], rtol=1e-12)
+    assert np.all(DeviceForm().creep_rate(np.array([0.0, 3.0]), p) == 0.0)
+
+
+def test_rig_resonance_is_the_peak_of_an_independent_fine_sweep():
+    device = DeviceForm("backlash", gap_rad=0.01)
+    ours = rig.resonances(device, (0.0, 3.0))
+    for current, found in zip((0.0, 3.0), ours, strict=True):
+        grid = np.round(np.arange(found - 0.06, found + 0.06, 0.005), 6)
+        response = sine_response(grid, current, rig.RIG_AMPLITUDE_M, device=device).absolute_transmissibility
+        assert abs(grid[np.argmax(response)] - found) <= 0.011, current
+
+
+def test_residuals_are_the_scaled_cells_then_the_rig_over_its_precision(problems):
+    problem = problems["published"]
+    x = problem.start(CALIBRATED)
+    r = problem.residuals(x)
+    assert r.size == problem.n_data == 43
+    np.testing.assert_allclose(r[:40], problem.cell_residuals(x) / mechanism_problem.CELL_SCALE)
+    f0, f25, f3 = rig.resonances(DeviceForm(), (0.0, 2.5, 3.0))
+    np.testing.assert_allclose(r[40:], [(f0 - 2.3) / 0.05, (f3 - 4.6) / 0.05, (f3 - f25) / 0.05], rtol=1e-9)
+
+
+def test_the_fit_never_sees_a_judged_cell(problems, loaded_records):
+    """Doubling the Mexico City record changes every prediction about Mexico City and not one residual."""
+    problem = problems["published"]
+    x = problem.start(CALIBRATED)
+    mexico = loaded_records["mexico"]
+    louder = {**loaded_records, "mexico": Record(mexico.name, mexico.dt, 2.0 * mexico.acceleration_g, mexico.path)}
+    other = MechanismProblem(BY_NAME["published"], louder)
+    np.testing.assert_array_equal(other.residuals(x), problem.residuals(x))
+    moved = other.predictions(x) != problem.predictions(x)
+    on_mexico = np.array([key[0] == "mexico" for key, *_ in problem.predicted])
+    assert moved[on_mexico].all() and not moved[~on_mexico].any()
+    fitted = {(k, q, f) for k, q, f, _ in problem.fitted}
+    assert not fitted & {(k, q, f) for k, q, f, _ in problem.predicted} and len(fitted) == 40
+
+
+def test_constants_reach_the_device_and_the_chain_by_name(problems):
+    problem = problems["backlash_table"]
+    x = problem.start(CALIBRATED)
+    values = dict(zip(problem.names, np.exp(x), strict=True))
+    model = problem.unpack(x)
+    assert model.device.gap_rad == pytest.approx(values["gap_rad"])
+    assert model.chain.table_hz == pytest.approx(values["table_hz"])
+    assert model.chain.table_delay_s == pytest.approx(values["table_delay_s"])
+    assert model.chain.table_damping == 0.7
+    assert model.design["f_1_hz"] == pytest.approx(values["f_factor"] * problem.nominal_f1)
+
+
+def test_unknown_mechanism_gets_a_suggestion():
+    with pytest.raises(InputError, match="did you mean 'backlash'"):
+        mechanism_problem.mechanism("bakclash")
+
+
+class _Linear:
+    """r = A x - b: the Gauss-Newton covariance is exact."""
+
+    def __init__(self, rng):
+        self.a, self.b = rng.normal(size=(30, 2)), rng.normal(size=30)
+        self.c = rng.normal(size=(5, 2))
+        self.low, self.high = np.full(2, -10.0), np.full(2, 10.0)
+
+    def residuals(self, x):
+        return self.a @ x - self.b
+
+    def predictions(self, x):
+        return self.c @ x
+
+
+def test_laplace_covariance_and_bands_are_the_linear_ones(rng):
+    toy = _Linear(rng)
+    x = np.linalg.lstsq(toy.a, toy.b, rcond=None)[0]
+    out = mechanism_study.laplace(toy, x, diff_step=1e-6)
+    r = toy.residuals(x)
+    covariance = (r @ r) / 28 * np.linalg.inv(toy.a.T @ toy.a)
+    np.testing.assert_allclose(out["covariance"], covariance, rtol=1e-5)
+    expected = 1.6448536269514722 * np.sqrt(np.einsum("ij,jk,ik->i", toy.c, covariance, toy.c))
+    np.testing.assert_allclose(out["band"], expected, rtol=1e-5)
+
+
+def test_profile_points_stay_inside_the_bounds_and_skip_the_optimum(rng):
+    toy = _Linear(rng)
+    x = np.array([9.5, 0.0])
+    points = mechanism_study.profile_values(toy, x, np.array([1.0, np.inf]))
+    assert all(toy.low[k] <= v <= toy.high[k] for k, v in points)
+    assert (0, 10.0) in points and not any(k == 0 and math.isclose(v, 9.5) for k, v in points)
+    assert sorted(v for k, v in points if k == 1) == [-1.0, -0.5, 0.5, 1.0]  # no finite error: the fallback step
+
+
+def test_target_needs_the_rig_the_predictions_and_mexico_city():
+    good = {
+        "resonance_0A_hz": 2.35,
+        "resonance_3A_hz": 4.5,
+        "prediction_misfit": 0.2,
+        "mexico_peak_acc_5_error_pct": 25.0,
+    }
+    assert mechanism_study.meets_target(good)
+    for change in (
+        {"resonance_3A_hz": 4.3},
+        {"prediction_misfit": 0.3},
+        {"mexico_peak_acc_5_error_pct": 31.0},
+    ):
+        assert not mechanism_study.meets_target({**good, **change})
+
+
+def test_a_small_study_writes_every_file_and_its_report_section(shared_records, tmp_path):
+    from distributed import Client, LocalCluster
+
+    from mrptmd.reports.document import Document
+    from mrptmd.reports.mechanism_section import add_mechanism_section
+
+    settings = mechanism_study.StudySettings(evaluations=3, profile_evaluations=2, starts=1)
+    chosen = [BY_NAME[name] for name in ("published", "backlash")]
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            facts = mechanism_study.write_mechanism_study(
+                tmp_path, shared_records, CALIBRATED, settings, client=client, mechanisms=chosen, log=lambda *_: None
+            )
+    summary = pd.read_csv(tmp_path / "mechanisms.csv")
+    assert tuple(summary.columns[: len(mechanism_study.MECHANISM_COLUMNS)]) == mechanism_study.MECHANISM_COLUMNS
+    assert list(summary["model"]) == ["published", "backlash"]
+    assert (summary["evaluations"] <= 3).all()
+    profiles = pd.read_csv(tmp_path / "mechanism_profiles.csv")
+    assert list(profiles.columns) == ["model", "constant", "value", "cost", "converged"]
+    assert set(profiles["model"]) == {facts["defended"]}
+    bands = pd.read_csv(tmp_path / "mechanism_bands.csv")
+    assert len(bands) == 80 and ((bands["q05"] <= bands["ours"]) & (bands["ours"] <= bands["q95"])).all()
+    assert json.loads((tmp_path / "mechanism_facts.json").read_text())["band_coverage"] == bands["inside"].mean()
+    doc = Document("mechanisms")
+    add_mechanism_section(doc, tmp_path, tmp_path / "figures")
+    prose = " ".join(text for kind, text in doc.prose() if kind == "paragraph")
+    assert f"The defended model (lowest AICc, chosen on the fitted data only) is {facts['defended']}" in prose
+    assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == 4
+    assert replace(settings, starts=2).starts == 2
