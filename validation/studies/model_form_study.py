@@ -129,6 +129,21 @@ def _start(candidate: Candidate, setting: Setting, calibrated: dict, nominal_f1:
     return np.log(start)
 
 
+def fitted_constants(candidate: Candidate, setting: Setting) -> list[tuple[str, float, float]]:
+    """(name, lower, upper) of each constant ``calibrate`` fits, in its order (fitted as the log of each)."""
+    return [(name, low, high) for name, low, high, _ in _names(candidate, setting)]
+
+
+def first_start(candidate: Candidate, setting: Setting, calibrated: dict) -> np.ndarray:
+    """The start ``run_model_form_study`` gives ``calibrate`` first (from the seismic study's ``calibrated``)."""
+    return _start(candidate, setting, calibrated, identification.identify()["f_1_hz"])
+
+
+def cells(published: pd.DataFrame, keys) -> list[tuple]:
+    """((record, mode), quantity, floor index, published value) of every cell of ``keys``, in the residuals' order."""
+    return _targets(published, keys)
+
+
 def _columns(record, modes, p, similitude, device, controller) -> dict:
     out = {}
     for mode in modes:
@@ -167,6 +182,50 @@ def _residuals(published: pd.DataFrame, metrics: dict, keys) -> tuple[np.ndarray
     return np.array(residuals), rows
 
 
+def fitted_residuals(candidate, setting, loaded, published):
+    """z -> the 40 log-ratios ``calibrate`` minimises (``FITTED_ON``, in ``_targets`` order); a non-finite one is 10."""
+    nominal_f1 = identification.identify()["f_1_hz"]
+    controller, record = StftController(), loaded["elcentro"]
+    # The 40 published cells once, not a table lookup per evaluation (that was a third of the calibration's time).
+    targets = _targets(published, FITTED_ON)
+    theirs = np.array([t[3] for t in targets])
+
+    def residuals(z):
+        design, gain, device = _unpack(z, candidate, setting, nominal_f1)
+        p, sim = identification.vector_of(design), simulation.Similitude(amplitude_factor=gain)
+        runs = _columns(record, ("passive_off", "passive_on"), p, sim, device, controller)
+        ours = np.array([runs[key[1]][quantity][floor] for key, quantity, floor, _ in targets])
+        r = np.log(ours / theirs)
+        return np.where(np.isfinite(r), r, 10.0)
+
+    return residuals
+
+
+def predicted_values(candidate, setting, loaded, published):
+    """z -> our value at every judged cell (``PREDICTED``, in ``_targets`` order), as ``judge`` computes them."""
+    nominal_f1 = identification.identify()["f_1_hz"]
+
+    def predictions(z):
+        design, gain, device = _unpack(z, candidate, setting, nominal_f1)
+        metrics = _judged_metrics(loaded, design, gain, device, PREDICTED)
+        return np.array([row["ours"] for row in _residuals(published, metrics, PREDICTED)[1]])
+
+    return predictions
+
+
+def _judged_metrics(loaded, design, gain, device, keys) -> dict:
+    """(record, mode) -> floor metrics of each of ``keys`` whose record is loaded."""
+    p, sim = identification.vector_of(design), simulation.Similitude(amplitude_factor=gain)
+    controller = StftController()
+    metrics = {}
+    for record in dict.fromkeys(r for r, _ in keys):
+        if record in loaded:
+            modes = tuple(m for r, m in keys if r == record)
+            for mode, value in _columns(loaded[record], modes, p, sim, device, controller).items():
+                metrics[(record, mode)] = value
+    return metrics
+
+
 def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60, log=print) -> dict:
     """The shared routine (``numerics.calibration``: bounded least squares in log space) on the 40 log-ratios.
 
@@ -176,20 +235,12 @@ def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60,
     nominal_f1 = identification.identify()["f_1_hz"]
     names = _names(candidate, setting)
     low, high = np.log([n[1] for n in names]), np.log([n[2] for n in names])
-    controller, record = StftController(), loaded["elcentro"]
     count = [0]
-    # The 40 published cells once, not a table lookup per evaluation (that was a third of the calibration's time).
-    targets = _targets(published, FITTED_ON)
-    theirs = np.array([t[3] for t in targets])
+    fitted = fitted_residuals(candidate, setting, loaded, published)
 
     def residuals(z):
-        design, gain, device = _unpack(z, candidate, setting, nominal_f1)
-        p, sim = identification.vector_of(design), simulation.Similitude(amplitude_factor=gain)
-        runs = _columns(record, ("passive_off", "passive_on"), p, sim, device, controller)
         count[0] += 1
-        ours = np.array([runs[key[1]][quantity][floor] for key, quantity, floor, _ in targets])
-        r = np.log(ours / theirs)
-        return np.where(np.isfinite(r), r, 10.0)
+        return fitted(z)
 
     best = fitting_calibration.calibrate(
         residuals,
@@ -245,14 +296,7 @@ def resonance_at_10mm(device: DeviceForm, current_a: float) -> float:
 
 def judge(fit: dict, loaded, published) -> dict:
     """Predictions of the fitted model against every column it was not fitted on, and its claims."""
-    p, sim = identification.vector_of(fit["design"]), simulation.Similitude(amplitude_factor=fit["gain"])
-    controller = StftController()
-    metrics = {}
-    for record in ("elcentro", "mexico"):
-        if record in loaded:
-            modes = ("passive_off", "passive_on", "semi_active")
-            for mode, value in _columns(loaded[record], modes, p, sim, fit["device"], controller).items():
-                metrics[(record, mode)] = value
+    metrics = _judged_metrics(loaded, fit["design"], fit["gain"], fit["device"], (*FITTED_ON, *PREDICTED))
     fitted_res, fitted_rows = _residuals(published, metrics, FITTED_ON)
     keys = [k for k in PREDICTED if k in metrics]
     predicted_res, predicted_rows = _residuals(published, metrics, keys)

@@ -1,0 +1,193 @@
+"""The posterior of a model-form candidate's constants (issue 17, Uncertainty), on ``numerics.posterior``.
+
+``ModelFormProblem`` states one candidate of the model-form study (in one damping setting) as a ``Problem``:
+the residuals are the 40 El Centro passive log-ratios ``model_form_study.calibrate`` minimises, the predictions
+the log of the 80 judged cells ``model_form_study.judge`` computes. ``run_posterior`` finds the least-squares
+optimum (the seismic study's building calibration, then the model-form calibration from it, as the study
+starts), runs or continues the chain and writes its diagnostics, the predictive bands and a summary.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mrptmd.errors import InputError
+from mrptmd.validation.building import calibration as building_calibration
+from mrptmd.validation.building import simulation
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.building.records import RECORDS, load_record
+from mrptmd.validation.numerics import posterior
+from mrptmd.validation.published.registry import load_published_tables
+from mrptmd.validation.studies import model_form_study as mfs
+
+USED_RECORDS = ("elcentro", "mexico")
+CHAIN_FILE = "posterior_chain.h5"
+BAND_SAMPLES = 200  # posterior samples the predictive bands are over (each costs four building runs)
+DIAGNOSTIC_COLUMNS = (
+    "constant",
+    "mean",
+    "sd",
+    "q05",
+    "q50",
+    "q95",
+    "r_hat",
+    "ess_bulk",
+    "ess_tail",
+    "autocorr_time",
+)
+
+
+def candidate_named(name: str) -> mfs.Candidate:
+    for candidate in mfs.CANDIDATES:
+        if candidate.name == name:
+            return candidate
+    known = [c.name for c in mfs.CANDIDATES]
+    close = difflib.get_close_matches(name, known, n=2)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    raise InputError(f"--model {name}: unknown model; {hint}allowed: {', '.join(known)}")
+
+
+@dataclass(frozen=True)
+class ModelFormProblem:
+    """A picklable recipe for one candidate's ``Problem`` (rebuilt on every Dask worker from these three)."""
+
+    candidate: str
+    zeta_free: bool
+    records_folder: str
+
+    @property
+    def setting(self) -> mfs.Setting:
+        return mfs.SETTINGS[1] if self.zeta_free else mfs.SETTINGS[0]
+
+    def loaded(self) -> dict:
+        return {name: load_record(name, Path(self.records_folder)) for name in USED_RECORDS}
+
+    def build(self) -> posterior.Problem:
+        candidate, setting = candidate_named(self.candidate), self.setting
+        loaded, published = self.loaded(), load_published_tables()
+        constants = mfs.fitted_constants(candidate, setting)
+        predicted = mfs.cells(published, mfs.PREDICTED)
+        return posterior.Problem(
+            names=tuple(f"log {name}" for name, *_ in constants),
+            low=np.log([low for _, low, _ in constants]),
+            high=np.log([high for _, _, high in constants]),
+            residuals=mfs.fitted_residuals(candidate, setting, loaded, published),
+            predictions=_LogOf(mfs.predicted_values(candidate, setting, loaded, published)),
+            published_predictions=np.log([value for *_, value in predicted]),
+        )
+
+    def identity(self) -> dict:
+        """What a chain of this problem is of: the candidate, the setting, the bytes of the records it reads."""
+        digests = {}
+        for name in USED_RECORDS:
+            path = Path(self.records_folder) / RECORDS[name].filename
+            digests[name] = hashlib.sha256(path.read_bytes()).hexdigest()[:16] if path.is_file() else "missing"
+        return {"model": self.candidate, "zeta_free": bool(self.zeta_free), "records": digests}
+
+
+class _LogOf:  # a class, not a closure: the problem is built on a worker, but picklable all the same
+    def __init__(self, func):
+        self.func = func
+
+    def __call__(self, z):
+        return np.log(self.func(z))
+
+
+def optimum(factory: ModelFormProblem, max_evaluations: int = 60, log=print) -> np.ndarray:
+    """The least-squares optimum as the model-form study finds it: the seismic study's building first, then the
+    candidate's calibration from the start that building gives."""
+    loaded, published = factory.loaded(), load_published_tables()
+    building = building_calibration.calibrate_to_passive_off(
+        loaded["elcentro"], published, simulation.Similitude(), StftController()
+    )
+    candidate, setting = candidate_named(factory.candidate), factory.setting
+    start = mfs.first_start(candidate, setting, building)
+    fit = mfs.calibrate(candidate, setting, loaded, published, [start], max_evaluations, log)
+    return np.asarray(fit["x"], dtype=float)
+
+
+def run_posterior(
+    factory: ModelFormProblem,
+    out_dir,
+    walkers: int,
+    steps: int,
+    client=None,
+    log=print,
+    seed: int = 0,
+    band_samples: int = BAND_SAMPLES,
+) -> dict:
+    """The chain (``posterior_chain.h5``, continued when it is there), ``posterior_diagnostics.csv``,
+    ``posterior_bands.csv`` and ``posterior_facts.json`` in ``out_dir``; returns the facts.
+
+    The first quarter of the chain is discarded as burn-in for the summaries and the bands.
+    """
+    out = Path(out_dir)
+    chain_path = out / CHAIN_FILE
+    problem = posterior.problem_of(factory)
+    k = len(problem.names)
+    if walkers < 2 * k:  # before the optimum is searched for: a refusal is quick
+        named = f"twice the {k} fitted constants of {factory.candidate}"
+        raise InputError(f"--walkers {walkers}: allowed >= {2 * k} ({named})")
+    if steps < 1:
+        raise InputError(f"--steps {steps}: allowed >= 1")
+    identity = factory.identity()
+    stored = posterior.read_identity(chain_path)
+    x0 = None
+    if stored is None:
+        log(f"[posterior] {factory.candidate}: the least-squares optimum first")
+        x0 = optimum(factory, log=log)
+    chain = posterior.sample(
+        factory, walkers, steps, chain_path, client=client, seed=seed, progress=log, identity=identity, x0=x0
+    )
+    discard = chain.chain.shape[0] // 4
+    diag = posterior.diagnostics(chain.chain, chain.names, discard=discard, acceptance=chain.acceptance)
+    rows = [{"constant": name, **values} for name, values in diag["constants"].items()]
+    pd.DataFrame(rows, columns=list(DIAGNOSTIC_COLUMNS)).to_csv(out / "posterior_diagnostics.csv", index=False)
+    started = time.perf_counter()
+    samples = posterior.thin(chain.chain, band_samples, discard=discard, seed=seed)
+    bands = posterior.predictive_bands(factory, samples, client=client)
+    band_seconds = time.perf_counter() - started
+    published = load_published_tables()
+    table = []
+    for i, ((record, mode), quantity, floor, value) in enumerate(mfs.cells(published, mfs.PREDICTED)):
+        row = {"record": record, "mode": mode, "quantity": quantity, "floor": floor + 1, "published": value}
+        for q, label in ((0.05, "q05"), (0.5, "q50"), (0.95, "q95")):
+            row[label] = float(np.exp(bands.values[bands.quantiles.index(q), i]))
+        row["inside"] = bool(bands.inside[i])
+        table.append(row)
+    pd.DataFrame(table).to_csv(out / "posterior_bands.csv", index=False)
+    evaluations = chain.steps_run * walkers
+    facts = {
+        "model": factory.candidate,
+        "zeta_free": factory.zeta_free,
+        "constants": list(chain.names),
+        "walkers": walkers,
+        "steps": int(chain.chain.shape[0]),
+        "steps_run": chain.steps_run,
+        "discarded": discard,
+        "acceptance": float(np.mean(chain.acceptance)),
+        "coverage": bands.coverage,
+        "band_samples": bands.samples,
+        "band_samples_failed": bands.failed,
+        "runs_per_second": evaluations / chain.seconds if chain.steps_run else None,
+        "band_predictions_per_second": (bands.samples + bands.failed) / band_seconds,
+        "seconds": chain.seconds,
+        "workers": _workers(client),
+        "identity": identity,
+        # A diagnostic the chain is too short for (R-hat, ESS: 4 steps per walker after burn-in) is empty.
+        "short_chain": diag["steps"] < 4,
+    }
+    (out / "posterior_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
+    return facts
+
+
+def _workers(client) -> int:
+    return len(client.scheduler_info().get("workers", {})) if client is not None else 0
