@@ -460,6 +460,76 @@ def _study(args) -> int:
     return 0
 
 
+CALIBRATE_HELP = """\
+The posterior of a model-form candidate's constants (issue 17): the building's unknowns and the device law's
+constants, fitted (in log) to the 40 El Centro passive-off and passive-on numbers of Tables 1-2, with iid
+Gaussian log-ratio errors of unknown scale (marginalised, Jeffreys prior) and a uniform prior within the
+model-form study's bounds. The least-squares optimum first, then emcee's ensemble sampler from a small ball
+around it; the predictions at the 80 judged cells (El Centro semi-active, Mexico City) over the posterior.
+
+Writes OUT/posterior_chain.h5 (the chain, written step by step), posterior_diagnostics.csv (per constant: mean,
+sd, quantiles, R-hat, ESS, autocorrelation time), posterior_bands.csv (per judged cell: the published value and
+the 5/50/95 % predictions) and posterior_facts.json. A rerun with a larger --steps continues the stored chain; a
+chain of another model, setting, records or walker count is refused.
+"""
+
+
+def _calibrate(args) -> int:
+    from mrptmd.validation.building.records import NO_RECORDS, records_dir
+    from mrptmd.validation.studies import model_form_study, posterior_study
+
+    candidate = posterior_study.candidate_named(args.model)
+    setting = model_form_study.SETTINGS[1] if args.zeta_free else model_form_study.SETTINGS[0]
+    k = len(model_form_study.fitted_constants(candidate, setting))
+    if args.walkers < 2 * k:
+        raise InputError(
+            f"--walkers {args.walkers}: allowed >= {2 * k} (twice the {k} constants {args.model} fits"
+            f"{' with zeta_1 free' if args.zeta_free else ''})"
+        )
+    if args.steps < 1:
+        raise InputError(f"--steps {args.steps}: allowed >= 1")
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise InputError(f"--workers {args.workers}: allowed 1-256")
+    if args.workers is not None and args.scheduler:
+        raise InputError("--workers with --scheduler: the scheduler's workers are used; give one of them")
+    folder = records_dir(args.records)
+    if folder is None:
+        raise InputError(NO_RECORDS)
+    _load_records(folder)  # a missing or malformed record refused before any work
+    factory = posterior_study.ModelFormProblem(args.model, bool(args.zeta_free), str(folder))
+    client = None
+    if args.scheduler:  # reached (or refused) before the output folder is touched
+        from mrptmd.validation.ensemble.runner import connect
+
+        client = connect(args.scheduler)
+    try:
+        out = _output_folder(args.out)
+        from mrptmd.locks import output_lock, terminate_as_interrupt
+
+        with terminate_as_interrupt(), output_lock(out, f"calibrate --model {args.model}"):
+            if client is None and args.workers is not None:
+                from mrptmd.validation.ensemble.runner import client_for
+
+                client = client_for(None, args.workers)
+            facts = posterior_study.run_posterior(
+                factory, out, args.walkers, args.steps, client=client, seed=args.seed, log=_progress
+            )
+    finally:
+        if client is not None:
+            client.close()
+    rate = facts["runs_per_second"]
+    print(
+        f"calibrate: {facts['steps']} steps x {facts['walkers']} walkers of {args.model}, acceptance "
+        f"{facts['acceptance']:.2f}, coverage of the judged cells {facts['coverage']:.2f}"
+        f"{f', {rate:.1f} evaluations/s' if rate else ''}; results in {out}"
+    )
+    return 0
+
+
+def _progress(line: str) -> None:
+    print(f"mrptmd: {line}", file=sys.stderr, flush=True)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mrptmd", description="MR-PTMD derivation and validation pipeline")
     debug = argparse.ArgumentParser(add_help=False)
@@ -550,6 +620,23 @@ def build_parser() -> argparse.ArgumentParser:
         "--fresh", action="store_true", help="empty the results folder of its study first (a changed config)"
     )
     study.set_defaults(func=_study)
+    calibrate = sub.add_parser(
+        "calibrate",
+        parents=[debug],
+        help="the posterior of a model-form candidate's constants (MCMC), resumable",
+        description=CALIBRATE_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    calibrate.add_argument("--model", required=True, help="a model-form candidate: published, torque_scale, ...")
+    calibrate.add_argument("--zeta-free", action="store_true", help="fit the first-mode damping too (0.5-5 %%)")
+    calibrate.add_argument("--walkers", type=int, required=True, help="emcee walkers (at least twice the constants)")
+    calibrate.add_argument("--steps", type=int, required=True, help="steps in all (a stored chain is continued)")
+    calibrate.add_argument("--out", metavar="DIR", required=True, help="output folder (the chain and its summaries)")
+    calibrate.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
+    calibrate.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
+    calibrate.add_argument("--workers", type=int, help="a local Dask cluster of N workers (default: in-process)")
+    calibrate.add_argument("--seed", type=int, default=0, help="the sampler's seed for a new chain (default 0)")
+    calibrate.set_defaults(func=_calibrate)
     return parser
 
 

@@ -216,6 +216,12 @@ def _client(scheduler: str | None, workers: int | None):
     return Client(cluster)
 
 
+def client_for(scheduler: str | None, workers: int | None):
+    """A client as ``run_study`` makes one: of the scheduler at ``scheduler``, else of a LocalCluster of ``workers``
+    single-threaded worker processes (default one per core)."""
+    return _client(scheduler, workers)
+
+
 def run_study(
     config: StudyConfig,
     out: Path,

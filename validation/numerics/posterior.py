@@ -119,7 +119,9 @@ def laplace(problem: Problem, x_opt, diff_step: float = 1e-3) -> Laplace:
     eigenvalues, vectors = np.linalg.eigh(information)
     if eigenvalues[0] <= 1e-12 * max(eigenvalues[-1], 1e-300):
         weak = vectors[:, 0]
-        names = ", ".join(f"{problem.names[i]} ({weak[i]:+.2f})" for i in np.argsort(-np.abs(weak))[:3])
+        names = ", ".join(
+            f"{problem.names[i]} ({weak[i]:+.2f})" for i in np.argsort(-np.abs(weak)) if abs(weak[i]) >= 0.1
+        )
         raise InputError(f"the data do not fix the constants at the optimum: J^T J is singular along {names}")
     covariance = s2 * np.linalg.inv(information)
     se = np.sqrt(np.diag(covariance))
@@ -289,7 +291,7 @@ def sample(
     if stored is not None:
         _refuse_other(path, stored, full_identity)
     backend = emcee.backends.HDFBackend(str(path), name=CHAIN_GROUP)
-    done = backend.iteration if stored is not None and backend.initialized else 0
+    done = int(backend.iteration) if stored is not None and backend.initialized else 0
     pool = DaskPool(client) if client is not None else None
     sampler = emcee.EnsembleSampler(walkers, k, LogProbability(problem_factory), pool=pool, backend=backend)
     if done == 0:
@@ -358,7 +360,9 @@ def diagnostics(chain, names=None, discard: int = 0, acceptance=None) -> dict:
     draws = np.asarray(chain, dtype=float)[discard:]
     steps, walkers, k = draws.shape
     names = tuple(names) if names is not None else tuple(f"x{i}" for i in range(k))
-    tau = emcee.autocorr.integrated_time(draws, tol=0) if steps > 1 else np.full(k, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a walker that never moved: 0/0, reported as None below
+        tau = emcee.autocorr.integrated_time(draws, tol=0) if steps > 1 else np.full(k, np.nan)
     out = {}
     for i, name in enumerate(names):
         per_walker = draws[:, :, i].T  # (chain, draw) as ArviZ takes it
