@@ -1,4 +1,4 @@
-"""The ``mrptmd`` command line: ``derive``, ``validate``, ``seismic`` and ``bench``."""
+"""The ``mrptmd`` command line: ``derive``, ``validate``, ``seismic``, ``bench``, ``study`` and ``calibrate``."""
 
 from __future__ import annotations
 
