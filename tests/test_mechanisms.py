@@ -1,4 +1,4 @@
-"""The mechanism study: its problems fit only the fitted cells, its pieces mean what they say, and it runs end to end."""
+"""The mechanism study: its problems fit only the fitted cells, its pieces mean what they say, it runs end to end."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from mrptmd.validation.building.records import Record
 from mrptmd.validation.device import rig
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import mechanism_problem, mechanism_study
 from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProblem
 
@@ -47,9 +48,12 @@ def test_the_play_and_the_creep_go_with_the_slider_only():
         DeviceForm("bouc_wen", exponent=2.0, gap_rad=0.01)
 
 
-def test_a_play_softens_the_3a_rig_resonance_and_the_creep_rate_follows_its_dashpot(building_p):
-    p = building_p[: len(DeviceForm().q()) and 24]
-    published, loose = rig.resonances(DeviceForm(), (3.0,)), rig.resonances(DeviceForm("backlash", gap_rad=0.03), (3.0,))
+def test_a_play_softens_the_3a_rig_resonance_and_the_creep_rate_follows_its_dashpot():
+    p = parameter_vector()
+    published, loose = (
+        rig.resonances(DeviceForm(), (3.0,)),
+        rig.resonances(DeviceForm("backlash", gap_rad=0.03), (3.0,)),
+    )
     assert loose[0] < published[0] - 0.1  # a play of a third of the 3 A yield angle takes tenths of a Hz off
     creep = DeviceForm("rate_dependent", creep_damping_nms=2.0, creep_damping_nms_per_a=1.0)
     k = float(creep.stiffness(p))

@@ -1,0 +1,258 @@
+"""The posterior of a mechanism's or a model-form candidate's constants (``numerics.posterior``).
+
+``MechanismPosterior`` states one candidate of the mechanism study (``mechanism_problem``: the rig and the El Centro
+passive columns together, the 80 other numbers predicted) as a ``Problem``; it is what ``mrptmd calibrate`` samples
+by default.
+
+``ModelFormProblem`` states one candidate of the model-form study (in one damping setting) as a ``Problem``:
+the residuals are the 40 El Centro passive log-ratios ``model_form_study.calibrate`` minimises, the predictions
+the log of the 80 judged cells ``model_form_study.judge`` computes. ``run_posterior`` finds the least-squares
+optimum (the seismic study's building calibration, then the model-form calibration from it, as the study
+starts), runs or continues the chain and writes its diagnostics, the predictive bands and a summary.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mrptmd.errors import InputError
+from mrptmd.validation.building import calibration as building_calibration
+from mrptmd.validation.building import simulation
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.building.records import RECORDS, load_record
+from mrptmd.validation.numerics import posterior
+from mrptmd.validation.published.registry import load_published_tables
+from mrptmd.validation.studies import cells
+from mrptmd.validation.studies import model_form_study as mfs
+from mrptmd.validation.studies.mechanism_problem import CELL_SCALE, ProblemFactory
+
+USED_RECORDS = ("elcentro", "mexico")
+CHAIN_FILE = "posterior_chain.h5"
+BAND_SAMPLES = 200  # posterior samples the predictive bands are over (each costs four building runs)
+DIAGNOSTIC_COLUMNS = (
+    "constant",
+    "mean",
+    "sd",
+    "q05",
+    "q50",
+    "q95",
+    "r_hat",
+    "ess_bulk",
+    "ess_tail",
+    "autocorr_time",
+)
+
+
+def candidate_named(name: str) -> mfs.Candidate:
+    for candidate in mfs.CANDIDATES:
+        if candidate.name == name:
+            return candidate
+    known = [c.name for c in mfs.CANDIDATES]
+    close = difflib.get_close_matches(name, known, n=2)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    raise InputError(f"--model {name}: unknown model; {hint}allowed: {', '.join(known)}")
+
+
+@dataclass(frozen=True)
+class ModelFormProblem:
+    """A picklable recipe for one candidate's ``Problem`` (rebuilt on every Dask worker from these three)."""
+
+    candidate: str
+    zeta_free: bool
+    records_folder: str
+
+    @property
+    def setting(self) -> mfs.Setting:
+        return mfs.SETTINGS[1] if self.zeta_free else mfs.SETTINGS[0]
+
+    def loaded(self) -> dict:
+        return {name: load_record(name, Path(self.records_folder)) for name in USED_RECORDS}
+
+    def build(self) -> posterior.Problem:
+        candidate, setting = candidate_named(self.candidate), self.setting
+        loaded, published = self.loaded(), load_published_tables()
+        constants = mfs.fitted_constants(candidate, setting)
+        predicted = cells.targets(published, mfs.PREDICTED)
+        return posterior.Problem(
+            names=tuple(f"log {name}" for name, *_ in constants),
+            low=np.log([low for _, low, _ in constants]),
+            high=np.log([high for _, _, high in constants]),
+            residuals=mfs.fitted_residuals(candidate, setting, loaded, published),
+            predictions=_LogOf(mfs.predicted_values(candidate, setting, loaded, published)),
+            published_predictions=np.log([value for *_, value in predicted]),
+        )
+
+    @property
+    def label(self) -> str:
+        return self.candidate
+
+    def identity(self) -> dict:
+        """What a chain of this problem is of: the candidate, the setting, the bytes of the records it reads."""
+        return {"model": self.candidate, "zeta_free": bool(self.zeta_free), "records": _digests(self.records_folder)}
+
+    def optimum(self, log=print) -> np.ndarray:
+        return optimum(self, log=log)
+
+
+def _digests(folder) -> dict:
+    digests = {}
+    for name in USED_RECORDS:
+        path = Path(folder) / RECORDS[name].filename
+        digests[name] = hashlib.sha256(path.read_bytes()).hexdigest()[:16] if path.is_file() else "missing"
+    return digests
+
+
+@dataclass(frozen=True)
+class MechanismPosterior:
+    """A picklable recipe for one mechanism's ``Problem`` (its residuals are the scaled ones the study fits)."""
+
+    mechanism: str
+    records_folder: str
+    evaluations: int = 120  # per start of the least-squares optimum the chain starts around
+
+    @property
+    def label(self) -> str:
+        return self.mechanism
+
+    @property
+    def zeta_free(self) -> bool:
+        return True  # a mechanism always fits the first-mode damping
+
+    def problem(self):
+        return ProblemFactory(self.mechanism, self.records_folder).build()
+
+    def build(self) -> posterior.Problem:
+        problem = self.problem()
+        return posterior.Problem(
+            names=tuple(f"log {name}" for name in problem.names),
+            low=problem.low,
+            high=problem.high,
+            residuals=problem.residuals,
+            predictions=problem.predictions,
+            published_predictions=problem.published_predictions,
+        )
+
+    def identity(self) -> dict:
+        records = _digests(self.records_folder)
+        return {"family": "mechanisms", "model": self.mechanism, "cell_scale": CELL_SCALE, "records": records}
+
+    def optimum(self, log=print) -> np.ndarray:
+        """The mechanism study's fit from the seismic study's calibrated building."""
+        from mrptmd.validation.studies import mechanism_study
+
+        problem = self.problem()
+        building = building_calibration.calibrate_to_passive_off(
+            problem.loaded["elcentro"], load_published_tables(), simulation.Similitude(), StftController()
+        )
+        factory = ProblemFactory(self.mechanism, self.records_folder)
+        fit = mechanism_study.fit(factory, [building], self.evaluations)
+        log(f"[posterior] {self.mechanism}: least-squares cost {fit['cost']:.4g} after {fit['evaluations']} calls")
+        return np.asarray(fit["x"], dtype=float)
+
+
+class _LogOf:  # a class, not a closure: the problem is built on a worker, but picklable all the same
+    def __init__(self, func):
+        self.func = func
+
+    def __call__(self, z):
+        return np.log(self.func(z))
+
+
+def optimum(factory: ModelFormProblem, max_evaluations: int = 60, log=print) -> np.ndarray:
+    """The least-squares optimum as the model-form study finds it: the seismic study's building first, then the
+    candidate's calibration from the start that building gives."""
+    loaded, published = factory.loaded(), load_published_tables()
+    building = building_calibration.calibrate_to_passive_off(
+        loaded["elcentro"], published, simulation.Similitude(), StftController()
+    )
+    candidate, setting = candidate_named(factory.candidate), factory.setting
+    start = mfs.first_start(candidate, setting, building)
+    fit = mfs.calibrate(candidate, setting, loaded, published, [start], max_evaluations, log)
+    return np.asarray(fit["x"], dtype=float)
+
+
+def run_posterior(
+    factory: ModelFormProblem,
+    out_dir,
+    walkers: int,
+    steps: int,
+    client=None,
+    log=print,
+    seed: int = 0,
+    band_samples: int = BAND_SAMPLES,
+) -> dict:
+    """The chain (``posterior_chain.h5``, continued when it is there), ``posterior_diagnostics.csv``,
+    ``posterior_bands.csv`` and ``posterior_facts.json`` in ``out_dir``; returns the facts.
+
+    The first quarter of the chain is discarded as burn-in for the summaries and the bands.
+    """
+    out = Path(out_dir)
+    chain_path = out / CHAIN_FILE
+    problem = posterior.problem_of(factory)
+    k = len(problem.names)
+    if walkers < 2 * k:  # before the optimum is searched for: a refusal is quick
+        named = f"twice the {k} fitted constants of {factory.label}"
+        raise InputError(f"--walkers {walkers}: allowed >= {2 * k} ({named})")
+    if steps < 1:
+        raise InputError(f"--steps {steps}: allowed >= 1")
+    identity = factory.identity()
+    stored = posterior.read_identity(chain_path)
+    x0 = None
+    if stored is None:
+        log(f"[posterior] {factory.label}: the least-squares optimum first")
+        x0 = factory.optimum(log=log)
+    chain = posterior.sample(
+        factory, walkers, steps, chain_path, client=client, seed=seed, progress=log, identity=identity, x0=x0
+    )
+    discard = chain.chain.shape[0] // 4
+    diag = posterior.diagnostics(chain.chain, chain.names, discard=discard, acceptance=chain.acceptance)
+    rows = [{"constant": name, **values} for name, values in diag["constants"].items()]
+    pd.DataFrame(rows, columns=list(DIAGNOSTIC_COLUMNS)).to_csv(out / "posterior_diagnostics.csv", index=False)
+    started = time.perf_counter()
+    samples = posterior.thin(chain.chain, band_samples, discard=discard, seed=seed)
+    bands = posterior.predictive_bands(factory, samples, client=client)
+    band_seconds = time.perf_counter() - started
+    published = load_published_tables()
+    table = []
+    for i, ((record, mode), quantity, floor, value) in enumerate(cells.targets(published, cells.PREDICTED)):
+        row = {"record": record, "mode": mode, "quantity": quantity, "floor": floor + 1, "published": value}
+        for q, label in ((0.05, "q05"), (0.5, "q50"), (0.95, "q95")):
+            row[label] = float(np.exp(bands.values[bands.quantiles.index(q), i]))
+        row["inside"] = bool(bands.inside[i])
+        table.append(row)
+    pd.DataFrame(table).to_csv(out / "posterior_bands.csv", index=False)
+    evaluations = chain.steps_run * walkers
+    facts = {
+        "model": factory.label,
+        "zeta_free": factory.zeta_free,
+        "constants": list(chain.names),
+        "walkers": walkers,
+        "steps": int(chain.chain.shape[0]),
+        "steps_run": chain.steps_run,
+        "discarded": discard,
+        "acceptance": float(np.mean(chain.acceptance)),
+        "coverage": bands.coverage,
+        "band_samples": bands.samples,
+        "band_samples_failed": bands.failed,
+        "runs_per_second": evaluations / chain.seconds if chain.steps_run else None,
+        "band_predictions_per_second": (bands.samples + bands.failed) / band_seconds,
+        "seconds": chain.seconds,
+        "workers": _workers(client),
+        "identity": identity,
+        # A diagnostic the chain is too short for (R-hat, ESS: 4 steps per walker after burn-in) is empty.
+        "short_chain": diag["steps"] < 4,
+    }
+    (out / "posterior_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
+    return facts
+
+
+def _workers(client) -> int:
+    return len(client.scheduler_info().get("workers", {})) if client is not None else 0
