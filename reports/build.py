@@ -122,6 +122,13 @@ def report_document(results: Path, report_dir: Path) -> Document:
         doc.heading("Why the failing checks fail", 3)
         doc.table(notes)
     doc.heading("Timing", 3)
+    if (results / "stage_timing.csv").exists():
+        stages = pd.read_csv(results / "stage_timing.csv")
+        doc.paragraph(
+            f"Wall time of each study of this run ({stages['seconds'].sum():.0f} s in all), then the device study's "
+            "own stages."
+        )
+        doc.table(stages, digits=3)
     doc.table(pd.DataFrame(json.loads((results / "timing.json").read_text())), digits=3)
     _provenance_section(doc, results)
     return doc

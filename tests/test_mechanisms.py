@@ -11,7 +11,6 @@ import pandas as pd
 import pytest
 
 from mrptmd.errors import InputError
-from mrptmd.validation.building.records import Record
 from mrptmd.validation.device import rig
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
@@ -85,7 +84,7 @@ def test_the_fit_never_sees_a_judged_cell(problems, loaded_records):
     problem = problems["published"]
     x = problem.start(CALIBRATED)
     mexico = loaded_records["mexico"]
-    louder = {**loaded_records, "mexico": Record(mexico.name, mexico.dt, 2.0 * mexico.acceleration_g, mexico.path)}
+    louder = {**loaded_records, "mexico": replace(mexico, acceleration_g=2.0 * mexico.acceleration_g)}
     other = MechanismProblem(BY_NAME["published"], louder)
     np.testing.assert_array_equal(other.residuals(x), problem.residuals(x))
     moved = other.predictions(x) != problem.predictions(x)
@@ -179,7 +178,9 @@ def test_a_small_study_writes_every_file_and_its_report_section(shared_records, 
     summary = pd.read_csv(tmp_path / "mechanisms.csv")
     assert tuple(summary.columns[: len(mechanism_study.MECHANISM_COLUMNS)]) == mechanism_study.MECHANISM_COLUMNS
     assert list(summary["model"]) == ["published", "backlash"]
-    assert (summary["evaluations"] <= 3).all()
+    # The budget of 3 per start, raised to one Jacobian; backlash starts from the published optimum and a building.
+    assert list(summary["starts"]) == [1, 2]
+    assert (summary["evaluations"] <= summary["starts"] * (summary["n_fitted"] + 1)).all()
     profiles = pd.read_csv(tmp_path / "mechanism_profiles.csv")
     assert list(profiles.columns) == ["model", "constant", "value", "cost", "converged"]
     assert set(profiles["model"]) == {facts["defended"]}
@@ -190,5 +191,6 @@ def test_a_small_study_writes_every_file_and_its_report_section(shared_records, 
     add_mechanism_section(doc, tmp_path, tmp_path / "figures")
     prose = " ".join(text for kind, text in doc.prose() if kind == "paragraph")
     assert f"The defended model (lowest AICc, chosen on the fitted data only) is {facts['defended']}" in prose
+    doc.to_html()  # figures are drawn when the document is written
     assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == 4
     assert replace(settings, starts=2).starts == 2

@@ -54,6 +54,7 @@ class Mechanism:
     device: tuple[tuple[str, float, float, float], ...] = ()
     chain: tuple[tuple[str, float, float, float], ...] = ()
     fixed_chain: dict = field(default_factory=dict)
+    parents: tuple[str, ...] = ()  # the mechanisms this one extends: its search also starts from their optima
 
     @property
     def parts(self) -> str:
@@ -65,6 +66,18 @@ GAP = ("gap_rad", 1e-4, 0.2, 0.01)  # b [rad]: 0.006 deg (a fine gear's play) to
 KAPPA, OFFSET = ("kappa", 0.01, 3.0, 0.5), ("torque_offset_nm", 1e-4, 1.0, 0.02)
 # c_a, c_b [N*m*s/rad, per A]: creep rates k_p/c from 0.3/s (locks at every test frequency) to 3000/s (always creeps).
 CREEP = (("creep_damping_nms", 0.01, 100.0, 1.0), ("creep_damping_nms_per_a", 1e-3, 100.0, 1.0))
+# Where each constant is nearest to leaving its parent mechanism unchanged: a child's search starts there from the
+# parent's optimum, so that a mechanism that extends another can only fit as well or better.
+NEUTRAL = {
+    "gap_rad": 1e-4,
+    "kappa": 1.0,
+    "torque_offset_nm": 1e-4,
+    "creep_damping_nms": 100.0,
+    "creep_damping_nms_per_a": 1e-3,
+    "sensor_hz": test_chain.BOUNDS["sensor_hz"][1],
+    "table_hz": test_chain.BOUNDS["table_hz"][1],
+    "table_delay_s": test_chain.BOUNDS["table_delay_s"][0],
+}
 
 
 def _chain_constant(name: str, start: float) -> tuple[str, float, float, float]:
@@ -77,17 +90,48 @@ TABLE = (_chain_constant("table_hz", 20.0), _chain_constant("table_delay_s", 0.0
 
 MECHANISMS = (
     Mechanism("published", "published", "Jenkin element with the Eq. 1-5 yield torque (the derived model)"),
-    Mechanism("torque_scale", "torque_scale", "Jenkin element, yield torque kappa*T_Eq5(I) + T_0", (KAPPA, OFFSET)),
-    Mechanism("backlash", "backlash", "gear play of half-width b in series with the Jenkin element", (GAP,)),
-    Mechanism("rate_dependent", "rate_dependent", "Maxwell pre-yield creep, dashpot c_a + c_b*I", CREEP),
-    Mechanism("backlash_torque_scale", "backlash_torque_scale", "gear play and the torque scale", (GAP, KAPPA, OFFSET)),
-    Mechanism("backlash_rate_dependent", "backlash_rate_dependent", "gear play and the pre-yield creep", (GAP, *CREEP)),
+    Mechanism(
+        "torque_scale",
+        "torque_scale",
+        "Jenkin element, yield torque kappa*T_Eq5(I) + T_0",
+        (KAPPA, OFFSET),
+        parents=("published",),
+    ),
+    Mechanism(
+        "backlash",
+        "backlash",
+        "gear play of half-width b in series with the Jenkin element",
+        (GAP,),
+        parents=("published",),
+    ),
+    Mechanism(
+        "rate_dependent",
+        "rate_dependent",
+        "Maxwell pre-yield creep, dashpot c_a + c_b*I",
+        CREEP,
+        parents=("published",),
+    ),
+    Mechanism(
+        "backlash_torque_scale",
+        "backlash_torque_scale",
+        "gear play and the torque scale",
+        (GAP, KAPPA, OFFSET),
+        parents=("backlash", "torque_scale"),
+    ),
+    Mechanism(
+        "backlash_rate_dependent",
+        "backlash_rate_dependent",
+        "gear play and the pre-yield creep",
+        (GAP, *CREEP),
+        parents=("backlash", "rate_dependent"),
+    ),
     Mechanism(
         "backlash_sensor",
         "backlash",
         "gear play, and a first-order low-pass on the accelerometers",
         (GAP,),
         SENSOR,
+        parents=("backlash",),
     ),
     Mechanism(
         "backlash_table",
@@ -96,6 +140,7 @@ MECHANISMS = (
         (GAP,),
         TABLE,
         {"table_damping": 0.7},
+        parents=("backlash",),
     ),
 )
 BY_NAME = {m.name: m for m in MECHANISMS}
@@ -166,6 +211,12 @@ class MechanismProblem:
         ]
         point += [c[3] for c in (*self.mechanism.device, *self.mechanism.chain)]
         return np.clip(np.log(point), self.low, self.high)
+
+    def extend(self, parent_names, parent_x) -> np.ndarray:
+        """A parent mechanism's optimum as a point of this one: its constants kept, the new ones at ``NEUTRAL``."""
+        known = dict(zip(parent_names, np.asarray(parent_x, dtype=float), strict=True))
+        point = [known.get(name, math.log(NEUTRAL.get(name, 1.0))) for name in self.names]
+        return np.clip(point, self.low, self.high)
 
     def unpack(self, x) -> Model:
         values = dict(zip(self.names, np.exp(np.asarray(x, dtype=float)), strict=True))

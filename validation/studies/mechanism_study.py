@@ -52,8 +52,9 @@ QUANTILE_90 = 1.6448536269514722  # the standard normal's 95th percentile: a two
 
 @dataclass(frozen=True)
 class StudySettings:
-    evaluations: int = 120  # per start, every residual call (finite differences too)
-    profile_evaluations: int = 30  # per profile point
+    # Residual calls per start (finite differences too), and per profile point; never fewer than one Jacobian's.
+    evaluations: int = 120
+    profile_evaluations: int = 30
     starts: int = 2
 
 
@@ -74,11 +75,16 @@ def _buildings(calibrated: dict, count: int) -> list[dict]:
     return out[:count]
 
 
-def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int) -> dict:
-    """Calibrate one mechanism and judge it (a task: everything it needs comes in, plain data goes out)."""
+def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int, *parents: dict) -> dict:
+    """Calibrate one mechanism and judge it (a task: everything it needs comes in, plain data goes out).
+
+    Starts: each parent's optimum extended to this mechanism (``MechanismProblem.extend``), then ``buildings``.
+    """
     started = time.perf_counter()
     problem = factory.build()
     count = [0]
+    starts = [problem.extend(p["names"], p["x"]) for p in parents]
+    starts += [problem.start(b) for b in buildings]
 
     def residuals(x):
         count[0] += 1
@@ -88,15 +94,17 @@ def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int) -> dic
         residuals,
         problem.low,
         problem.high,
-        [problem.start(b) for b in buildings],
+        starts,
         tolerance=calibration.TOLERANCE,
-        max_evaluations=evaluations,
+        max_evaluations=max(evaluations, len(problem.names) + 1),
         diff_step=calibration.DIFF_STEP,
         names=problem.names,
     )
     verdict = judge(problem, result.x)
     return {
         "mechanism": factory.mechanism,
+        "names": problem.names,
+        "starts": len(starts),
         "x": np.asarray(result.x, dtype=float),
         "cost": float(result.cost),
         "evaluations": count[0],
@@ -170,6 +178,7 @@ def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
         "mexico_peak_acc_5_error_pct": max(100 * abs(mexico[m] / paper[m] - 1) for m in mexico),
         "cost": outcome["cost"],
         "evaluations": outcome["evaluations"],
+        "starts": outcome["starts"],
         "converged": bool(outcome["convergence"]["converged"]),
         "seconds": outcome["seconds"],
         "constants": "; ".join(f"{k} = {v:.4g}" for k, v in outcome["constants"].items()),
@@ -226,7 +235,7 @@ def profile_point(factory: ProblemFactory, x_opt, index: int, value: float, eval
         problem.high[free],
         [np.clip(np.asarray(x_opt, dtype=float)[free], problem.low[free], problem.high[free])],
         tolerance=calibration.TOLERANCE,
-        max_evaluations=evaluations,
+        max_evaluations=max(evaluations, len(free) + 1),
         diff_step=calibration.DIFF_STEP,
         names=[problem.names[k] for k in free],
     )
@@ -253,9 +262,13 @@ def profile_values(problem, x_opt, se) -> list[tuple[int, float]]:
 
 def _gather(client, function, argument_lists, log, label):
     """Submit every call, gather in order; progress as they finish."""
+    futures = [client.submit(function, *args, pure=False) for args in argument_lists]
+    return _wait_all(client, futures, log, label)
+
+
+def _wait_all(client, futures, log, label):
     from distributed import as_completed
 
-    futures = [client.submit(function, *args, pure=False) for args in argument_lists]
     for done, _ in enumerate(as_completed(futures), start=1):
         log(f"[mechanisms] {label}: {done}/{len(futures)} done")
     return client.gather(futures)
@@ -265,7 +278,14 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
     """Every mechanism's fit and verdict, then the defended one's profiles and Laplace bands."""
     buildings = _buildings(calibrated, settings.starts)
     factories = [ProblemFactory(m.name, str(records_folder)) for m in mechanisms]
-    outcomes = _gather(client, fit, [(f, buildings, settings.evaluations) for f in factories], log, "fits")
+    futures = {}
+    for m, f in zip(mechanisms, factories, strict=True):
+        # A child waits for its parents (Dask resolves the futures among its arguments); it starts from their optima
+        # and from one building of its own, a root from every building.
+        parents = [futures[name] for name in m.parents if name in futures]
+        own = buildings if not parents else buildings[:1]
+        futures[m.name] = client.submit(fit, f, own, settings.evaluations, *parents, pure=False)
+    outcomes = _wait_all(client, [futures[m.name] for m in mechanisms], log, "fits")
     summary = pd.DataFrame([summary_row(f, o) for f, o in zip(factories, outcomes, strict=True)])
     best = defended(summary)
     factory = factories[[f.mechanism for f in factories].index(best)]

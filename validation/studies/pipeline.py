@@ -8,8 +8,12 @@ line calls after this): this layer writes numbers only.
 
 from __future__ import annotations
 
+import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+
+import pandas as pd
 
 from mrptmd.validation.building import calibration
 from mrptmd.validation.building.records import NO_RECORDS
@@ -59,34 +63,54 @@ class PipelineSettings:
         return self.device.f_min
 
 
+class _StageClock:
+    """Wall time of each study of the run, for the report's Timing section (``stage_timing.csv``)."""
+
+    def __init__(self):
+        self.rows = []
+
+    @contextmanager
+    def __call__(self, stage: str):
+        started = time.perf_counter()
+        yield
+        self.rows.append({"stage": stage, "seconds": round(time.perf_counter() - started, 3)})
+
+
 def run_pipeline(results: Path, settings: PipelineSettings, overrides: dict, records: dict, folder, log=print) -> dict:
     """Every study into ``results``; ``records`` are the loaded records (empty: the device half only)."""
-    run_device_study(results, replace(settings.device, overrides=overrides), log=log)
+    clock = _StageClock()
+    with clock("device study"):
+        run_device_study(results, replace(settings.device, overrides=overrides), log=log)
     facts = {}
     if records:
-        facts["seismic"] = seismic_study.run_seismic_study(
-            results, folder, calibration_evaluations=settings.calibration_evaluations, loaded=records, log=log
-        )
+        with clock("seismic study"):
+            facts["seismic"] = seismic_study.run_seismic_study(
+                results, folder, calibration_evaluations=settings.calibration_evaluations, loaded=records, log=log
+            )
         calibrated = facts["seismic"]["calibrated_building"]
-        controller_study.write_controller_study(
-            results, records, calibrated, settings.controller_scales, settings.constant_current_step_a, log
-        )
-        facts["model_forms"] = model_form_study.write_model_form_study(
-            results,
-            records,
-            calibrated,
-            max_evaluations=settings.model_form_evaluations,
-            map_currents=settings.model_form_map_currents,
-            map_amplitudes_mm=settings.model_form_map_amplitudes_mm,
-            controller_scales=settings.model_form_controller_scales,
-            calibration_evaluations=settings.calibration_evaluations,
-            log=log,
-        )
-        facts["mechanisms"] = mechanism_study.write_mechanism_study(
-            results, folder, calibrated, settings.mechanisms, log=log
-        )
+        with clock("controller study"):
+            controller_study.write_controller_study(
+                results, records, calibrated, settings.controller_scales, settings.constant_current_step_a, log
+            )
+        with clock("model-form study"):
+            facts["model_forms"] = model_form_study.write_model_form_study(
+                results,
+                records,
+                calibrated,
+                max_evaluations=settings.model_form_evaluations,
+                map_currents=settings.model_form_map_currents,
+                map_amplitudes_mm=settings.model_form_map_amplitudes_mm,
+                controller_scales=settings.model_form_controller_scales,
+                calibration_evaluations=settings.calibration_evaluations,
+                log=log,
+            )
+        with clock("mechanism study"):
+            facts["mechanisms"] = mechanism_study.write_mechanism_study(
+                results, folder, calibrated, settings.mechanisms, log=log
+            )
     else:
         log(NO_RECORDS)
+    pd.DataFrame(clock.rows).to_csv(results / "stage_timing.csv", index=False)
     write_provenance(
         results / "provenance.json",
         parameter_vector=parameter_vector(overrides),
