@@ -87,6 +87,25 @@ def equations() -> tuple[sp.Matrix, sp.Matrix]:
     return mass, forcing
 
 
+JOINT_FRICTION = sp.Symbol("F_j", nonnegative=True)  # Coulomb friction force of each storey's joints [N]
+SLIP_SPEED = sp.Symbol("v_j", positive=True)  # drift rate over which the friction reverses [m/s]
+
+
+def joint_friction_forces() -> sp.Matrix:
+    """Generalised forces of a Coulomb friction F_j at every storey's bolted joints, regularised as
+    F_j*tanh(drift rate/v_j), from their virtual work (the pendulum's row is 0).
+
+    A friction of fixed strength is a damping that grows as the motion shrinks: it dissipates 4*F_j*X per cycle of
+    drift amplitude X, an equivalent viscous ratio that falls as 1/X, so small motions are damped the most.
+    """
+    u, ud = Q_PLAIN[:FLOORS], QD_PLAIN[:FLOORS]
+    drifts = [u[0]] + [u[k] - u[k - 1] for k in range(1, FLOORS)]
+    drift_rates = [ud[0]] + [ud[k] - ud[k - 1] for k in range(1, FLOORS)]
+    forces = [JOINT_FRICTION * sp.tanh(rate / SLIP_SPEED) for rate in drift_rates]
+    rows = [-sum(f * sp.diff(d, q) for f, d in zip(forces, drifts, strict=True)) for q in Q_PLAIN]
+    return sp.Matrix([sp.expand(r) for r in rows])
+
+
 @cache
 def linear_matrices() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
     """(M, C, K, G) about rest with u = (xg_ddot, T_GB); the gearbox spring is not included in K."""

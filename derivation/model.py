@@ -265,9 +265,21 @@ def building_module() -> Module:
     u = Arg("u", (xg_ddot, gearbox_torque), "inputs (xg_ddot [m/s^2], T_GB [N*m])")
     mass, forcing = building.equations()
     m_lin, c_lin, k_lin, g_lin = building.linear_matrices()
+    friction = Arg(
+        "friction",
+        (building.JOINT_FRICTION, building.SLIP_SPEED),
+        "joint friction (F_j [N] per storey, v_j [m/s] its regularising drift rate)",
+    )
     functions = [
         Function(
             "mass_matrix", "M(q, p) of M*qdd = F for the building with the MR-PTMD on floor 5", (q, p), (mass,), ("M",)
+        ),
+        Function(
+            "joint_friction_forces",
+            "generalised forces of a Coulomb friction F_j*tanh(drift rate/v_j) at every storey (added to F)",
+            (qd, friction),
+            (building.joint_friction_forces(),),
+            ("Q_j",),
         ),
         Function(
             "forcing_with_torque",

@@ -22,7 +22,11 @@ BOUNDS = ((0.5, 2.0), (0.3, 5.0), (0.001, 0.1), (0.2, 5.0))
 # Starts (f_factor, first_storey_ratio, zeta_1, gain); None for zeta_1 is the nominal building's.
 STARTS = ((1.0, 1.0, None, 1.0), (0.85, 1.5, 0.005, 0.8), (1.2, 0.7, 0.03, 1.3), (0.6, 3.0, 0.05, 3.0))
 TOLERANCE = 1e-4  # least_squares' ftol = xtol = gtol, and the relative cost gain of a restart that ends a start
-DIFF_STEP = 0.01  # relative forward-difference step in log space (1 %: the peaks are piecewise smooth)
+# Relative forward-difference step in log space. The cost is a narrow valley in the first-mode frequency (a 1 % change
+# of f_1 raises it by a sixth on the joint rig-and-building problem): a 1 % step gave a secant so far from the gradient
+# that the trust region collapsed at the start point and least_squares reported xtol "convergence" with no iteration
+# taken. At 0.1 % the peaks' piecewise smoothness does not show yet (tested on both problems: lower costs, not noise).
+DIFF_STEP = 0.001
 MAX_EVALUATIONS = 250  # per start
 SAME_BUILDING_RTOL = 1e-3  # two calibrations give "the same building" when every constant agrees to this
 

@@ -19,6 +19,11 @@ from mrptmd.generated import parameters as table
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.published import eq24
 
+
+class UnreachableDamping(InputError):
+    """A zeta_2 that no set of storey dampers >= 0 gives on this building (the message says which are reachable)."""
+
+
 DESIGN_CURRENT_A = 1.8  # Section 4.2: passive-on, tuned to the 5th-floor resonance
 ASSUMED_ZETA_1 = 0.02
 FLOORS = table.FLOORS
@@ -145,7 +150,7 @@ def two_mode_damping(stiffness, modal_damping, zeta_1, zeta_2, device_overrides=
     scale = np.ones(FLOORS) + shares.T @ np.linalg.solve(normal, target - shares.sum(axis=1))
     for _ in range(50):
         if (scale < 0).any():
-            raise InputError(
+            raise UnreachableDamping(
                 f"zeta_2 = {zeta_2!r} with zeta_1 = {zeta_1!r}: the 'two_mode' storey dampers would need a negative "
                 f"damper (storey {int(np.argmin(scale)) + 1}); reachable zeta_2 is about "
                 f"{_reach(shares, zeta_1)} on this building"

@@ -47,6 +47,9 @@ CONSTANT_CURRENT = "constant_current"
 LENGTH_SCALE, TIME_SCALE = 1 / 20, 1 / 4
 N_Q = 6
 N_X = 2 * N_Q + 1  # q, qd, theta_s
+# The joints' friction reverses over this drift rate [m/s]: well below the storeys' drift rates in the tests (tens of
+# mm/s), and slow enough for the RK4 substeps (F_j/v_j over a floor's mass stays below 1/h up to F_j = 1 N).
+JOINT_SLIP_SPEED = 1e-3
 
 
 @dataclass(frozen=True)
@@ -86,12 +89,15 @@ def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
     a0, a1, t_y, h = ca.SX.sym("a0"), ca.SX.sym("a1"), ca.SX.sym("T_y"), ca.SX.sym("h")
     k_p, exponent = ca.SX.sym("k_p"), ca.SX.sym("n_BW")
     gap, creep = ca.SX.sym("b"), ca.SX.sym("lambda")
+    friction = ca.SX.sym("F_j")
     p_building = ca.SX.sym("p", len(generated_building.PARAM_NAMES))
 
     def accelerations(y, theta_s, ground):
         q, qd = y[:N_Q], y[N_Q:]
         torque = hysteresis.element_torque(q[N_Q - 1], theta_s, k_p, t_y, gap)
         force = generated_building.forcing_with_torque_casadi(q, qd, ca.vertcat(ground, torque), p_building)
+        # Adds exactly zero without joint friction (F_j = 0), so the ideal chain's runs are unchanged bit for bit.
+        force += generated_building.joint_friction_forces_casadi(qd, ca.vertcat(friction, JOINT_SLIP_SPEED))
         return ca.solve(generated_building.mass_matrix_casadi(q, p_building), force)
 
     def rhs(y, theta_s, ground):
@@ -116,9 +122,9 @@ def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
     floor_acc = accelerations(y, theta_s, a1)[: N_Q - 1] + a1
     return ca.Function(
         "interval",
-        [x, a0, a1, t_y, k_p, exponent, gap, creep, p_building, h],
+        [x, a0, a1, t_y, k_p, exponent, gap, creep, friction, p_building, h],
         [x_next, floor_acc],
-        ["x", "a0", "a1", "T_y", "k_p", "n_BW", "b", "lambda", "p", "h"],
+        ["x", "a0", "a1", "T_y", "k_p", "n_BW", "b", "lambda", "F_j", "p", "h"],
         ["x_next", "floor_acc"],
     )
 
@@ -160,21 +166,41 @@ def _substeps_cached(p_bytes: bytes, dt: float) -> int:
 MAX_SUBSTEPS = 1000  # beyond this a run takes minutes: the inputs, not the integrator, are wrong
 
 
-def _core(p_building, dt: float, controller: StftController | None, device: DeviceForm) -> tuple[ca.Function, int]:
+def _core(
+    p_building, dt: float, controller: StftController | None, device: DeviceForm, chain: TestChain = IDEAL_CHAIN
+) -> tuple[ca.Function, int]:
     """The compiled interval function a run uses and its steps per call: one controller hop, or a long chunk."""
     chunk = CONSTANT_CURRENT_CHUNK if controller is None else max(1, int(round(controller.hop_s / dt)))
-    return _unrolled(_substeps_for(p_building, dt), chunk, device.law), chunk
+    substeps = max(_substeps_for(p_building, dt), _friction_substeps(p_building, dt, chain.joint_friction_n))
+    return _unrolled(substeps, chunk, device.law), chunk
+
+
+def _friction_substeps(p_building, dt: float, friction_n: float) -> int:
+    """Substeps keeping h*(slope of the regularised friction)/(floor mass) <= 1: the friction's stiffest rate, two
+    storeys pulling one floor at 2*F_j/v_j over m_f, must stay inside RK4's stability region. Rounded up to a power of
+    two: each count is a compiled core of its own, and a fit moves F_j continuously."""
+    if friction_n <= 0:
+        return 0
+    m_f = float(np.asarray(p_building)[generated_building.PARAM_NAMES.index("m_f")])
+    needed = max(1.0, dt * 2 * friction_n / (JOINT_SLIP_SPEED * m_f))
+    return int(2 ** np.ceil(np.log2(needed)))
 
 
 def prepare(
-    record: Record, mode: str, p_building, similitude: Similitude | None = None, controller=None, device=PUBLISHED
+    record: Record,
+    mode: str,
+    p_building,
+    similitude: Similitude | None = None,
+    controller=None,
+    device=PUBLISHED,
+    chain: TestChain = IDEAL_CHAIN,
 ):
     """Build (or load from the disk cache) the compiled core ``simulate`` would use for this run, and nothing else."""
     if mode == "no_tmd":
         return
     dt = record.dt * (similitude or Similitude()).time_scale
     controller = (controller or StftController()) if mode == "semi_active" else None
-    _core(np.asarray(p_building, dtype=float), dt, controller, device)
+    _core(np.asarray(p_building, dtype=float), dt, controller, device, chain)
 
 
 def simulate(
@@ -203,6 +229,11 @@ def simulate(
     dt, ground = similitude.scaled(record)
     ground = chain.table_acceleration(dt, ground)
     p_building = np.asarray(p_building, dtype=float)
+    if mode == "no_tmd" and chain.joint_friction_n > 0:
+        raise InputError(
+            f"joint_friction_n = {chain.joint_friction_n!r} N with mode 'no_tmd': the building without the pendulum is "
+            "solved as a linear system; joint friction needs an integrated mode"
+        )
     if mode == "no_tmd":
         return chain.measured(_simulate_rigid(dt, ground, p_building), dt)
     controller = controller or StftController()
@@ -210,15 +241,15 @@ def simulate(
     if mode == "semi_active":
         controller.check_record(dt, ground.size, f"record {record.name}")
     schedule = controller.new_schedule(dt) if mode == "semi_active" else None
-    core, chunk = _core(p_building, dt, controller if schedule is not None else None, device)
+    core, chunk = _core(p_building, dt, controller if schedule is not None else None, device, chain)
     n = ground.size
     padded = np.concatenate([ground, np.zeros((-(n - 1)) % chunk)])
     n_intervals = padded.size - 1
     step = Buffered(core)
-    x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, gap_in, creep_in, p_in, h_in = step.inputs
+    x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, gap_in, creep_in, friction_in, p_in, h_in = step.inputs
     p_in[...], h_in[...] = p_building, dt
     k_p_in[...], n_in[...] = float(device.stiffness(p_building)), min(device.exponent, 1e6)
-    gap_in[...] = device.gap_rad
+    gap_in[...], friction_in[...] = device.gap_rad, chain.joint_friction_n
     yield_torque = lru_cache(maxsize=64)(lambda current: float(device.yield_torque(current, p_building)))
     creep_rate = lru_cache(maxsize=64)(lambda current: float(device.creep_rate(current, p_building)))
     states = np.zeros((padded.size, N_X))

@@ -32,6 +32,15 @@ ideal sensors. The tests of Section 4 had a chain in between, each part of which
    vector, not on a run: build it with ``TestChain.design`` (or ``identification.design(damping=..., zeta_2=...)``);
    ``simulate`` takes the vector as given.
 
+4. Joint friction (``joint_friction_n``): a Coulomb friction F_j at every storey's bolted joints
+   (``derivation.building.joint_friction_forces``, regularised over ``simulation.JOINT_SLIP_SPEED``), added to the
+   storey dashpots. Its equivalent damping grows as the motion shrinks, which is what a building that damps the
+   small Mexico City motions more than El Centro's would need. It acts in the integrated modes only.
+
+5. Table high-pass (``table_highpass_hz``): a second-order Butterworth high-pass on the table's acceleration, for a
+   stroke-limited table or a drive signal filtered to fit its stroke (the paper does not say how the records were
+   prepared for the platform). It removes long periods, which the soft-site Mexico City record is made of.
+
 The defaults are the ideal chain (``IDEAL_CHAIN``): no filter, no delay, modal damping; with it ``simulate`` returns
 the very arrays it returned before the chain existed. Off states (inf, 0, None) are outside ``BOUNDS``: a fit in
 log space switches a part on and then moves its constants within their range.
@@ -82,6 +91,21 @@ BOUNDS: dict[str, tuple[float, float, str, str]] = {
         "the published accelerations could not show its resonance; high: the records' model-time Nyquist "
         "frequency (100 Hz), above which a run cannot resolve the filter",
     ),
+    "table_highpass_hz": (
+        0.1,
+        4.0,
+        "Hz",
+        "a stroke-limited table cannot follow a record's long periods, and drive signals are high-passed to fit the "
+        "stroke: from 0.1 Hz (a 2.5 s prototype period at the 1:4 time scale, nothing cut) to 4 Hz (about the "
+        "building's first mode: more would have cut the resonant response Tables 1-4 show)",
+    ),
+    "joint_friction_n": (
+        1e-3,
+        5.0,
+        "N",
+        "Coulomb friction of each storey's bolted joints: from 1 mN (nothing) to 5 N (a tenth of a 5 kg floor's "
+        "weight, about the storey shear of the Mexico City tests: beyond it the frame would stick)",
+    ),
     "zeta_2": (
         0.03,
         0.12,
@@ -118,12 +142,16 @@ class TestChain:
     sensor_hz: float = math.inf  # accelerometer output low-pass cutoff [Hz, model time]; inf: none
     damping: str = "modal"  # building damping form: "modal" or "two_mode"
     zeta_2: float | None = None  # mode-2 damping ratio [-] of the "two_mode" form, and only of it
+    joint_friction_n: float = 0.0  # Coulomb friction at each storey's joints [N]; 0: none (integrated modes only)
+    table_highpass_hz: float = 0.0  # the table drive's second-order high-pass [Hz, model time]; 0: none
 
     def __post_init__(self):
         _check("table_hz", self.table_hz, 0.0, math.inf, True, False, " Hz (inf: no table filter)")
         _check("table_damping", self.table_damping, 0.0, 5.0, True, False, "")
         _check("table_delay_s", self.table_delay_s, 0.0, math.inf, False, True, " s")
         _check("sensor_hz", self.sensor_hz, 0.0, math.inf, True, False, " Hz (inf: no sensor filter)")
+        _check("joint_friction_n", self.joint_friction_n, 0.0, math.inf, False, True, " N")
+        _check("table_highpass_hz", self.table_highpass_hz, 0.0, math.inf, False, True, " Hz (0: no high-pass)")
         if self.damping not in identification.DAMPING_FORMS:
             raise InputError(f"damping = {self.damping!r}: must be one of {identification.DAMPING_FORMS}")
         if (self.damping == "two_mode") != (self.zeta_2 is not None):
@@ -158,6 +186,9 @@ class TestChain:
             out = _first_order_hold_filter([w * w], [1.0, 2 * self.table_damping * w, w * w], dt, out, None)
         if self.table_delay_s > 0:
             out = delayed(out, self.table_delay_s / dt)
+        if self.table_highpass_hz > 0:
+            w = 2 * math.pi * self.table_highpass_hz  # a second-order Butterworth high-pass: s^2/(s^2 + sqrt2 w s + w^2)
+            out = _first_order_hold_filter([1.0, 0.0, 0.0], [1.0, math.sqrt(2.0) * w, w * w], dt, out, None)
         return out
 
     def sensor_acceleration(self, dt: float, acceleration: np.ndarray) -> np.ndarray:

@@ -77,6 +77,9 @@ NEUTRAL = {
     "sensor_hz": test_chain.BOUNDS["sensor_hz"][1],
     "table_hz": test_chain.BOUNDS["table_hz"][1],
     "table_delay_s": test_chain.BOUNDS["table_delay_s"][0],
+    "joint_friction_n": test_chain.BOUNDS["joint_friction_n"][0],
+    "table_highpass_hz": test_chain.BOUNDS["table_highpass_hz"][0],
+    "zeta_2_ratio": 3.1,
 }
 
 
@@ -86,6 +89,11 @@ def _chain_constant(name: str, start: float) -> tuple[str, float, float, float]:
 
 
 SENSOR = (_chain_constant("sensor_hz", 20.0),)
+FRICTION = (_chain_constant("joint_friction_n", 0.5),)
+HIGHPASS = (_chain_constant("table_highpass_hz", 1.0),)
+# zeta_2 as a multiple of the fitted zeta_1: the 'two_mode' form reaches about 1.6-5.7 times zeta_1 on the calibrated
+# buildings with every storey damper >= 0 (outside, a point is refused as unreachable); the modal form gives 3.1.
+ZETA_2_RATIO = (("zeta_2_ratio", 2.0, 5.0, 3.1),)
 TABLE = (_chain_constant("table_hz", 20.0), _chain_constant("table_delay_s", 0.005))
 
 MECHANISMS = (
@@ -141,6 +149,31 @@ MECHANISMS = (
         TABLE,
         {"table_damping": 0.7},
         parents=("backlash",),
+    ),
+    Mechanism(
+        "joint_friction",
+        "published",
+        "the derived element, and Coulomb friction at every storey's joints (damping that grows as motions shrink)",
+        (),
+        FRICTION,
+        parents=("published",),
+    ),
+    Mechanism(
+        "table_highpass",
+        "published",
+        "the derived element, and a table that cannot follow long periods (a high-pass on its motion)",
+        (),
+        HIGHPASS,
+        parents=("published",),
+    ),
+    Mechanism(
+        "two_mode_damping",
+        "published",
+        "the derived element, and the building's damping set at its first two modes (zeta_2 fitted)",
+        (),
+        ZETA_2_RATIO,
+        {"damping": "two_mode"},
+        parents=("published",),
     ),
 )
 BY_NAME = {m.name: m for m in MECHANISMS}
@@ -212,10 +245,14 @@ class MechanismProblem:
         point += [c[3] for c in (*self.mechanism.device, *self.mechanism.chain)]
         return np.clip(np.log(point), self.low, self.high)
 
-    def extend(self, parent_names, parent_x) -> np.ndarray:
-        """A parent mechanism's optimum as a point of this one: its constants kept, the new ones at ``NEUTRAL``."""
+    def extend(self, parent_names, parent_x, neutral: bool = True) -> np.ndarray:
+        """A parent mechanism's optimum as a point of this one: its constants kept, the new ones at ``NEUTRAL`` (the
+        parent's own fit) or, with ``neutral`` False, at the mechanism's starts (where a constant at its bound has no
+        gradient to leave it by, the search must begin inside)."""
         known = dict(zip(parent_names, np.asarray(parent_x, dtype=float), strict=True))
-        point = [known.get(name, math.log(NEUTRAL.get(name, 1.0))) for name in self.names]
+        starts = {c[0]: c[3] for c in (*self.mechanism.device, *self.mechanism.chain)}
+        fill = NEUTRAL if neutral else starts
+        point = [known.get(name, math.log(fill.get(name, 1.0))) for name in self.names]
         return np.clip(point, self.low, self.high)
 
     def unpack(self, x) -> Model:
@@ -223,6 +260,8 @@ class MechanismProblem:
         f_factor, ratio, zeta, gain = (values.pop(n) for n in calibration.NAMES)
         device_names = [c[0] for c in self.mechanism.device]
         device = DeviceForm(self.mechanism.form, **{n: float(values.pop(n)) for n in device_names})
+        if "zeta_2_ratio" in values:
+            values["zeta_2"] = values.pop("zeta_2_ratio") * zeta
         chain = replace(IDEAL_CHAIN, **self.mechanism.fixed_chain, **{n: float(v) for n, v in values.items()})
         design = chain.design(self.nominal_f1 * f_factor, float(zeta), float(ratio))
         return Model(design, float(gain), device, chain)
@@ -251,9 +290,18 @@ class MechanismProblem:
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.log(ours)
 
+    def _model_or_none(self, x) -> Model | None:
+        """The model at ``x``, or None where its damping form cannot be built (a zeta_2 no storey dampers reach)."""
+        try:
+            return self.unpack(x)
+        except identification.UnreachableDamping:
+            return None
+
     def cell_residuals(self, x) -> np.ndarray:
         """log(ours/theirs) of the 40 fitted cells (unscaled)."""
-        model = self.unpack(x)
+        model = self._model_or_none(x)
+        if model is None:
+            return np.full(len(self.fitted), NON_FINITE_RESIDUAL)
         r = self._logs(self.metrics(model, FITTED_ON), self.fitted) - np.log(self._fitted_theirs)
         return np.where(np.isfinite(r), r, NON_FINITE_RESIDUAL)
 
@@ -268,7 +316,9 @@ class MechanismProblem:
 
     def predictions(self, x) -> np.ndarray:
         """log of the 80 predicted cells (``published_predictions``' order)."""
-        model = self.unpack(x)
+        model = self._model_or_none(x)
+        if model is None:
+            return self.published_predictions + NON_FINITE_RESIDUAL
         r = self._logs(self.metrics(model, PREDICTED), self.predicted)
         return np.where(np.isfinite(r), r, self.published_predictions + NON_FINITE_RESIDUAL)
 

@@ -78,12 +78,13 @@ def _buildings(calibrated: dict, count: int) -> list[dict]:
 def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int, *parents: dict) -> dict:
     """Calibrate one mechanism and judge it (a task: everything it needs comes in, plain data goes out).
 
-    Starts: each parent's optimum extended to this mechanism (``MechanismProblem.extend``), then ``buildings``.
+    Starts: each parent's optimum extended to this mechanism (``MechanismProblem.extend``: the new constants neutral,
+    then at their starts), then ``buildings``.
     """
     started = time.perf_counter()
     problem = factory.build()
     count = [0]
-    starts = [problem.extend(p["names"], p["x"]) for p in parents]
+    starts = [problem.extend(p["names"], p["x"], neutral) for p in parents for neutral in (True, False)]
     starts += [problem.start(b) for b in buildings]
 
     def residuals(x):
