@@ -198,6 +198,10 @@ def test_the_modal_form_is_stiffness_proportional_and_damps_mode_2_at_the_freque
         ("sensor_hz", 0.0),
         ("sensor_hz", -10.0),
         ("sensor_hz", float("nan")),
+        ("joint_friction_n", -0.1),
+        ("joint_friction_n", float("inf")),
+        ("table_highpass_hz", -1.0),
+        ("table_highpass_hz", float("nan")),
     ],
 )
 def test_bad_constants_are_refused_naming_them(name, value):
@@ -234,9 +238,51 @@ def test_a_cutoff_above_the_nyquist_frequency_is_refused_naming_both(building):
 
 
 def test_bounds_are_physical_ranges_inside_what_the_chain_accepts():
-    assert set(BOUNDS) == {"table_hz", "table_damping", "table_delay_s", "sensor_hz", "zeta_2"}
+    assert set(BOUNDS) == {
+        "table_hz",
+        "table_damping",
+        "table_delay_s",
+        "sensor_hz",
+        "zeta_2",
+        "joint_friction_n",
+        "table_highpass_hz",
+    }
     for name, (low, high, unit, why) in BOUNDS.items():
         assert 0 < low < high < math.inf and unit and len(why) > 40, name
         value = math.sqrt(low * high)  # the middle of the range in log space
         chain = TestChain(damping="two_mode", zeta_2=value) if name == "zeta_2" else TestChain(**{name: value})
         assert getattr(chain, name) == value
+
+
+@pytest.mark.parametrize("frequency_hz", [0.5, 2.0, 8.0])
+def test_the_table_high_pass_has_the_gain_and_phase_of_a_second_order_butterworth(frequency_hz):
+    corner = 2.0
+    out = TestChain(table_highpass_hz=corner).table_acceleration(FINE_DT, _sine(frequency_hz, duration_s=6.0))
+    gain, phase = _steady_gain_phase(out, FINE_DT, frequency_hz, last_s=2.0)
+    s, w = 2j * np.pi * frequency_hz, 2 * np.pi * corner
+    expected = s**2 / (s**2 + math.sqrt(2.0) * w * s + w**2)
+    assert gain == pytest.approx(abs(expected), rel=1e-3)
+    assert abs(_wrapped(phase - np.angle(expected))) < 1e-3
+
+
+def test_joint_friction_forces_do_the_negative_work_of_the_storey_frictions(rng):
+    """Q . qd = -sum F*tanh(drift rate/v)*drift rate: what the storeys' friction dissipates, and the pendulum free."""
+    friction, slip = 0.7, 2e-3
+    for _ in range(5):
+        qd = rng.normal(scale=0.01, size=6)
+        q_j = np.ravel(generated_building.joint_friction_forces(qd, [friction, slip]))
+        rates = np.diff(np.concatenate([[0.0], qd[:5]]))
+        assert q_j[5] == 0.0
+        assert q_j @ qd == pytest.approx(-np.sum(friction * np.tanh(rates / slip) * rates), rel=1e-12)
+
+
+def test_joint_friction_damps_a_run_and_is_refused_where_the_model_is_linear(building):
+    record = _sine_record(amplitude_g=0.02)
+    plain = simulation.simulate(record, "passive_off", building)
+    rubbed = simulation.simulate(record, "passive_off", building, chain=TestChain(joint_friction_n=0.5))
+    assert np.abs(rubbed.displacement[4]).max() < 0.98 * np.abs(plain.displacement[4]).max()
+    with pytest.raises(InputError, match="joint_friction_n = 0.5 N with mode 'no_tmd'"):
+        simulation.simulate(record, "no_tmd", building, chain=TestChain(joint_friction_n=0.5))
+    # the stiffer the friction, the more RK4 substeps, in powers of two (each count is a compiled core)
+    counts = [simulation._friction_substeps(building, 0.005, f) for f in (0.0, 0.2, 1.0, 5.0)]
+    assert counts[0] == 0 and counts == sorted(counts) and all(c & (c - 1) == 0 for c in counts[1:])

@@ -25,16 +25,37 @@ def _peaks(frequencies: np.ndarray, response: np.ndarray) -> np.ndarray:
     return frequencies[np.arange(frequencies.shape[0]), np.argmax(response, axis=1)]
 
 
-def resonances(device: DeviceForm = PUBLISHED, currents=(0.0, 3.0), amplitude_m=RIG_AMPLITUDE_M, p=None) -> np.ndarray:
-    """The absolute-transmissibility resonance [Hz] at each current, shape (len(currents),)."""
+def resonances(
+    device: DeviceForm = PUBLISHED, currents=(0.0, 3.0), amplitude_m=RIG_AMPLITUDE_M, p=None, hint=None
+) -> np.ndarray:
+    """The absolute-transmissibility resonance [Hz] at each current, shape (len(currents),).
+
+    ``hint`` (one frequency per current, e.g. the resonances of a nearby device in a calibration) skips the coarse
+    sweep: the fine grid is absolute (multiples of ``FINE_STEP_HZ``), so a window around the hint that holds the
+    fine peak inside it gives the very vertex the full sweep gives; a peak on the window's edge sweeps in full.
+    """
     currents = np.atleast_1d(np.asarray(currents, dtype=float))
+    if hint is not None:
+        vertex = _vertex(np.asarray(hint, dtype=float), currents, amplitude_m, p, device, edge_ok=False)
+        if vertex is not None:
+            return vertex
     peak = _coarse_peaks(BAND_HZ, currents, amplitude_m, p, device)
     if np.any(peak >= BAND_HZ[1] - 1e-9):
         peak = _coarse_peaks(WIDE_BAND_HZ, currents, amplitude_m, p, device)
-    offsets = np.round(np.arange(-COARSE_STEP_HZ, COARSE_STEP_HZ + 1e-9, FINE_STEP_HZ), 6)
-    fine = np.clip(peak[:, None] + offsets[None, :], WIDE_BAND_HZ[0], WIDE_BAND_HZ[1])
+    return _vertex(peak, currents, amplitude_m, p, device, edge_ok=True)
+
+
+def _vertex(centre, currents, amplitude_m, p, device, edge_ok: bool):
+    """The parabola's vertex at the fine grid's peak within ``COARSE_STEP_HZ`` of ``centre``; None where the peak is
+    on the window's edge and ``edge_ok`` is False."""
+    half = int(round(COARSE_STEP_HZ / FINE_STEP_HZ))
+    index = np.round(centre / FINE_STEP_HZ).astype(int)[:, None] + np.arange(-half, half + 1)[None, :]
+    fine = np.clip(np.round(index * FINE_STEP_HZ, 6), WIDE_BAND_HZ[0], WIDE_BAND_HZ[1])
     response = _response(fine, currents, amplitude_m, p, device)
-    k = np.clip(np.argmax(response, axis=1), 1, offsets.size - 2)
+    k = np.argmax(response, axis=1)
+    if not edge_ok and np.any((k == 0) | (k == fine.shape[1] - 1)):
+        return None
+    k = np.clip(k, 1, fine.shape[1] - 2)
     rows = np.arange(currents.size)
     left, middle, right = (response[rows, k + j] for j in (-1, 0, 1))
     curvature = left - 2 * middle + right
