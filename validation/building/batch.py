@@ -98,13 +98,15 @@ def _checked(mode, p_buildings, similitude_gains, devices, chain, threads, curre
     bad = np.argwhere(~np.isfinite(p))
     if bad.size:
         i, r = bad[0]
-        raise InputError(f"p_buildings[{i}, {r}] ({generated_building.PARAM_NAMES[i]}) = {p[i, r]!r}: must be finite")
+        raise InputError(
+            f"p_buildings[{i}, {r}] ({generated_building.PARAM_NAMES[i]}) = {float(p[i, r])!r}: must be finite"
+        )
     gains = np.asarray(similitude_gains, dtype=float)
     if gains.shape != (runs,):
         raise InputError(f"similitude_gains has shape {gains.shape}: must be ({runs},), one gain per run")
     for r, gain in enumerate(gains):
         if not (np.isfinite(gain) and gain > 0):
-            raise InputError(f"similitude_gains[{r}] = {gain!r}: must be finite and > 0")
+            raise InputError(f"similitude_gains[{r}] = {float(gain)!r}: must be finite and > 0")
     devices = _per_run("devices", devices, DeviceForm, runs)
     laws = sorted({d.law for d in devices})
     if len(laws) > 1:
