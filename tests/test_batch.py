@@ -138,3 +138,24 @@ def test_a_diverged_run_is_refused_naming_it(loaded_records, building_p):
     p = np.column_stack([building_p, diverging])
     with pytest.raises(DivergedError, match=r"^run 1 of the batch of 2 \(similitude gain 1\.3, device DeviceForm"):
         batch.simulate_batch(loaded_records["elcentro"], "passive_off", p, [1.0, 1.3])
+
+
+@pytest.mark.parametrize("name", ["published", "backlash_table", "rate_dependent"])
+def test_residuals_batch_is_residuals_row_by_row(loaded_records, name):
+    """Points around a calibrated building, one of them stiff enough (f_factor 2) to need 3 RK4 substeps where the
+    others need 2: the batch groups the rows by substeps, so every row is its residuals(x)."""
+    from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProblem
+
+    problem = MechanismProblem(BY_NAME[name], loaded_records)
+    start = problem.start({"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3})
+    xs = start + 0.05 * np.random.default_rng(4).standard_normal((4, start.size))
+    xs[2, 0] = np.log(2.0)
+    xs = np.clip(xs, problem.low, problem.high)
+    p = np.column_stack([problem.unpack(x).p_building for x in xs])
+    assert list(batch.substeps(loaded_records["elcentro"], p)) == [2, 2, 3, 2]
+    batched = problem.residuals_batch(xs)
+    assert batched.shape == (4, problem.n_data)
+    for row, x in zip(batched, xs, strict=True):
+        np.testing.assert_allclose(row, problem.residuals(x), rtol=1e-9, atol=0)
+    with pytest.raises(InputError, match=rf"xs has shape \(4,\): must be \(runs >= 1, {start.size}\)"):
+        problem.residuals_batch(xs[:, 0])

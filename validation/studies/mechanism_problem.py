@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from mrptmd.errors import InputError
-from mrptmd.validation.building import calibration, identification, simulation, test_chain
+from mrptmd.validation.building import batch, calibration, identification, simulation, test_chain
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.test_chain import IDEAL_CHAIN, TestChain
 from mrptmd.validation.device import rig
@@ -265,6 +265,38 @@ class MechanismProblem:
 
     def residuals(self, x) -> np.ndarray:
         return np.concatenate([self.cell_residuals(x) / self.cell_scale, self.rig_residuals(x)])
+
+    def residuals_batch(self, xs, threads: int | None = None) -> np.ndarray:
+        """``residuals`` of every row of ``xs`` (runs, k), the same numbers, with the fitted El Centro runs of all rows
+        batched (``building.batch``). Rows are batched by their RK4 substep count, so that each run takes the
+        substeps ``simulate`` gives it alone and the residuals are those of ``residuals``, not merely close."""
+        xs = np.asarray(xs, dtype=float)
+        if xs.ndim != 2 or xs.shape[0] < 1 or xs.shape[1] != len(self.names):
+            raise InputError(f"xs has shape {xs.shape}: must be (runs >= 1, {len(self.names)}), one point per row")
+        models = [self.unpack(x) for x in xs]
+        metrics = [{} for _ in models]
+        p = np.column_stack([m.p_building for m in models])
+        for record, mode in FITTED_ON:
+            keys = [(int(c), m.device.law) for c, m in zip(batch.substeps(self.loaded[record], p), models, strict=True)]
+            for group in sorted(set(keys)):
+                rows = [i for i, key in enumerate(keys) if key == group]
+                found = batch.simulate_batch(
+                    self.loaded[record],
+                    mode,
+                    p[:, rows],
+                    [models[i].gain for i in rows],
+                    [models[i].device for i in rows],
+                    [models[i].chain for i in rows],
+                    threads,
+                )
+                for i, floors in zip(rows, found, strict=True):
+                    metrics[i][(record, mode)] = floors
+        out = np.empty((len(models), self.n_data))
+        for i, x in enumerate(xs):
+            logs = self._logs(metrics[i], self.fitted) - np.log(self._fitted_theirs)
+            logs = np.where(np.isfinite(logs), logs, NON_FINITE_RESIDUAL)
+            out[i] = np.concatenate([logs / self.cell_scale, self.rig_residuals(x)])
+        return out
 
     def predictions(self, x) -> np.ndarray:
         """log of the 80 predicted cells (``published_predictions``' order)."""
