@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
@@ -159,3 +161,81 @@ def test_residuals_batch_is_residuals_row_by_row(loaded_records, name):
         np.testing.assert_allclose(row, problem.residuals(x), rtol=1e-9, atol=0)
     with pytest.raises(InputError, match=rf"xs has shape \(4,\): must be \(runs >= 1, {start.size}\)"):
         problem.residuals_batch(xs[:, 0])
+
+
+@dataclass(frozen=True)
+class _Line:
+    """y = a + b t + noise, with residuals_batch as one matrix product (its rounding may differ from the matvec's)."""
+
+    batched: bool = True
+
+    def build(self):
+        from mrptmd.validation.numerics import posterior
+
+        t = np.linspace(0.0, 1.0, 30)
+        a = np.column_stack([np.ones_like(t), t])
+        y = a @ [0.3, -0.7] + 0.1 * np.random.default_rng(1).standard_normal(t.size)
+        return posterior.Problem(
+            names=("c0", "c1"),
+            low=np.full(2, -50.0),
+            high=np.full(2, 50.0),
+            residuals=lambda x: a @ x - y,
+            predictions=lambda x: x,
+            published_predictions=np.zeros(2),
+            best=np.linalg.lstsq(a, y, rcond=None)[0],
+            residuals_batch=(lambda xs: xs @ a.T - y) if self.batched else None,
+        )
+
+
+@dataclass(frozen=True)
+class _Published:
+    """The published mechanism's problem around a calibrated building, with and without its batched residuals."""
+
+    folder: str
+
+    def build(self):
+        from mrptmd.validation.numerics import posterior
+        from mrptmd.validation.studies.mechanism_problem import ProblemFactory
+
+        problem = ProblemFactory("published", self.folder).build()
+        start = problem.start({"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3})
+        return posterior.Problem(
+            names=problem.names,
+            low=problem.low,
+            high=problem.high,
+            residuals=problem.residuals,
+            predictions=problem.predictions,
+            published_predictions=problem.published_predictions,
+            best=start,
+            residuals_batch=problem.residuals_batch,
+        )
+
+
+def test_a_vectorised_chain_is_the_unvectorised_chain(tmp_path, shared_records):
+    """emcee's vectorize changes only how the half-step's walkers are evaluated, never which random numbers are
+    drawn: the same seed gives the same chain (on the mechanism problem to the bit, its batch being exact; on the
+    toy whose batch is a matrix product, the same positions and log-probabilities equal to rounding)."""
+    from mrptmd.validation.numerics import posterior
+
+    toy = _Line()
+    one = posterior.sample(toy, 6, 30, tmp_path / "one.h5", seed=7, vectorized=False)
+    many = posterior.sample(toy, 6, 30, tmp_path / "many.h5", seed=7, vectorized=True)
+    np.testing.assert_array_equal(many.chain, one.chain)
+    np.testing.assert_allclose(many.log_prob, one.log_prob, rtol=1e-12)
+    assert 0.1 < one.acceptance.mean() < 0.95  # walkers moved: the equality is of chains that go somewhere
+
+    mechanism = _Published(str(shared_records))
+    alone = posterior.sample(mechanism, 8, 3, tmp_path / "alone.h5", seed=3, vectorized=False)
+    batched = posterior.sample(mechanism, 8, 3, tmp_path / "batched.h5", seed=3)  # None: batched, in-process
+    np.testing.assert_array_equal(batched.chain, alone.chain)
+    np.testing.assert_array_equal(batched.log_prob, alone.log_prob)
+    assert np.isfinite(alone.log_prob).all() and alone.acceptance.mean() > 0
+
+
+def test_vectorised_sampling_is_refused_where_it_cannot_run(tmp_path):
+    from mrptmd.validation.numerics import posterior
+
+    with pytest.raises(InputError, match="vectorized sampling needs a problem with residuals_batch"):
+        posterior.sample(_Line(batched=False), 6, 2, tmp_path / "a.h5", vectorized=True)
+    with pytest.raises(InputError, match="vectorized sampling runs in this process: give no client"):
+        posterior.sample(_Line(), 6, 2, tmp_path / "b.h5", client=object(), vectorized=True)

@@ -53,6 +53,8 @@ class Problem:
     predictions: Callable[[np.ndarray], np.ndarray]  # x (k,) -> (n_pred,), log of predicted values
     published_predictions: np.ndarray  # (n_pred,), log of the published values
     best: np.ndarray | None = None  # the least-squares optimum, where known
+    # xs (m, k) -> (m, n_data): ``residuals`` of every row in one call, where the problem can batch them
+    residuals_batch: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 def log_probability(problem: Problem, x) -> float:
@@ -65,6 +67,20 @@ def log_probability(problem: Problem, x) -> float:
     if not np.all(np.isfinite(r)):
         return -math.inf
     return -0.5 * r.size * math.log(max(float(r @ r), 1e-300))  # an exact fit: the largest value, not +inf
+
+
+def log_probability_batch(problem: Problem, xs) -> np.ndarray:
+    """``log_probability`` of every row of ``xs`` (m, k), the rows inside the bounds in one ``residuals_batch`` call."""
+    xs = np.atleast_2d(np.asarray(xs, dtype=float))
+    out = np.full(xs.shape[0], -math.inf)
+    inside = np.all((xs >= problem.low) & (xs <= problem.high), axis=1)
+    if inside.any():
+        residuals = np.asarray(problem.residuals_batch(xs[inside]), dtype=float)
+        for i, r in zip(np.flatnonzero(inside), residuals, strict=True):
+            # Row by row, as log_probability computes it, so that a batched chain is the unbatched one to the bit.
+            if np.all(np.isfinite(r)):
+                out[i] = -0.5 * r.size * math.log(max(float(r @ r), 1e-300))
+    return out
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -187,6 +203,16 @@ class LogProbability:
         return _factory_log_probability(self.factory, x)
 
 
+class LogProbabilityBatch:
+    """The log-probability of a factory's problem for a batch of walkers (emcee's ``vectorize=True``)."""
+
+    def __init__(self, factory):
+        self.factory = factory
+
+    def __call__(self, xs) -> np.ndarray:
+        return log_probability_batch(problem_of(self.factory), xs)
+
+
 class DaskPool:
     """emcee's pool on a Dask client: ``map`` in order, the items in a few chunks per worker (one task per walker
     would cost more in scheduling than a cheap log-probability takes)."""
@@ -261,6 +287,7 @@ def sample(
     progress: Callable[[str], None] | None = None,
     identity: dict | None = None,
     x0=None,
+    vectorized: bool | None = None,
 ) -> Chain:
     """emcee's ensemble sampler (stretch move, no gradients) for ``steps`` steps in all, written to ``chain_path``.
 
@@ -270,6 +297,9 @@ def sample(
     give the 20 steps one call of 20 would. ``identity`` (plain JSON values: what the chain is of) is stored in the
     file with the names and walkers; a stored chain of another identity is refused, naming what differs.
     ``progress`` receives a line about every tenth of the run: steps done / total and the acceptance fraction.
+    ``vectorized``: each half-step's walkers in one ``residuals_batch`` call (emcee's ``vectorize``), in this process
+    only; None: so when there is no client and the problem has ``residuals_batch``. emcee draws the same random
+    numbers either way, so the chain is the same wherever the batched residuals equal the single ones.
     """
     import time
 
@@ -292,8 +322,19 @@ def sample(
         _refuse_other(path, stored, full_identity)
     backend = emcee.backends.HDFBackend(str(path), name=CHAIN_GROUP)
     done = int(backend.iteration) if stored is not None and backend.initialized else 0
-    pool = DaskPool(client) if client is not None else None
-    sampler = emcee.EnsembleSampler(walkers, k, LogProbability(problem_factory), pool=pool, backend=backend)
+    if vectorized is None:
+        vectorized = client is None and problem.residuals_batch is not None
+    if vectorized and client is not None:
+        raise InputError("vectorized sampling runs in this process: give no client, or vectorized=False")
+    if vectorized and problem.residuals_batch is None:
+        raise InputError("vectorized sampling needs a problem with residuals_batch; this one has none")
+    if vectorized:
+        sampler = emcee.EnsembleSampler(
+            walkers, k, LogProbabilityBatch(problem_factory), vectorize=True, backend=backend
+        )
+    else:
+        pool = DaskPool(client) if client is not None else None
+        sampler = emcee.EnsembleSampler(walkers, k, LogProbability(problem_factory), pool=pool, backend=backend)
     if done == 0:
         backend.reset(walkers, k)
         import h5py

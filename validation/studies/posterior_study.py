@@ -138,6 +138,7 @@ class MechanismPosterior:
             residuals=problem.residuals,
             predictions=problem.predictions,
             published_predictions=problem.published_predictions,
+            residuals_batch=problem.residuals_batch,
         )
 
     def identity(self) -> dict:
