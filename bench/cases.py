@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building import batch, identification, simulation
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import RECORDS, Record, load_record
 from mrptmd.validation.device import integrator_checks
@@ -107,6 +107,45 @@ def device_cases(table: Table, repeat: int, quick: bool, log) -> None:
         table.add(case, label, "1 run", timing, abs(value / refs.values["finite"][index] - 1), True)
     timing = time_call(lambda: sine_response([f], [i], backend="event", coupling="finite"), repeat, warmup=0)
     table.add(case, "CasADi erk + events, finite", "1 run", timing, 0.0)
+
+
+BATCH_SIZES = (8, 32)
+QUICK_BATCH_SIZES = (4,)
+
+
+def batch_cases(table: Table, record: Record, repeat: int, quick: bool, log) -> None:
+    """El Centro passive-off runs per second: ``simulate`` in a loop (the baseline), ``simulate_batch`` on 1 and 2
+    threads. The runs are the identified building at gains spread around 1, so every one takes the same substeps and
+    the batch's answer is the loop's to the bit (``max_error``)."""
+    p = identification.vector_of(identification.identify())
+    for size in QUICK_BATCH_SIZES if quick else BATCH_SIZES:
+        case = f"El Centro passive-off, {size} parameter sets"
+        log(f"[{case}]")
+        gains = np.linspace(0.7, 1.3, size)
+        ps = np.column_stack([p] * size)
+
+        def loop(gains=gains):
+            return [
+                simulation.floor_metrics(
+                    simulation.simulate(record, "passive_off", p, simulation.Similitude(amplitude_factor=g))
+                )
+                for g in gains
+            ]
+
+        single = time_call(loop, repeat)
+        table.add(case, "simulate in a loop", f"{size} runs", single, 0.0, True)
+        table.rows[-1]["runs_per_s"] = size / single.median_s
+        for threads in (1, 2):
+            timing = time_call(
+                lambda t=threads, g=gains, q=ps: batch.simulate_batch(record, "passive_off", q, g, threads=t), repeat
+            )
+            error = max(_floor_error(ours, theirs) for ours, theirs in zip(timing.result, single.result, strict=True))
+            table.add(case, f"simulate_batch, {threads} thread{'s' * (threads > 1)}", f"{size} runs", timing, error)
+            table.rows[-1]["runs_per_s"] = size / timing.median_s
+
+
+def _floor_error(ours: dict, reference: dict) -> float:
+    return float(max(np.max(np.abs(ours[q] / reference[q] - 1)) for q in simulation.QUANTITIES))
 
 
 def _metrics_error(run, reference) -> float:
@@ -279,6 +318,8 @@ def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False
     table = Table(log)
     device_cases(table, repeat, quick, log)
     records = building_cases(table, loaded, repeat, log) if loaded else None
+    if loaded:
+        batch_cases(table, loaded["elcentro"], repeat, quick, log)
     if loaded:
         study_cases(table, folder, min(repeat, 3), log)
     else:

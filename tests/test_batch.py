@@ -239,3 +239,19 @@ def test_vectorised_sampling_is_refused_where_it_cannot_run(tmp_path):
         posterior.sample(_Line(batched=False), 6, 2, tmp_path / "a.h5", vectorized=True)
     with pytest.raises(InputError, match="vectorized sampling runs in this process: give no client"):
         posterior.sample(_Line(), 6, 2, tmp_path / "b.h5", client=object(), vectorized=True)
+
+
+def test_the_bench_times_the_loop_beside_the_batch_on_one_and_two_threads(loaded_records):
+    from mrptmd.bench import cases, harness
+
+    table = harness.Table(log=lambda *_: None)
+    cases.batch_cases(table, loaded_records["elcentro"], repeat=1, quick=True, log=lambda *_: None)
+    frame = table.frame()
+    assert list(frame["implementation"]) == [
+        "simulate in a loop",
+        "simulate_batch, 1 thread",
+        "simulate_batch, 2 threads",
+    ]
+    assert list(frame["size"]) == [f"{cases.QUICK_BATCH_SIZES[0]} runs"] * 3
+    assert (frame["max_error"] == 0.0).all() and (frame["runs_per_s"] > 0).all()
+    assert frame["ratio_vs_baseline"].iloc[0] == 1.0 and frame["ratio_vs_baseline"].notna().all()
