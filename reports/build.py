@@ -122,8 +122,8 @@ def report_document(results: Path, report_dir: Path) -> Document:
         doc.heading("Why the failing checks fail", 3)
         doc.table(notes)
     doc.heading("Timing", 3)
-    if (results / "stage_timing.csv").exists():
-        stages = pd.read_csv(results / "stage_timing.csv")
+    if (results / "stage_timing.json").exists():
+        stages = pd.DataFrame(json.loads((results / "stage_timing.json").read_text()))
         doc.paragraph(
             f"Wall time of each study of this run ({stages['seconds'].sum():.0f} s in all), then the device study's "
             "own stages."

@@ -25,15 +25,18 @@ def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
         right.plot(row.resonance_0A_hz, row.resonance_3A_hz, f"C{k % 10}o", ms=8)
     left.axhline(target["prediction_misfit"], color="k", ls=":", lw=1, label="target (prediction)")
     left.set(
-        xlabel="calibration misfit (RMS log error, 40 fitted numbers)",
-        ylabel="prediction misfit (RMS log error, 80 predicted numbers)",
+        xlabel=f"calibration misfit (RMS log error, {facts['fitted_cells']} fitted numbers)",
+        ylabel=f"prediction misfit (RMS log error, {facts['predicted_cells']} predicted numbers)",
         title="Tables 1-4: fitted against predicted",
     )
     (f0, _), (f3, _) = facts["rig_targets_hz"][:2]
     box = target["rig_hz"]
     right.add_patch(plt.Rectangle((f0 - box, f3 - box), 2 * box, 2 * box, fill=False, ls=":", label="target"))
     right.plot(f0, f3, "k*", ms=12, label="rig (Figure 6)")
-    right.set(xlabel="resonance at 0 A, 10 mm [Hz]", ylabel="resonance at 3 A, 10 mm [Hz]", title="The rig")
+    amplitude = f"{facts['rig_amplitude_mm']:g} mm"
+    right.set(
+        xlabel=f"resonance at 0 A, {amplitude} [Hz]", ylabel=f"resonance at 3 A, {amplitude} [Hz]", title="The rig"
+    )
     for ax in (left, right):
         ax.grid(alpha=0.3)
     left.legend(fontsize=7)
@@ -90,7 +93,7 @@ def _bands_figure(bands: pd.DataFrame, out: Path) -> Path:
         yscale="log",
         xlabel="predicted cell (El Centro semi-active, then Mexico City off, on, semi-active)",
         ylabel="ours / published (90 % band)",
-        title=f"Bands on the 80 predicted numbers: {inside.mean():.0%} hold the paper's value",
+        title=f"Bands on the {len(bands)} predicted numbers: {inside.mean():.0%} hold the paper's value",
     )
     ax.grid(alpha=0.3)
     return _save(fig, out)
@@ -103,8 +106,9 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
         opening = f"Meeting the target: {', '.join(facts['meets_target'])}."
     else:
         opening = (
-            f"No candidate meets the target (both 10 mm resonances within {target['rig_hz']:g} Hz of {f0:g} and "
-            f"{f3:g} Hz, the 80 predicted numbers within an RMS log error of {target['prediction_misfit']:g}, the "
+            f"No candidate meets the target (both {facts['rig_amplitude_mm']:g} mm resonances within "
+            f"{target['rig_hz']:g} Hz of {f0:g} and {f3:g} Hz, the {facts['predicted_cells']} predicted numbers within "
+            f"an RMS log error of {target['prediction_misfit']:g}, the "
             f"Mexico City 5th-floor peak accelerations within {100 * target['mexico_peak_share']:g} %)."
         )
     misses = []
@@ -146,7 +150,8 @@ def _constants_paragraph(facts: dict) -> str:
         parts.append(f"{c['constant']} = {c['value']:.4g} (90 %: {c['low_90']:.3g}-{c['high_90']:.3g}){bound}")
     return (
         f"{facts['defended']}'s constants with Gauss-Newton (Laplace) 90 % intervals: " + "; ".join(parts) + ". "
-        f"Its linearised 90 % bands hold {100 * facts['band_coverage']:.0f} % of the 80 published predicted values."
+        f"Its linearised 90 % bands hold {100 * facts['band_coverage']:.0f} % of the {facts['predicted_cells']} "
+        "published predicted values."
     )
 
 
@@ -162,11 +167,13 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     doc.paragraph(
         "Each candidate (derived in derivation/device_forms.py, generated, run by the compiled cores; the test-chain "
         "parts in validation/building/test_chain.py) is fitted, with the building's four unknowns, on the rig and the "
-        f"El Centro passive columns together ({facts['n_data']} numbers: the 10 mm resonances at 0 A and 3 A and "
-        "2.5 A equal to 3 A, each over its stated precision, and the 40 passive-off and passive-on numbers as "
-        f"log-ratios over a cell scale of {facts['cell_scale']:g}), by the shared least-squares routine from "
-        f"{settings['starts']} start(s) with at most {settings['evaluations']} residual calls each. The 80 other "
-        "numbers (El Centro semi-active, all of Mexico City) are predictions."
+        f"El Centro passive columns together ({facts['n_data']} numbers: the {facts['rig_amplitude_mm']:g} mm "
+        "resonances at 0 A and 3 A and 2.5 A equal to 3 A, each over its stated precision, and the "
+        f"{facts['fitted_cells']} passive-off and passive-on numbers as log-ratios over a cell scale of "
+        f"{facts['cell_scale']:g}), by the shared least-squares routine with at most {settings['evaluations']} "
+        "residual calls per start: the simplest mechanism from several buildings, every other from the optima of "
+        f"the mechanisms it extends. The {facts['predicted_cells']} other numbers (El Centro semi-active, all of "
+        "Mexico City) are predictions."
     )
     doc.paragraph(_verdict(summary, facts))
     doc.figure(

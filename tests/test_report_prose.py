@@ -121,6 +121,7 @@ DEFINITIONS = (  # phrases first, then the general patterns
     (r"\b0-3 A\b|\b0 and 3 A\b", "the damper's current range (Section 3.2)"),
     (r"(?<![\w.])(?:0|1\.8|2\.5|3) A\b", "currents the paper names: 0 and 3 A, 1.8 A passive-on, the 2.5 A claim"),
     (r"the 10-90 % range", "the study summary's own percentiles, set beside it (study_report.py)"),
+    (r"90 % (?:band|bands|intervals)|90 %: ", "the coverage a band is built for (its definition, not a result)"),
 )
 UNIT = re.compile(rf"(?<![\w.]){NUMBER} (?:Hz|mm|A|s|ms|%|kg|N m|T|(?:\w+ )?(?:numbers|cycles|runs))(?!\w)")
 

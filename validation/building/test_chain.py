@@ -187,7 +187,9 @@ class TestChain:
         if self.table_delay_s > 0:
             out = delayed(out, self.table_delay_s / dt)
         if self.table_highpass_hz > 0:
-            w = 2 * math.pi * self.table_highpass_hz  # a second-order Butterworth high-pass: s^2/(s^2 + sqrt2 w s + w^2)
+            w = (
+                2 * math.pi * self.table_highpass_hz
+            )  # a second-order Butterworth high-pass: s^2/(s^2 + sqrt2 w s + w^2)
             out = _first_order_hold_filter([1.0, 0.0, 0.0], [1.0, math.sqrt(2.0) * w, w * w], dt, out, None)
         return out
 

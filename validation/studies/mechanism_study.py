@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from mrptmd.validation.building import calibration
+from mrptmd.validation.device import rig
 from mrptmd.validation.numerics import calibration as least_squares
 from mrptmd.validation.published import claims
 from mrptmd.validation.published.registry import load_published_tables
@@ -181,7 +182,6 @@ def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
         "evaluations": outcome["evaluations"],
         "starts": outcome["starts"],
         "converged": bool(outcome["convergence"]["converged"]),
-        "seconds": outcome["seconds"],
         "constants": "; ".join(f"{k} = {v:.4g}" for k, v in outcome["constants"].items()),
     }
     row["meets_target"] = meets_target(row)
@@ -409,6 +409,9 @@ def write_mechanism_study(
         "cell_scale": problem.cell_scale,
         "rig_targets_hz": [list(t) for t in problem.rig_targets],
         "n_data": problem.n_data,
+        "fitted_cells": len(problem.fitted),
+        "predicted_cells": len(problem.predicted),
+        "rig_amplitude_mm": 1000 * rig.RIG_AMPLITUDE_M,
         "target": {
             "rig_hz": TARGET_RIG_HZ,
             "prediction_misfit": TARGET_PREDICTION_MISFIT,
@@ -434,6 +437,7 @@ def write_mechanism_study(
         },
         "summary_columns": list(MECHANISM_COLUMNS),
         "convergence": {name: o["convergence"] for name, o in study["outcomes"].items()},
+        "seconds": {name: o["seconds"] for name, o in study["outcomes"].items()},  # wall times stay out of the CSVs
     }
     (out_dir / "mechanism_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=float))
     return facts

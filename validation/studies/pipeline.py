@@ -8,12 +8,11 @@ line calls after this): this layer writes numbers only.
 
 from __future__ import annotations
 
+import json
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-
-import pandas as pd
 
 from mrptmd.validation.building import calibration
 from mrptmd.validation.building.records import NO_RECORDS
@@ -64,7 +63,7 @@ class PipelineSettings:
 
 
 class _StageClock:
-    """Wall time of each study of the run, for the report's Timing section (``stage_timing.csv``)."""
+    """Wall time of each study of the run, for the report's Timing section (``stage_timing.json``)."""
 
     def __init__(self):
         self.rows = []
@@ -110,7 +109,8 @@ def run_pipeline(results: Path, settings: PipelineSettings, overrides: dict, rec
             )
     else:
         log(NO_RECORDS)
-    pd.DataFrame(clock.rows).to_csv(results / "stage_timing.csv", index=False)
+    # JSON, not CSV: every CSV of a run is the same bytes for the same inputs, and wall times are not.
+    (results / "stage_timing.json").write_text(json.dumps(clock.rows, indent=1))
     write_provenance(
         results / "provenance.json",
         parameter_vector=parameter_vector(overrides),
