@@ -54,8 +54,8 @@ QUANTILE_90 = 1.6448536269514722  # the standard normal's 95th percentile: a two
 @dataclass(frozen=True)
 class StudySettings:
     # Residual calls per start (finite differences too), and per profile point; never fewer than one Jacobian's.
-    evaluations: int = 120
-    profile_evaluations: int = 30
+    evaluations: int = 80
+    profile_evaluations: int = 20
     starts: int = 2
 
 
@@ -79,13 +79,15 @@ def _buildings(calibrated: dict, count: int) -> list[dict]:
 def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int, *parents: dict) -> dict:
     """Calibrate one mechanism and judge it (a task: everything it needs comes in, plain data goes out).
 
-    Starts: each parent's optimum extended to this mechanism (``MechanismProblem.extend``: the new constants neutral,
-    then at their starts), then ``buildings``.
+    Starts: each parent's optimum extended to this mechanism with the new constants at their starts (inside their
+    range, where the cost has a slope to follow), then ``buildings``. The parents' optima themselves, the new constants
+    at their neutral values, are kept where they fit better: a mechanism that extends another never fits worse
+    than it merely because its search ended in another valley.
     """
     started = time.perf_counter()
     problem = factory.build()
     count = [0]
-    starts = [problem.extend(p["names"], p["x"], neutral) for p in parents for neutral in (True, False)]
+    starts = [problem.extend(p["names"], p["x"], neutral=False) for p in parents]
     starts += [problem.start(b) for b in buildings]
 
     def residuals(x):
@@ -102,15 +104,22 @@ def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int, *paren
         diff_step=calibration.DIFF_STEP,
         names=problem.names,
     )
-    verdict = judge(problem, result.x)
+    x, cost, record = np.asarray(result.x, dtype=float), float(result.cost), result.record()
+    for parent in parents:
+        neutral = problem.extend(parent["names"], parent["x"], neutral=True)
+        r = residuals(neutral)
+        if float(r @ r) < cost:
+            x, cost = neutral, float(r @ r)
+            record = {**record, "cost": cost, "status": f"the optimum of {parent['mechanism']} (neutral) kept"}
+    verdict = judge(problem, x)
     return {
         "mechanism": factory.mechanism,
         "names": problem.names,
         "starts": len(starts),
-        "x": np.asarray(result.x, dtype=float),
-        "cost": float(result.cost),
+        "x": x,
+        "cost": cost,
         "evaluations": count[0],
-        "convergence": result.record(),
+        "convergence": record,
         "seconds": time.perf_counter() - started,
         **verdict,
     }
@@ -281,10 +290,10 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
     factories = [ProblemFactory(m.name, str(records_folder)) for m in mechanisms]
     futures = {}
     for m, f in zip(mechanisms, factories, strict=True):
-        # A child waits for its parents (Dask resolves the futures among its arguments); it starts from their optima
-        # and from one building of its own, a root from every building.
+        # A child waits for its parents (Dask resolves the futures among its arguments) and starts from their optima;
+        # a root starts from every building.
         parents = [futures[name] for name in m.parents if name in futures]
-        own = buildings if not parents else buildings[:1]
+        own = buildings if not parents else []
         futures[m.name] = client.submit(fit, f, own, settings.evaluations, *parents, pure=False)
     outcomes = _wait_all(client, [futures[m.name] for m in mechanisms], log, "fits")
     summary = pd.DataFrame([summary_row(f, o) for f, o in zip(factories, outcomes, strict=True)])
