@@ -74,8 +74,9 @@ NEUTRAL = {
     "torque_offset_nm": 1e-4,
     "creep_damping_nms": 100.0,
     "creep_damping_nms_per_a": 1e-3,
-    "sensor_hz": test_chain.BOUNDS["sensor_hz"][1],
-    "table_hz": test_chain.BOUNDS["table_hz"][1],
+    # Inside their upper bounds (the runs' Nyquist frequency, where a filter is refused): 90 % of it.
+    "sensor_hz": 0.9 * test_chain.BOUNDS["sensor_hz"][1],
+    "table_hz": 0.9 * test_chain.BOUNDS["table_hz"][1],
     "table_delay_s": test_chain.BOUNDS["table_delay_s"][0],
     "joint_friction_n": test_chain.BOUNDS["joint_friction_n"][0],
     "table_highpass_hz": test_chain.BOUNDS["table_highpass_hz"][0],
