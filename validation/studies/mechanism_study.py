@@ -54,8 +54,8 @@ QUANTILE_90 = 1.6448536269514722  # the standard normal's 95th percentile: a two
 @dataclass(frozen=True)
 class StudySettings:
     # Residual calls per start (finite differences too), and per profile point; never fewer than one Jacobian's.
-    evaluations: int = 80
-    profile_evaluations: int = 20
+    evaluations: int = 150
+    profile_evaluations: int = 30
     starts: int = 2
 
 
@@ -290,10 +290,11 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
     factories = [ProblemFactory(m.name, str(records_folder)) for m in mechanisms]
     futures = {}
     for m, f in zip(mechanisms, factories, strict=True):
-        # A child waits for its parents (Dask resolves the futures among its arguments) and starts from their optima;
-        # a root starts from every building.
+        # A child waits for its parents (Dask resolves the futures among its arguments) and starts from their optima
+        # and from the calibrated building with its own starts (the valleys differ: each finds optima the other
+        # misses); a root starts from every building.
         parents = [futures[name] for name in m.parents if name in futures]
-        own = buildings if not parents else []
+        own = buildings if not parents else buildings[:1]
         futures[m.name] = client.submit(fit, f, own, settings.evaluations, *parents, pure=False)
     outcomes = _wait_all(client, [futures[m.name] for m in mechanisms], log, "fits")
     summary = pd.DataFrame([summary_row(f, o) for f, o in zip(factories, outcomes, strict=True)])
