@@ -67,11 +67,21 @@ def _per_run(name: str, value, kind: type, runs: int) -> list:
     return list(value) * runs if len(value) == 1 else list(value)
 
 
-def substeps(record: Record, p_buildings, similitude: Similitude | None = None) -> np.ndarray:
-    """RK4 substeps per record interval each run (columns of ``p_buildings``) would take alone in ``simulate``."""
+def substeps(record: Record, p_buildings, similitude: Similitude | None = None, chains=None) -> np.ndarray:
+    """RK4 substeps per record interval each run (columns of ``p_buildings``) would take alone in ``simulate``
+    (with ``chains``, one per run, their joint friction counted as ``simulate`` counts it)."""
     dt = record.dt * (similitude or Similitude()).time_scale
     p = np.asarray(p_buildings, dtype=float)
-    return np.array([simulation._substeps_for(np.ascontiguousarray(p[:, r]), dt) for r in range(p.shape[1])])
+    chains = chains or [IDEAL_CHAIN] * p.shape[1]
+    return np.array(
+        [
+            max(
+                simulation._substeps_for(np.ascontiguousarray(p[:, r]), dt),
+                simulation._friction_substeps(p[:, r], dt, chains[r].joint_friction_n),
+            )
+            for r in range(p.shape[1])
+        ]
+    )
 
 
 def _checked(mode, p_buildings, similitude_gains, devices, chain, threads, current_a):
@@ -141,13 +151,16 @@ def simulate_batch_runs(
     scaled = [replace(base, amplitude_factor=float(g)).scaled(record) for g in gains]
     dt = scaled[0][0]
     grounds = np.array([chains[r].table_acceleration(dt, scaled[r][1]) for r in range(runs)])
-    count = max(simulation._substeps_for(column, dt) for column in columns)
+    count = max(
+        max(simulation._substeps_for(column, dt), simulation._friction_substeps(column, dt, c.joint_friction_n))
+        for column, c in zip(columns, chains, strict=True)
+    )
     chunk = CONSTANT_CURRENT_CHUNK
     step = Buffered(_mapped(count, chunk, devices[0].law, runs, threads))
     current = {"passive_off": 0.0, "passive_on": DESIGN_CURRENT_A, CONSTANT_CURRENT: current_a}[mode]
 
     # A mapped input is the runs' inputs side by side: (runs * chunk, rows) in NumPy, run-major.
-    x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, gap_in, creep_in, p_in, h_in = (
+    x_in, a0_in, a1_in, t_y_in, k_p_in, n_in, gap_in, creep_in, friction_in, p_in, h_in = (
         array if k == 0 else array.reshape(runs, chunk, -1) for k, array in enumerate(step.inputs)
     )
     h_in[...] = dt
@@ -158,6 +171,7 @@ def simulate_batch_runs(
         n_in[r] = min(device.exponent, 1e6)
         gap_in[r] = device.gap_rad
         creep_in[r] = float(device.creep_rate(current, column))
+        friction_in[r] = chains[r].joint_friction_n
 
     n = grounds.shape[1]
     padded = np.concatenate([grounds, np.zeros((runs, (-(n - 1)) % chunk))], axis=1)

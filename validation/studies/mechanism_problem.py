@@ -326,11 +326,18 @@ class MechanismProblem:
         xs = np.asarray(xs, dtype=float)
         if xs.ndim != 2 or xs.shape[0] < 1 or xs.shape[1] != len(self.names):
             raise InputError(f"xs has shape {xs.shape}: must be (runs >= 1, {len(self.names)}), one point per row")
-        models = [self.unpack(x) for x in xs]
+        every = [self._model_or_none(x) for x in xs]
+        built = [i for i, m in enumerate(every) if m is not None]  # an unreachable damping form: its row is refused
+        out = np.full((len(xs), self.n_data), NON_FINITE_RESIDUAL / self.cell_scale)
+        if not built:
+            return out
+        models = [every[i] for i in built]
         metrics = [{} for _ in models]
         p = np.column_stack([m.p_building for m in models])
+        chains = [m.chain for m in models]
         for record, mode in FITTED_ON:
-            keys = [(int(c), m.device.law) for c, m in zip(batch.substeps(self.loaded[record], p), models, strict=True)]
+            counts = batch.substeps(self.loaded[record], p, chains=chains)
+            keys = [(int(c), m.device.law) for c, m in zip(counts, models, strict=True)]
             for group in sorted(set(keys)):
                 rows = [i for i, key in enumerate(keys) if key == group]
                 found = batch.simulate_batch(
@@ -344,11 +351,10 @@ class MechanismProblem:
                 )
                 for i, floors in zip(rows, found, strict=True):
                     metrics[i][(record, mode)] = floors
-        out = np.empty((len(models), self.n_data))
-        for i, x in enumerate(xs):
+        for i, row in enumerate(built):
             logs = self._logs(metrics[i], self.fitted) - np.log(self._fitted_theirs)
             logs = np.where(np.isfinite(logs), logs, NON_FINITE_RESIDUAL)
-            out[i] = np.concatenate([logs / self.cell_scale, self.rig_residuals(x)])
+            out[row] = np.concatenate([logs / self.cell_scale, self.rig_residuals(xs[row])])
         return out
 
     def predictions(self, x) -> np.ndarray:
