@@ -107,6 +107,20 @@ def report_document(results: Path, report_dir: Path) -> Document:
             f"its 3 A resonance at {form_facts['resonance_amplitude_mm']:g} mm at {best['resonance_3A_hz']:.2f} Hz "
             f"(published {published['resonance_3A']:g} Hz)."
         )
+    mechanisms_path = results / "mechanisms.csv"
+    if mechanisms_path.exists():
+        mechanisms = pd.read_csv(mechanisms_path)
+        mechanism_facts = json.loads((results / "mechanism_facts.json").read_text())
+        chosen = mechanisms.set_index("model").loc[mechanism_facts["defended"]]
+        meeting = mechanism_facts["meets_target"]
+        doc.paragraph(
+            f"Mechanism study: {len(mechanisms)} candidates (device laws and test-chain parts) fitted on the rig and "
+            f"the El Centro passive columns together; {len(meeting) or 'none'} meet the target"
+            f"{' (' + ', '.join(meeting) + ')' if meeting else ''}. The defended one (lowest AICc) is "
+            f"{mechanism_facts['defended']}: prediction misfit {chosen['prediction_misfit']:.3f}, rig "
+            f"{chosen['resonance_0A_hz']:.2f} / {chosen['resonance_3A_hz']:.2f} Hz, Mexico City 5th-floor peaks "
+            f"{chosen['mexico_peak_acc_5_g']} g against the paper's {chosen['mexico_peak_acc_5_paper_g']} g."
+        )
 
     _derivation_section(doc, results)
     _parameter_section(doc, results)

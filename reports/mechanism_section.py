@@ -17,12 +17,20 @@ from .figures import _save  # noqa: E402
 MODES = ("passive_off", "passive_on", "semi_active")
 
 
+MARKERS = "osD^vP*Xh<>"
+
+
+def _style(k: int) -> dict:
+    """A colour and a marker per mechanism: more mechanisms than the ten default colours stay apart."""
+    return {"color": plt.get_cmap("tab20")(k % 20), "marker": MARKERS[k % len(MARKERS)], "ls": "none"}
+
+
 def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.4))
     target = facts["target"]
     for k, row in enumerate(summary.itertuples()):
-        left.plot(row.calibration_misfit, row.prediction_misfit, f"C{k % 10}o", ms=8, label=row.model)
-        right.plot(row.resonance_0A_hz, row.resonance_3A_hz, f"C{k % 10}o", ms=8)
+        left.plot(row.calibration_misfit, row.prediction_misfit, ms=8, label=row.model, **_style(k))
+        right.plot(row.resonance_0A_hz, row.resonance_3A_hz, ms=8, alpha=0.8, **_style(k))
     left.axhline(target["prediction_misfit"], color="k", ls=":", lw=1, label="target (prediction)")
     left.set(
         xlabel=f"calibration misfit (RMS log error, {facts['fitted_cells']} fitted numbers)",
@@ -54,7 +62,8 @@ def _mexico_figure(cells: pd.DataFrame, out: Path) -> Path:
         ax.plot(reference["published"], reference["floor"], "ko-", mfc="none", lw=2, label="paper (Table 4)")
         for k, (model, line) in enumerate(group.groupby("model", sort=False)):
             line = line.sort_values("floor")
-            ax.plot(line["ours"], line["floor"], f"C{k % 10}-", lw=1, label=model)
+            style = {**_style(k), "ls": "-"}
+            ax.plot(line["ours"], line["floor"], lw=1, ms=3, label=model, **style)
         ax.set(title=f"Mexico City {mode.replace('_', '-')}", xlabel="peak absolute acceleration [g]")
         ax.set_yticks(range(1, 6))
         ax.grid(alpha=0.3)
@@ -71,9 +80,11 @@ def _profiles_figure(profiles: pd.DataFrame, facts: dict, out: Path) -> Path:
     best = {c["constant"]: c["value"] for c in facts["constants"]}
     for ax, constant in zip(axes.ravel(), constants, strict=False):
         line = profiles[profiles["constant"] == constant].sort_values("value")
-        ax.plot(line["value"], line["cost"], "C0o-")
-        ax.axvline(best[constant], color="k", lw=0.8, ls=":")
-        ax.set(xscale="log", xlabel=constant, ylabel="calibration cost")
+        # Relative to the optimum, on a linear axis: the profiles span a few standard errors, too little for log ticks.
+        ax.plot(line["value"] / best[constant], line["cost"], "C0o-")
+        ax.axvline(1.0, color="k", lw=0.8, ls=":")
+        ax.set(xlabel=f"{constant} / {best[constant]:.4g}", ylabel="calibration cost")
+        ax.ticklabel_format(axis="x", style="plain", useOffset=False)
         ax.grid(alpha=0.3)
     for ax in axes.ravel()[len(constants) :]:
         ax.set_visible(False)
@@ -144,12 +155,22 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
 
 
 def _constants_paragraph(facts: dict) -> str:
+    refit = facts.get("refit_from_profile")
+    opening = ""
+    if refit:
+        opening = (
+            f"The first fit ended at a cost of {refit['previous_cost']:.4g}; a profile point ({refit['constant']} = "
+            f"{refit['value']:.4g}) lay below it, so the model was fitted again from there and profiled anew. "
+        )
     parts = []
     for c in facts["constants"]:
         bound = " (at its bound)" if c["at_bound"] else ""
         parts.append(f"{c['constant']} = {c['value']:.4g} (90 %: {c['low_90']:.3g}-{c['high_90']:.3g}){bound}")
     return (
-        f"{facts['defended']}'s constants with Gauss-Newton (Laplace) 90 % intervals: " + "; ".join(parts) + ". "
+        opening
+        + f"{facts['defended']}'s constants with Gauss-Newton (Laplace) 90 % intervals: "
+        + "; ".join(parts)
+        + ". "
         f"Its linearised 90 % bands hold {100 * facts['band_coverage']:.0f} % of the {facts['predicted_cells']} "
         "published predicted values."
     )

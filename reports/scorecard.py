@@ -43,4 +43,10 @@ def scorecard(results: Path) -> pd.DataFrame:
         table = pd.read_csv(forms)
         table = table[table["model"] == best]
         rows.append(_share((table["holds"] == "yes").sum(), len(table), "model forms", f"headline claims, {best}"))
+    mechanisms = results / "mechanisms.csv"
+    mechanism_facts = results / "mechanism_facts.json"
+    if mechanisms.exists() and mechanism_facts.exists():
+        summary = pd.read_csv(mechanisms)
+        what = "mechanisms meeting the target (rig kept, 80 numbers and Mexico City floor 5 predicted)"
+        rows.append(_share(int(summary["meets_target"].astype(bool).sum()), len(summary), "mechanisms", what))
     return pd.DataFrame(rows, columns=["area", "passed", "made", "what is checked"])

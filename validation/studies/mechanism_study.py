@@ -255,6 +255,7 @@ def profile_point(factory: ProblemFactory, x_opt, index: int, value: float, eval
         "value": float(np.exp(value)),
         "cost": float(result.cost),
         "converged": bool(result.record()["converged"]),
+        "x": full(result.x),
     }
 
 
@@ -307,17 +308,41 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
     points = profile_values(problem, outcome["x"], band["se"])
     arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations) for k, v in points]
     profiles = _gather(client, profile_point, arguments, log, "profiles")
+    lowest = min(profiles, key=lambda row: row["cost"])
+    if lowest["cost"] < outcome["cost"] * (1 - calibration.TOLERANCE):
+        # A profile point below the fit's end: the fit stopped short (its budget, or a collapsed trust region). Fit
+        # again from that point, all constants free, and profile around the new end (once: the report says so).
+        log(
+            f"[mechanisms] a profile point ({lowest['constant']} = {lowest['value']:.4g}) is below the fit's end "
+            f"({lowest['cost']:.4g} < {outcome['cost']:.4g}): fitting {best} again from it"
+        )
+        point = {"names": problem.names, "x": lowest["x"], "mechanism": f"{best} at its profile point"}
+        refit = client.submit(fit, factory, [], settings.evaluations, point, pure=False).result()
+        refit["refit_from_profile"] = {
+            "constant": lowest["constant"],
+            "value": lowest["value"],
+            "previous_cost": outcome["cost"],
+        }
+        outcome = refit
+        outcomes[[f.mechanism for f in factories].index(best)] = refit
+        row = summary.index[summary["model"] == best][0]
+        summary.loc[row] = pd.Series(summary_row(factory, refit))
+        band = laplace(problem, outcome["x"])
+        points = profile_values(problem, outcome["x"], band["se"])
+        arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations) for k, v in points]
+        profiles = _gather(client, profile_point, arguments, log, "profiles again")
     optimum = [
         {
             "model": best,
             "constant": n,
             "value": float(np.exp(outcome["x"][k])),
             "cost": outcome["cost"],
-            "converged": True,
+            "converged": bool(outcome["convergence"]["converged"]),
         }
         for k, n in enumerate(problem.names)
     ]
-    profile_table = pd.DataFrame(profiles + optimum).sort_values(["constant", "value"], ignore_index=True)
+    profile_table = pd.DataFrame([{k: v for k, v in p.items() if k != "x"} for p in profiles] + optimum)
+    profile_table = profile_table.sort_values(["constant", "value"], ignore_index=True)
     return {
         "summary": summary,
         "outcomes": dict(zip([f.mechanism for f in factories], outcomes, strict=True)),
@@ -440,6 +465,8 @@ def write_mechanism_study(
             for k, n in enumerate(names)
         ],
         "band_coverage": float(bands["inside"].mean()),
+        # Set when a profile point lay below the first fit's end and the defended model was fitted again from it.
+        "refit_from_profile": study["outcomes"][best].get("refit_from_profile"),
         "settings": {
             "evaluations": settings.evaluations,
             "starts": settings.starts,
