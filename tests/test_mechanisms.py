@@ -179,8 +179,10 @@ def test_a_small_study_writes_every_file_and_its_report_section(shared_records, 
     assert tuple(summary.columns[: len(mechanism_study.MECHANISM_COLUMNS)]) == mechanism_study.MECHANISM_COLUMNS
     assert list(summary["model"]) == ["published", "backlash"]
     # The budget of 3 per start, raised to one Jacobian; backlash starts from the published optimum and from the
-    # calibrated building (and checks the published optimum itself, one call more).
-    assert list(summary["starts"]) == [1, 2]
+    # calibrated building (and checks the published optimum itself, one call more), unless it was fitted again from
+    # a profile point, its one start then.
+    refit = facts["refit_from_profile"] is not None and facts["defended"] == "backlash"
+    assert list(summary["starts"]) == [1, 1 if refit else 2]
     assert (summary["evaluations"] <= summary["starts"] * (summary["n_fitted"] + 1) + [0, 1]).all()
     profiles = pd.read_csv(tmp_path / "mechanism_profiles.csv")
     assert list(profiles.columns) == ["model", "constant", "value", "cost", "converged"]
