@@ -474,6 +474,15 @@ chain of another model, setting, records or walker count is refused.
 """
 
 
+def _default_results() -> str | None:
+    """The project's validate results, when a mechanism study is in them: a chain starts around its fit."""
+    from mrptmd.paths import project_folder
+
+    folder = project_folder()
+    results = folder / "build" / "results" if folder else None
+    return str(results) if results and (results / "mechanism_facts.json").is_file() else None
+
+
 def _calibrate(args) -> int:
     from mrptmd.validation.building.records import NO_RECORDS, records_dir
     from mrptmd.validation.studies import model_form_study, posterior_study
@@ -485,6 +494,12 @@ def _calibrate(args) -> int:
         if args.zeta_free:
             raise InputError("--zeta-free goes with --family model_forms: a mechanism always fits zeta_1 (0.1-10 %)")
         k = len(mechanism_problem.BUILDING) + len(chosen.device) + len(chosen.chain)
+        if args.from_results and not (Path(args.from_results) / "mechanism_facts.json").is_file():
+            raise InputError(
+                f"--from-results {args.from_results}: no mechanism_facts.json there (a validate run with the records "
+                "writes one)"
+            )
+
     else:
         candidate = posterior_study.candidate_named(args.model)
         setting = model_form_study.SETTINGS[1] if args.zeta_free else model_form_study.SETTINGS[0]
@@ -505,7 +520,8 @@ def _calibrate(args) -> int:
         raise InputError(NO_RECORDS)
     _load_records(folder)  # a missing or malformed record refused before any work
     if args.family == "mechanisms":
-        factory = posterior_study.MechanismPosterior(args.model, str(folder))
+        start_from = args.from_results or _default_results()
+        factory = posterior_study.MechanismPosterior(args.model, str(folder), start_from=start_from)
     else:
         factory = posterior_study.ModelFormProblem(args.model, bool(args.zeta_free), str(folder))
     client = None
@@ -653,6 +669,12 @@ def build_parser() -> argparse.ArgumentParser:
     calibrate.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
     calibrate.add_argument("--workers", type=int, help="a local Dask cluster of N workers (default: in-process)")
     calibrate.add_argument("--seed", type=int, default=0, help="the sampler's seed for a new chain (default 0)")
+    calibrate.add_argument(
+        "--from-results",
+        metavar="DIR",
+        help="start a mechanism's chain around the mechanism study's fit in DIR (default: build/results when it has "
+        "one; otherwise the mechanism is fitted alone first)",
+    )
     calibrate.set_defaults(func=_calibrate)
     return parser
 

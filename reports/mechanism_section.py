@@ -83,7 +83,8 @@ def _profiles_figure(profiles: pd.DataFrame, facts: dict, out: Path) -> Path:
         # Relative to the optimum, on a linear axis: the profiles span a few standard errors, too little for log ticks.
         ax.plot(line["value"] / best[constant], line["cost"], "C0o-")
         ax.axvline(1.0, color="k", lw=0.8, ls=":")
-        ax.set(xlabel=f"{constant} / {best[constant]:.4g}", ylabel="calibration cost")
+        # Log cost: a point whose re-optimisation failed sits far above the rest without flattening them.
+        ax.set(xlabel=f"{constant} / {best[constant]:.4g}", ylabel="calibration cost", yscale="log")
         ax.ticklabel_format(axis="x", style="plain", useOffset=False)
         ax.grid(alpha=0.3)
     for ax in axes.ravel()[len(constants) :]:

@@ -180,6 +180,7 @@ def test_calibrate_refuses_bad_model_form_input_naming_it_and_its_range(argv, me
         (["--model", "backlash_table", "--walkers", "12", "--steps", "2"], "allowed >= 14 (twice the 7"),
         (["--model", "bakclash", "--walkers", "12", "--steps", "2"], "did you mean 'backlash'"),
         (["--model", "published", "--zeta-free", "--walkers", "8", "--steps", "2"], "a mechanism always fits zeta_1"),
+        (["--model", "published", "--walkers", "8", "--steps", "2", "--from-results", "nowhere"], "no mechanism_facts"),
     ],
 )
 def test_calibrate_refuses_bad_input_naming_it_and_its_range(argv, message, tmp_path, capsys):
@@ -241,13 +242,29 @@ def test_calibrate_end_to_end_resumes_and_refuses_another_chain(shared_records, 
     assert "walkers: 6 -> 8" in capsys.readouterr().err
 
 
-def test_calibrate_samples_a_mechanism_around_its_fit(shared_records, tmp_path, capsys):
+def test_calibrate_samples_a_mechanism_around_its_fit(shared_records, tmp_path, capsys, monkeypatch):
     import json
+
+    monkeypatch.chdir(tmp_path)  # outside the checkout: no build/results to start from unless one is given
+    monkeypatch.delenv("MRPTMD_PROJECT", raising=False)
 
     import pandas as pd
 
     out = tmp_path / "mechanism"
     argv = ["calibrate", "--model", "published", "--walkers", "8", "--steps", "2", "--out", str(out)]
+    # A results folder whose mechanism study fitted the model: the chain starts around that fit, not a fit of its own.
+    results = tmp_path / "results"
+    results.mkdir()
+    names = ["f_factor", "first_storey_ratio", "zeta_1", "gain"]
+    fitted = dict(zip(names, np.log([0.755, 2.9, 0.0035, 1.14]).tolist(), strict=True))
+    (results / "mechanism_facts.json").write_text(
+        json.dumps({"optima": {"published": fitted}, "costs": {"published": 98.3}})
+    )
+    assert main([*argv, "--records", str(shared_records), "--from-results", str(results)]) == 0
+    assert "starting around the mechanism study's fit" in capsys.readouterr().err
+    out = tmp_path / "mechanism_own"
+    argv[-1] = str(out)
+    assert main([*argv, "--records", str(shared_records), "--from-results", str(results / "..")]) == 2
     assert main([*argv, "--records", str(shared_records)]) == 0
     facts = json.loads((out / "posterior_facts.json").read_text())
     assert facts["identity"]["family"] == "mechanisms" and facts["constants"][-1] == "log gain"

@@ -474,7 +474,10 @@ def write_mechanism_study(
         },
         "summary_columns": list(MECHANISM_COLUMNS),
         "convergence": {name: o["convergence"] for name, o in study["outcomes"].items()},
-        "seconds": {name: o["seconds"] for name, o in study["outcomes"].items()},  # wall times stay out of the CSVs
+        "seconds": {name: o["seconds"] for name, o in study["outcomes"].items()},
+        # Every mechanism's end point to the last digit, for ``mrptmd calibrate`` to start its chain around.
+        "optima": {name: dict(zip(o["names"], o["x"].tolist(), strict=True)) for name, o in study["outcomes"].items()},
+        "costs": {name: o["cost"] for name, o in study["outcomes"].items()},  # wall times stay out of the CSVs
     }
     (out_dir / "mechanism_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=float))
     return facts

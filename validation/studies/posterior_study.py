@@ -117,6 +117,7 @@ class MechanismPosterior:
     mechanism: str
     records_folder: str
     evaluations: int = 120  # per start of the least-squares optimum the chain starts around
+    start_from: str | None = None  # a results folder whose mechanism study fitted this mechanism: start there
 
     @property
     def label(self) -> str:
@@ -146,10 +147,23 @@ class MechanismPosterior:
         return {"family": "mechanisms", "model": self.mechanism, "cell_scale": CELL_SCALE, "records": records}
 
     def optimum(self, log=print) -> np.ndarray:
-        """The mechanism study's fit from the seismic study's calibrated building."""
+        """The mechanism study's end point when ``start_from`` holds it (its fit had every start and parent), else a
+        fit of this mechanism alone from the seismic study's calibrated building."""
         from mrptmd.validation.studies import mechanism_study
 
         problem = self.problem()
+        facts_path = Path(self.start_from or "") / "mechanism_facts.json"
+        if self.start_from and facts_path.is_file():
+            facts = json.loads(facts_path.read_text())
+            known = facts.get("optima", {}).get(self.mechanism)
+            if known and set(known) == set(problem.names):
+                x = np.array([known[name] for name in problem.names])
+                log(
+                    f"[posterior] {self.mechanism}: starting around the mechanism study's fit in {self.start_from} "
+                    f"(cost {facts['costs'][self.mechanism]:.4g})"
+                )
+                return np.clip(x, problem.low, problem.high)
+            log(f"[posterior] {self.mechanism}: no fit of it in {self.start_from}; fitting it alone first")
         building = building_calibration.calibrate_to_passive_off(
             problem.loaded["elcentro"], load_published_tables(), simulation.Similitude(), StftController()
         )
