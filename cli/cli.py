@@ -230,7 +230,11 @@ def _validate(args) -> int:
                 if not overrides:
                     raise
                 raise DivergedError(f"{err} (with the device parameters given: {_given(args, overrides)})") from None
-            build_report(staging / "results", staging / "report", log=lambda *_: None)
+            from mrptmd.reports.posterior_section import posterior_folders
+
+            # The chains of `mrptmd calibrate --out <this folder>/posterior...`, which the swap leaves where they are.
+            posteriors = posterior_folders(out / "results")
+            build_report(staging / "results", staging / "report", log=lambda *_: None, posteriors=posteriors)
             _swap_in(staging, out)
         finally:
             shutil.rmtree(staging, ignore_errors=True)

@@ -12,6 +12,7 @@ from mrptmd.errors import MissingInputError
 
 from . import figures
 from .document import Document
+from .posterior_section import add_posterior_section, posterior_folders
 from .scorecard import scorecard
 from .seismic_section import add_seismic_section
 
@@ -43,9 +44,10 @@ def _read(results: Path, name: str) -> pd.DataFrame:
     return pd.read_csv(path)
 
 
-def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path]:
-    """Render the report; returns (html path, markdown path)."""
-    doc = report_document(results, report_dir)
+def build_report(results: Path, report_dir: Path, log=print, posteriors=None) -> tuple[Path, Path]:
+    """Render the report; returns (html path, markdown path). ``posteriors``: the ``mrptmd calibrate`` folders to
+    include (default: those beside ``results``)."""
+    doc = report_document(results, report_dir, posteriors)
     report_dir.mkdir(parents=True, exist_ok=True)
     html_path, md_path = report_dir / "index.html", report_dir / "report.md"
     html_path.write_text(doc.to_html())
@@ -54,7 +56,7 @@ def build_report(results: Path, report_dir: Path, log=print) -> tuple[Path, Path
     return html_path, md_path
 
 
-def report_document(results: Path, report_dir: Path) -> Document:
+def report_document(results: Path, report_dir: Path, posteriors=None) -> Document:
     """The report as a document; its figures are drawn into ``report_dir/figures`` only when it is written.
 
     Every number in its text is read from the files in ``results``, or is a definition: an equation, table,
@@ -129,6 +131,7 @@ def report_document(results: Path, report_dir: Path) -> Document:
     _amplitude_section(doc, results, facts, fig_dir)
     _integrator_section(doc, results, facts, fig_dir)
     add_seismic_section(doc, results, fig_dir)
+    add_posterior_section(doc, posterior_folders(results) if posteriors is None else posteriors, fig_dir)
 
     doc.heading("Check list")
     doc.table(checks, digits=5)

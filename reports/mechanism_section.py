@@ -93,7 +93,7 @@ def _profiles_figure(profiles: pd.DataFrame, facts: dict, out: Path) -> Path:
     return _save(fig, out)
 
 
-def _bands_figure(bands: pd.DataFrame, out: Path) -> Path:
+def bands_figure(bands: pd.DataFrame, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 5))
     inside = bands["inside"].astype(bool)
     ratio_low, ratio_high = bands["q05"] / bands["published"], bands["q95"] / bands["published"]
@@ -218,7 +218,7 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     )
     bands = pd.read_csv(results / "mechanism_bands.csv")
     doc.figure(
-        lambda: _bands_figure(bands, fig_dir / "mechanisms_bands.png"),
+        lambda: bands_figure(bands, fig_dir / "mechanisms_bands.png"),
         "Linearised 90 % bands of the defended model on every predicted number, as a ratio to the paper's value "
         "(green: the band holds it).",
     )

@@ -47,6 +47,6 @@ def scorecard(results: Path) -> pd.DataFrame:
     mechanism_facts = results / "mechanism_facts.json"
     if mechanisms.exists() and mechanism_facts.exists():
         summary = pd.read_csv(mechanisms)
-        what = "mechanisms meeting the target (rig kept, 80 numbers and Mexico City floor 5 predicted)"
+        what = "mechanisms meeting the target (rig kept, predictions and Mexico City floor 5 within it)"
         rows.append(_share(int(summary["meets_target"].astype(bool).sum()), len(summary), "mechanisms", what))
     return pd.DataFrame(rows, columns=["area", "passed", "made", "what is checked"])

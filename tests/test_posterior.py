@@ -270,3 +270,35 @@ def test_calibrate_samples_a_mechanism_around_its_fit(shared_records, tmp_path, 
     assert facts["identity"]["family"] == "mechanisms" and facts["constants"][-1] == "log gain"
     assert len(pd.read_csv(out / "posterior_bands.csv")) == 80
     assert "least-squares cost" in capsys.readouterr().err
+
+
+def test_the_report_includes_the_chains_beside_the_results(tmp_path):
+    """A calibrate folder beside the results is found and summarised; a converged one says so, a short one says not."""
+    import json
+
+    import pandas as pd
+
+    from mrptmd.reports.document import Document
+    from mrptmd.reports.posterior_section import add_posterior_section, posterior_folders
+
+    (tmp_path / "results").mkdir()
+    for name, r_hat in (("posterior_short", 1.8), ("posterior_long", 1.004)):
+        folder = tmp_path / name
+        folder.mkdir()
+        facts = {"model": name, "walkers": 8, "steps": 40, "discarded": 10, "acceptance": 0.4, "band_samples": 3}
+        facts |= {"coverage": 0.5, "runs_per_second": 12.0}
+        (folder / "posterior_facts.json").write_text(json.dumps(facts))
+        pd.DataFrame({"constant": ["log a"], "r_hat": [r_hat], "ess_bulk": [50.0]}).to_csv(
+            folder / "posterior_diagnostics.csv", index=False
+        )
+        bands = {"published": [1.0, 2.0], "q05": [0.5, 2.5], "q50": [0.9, 3.0], "q95": [1.5, 3.5], "inside": [1, 0]}
+        pd.DataFrame(bands).to_csv(folder / "posterior_bands.csv", index=False)
+    found = posterior_folders(tmp_path / "results")
+    assert [f.name for f in found] == ["posterior_long", "posterior_short"]
+    doc = Document("t")
+    add_posterior_section(doc, found, tmp_path / "figures")
+    text = " ".join(t for kind, t in doc.prose() if kind == "paragraph")
+    assert "posterior_long: 8 walkers x 40 steps" in text and "converged by R-hat" in text
+    assert "not converged (R-hat up to 1.80" in text and "hold 50 % of the judged" in text
+    doc.to_html()
+    assert len(list((tmp_path / "figures").glob("posterior_bands_*.png"))) == 2
