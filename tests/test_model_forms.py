@@ -159,3 +159,25 @@ def test_keeping_figure_6_means_both_ends_near_the_published_range():
     assert model_form_study.keeps_figure_6(2.18, 4.69)  # the derived element: 5 % and 2 % off
     assert not model_form_study.keeps_figure_6(2.19, 2.67)  # a 3 A resonance 42 % low
     assert not model_form_study.keeps_figure_6(1.9, 4.6)
+
+
+def test_candidates_fitted_as_dask_tasks_are_the_serial_fits(loaded_records):
+    """The pipeline fits the candidates on a Dask client: the same numbers as one after the other."""
+    from distributed import Client, LocalCluster
+
+    from mrptmd.validation.published.registry import load_published_tables
+
+    published = load_published_tables()
+    calibrated = {"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3}
+    chosen = [c for c in model_form_study.CANDIDATES if c.name in ("published", "torque_scale")]
+    args = (loaded_records, published, calibrated, 8, chosen, model_form_study.SETTINGS[:1])
+    serial = model_form_study.run_model_form_study(*args, log=lambda *_: None)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            tasks = model_form_study.run_model_form_study(*args, log=lambda *_: None, client=client)
+    pd.testing.assert_frame_equal(tasks["summary"], serial["summary"])
+    assert (
+        list(tasks["fits"])
+        == list(serial["fits"])
+        == ["published (zeta_1 held at 1 %)", "torque_scale (zeta_1 held at 1 %)"]
+    )

@@ -24,6 +24,7 @@ from mrptmd.validation.numerics import calibration as least_squares
 from mrptmd.validation.published import claims
 from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import cells
+from mrptmd.validation.studies.cluster import local_client
 from mrptmd.validation.studies.mechanism_problem import MECHANISMS, ProblemFactory
 
 MECHANISM_COLUMNS = (
@@ -393,36 +394,24 @@ def bands_table(problem, band: dict, model: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _local_client(workers: int):
-    from distributed import Client, LocalCluster
-
-    # One thread per worker: the compiled cores are single-threaded calls, and two processes use both cores.
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-    return Client(cluster)
-
-
 def write_mechanism_study(
     out_dir,
     records_folder,
     calibrated,
     settings=StudySettings(),
     client=None,
-    workers=2,
+    workers=None,
     mechanisms=MECHANISMS,
     log=print,
 ) -> dict:
     """The study into ``out_dir``: mechanisms.csv, mechanism_profiles.csv, the cells, tables, claims, bands, facts."""
     import json
 
-    own_client = client is None
-    client = _local_client(workers) if own_client else client
-    try:
+    if client is None:
+        with local_client(workers) as own:
+            study = run_mechanism_study(records_folder, calibrated, own, settings, mechanisms, log)
+    else:
         study = run_mechanism_study(records_folder, calibrated, client, settings, mechanisms, log)
-    finally:
-        if own_client:
-            cluster = client.cluster
-            client.close()
-            cluster.close()
     summary = study["summary"]
     summary.to_csv(out_dir / "mechanisms.csv", index=False)
     study["profiles"].to_csv(out_dir / "mechanism_profiles.csv", index=False)

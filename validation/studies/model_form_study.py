@@ -252,54 +252,80 @@ def judge(fit: dict, loaded, published) -> dict:
     }
 
 
-def run_model_form_study(
-    loaded, published, calibrated, max_evaluations=60, candidates=CANDIDATES, settings=SETTINGS, log=print
-) -> dict:
-    """Every candidate in every damping setting: the summary table, the per-cell profiles and each fit."""
+def candidate_fits(candidate, loaded, published, calibrated, max_evaluations=60, settings=SETTINGS, log=print):
+    """One candidate in every damping setting (the held setting first: its end point starts the free one); a task.
+
+    Returns (summary rows, profile rows, {label: (fit, verdict)}).
+    """
     summary, profiles, fits = [], [], {}
     nominal_f1 = identification.identify()["f_1_hz"]
-    for candidate in candidates:
-        held_x = None
-        for setting in settings:
-            starts = [_start(candidate, setting, calibrated, nominal_f1)]
-            if setting.zeta_free and held_x is not None:
-                starts.append(_held_to_free(held_x, candidate))  # the free fit can only improve on the held one
-            fit = calibrate(candidate, setting, loaded, published, starts, max_evaluations, log)
-            if not setting.zeta_free:
-                held_x = fit["x"]
-            verdict = judge(fit, loaded, published)
-            label = f"{candidate.name} ({setting.label})"
-            n_fitted = len(BUILDING_FREE) + setting.zeta_free + len(candidate.free)
-            device = fit["device"]
-            summary.append(
-                {
-                    "model": label,
-                    "n_fitted": n_fitted,
-                    "fitted_on": "El Centro passive-off and passive-on, Tables 1-2 (40 numbers)",
-                    "calibration_misfit": verdict["calibration_misfit"],
-                    "prediction_misfit": verdict["prediction_misfit"],
-                    "largest_prediction_error_pct": verdict["largest_prediction_error_pct"],
-                    "resonance_0A_hz": (low := float((ends := rig.resonances(device, (0.0, 3.0)))[0])),
-                    "resonance_3A_hz": (high := float(ends[1])),
-                    "claims_held": cells.claims_held(verdict["claims"]),
-                    "keeps_figure_6": keeps_figure_6(low, high),
-                    "form": candidate.name,
-                    "damping": setting.label,
-                    "aicc": cells.aicc(fit["cost"], 2 * 20, n_fitted),
-                    "zeta_1": fit["design"]["zeta_1"],
-                    "f_1_hz": fit["design"]["f_1_hz"],
-                    "first_storey_ratio": fit["design"]["first_storey_ratio"],
-                    "gain": fit["gain"],
-                    "device_constants": "; ".join(
-                        f"{name} = {getattr(device, name):.4g}" for name, *_ in candidate.free
-                    )
-                    or "none",
-                    "evaluations": fit["evaluations"],
-                }
-            )
-            for row in verdict["rows"]:
-                profiles.append({"model": label, **row})
-            fits[label] = (fit, verdict)
+    held_x = None
+    for setting in settings:
+        starts = [_start(candidate, setting, calibrated, nominal_f1)]
+        if setting.zeta_free and held_x is not None:
+            starts.append(_held_to_free(held_x, candidate))  # the free fit can only improve on the held one
+        fit = calibrate(candidate, setting, loaded, published, starts, max_evaluations, log)
+        if not setting.zeta_free:
+            held_x = fit["x"]
+        verdict = judge(fit, loaded, published)
+        label = f"{candidate.name} ({setting.label})"
+        n_fitted = len(BUILDING_FREE) + setting.zeta_free + len(candidate.free)
+        device = fit["device"]
+        summary.append(
+            {
+                "model": label,
+                "n_fitted": n_fitted,
+                "fitted_on": "El Centro passive-off and passive-on, Tables 1-2 (40 numbers)",
+                "calibration_misfit": verdict["calibration_misfit"],
+                "prediction_misfit": verdict["prediction_misfit"],
+                "largest_prediction_error_pct": verdict["largest_prediction_error_pct"],
+                "resonance_0A_hz": (low := float((ends := rig.resonances(device, (0.0, 3.0)))[0])),
+                "resonance_3A_hz": (high := float(ends[1])),
+                "claims_held": cells.claims_held(verdict["claims"]),
+                "keeps_figure_6": keeps_figure_6(low, high),
+                "form": candidate.name,
+                "damping": setting.label,
+                "aicc": cells.aicc(fit["cost"], 2 * 20, n_fitted),
+                "zeta_1": fit["design"]["zeta_1"],
+                "f_1_hz": fit["design"]["f_1_hz"],
+                "first_storey_ratio": fit["design"]["first_storey_ratio"],
+                "gain": fit["gain"],
+                "device_constants": "; ".join(f"{name} = {getattr(device, name):.4g}" for name, *_ in candidate.free)
+                or "none",
+                "evaluations": fit["evaluations"],
+            }
+        )
+        for row in verdict["rows"]:
+            profiles.append({"model": label, **row})
+        fits[label] = (fit, verdict)
+    return summary, profiles, fits
+
+
+def _quiet(*_args, **_kwargs):
+    """A task's log: its lines would print on a worker, so the study reports each candidate when it is gathered."""
+
+
+def run_model_form_study(
+    loaded, published, calibrated, max_evaluations=60, candidates=CANDIDATES, settings=SETTINGS, log=print, client=None
+) -> dict:
+    """Every candidate in every damping setting: the summary table, the per-cell profiles and each fit.
+
+    With a Dask ``client`` the candidates are fitted as independent tasks (the same fits, in the same order).
+    """
+    arguments = [(c, loaded, published, calibrated, max_evaluations, settings) for c in candidates]
+    if client is None:
+        results = [candidate_fits(*args, log=log) for args in arguments]
+    else:
+        futures = [client.submit(candidate_fits, *args, log=_quiet, pure=False) for args in arguments]
+        results = client.gather(futures)
+        for summary_rows, *_ in results:
+            for row in summary_rows:
+                log(f"[model forms] {row['model']}: {row['evaluations']} evaluations")
+    summary, profiles, fits = [], [], {}
+    for summary_rows, profile_rows, candidate_fits_ in results:
+        summary += summary_rows
+        profiles += profile_rows
+        fits.update(candidate_fits_)
     return {"summary": pd.DataFrame(summary), "profiles": pd.DataFrame(profiles), "fits": fits}
 
 
@@ -380,6 +406,7 @@ def write_model_form_study(
     settings=SETTINGS,
     constant_current_step_a=0.1,
     calibration_evaluations=calibration.MAX_EVALUATIONS,
+    client=None,
 ) -> dict:
     """The study into ``out_dir``, then the best model's resonance map, current law and controller study."""
     import json
@@ -391,7 +418,7 @@ def write_model_form_study(
         log("[model forms] skipped: needs the El Centro and Mexico City records")
         return {}
     published = load_published_tables()
-    study = run_model_form_study(loaded, published, calibrated, max_evaluations, candidates, settings, log)
+    study = run_model_form_study(loaded, published, calibrated, max_evaluations, candidates, settings, log, client)
     summary, profiles = study["summary"], study["profiles"]
     summary.to_csv(out_dir / "model_forms.csv", index=False)
     profiles.to_csv(out_dir / "model_form_profiles.csv", index=False)

@@ -18,6 +18,7 @@ from mrptmd.validation.building import calibration
 from mrptmd.validation.building.records import NO_RECORDS
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import controller_study, mechanism_study, model_form_study, seismic_study
+from mrptmd.validation.studies.cluster import local_client
 from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study
 from mrptmd.validation.studies.provenance import write_provenance
 
@@ -91,22 +92,9 @@ def run_pipeline(results: Path, settings: PipelineSettings, overrides: dict, rec
             controller_study.write_controller_study(
                 results, records, calibrated, settings.controller_scales, settings.constant_current_step_a, log
             )
-        with clock("model-form study"):
-            facts["model_forms"] = model_form_study.write_model_form_study(
-                results,
-                records,
-                calibrated,
-                max_evaluations=settings.model_form_evaluations,
-                map_currents=settings.model_form_map_currents,
-                map_amplitudes_mm=settings.model_form_map_amplitudes_mm,
-                controller_scales=settings.model_form_controller_scales,
-                calibration_evaluations=settings.calibration_evaluations,
-                log=log,
-            )
-        with clock("mechanism study"):
-            facts["mechanisms"] = mechanism_study.write_mechanism_study(
-                results, folder, calibrated, settings.mechanisms, log=log
-            )
+        # One cluster for the studies' independent fits, started once (its workers load the compiled cores once).
+        with local_client() as client:
+            _fit_studies(results, settings, records, folder, calibrated, client, clock, facts, log)
     else:
         log(NO_RECORDS)
     # JSON, not CSV: every CSV of a run is the same bytes for the same inputs, and wall times are not.
@@ -118,3 +106,24 @@ def run_pipeline(results: Path, settings: PipelineSettings, overrides: dict, rec
         settings={"quick": settings.quick, "overrides": overrides},
     )
     return facts
+
+
+def _fit_studies(results, settings, records, folder, calibrated, client, clock, facts, log):
+    """The model-form and mechanism studies, their fits as tasks on ``client``."""
+    with clock("model-form study"):
+        facts["model_forms"] = model_form_study.write_model_form_study(
+            results,
+            records,
+            calibrated,
+            max_evaluations=settings.model_form_evaluations,
+            map_currents=settings.model_form_map_currents,
+            map_amplitudes_mm=settings.model_form_map_amplitudes_mm,
+            controller_scales=settings.model_form_controller_scales,
+            calibration_evaluations=settings.calibration_evaluations,
+            log=log,
+            client=client,
+        )
+    with clock("mechanism study"):
+        facts["mechanisms"] = mechanism_study.write_mechanism_study(
+            results, folder, calibrated, settings.mechanisms, client=client, log=log
+        )
