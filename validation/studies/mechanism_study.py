@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from mrptmd.validation.building import calibration
+from mrptmd.validation.building import calibration, identification
 from mrptmd.validation.device import rig
 from mrptmd.validation.numerics import calibration as least_squares
 from mrptmd.validation.published import claims
@@ -57,24 +57,17 @@ class StudySettings:
     # Residual calls per start (finite differences too), and per profile point; never fewer than one Jacobian's.
     evaluations: int = 150
     profile_evaluations: int = 30
-    starts: int = 2
+    starts: int = 2  # buildings the simplest mechanism starts from (its children start from it)
 
 
 def _buildings(calibrated: dict, count: int) -> list[dict]:
     """Starting buildings: the seismic study's calibrated one, then the building calibration's other starts."""
-    out = [calibrated]
-    nominal_f1 = None
-    for f_factor, ratio, zeta, gain in calibration.STARTS[1:]:
-        if len(out) >= count:
-            break
-        if nominal_f1 is None:
-            from mrptmd.validation.building import identification
-
-            nominal_f1 = identification.identify()["f_1_hz"]
-        out.append(
-            {"f_1_hz": nominal_f1 * f_factor, "first_storey_ratio": ratio, "zeta_1": zeta, "amplitude_factor": gain}
-        )
-    return out[:count]
+    nominal_f1 = identification.identify()["f_1_hz"]
+    others = [
+        {"f_1_hz": nominal_f1 * f_factor, "first_storey_ratio": ratio, "zeta_1": zeta, "amplitude_factor": gain}
+        for f_factor, ratio, zeta, gain in calibration.STARTS[1:]
+    ]
+    return [calibrated, *others][:count]
 
 
 def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int, *parents: dict) -> dict:
