@@ -197,3 +197,22 @@ def test_a_small_study_writes_every_file_and_its_report_section(shared_records, 
     doc.to_html()  # figures are drawn when the document is written
     assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == 4
     assert replace(settings, starts=2).starts == 2
+
+
+def test_an_unreachable_damping_form_is_a_large_residual_as_in_residuals_batch(loaded_records, monkeypatch):
+    """A zeta_2 no storey dampers reach is a large cell residual, never an exception that ends the fit; the rig rows
+    are the device's own in both paths (the rig does not see the building)."""
+    from mrptmd.validation.building import identification
+
+    problem = MechanismProblem(BY_NAME["two_mode_damping"], loaded_records)
+    x = problem.start(CALIBRATED)
+
+    def unreachable(*args, **kwargs):
+        raise identification.UnreachableDamping("zeta_2 unreachable (test)")
+
+    monkeypatch.setattr(identification, "design", unreachable)
+    r = problem.residuals(x)
+    np.testing.assert_array_equal(r[:40], mechanism_problem.NON_FINITE_RESIDUAL / mechanism_problem.CELL_SCALE)
+    f0, f25, f3 = rig.resonances(DeviceForm(), (0.0, 2.5, 3.0))
+    np.testing.assert_allclose(r[40:], [(f0 - 2.3) / 0.05, (f3 - 4.6) / 0.05, (f3 - f25) / 0.05], rtol=1e-9)
+    np.testing.assert_array_equal(problem.residuals_batch(x[None, :])[0], r)

@@ -257,11 +257,17 @@ class MechanismProblem:
         point = [known.get(name, math.log(fill.get(name, 1.0))) for name in self.names]
         return np.clip(point, self.low, self.high)
 
+    def device(self, x) -> DeviceForm:
+        """The device at ``x`` alone: the rig needs nothing else, so it is there where the building cannot be built."""
+        values = dict(zip(self.names, np.exp(np.asarray(x, dtype=float)), strict=True))
+        return DeviceForm(self.mechanism.form, **{c[0]: float(values[c[0]]) for c in self.mechanism.device})
+
     def unpack(self, x) -> Model:
         values = dict(zip(self.names, np.exp(np.asarray(x, dtype=float)), strict=True))
         f_factor, ratio, zeta, gain = (values.pop(n) for n in calibration.NAMES)
-        device_names = [c[0] for c in self.mechanism.device]
-        device = DeviceForm(self.mechanism.form, **{n: float(values.pop(n)) for n in device_names})
+        device = self.device(x)
+        for c in self.mechanism.device:
+            values.pop(c[0])
         if "zeta_2_ratio" in values:
             values["zeta_2"] = values.pop("zeta_2_ratio") * zeta
         chain = replace(IDEAL_CHAIN, **self.mechanism.fixed_chain, **{n: float(v) for n, v in values.items()})
@@ -312,7 +318,7 @@ class MechanismProblem:
 
     def rig_residuals(self, x) -> np.ndarray:
         """(f_0A - 2.3, f_3A - 4.6, f_3A - f_2.5A) over their stated precision."""
-        f = self.resonances(self.unpack(x))
+        f = dict(zip(RIG_CURRENTS_A, self._resonances(self.device(x)), strict=True))
         ours = (f[0.0], f[3.0], f[3.0] - f[2.5])
         return np.array([(o - value) / tol for o, (value, tol) in zip(ours, self.rig_targets, strict=True)])
 
@@ -329,6 +335,8 @@ class MechanismProblem:
         every = [self._model_or_none(x) for x in xs]
         built = [i for i, m in enumerate(every) if m is not None]  # an unreachable damping form: its row is refused
         out = np.full((len(xs), self.n_data), NON_FINITE_RESIDUAL / self.cell_scale)
+        for row in set(range(len(xs))) - set(built):  # the rig is the device's alone: as ``residuals`` gives it
+            out[row, len(self.fitted) :] = self.rig_residuals(xs[row])
         if not built:
             return out
         models = [every[i] for i in built]
