@@ -489,6 +489,7 @@ def _default_results() -> str | None:
 
 def _calibrate(args) -> int:
     from mrptmd.validation.building.records import NO_RECORDS, records_dir
+    from mrptmd.validation.numerics import posterior
     from mrptmd.validation.studies import model_form_study, posterior_study
 
     if args.family == "mechanisms":
@@ -517,6 +518,8 @@ def _calibrate(args) -> int:
         raise InputError(f"--steps {args.steps}: allowed >= 1")
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise InputError(f"--workers {args.workers}: allowed 1-256")
+    if not 0 <= args.seed <= posterior.MAX_SEED:  # before the optimum: NumPy's RandomState refuses it only after that
+        raise InputError(f"--seed {args.seed}: allowed 0-{posterior.MAX_SEED}")
     if args.workers is not None and args.scheduler:
         raise InputError("--workers with --scheduler: the scheduler's workers are used; give one of them")
     folder = records_dir(args.records)

@@ -181,6 +181,8 @@ def test_calibrate_refuses_bad_model_form_input_naming_it_and_its_range(argv, me
         (["--model", "bakclash", "--walkers", "12", "--steps", "2"], "did you mean 'backlash'"),
         (["--model", "published", "--zeta-free", "--walkers", "8", "--steps", "2"], "a mechanism always fits zeta_1"),
         (["--model", "published", "--walkers", "8", "--steps", "2", "--from-results", "nowhere"], "no mechanism_facts"),
+        (["--model", "published", "--walkers", "8", "--steps", "2", "--seed", "-1"], "--seed -1: allowed 0-4294967295"),
+        (["--model", "published", "--walkers", "8", "--steps", "2", "--seed", str(2**32)], "allowed 0-4294967295"),
     ],
 )
 def test_calibrate_refuses_bad_input_naming_it_and_its_range(argv, message, tmp_path, capsys):
@@ -302,3 +304,9 @@ def test_the_report_includes_the_chains_beside_the_results(tmp_path):
     assert "not converged (R-hat up to 1.80" in text and "hold 50 % of the judged" in text
     doc.to_html()
     assert len(list((tmp_path / "figures").glob("posterior_bands_*.png"))) == 2
+
+
+def test_sample_refuses_a_seed_numpy_cannot_take(tmp_path):
+    with pytest.raises(InputError, match="seed -1: allowed 0-4294967295"):
+        posterior.sample(Linear(), 8, 2, tmp_path / "chain.h5", seed=-1)
+    assert not (tmp_path / "chain.h5").exists()

@@ -40,6 +40,7 @@ from mrptmd.errors import InputError
 
 BAND = 0.90  # the central share of the prediction bands
 CHAIN_GROUP = "mcmc"  # emcee's group in the chain file
+MAX_SEED = 2**32 - 1  # the largest seed np.random.RandomState takes
 IDENTITY_ATTR = "mrptmd_identity"  # what the chain is of (JSON), on the chain file's root
 BALL = 1e-3  # the starting ball's radius, a share of each constant's bounds
 
@@ -312,6 +313,8 @@ def sample(
         raise InputError(f"walkers {walkers}: allowed >= {2 * k} (twice the {k} fitted constants)")
     if steps < 1:
         raise InputError(f"steps {steps}: allowed >= 1")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"seed {seed!r}: allowed 0-{MAX_SEED} (an integer, NumPy's RandomState seeds)")
     path = Path(chain_path)
     full_identity = {**(identity or {}), "names": list(problem.names), "walkers": int(walkers)}
     try:
