@@ -173,7 +173,10 @@ def _constants_paragraph(facts: dict) -> str:
         + "; ".join(parts)
         + ". "
         f"Its linearised 90 % bands hold {100 * facts['band_coverage']:.0f} % of the {facts['predicted_cells']} "
-        "published predicted values."
+        "published predicted values from the constants' uncertainty alone, and "
+        f"{100 * facts['predictive_coverage']:.0f} % with a cell's scatter about the model as the fit shows it "
+        f"(a log-ratio standard deviation of {facts['cell_scatter']:.3f}); a band that held the paper's values at its "
+        "nominal rate would hold about nine in ten."
     )
 
 

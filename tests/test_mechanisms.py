@@ -42,9 +42,20 @@ def test_new_device_constants_are_refused_by_name(fields, name):
         DeviceForm("backlash", **fields)
 
 
-def test_the_play_and_the_creep_go_with_the_slider_only():
-    with pytest.raises(InputError, match="Jenkin slider only"):
-        DeviceForm("bouc_wen", exponent=2.0, gap_rad=0.01)
+@pytest.mark.parametrize(
+    ("form", "fields", "message"),
+    [
+        ("bouc_wen", {"exponent": 2.0, "gap_rad": 0.01}, "'bouc_wen' has no gap_rad"),
+        ("published", {"gap_rad": 0.1}, "'published' has no gap_rad"),
+        ("published", {"kappa": 0.3}, "'published' has no kappa"),
+        ("backlash", {"creep_damping_nms": 1.0}, "'backlash' has no creep_damping_nms"),
+        ("rate_dependent", {"creep_damping_nms_per_a": 5.0}, "without creep_damping_nms"),
+    ],
+)
+def test_a_form_runs_as_its_name_says(form, fields, message):
+    """A constant the form does not have is refused: it would otherwise run as another form."""
+    with pytest.raises(InputError, match=message):
+        DeviceForm(form, **fields)
 
 
 def test_a_play_softens_the_3a_rig_resonance_and_the_creep_rate_follows_its_dashpot():
@@ -133,8 +144,11 @@ def test_laplace_covariance_and_bands_are_the_linear_ones(rng):
     r = toy.residuals(x)
     covariance = (r @ r) / 28 * np.linalg.inv(toy.a.T @ toy.a)
     np.testing.assert_allclose(out["covariance"], covariance, rtol=1e-5)
-    expected = 1.6448536269514722 * np.sqrt(np.einsum("ij,jk,ik->i", toy.c, covariance, toy.c))
-    np.testing.assert_allclose(out["band"], expected, rtol=1e-5)
+    variance = np.einsum("ij,jk,ik->i", toy.c, covariance, toy.c)
+    np.testing.assert_allclose(out["band"], 1.6448536269514722 * np.sqrt(variance), rtol=1e-5)
+    # the predictive band adds the residuals' own scatter (the toy's residuals are its cells: a scale of 1)
+    s2 = (r @ r) / 28
+    np.testing.assert_allclose(out["predictive_band"], 1.6448536269514722 * np.sqrt(variance + s2), rtol=1e-5)
 
 
 def test_profile_points_stay_inside_the_bounds_and_skip_the_optimum(rng):

@@ -228,7 +228,7 @@ def test_bad_damping_forms_are_refused_naming_them():
 
 def test_a_cutoff_above_the_nyquist_frequency_is_refused_naming_both(building):
     dt = 0.005  # a 0.02 s record at 1:4: Nyquist 100 Hz
-    for name in ("table_hz", "sensor_hz"):
+    for name in ("table_hz", "sensor_hz", "table_highpass_hz"):
         chain = TestChain(**{name: 150.0})
         with pytest.raises(InputError, match=rf"{name} = 150 Hz .*Nyquist frequency 100 Hz"):
             chain.table_acceleration(dt, np.zeros(10))
@@ -286,3 +286,5 @@ def test_joint_friction_damps_a_run_and_is_refused_where_the_model_is_linear(bui
     # the stiffer the friction, the more RK4 substeps, in powers of two (each count is a compiled core)
     counts = [simulation._friction_substeps(building, 0.005, f) for f in (0.0, 0.2, 1.0, 5.0)]
     assert counts[0] == 0 and counts == sorted(counts) and all(c & (c - 1) == 0 for c in counts[1:])
+    with pytest.raises(InputError, match=r"joint_friction_n = 1e\+06 N needs .* substeps .*allowed up to"):
+        simulation.simulate(record, "passive_off", building, chain=TestChain(joint_friction_n=1e6))

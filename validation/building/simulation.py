@@ -183,7 +183,14 @@ def _friction_substeps(p_building, dt: float, friction_n: float) -> int:
         return 0
     m_f = float(np.asarray(p_building)[generated_building.PARAM_NAMES.index("m_f")])
     needed = max(1.0, dt * 2 * friction_n / (JOINT_SLIP_SPEED * m_f))
-    return int(2 ** np.ceil(np.log2(needed)))
+    substeps = int(2 ** np.ceil(np.log2(needed)))
+    if substeps > MAX_SUBSTEPS:
+        raise InputError(
+            f"joint_friction_n = {friction_n:g} N needs {substeps} RK4 substeps per record interval of {dt:g} s, more "
+            f"than {MAX_SUBSTEPS}: a friction that large holds the {m_f:g} kg floors still (allowed up to "
+            f"{MAX_SUBSTEPS * JOINT_SLIP_SPEED * m_f / (2 * dt):.3g} N here)"
+        )
+    return substeps
 
 
 def prepare(

@@ -166,7 +166,7 @@ class TestChain:
     def check_sample_spacing(self, dt: float) -> None:
         """Refuse a filter cutoff above the Nyquist frequency of a run sampled at ``dt`` [s]: it cannot be resolved."""
         nyquist = 0.5 / dt
-        for name in ("table_hz", "sensor_hz"):
+        for name in ("table_hz", "sensor_hz", "table_highpass_hz"):
             value = getattr(self, name)
             if math.isfinite(value) and value > nyquist:
                 raise InputError(

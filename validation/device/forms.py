@@ -27,6 +27,21 @@ FORMS = (
     "backlash_rate_dependent",
 )
 LAWS = ("jenkin", "bouc_wen")
+_SCALE = ("kappa", "torque_offset_nm")
+_CREEP = ("creep_damping_nms", "creep_damping_nms_per_a")
+# The constants each form has: a constant set away from its default on a form without it is refused, so that a form
+# runs as its name says (a "published" form with a play would run as backlash).
+FORM_CONSTANTS = {
+    "published": (),
+    "torque_scale": _SCALE,
+    "compliance": ("carrier_stiffness_nm_per_rad",),
+    "bouc_wen": ("exponent",),
+    "torque_scale_compliance": (*_SCALE, "carrier_stiffness_nm_per_rad"),
+    "backlash": ("gap_rad",),
+    "rate_dependent": _CREEP,
+    "backlash_torque_scale": ("gap_rad", *_SCALE),
+    "backlash_rate_dependent": ("gap_rad", *_CREEP),
+}
 N_DEVICE = len(mr_torque.PARAM_NAMES)
 # Beyond this exponent the Bouc-Wen element is the Jenkin element (transmissibility within 1e-6 at n = 200, tested)
 # while its update grows stiff in the normalised torque: larger exponents run the Jenkin return map itself.
@@ -62,8 +77,22 @@ class DeviceForm:
                 raise InputError(f"{label} = {value!r}: allowed {bracket}{low:g}, inf)")
         if math.isinf(self.gap_rad):
             raise InputError(f"gap_rad = {self.gap_rad!r}: allowed [0, inf), a finite play")
-        if self.law == "bouc_wen" and (self.gap_rad > 0 or self.creeps):
-            raise InputError("the gear play and the pre-yield creep go with the Jenkin slider only (exponent > 200)")
+        defaults = DeviceForm.__dataclass_fields__
+        foreign = [
+            name
+            for name in defaults
+            if name != "name"
+            and name not in FORM_CONSTANTS[self.name]
+            and getattr(self, name) != defaults[name].default
+        ]
+        if foreign:
+            has = ", ".join(FORM_CONSTANTS[self.name]) or "none"
+            raise InputError(f"device form {self.name!r} has no {', '.join(foreign)} (its constants: {has})")
+        if self.creep_damping_nms_per_a > 0 and not self.creeps:
+            raise InputError(
+                f"creep_damping_nms_per_a = {self.creep_damping_nms_per_a!r} without creep_damping_nms: the dashpot "
+                "c_a + c_b*I needs its c_a (allowed (0, inf))"
+            )
 
     @property
     def law(self) -> str:

@@ -2,10 +2,13 @@
 
 Figure 6 sets the simulated resonance-current curve beside the rig's measured one (both about 2.3 Hz at 0 A and
 4.6 Hz at 3 A, saturating above 2.5 A). A calibration needs these peaks for many devices, and needs them smooth in
-the device's constants (a forward-difference Jacobian cannot see through a 0.01 Hz staircase), so every current
-is swept in one batch of the compiled shooting core (threads on every core): a 0.1 Hz grid over ``BAND_HZ``, then
-0.02 Hz around each peak, and the vertex of the parabola through the finest peak and its neighbours. A peak at the
-top of the band (a device stiffer than any the rig saw) is swept again over ``WIDE_BAND_HZ``, Figure 5's range.
+the device's constants (a forward-difference Jacobian cannot see through a 0.01 Hz staircase) and a function of the
+device alone (a fit's residual must not depend on which device was evaluated before). So every current is swept in
+one batch of the compiled shooting core (threads on every core): a coarse grid over ``BAND_HZ`` at
+``COARSE_STEPS_PER_CYCLE`` finds the highest peak (a response may have several: superharmonics, and the play's), a
+fine grid on absolute multiples of ``FINE_STEP_HZ`` within a coarse step of it at the full step count refines it,
+and the vertex of the parabola through the fine peak and its neighbours is the resonance. A peak at the top of the
+band (a device stiffer than any the rig saw) is swept again over ``WIDE_BAND_HZ``, Figure 5's range.
 """
 
 from __future__ import annotations
@@ -18,44 +21,23 @@ from mrptmd.validation.device.sine import sine_response
 RIG_AMPLITUDE_M = 0.01  # Figures 5-6: 10 mm base amplitude
 BAND_HZ = (1.0, 8.0)  # the rig's resonances (2.3-4.6 Hz) with room either side: the calibrations' many sweeps
 WIDE_BAND_HZ = (1.0, 12.0)  # Figure 5's sweep
-COARSE_STEP_HZ, FINE_STEP_HZ = 0.1, 0.02
+COARSE_STEP_HZ, FINE_STEP_HZ = 0.2, 0.02
+# The coarse sweep only ranks the peaks: half the fine sweep's RK4 steps per cycle moves a peak's height by far less
+# than the 0.2 Hz grid does (the transmissibility agrees to about 1e-4 with the 200-step one), at half the cost.
+COARSE_STEPS_PER_CYCLE = 100
 
 
-def _peaks(frequencies: np.ndarray, response: np.ndarray) -> np.ndarray:
-    return frequencies[np.arange(frequencies.shape[0]), np.argmax(response, axis=1)]
-
-
-def resonances(
-    device: DeviceForm = PUBLISHED, currents=(0.0, 3.0), amplitude_m=RIG_AMPLITUDE_M, p=None, hint=None
-) -> np.ndarray:
-    """The absolute-transmissibility resonance [Hz] at each current, shape (len(currents),).
-
-    ``hint`` (one frequency per current, e.g. the resonances of a nearby device in a calibration) skips the coarse
-    sweep: the fine grid is absolute (multiples of ``FINE_STEP_HZ``), so a window around the hint that holds the
-    fine peak inside it gives the very vertex the full sweep gives; a peak on the window's edge sweeps in full.
-    """
+def resonances(device: DeviceForm = PUBLISHED, currents=(0.0, 3.0), amplitude_m=RIG_AMPLITUDE_M, p=None) -> np.ndarray:
+    """The absolute-transmissibility resonance [Hz] at each current, shape (len(currents),)."""
     currents = np.atleast_1d(np.asarray(currents, dtype=float))
-    if hint is not None:
-        vertex = _vertex(np.asarray(hint, dtype=float), currents, amplitude_m, p, device, edge_ok=False)
-        if vertex is not None:
-            return vertex
     peak = _coarse_peaks(BAND_HZ, currents, amplitude_m, p, device)
     if np.any(peak >= BAND_HZ[1] - 1e-9):
         peak = _coarse_peaks(WIDE_BAND_HZ, currents, amplitude_m, p, device)
-    return _vertex(peak, currents, amplitude_m, p, device, edge_ok=True)
-
-
-def _vertex(centre, currents, amplitude_m, p, device, edge_ok: bool):
-    """The parabola's vertex at the fine grid's peak within ``COARSE_STEP_HZ`` of ``centre``; None where the peak is
-    on the window's edge and ``edge_ok`` is False."""
     half = int(round(COARSE_STEP_HZ / FINE_STEP_HZ))
-    index = np.round(centre / FINE_STEP_HZ).astype(int)[:, None] + np.arange(-half, half + 1)[None, :]
+    index = np.round(peak / FINE_STEP_HZ).astype(int)[:, None] + np.arange(-half, half + 1)[None, :]
     fine = np.clip(np.round(index * FINE_STEP_HZ, 6), WIDE_BAND_HZ[0], WIDE_BAND_HZ[1])
     response = _response(fine, currents, amplitude_m, p, device)
-    k = np.argmax(response, axis=1)
-    if not edge_ok and np.any((k == 0) | (k == fine.shape[1] - 1)):
-        return None
-    k = np.clip(k, 1, fine.shape[1] - 2)
+    k = np.clip(np.argmax(response, axis=1), 1, fine.shape[1] - 2)
     rows = np.arange(currents.size)
     left, middle, right = (response[rows, k + j] for j in (-1, 0, 1))
     curvature = left - 2 * middle + right
@@ -67,10 +49,13 @@ def _vertex(centre, currents, amplitude_m, p, device, edge_ok: bool):
 def _coarse_peaks(band, currents, amplitude_m, p, device) -> np.ndarray:
     coarse = np.round(np.arange(band[0], band[1] + 1e-9, COARSE_STEP_HZ), 6)
     grid = np.broadcast_to(coarse, (currents.size, coarse.size))
-    return _peaks(grid, _response(grid, currents, amplitude_m, p, device))
+    response = _response(grid, currents, amplitude_m, p, device, COARSE_STEPS_PER_CYCLE)
+    return grid[np.arange(grid.shape[0]), np.argmax(response, axis=1)]
 
 
-def _response(frequencies, currents, amplitude_m, p, device) -> np.ndarray:
+def _response(frequencies, currents, amplitude_m, p, device, steps_per_cycle=None) -> np.ndarray:
     current = np.broadcast_to(currents[:, None], frequencies.shape)
-    result = sine_response(frequencies.ravel(), current.ravel(), amplitude_m, p, device=device)
+    result = sine_response(
+        frequencies.ravel(), current.ravel(), amplitude_m, p, device=device, steps_per_cycle=steps_per_cycle
+    )
     return result.absolute_transmissibility.reshape(frequencies.shape)

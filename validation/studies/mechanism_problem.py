@@ -230,7 +230,6 @@ class MechanismProblem:
         self.nominal_f1 = identification.identify()["f_1_hz"]
         self.controller = StftController()
         self._resonances = lru_cache(maxsize=256)(self._resonances_uncached)
-        self._last_resonances = None
 
     @property
     def n_data(self) -> int:
@@ -275,10 +274,7 @@ class MechanismProblem:
         return Model(design, float(gain), device, chain)
 
     def _resonances_uncached(self, device: DeviceForm) -> tuple[float, ...]:
-        # The last device's resonances as the hint: a calibration moves the device a little at a time.
-        found = rig.resonances(device, RIG_CURRENTS_A, hint=self._last_resonances)
-        self._last_resonances = found
-        return tuple(float(f) for f in found)
+        return tuple(float(f) for f in rig.resonances(device, RIG_CURRENTS_A))
 
     def resonances(self, model: Model) -> dict[float, float]:
         """The rig's 10 mm resonances [Hz] at ``RIG_CURRENTS_A`` (cached: the building's constants do not move them)."""

@@ -218,8 +218,19 @@ def laplace(problem, x, diff_step: float = calibration.DIFF_STEP) -> dict:
     se = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         correlation = covariance / np.outer(se, se)
-    band = QUANTILE_90 * np.sqrt(np.clip(np.einsum("ij,jk,ik->i", jac_p, covariance, jac_p), 0.0, None))
-    return {"covariance": covariance, "se": se, "correlation": correlation, "predictions": p0, "band": band}
+    variance = np.clip(np.einsum("ij,jk,ik->i", jac_p, covariance, jac_p), 0.0, None)
+    # A new table cell scatters about the model as the fitted ones do: s in the residuals' units, a cell's log-ratio
+    # being its residual times the problem's cell scale. The predictive band adds that scatter to the constants'.
+    scatter = math.sqrt(s2) * getattr(problem, "cell_scale", 1.0)
+    return {
+        "covariance": covariance,
+        "se": se,
+        "correlation": correlation,
+        "predictions": p0,
+        "band": QUANTILE_90 * np.sqrt(variance),
+        "predictive_band": QUANTILE_90 * np.sqrt(variance + scatter**2),
+        "scatter": scatter,
+    }
 
 
 def profile_point(factory: ProblemFactory, x_opt, index: int, value: float, evaluations: int) -> dict:
@@ -363,12 +374,14 @@ def per_table_errors(rows: pd.DataFrame) -> pd.DataFrame:
 
 
 def bands_table(problem, band: dict, model: str) -> pd.DataFrame:
-    """The defended mechanism's linearised 90 % band on every predicted cell, and whether it holds the paper's value."""
+    """The defended mechanism's linearised 90 % bands on every predicted cell (the constants' uncertainty alone, and
+    with a cell's scatter about the model as the fit shows it), and whether each holds the paper's value."""
     rows = []
-    for (key, quantity, floor, theirs), centre, half in zip(
-        problem.predicted, band["predictions"], band["band"], strict=True
+    for (key, quantity, floor, theirs), centre, half, wide in zip(
+        problem.predicted, band["predictions"], band["band"], band["predictive_band"], strict=True
     ):
         low, high = float(np.exp(centre - half)), float(np.exp(centre + half))
+        wide_low, wide_high = float(np.exp(centre - wide)), float(np.exp(centre + wide))
         rows.append(
             {
                 "model": model,
@@ -381,6 +394,9 @@ def bands_table(problem, band: dict, model: str) -> pd.DataFrame:
                 "q05": low,
                 "q95": high,
                 "inside": bool(low <= theirs <= high),
+                "predictive_q05": wide_low,
+                "predictive_q95": wide_high,
+                "inside_predictive": bool(wide_low <= theirs <= wide_high),
                 "method": "Laplace (Gauss-Newton, linearised)",
             }
         )
@@ -447,6 +463,8 @@ def write_mechanism_study(
             for k, n in enumerate(names)
         ],
         "band_coverage": float(bands["inside"].mean()),
+        "predictive_coverage": float(bands["inside_predictive"].mean()),
+        "cell_scatter": float(band["scatter"]),
         # Set when a profile point lay below the first fit's end and the defended model was fitted again from it.
         "refit_from_profile": study["outcomes"][best].get("refit_from_profile"),
         "settings": {
