@@ -142,7 +142,7 @@ def test_a_diverged_run_is_refused_naming_it(loaded_records, building_p):
         batch.simulate_batch(loaded_records["elcentro"], "passive_off", p, [1.0, 1.3])
 
 
-@pytest.mark.parametrize("name", ["published", "backlash_table", "rate_dependent"])
+@pytest.mark.parametrize("name", ["published", "table_tracking", "backlash_rate_dependent", "joint_friction"])
 def test_residuals_batch_is_residuals_row_by_row(loaded_records, name):
     """Points around a calibrated building, one of them stiff enough (f_factor 2) to need 3 RK4 substeps where the
     others need 2: the batch groups the rows by substeps, so every row is its residuals(x)."""

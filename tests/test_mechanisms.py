@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from mrptmd.errors import InputError
+from mrptmd.validation.building import identification
 from mrptmd.validation.device import rig
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
@@ -21,7 +22,8 @@ from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProble
 
 @pytest.fixture(scope="module")
 def problems(loaded_records):
-    return {name: MechanismProblem(BY_NAME[name], loaded_records) for name in ("published", "backlash_table")}
+    names = ("published", "table_tracking", "backlash_rate_dependent", "two_mode_damping")
+    return {name: MechanismProblem(BY_NAME[name], loaded_records) for name in names}
 
 
 CALIBRATED = {"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3}
@@ -106,15 +108,30 @@ def test_the_fit_never_sees_a_judged_cell(problems, loaded_records):
 
 
 def test_constants_reach_the_device_and_the_chain_by_name(problems):
-    problem = problems["backlash_table"]
+    problem = problems["table_tracking"]
+    x = problem.start(CALIBRATED)
+    values = dict(zip(problem.names, np.exp(x), strict=True))
+    model = problem.unpack(x)
+    assert model.chain.table_hz == pytest.approx(values["table_hz"])
+    assert model.chain.table_delay_s == pytest.approx(values["table_delay_s"])
+    assert model.chain.table_damping == 0.7 and model.device.name == "published"
+    assert model.design["f_1_hz"] == pytest.approx(values["f_factor"] * problem.nominal_f1)
+    problem = problems["backlash_rate_dependent"]
     x = problem.start(CALIBRATED)
     values = dict(zip(problem.names, np.exp(x), strict=True))
     model = problem.unpack(x)
     assert model.device.gap_rad == pytest.approx(values["gap_rad"])
-    assert model.chain.table_hz == pytest.approx(values["table_hz"])
-    assert model.chain.table_delay_s == pytest.approx(values["table_delay_s"])
-    assert model.chain.table_damping == 0.7
-    assert model.design["f_1_hz"] == pytest.approx(values["f_factor"] * problem.nominal_f1)
+    assert model.device.creep_damping_nms == pytest.approx(values["creep_damping_nms"])
+    assert model.device.creep_damping_nms_per_a == pytest.approx(values["creep_damping_nms_per_a"])
+    assert model.chain.ideal
+    # zeta_2 is fitted as a multiple of zeta_1 and reaches the building's storey dampers through the damping form
+    problem = problems["two_mode_damping"]
+    x = problem.start(CALIBRATED)
+    model = problem.unpack(x)
+    assert model.chain.damping == "two_mode" and model.chain.zeta_2 == pytest.approx(3.1 * CALIBRATED["zeta_1"])
+    np.testing.assert_allclose(
+        identification.damped_ratios(model.p_building), [CALIBRATED["zeta_1"], 3.1 * CALIBRATED["zeta_1"]], rtol=1e-6
+    )
 
 
 def test_unknown_mechanism_gets_a_suggestion():

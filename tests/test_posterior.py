@@ -177,7 +177,7 @@ def test_calibrate_refuses_bad_model_form_input_naming_it_and_its_range(argv, me
     "argv, message",
     [
         (["--model", "published", "--walkers", "6", "--steps", "2"], "--walkers 6: allowed >= 8 (twice the 4"),
-        (["--model", "backlash_table", "--walkers", "12", "--steps", "2"], "allowed >= 14 (twice the 7"),
+        (["--model", "backlash_torque_scale", "--walkers", "12", "--steps", "2"], "allowed >= 14 (twice the 7"),
         (["--model", "bakclash", "--walkers", "12", "--steps", "2"], "did you mean 'backlash'"),
         (["--model", "published", "--zeta-free", "--walkers", "8", "--steps", "2"], "a mechanism always fits zeta_1"),
         (["--model", "published", "--walkers", "8", "--steps", "2", "--from-results", "nowhere"], "no mechanism_facts"),
