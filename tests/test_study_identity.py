@@ -413,7 +413,7 @@ def test_validate_removes_the_staging_folders_of_a_dead_run(tmp_path, monkeypatc
         results.mkdir(parents=True)
         (results / "checks.csv").write_text("a\n")
 
-    def report_stub(results, report, log):
+    def report_stub(results, report, log, posteriors=None):
         report.mkdir(parents=True)
         (report / "index.html").write_text("<html></html>")
 
