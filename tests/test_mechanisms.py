@@ -247,3 +247,15 @@ def test_an_unreachable_damping_form_is_a_large_residual_as_in_residuals_batch(l
     f0, f25, f3 = rig.resonances(DeviceForm(), (0.0, 2.5, 3.0))
     np.testing.assert_allclose(r[40:], [(f0 - 2.3) / 0.05, (f3 - 4.6) / 0.05, (f3 - f25) / 0.05], rtol=1e-9)
     np.testing.assert_array_equal(problem.residuals_batch(x[None, :])[0], r)
+
+
+def test_a_chain_part_is_searched_from_across_its_range(problems):
+    """spread keeps the parent's constants and puts the new ones at 1/6, 1/2 and 5/6 of their log range."""
+    problem = problems["table_tracking"]
+    parent = problems["published"]
+    x_parent = parent.start(CALIBRATED)
+    points = problem.spread(parent.names, x_parent)
+    assert len(points) == 3
+    for share, x in zip((1 / 6, 1 / 2, 5 / 6), points, strict=True):
+        np.testing.assert_array_equal(x[:4], x_parent)
+        np.testing.assert_allclose(x[4:], problem.low[4:] + share * (problem.high[4:] - problem.low[4:]))

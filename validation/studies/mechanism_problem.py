@@ -248,6 +248,19 @@ class MechanismProblem:
         point += [c[3] for c in (*self.mechanism.device, *self.mechanism.chain)]
         return np.clip(np.log(point), self.low, self.high)
 
+    def spread(self, parent_names, parent_x, points: int = 3) -> list[np.ndarray]:
+        """A parent's optimum with the new constants at ``points`` places across their ranges (evenly in log,
+        the ends left out): a constant with several valleys is searched from each side."""
+        known = dict(zip(parent_names, np.asarray(parent_x, dtype=float), strict=True))
+        new = [k for k, name in enumerate(self.names) if name not in known]
+        base = self.extend(parent_names, parent_x)
+        out = []
+        for share in (np.arange(points) + 0.5) / points:
+            x = base.copy()
+            x[new] = self.low[new] + share * (self.high[new] - self.low[new])
+            out.append(x)
+        return out
+
     def extend(self, parent_names, parent_x, neutral: bool = True) -> np.ndarray:
         """A parent mechanism's optimum as a point of this one: its constants kept, the new ones at ``NEUTRAL`` (the
         parent's own fit) or, with ``neutral`` False, at the mechanism's starts (where a constant at its bound has no
