@@ -138,15 +138,20 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
     ours = summary["mexico_peak_acc_5_g"].str.split(" / ").apply(lambda v: [float(x) for x in v])
     paper = summary["mexico_peak_acc_5_paper_g"].str.split(" / ").apply(lambda v: [float(x) for x in v])
     ratios = np.array([np.array(o) / np.array(p) for o, p in zip(ours, paper, strict=True)])
+    worst_each = ratios.max(axis=1)
+    calmest = summary["model"].iloc[int(np.argmin(worst_each))]
+    reference = summary["model"].iloc[0]
+    spread = (
+        f"{calmest}'s {ratios[int(np.argmin(worst_each))].min():.1f}-{worst_each.min():.1f} times, against "
+        f"{ratios[0].min():.1f}-{worst_each[0]:.1f} for {reference}"
+    )
     if (ratios > 1).all():
         closing = (
-            f" Every candidate over-predicts the Mexico City 5th-floor peaks ({ratios.min():.1f}-{ratios.max():.1f} "
-            "times the paper's): the device and test-chain parts tried here move the fitted El Centro numbers, not "
-            "the factor on Mexico City, so the difference lies in what they share (the building, its damping form "
-            "and the similitude of the soft-site record)."
+            f" Every candidate over-predicts the Mexico City 5th-floor peaks (passive-off, passive-on, semi-active), "
+            f"the least by {spread}."
         )
     else:
-        closing = f" Mexico City 5th-floor peaks: {ratios.min():.1f}-{ratios.max():.1f} times the paper's."
+        closing = f" Mexico City 5th-floor peaks against the paper's: from {spread}."
     return (
         f"{opening} Candidate by candidate: {'; '.join(misses)}. The defended model (lowest AICc, chosen on the "
         f"fitted data only) is {facts['defended']} (AICc {best['aicc']:.1f}, prediction misfit "

@@ -84,7 +84,7 @@ def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int, *paren
     starts = [problem.extend(p["names"], p["x"], neutral=False) for p in parents]
     if not problem.mechanism.device:
         # A test-chain part on the derived element leaves the rig alone, so its search is cheap: it also starts from
-        # three points across its constants' ranges (one of these fits had two valleys, a run apart).
+        # three points across its constants' ranges (the table high-pass's cost has two valleys, near 1 and 3 Hz).
         starts += [x for p in parents for x in problem.spread(p["names"], p["x"])]
     starts += [problem.start(b) for b in buildings]
 
