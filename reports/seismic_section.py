@@ -181,9 +181,26 @@ def _calibration_note(results: Path, calibrated: dict) -> str:
     return note
 
 
+def _synthetic_section(doc, results: Path) -> None:
+    """Without the records: the building on the project's synthetic motions, and what needs the records."""
+    facts = json.loads((results / "synthetic_facts.json").read_text())
+    doc.paragraph(
+        "The paper's records are not on this machine, so the building study ran on the project's seeded synthetic "
+        "motions instead (" + "; ".join(r["description"] for r in facts["records"].values()) + f"), on the "
+        f"{facts['building']} building. These are not the paper's tests: no number here is compared with Tables "
+        "1-4. Needs the records: " + "; ".join(facts["needs_records"]) + ". Supply them with `mrptmd records fetch`, "
+        "`--records DIR` or the environment variable MRPTMD_RECORDS (the README says where each comes from)."
+    )
+    doc.heading("Synthetic motions: ours in the layout of Tables 1-4 (reductions of the semi-active mode)", 3)
+    doc.table(pd.read_csv(results / "synthetic_tables.csv"), digits=4)
+
+
 def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
     doc.heading("Scale-building seismic study (Section 4, Tables 1-4, Figures 8-13)")
     facts_path = results / "seismic_facts.json"
+    if not facts_path.exists() and (results / "synthetic_facts.json").exists():
+        _synthetic_section(doc, results)
+        return
     if not facts_path.exists():
         doc.paragraph(
             "Not run: the seismic study needs the earthquake records. Run `make validate` with the environment "

@@ -105,7 +105,7 @@ def test_report_embeds_figures_and_lists_every_check(built):
 def test_report_without_records_says_how_to_supply_them(built):
     _, html, md = built
     for text in (html.read_text(), md.read_text()):
-        assert "needs the earthquake records" in text and "MRPTMD_RECORDS" in text
+        assert "Needs the records:" in text and "MRPTMD_RECORDS" in text and "mrptmd records fetch" in text
 
 
 def test_report_refuses_missing_results(tmp_path):
@@ -116,12 +116,23 @@ def test_report_refuses_missing_results(tmp_path):
 
 def test_the_same_inputs_give_byte_identical_csvs(built, prose_runs):
     """The quick device study in a fresh process of its own writes the CSVs `validate --quick` wrote, byte for
-    byte (without records, `validate` writes the device study's files only)."""
+    byte (without records, `validate` writes the device study's files and the synthetic building study's)."""
     root, *_ = built
     code, output = prose_runs["nominal"].result(timeout=300)
     assert code == 0, output[-2000:]
     first = {p.name: p.read_bytes() for p in (root / "results").glob("*.csv")}
     again = {p.name: p.read_bytes() for p in prose_runs["nominal"].out.glob("*.csv")}
-    assert sorted(first) == sorted(again) and len(first) > 10
+    assert sorted(set(first) - set(again)) == ["synthetic_tables.csv"] and len(again) > 10
+    first = {name: content for name, content in first.items() if name in again}
     for name in first:
         assert first[name] == again[name], name
+
+
+def test_without_records_the_building_study_runs_on_synthetic_motions_marked_as_such(built):
+    root, _, md = built
+    tables = pd.read_csv(root / "results" / "synthetic_tables.csv")
+    assert set(tables["record"]) == {"synthetic_firm", "synthetic_soft"} and len(tables) == 2 * 4 * 5
+    assert (tables[["passive_off", "passive_on", "semi_active"]] > 0).all().all()
+    text = md.read_text()
+    assert "ran on the project's seeded synthetic motions" in text and "Needs the records:" in text
+    assert "Not run: the seismic study needs the earthquake records" not in text

@@ -17,7 +17,13 @@ from pathlib import Path
 from mrptmd.validation.building import calibration
 from mrptmd.validation.building.records import NO_RECORDS
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.studies import controller_study, mechanism_study, model_form_study, seismic_study
+from mrptmd.validation.studies import (
+    controller_study,
+    mechanism_study,
+    model_form_study,
+    seismic_study,
+    synthetic_study,
+)
 from mrptmd.validation.studies.cluster import local_client
 from mrptmd.validation.studies.device_study import DeviceStudyConfig, run_device_study
 from mrptmd.validation.studies.provenance import write_provenance
@@ -97,6 +103,8 @@ def run_pipeline(results: Path, settings: PipelineSettings, overrides: dict, rec
             _fit_studies(results, settings, records, folder, calibrated, client, clock, facts, log)
     else:
         log(NO_RECORDS)
+        with clock("synthetic seismic study"):
+            synthetic_study.write_synthetic_study(results, log)
     # JSON, not CSV: every CSV of a run is the same bytes for the same inputs, and wall times are not.
     (results / "stage_timing.json").write_text(json.dumps(clock.rows, indent=1))
     write_provenance(
