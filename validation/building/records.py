@@ -218,18 +218,60 @@ def load_at2(path: Path) -> tuple[float, np.ndarray]:
 
 @dataclass(frozen=True)
 class RecordSpec:
+    """A record file: its loader, and the file's identity (``sha256``, ``size`` in bytes) with where a public copy
+    is (``url``, a file at a fixed commit, so that its bytes cannot change) and where it first came from (``origin``,
+    with how to get it when that needs an account). ``mrptmd records fetch`` downloads and checks these."""
+
     name: str
     filename: str
     loader: str
     description: str
     column: int | None = None
+    sha256: str = ""
+    size: int = 0
+    url: str = ""
+    origin: str = ""
 
 
+# The identities and copies of the three files of shared/records (its README.md: each file is an unchanged copy
+# of a file in a public GitHub repository, its blob id checked with git hash-object).
+_RAW = "https://raw.githubusercontent.com"
 RECORDS = {
-    "elcentro": RecordSpec("elcentro", "elcentro_1940_ns.dat", "peknold", "1940 El Centro N-S (Peknold version)"),
-    "mexico": RecordSpec("mexico", "mexico_sct_1985_ns_ew_v.txt", "columns", "1985 Mexico City SCT E-W", column=2),
+    "elcentro": RecordSpec(
+        "elcentro",
+        "elcentro_1940_ns.dat",
+        "peknold",
+        "1940 El Centro N-S (Peknold version)",
+        sha256="05a14a841754020063ff54d8067e562760b296c9ce9f76ee91f17507a5eb60b4",
+        size=16256,
+        url=f"{_RAW}/heedonggoh/NumericalDynamics/26d39d4f29e5b656d54dc86b82b9d6d335ea3edd/ELCENTRO.DAT",
+        origin="1940 Imperial Valley, El Centro, N-S (S00E), the textbook (Chopra, Appendix 6) version; the file "
+        "names no agency and no agency serves this version at a stable address",
+    ),
+    "mexico": RecordSpec(
+        "mexico",
+        "mexico_sct_1985_ns_ew_v.txt",
+        "columns",
+        "1985 Mexico City SCT E-W",
+        column=2,
+        sha256="576fd80de84236ca892fa23e30930569508025f434c786f8dbb6a50707bbaba9",
+        size=400379,
+        url=f"{_RAW}/GeorgePapazafeiropoulos/OpenSeismoMatlab/9998e97ed2f2c4ca5e3ff6d1853a8f5c6695efb0/"
+        "lib/input/sct190985.txt",
+        origin="1985 Michoacan, Mexico City SCT station, N-S / E-W / V; the file has no header, and no stable "
+        "public address of the Mexican strong-motion database (BMSF) serves it",
+    ),
     "northridge": RecordSpec(
-        "northridge", "northridge_1994_newhall_360.AT2", "at2", "1994 Northridge, Newhall Fire Station 360"
+        "northridge",
+        "northridge_1994_newhall_360.AT2",
+        "at2",
+        "1994 Northridge, Newhall Fire Station 360",
+        sha256="1d9df45854b07823dea2b3ed269cf96caaddf00f592eaca2da52a1d1657bc1a0",
+        size=31008,
+        url=f"{_RAW}/mtareqsoliman/msthesis/45a41011cba5005d79f28abbfcc6cc5d93640c07/RSN1044_NORTHR_NWH360.AT2",
+        origin="PEER NGA-West2 RSN1044 (Northridge-01, Newhall - Fire Sta, 360); PEER serves it only with an "
+        "account: sign up (free) at https://ngawest2.berkeley.edu, search RSN 1044, download "
+        "RSN1044_NORTHR_NWH360.AT2 and save it as northridge_1994_newhall_360.AT2",
     ),
 }
 
