@@ -114,6 +114,17 @@ def _in_range(option: str, value: float, low: float, high: float, unit: str, clo
         raise InputError(f"{named}: allowed {bracket}{low:g}, {high:g}]{unit}")
 
 
+def _records_folder(explicit: str | None) -> Path | None:
+    """The records folder as ``make`` finds it, said on stderr with where it came from: a run on records the user
+    did not name (the environment, ../shared/records) should not be a surprise."""
+    from mrptmd.validation.building.records import find_records
+
+    folder, source = find_records(explicit)
+    if folder is not None:
+        print(f"mrptmd: records from {folder} ({source})", file=sys.stderr)
+    return folder
+
+
 def _load_records(folder: Path | None) -> dict:
     """Every record the seismic study uses, read and checked before the long work starts."""
     from mrptmd.validation.building.records import RECORDS, load_record
@@ -197,22 +208,23 @@ def _clear_leftovers(out: Path) -> None:
 def _validate(args) -> int:
     from mrptmd.locks import refuse_if_locked
 
-    refuse_if_locked(args.out)  # another run writing there: refused before anything else
-    from mrptmd.validation.building.records import records_dir
+    # A quick look goes to its own folder: its coarse grids must never replace the reference report in build/.
+    out_text = args.out or str(Path("build") / "quick" if args.quick else Path("build"))
+    refuse_if_locked(out_text)  # another run writing there: refused before anything else
     from mrptmd.validation.parameters import parameter_vector
     from mrptmd.validation.studies.pipeline import PipelineSettings
 
     # Every input is checked before the studies (and their heavy imports) start, so a refusal is quick.
     settings = PipelineSettings.quick_look() if args.quick else PipelineSettings.reference()
     overrides = _device_overrides(args)
-    folder = records_dir(args.records)
+    folder = _records_folder(args.records)
     records = _load_records(folder)
     from mrptmd.validation.device.sensitivity import check_resolvable
 
     check_resolvable(parameter_vector(overrides), settings.lowest_frequency_hz)
     if overrides:  # the nominal device passes by construction; a changed one is tried on the event reference first
         _check_event_reference(args, overrides, settings)
-    out = _output_folder(args.out)
+    out = _output_folder(out_text)
     from mrptmd.locks import output_lock, terminate_as_interrupt
 
     with terminate_as_interrupt(), output_lock(out, "validate"):
@@ -238,7 +250,8 @@ def _validate(args) -> int:
             _swap_in(staging, out)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
-    print(f"report: {out / 'report' / 'index.html'} and {out / 'report' / 'report.md'}")
+    kind = "quick-look report (coarse grids, not the reference)" if args.quick else "report"
+    print(f"{kind}: {out / 'report' / 'index.html'} and {out / 'report' / 'report.md'}; results in {out / 'results'}")
     return 0
 
 
@@ -248,12 +261,23 @@ SEISMIC_MODES = ("no_tmd", "passive_off", "passive_on", "semi_active", "constant
 def _seismic(args) -> int:
     from mrptmd.validation.building import identification, simulation
     from mrptmd.validation.building.controllers import StftController
-    from mrptmd.validation.building.records import NO_RECORDS, load_record, records_dir
+    from mrptmd.validation.building.records import find_records, load_record, needs_records
     from mrptmd.validation.parameters import parameter_values
     from mrptmd.validation.studies.parameter_files import load_settings
 
     if args.mode not in SEISMIC_MODES:
         raise InputError(f"--mode {args.mode}: allowed {', '.join(SEISMIC_MODES)}")
+    # Only semi_active runs the controller: a passive mode would take the options and silently not use them.
+    given_controller = [
+        f"{option} {value:g}"
+        for option, value in (("--window", args.window), ("--delay", args.delay))
+        if value is not None
+    ]
+    if given_controller and args.mode != "semi_active":
+        raise InputError(
+            f"{', '.join(given_controller)}: controller options apply to --mode semi_active only "
+            f"(--mode {args.mode} runs no controller)"
+        )
     if args.mode == "constant_current" and args.current is None:
         raise InputError("--mode constant_current needs --current A (the damper's constant current, 0-3 A)")
     if args.current is not None:
@@ -289,9 +313,9 @@ def _seismic(args) -> int:
     )
     _in_range(scale_from, acceleration_scale, 0.0, 10.0, "")
     _in_range(amplitude_from, amplitude, 0.0, 100.0, " (the shaker's gain)")
-    folder = records_dir(args.records)
+    folder = _records_folder(args.records)
     if folder is None:
-        raise InputError(NO_RECORDS)
+        raise InputError(needs_records(f"seismic --record {args.record}", find_records(args.records)[1]))
     record = load_record(args.record, folder)
     base = StftController(**controller_file)
     window, window_from = chosen("--window", args.window, controller_file, "controller", "window_s", base.window_s)
@@ -301,12 +325,13 @@ def _seismic(args) -> int:
     model_duration = record.duration * time_scale
     hop = base.hop_s
     of_record = f"{record.name}'s {model_duration:g} s of model time"
-    controlled = args.mode == "semi_active"  # the controller's settings matter there, or where they were given
-    if controlled or not window_from.endswith("(the default)"):
+    # The controller's settings matter only there (its options are refused in the other modes above); a file's
+    # [controller] table, checked on its own when read, is for the semi_active runs and waits unused in the others.
+    controlled = args.mode == "semi_active"
+    if controlled:
         _in_range(window_from, window, hop, model_duration, f" s (from one controller hop to {of_record})")
-    if controlled or not delay_from.endswith("(the default)"):
         _in_range(delay_from, delay, 0.0, model_duration, f" s (up to {of_record})", closed_low=True)
-    if 0 < delay < hop:
+    if controlled and 0 < delay < hop:
         named = delay_from.format(f"{delay:g}")
         raise InputError(f"{named}: shorter than one controller hop ({hop:g} s), it would round to 0")
     controller = StftController(**{**controller_file, "window_s": window, "delay_s": delay})
@@ -326,10 +351,23 @@ def _seismic(args) -> int:
     damping = [storeys.get(f"c_{k}", identified["damping"][k - 1]) for k in floors]
     stiffness = args.k_s if args.k_s is not None else stiffness
     damping = args.c_s if args.c_s is not None else damping
+    # Which building: seismic never calibrates (validate's seismic study does, on El Centro passive-off, into its
+    # seismic_calibration.csv, which is not read here), so say so, and name whatever replaced the identified values.
+    took = {"k": args.k_s is None, "c": args.c_s is None, "m": True, "h": True}  # an option wins over the file
+    replaced = [f"--{name.replace('_', '-')}" for name in ("k_s", "c_s") if getattr(args, name) is not None]
+    replaced += [f"{args.params}: [building] {key}" for key in storeys if took[key[0]]]
+    building = (
+        f"building: nominal, identified (uniform storeys, k {identified['stiffness'][0]:.6g} N/m, c "
+        f"{identified['damping'][0]:.4g} N s/m: first mode {identified['f_1_hz']:.3g} Hz = Eq. 24 at 1.8 A, zeta_1 "
+        f"{identified['zeta_1']:.0%}); not the calibrated building of validate's seismic study"
+    )
+    if replaced:
+        building += f"; replaced by {', '.join(replaced)}"
     p = identification.building_vector(stiffness, damping, device, m_f=storeys.get("m_f"), h_f=storeys.get("h_f"))
     similitude = simulation.Similitude(time_scale, acceleration_scale, amplitude)
     run = simulation.simulate(record, args.mode, p, similitude, controller, current_a=args.current)
     metrics = simulation.floor_metrics(run)
+    print(building)
     print(f"{record.description}, mode {args.mode}: floor, peak/RMS displacement [mm], peak/RMS acceleration [g]")
     for floor in range(5):
         print(
@@ -373,9 +411,8 @@ def _bench(args) -> int:
 
     refuse_if_locked(args.out)
     from mrptmd.bench.cases import run
-    from mrptmd.validation.building.records import records_dir
 
-    folder = records_dir(args.records)
+    folder = _records_folder(args.records)
     out = _output_folder(args.out)
     with output_lock(out, "bench"):
         run(out, folder, repeat=args.repeat, quick=args.quick, commands=not args.no_commands)
@@ -488,7 +525,7 @@ def _default_results() -> str | None:
 
 
 def _calibrate(args) -> int:
-    from mrptmd.validation.building.records import NO_RECORDS, records_dir
+    from mrptmd.validation.building.records import find_records, needs_records
     from mrptmd.validation.numerics import posterior
     from mrptmd.validation.studies import model_form_study, posterior_study
 
@@ -522,9 +559,9 @@ def _calibrate(args) -> int:
         raise InputError(f"--seed {args.seed}: allowed 0-{posterior.MAX_SEED}")
     if args.workers is not None and args.scheduler:
         raise InputError("--workers with --scheduler: the scheduler's workers are used; give one of them")
-    folder = records_dir(args.records)
+    folder = _records_folder(args.records)
     if folder is None:
-        raise InputError(NO_RECORDS)
+        raise InputError(needs_records(f"calibrate --model {args.model}", find_records(args.records)[1]))
     _load_records(folder)  # a missing or malformed record refused before any work
     if args.family == "mechanisms":
         start_from = args.from_results or _default_results()
@@ -587,7 +624,9 @@ def build_parser() -> argparse.ArgumentParser:
         description=VALIDATE_HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    validate.add_argument("--out", metavar="DIR", default="build", help="output folder (default: build)")
+    validate.add_argument(
+        "--out", metavar="DIR", help="output folder (default: build, with --quick build/quick)"
+    )
     validate.add_argument("--quick", action="store_true", help="coarse grids, for a fast look (not the reference run)")
     validate.add_argument(
         "--set",

@@ -68,11 +68,19 @@ MIN_SAMPLES = 100
 MIN_DURATION_S = 2.0
 MIN_MOTION_G = 1e-6
 
-NO_RECORDS = (
-    "seismic study skipped: it needs the earthquake records. Point --records DIR (or the MRPTMD_RECORDS "
-    "environment variable) at a folder holding elcentro_1940_ns.dat, mexico_sct_1985_ns_ew_v.txt and "
-    "northridge_1994_newhall_360.AT2."
+WHERE_RECORDS = (
+    "point --records DIR (or the MRPTMD_RECORDS environment variable) at a folder holding elcentro_1940_ns.dat, "
+    "mexico_sct_1985_ns_ew_v.txt and northridge_1994_newhall_360.AT2, or put them in ../shared/records beside the "
+    "project folder"
 )
+# For validate, which runs without them: the study is skipped, the device sections are built.
+NO_RECORDS = f"seismic study skipped: it needs the earthquake records. {WHERE_RECORDS[0].upper()}{WHERE_RECORDS[1:]}."
+
+
+def needs_records(what: str, why: str) -> str:
+    """The refusal of a single run that cannot go on without the records: what is missing, and where to put it."""
+    return f"{what} needs the records: none found ({why}); {WHERE_RECORDS}"
+
 
 
 def _read_lines(path: Path) -> list[str]:
@@ -253,18 +261,36 @@ def check_motion(path: Path, dt: float, acceleration_g: np.ndarray) -> None:
         )
 
 
-def records_dir(explicit: str | os.PathLike | None = None) -> Path | None:
-    """The records folder: ``explicit``, else $MRPTMD_RECORDS, else None (no seismic studies)."""
-    source = "--records" if explicit else "MRPTMD_RECORDS"
-    chosen = explicit or os.environ.get("MRPTMD_RECORDS")
-    if not chosen:
-        return None
+def find_records(explicit: str | os.PathLike | None = None) -> tuple[Path | None, str]:
+    """The records folder and where it came from, as ``make`` finds it: ``explicit`` (--records), else
+    $MRPTMD_RECORDS, else ``../shared/records`` beside the project folder when that folder exists; (None, why)
+    without one. MRPTMD_RECORDS set to the empty string turns the last fallback off (no records, on purpose)."""
+    from mrptmd.paths import project_folder
+
+    if explicit:
+        chosen, source = explicit, "--records"
+    elif os.environ.get("MRPTMD_RECORDS"):
+        chosen, source = os.environ["MRPTMD_RECORDS"], "MRPTMD_RECORDS"
+    elif "MRPTMD_RECORDS" in os.environ:
+        return None, "MRPTMD_RECORDS is set empty"
+    else:
+        # Beside the project folder (the working directory's checkout), never beside the installed code.
+        project = project_folder()
+        beside = project.parent / "shared" / "records" if project else None
+        if beside is None or not beside.is_dir():
+            return None, f"no --records, no MRPTMD_RECORDS and no {beside or '../shared/records'}"
+        return beside, "../shared/records beside the project folder"
     path = Path(chosen)
     if path.exists() and not path.is_dir():
         raise InputError(f"records folder {path} (from {source}) is a file; a folder of record files is needed")
     if not path.is_dir():
         raise MissingInputError(f"records folder {path} (from {source}) does not exist")
-    return path
+    return path, source
+
+
+def records_dir(explicit: str | os.PathLike | None = None) -> Path | None:
+    """The records folder of ``find_records``, or None (no seismic studies)."""
+    return find_records(explicit)[0]
 
 
 def load_record(name: str, folder: Path) -> Record:
