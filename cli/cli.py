@@ -115,13 +115,14 @@ def _in_range(option: str, value: float, low: float, high: float, unit: str, clo
 
 
 def _records_folder(explicit: str | None) -> Path | None:
-    """The records folder as ``make`` finds it, said on stderr with where it came from: a run on records the user
-    did not name (the environment, ../shared/records) should not be a surprise."""
+    """The records folder as ``make`` finds it, said with where it came from: a run on records the user did not
+    name (the environment, ../shared/records) should not be a surprise. On stdout, as part of what the run did:
+    stderr stays the one line of a refusal."""
     from mrptmd.validation.building.records import find_records
 
     folder, source = find_records(explicit)
     if folder is not None:
-        print(f"mrptmd: records from {folder} ({source})", file=sys.stderr)
+        print(f"records: {folder} (from {source})")
     return folder
 
 
@@ -355,14 +356,15 @@ def _seismic(args) -> int:
     # seismic_calibration.csv, which is not read here), so say so, and name whatever replaced the identified values.
     took = {"k": args.k_s is None, "c": args.c_s is None, "m": True, "h": True}  # an option wins over the file
     replaced = [f"--{name.replace('_', '-')}" for name in ("k_s", "c_s") if getattr(args, name) is not None]
-    replaced += [f"{args.params}: [building] {key}" for key in storeys if took[key[0]]]
+    from_file = [key for key in storeys if took[key[0]]]
+    replaced += [f"{args.params}: [building] {', '.join(from_file)}"] if from_file else []
     building = (
         f"building: nominal, identified (uniform storeys, k {identified['stiffness'][0]:.6g} N/m, c "
         f"{identified['damping'][0]:.4g} N s/m: first mode {identified['f_1_hz']:.3g} Hz = Eq. 24 at 1.8 A, zeta_1 "
         f"{identified['zeta_1']:.0%}); not the calibrated building of validate's seismic study"
     )
     if replaced:
-        building += f"; replaced by {', '.join(replaced)}"
+        building += f"; with {', '.join(replaced)} instead"
     p = identification.building_vector(stiffness, damping, device, m_f=storeys.get("m_f"), h_f=storeys.get("h_f"))
     similitude = simulation.Similitude(time_scale, acceleration_scale, amplitude)
     run = simulation.simulate(record, args.mode, p, similitude, controller, current_a=args.current)
@@ -624,9 +626,7 @@ def build_parser() -> argparse.ArgumentParser:
         description=VALIDATE_HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    validate.add_argument(
-        "--out", metavar="DIR", help="output folder (default: build, with --quick build/quick)"
-    )
+    validate.add_argument("--out", metavar="DIR", help="output folder (default: build, with --quick build/quick)")
     validate.add_argument("--quick", action="store_true", help="coarse grids, for a fast look (not the reference run)")
     validate.add_argument(
         "--set",

@@ -141,7 +141,7 @@ def _quick_validate(folder: Path) -> dict:
 
     stdout, stderr = io.StringIO(), io.StringIO()
     with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        mp.delenv("MRPTMD_RECORDS", raising=False)
+        mp.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
         mp.setattr(pipeline, "run_device_study", fails_halfway)
         code = main(["validate", "--quick", "--out", str(out)])
     failed = {
@@ -151,7 +151,7 @@ def _quick_validate(folder: Path) -> dict:
         "results": sorted(p.name for p in (out / "results").iterdir()),
         "seismic_tables": (out / "results" / "seismic_tables.csv").read_text(),
     }
-    env = {k: v for k, v in os.environ.items() if k != "MRPTMD_RECORDS"}
+    env = {**os.environ, "MRPTMD_RECORDS": ""}
     complete = Job([sys.executable, "-m", "mrptmd", "validate", "--quick", "--out", str(out)], folder / "complete", env)
     return {"out": out, "failed": failed, "complete": complete}
 

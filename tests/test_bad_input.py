@@ -120,7 +120,7 @@ def test_seismic_refuses_meaningless_settings(shared_records, capsys, arguments,
     ],
 )
 def test_validate_refuses_bad_settings_before_any_work(tmp_path, capsys, monkeypatch, arguments, message):
-    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
     out = tmp_path / "out"
     assert main(["validate", "--quick", "--out", str(out)] + arguments) == 2
     captured = capsys.readouterr()
@@ -129,7 +129,7 @@ def test_validate_refuses_bad_settings_before_any_work(tmp_path, capsys, monkeyp
 
 
 def test_output_that_is_a_file_or_cannot_be_made_is_refused(tmp_path, capsys, monkeypatch):
-    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)  # the output is checked, whatever the records setting
+    monkeypatch.setenv("MRPTMD_RECORDS", "")  # the output is checked, whatever the records setting
     a_file = tmp_path / "a_file"
     a_file.write_text("")
     assert main(["validate", "--quick", "--out", str(a_file)]) == 2
@@ -204,11 +204,12 @@ def test_a_parameter_file_reports_every_problem_at_once(tmp_path, capsys):
 
 
 def test_validate_refuses_settings_that_only_seismic_uses(tmp_path, capsys, monkeypatch):
-    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
     path = tmp_path / "mine.toml"
     path.write_text("[controller]\nwindow_s = 2.0\n")
     assert main(["validate", "--quick", "--params", str(path), "--out", str(tmp_path / "out")]) == 2
-    assert "[controller] apply to `mrptmd seismic`" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "[controller] window_s = 2.0: changed from the nominal" in err and "apply to `mrptmd seismic`" in err, err
 
 
 @pytest.mark.parametrize(
@@ -216,7 +217,7 @@ def test_validate_refuses_settings_that_only_seismic_uses(tmp_path, capsys, monk
     [("N_R = 40\n", "must be even"), ("m_p = [1, 2]\n", "not a number"), ("m_p = \n", "not a TOML file")],
 )
 def test_a_bad_parameter_file_is_refused_before_any_work(tmp_path, capsys, monkeypatch, text, message):
-    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
     path = tmp_path / "mine.toml"
     path.write_text(text)
     assert main(["validate", "--quick", "--params", str(path), "--out", str(tmp_path / "out")]) == 2

@@ -205,7 +205,7 @@ def test_a_bad_value_in_a_study_file_exits_2_naming_the_key(tmp_path, capsys, te
 PARAMETER_CASES = [
     ("m_p = true\n", "[device] m_p = true: not a number"),
     ("device = 5\n", "device = 5: [device] must be a table"),
-    ("[controller]\nwindow_s = true\n", "[controller] window_s = true: must be a finite number > 0 s"),
+    ("[controller]\nwindow_s = true\n", "[controller] window_s = true: a number in s, allowed (0, inf)"),
     ("[controller]\nband_hz = [1, 2, 3]\n", "[controller] band_hz = (1, 2, 3): a pair [low, high]"),
     ("[controller]\nsaturation_hz = [4.6, 2.3]\n", "[controller] saturation_hz = (4.6, 2.3): need 0 <= low < high"),
     ("[similitude]\ntime_scale = 1e-9\n", "[similitude] time_scale = 1e-09: must be a finite number in (0.01, 10]"),
@@ -267,7 +267,7 @@ def test_seismic_names_the_option_typed(shared_records, capsys):
 
 
 def test_a_device_the_event_reference_cannot_follow_is_refused_at_once_naming_it(tmp_path, capsys, monkeypatch):
-    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
     assert main(["validate", "--quick", "--set", "k_t=100", "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "--set k_t=100: the validation's event reference cannot follow this device" in err, err

@@ -362,7 +362,7 @@ def test_two_studies_into_one_folder_end_with_one_refused(tmp_path, holder, clie
     assert time.perf_counter() - started < 5
     assert str(out) in err and f"pid {child.pid} on {socket.gethostname()}" in err, err
     assert "a test holding the lock" in err and len(err.strip().splitlines()) == 1
-    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
     assert main(["validate", "--quick", "--out", str(out)]) == 2
     assert f"pid {child.pid}" in capsys.readouterr().err
     assert main(["bench", "--quick", "--no-commands", "--out", str(out)]) == 2
@@ -407,7 +407,7 @@ def test_validate_removes_the_staging_folders_of_a_dead_run(tmp_path, monkeypatc
     from mrptmd.reports import build
     from mrptmd.validation.studies import pipeline
 
-    monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
+    monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
 
     def pipeline_stub(results, *_args):
         results.mkdir(parents=True)

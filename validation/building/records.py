@@ -82,7 +82,6 @@ def needs_records(what: str, why: str) -> str:
     return f"{what} needs the records: none found ({why}); {WHERE_RECORDS}"
 
 
-
 def _read_lines(path: Path) -> list[str]:
     if path.is_dir():
         raise RecordFormatError(path, None, "is a folder; a record file is expected here")

@@ -32,16 +32,67 @@ SECTIONS = ("device", "building", "controller", "similitude")
 # paper's 1:4 is 0.25), and the two acceleration factors within the ranges of `seismic`'s own options.
 SIMILITUDE_RANGES = {"time_scale": (0.01, 10.0), "acceleration_scale": (0.0, 10.0), "amplitude_factor": (0.0, 100.0)}
 SIMILITUDE_KEYS = tuple(SIMILITUDE_RANGES)
+SIMILITUDE_ROWS = {  # (description, unit, source) of each factor, for the dumped file
+    "time_scale": ("model time per record time", "", "Section 4.1, the 1:4 time similitude"),
+    "acceleration_scale": ("record acceleration scale", "", "Section 4.1: length 1:20 over time 1:4 squared"),
+    "amplitude_factor": ("shaker amplitude factor (the shaker's gain)", "", "1: the record as scaled"),
+}
+# What each controller setting is, for the dump and for a value of the wrong kind: (description, kind, unit,
+# allowed, source); kind "number", "pair" (a [low, high] list) or the tuple of the allowed words.
+CONTROLLER_ROWS = {
+    "window_s": ("STFT window (model time)", "number", "s", "(0, inf), at least hop_s", "Section 3.3, Eq. 20-23"),
+    "hop_s": ("time between two estimates", "number", "s", "(0, window_s]", "Section 3.3 (not published; ours)"),
+    "band_hz": ("band of Eq. 23's integrals", "pair", "Hz", "0 <= low < high", "Section 3.3, Eq. 23"),
+    "delay_s": ("extra control delay, rounded to whole hops", "number", "s", "[0, inf)", "ours (0: none)"),
+    "initial_current_a": ("current before the first full window", "number", "A", "[0, 3]", "Section 4.2 (1.8 A)"),
+    "saturation_hz": ("Eq. 24's saturation: 0 A below, 3 A above", "pair", "Hz", "0 <= low < high", "Eq. 24"),
+    "source": ("signal the controller listens to", ("top_floor", "ground"), "", "", "Section 3.3 (top floor)"),
+    "amplitude_estimate": (
+        "amplitude read off the window (the amplitude-aware controller's)",
+        ("dominant_bin", "band_energy"),
+        "",
+        "",
+        "ours",
+    ),
+}
+
+
+def _nominal_tables() -> dict[str, dict]:
+    """The values ``params --dump`` writes in the tables that only ``seismic`` uses (the storeys' k and c are left
+    out: unset, seismic identifies them from the device)."""
+    from dataclasses import asdict
+
+    from mrptmd.validation.building.controllers import StftController
+    from mrptmd.validation.building.simulation import Similitude
+
+    return {
+        "building": {
+            row["name"]: row["value"] for row in table.BUILDING_PARAMETER_TABLE if row["name"] in ("m_f", "h_f")
+        },
+        "controller": asdict(StftController()),
+        "similitude": asdict(Similitude()),
+    }
 
 
 def load_parameter_file(path: str | Path) -> dict[str, float]:
-    """The device overrides of a file for ``validate``, which identifies and calibrates its own building."""
+    """The device overrides of a file for ``validate``, which identifies and calibrates its own building.
+
+    The other tables are accepted as ``params --dump`` writes them (so a dumped file serves every command); a
+    value changed there is refused, naming it, since validate would not use it."""
     settings = load_settings(path)
-    extra = [name for name in SECTIONS[1:] if settings[name]]
-    if extra:
-        tables = ", ".join(f"[{name}]" for name in extra)
+    nominal = _nominal_tables()
+    changed = [
+        f"[{name}] {key} = {shown(value)}"
+        for name in SECTIONS[1:]
+        for key, value in settings[name].items()
+        if key not in nominal[name] or value != nominal[name][key]
+    ]
+    if changed:
         raise ParameterError(
-            [f"{path}: {tables} apply to `mrptmd seismic`; validate identifies and calibrates its own building"]
+            [
+                f"{path}: {', '.join(changed)}: changed from the nominal; the [building], [controller] and "
+                "[similitude] tables apply to `mrptmd seismic`; validate identifies and calibrates its own building"
+            ]
         )
     return settings["device"]
 
@@ -75,6 +126,22 @@ def _controller(path, values, problems) -> dict:
     unknown = [key for key in values if key not in known]
     problems += [unknown_key(f"{path}: [controller]", key, known) for key in unknown]
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if k in known}
+    # A value of the wrong kind answered in words, with what is allowed (the controller's own check would say
+    # less); it is left out of the checks below, which would only repeat it.
+    for key, value in list(given.items()):
+        description, kind, unit, allowed_text, _ = CONTROLLER_ROWS.get(key, ("", None, "", "", ""))
+        if kind == "number" and not (is_number(value) and math.isfinite(value)):
+            problems.append(f"{path}: [controller] {key} = {shown(value)}: a number in {unit}, allowed {allowed_text}")
+        elif kind == "pair" and not (isinstance(value, tuple) and len(value) == 2 and all(map(is_number, value))):
+            problems.append(
+                f"{path}: [controller] {key} = {shown(value)}: a pair [low, high] of numbers in {unit}, "
+                f"allowed {allowed_text}"
+            )
+        elif isinstance(kind, tuple) and value not in kind:
+            problems.append(f"{path}: [controller] {key} = {shown(value)}: one of {', '.join(map(repr, kind))}")
+        else:
+            continue
+        del given[key]
     try:
         StftController(**given)  # its own checks: types, ranges, a window no shorter than the hop, the source
     except ValueError as err:
@@ -120,7 +187,10 @@ def load_settings(path: str | Path) -> dict[str, dict]:
         else:
             problems.append(f"{path}: [{section}]: unknown table; known tables: {', '.join(SECTIONS)}")
     overrides = _tabled(path, "device", values, table.PARAMETER_TABLE, problems)
-    if not problems:
+    # The tooth counts' combination is checked whatever else is wrong in the file (it used to wait for a file
+    # without other problems, so a bad N_S vanished beside a bad m_p), but only when both counts given passed
+    # their own check: a combination with the nominal stand-in of a refused count would be a false second problem.
+    if not any(name in values and name not in overrides for name in ("N_S", "N_R")):
         try:
             parameter_values(overrides)  # the combinations: tooth counts
         except ParameterError as err:
@@ -136,14 +206,52 @@ def load_settings(path: str | Path) -> dict[str, dict]:
     return settings
 
 
+def _toml(value) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, tuple | list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    return repr(float(value)) if isinstance(value, float) else repr(value)
+
+
 def nominal_file() -> str:
-    """The nominal parameter file: every device parameter with its unit, range and source as comments."""
+    """The nominal parameter file: every table ``seismic`` takes, each key with its unit, range and source as
+    comments. Read back, it changes nothing: validate accepts it, seismic runs as without it."""
+    from mrptmd.validation.building import identification
+
+    nominal = _nominal_tables()
     lines = [
-        "# MR-PTMD device parameters (mrptmd params --dump). Edit values; remove lines to keep the nominal.",
-        "# Use with: mrptmd validate --params FILE (values given with --set override the file).",
+        "# MR-PTMD parameters (mrptmd params --dump). Edit values; remove lines to keep the nominal.",
+        "# validate --params FILE takes [device] (the other tables as written here); seismic --params FILE takes",
+        "# every table. Options given on the command line (--set, --k-s, --window, ...) override the file.",
         "[device]",
     ]
     for row in table.PARAMETER_TABLE:
         lines.append(f"# {row['description']} [{row['unit']}], allowed {allowed_range(row)}; {row['source']}")
         lines.append(f"{row['name']} = {row['value']!r}")
+    # The storeys stay commented out: given, they would pin the building, which otherwise follows the device
+    # (identified so that its first mode sits at Eq. 24's frequency for 1.8 A); the values shown are that.
+    identified = identification.identify()
+    storeys = {f"k_{k + 1}": v for k, v in enumerate(identified["stiffness"])}
+    storeys.update({f"c_{k + 1}": v for k, v in enumerate(identified["damping"])})
+    lines += ["", "# The scale building (seismic only). Unset storeys are identified from the device.", "[building]"]
+    for row in table.BUILDING_PARAMETER_TABLE:
+        name = row["name"]
+        lines.append(f"# {row['description']} [{row['unit']}], allowed {allowed_range(row)}; {row['source']}")
+        if name in nominal["building"]:
+            lines.append(f"{name} = {row['value']!r}")
+        else:
+            lines.append(f"# {name} = {storeys[name]:.6g}   (identified for the nominal device; uncomment to fix it)")
+    lines += ["", "# The STFT semi-active controller (seismic --mode semi_active only).", "[controller]"]
+    for key, value in nominal["controller"].items():
+        description, kind, unit, allowed_text, source = CONTROLLER_ROWS[key]
+        allowed_text = allowed_text if kind in ("number", "pair") else "one of " + ", ".join(kind)
+        lines.append(f"# {description}{f' [{unit}]' if unit else ''}, allowed {allowed_text}; {source}")
+        lines.append(f"{key} = {_toml(value)}")
+    lines += ["", "# The similitude between the record and the scale model (seismic only).", "[similitude]"]
+    for key, value in nominal["similitude"].items():
+        description, _, source = SIMILITUDE_ROWS[key]
+        low, high = SIMILITUDE_RANGES[key]
+        lines.append(f"# {description} [-], allowed ({low:g}, {high:g}]; {source}")
+        lines.append(f"{key} = {_toml(value)}")
     return "\n".join(lines) + "\n"
