@@ -13,7 +13,7 @@ from mrptmd.errors import MissingInputError
 from . import figures
 from .document import Document
 from .posterior_section import add_posterior_section, posterior_folders
-from .scorecard import scorecard
+from .scorecard import conclusion, scorecard
 from .seismic_section import add_seismic_section
 
 
@@ -69,10 +69,14 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
     checks = _read(results, "checks.csv")
     notes = _read(results, "check_notes.csv")
     doc.heading("Scorecard")
+    doc.paragraph(conclusion(results))
     doc.table(scorecard(results))
     doc.heading("Summary")
+    rejected = checks[checks["kind"] == "rejected_reading"]
     doc.paragraph(
-        f"{facts['checks_passed']} of {facts['checks_total']} checks against published numbers pass; "
+        f"{facts['checks_passed']} of {facts['checks_total']} checks against published numbers pass, "
+        f"{(rejected['verdict'] == 'pass').sum()} of them among the {len(rejected)} of the rejected reading of "
+        "'transmissibility' (listed, not counted in the scorecard); "
         f"the device study took {facts['wall_time_s']:.0f} s. The reading of 'transmissibility' whose resonances lie "
         f"closest to the published {published['resonance_0A']:g} Hz and {published['resonance_3A']:g} Hz is the "
         f"{facts['definition_reproducing_published']} mass displacement; the I(f) fit and the Eq. 24 comparisons use "
@@ -84,15 +88,22 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
         claims = pd.read_csv(claims_path)
         doc.paragraph(
             f"Seismic study: {int((claims['holds'] == 'yes').sum())} of {len(claims)} computed headline claims hold "
+            f"in sign and size ({int((claims['sign'] == 'yes').sum())} in sign alone; the size tolerance of each is in "
+            "its row) "
             "(calibrated and nominal building, and with the controller switched to the table signal); see the last "
             "section for each claim, the mechanism and the tables beside Tables 1-4."
         )
     controller_claims_path = results / "controller_claims.csv"
     if controller_claims_path.exists():
-        held = pd.read_csv(controller_claims_path).groupby("controller", sort=False)["holds"]
+        held = pd.read_csv(controller_claims_path).groupby("controller", sort=False)
         doc.paragraph(
-            "Controller study (calibrated building, records at their own scale): the paper's headline claims hold for "
-            + ", ".join(f"{(h == 'yes').sum()} of {len(h)} with the {c.replace('_', ' ')} controller" for c, h in held)
+            "Controller study (calibrated building, records at their own scale): the paper's headline claims hold in "
+            "sign and size for "
+            + ", ".join(
+                f"{(h['holds'] == 'yes').sum()} of {len(h)} (in sign {(h['sign'] == 'yes').sum()}) with the "
+                f"{c.replace('_', ' ')} controller"
+                for c, h in held
+            )
             + "; the section 'Controllers across amplitude' says how much of the gap to the experiments each closes."
         )
     forms_path = results / "model_forms.csv"

@@ -166,11 +166,15 @@ def add_controller_section(doc, results: Path, fig_dir: Path, published: pd.Data
     claims_path = results / "controller_claims.csv"
     if claims_path.exists():
         claims = pd.read_csv(claims_path)
-        held = claims.groupby("controller", sort=False)["holds"].apply(lambda h: f"{(h == 'yes').sum()} of {len(h)}")
+        held = {
+            c: f"{(h['holds'] == 'yes').sum()} of {len(h)} (in sign {(h['sign'] == 'yes').sum()})"
+            for c, h in claims.groupby("controller", sort=False)
+        }
         doc.paragraph(
-            "The paper's headline claims with each controller in the semi-active column: "
+            "The paper's headline claims with each controller in the semi-active column, held in sign and size "
+            "(in sign alone in brackets): "
             + "; ".join(f"{LABELS[c]} {n}" for c, n in held.items())
-            + " hold (the passive-only claims are the same for every controller)."
+            + " (the passive-only claims are the same for every controller)."
         )
         doc.table(claims, digits=4)
     tables_path = results / "controller_tables.csv"

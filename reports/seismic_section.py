@@ -122,13 +122,13 @@ def _mechanism(results: Path, facts: dict, settings: pd.DataFrame) -> str:
         " A second, independent gap: with the paper's top-floor signal our controller hears the building's own "
         f"mode (f_1 = {facts['calibrated_building']['f_1_hz']:.2f} Hz; its estimate's median {estimate.median():.2f} "
         f"Hz) and holds the median current at {_span(top)} A, near passive-on's {on:g} A, so "
-        f"semi-active and passive-on {'nearly coincide' if alike['holds'] == 'yes' else 'still differ'} "
+        f"semi-active and passive-on {'nearly coincide' if alike['sign'] == 'yes' else 'still differ'} "
         f"({alike['ours']:.1f} % apart in El Centro's 5th-floor RMS displacement)"
     )
     switch = claims[claims["claim"].str.contains("controller on the table signal", regex=False)]
     ground = chosen[(chosen["source"] == "ground") & (chosen["record"] == "mexico")]["median_current_A"]
     if not switch.empty and not ground.empty:
-        beats = (switch["holds"] == "yes").all()
+        beats = (switch["sign"] == "yes").all()
         text += (
             "; with the controller listening to the table (a switch, last rows of the claims) the Mexico City record "
             f"drives the median current to {ground.iloc[0]:.2f} A and the semi-active case "

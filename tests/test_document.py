@@ -26,10 +26,18 @@ def test_contents_link_every_heading_and_long_tables_fold(tmp_path):
 
 def test_scorecard_counts_what_the_result_files_say(tmp_path):
     (tmp_path / "equations.json").write_text(json.dumps([{"agrees": True}, {"agrees": False}, {"agrees": True}]))
-    pd.DataFrame({"verdict": ["pass", "fail", "fail", "pass", "pass"]}).to_csv(tmp_path / "checks.csv", index=False)
-    pd.DataFrame({"holds": ["yes", "no"]}).to_csv(tmp_path / "seismic_claims.csv", index=False)
+    checks = {
+        "id": list("abcde"),
+        "verdict": ["pass", "fail", "fail", "pass", "pass"],
+        "kind": ["model_vs_paper"] * 4 + ["paper_internal"],
+    }
+    pd.DataFrame(checks).to_csv(tmp_path / "checks.csv", index=False)
+    claims = {"sign": ["yes", "yes", "no"], "size": ["yes", "no", "no"], "holds": ["yes", "no", "no"]}
+    pd.DataFrame(claims).to_csv(tmp_path / "seismic_claims.csv", index=False)
     card = scorecard(tmp_path).set_index("area")
     assert card.loc["derivation", ["passed", "made"]].tolist() == [2, 3]
-    assert card.loc["device", ["passed", "made"]].tolist() == [3, 5]
-    assert card.loc["seismic", ["passed", "made"]].tolist() == [1, 2]
+    assert card.loc["device: our model against the paper", ["passed", "made"]].tolist() == [2, 4]
+    assert card.loc["device: the paper against itself", ["passed", "made"]].tolist() == [1, 1]
+    assert card.loc["seismic", ["passed", "made"]].tolist() == [1, 3]
+    assert card.loc["seismic", "what is missed"] == "1 wrong in sign; 1 right in sign, size outside the tolerance"
     assert "controllers" not in card.index  # no file, no row: nothing is invented

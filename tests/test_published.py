@@ -26,16 +26,20 @@ def test_verdicts_are_computed_both_ways():
 
 def test_check_row_has_the_required_columns():
     row = check_row(load_published()["resonance_0A"], 2.19)
-    assert list(row) == ["id", "quantity", "source", "published", "reproduced", "unit", "tolerance", "verdict"]
+    assert list(row) == ["id", "quantity", "source", "published", "reproduced", "unit", "tolerance", "verdict"] + [
+        "kind",
+        "kind_basis",
+    ]
+    assert row["kind"] == "model_vs_paper" and row["kind_basis"]
     assert row["verdict"] == "fail" and row["tolerance"] == "±0.05 Hz"
 
 
 def test_a_malformed_file_is_refused_with_its_line(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text(
-        "id,quantity,source,published,unit,tolerance,comparison,tolerance_basis,how_read\n"
-        "a,q,Eq. 1,1.0,T,0.1,abs,basis,read\n"
-        "b,q,Eq. 2,not-a-number,T,0.1,abs,basis,read\n"
+        "id,quantity,source,published,unit,tolerance,comparison,tolerance_basis,how_read,kind,kind_basis\n"
+        "a,q,Eq. 1,1.0,T,0.1,abs,basis,read,paper_internal,why\n"
+        "b,q,Eq. 2,not-a-number,T,0.1,abs,basis,read,paper_internal,why\n"
     )
     with pytest.raises(ValueError, match=r"bad.csv, line 3: malformed row"):
         load_published(path=bad)

@@ -13,7 +13,7 @@ import pandas as pd
 from mrptmd.validation.published.layout import reduction_pct
 from mrptmd.validation.published.registry import load_claims
 
-CLAIM_COLUMNS = ("id", "claim", "source", "published", "ours", "holds")
+CLAIM_COLUMNS = ("id", "claim", "source", "published", "ours", "size_tolerance", "sign", "size", "holds")
 
 
 def uses_only(claim: dict, columns: set[tuple[str, str]]) -> bool:
@@ -24,20 +24,45 @@ def uses_only(claim: dict, columns: set[tuple[str, str]]) -> bool:
     return all((claim["record"], column) in columns for column in needed[claim["test"]])
 
 
-def claim_row(claim_id: str | None, claim: str, source: str, published: float, ours: float, holds: bool) -> dict:
-    """One row of a claims table (``CLAIM_COLUMNS``)."""
+def size_holds(claim: dict, published: float, ours: float) -> bool:
+    """Whether our size is within the claim's stated tolerance of the published one (``published_claims.csv``)."""
+    tolerance, comparison = claim["size_tolerance"], claim["size_comparison"]
+    gap = abs(ours - published)
+    if comparison == "abs":
+        return gap <= tolerance
+    if comparison == "rel_excess":  # a ratio: its excess over 1 is the effect
+        return gap <= tolerance * abs(published - 1)
+    return gap <= tolerance * abs(published)
+
+
+def size_tolerance_text(claim: dict) -> str:
+    """The size tolerance as the claims tables print it."""
+    tolerance, comparison = claim["size_tolerance"], claim["size_comparison"]
+    if comparison == "abs":
+        return f"±{tolerance:g}"
+    share = f"±{100 * tolerance:g} % of the published"
+    return share + (" excess over 1" if comparison == "rel_excess" else "")
+
+
+def claim_row(claim_id: str, claim: dict, text: str, published: float, ours: float, sign: bool) -> dict:
+    """One row of a claims table (``CLAIM_COLUMNS``): the sign verdict given, the size verdict computed from the
+    claim's tolerance; the claim holds when both do."""
+    size = size_holds(claim, published, ours)
     return {
         "id": claim_id,
-        "claim": claim,
-        "source": source,
+        "claim": text,
+        "source": claim["source"],
         "published": published,
         "ours": ours,
-        "holds": "yes" if holds else "no",
+        "size_tolerance": size_tolerance_text(claim),
+        "sign": "yes" if sign else "no",
+        "size": "yes" if size else "no",
+        "holds": "yes" if sign and size else "no",
     }
 
 
 def _measure(test: str, off: float, on: float, semi: float, threshold_pct: float = 0.0) -> tuple[float, bool]:
-    """(the number the claim is about, whether it holds) for one set of 5th-floor values."""
+    """(the number the claim is about, whether its sign holds) for one set of 5th-floor values."""
     if test == "beats_off":
         value = reduction_pct(off, semi)
         return value, value > 0
@@ -77,7 +102,5 @@ def evaluate(
         threshold = float(claim["threshold_pct"] or 0.0)
         ours_value, holds = _measure(claim["test"], mine.passive_off, mine.passive_on, mine[column], threshold)
         published_value = _published_measure(claim["test"], ref)
-        rows.append(
-            claim_row(claim["id"], f"{label}{claim['claim']}", claim["source"], published_value, ours_value, holds)
-        )
+        rows.append(claim_row(claim["id"], claim, f"{label}{claim['claim']}", published_value, ours_value, holds))
     return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))

@@ -12,9 +12,24 @@ from importlib import resources
 
 from mrptmd.errors import InputError
 
-CHECK_COLUMNS = ("id", "quantity", "source", "published", "reproduced", "unit", "tolerance", "verdict")
+CHECK_COLUMNS = (
+    "id",
+    "quantity",
+    "source",
+    "published",
+    "reproduced",
+    "unit",
+    "tolerance",
+    "verdict",
+    "kind",
+    "kind_basis",
+)
 COMPARISONS = ("abs", "rel", "below")
 CLAIM_TESTS = ("beats_off", "beats_on", "alike_on", "on_beats_off", "on_worse_than_off")
+SIZE_COMPARISONS = ("abs", "rel", "rel_excess")
+# What a check compares: the paper with itself (no model of ours enters), our model with the paper, or a reading of
+# the paper that the study rejected (shown, never counted).
+KINDS = ("paper_internal", "model_vs_paper", "rejected_reading")
 
 
 @dataclass(frozen=True)
@@ -28,6 +43,8 @@ class Published:
     comparison: str
     tolerance_basis: str
     how_read: str
+    kind: str = "model_vs_paper"
+    kind_basis: str = ""
 
 
 def _read(name: str) -> str:
@@ -58,6 +75,8 @@ def load_published(name: str = "published_device.csv", path=None) -> dict[str, P
                 row["comparison"],
                 row["tolerance_basis"],
                 row["how_read"],
+                row["kind"],
+                row["kind_basis"],
             )
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{name}, line {line}: malformed row ({err})") from err
@@ -65,6 +84,8 @@ def load_published(name: str = "published_device.csv", path=None) -> dict[str, P
             raise ValueError(f"{name}, line {line}: every published value needs a source and a unit")
         if item.comparison not in COMPARISONS:
             raise ValueError(f"{name}, line {line}: comparison {item.comparison!r} not one of {COMPARISONS}")
+        if item.kind not in KINDS or not item.kind_basis:
+            raise ValueError(f"{name}, line {line}: kind {item.kind!r} must be one of {KINDS}, with its kind_basis")
         out[item.id] = item
     return out
 
@@ -85,6 +106,12 @@ def load_claims() -> list[dict]:
         if claim["test"] not in CLAIM_TESTS:
             raise ValueError(f"published_claims.csv, line {line}: test {claim['test']!r} not one of {CLAIM_TESTS}")
         claim["floor"] = int(claim["floor"])
+        if claim.get("size_comparison") not in SIZE_COMPARISONS or not claim.get("size_basis"):
+            raise ValueError(
+                f"published_claims.csv, line {line}: size_comparison must be one of {SIZE_COMPARISONS}, with its "
+                "size_basis"
+            )
+        claim["size_tolerance"] = float(claim["size_tolerance"])
     return claims
 
 
@@ -101,7 +128,15 @@ def verdict(published: float, reproduced: float, tolerance: float, comparison: s
     return "pass" if ok else "fail"
 
 
-def check_row(item: Published, reproduced: float, check_id: str | None = None, quantity: str | None = None) -> dict:
+def check_row(
+    item: Published,
+    reproduced: float,
+    check_id: str | None = None,
+    quantity: str | None = None,
+    kind: tuple[str, str] | None = None,
+) -> dict:
+    """One row of ``checks.csv``; ``kind`` (kind, its reason) overrides the published value's, e.g. for a rejected
+    reading."""
     tolerance = (
         f"±{item.tolerance:g} {item.unit}"
         if item.comparison == "abs"
@@ -116,4 +151,6 @@ def check_row(item: Published, reproduced: float, check_id: str | None = None, q
         "unit": item.unit,
         "tolerance": tolerance,
         "verdict": verdict(item.value, float(reproduced), item.tolerance, item.comparison),
+        "kind": (kind or (item.kind, item.kind_basis))[0],
+        "kind_basis": (kind or (item.kind, item.kind_basis))[1],
     }

@@ -71,11 +71,13 @@ def tables_layout(metrics: dict) -> pd.DataFrame:
 
 
 def claims_held(table: pd.DataFrame) -> str:
-    """'k of n', and of them the claims that are predictions (not decided by the fitted columns alone)."""
+    """'k of n' held in sign and size, how many in sign alone, and of the held the claims that are predictions (not
+    decided by the fitted columns alone)."""
     fitted_only = {c["id"] for c in load_claims() if claims.uses_only(c, set(FITTED_ON))}
     predicted = table[~table["id"].isin(fitted_only)]
     held, held_predicted = (table["holds"] == "yes").sum(), (predicted["holds"] == "yes").sum()
-    return f"{held} of {len(table)} ({held_predicted} of {len(predicted)} predicted)"
+    sign = (table["sign"] == "yes").sum()
+    return f"{held} of {len(table)}, in sign {sign} ({held_predicted} of {len(predicted)} predicted)"
 
 
 def aicc(cost: float, n_data: int, n_fitted: int) -> float:

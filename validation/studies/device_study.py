@@ -26,7 +26,7 @@ from mrptmd.validation.device import amplitude_map, current_law, integrator_chec
 from mrptmd.validation.device.resonance import DEFINITIONS, resonance_curve
 from mrptmd.validation.parameters import allowed_range, parameter_vector
 from mrptmd.validation.published import eq24
-from mrptmd.validation.published.registry import Published, check_row, load_published
+from mrptmd.validation.published.registry import KINDS, Published, check_row, load_published
 from mrptmd.validation.studies import fit_study
 
 FIGURE5_CURRENTS = (0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.5, 3.0)
@@ -296,6 +296,11 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     facts["wall_time_s"] = time.perf_counter() - started
     facts["checks_passed"] = sum(c["verdict"] == "pass" for c in checks)
     facts["checks_total"] = len(checks)
+    for kind in KINDS:  # the counts by kind (checks.csv's kind column): the paper against itself, ours against it
+        facts[f"checks_{kind}"] = {
+            "passed": sum(c["verdict"] == "pass" for c in checks if c["kind"] == kind),
+            "made": sum(c["kind"] == kind for c in checks),
+        }
     # Wall times vary from run to run: kept out of the CSVs, which are byte-identical for the same inputs.
     (out_dir / "timing.json").write_text(json.dumps(stage.times, indent=1))
     (out_dir / "facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
@@ -366,6 +371,15 @@ def _resonance_checks(resonance, published, checks, notes):
     for definition in DEFINITIONS:
         suffix = "" if definition == CHOSEN_DEFINITION else f"_{definition}"
         label = f" [{definition} displacement]"
+        kind = (
+            None
+            if definition == CHOSEN_DEFINITION
+            else (
+                "rejected_reading",
+                f"the {definition} reading of 'transmissibility', rejected for the {CHOSEN_DEFINITION} one (whose "
+                "resonances lie closer to the published): shown for comparison, not counted",
+            )
+        )
         at0, at25, at3 = (_resonance_at(resonance, c, definition) for c in (0.0, 2.5, 3.0))
         at05 = _resonance_at(resonance, 0.5, definition)
         if at0 and at3:
@@ -375,7 +389,7 @@ def _resonance_checks(resonance, published, checks, notes):
                 ("resonance_ratio", at3[0] / at0[0]),
             ):
                 item = published[key]
-                checks.append(check_row(item, value, key + suffix, item.quantity + label))
+                checks.append(check_row(item, value, key + suffix, item.quantity + label, kind))
                 notes.append(
                     (
                         key + suffix,
@@ -385,7 +399,7 @@ def _resonance_checks(resonance, published, checks, notes):
                 )
         if at25 and at3:
             item = published["resonance_2p5_vs_3A"]
-            checks.append(check_row(item, at3[0] - at25[0], item.id + suffix, item.quantity + label))
+            checks.append(check_row(item, at3[0] - at25[0], item.id + suffix, item.quantity + label, kind))
             notes.append(
                 (
                     item.id + suffix,
@@ -395,7 +409,7 @@ def _resonance_checks(resonance, published, checks, notes):
             )
         if at0 and at05:
             item = published["peak_drop_0p5A"]
-            checks.append(check_row(item, at05[1] / at0[1], item.id + suffix, item.quantity + label))
+            checks.append(check_row(item, at05[1] / at0[1], item.id + suffix, item.quantity + label, kind))
             notes.append((item.id + suffix, f"Peak{label} {at05[1]:.3f} at 0.5 A against {at0[1]:.3f} at 0 A."))
     for current in (0.5, 1.0, 1.5, 1.8, 2.0, 2.5):
         ours = _resonance_at(resonance, current, CHOSEN_DEFINITION)
@@ -411,6 +425,8 @@ def _resonance_checks(resonance, published, checks, notes):
             "abs",
             "Eq. 24 misses its own end points by up to 0.34 A, about 0.1 Hz on this curve",
             "computed from the Eq. 24 coefficients in this file",
+            "model_vs_paper",
+            f"our simulated rig ({CHOSEN_DEFINITION} reading) against the paper's own I(f) curve, Eq. 24",
         )
         checks.append(check_row(item, ours[0]))
         notes.append((item.id, f"Ours {ours[0]:.2f} Hz against {item.value:.2f} Hz from Eq. 24."))

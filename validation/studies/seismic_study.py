@@ -23,7 +23,7 @@ from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import RECORDS, load_record
 from mrptmd.validation.published import claims, layout
 from mrptmd.validation.published.layout import TABLE_COLUMNS
-from mrptmd.validation.published.registry import load_published_tables
+from mrptmd.validation.published.registry import load_claims, load_published_tables
 
 PUBLISHED_RECORDS = ("elcentro", "mexico")
 
@@ -229,6 +229,7 @@ def _switch_claims(settings: pd.DataFrame, tables: pd.DataFrame, published: pd.D
     t = tables[tables["building"] == "calibrated"].set_index(["record", "quantity", "floor"])
     pub = published.set_index(["record", "quantity", "floor"])
     semi = chosen[chosen["record"] == "mexico"]
+    registry = {c["id"]: c for c in load_claims()}
     if semi.empty or ("mexico", "peak_disp_mm", 5) not in t.index:
         return pd.DataFrame(rows)
     for quantity, column, label in (
@@ -238,12 +239,13 @@ def _switch_claims(settings: pd.DataFrame, tables: pd.DataFrame, published: pd.D
         on = t.loc[("mexico", quantity, 5)].passive_on
         ours = layout.reduction_pct(on, float(semi[column].iloc[0]))
         ref = pub.loc[("mexico", quantity, 5)].red_vs_on_pct
+        claim = registry[f"mexico_{quantity.removesuffix('_mm').removesuffix('_g')}_vs_on"]
         rows.append(
             claims.claim_row(
-                None,
+                f"{claim['id']}_table_signal",
+                claim,
                 f"[calibrated, controller on the table signal] Mexico City: semi-active beats passive-on "
                 f"in 5th-floor {label} (%)",
-                "Section 4.2, Tables 3-4",
                 ref,
                 ours,
                 ours > 0,
