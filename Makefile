@@ -1,4 +1,5 @@
-# Every target creates .venv and installs the project into it on first use (or when pyproject.toml changes).
+# Every target creates .venv and installs the project into it on first use (or when pyproject.toml or
+# constraints.txt changes), at the exact releases of constraints.txt.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -15,10 +16,10 @@ RECORDS ?= $(or $(MRPTMD_RECORDS),$(wildcard ../shared/records))
 
 .PHONY: validate derive test lint bench clean FORCE
 
-$(INSTALLED): pyproject.toml $(MODULES) $(if $(LINK_TREE),,FORCE)
+$(INSTALLED): pyproject.toml constraints.txt $(MODULES) $(if $(LINK_TREE),,FORCE)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]' --config-settings editable_mode=strict
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]' --config-settings editable_mode=strict
 	touch $@
 
 validate: $(INSTALLED)

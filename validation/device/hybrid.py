@@ -40,6 +40,8 @@ in stick d(theta_s)/dt = lambda*dz(e) (zero in the play), and the dashpot's powe
 
 from __future__ import annotations
 
+import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -63,6 +65,58 @@ def _param(p, name):
 
 
 COUPLINGS = ("finite", "rigid")
+
+
+# CasADi 3.8 writes one line to sys.stderr for every integrator built with a ``zero`` (no integrator option in its
+# list turns it off): 'CasADi - <time> WARNING("Event support is experimental") [.../integrator.cpp:755]'.
+_EXPERIMENTAL_EVENTS = 'WARNING("Event support is experimental")'
+
+
+class _DropLine:
+    """A stand-in for sys.stderr that forwards every whole line at once, but the lines containing ``needle``."""
+
+    def __init__(self, stream, needle: str):
+        self._stream, self._needle, self._partial = stream, needle, ""
+
+    def write(self, text: str) -> int:
+        lines = (self._partial + text).split("\n")
+        self._partial = lines.pop()
+        for line in lines:
+            if self._needle not in line:
+                self._stream.write(line + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        self._stream.flush()
+
+    def close_partial(self) -> None:
+        if self._partial and self._needle not in self._partial:
+            self._stream.write(self._partial)
+        self._partial = ""
+
+
+@contextmanager
+def _without_experimental_event_warning():
+    """Drop CasADi's "Event support is experimental" line while an event integrator is built; all else passes.
+
+    The project checks its events itself, so the line says nothing a run needs: ``check_invariants`` refuses a
+    trajectory with a missed event (an active-mode indicator negative at an output point) or |T_GB| > T_y,p, and
+    the energy balance tests (tests/test_integrators.py, tests/test_mechanism_reference.py) close W_in against
+    W_diss plus the stored energy. The pitfalls behind it are the module docstring's three.
+    """
+    original = sys.stderr
+    filtered = _DropLine(original, _EXPERIMENTAL_EVENTS)
+    sys.stderr = filtered
+    try:
+        yield
+    finally:
+        filtered.close_partial()
+        sys.stderr = original
+
+
+def _event_integrator(name: str, plugin: str, dae: dict, grid: np.ndarray, options: dict):
+    with _without_experimental_event_warning():
+        return ca.integrator(name, plugin, dae, 0.0, grid, options)
 
 
 def _accelerations(coupling, q, qd, xg_ddot, torque, p):
@@ -120,7 +174,7 @@ def _integrator(cycles: int, points_per_cycle: int, abstol: float, reltol: float
     }
     if plugin == "cvodes":
         options["max_num_steps"] = 100000
-    return ca.integrator("mrptmd_hybrid", plugin, dae, 0.0, grid, options), grid
+    return _event_integrator("mrptmd_hybrid", plugin, dae, grid, options), grid
 
 
 @lru_cache(maxsize=8)
@@ -207,7 +261,7 @@ def _mechanism_integrator(
     }
     if plugin == "cvodes":
         options["max_num_steps"] = 100000
-    return ca.integrator("mrptmd_hybrid_mechanism", plugin, dae, 0.0, grid, options), grid
+    return _event_integrator("mrptmd_hybrid_mechanism", plugin, dae, grid, options), grid
 
 
 @dataclass(frozen=True)
