@@ -6,6 +6,8 @@ BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
 # The editable install is strict: build/__editable__.*/ holds a link per module, so that static tools (ruff,
 # import-linter) see one package. A module added or removed, or the link tree deleted, means installing again.
+# (So setuptools' banner on every strict install, 'Editable installation... do not remove this directory', is
+# silenced: the rule below installs again when it is removed.)
 MODULES := $(VENV)/.modules
 MODULE_FILES := $(sort $(wildcard cli/*.py derivation/*.py generated/*.py validation/*.py validation/*/*.py \
 	validation/*/data/*.csv reports/*.py bench/*.py))
@@ -19,7 +21,8 @@ RECORDS ?= $(or $(MRPTMD_RECORDS),$(wildcard ../shared/records))
 $(INSTALLED): pyproject.toml constraints.txt $(MODULES) $(if $(LINK_TREE),,FORCE)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]' --config-settings editable_mode=strict
+	PYTHONWARNINGS='ignore:Editable installation' \
+		$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]' --config-settings editable_mode=strict
 	touch $@
 
 validate: $(INSTALLED)

@@ -117,3 +117,20 @@ def test_paper_ground_forcing_switch_matters_only_at_large_angles():
         simulate_sine_batch([2.2], 0.0, ground_forcing="approximate")
     with pytest.raises(ValueError, match="ground_forcing"):
         sine_response([2.2], 0.0, ground_forcing="approximate")
+
+
+def test_building_an_event_integrator_drops_casadis_experimental_line_and_nothing_else(capsys):
+    import sys
+
+    import casadi as ca
+
+    x = ca.SX.sym("x")
+    dae = {"x": x, "ode": ca.SX(1), "zero": 0.5 - x}
+    with hybrid._without_experimental_event_warning():
+        print("a line of ours", file=sys.stderr)
+        ca.integrator("plain", "cvodes", dae, 0.0, np.linspace(0.0, 1.0, 3))
+        print("no newline", end="", file=sys.stderr)
+    hybrid._event_integrator("ours", "cvodes", dae, np.linspace(0.0, 1.0, 3), {})
+    err = capsys.readouterr().err
+    assert "experimental" not in err.lower()
+    assert err == "a line of ours\nno newline"
