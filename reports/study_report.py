@@ -30,7 +30,15 @@ METRICS = {
     ("max_peak_drift_ratio", "all"): "peak inter-storey drift ratio",
     ("peak_base_shear_N", "all"): "peak base shear",
 }
+UNITS = {  # the unit of each metric's own value; its reduction is always in %
+    "5th-floor peak displacement": "mm",
+    "5th-floor RMS displacement": "mm",
+    "5th-floor peak acceleration": "g",
+    "peak inter-storey drift ratio": "- (drift / storey height)",
+    "peak base shear": "N",
+}
 KEY = ["motion", "scale", "variant"]
+SIGN = "positive: the controller lowers the response, negative: it raises it"
 
 
 def _metric_table(results: pd.DataFrame) -> pd.DataFrame:
@@ -83,10 +91,13 @@ def _box_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
         ]
         ax.boxplot(data, tick_labels=controllers, showfliers=True)
         ax.axhline(0, color="k", lw=0.6)
-        ax.set_title(metric, fontsize=9)
-        ax.tick_params(axis="x", labelrotation=30, labelsize=7)
+        ax.set_title(metric, fontsize=10)
+        # rotated and right-aligned: controller names side by side overlap at this width
+        ax.tick_params(axis="x", labelrotation=30, labelsize=9)
+        for label in ax.get_xticklabels():
+            label.set_horizontalalignment("right")
         ax.grid(alpha=0.3)
-    axes[0, 0].set_ylabel(f"reduction against {baseline.replace('_', '-')} [%]")
+    axes[0, 0].set_ylabel(f"reduction against {baseline.replace('_', '-')} [%]\n(> 0: the controller lowers it)")
     return _save(fig, out)
 
 
@@ -105,11 +116,12 @@ def _pga_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
     ax.set(
         xscale="log",
         xlabel="scaled PGA [g]",
-        ylabel=f"reduction against {baseline.replace('_', '-')} [%]",
+        ylabel=f"reduction against {baseline.replace('_', '-')} [%]\n(> 0: the controller lowers it)",
         title=metric,
     )
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=6, ncol=2)
+    # outside the axes: at small sizes a legend inside covers the points
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     return _save(fig, out)
 
 
@@ -145,8 +157,44 @@ def _fragility_figure(curves: pd.DataFrame, threshold: float, out: Path) -> Path
         title=f"Peak inter-storey drift ratio above {threshold:g}",
     )
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     return _save(fig, out)
+
+
+def count_line(tasks: pd.DataFrame, planned: int | None) -> str:
+    """How many tasks have results, beside the grid they come from: the factors multiply out to the grid's size,
+    and the tasks not (yet) run are the difference (a study run in parts, or with --max-tasks)."""
+    factors = {
+        "motions": tasks["motion"].nunique(),
+        "scales": tasks["scale"].nunique(),
+        "controllers": tasks["controller"].nunique(),
+        "variants": tasks["variant"].nunique(),
+    }
+    grid = int(np.prod(list(factors.values())))
+    product = " x ".join(f"{n} {name}" for name, n in factors.items())
+    total = planned if planned is not None else grid
+    text = f"{len(tasks)} of the study's {total} tasks have results"
+    text += f" ({product} = {grid}" + (")" if grid == total else f"; the study plans {total})")
+    missing = total - len(tasks)
+    return text + (f"; {missing} not run yet." if missing > 0 else ".")
+
+
+def provenance_table(provenance: dict) -> pd.DataFrame:
+    """provenance.json as rows of (item, value): nested settings flattened to dotted names; the parameter vector,
+    long and already summarised by its sha256, as its length."""
+    rows = []
+
+    def walk(prefix: str, value) -> None:
+        if isinstance(value, dict) and value:
+            for key in sorted(value):
+                walk(f"{prefix}.{key}" if prefix else key, value[key])
+        elif prefix == "parameters":
+            rows.append((prefix, f"{len(value)} values (see parameter_sha256)"))
+        else:
+            rows.append((prefix, json.dumps(value) if isinstance(value, list | dict) else str(value)))
+
+    walk("", provenance)
+    return pd.DataFrame(rows, columns=["item", "value"])
 
 
 def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Path]:
@@ -160,11 +208,13 @@ def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Pa
     doc = Document(f"mrptmd study: {out.name}")
     tasks = results.drop_duplicates("task_id")
     failed = tasks[tasks["status"] == "failed"]
+    provenance_path = out / "provenance.json"
+    provenance = json.loads(provenance_path.read_text()) if provenance_path.exists() else None
+    planned = provenance.get("settings", {}).get("tasks") if provenance else None
     doc.heading("Summary")
     doc.paragraph(
-        f"{len(tasks)} tasks ({tasks['motion'].nunique()} motions x {tasks['scale'].nunique()} scales x "
-        f"{tasks['controller'].nunique()} controllers x {tasks['variant'].nunique()} variants as run so far), "
-        f"{len(failed)} failed. Sources: "
+        count_line(tasks, planned)
+        + f" {len(failed)} failed. Sources: "
         + ", ".join(f"{s} {n}" for s, n in tasks.groupby("source")["motion"].nunique().items())
         + " motions."
     )
@@ -174,12 +224,22 @@ def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Pa
         .describe(percentiles=[0.1, 0.5, 0.9])[["count", "10%", "50%", "90%"]]
         .reset_index()
     )
+    summary.insert(1, "metric unit", summary["metric"].map(UNITS).fillna("-"))
+    summary = summary.rename(
+        columns={
+            "count": "runs",
+            "10%": "reduction, 10th percentile [%]",
+            "50%": "reduction, median [%]",
+            "90%": "reduction, 90th percentile [%]",
+        }
+    )
     if red.empty:
         doc.paragraph("No reductions to draw: the study has no finished task with a metric to compare.")
     else:
         doc.paragraph(
-            f"Reduction of each metric against the same motion's {baseline.replace('_', '-')} run, per controller "
-            "(median and the 10-90 % range over motions, scales and variants):"
+            f"Reduction of each metric against the same motion's {baseline.replace('_', '-')} run, per controller, "
+            f"100 (baseline - controller) / baseline in % ({SIGN}); median and the 10-90 % range over motions, "
+            "scales and variants:"
         )
         doc.figure(_box_figure(red, baseline, figures / "reductions.png"), f"Reductions against {baseline}.")
         doc.figure(_pga_figure(red, baseline, figures / "reduction_vs_pga.png"), "Reduction against the scaled PGA.")
@@ -195,10 +255,9 @@ def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Pa
     if not failed.empty:
         doc.heading("Failed tasks", 3)
         doc.table(failed[["motion", "scale", "controller", "variant", "reason"]], digits=3)
-    provenance = out / "provenance.json"
-    if provenance.exists():
+    if provenance is not None:
         doc.heading("Provenance", 3)
-        doc.paragraph(json.dumps(json.loads(provenance.read_text()), sort_keys=True)[:2000])
+        doc.table(provenance_table(provenance), digits=6, summary="Provenance: what produced these results")
     html_path, md_path = report / "index.html", report / "report.md"
     html_path.write_text(doc.to_html())
     md_path.write_text(doc.to_markdown(report))
