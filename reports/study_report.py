@@ -171,7 +171,7 @@ def count_line(tasks: pd.DataFrame, planned: int | None) -> str:
         "variants": tasks["variant"].nunique(),
     }
     grid = int(np.prod(list(factors.values())))
-    product = " x ".join(f"{n} {name}" for name, n in factors.items())
+    product = " x ".join(f"{n} {name if n != 1 else name[:-1]}" for name, n in factors.items())
     total = planned if planned is not None else grid
     text = f"{len(tasks)} of the study's {total} tasks have results"
     text += f" ({product} = {grid}" + (")" if grid == total else f"; the study plans {total})")
