@@ -14,7 +14,7 @@ import pandas as pd  # noqa: E402
 from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 
 from . import figures  # noqa: E402
-from .controller_section import LABELS, fifth_floor_beside_paper  # noqa: E402
+from .controller_section import LABELS, TITLES, fifth_floor_beside_paper  # noqa: E402
 from .figures import _save  # noqa: E402
 
 QUANTITIES = {"peak_disp_mm": "peak disp. [mm]", "rms_disp_mm": "RMS disp. [mm]", "peak_acc_g": "peak acc. [g]"}
@@ -39,26 +39,44 @@ def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
     return _save(fig, out)
 
 
-def _profiles_figure(profiles: pd.DataFrame, damping: str, summary: pd.DataFrame, out: Path) -> Path:
+def _profiles_figure(profiles: pd.DataFrame, damping: str, record: str, summary: pd.DataFrame, out: Path) -> Path:
+    """One record's per-floor profiles: a row per mode, a column per quantity. One figure per record (not all 24
+    panels in one) so that the panels stay legible at the page's width; three x ticks, since the values are
+    printed to three digits and more ticks run into each other; the legend in a panel of its own, not over data."""
+    from matplotlib.ticker import MaxNLocator
+
     models = summary[summary["damping"] == damping]["model"].tolist()
-    combos = list(dict.fromkeys(zip(profiles["record"], profiles["mode"], strict=True)))
-    fig, axes = plt.subplots(len(combos), len(QUANTITIES), figsize=(14, 2.3 * len(combos)), sharey=True)
-    for row, (record, mode) in enumerate(combos):
+    cells = profiles[profiles["record"] == record]
+    modes = list(dict.fromkeys(cells["mode"]))
+    fig = plt.figure(figsize=(11, 2.6 * len(modes) + 1.0))
+    grid = fig.add_gridspec(len(modes) + 1, len(QUANTITIES), height_ratios=[1] * len(modes) + [0.28])
+    first = fig.add_subplot(grid[0, 0])
+    axes = [
+        [fig.add_subplot(grid[r, c], sharey=first) if (r, c) != (0, 0) else first for c in range(4)]
+        for r in range(len(modes))
+    ]
+    for row, mode in enumerate(modes):
         for col, (quantity, label) in enumerate(QUANTITIES.items()):
-            ax = axes[row, col]
-            cells = profiles[(profiles["record"] == record) & (profiles["mode"] == mode)]
-            cells = cells[cells["quantity"] == quantity]
-            reference = cells[cells["model"] == models[0]].sort_values("floor")
+            ax = axes[row][col]
+            if col:
+                ax.tick_params(labelleft=False)
+            here = cells[(cells["mode"] == mode) & (cells["quantity"] == quantity)]
+            reference = here[here["model"] == models[0]].sort_values("floor")
             role = reference["role"].iloc[0] if not reference.empty else ""
-            ax.plot(reference["published"], reference["floor"], "ko", mfc="none", label="published")
             for k, model in enumerate(models):
-                line = cells[cells["model"] == model].sort_values("floor")
-                ax.plot(line["ours"], line["floor"], f"C{k}-", lw=1, label=model.split(" (")[0])
-            ax.set_title(f"{record} {mode.replace('_', '-')}: {label} [{role}]", fontsize=8)
+                line = here[here["model"] == model].sort_values("floor")
+                ax.plot(line["ours"], line["floor"], f"C{k}-", lw=1.3, label=f"model: {model.split(' (')[0]}")
+            ax.plot(reference["published"], reference["floor"], "ko", mfc="none", ms=6, label="published (Tables 1-4)")
+            ax.set_title(f"{mode.replace('_', '-')}: {label}\n[{role}]", fontsize=10)
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=3, min_n_ticks=2))
+            ax.tick_params(labelsize=9)
             ax.grid(alpha=0.3)
             ax.set_yticks(range(1, 6))
-    axes[0, -1].legend(fontsize=6)
-    fig.suptitle(f"Per-floor response of each device model ({damping}); circles Tables 1-4", fontsize=10)
+        axes[row][0].set_ylabel("floor", fontsize=10)
+    key = fig.add_subplot(grid[-1, :])  # the legend's own panel, under the data
+    key.axis("off")
+    key.legend(*first.get_legend_handles_labels(), loc="center", ncol=4, fontsize=9, frameon=False)
+    fig.suptitle(f"{TITLES.get(record, record)}: per-floor response of each device model ({damping})", fontsize=12)
     return _save(fig, out)
 
 
@@ -155,12 +173,14 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
         "Each model's misfit on the fitted columns against its misfit on the predicted ones.",
     )
     for k, damping in enumerate(dict.fromkeys(summary["damping"])):
-        doc.figure(
-            lambda damping=damping, k=k: _profiles_figure(
-                profiles, damping, summary, fig_dir / f"model_forms_profiles_{k}.png"
-            ),
-            f"Per-floor profiles of every model against Tables 1-4, {damping}; [fitted] and [prediction] marked.",
-        )
+        for record in dict.fromkeys(profiles["record"]):
+            doc.figure(
+                lambda damping=damping, k=k, record=record: _profiles_figure(
+                    profiles, damping, record, summary, fig_dir / f"model_forms_profiles_{k}_{record}.png"
+                ),
+                f"Per-floor profiles of every model against Tables 1-4, {TITLES.get(record, record)}, {damping}; "
+                "[fitted] and [prediction] marked.",
+            )
     headline = facts["summary_columns"]
     doc.table(summary[[*headline, "keeps_figure_6"]], digits=4)
     doc.heading("Fitted constants, damping and AICc", 4)

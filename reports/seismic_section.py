@@ -59,17 +59,33 @@ def _profiles_figure(ours: pd.DataFrame, published: pd.DataFrame, record: str, o
 
 
 def _controller_figure(controller: pd.DataFrame, out: Path) -> Path:
+    """Frequency estimate and current: two quantities in two units, so each has its own y axis, labelled and
+    coloured as its line (one shared axis read Hz and A off the same numbers)."""
     records = list(dict.fromkeys(controller["record"]))
-    fig, axes = plt.subplots(len(records), 1, figsize=(10, 2.6 * len(records)), squeeze=False)
+    # each record on its own time axis: a shared one squeezes the short records into a quarter of the width
+    fig, axes = plt.subplots(len(records), 1, figsize=(10, 2.8 * len(records)), squeeze=False)
+    twins = []
     for ax, record in zip(axes[:, 0], records, strict=True):
         d = controller[controller["record"] == record]
         est = d.dropna(subset=["estimate_hz"])
         cur = d.dropna(subset=["current_A"])
-        ax.plot(est["t_s"], est["estimate_hz"], "C0", lw=0.8, label="dominant frequency (Eq. 23) [Hz]")
-        ax.plot(cur["t_s"], cur["current_A"], "C3", lw=0.8, label="current (Eq. 24) [A]")
-        ax.set(title=f"{TITLES[record]}: STFT controller", xlabel="model time [s]")
+        ax.plot(est["t_s"], est["estimate_hz"], "C0", lw=0.9, label="dominant frequency (Eq. 23)")
+        ax.set_ylabel("frequency [Hz]", color="C0")
+        ax.tick_params(axis="y", colors="C0")
+        amps = ax.twinx()
+        twins.append(amps)
+        amps.plot(cur["t_s"], cur["current_A"], "C3", lw=0.9, label="current (Eq. 24)")
+        amps.set_ylabel("current [A]", color="C3")
+        amps.tick_params(axis="y", colors="C3")
+        amps.set_ylim(-0.1, 3.1)  # the damper's whole 0-3 A range: a saturated controller shows as such
+        ax.set_title(f"{TITLES[record]}: STFT controller", loc="left")
+        ax.set_xlabel("model time [s]")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+    # one legend, above the first panel's data: the axis colours carry it to the others
+    lines = axes[0, 0].get_lines() + twins[0].get_lines()
+    axes[0, 0].legend(
+        lines, [line.get_label() for line in lines], fontsize=9, ncol=2, loc="lower right", bbox_to_anchor=(1, 1)
+    )
     return _save(fig, out)
 
 
