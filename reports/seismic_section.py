@@ -41,7 +41,14 @@ def _traces_figure(traces: pd.DataFrame, record: str, out: Path) -> Path:
 
 
 def _profiles_figure(ours: pd.DataFrame, published: pd.DataFrame, record: str, out: Path) -> Path:
-    fig, axes = plt.subplots(1, 4, figsize=(13, 3.8), sharey=True)
+    """Four per-floor panels and, under them, a legend panel of their own: inside a panel the six entries covered
+    the data (Mexico City's RMS acceleration). 11 in wide, so the page shows it near full size."""
+    from matplotlib.ticker import MaxNLocator
+
+    fig = plt.figure(figsize=(11, 4.4))
+    grid = fig.add_gridspec(2, 4, height_ratios=(1, 0.2))
+    first = fig.add_subplot(grid[0, 0])
+    axes = [first] + [fig.add_subplot(grid[0, c], sharey=first) for c in range(1, 4)]
     for ax, (quantity, label) in zip(axes, QUANTITY_LABELS.items(), strict=True):
         o = ours[(ours["record"] == record) & (ours["quantity"] == quantity)]
         p = published[(published["record"] == record) & (published["quantity"] == quantity)]
@@ -50,10 +57,15 @@ def _profiles_figure(ours: pd.DataFrame, published: pd.DataFrame, record: str, o
             if not p.empty:
                 ax.plot(p[mode], p["floor"], f"C{k}o", mfc="none", label=f"published, {mode_label}")
         ax.set(xlabel=label)
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4, min_n_ticks=3))
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("floor")
-    axes[0].set_yticks(range(1, 6))
-    axes[-1].legend(fontsize=6)
+        if ax is not first:
+            ax.tick_params(labelleft=False)
+    first.set_ylabel("floor")
+    first.set_yticks(range(1, 6))
+    key = fig.add_subplot(grid[1, :])
+    key.axis("off")
+    key.legend(*first.get_legend_handles_labels(), loc="center", ncol=3, fontsize=9, frameon=False)
     fig.suptitle(f"{TITLES[record]}: per-floor response (lines ours, calibrated; circles published)")
     return _save(fig, out)
 
