@@ -59,7 +59,8 @@ def _scale_figure(comparison: pd.DataFrame, out: Path) -> Path:
 
 def _trace_figure(traces: pd.DataFrame, out: Path) -> Path:
     records = list(dict.fromkeys(traces["record"]))
-    fig, axes = plt.subplots(len(records), 3, figsize=(13, 2.5 * len(records)), squeeze=False, sharex="row")
+    # 11 in wide: the page shows it near full size, so the 9 pt legend and labels stay legible
+    fig, axes = plt.subplots(len(records), 3, figsize=(11, 2.5 * len(records)), squeeze=False, sharex="row")
     for row, record in enumerate(records):
         for k, controller in enumerate(("paper_stft", "amplitude_aware")):
             d = traces[(traces["record"] == record) & (traces["controller"] == controller)]
@@ -75,7 +76,7 @@ def _trace_figure(traces: pd.DataFrame, out: Path) -> Path:
                 axes[row, col].grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("model time [s]")
-    axes[0, 2].legend(fontsize=7)
+    axes[0, 2].legend(fontsize=9, loc="upper right")  # El Centro's current falls to ~1 A: the upper right is clear
     return _save(fig, out)
 
 
