@@ -86,6 +86,9 @@ def _profiles_figure(profiles: pd.DataFrame, facts: dict, out: Path) -> Path:
         # Log cost: a point whose re-optimisation failed sits far above the rest without flattening them.
         ax.set(xlabel=f"{constant} / {best[constant]:.4g}", ylabel="calibration cost", yscale="log")
         ax.ticklabel_format(axis="x", style="plain", useOffset=False)
+        # a cost spanning less than a decade gets only minor log ticks, labelled "7.4 x 10^1": plain numbers read
+        ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.3g"))
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%.3g"))
         ax.grid(alpha=0.3)
     for ax in axes.ravel()[len(constants) :]:
         ax.set_visible(False)
