@@ -41,7 +41,14 @@ def _traces_figure(traces: pd.DataFrame, record: str, out: Path) -> Path:
 
 
 def _profiles_figure(ours: pd.DataFrame, published: pd.DataFrame, record: str, out: Path) -> Path:
-    fig, axes = plt.subplots(1, 4, figsize=(13, 3.8), sharey=True)
+    """Four per-floor panels and, under them, a legend panel of their own: inside a panel the six entries covered
+    the data (Mexico City's RMS acceleration). 11 in wide, so the page shows it near full size."""
+    from matplotlib.ticker import MaxNLocator
+
+    fig = plt.figure(figsize=(11, 4.4))
+    grid = fig.add_gridspec(2, 4, height_ratios=(1, 0.2))
+    first = fig.add_subplot(grid[0, 0])
+    axes = [first] + [fig.add_subplot(grid[0, c], sharey=first) for c in range(1, 4)]
     for ax, (quantity, label) in zip(axes, QUANTITY_LABELS.items(), strict=True):
         o = ours[(ours["record"] == record) & (ours["quantity"] == quantity)]
         p = published[(published["record"] == record) & (published["quantity"] == quantity)]
@@ -50,26 +57,47 @@ def _profiles_figure(ours: pd.DataFrame, published: pd.DataFrame, record: str, o
             if not p.empty:
                 ax.plot(p[mode], p["floor"], f"C{k}o", mfc="none", label=f"published, {mode_label}")
         ax.set(xlabel=label)
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4, min_n_ticks=3))
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("floor")
-    axes[0].set_yticks(range(1, 6))
-    axes[-1].legend(fontsize=6)
+        if ax is not first:
+            ax.tick_params(labelleft=False)
+    first.set_ylabel("floor")
+    first.set_yticks(range(1, 6))
+    key = fig.add_subplot(grid[1, :])
+    key.axis("off")
+    key.legend(*first.get_legend_handles_labels(), loc="center", ncol=3, fontsize=9, frameon=False)
     fig.suptitle(f"{TITLES[record]}: per-floor response (lines ours, calibrated; circles published)")
     return _save(fig, out)
 
 
 def _controller_figure(controller: pd.DataFrame, out: Path) -> Path:
+    """Frequency estimate and current: two quantities in two units, so each has its own y axis, labelled and
+    coloured as its line (one shared axis read Hz and A off the same numbers)."""
     records = list(dict.fromkeys(controller["record"]))
-    fig, axes = plt.subplots(len(records), 1, figsize=(10, 2.6 * len(records)), squeeze=False)
+    # each record on its own time axis: a shared one squeezes the short records into a quarter of the width
+    fig, axes = plt.subplots(len(records), 1, figsize=(10, 2.8 * len(records)), squeeze=False)
+    twins = []
     for ax, record in zip(axes[:, 0], records, strict=True):
         d = controller[controller["record"] == record]
         est = d.dropna(subset=["estimate_hz"])
         cur = d.dropna(subset=["current_A"])
-        ax.plot(est["t_s"], est["estimate_hz"], "C0", lw=0.8, label="dominant frequency (Eq. 23) [Hz]")
-        ax.plot(cur["t_s"], cur["current_A"], "C3", lw=0.8, label="current (Eq. 24) [A]")
-        ax.set(title=f"{TITLES[record]}: STFT controller", xlabel="model time [s]")
+        ax.plot(est["t_s"], est["estimate_hz"], "C0", lw=0.9, label="dominant frequency (Eq. 23)")
+        ax.set_ylabel("frequency [Hz]", color="C0")
+        ax.tick_params(axis="y", colors="C0")
+        amps = ax.twinx()
+        twins.append(amps)
+        amps.plot(cur["t_s"], cur["current_A"], "C3", lw=0.9, label="current (Eq. 24)")
+        amps.set_ylabel("current [A]", color="C3")
+        amps.tick_params(axis="y", colors="C3")
+        amps.set_ylim(-0.1, 3.1)  # the damper's whole 0-3 A range: a saturated controller shows as such
+        ax.set_title(f"{TITLES[record]}: STFT controller", loc="left")
+        ax.set_xlabel("model time [s]")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+    # one legend, above the first panel's data: the axis colours carry it to the others
+    lines = axes[0, 0].get_lines() + twins[0].get_lines()
+    axes[0, 0].legend(
+        lines, [line.get_label() for line in lines], fontsize=9, ncol=2, loc="lower right", bbox_to_anchor=(1, 1)
+    )
     return _save(fig, out)
 
 
