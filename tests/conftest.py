@@ -6,8 +6,11 @@ that needs one waits for it): the examples as a user runs them, `mrptmd validate
 test's small studies (nominal, a changed parameter, one seismic study) and the nominal one again for the
 byte-identical check.
 
-Only the tests that need the earthquake records ask for ``shared_records``; without them those tests skip and
-say where the records were looked for.
+Tests that need only *some* records (formats, bad input, code paths, end-to-end runs) ask for ``records_folder``:
+the real records when present, else three project-made synthetic ones in the real formats
+(``validation/building/fixture_records.py``); the pytest header says which. Only a test that checks a number of
+the real El Centro or Mexico City motion asks for ``shared_records``; without the records it skips and says
+which number and where the records were looked for.
 """
 
 from __future__ import annotations
@@ -49,24 +52,65 @@ def rng():
     return np.random.default_rng(20261213)
 
 
+def _records_source() -> str:
+    return "MRPTMD_RECORDS" if os.environ.get("MRPTMD_RECORDS") else "../shared/records"
+
+
+def pytest_report_header(config):
+    if RECORDS.is_dir():
+        return f"records: the real earthquake records at {RECORDS} (from {_records_source()})"
+    return (
+        f"records: none at {RECORDS} (from {_records_source()}); `records_folder` is the project-made synthetic "
+        "folder, and the tests of real-record numbers skip"
+    )
+
+
+def pytest_runtest_setup(item):
+    """Without the real records, a test that uses them (``shared_records``, directly or through ``loaded_records``)
+    skips saying which real-record number it checks: its ``real_records`` mark, which every such test carries."""
+    if "shared_records" in getattr(item, "fixturenames", ()) and not RECORDS.is_dir():
+        mark = item.get_closest_marker("real_records")
+        checks = mark.args[0] if mark else "an unnamed number (a test of the real records lacks its real_records mark)"
+        pytest.skip(
+            f"needs the real earthquake records, it checks {checks}: no folder at {RECORDS} (from "
+            f"{_records_source()}); set MRPTMD_RECORDS or put elcentro, mexico and northridge in ../shared/records"
+        )
+
+
 @pytest.fixture(scope="session")
 def shared_records() -> Path:
-    """The earthquake records folder; a test that asks for it skips when the folder is absent."""
+    """The real earthquake records folder, for a test that checks a number of the real motions (it skips without
+    them: ``pytest_runtest_setup``)."""
     if not RECORDS.is_dir():
-        source = "MRPTMD_RECORDS" if os.environ.get("MRPTMD_RECORDS") else "../shared/records"
-        pytest.skip(
-            f"needs the earthquake records: no folder at {RECORDS} (from {source}); set MRPTMD_RECORDS "
-            "or put elcentro, mexico and northridge in ../shared/records"
-        )
+        pytest.skip(f"needs the real earthquake records: no folder at {RECORDS} (from {_records_source()})")
     return RECORDS
 
 
 @pytest.fixture(scope="session")
+def records_folder(tmp_path_factory) -> Path:
+    """A records folder for the tests that need some records, not the real ones' numbers: the real folder when
+    present (so CI runs them on the real motions), else the project's synthetic one, written once."""
+    if RECORDS.is_dir():
+        return RECORDS
+    from mrptmd.validation.building.fixture_records import write_records
+
+    return write_records(tmp_path_factory.mktemp("synthetic_records"))
+
+
+@pytest.fixture(scope="session")
 def loaded_records(shared_records) -> dict:
-    """The three records, read once (name -> Record)."""
+    """The three real records, read once (name -> Record)."""
     from mrptmd.validation.building.records import load_record
 
     return {name: load_record(name, shared_records) for name in RECORD_NAMES}
+
+
+@pytest.fixture(scope="session")
+def some_records(records_folder) -> dict:
+    """The three records of ``records_folder``, read once (name -> Record): real or synthetic."""
+    from mrptmd.validation.building.records import load_record
+
+    return {name: load_record(name, records_folder) for name in RECORD_NAMES}
 
 
 @pytest.fixture(scope="session")

@@ -29,6 +29,20 @@ def _first_value(text, old, new):
     return text.replace(old, new, 1)
 
 
+def _field(text, line, new, width=None, column=0):
+    """``text`` with one field of line ``line`` (1-based) replaced by ``new``: fixed-width ``width`` fields, else
+    whitespace-separated. Edits a record by position, so the real records and the synthetic ones alike."""
+    lines = text.split("\n")
+    if width:
+        start = column * width
+        lines[line - 1] = lines[line - 1][:start] + new.rjust(width) + lines[line - 1][start + width :]
+    else:
+        fields = lines[line - 1].split()
+        fields[column] = new
+        lines[line - 1] = " ".join(fields)
+    return "\n".join(lines)
+
+
 RECORD_CASES = [
     # (record file, change, record name for `seismic`, message)
     (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 0 sec"), "elcentro", "sample spacing 0 s"),
@@ -36,11 +50,11 @@ RECORD_CASES = [
     (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of -0.02 sec"), "elcentro", "-0.02 s"),
     (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 1e6 sec"), "elcentro", "1e6 s"),
     (ELCENTRO, lambda t: _first_value(t, "spacing of 0.02 sec", "spacing of 0.0.2 sec"), "elcentro", "not a number"),
-    (ELCENTRO, lambda t: t.replace("   0.00630", "1.0000e+30", 1), "elcentro", "line 7: acceleration 1e+30 g"),
-    (NORTHRIDGE, lambda t: t.replace("-.2352636E-02", "0.1000000E+31", 1), "northridge", "outside +-10 g"),
+    (ELCENTRO, lambda t: _field(t, 7, "1.0000e+30", width=10), "elcentro", "line 7: acceleration 1e+30 g"),
+    (NORTHRIDGE, lambda t: _field(t, 5, "0.1000000E+31"), "northridge", "outside +-10 g"),
     (NORTHRIDGE, lambda t: t.replace("DT=   .0200 SEC", "DT=   0.0 SEC", 1), "northridge", "sample spacing 0.0 s"),
-    (NORTHRIDGE, lambda t: t.replace("-.2352636E-02", "nan", 1), "northridge", "not a finite number"),
-    (MEXICO, lambda t: t.replace("-0.00314", "1e30", 1), "mexico", "outside +-10 g"),
+    (NORTHRIDGE, lambda t: _field(t, 5, "nan"), "northridge", "not a finite number"),
+    (MEXICO, lambda t: _field(t, 1, "1e30", column=2), "mexico", "outside +-10 g"),
     (MEXICO, lambda t: t.replace("     0.04000", "     0.02000", 1), "mexico", "non-uniform time step"),
     (MEXICO, lambda t: "\n".join(t.splitlines()[:50] + [t.splitlines()[50].rsplit(maxsplit=1)[0]]), "mexico", "3 col"),
     (MEXICO, lambda t: "\n".join(t.splitlines()[:2]), "mexico", "fewer than 3 samples"),
@@ -48,8 +62,8 @@ RECORD_CASES = [
 
 
 @pytest.mark.parametrize(("file", "change", "record", "message"), RECORD_CASES)
-def test_a_bad_record_is_refused_with_its_file(shared_records, tmp_path, capsys, file, change, record, message):
-    folder = _records(shared_records, tmp_path, file, change)
+def test_a_bad_record_is_refused_with_its_file(records_folder, tmp_path, capsys, file, change, record, message):
+    folder = _records(records_folder, tmp_path, file, change)
     code = main(["seismic", "--record", record, "--mode", "passive_off", "--records", str(folder)])
     err = capsys.readouterr().err
     assert code == 2, err
@@ -57,23 +71,23 @@ def test_a_bad_record_is_refused_with_its_file(shared_records, tmp_path, capsys,
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
-def test_non_utf8_bytes_name_the_file_and_line(shared_records, tmp_path, capsys):
-    folder = _records(shared_records, tmp_path, NORTHRIDGE, raw=lambda b: b.replace(b"Newhall", b"New\xffhall", 1))
+def test_non_utf8_bytes_name_the_file_and_line(records_folder, tmp_path, capsys):
+    folder = _records(records_folder, tmp_path, NORTHRIDGE, raw=lambda b: b.replace(b"Newhall", b"New\xffhall", 1))
     assert main(["seismic", "--record", "northridge", "--records", str(folder)]) == 2
     err = capsys.readouterr().err
     assert NORTHRIDGE in err and "line 2" in err and "not UTF-8" in err
 
 
-def test_a_folder_given_where_a_record_file_is_expected(shared_records, tmp_path, capsys):
-    folder = _records(shared_records, tmp_path)
+def test_a_folder_given_where_a_record_file_is_expected(records_folder, tmp_path, capsys):
+    folder = _records(records_folder, tmp_path)
     (folder / ELCENTRO).unlink()
     (folder / ELCENTRO).mkdir()
     assert main(["seismic", "--record", "elcentro", "--records", str(folder)]) == 2
     assert "is a folder; a record file is expected" in capsys.readouterr().err
 
 
-def test_validate_refuses_a_bad_record_before_the_device_study(shared_records, tmp_path, capsys):
-    folder = _records(shared_records, tmp_path, MEXICO, lambda t: t.replace("-0.00314", "1e30", 1))
+def test_validate_refuses_a_bad_record_before_the_device_study(records_folder, tmp_path, capsys):
+    folder = _records(records_folder, tmp_path, MEXICO, lambda t: _field(t, 1, "1e30", column=2))
     out = tmp_path / "out"
     assert main(["validate", "--quick", "--records", str(folder), "--out", str(out)]) == 2
     captured = capsys.readouterr()
@@ -98,10 +112,10 @@ def test_validate_refuses_a_bad_record_before_the_device_study(shared_records, t
         (["--c-s", "-5"], "damping = -5.0"),
     ],
 )
-def test_seismic_refuses_meaningless_settings(shared_records, capsys, arguments, message):
-    base = ["seismic", "--record", "elcentro", "--records", str(shared_records)]
+def test_seismic_refuses_meaningless_settings(records_folder, capsys, arguments, message):
+    base = ["seismic", "--record", "elcentro", "--records", str(records_folder)]
     if "--record" in arguments:
-        base = ["seismic", "--records", str(shared_records)]
+        base = ["seismic", "--records", str(records_folder)]
     assert main(base + arguments) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err, err
@@ -157,13 +171,13 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
     assert "### Provenance" in report and provenance["parameter_sha256"] in report
 
 
-def test_a_diverging_building_run_names_the_time_mode_and_state(loaded_records, building_p):
+def test_a_diverging_building_run_names_the_time_mode_and_state(some_records, building_p):
     from mrptmd.validation.building import simulation
 
     for mode in ("passive_on", "semi_active"):
         with pytest.raises(FloatingPointError, match=rf"the {mode} simulation diverged at t = 0.005 s .* state \["):
             simulation.simulate(
-                loaded_records["elcentro"], mode, building_p, simulation.Similitude(amplitude_factor=1e200)
+                some_records["elcentro"], mode, building_p, simulation.Similitude(amplitude_factor=1e200)
             )
 
 
@@ -250,10 +264,10 @@ def test_the_event_integrator_turns_chattering_and_overflow_into_errors(amplitud
         hybrid.simulate_sine(3.0, 1.0, amplitude_m=amplitude, cycles=2)
 
 
-def test_seismic_settings_from_a_file_equal_the_same_settings_on_the_command_line(shared_records, tmp_path, capsys):
+def test_seismic_settings_from_a_file_equal_the_same_settings_on_the_command_line(records_folder, tmp_path, capsys):
     path = tmp_path / "mine.toml"
     path.write_text("[device]\nc_GB = 0.02\n[controller]\nwindow_s = 2.0\n[similitude]\namplitude_factor = 0.8\n")
-    base = ["seismic", "--record", "elcentro", "--records", str(shared_records)]
+    base = ["seismic", "--record", "elcentro", "--records", str(records_folder)]
     assert main(base + ["--params", str(path)]) == 0
     from_file = capsys.readouterr().out
     assert main(base + ["--set", "c_GB=0.02", "--window", "2.0", "--amplitude", "0.8"]) == 0

@@ -42,9 +42,9 @@ def _worst(ours: dict, theirs: dict) -> float:
 
 @pytest.mark.parametrize("mode, current_a, threads", [("passive_off", None, 2), ("constant_current", 1.2, 1)])
 def test_a_batch_is_its_single_runs_at_the_batchs_substeps(
-    loaded_records, buildings, monkeypatch, mode, current_a, threads
+    some_records, buildings, monkeypatch, mode, current_a, threads
 ):
-    record = loaded_records["elcentro"]
+    record = some_records["elcentro"]
     assert list(batch.substeps(record, buildings)) == [2, 2, 2, 3]  # the batch runs all four at 3
     runs = batch.simulate_batch_runs(record, mode, buildings, GAINS, DEVICES, CHAINS, threads, current_a=current_a)
     metrics = batch.simulate_batch(record, mode, buildings, GAINS, DEVICES, CHAINS, threads, current_a=current_a)
@@ -59,12 +59,12 @@ def test_a_batch_is_its_single_runs_at_the_batchs_substeps(
             np.testing.assert_allclose(metrics[r][quantity], expected[quantity], rtol=1e-12, atol=0)
 
 
-def test_a_batch_is_plain_simulate_within_its_own_discretisation_error(loaded_records, buildings):
+def test_a_batch_is_plain_simulate_within_its_own_discretisation_error(some_records, buildings):
     """The three runs on the identified building take 3 substeps in the batch and 2 alone. The change is the
     default run's own RK4 error: against 8 substeps it is at most 1.3e-3 (relative, every floor metric, El Centro
     passive-off, these three devices; measured when this was written). 2e-3 is that with margin, and below the
     rounding of the published tables (half a unit in the third figure: 1.5e-3 to 5e-3)."""
-    record = loaded_records["elcentro"]
+    record = some_records["elcentro"]
     metrics = batch.simulate_batch(record, "passive_off", buildings, GAINS, DEVICES, CHAINS, threads=2)
     worst = []
     for r in range(buildings.shape[1]):
@@ -76,8 +76,8 @@ def test_a_batch_is_plain_simulate_within_its_own_discretisation_error(loaded_re
     assert all(0.0 < w < 2e-3 for w in worst[:3]), worst  # > 0: the softer runs really took more substeps
 
 
-def test_one_device_and_one_chain_serve_every_run(loaded_records, buildings):
-    record = loaded_records["elcentro"]
+def test_one_device_and_one_chain_serve_every_run(some_records, buildings):
+    record = some_records["elcentro"]
     nominal = np.column_stack([buildings[:, 0]] * 3)
     gains = np.array([1.0, 0.5, 2.0])
     shared = batch.simulate_batch(record, "passive_on", nominal, gains, DEVICES[1], TestChain(sensor_hz=30.0))
@@ -119,7 +119,7 @@ P_ROWS = len(generated_building.PARAM_NAMES)
         ({"mode": "constant_current", "current_a": 4.0}, r"current_a = 4.0: must be in \[0, 3\] A"),
     ],
 )
-def test_bad_input_is_refused_naming_it(loaded_records, building_p, change, message):
+def test_bad_input_is_refused_naming_it(some_records, building_p, change, message):
     p = np.column_stack([building_p] * 3)
     if change.get("p") == "rows":
         p = p[:-1]
@@ -129,32 +129,32 @@ def test_bad_input_is_refused_naming_it(loaded_records, building_p, change, mess
     kwargs = {k: change[k] for k in ("devices", "chain", "threads", "current_a") if k in change}
     with pytest.raises(InputError, match=message):
         batch.simulate_batch(
-            loaded_records["elcentro"], change.get("mode", "passive_off"), p, change.get("gains", np.ones(3)), **kwargs
+            some_records["elcentro"], change.get("mode", "passive_off"), p, change.get("gains", np.ones(3)), **kwargs
         )
 
 
-def test_a_diverged_run_is_refused_naming_it(loaded_records, building_p):
+def test_a_diverged_run_is_refused_naming_it(some_records, building_p):
     """A storey dashpot of negative rate far beyond the step's stability limit: that run overflows, the other not."""
     diverging = building_p.copy()
     diverging[generated_building.PARAM_NAMES.index("c_1")] = -1e6
     p = np.column_stack([building_p, diverging])
     with pytest.raises(DivergedError, match=r"^run 1 of the batch of 2 \(similitude gain 1\.3, device DeviceForm"):
-        batch.simulate_batch(loaded_records["elcentro"], "passive_off", p, [1.0, 1.3])
+        batch.simulate_batch(some_records["elcentro"], "passive_off", p, [1.0, 1.3])
 
 
 @pytest.mark.parametrize("name", ["published", "table_tracking", "backlash_rate_dependent", "joint_friction"])
-def test_residuals_batch_is_residuals_row_by_row(loaded_records, name):
+def test_residuals_batch_is_residuals_row_by_row(some_records, name):
     """Points around a calibrated building, one of them stiff enough (f_factor 2) to need 3 RK4 substeps where the
     others need 2: the batch groups the rows by substeps, so every row is its residuals(x)."""
     from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProblem
 
-    problem = MechanismProblem(BY_NAME[name], loaded_records)
+    problem = MechanismProblem(BY_NAME[name], some_records)
     start = problem.start({"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3})
     xs = start + 0.05 * np.random.default_rng(4).standard_normal((4, start.size))
     xs[2, 0] = np.log(2.0)
     xs = np.clip(xs, problem.low, problem.high)
     p = np.column_stack([problem.unpack(x).p_building for x in xs])
-    assert list(batch.substeps(loaded_records["elcentro"], p)) == [2, 2, 3, 2]
+    assert list(batch.substeps(some_records["elcentro"], p)) == [2, 2, 3, 2]
     batched = problem.residuals_batch(xs)
     assert batched.shape == (4, problem.n_data)
     for row, x in zip(batched, xs, strict=True):
@@ -211,7 +211,7 @@ class _Published:
         )
 
 
-def test_a_vectorised_chain_is_the_unvectorised_chain(tmp_path, shared_records):
+def test_a_vectorised_chain_is_the_unvectorised_chain(tmp_path, records_folder):
     """emcee's vectorize changes only how the half-step's walkers are evaluated, never which random numbers are
     drawn: the same seed gives the same chain (on the mechanism problem to the bit, its batch being exact; on the
     toy whose batch is a matrix product, the same positions and log-probabilities equal to rounding)."""
@@ -224,7 +224,7 @@ def test_a_vectorised_chain_is_the_unvectorised_chain(tmp_path, shared_records):
     np.testing.assert_allclose(many.log_prob, one.log_prob, rtol=1e-12)
     assert 0.1 < one.acceptance.mean() < 0.95  # walkers moved: the equality is of chains that go somewhere
 
-    mechanism = _Published(str(shared_records))
+    mechanism = _Published(str(records_folder))
     alone = posterior.sample(mechanism, 8, 3, tmp_path / "alone.h5", seed=3, vectorized=False)
     batched = posterior.sample(mechanism, 8, 3, tmp_path / "batched.h5", seed=3)  # None: batched, in-process
     np.testing.assert_array_equal(batched.chain, alone.chain)
@@ -241,11 +241,11 @@ def test_vectorised_sampling_is_refused_where_it_cannot_run(tmp_path):
         posterior.sample(_Line(), 6, 2, tmp_path / "b.h5", client=object(), vectorized=True)
 
 
-def test_the_bench_times_the_loop_beside_the_batch_on_one_and_two_threads(loaded_records):
+def test_the_bench_times_the_loop_beside_the_batch_on_one_and_two_threads(some_records):
     from mrptmd.bench import cases, harness
 
     table = harness.Table(log=lambda *_: None)
-    cases.batch_cases(table, loaded_records["elcentro"], repeat=1, quick=True, log=lambda *_: None)
+    cases.batch_cases(table, some_records["elcentro"], repeat=1, quick=True, log=lambda *_: None)
     frame = table.frame()
     assert list(frame["implementation"]) == [
         "simulate in a loop",

@@ -37,7 +37,7 @@ def test_a_repeat_outside_its_bound_is_refused_before_anything_runs(repeat, tmp_
     assert not (tmp_path / "out").exists()
 
 
-def test_a_bad_record_is_refused_before_any_case_is_timed(tmp_path, shared_records, monkeypatch, capsys):
+def test_a_bad_record_is_refused_before_any_case_is_timed(tmp_path, records_folder, monkeypatch, capsys):
     import shutil
     import time
 
@@ -45,7 +45,7 @@ def test_a_bad_record_is_refused_before_any_case_is_timed(tmp_path, shared_recor
     from mrptmd.cli import main
 
     folder = tmp_path / "records"
-    shutil.copytree(shared_records, folder)
+    shutil.copytree(records_folder, folder)
     (folder / "mexico_sct_1985_ns_ew_v.txt").write_text("not a record\n")
     timed = []
     monkeypatch.setattr(cases, "device_cases", lambda *args: timed.append(args))

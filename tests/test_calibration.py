@@ -72,9 +72,9 @@ def _passive_off_tables(record, design, gain):
     return pd.DataFrame(rows)
 
 
-def test_seismic_and_model_form_studies_give_the_same_building_for_the_published_device(loaded_records):
+def test_seismic_and_model_form_studies_give_the_same_building_for_the_published_device(some_records):
     """Tables from a known building: both studies' calibrations of the published device agree, on a small budget."""
-    record = loaded_records["elcentro"]
+    record = some_records["elcentro"]
     nominal_f1 = identification.identify()["f_1_hz"]
     truth = identification.design(0.9 * nominal_f1, 0.01, 1.8)
     tables = _passive_off_tables(record, truth, 1.2)

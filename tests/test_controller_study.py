@@ -15,8 +15,8 @@ SCALES = (0.5, 1.0)
 
 
 @pytest.fixture(scope="module")
-def elcentro(loaded_records):
-    return loaded_records["elcentro"]
+def elcentro(some_records):
+    return some_records["elcentro"]
 
 
 def test_constant_current_mode_is_passive_on_at_1p8_amps_and_refuses_bad_currents(elcentro, building_p):

@@ -63,19 +63,19 @@ def _records_with(shared: Path, tmp_path: Path, mexico_lines: int | None = None,
     return folder
 
 
-def test_validate_refuses_a_three_sample_record_before_any_work(shared_records, tmp_path, capsys):
-    folder = _records_with(shared_records, tmp_path, mexico_lines=3)
+def test_validate_refuses_a_three_sample_record_before_any_work(records_folder, tmp_path, capsys):
+    folder = _records_with(records_folder, tmp_path, mexico_lines=3)
     assert main(["validate", "--quick", "--records", str(folder), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "mexico_sct_1985_ns_ew_v.txt: 3 samples over 0.04 s: too short" in err and "--window" not in err
     assert not (tmp_path / "out").exists()
 
 
-def test_seismic_refuses_an_all_zero_record_and_a_window_longer_than_the_record(shared_records, tmp_path, capsys):
-    zero = _records_with(shared_records, tmp_path / "a", zero=True)
+def test_seismic_refuses_an_all_zero_record_and_a_window_longer_than_the_record(records_folder, tmp_path, capsys):
+    zero = _records_with(records_folder, tmp_path / "a", zero=True)
     assert main(["seismic", "--record", "mexico", "--records", str(zero)]) == 2
     assert "no motion: the acceleration is all zero" in capsys.readouterr().err
-    short = _records_with(shared_records, tmp_path / "b", mexico_lines=120)  # 2.38 s: 0.595 s of model time
+    short = _records_with(records_folder, tmp_path / "b", mexico_lines=120)  # 2.38 s: 0.595 s of model time
     assert main(["seismic", "--record", "mexico", "--records", str(short)]) == 2
     assert "--window 1 (the default): allowed (0.05, 0.595] s" in capsys.readouterr().err
     assert main(["seismic", "--record", "mexico", "--records", str(short), "--mode", "passive_off"]) == 0
@@ -84,10 +84,10 @@ def test_seismic_refuses_an_all_zero_record_and_a_window_longer_than_the_record(
 # --- one degenerate motion never breaks a study ------------------------------------------------------------------
 
 
-def test_a_zero_reference_gives_nan_indices_and_never_divides_by_zero(loaded_records, building_p):
+def test_a_zero_reference_gives_nan_indices_and_never_divides_by_zero(some_records, building_p):
     from mrptmd.validation.building import simulation
 
-    run = simulation.simulate(loaded_records["elcentro"], "no_tmd", building_p)
+    run = simulation.simulate(some_records["elcentro"], "no_tmd", building_p)
     reference = dict.fromkeys(simulation.INDICES, 0.0)
     rows = {q: v for q, floor, v in simulation.metric_rows(run, building_p, reference) if q.startswith("J_")}
     assert len(rows) == len(simulation.INDICES) and all(np.isnan(v) for v in rows.values())
@@ -147,9 +147,9 @@ def test_controller_settings_a_record_cannot_serve_are_refused():
             StftController(**settings).check_record(dt, samples, "record elcentro")
 
 
-def test_a_file_setting_is_blamed_on_the_file_key_not_the_option(shared_records, tmp_path, capsys):
+def test_a_file_setting_is_blamed_on_the_file_key_not_the_option(records_folder, tmp_path, capsys):
     path = tmp_path / "c.toml"
-    base = ["seismic", "--record", "elcentro", "--records", str(shared_records), "--params", str(path)]
+    base = ["seismic", "--record", "elcentro", "--records", str(records_folder), "--params", str(path)]
     path.write_text("[controller]\nwindow_s = 9.0\n")
     assert main(base) == 2
     assert f"{path}: [controller] window_s = 9: allowed (0.05, 7.795]" in capsys.readouterr().err
@@ -253,8 +253,8 @@ def test_a_file_where_a_folder_is_needed_and_the_reverse_say_so(tmp_path, capsys
 # --- options ---------------------------------------------------------------------------------------------------
 
 
-def test_seismic_names_the_option_typed(shared_records, capsys):
-    base = ["seismic", "--record", "elcentro", "--records", str(shared_records)]
+def test_seismic_names_the_option_typed(records_folder, capsys):
+    base = ["seismic", "--record", "elcentro", "--records", str(records_folder)]
     assert main(base + ["--mode", "constant_current"]) == 2
     assert "--mode constant_current needs --current A" in capsys.readouterr().err
     assert main(base + ["--current", "0.3"]) == 2

@@ -21,9 +21,9 @@ from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProble
 
 
 @pytest.fixture(scope="module")
-def problems(loaded_records):
+def problems(some_records):
     names = ("published", "table_tracking", "backlash_rate_dependent", "two_mode_damping")
-    return {name: MechanismProblem(BY_NAME[name], loaded_records) for name in names}
+    return {name: MechanismProblem(BY_NAME[name], some_records) for name in names}
 
 
 CALIBRATED = {"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3}
@@ -92,12 +92,12 @@ def test_residuals_are_the_scaled_cells_then_the_rig_over_its_precision(problems
     np.testing.assert_allclose(r[40:], [(f0 - 2.3) / 0.05, (f3 - 4.6) / 0.05, (f3 - f25) / 0.05], rtol=1e-9)
 
 
-def test_the_fit_never_sees_a_judged_cell(problems, loaded_records):
+def test_the_fit_never_sees_a_judged_cell(problems, some_records):
     """Doubling the Mexico City record changes every prediction about Mexico City and not one residual."""
     problem = problems["published"]
     x = problem.start(CALIBRATED)
-    mexico = loaded_records["mexico"]
-    louder = {**loaded_records, "mexico": replace(mexico, acceleration_g=2.0 * mexico.acceleration_g)}
+    mexico = some_records["mexico"]
+    louder = {**some_records, "mexico": replace(mexico, acceleration_g=2.0 * mexico.acceleration_g)}
     other = MechanismProblem(BY_NAME["published"], louder)
     np.testing.assert_array_equal(other.residuals(x), problem.residuals(x))
     moved = other.predictions(x) != problem.predictions(x)
@@ -193,7 +193,7 @@ def test_target_needs_the_rig_the_predictions_and_mexico_city():
         assert not mechanism_study.meets_target({**good, **change})
 
 
-def test_a_small_study_writes_every_file_and_its_report_section(shared_records, tmp_path):
+def test_a_small_study_writes_every_file_and_its_report_section(records_folder, tmp_path):
     from distributed import Client, LocalCluster
 
     from mrptmd.reports.document import Document
@@ -204,7 +204,7 @@ def test_a_small_study_writes_every_file_and_its_report_section(shared_records, 
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
         with Client(cluster) as client:
             facts = mechanism_study.write_mechanism_study(
-                tmp_path, shared_records, CALIBRATED, settings, client=client, mechanisms=chosen, log=lambda *_: None
+                tmp_path, records_folder, CALIBRATED, settings, client=client, mechanisms=chosen, log=lambda *_: None
             )
     summary = pd.read_csv(tmp_path / "mechanisms.csv")
     assert tuple(summary.columns[: len(mechanism_study.MECHANISM_COLUMNS)]) == mechanism_study.MECHANISM_COLUMNS
@@ -230,12 +230,12 @@ def test_a_small_study_writes_every_file_and_its_report_section(shared_records, 
     assert replace(settings, starts=2).starts == 2
 
 
-def test_an_unreachable_damping_form_is_a_large_residual_as_in_residuals_batch(loaded_records, monkeypatch):
+def test_an_unreachable_damping_form_is_a_large_residual_as_in_residuals_batch(some_records, monkeypatch):
     """A zeta_2 no storey dampers reach is a large cell residual, never an exception that ends the fit; the rig rows
     are the device's own in both paths (the rig does not see the building)."""
     from mrptmd.validation.building import identification
 
-    problem = MechanismProblem(BY_NAME["two_mode_damping"], loaded_records)
+    problem = MechanismProblem(BY_NAME["two_mode_damping"], some_records)
     x = problem.start(CALIBRATED)
 
     def unreachable(*args, **kwargs):

@@ -75,8 +75,8 @@ def test_device_forms_need_the_shooting_backend():
         sine_response([3.0], 1.0, 0.01, backend="event", device=DeviceForm("torque_scale", kappa=0.5))
 
 
-def test_building_with_a_sharp_bouc_wen_element_is_the_published_building(loaded_records, building_p):
-    record, p = loaded_records["elcentro"], building_p
+def test_building_with_a_sharp_bouc_wen_element_is_the_published_building(some_records, building_p):
+    record, p = some_records["elcentro"], building_p
     jenkin = simulation.floor_metrics(simulation.simulate(record, "passive_on", p))
     sharp = simulation.floor_metrics(
         simulation.simulate(record, "passive_on", p, device=DeviceForm("bouc_wen", exponent=200.0))
@@ -84,9 +84,9 @@ def test_building_with_a_sharp_bouc_wen_element_is_the_published_building(loaded
     np.testing.assert_allclose(sharp["rms_disp_mm"], jenkin["rms_disp_mm"], rtol=0.03)
 
 
-def test_calibration_recovers_known_device_and_building_constants(loaded_records):
+def test_calibration_recovers_known_device_and_building_constants(some_records):
     """Tables made by our own model with known constants: the fit must find them again from a perturbed start."""
-    record = loaded_records["elcentro"]
+    record = some_records["elcentro"]
     truth_device = DeviceForm("torque_scale", kappa=0.3, torque_offset_nm=0.05)
     nominal_f1 = identification.identify()["f_1_hz"]
     truth = identification.design(1.1 * nominal_f1, model_form_study.HELD_ZETA_1, 1.5)
@@ -124,8 +124,8 @@ def test_calibration_recovers_known_device_and_building_constants(loaded_records
     assert math.isclose(fit["design"]["first_storey_ratio"], 1.5, rel_tol=0.02)
 
 
-def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_path, loaded_records):
-    loaded = loaded_records
+def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_path, some_records):
+    loaded = some_records
     calibrated = dict(identification.identify(), amplitude_factor=1.0)
     candidates = tuple(c for c in model_form_study.CANDIDATES if c.name in ("published", "torque_scale"))
     facts = model_form_study.write_model_form_study(
@@ -161,7 +161,7 @@ def test_keeping_figure_6_means_both_ends_near_the_published_range():
     assert not model_form_study.keeps_figure_6(1.9, 4.6)
 
 
-def test_candidates_fitted_as_dask_tasks_are_the_serial_fits(loaded_records):
+def test_candidates_fitted_as_dask_tasks_are_the_serial_fits(some_records):
     """The pipeline fits the candidates on a Dask client: the same numbers as one after the other."""
     from distributed import Client, LocalCluster
 
@@ -170,7 +170,7 @@ def test_candidates_fitted_as_dask_tasks_are_the_serial_fits(loaded_records):
     published = load_published_tables()
     calibrated = {"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3}
     chosen = [c for c in model_form_study.CANDIDATES if c.name in ("published", "torque_scale")]
-    args = (loaded_records, published, calibrated, 8, chosen, model_form_study.SETTINGS[:1])
+    args = (some_records, published, calibrated, 8, chosen, model_form_study.SETTINGS[:1])
     serial = model_form_study.run_model_form_study(*args, log=lambda *_: None)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         with Client(cluster) as client:

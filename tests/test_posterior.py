@@ -197,17 +197,17 @@ def test_calibrate_refuses_a_missing_records_folder(tmp_path, capsys):
     assert "nowhere (from --records) does not exist" in capsys.readouterr().err
 
 
-def test_the_problem_is_the_model_form_studys_fit_and_judgement(loaded_records, shared_records):
+def test_the_problem_is_the_model_form_studys_fit_and_judgement(some_records, records_folder):
     from mrptmd.validation.published.registry import load_published_tables
     from mrptmd.validation.studies import model_form_study as mfs
     from mrptmd.validation.studies.posterior_study import ModelFormProblem
 
-    factory = ModelFormProblem("torque_scale", False, str(shared_records))
+    factory = ModelFormProblem("torque_scale", False, str(records_folder))
     problem = factory.build()
     x = np.log([0.8, 2.5, 1.3, 0.4, 0.03])
     candidate = next(c for c in mfs.CANDIDATES if c.name == "torque_scale")
     design, gain, device = mfs._unpack(x, candidate, mfs.SETTINGS[0], mfs.identification.identify()["f_1_hz"])
-    verdict = mfs.judge({"design": design, "gain": gain, "device": device}, loaded_records, load_published_tables())
+    verdict = mfs.judge({"design": design, "gain": gain, "device": device}, some_records, load_published_tables())
     fitted = [r for r in verdict["rows"] if r["role"] == "fitted"]
     predicted = [r for r in verdict["rows"] if r["role"] == "prediction"]
     np.testing.assert_allclose(problem.residuals(x), [np.log(r["ours"] / r["published"]) for r in fitted], rtol=1e-12)
@@ -216,7 +216,7 @@ def test_the_problem_is_the_model_form_studys_fit_and_judgement(loaded_records, 
     assert len(fitted) == 40 and len(predicted) == 80
 
 
-def test_calibrate_end_to_end_resumes_and_refuses_another_chain(shared_records, tmp_path, capsys):
+def test_calibrate_end_to_end_resumes_and_refuses_another_chain(records_folder, tmp_path, capsys):
     import json
 
     import pandas as pd
@@ -225,7 +225,7 @@ def test_calibrate_end_to_end_resumes_and_refuses_another_chain(shared_records, 
 
     def calibrate(steps, walkers):
         given = ["--model", "published", "--steps", str(steps), "--walkers", str(walkers), "--out", str(out)]
-        return main(["calibrate", "--family", "model_forms", *given, "--records", str(shared_records)])
+        return main(["calibrate", "--family", "model_forms", *given, "--records", str(records_folder)])
 
     assert calibrate(2, 6) == 0
     first = json.loads((out / "posterior_facts.json").read_text())
@@ -244,7 +244,7 @@ def test_calibrate_end_to_end_resumes_and_refuses_another_chain(shared_records, 
     assert "walkers: 6 -> 8" in capsys.readouterr().err
 
 
-def test_calibrate_samples_a_mechanism_around_its_fit(shared_records, tmp_path, capsys, monkeypatch):
+def test_calibrate_samples_a_mechanism_around_its_fit(records_folder, tmp_path, capsys, monkeypatch):
     import json
 
     monkeypatch.chdir(tmp_path)  # outside the checkout: no build/results to start from unless one is given
@@ -262,12 +262,12 @@ def test_calibrate_samples_a_mechanism_around_its_fit(shared_records, tmp_path, 
     (results / "mechanism_facts.json").write_text(
         json.dumps({"optima": {"published": fitted}, "costs": {"published": 98.3}})
     )
-    assert main([*argv, "--records", str(shared_records), "--from-results", str(results)]) == 0
+    assert main([*argv, "--records", str(records_folder), "--from-results", str(results)]) == 0
     assert "starting around the mechanism study's fit" in capsys.readouterr().err
     out = tmp_path / "mechanism_own"
     argv[-1] = str(out)
-    assert main([*argv, "--records", str(shared_records), "--from-results", str(results / "..")]) == 2
-    assert main([*argv, "--records", str(shared_records)]) == 0
+    assert main([*argv, "--records", str(records_folder), "--from-results", str(results / "..")]) == 2
+    assert main([*argv, "--records", str(records_folder)]) == 0
     facts = json.loads((out / "posterior_facts.json").read_text())
     assert facts["identity"]["family"] == "mechanisms" and facts["constants"][-1] == "log gain"
     assert len(pd.read_csv(out / "posterior_bands.csv")) == 80

@@ -61,9 +61,9 @@ _edits = st.tuples(st.integers(0, 60), st.text(st.characters(codec="utf-8"), max
 @settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edits=st.lists(_edits, min_size=1, max_size=3))
 def test_any_text_parses_to_a_finite_uniform_record_or_is_refused_with_the_file_name(
-    shared_records, tmp_path, file, load, edits
+    records_folder, tmp_path, file, load, edits
 ):
-    lines = (shared_records / file).read_text().splitlines()[:60]
+    lines = (records_folder / file).read_text().splitlines()[:60]
     if file.endswith(".AT2"):
         lines[3] = "NPTS=    280, DT=   .0200 SEC"  # 56 data lines of 5 values in the kept part
     for index, text in edits:

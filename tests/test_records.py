@@ -1,5 +1,7 @@
 """Record loaders on the shared records and on malformed copies."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -17,6 +19,7 @@ from mrptmd.validation.building.records import (
     ("name", "points", "pga"),
     [("elcentro", 1560, 0.31882), ("mexico", 8171, 0.17117), ("northridge", 2000, 0.5904105)],
 )
+@pytest.mark.real_records("the point counts and peak accelerations of the real El Centro, Mexico and Northridge files")
 def test_shared_records_load_with_the_documented_figures(shared_records, name, points, pga):
     record = load_record(name, shared_records)
     assert record.acceleration_g.size == points
@@ -25,12 +28,12 @@ def test_shared_records_load_with_the_documented_figures(shared_records, name, p
 
 
 @pytest.fixture
-def copy(shared_records, tmp_path):
+def copy(records_folder, tmp_path):
     """A changed copy of a shared record in ``tmp_path``."""
 
     def changed(name, transform):
         path = tmp_path / name
-        path.write_text(transform((shared_records / name).read_text()))
+        path.write_text(transform((records_folder / name).read_text()))
         return path
 
     return changed
@@ -80,14 +83,16 @@ def test_at2_refuses_unknown_units_and_bad_npts(copy):
     path = copy("northridge_1994_newhall_360.AT2", lambda t: t.replace("UNITS OF G", "UNITS OF CM/S2"))
     with pytest.raises(RecordFormatError, match="line 3: units line"):
         load_at2(path)
-    path = copy("northridge_1994_newhall_360.AT2", lambda t: t.replace("NPTS=   2000", "NPTS=   2001"))
-    with pytest.raises(RecordFormatError, match="header says NPTS=2001, file holds 2000"):
+    # One point more than the file holds, whatever its count (the real file's 2000, the synthetic one's 1000).
+    n = load_at2(copy("northridge_1994_newhall_360.AT2", lambda t: t))[1].size
+    path = copy("northridge_1994_newhall_360.AT2", lambda t: re.sub(r"NPTS=\s*\d+", f"NPTS= {n + 1}", t))
+    with pytest.raises(RecordFormatError, match=f"header says NPTS={n + 1}, file holds {n}"):
         load_at2(path)
 
 
-def test_unknown_record_and_missing_folder_are_refused(shared_records, tmp_path):
+def test_unknown_record_and_missing_folder_are_refused(records_folder, tmp_path):
     with pytest.raises(ValueError, match="unknown record 'kobe'"):
-        load_record("kobe", shared_records)
+        load_record("kobe", records_folder)
     with pytest.raises(FileNotFoundError, match="records folder .* does not exist"):
         records_dir(tmp_path / "nowhere")
-    assert np.isfinite(load_record("mexico", shared_records).duration)
+    assert np.isfinite(load_record("mexico", records_folder).duration)

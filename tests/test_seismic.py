@@ -53,8 +53,8 @@ def test_similitude_and_modes_refuse_bad_input():
         identification.design(4.0, -0.1)
 
 
-def test_a_huge_yield_torque_makes_every_mode_the_same(loaded_records):
-    record = loaded_records["elcentro"]
+def test_a_huge_yield_torque_makes_every_mode_the_same(some_records):
+    record = some_records["elcentro"]
     identified = identification.identify()
     p = identification.vector_of(identified, {"tau_0": 1.0e7})
     off = simulation.floor_metrics(simulation.simulate(record, "passive_off", p))
@@ -65,15 +65,15 @@ def test_a_huge_yield_torque_makes_every_mode_the_same(loaded_records):
         simulation.simulate(record, "active", p)
 
 
-def test_seismic_and_controller_studies_write_tables_in_the_published_layout(tmp_path, shared_records):
+def test_seismic_and_controller_studies_write_tables_in_the_published_layout(tmp_path, records_folder):
     facts = run_seismic_study(
         tmp_path,
-        shared_records,
+        records_folder,
         log=lambda *_: None,
         calibration_evaluations=6,
         records=("elcentro", "mexico"),
     )
-    loaded = {name: load_record(name, shared_records) for name in ("elcentro", "mexico")}
+    loaded = {name: load_record(name, records_folder) for name in ("elcentro", "mexico")}
     write_controller_study(tmp_path, loaded, facts["calibrated_building"], (1.0,), 0.5, log=lambda *_: None)
     ours = pd.read_csv(tmp_path / "seismic_tables.csv")
     assert tuple(ours.columns) == TABLE_COLUMNS

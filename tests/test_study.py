@@ -31,10 +31,10 @@ seed = 5
 
 
 @pytest.fixture
-def records_subset(tmp_path, shared_records):
+def records_subset(tmp_path, records_folder):
     folder = tmp_path / "records"
     folder.mkdir()
-    (folder / "elcentro_1940_ns.dat").write_bytes((shared_records / "elcentro_1940_ns.dat").read_bytes())
+    (folder / "elcentro_1940_ns.dat").write_bytes((records_folder / "elcentro_1940_ns.dat").read_bytes())
     return folder
 
 
