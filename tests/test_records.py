@@ -96,3 +96,19 @@ def test_unknown_record_and_missing_folder_are_refused(records_folder, tmp_path)
     with pytest.raises(FileNotFoundError, match="records folder .* does not exist"):
         records_dir(tmp_path / "nowhere")
     assert np.isfinite(load_record("mexico", records_folder).duration)
+
+
+def test_the_project_made_records_load_as_records_of_the_real_formats_and_are_seeded(tmp_path):
+    """The synthetic stand-in that `records_folder` gives without the real records: the three real file names read
+    by ``load_record`` with the real spacing and peaks and the stated lengths; the same seed, the same bytes."""
+    from mrptmd.validation.building import fixture_records
+
+    folder = fixture_records.write_records(tmp_path / "a")
+    for name, (site, points) in fixture_records.MOTIONS.items():
+        record = load_record(name, folder)
+        assert record.acceleration_g.size == points and record.dt == pytest.approx(0.02, abs=1e-9)
+        assert record.pga_g == pytest.approx(site.pga_g, abs=1e-5)
+    again = fixture_records.write_records(tmp_path / "b")
+    assert [p.read_bytes() for p in sorted(folder.iterdir())] == [p.read_bytes() for p in sorted(again.iterdir())]
+    other = fixture_records.write_records(tmp_path / "c", seed=1)
+    assert (other / "elcentro_1940_ns.dat").read_bytes() != (folder / "elcentro_1940_ns.dat").read_bytes()
