@@ -67,6 +67,7 @@ def test_records_are_found_as_make_finds_them(tmp_path, monkeypatch):
     assert find_records() == (None, "MRPTMD_RECORDS is set empty")
 
 
+@pytest.mark.real_records("the README's seismic example as written, which finds ../shared/records beside the project")
 def test_the_readme_seismic_example_runs_as_written_and_says_its_records_and_building(
     shared_records, monkeypatch, capsys
 ):
@@ -128,11 +129,11 @@ def test_the_dumped_file_has_every_table_with_units_ranges_sources_and_is_accept
         load_parameter_file(path)  # a changed seismic-only value is refused, not dropped
 
 
-def test_seismic_runs_the_dumped_file_as_without_it(tmp_path, shared_records, capsys):
+def test_seismic_runs_the_dumped_file_as_without_it(tmp_path, records_folder, capsys):
     assert main(["params", "--dump"]) == 0
     path = tmp_path / "mine.toml"
     path.write_text(capsys.readouterr().out)
-    base = ["seismic", "--record", "elcentro", "--records", str(shared_records)]
+    base = ["seismic", "--record", "elcentro", "--records", str(records_folder)]
     assert main(base) == 0
     without = [row for row in capsys.readouterr().out.splitlines() if re.match(r"  [1-5] ", row)]
     assert main([*base, "--params", str(path)]) == 0

@@ -12,6 +12,7 @@ import shutil
 import socket
 import threading
 import time
+from dataclasses import replace
 from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
@@ -45,7 +46,18 @@ class _HalfHandler(_Handler):
 
 
 @pytest.fixture
-def serve(tmp_path, shared_records):
+def served_records(records_folder, monkeypatch) -> Path:
+    """The records the server serves: the real ones when here, else the project-made ones, whose hashes and sizes
+    then stand in for the real files' in ``RECORDS`` (the download path is the same; only the expected bytes differ)."""
+    for name, spec in list(RECORDS.items()):
+        path = records_folder / spec.filename
+        if _sha256(path) != spec.sha256:
+            monkeypatch.setitem(RECORDS, name, replace(spec, sha256=_sha256(path), size=path.stat().st_size))
+    return records_folder
+
+
+@pytest.fixture
+def serve(tmp_path, served_records):
     """serve(handler=_Handler, corrupt=None) -> (base URL, paths requested): a copy of the records on a local
     server, ``corrupt`` (a filename) with one byte flipped."""
     servers = []
@@ -54,7 +66,7 @@ def serve(tmp_path, shared_records):
         root = tmp_path / f"server{len(servers)}"
         root.mkdir()
         for name in FILENAMES:
-            shutil.copyfile(shared_records / name, root / name)
+            shutil.copyfile(served_records / name, root / name)
         if corrupt:
             data = bytearray((root / corrupt).read_bytes())
             data[len(data) // 3] ^= 0x01
@@ -76,14 +88,14 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def test_fetch_downloads_all_three_with_their_hashes(serve, tmp_path, shared_records, capsys):
+def test_fetch_downloads_all_three_with_their_hashes(serve, tmp_path, served_records, capsys):
     url, requested = serve()
     out = tmp_path / "out"
     assert main(["records", "fetch", "--base-url", url, "--to", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == FILENAMES
     for spec in RECORDS.values():
         assert _sha256(out / spec.filename) == spec.sha256
-        assert (out / spec.filename).read_bytes() == (shared_records / spec.filename).read_bytes()
+        assert (out / spec.filename).read_bytes() == (served_records / spec.filename).read_bytes()
     assert sorted(requested) == [f"/{name}" for name in FILENAMES]
     text = capsys.readouterr().out
     assert f"records in {out.resolve()} (3 downloaded, 0 already there)" in text
@@ -91,6 +103,7 @@ def test_fetch_downloads_all_three_with_their_hashes(serve, tmp_path, shared_rec
     assert "PEER serves it only with an account" in text  # the source that needs a login is named
 
 
+@pytest.mark.real_records("the SHA-256 and size of each real record file, as RecordSpec keeps them")
 def test_the_project_records_hashes_are_the_shared_files(shared_records):
     """The SHA-256 and sizes kept in RecordSpec are those of the shared folder's files (its README's values)."""
     for spec in RECORDS.values():
