@@ -13,8 +13,9 @@ MODULE_FILES := $(sort $(wildcard cli/*.py derivation/*.py generated/*.py valida
 	validation/*/data/*.csv reports/*.py bench/*.py))
 $(shell mkdir -p $(VENV) && echo '$(MODULE_FILES)' | cmp -s - $(MODULES) || echo '$(MODULE_FILES)' > $(MODULES))
 LINK_TREE := $(wildcard build/__editable__.mrptmd-*)
-# Earthquake records are read in place, never copied: MRPTMD_RECORDS, else ../shared/records when present.
-RECORDS ?= $(or $(MRPTMD_RECORDS),$(wildcard ../shared/records))
+# Earthquake records are read in place, never copied: MRPTMD_RECORDS, else ../shared/records when present, else
+# build/records (where `mrptmd records fetch` writes when there is no ../shared).
+RECORDS ?= $(or $(MRPTMD_RECORDS),$(wildcard ../shared/records),$(wildcard build/records))
 
 .PHONY: validate derive test lint bench clean FORCE
 

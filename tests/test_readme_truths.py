@@ -57,6 +57,9 @@ def test_records_are_found_as_make_finds_them(tmp_path, monkeypatch):
     monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
     folder, source = find_records()
     assert folder is None and "no --records, no MRPTMD_RECORDS" in source  # no ../shared/records yet
+    fetched = project / "build" / "records"  # where `mrptmd records fetch` writes without a ../shared
+    fetched.mkdir(parents=True)
+    assert find_records() == (fetched, "build/records, where `mrptmd records fetch` wrote them")
     beside = tmp_path / "shared" / "records"
     beside.mkdir(parents=True)
     assert find_records() == (beside, "../shared/records beside the project folder")

@@ -304,8 +304,9 @@ def check_motion(path: Path, dt: float, acceleration_g: np.ndarray) -> None:
 
 def find_records(explicit: str | os.PathLike | None = None) -> tuple[Path | None, str]:
     """The records folder and where it came from, as ``make`` finds it: ``explicit`` (--records), else
-    $MRPTMD_RECORDS, else ``../shared/records`` beside the project folder when that folder exists; (None, why)
-    without one. MRPTMD_RECORDS set to the empty string turns the last fallback off (no records, on purpose)."""
+    $MRPTMD_RECORDS, else ``../shared/records`` beside the project folder when that folder exists, else the
+    project's ``build/records`` (where ``mrptmd records fetch`` writes without a ../shared); (None, why) without
+    one. MRPTMD_RECORDS set to the empty string turns the fallbacks off (no records, on purpose)."""
     from mrptmd.paths import project_folder
 
     if explicit:
@@ -318,9 +319,12 @@ def find_records(explicit: str | os.PathLike | None = None) -> tuple[Path | None
         # Beside the project folder (the working directory's checkout), never beside the installed code.
         project = project_folder()
         beside = project.parent / "shared" / "records" if project else None
-        if beside is None or not beside.is_dir():
-            return None, f"no --records, no MRPTMD_RECORDS and no {beside or '../shared/records'}"
-        return beside, "../shared/records beside the project folder"
+        fetched = project / "build" / "records" if project else None
+        if beside is not None and beside.is_dir():
+            return beside, "../shared/records beside the project folder"
+        if fetched is not None and fetched.is_dir():
+            return fetched, "build/records, where `mrptmd records fetch` wrote them"
+        return None, f"no --records, no MRPTMD_RECORDS and no {beside or '../shared/records'}"
     path = Path(chosen)
     if path.exists() and not path.is_dir():
         raise InputError(f"records folder {path} (from {source}) is a file; a folder of record files is needed")
