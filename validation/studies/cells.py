@@ -84,3 +84,18 @@ def aicc(cost: float, n_data: int, n_fitted: int) -> float:
     """Akaike's criterion for Gaussian log-ratio errors, with the small-sample correction (AICc)."""
     aic = n_data * math.log(cost / n_data) + 2 * n_fitted
     return aic + 2 * n_fitted * (n_fitted + 1) / max(n_data - n_fitted - 1, 1)
+
+
+def per_table_errors(rows: pd.DataFrame) -> pd.DataFrame:
+    """RMS log error and the largest error of each model on each table, fitted and predicted cells apart."""
+    grouped = rows.groupby(["model", "table", "role"], sort=False)
+    return grouped.apply(
+        lambda g: pd.Series(
+            {
+                "cells": len(g),
+                "rms_log_error": float(np.sqrt(np.mean(np.log(g["ours"] / g["published"]) ** 2))),
+                "largest_error_pct": float(g["error_pct"].abs().max()),
+            }
+        ),
+        include_groups=False,
+    ).reset_index()

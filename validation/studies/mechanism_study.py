@@ -362,21 +362,6 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
     }
 
 
-def per_table_errors(rows: pd.DataFrame) -> pd.DataFrame:
-    """RMS log error and the largest error of each mechanism on each table, fitted and predicted cells apart."""
-    grouped = rows.groupby(["model", "table", "role"], sort=False)
-    return grouped.apply(
-        lambda g: pd.Series(
-            {
-                "cells": len(g),
-                "rms_log_error": float(np.sqrt(np.mean(np.log(g["ours"] / g["published"]) ** 2))),
-                "largest_error_pct": float(g["error_pct"].abs().max()),
-            }
-        ),
-        include_groups=False,
-    ).reset_index()
-
-
 def bands_table(problem, band: dict, model: str) -> pd.DataFrame:
     """The defended mechanism's linearised 90 % bands on every predicted cell (the constants' uncertainty alone, and
     with a cell's scatter about the model as the fit shows it), and whether each holds the paper's value."""
@@ -430,7 +415,7 @@ def write_mechanism_study(
     study["profiles"].to_csv(out_dir / "mechanism_profiles.csv", index=False)
     rows = pd.concat([o["rows"].assign(model=name) for name, o in study["outcomes"].items()], ignore_index=True)
     rows.to_csv(out_dir / "mechanism_cells.csv", index=False)
-    per_table_errors(rows).to_csv(out_dir / "mechanism_tables.csv", index=False)
+    cells.per_table_errors(rows).to_csv(out_dir / "mechanism_tables.csv", index=False)
     held = pd.concat([o["claims"].assign(model=name) for name, o in study["outcomes"].items()], ignore_index=True)
     held.to_csv(out_dir / "mechanism_claims.csv", index=False)
     problem, band, best = study["problem"], study["laplace"], study["defended"]

@@ -369,21 +369,6 @@ def published_building(loaded, published, calibrated, fits=None, max_evaluations
     return out
 
 
-def per_table_errors(profiles: pd.DataFrame) -> pd.DataFrame:
-    """RMS log error and the largest error of each model on each table, fitted and predicted cells apart."""
-    grouped = profiles.groupby(["model", "table", "role"], sort=False)
-    return grouped.apply(
-        lambda g: pd.Series(
-            {
-                "cells": len(g),
-                "rms_log_error": float(np.sqrt(np.mean(np.log(g["ours"] / g["published"]) ** 2))),
-                "largest_error_pct": float(g["error_pct"].abs().max()),
-            }
-        ),
-        include_groups=False,
-    ).reset_index()
-
-
 def best_model(summary: pd.DataFrame) -> str:
     return str(summary.loc[summary["prediction_misfit"].idxmin(), "model"])
 
@@ -422,7 +407,7 @@ def write_model_form_study(
     summary, profiles = study["summary"], study["profiles"]
     summary.to_csv(out_dir / "model_forms.csv", index=False)
     profiles.to_csv(out_dir / "model_form_profiles.csv", index=False)
-    per_table_errors(profiles).to_csv(out_dir / "model_form_tables.csv", index=False)
+    cells.per_table_errors(profiles).to_csv(out_dir / "model_form_tables.csv", index=False)
     claim_tables = []
     for label, (_, verdict) in study["fits"].items():
         claim_tables.append(verdict["claims"].assign(model=label))
