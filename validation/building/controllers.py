@@ -258,20 +258,36 @@ class ControlSchedule:
 
 
 @dataclass(frozen=True)
-class AmplitudeAwareController(StftController):
-    """Eq. 20-23 for the frequency, the same window's amplitude for A, and I(f, A) for the current.
+class LawController(StftController):
+    """Eq. 20-23 for the frequency, and a device's own law I(f, A) for the current, capped at ``ceiling_a``.
 
-    The amplitude is the top floor's absolute displacement at the dominant frequency, which is the base motion
-    the damper's pendulum feels, the A of the device map (the law's amplitudes are in mm at the device's
-    scale, the scale of the building model). The law saturates by itself, so ``saturation_hz`` is unused.
+    ``amplitude_mm`` None reads the amplitude off the same window (the amplitude-aware controller); a number holds
+    it there, as Eq. 24 holds 10 mm: ``LawController(law=law_of_a_device, amplitude_mm=10.0)`` is the paper's
+    procedure (its Eq. 24 fitted to its device's 10 mm resonances) for another device. The amplitude is the top
+    floor's absolute displacement at the dominant frequency, which is the base motion the damper's pendulum feels,
+    the A of the device map (the law's amplitudes are in mm at the device's scale, the scale of the building
+    model). The law saturates by itself, so ``saturation_hz`` is unused. ``ceiling_a`` is the driver's largest
+    current (a design choice: the coil's heat grows with its square).
     """
 
     law: object = field(default=None, compare=False)  # current_law.CurrentLaw
+    amplitude_mm: float | None = None
+    ceiling_a: float = 3.0
 
     def __post_init__(self):
         super().__post_init__()
         if self.law is None:
-            raise InputError("law: the amplitude-aware controller needs a current law I(f, A) (current_law.fit)")
+            raise InputError("law: a law controller needs a current law I(f, A) (current_law.fit)")
+        if self.amplitude_mm is not None and not (_number(self.amplitude_mm) and self.amplitude_mm > 0):
+            raise InputError(f"amplitude_mm = {shown(self.amplitude_mm)}: a base amplitude > 0 mm, or None")
+        if not (_number(self.ceiling_a) and 0 <= self.ceiling_a <= 3):
+            raise InputError(f"ceiling_a = {shown(self.ceiling_a)}: must be a number in [0, 3] A")
 
     def current_from(self, estimate: Estimate) -> float:
-        return float(self.law.current(estimate.frequency_hz, 1000.0 * estimate.displacement_amplitude))
+        amplitude = 1000.0 * estimate.displacement_amplitude if self.amplitude_mm is None else self.amplitude_mm
+        return min(float(self.law.current(estimate.frequency_hz, amplitude)), self.ceiling_a)
+
+
+@dataclass(frozen=True)
+class AmplitudeAwareController(LawController):
+    """The amplitude-aware controller: a law controller reading the amplitude off its window, up to 3 A."""

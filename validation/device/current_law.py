@@ -32,6 +32,9 @@ from mrptmd.errors import InputError
 from mrptmd.validation.published import eq24
 
 CURRENT_RANGE_A = (0.0, 3.0)
+# The coarse map a law is fitted from when no device study has mapped the device: (currents [A], amplitudes [mm]),
+# five of each, about 0.8 s on the compiled core. Its law puts the map's own resonances back within about 0.1 Hz.
+COARSE_MAP = ((0.0, 0.5, 1.0, 1.8, 3.0), (0.5, 2.0, 5.0, 10.0, 20.0))
 DEGREE = (3, 1)  # in f, in log10 A
 SMOOTHING = 1e-4  # weight of the coefficients' second differences: picks one solution where data are silent
 
@@ -169,3 +172,12 @@ def eq24_gaps(law: CurrentLaw, amplitude_map_table: pd.DataFrame, definition: st
             }
         )
     return pd.DataFrame(out)
+
+
+def law_for_device(p_device=None, device=None, grid=COARSE_MAP) -> tuple[CurrentLaw, pd.DataFrame]:
+    """(I(f, A), the map it was fitted from) of a device: ``grid`` mapped on the compiled core, then ``fit``."""
+    from mrptmd.validation.device.amplitude_map import resonance_map
+    from mrptmd.validation.device.forms import PUBLISHED
+
+    table = resonance_map(*grid, p=p_device, device=device or PUBLISHED, log=lambda *_: None)
+    return fit(table), table

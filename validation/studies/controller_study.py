@@ -19,6 +19,7 @@ import scipy.optimize
 from mrptmd.errors import InputError
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
+from mrptmd.validation.device import current_law
 from mrptmd.validation.device.forms import PUBLISHED
 from mrptmd.validation.published import claims, layout
 from mrptmd.validation.published.registry import load_published_tables
@@ -64,7 +65,7 @@ def best_constant_current(record, p, similitude, grid_step_a: float = 0.1, devic
 
 
 # When the device study has not written its map into the same folder: a coarse one, enough for the law.
-FALLBACK_MAP = ((0.0, 0.5, 1.0, 1.8, 3.0), (0.5, 2.0, 5.0, 10.0, 20.0))
+FALLBACK_MAP = current_law.COARSE_MAP
 
 
 def current_law_for(out_dir: Path, log=print):
