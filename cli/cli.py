@@ -503,6 +503,66 @@ def _study(args) -> int:
     return 0
 
 
+DESIGN_HELP = """\
+Design a damper for a building (issue 19): NSGA-II (pymoo) over the device (pendulum mass and length, torsional
+spring, gear pair from the buildable set, damper drums within the coil's geometry, current) and its controller,
+judged on a site's design motions; each generation's evaluations are Dask tasks (a LocalCluster unless
+--scheduler). Every evaluation is stored in OUT/evaluations/ by a key of what produced it, so an interrupted
+search, run again, resumes (and --generations N takes it further). The front is then judged on held-out motions
+the search never saw, beside the paper's device and a passive TMD of the chosen design's mass. Writes
+OUT/pareto.csv, OUT/chosen.toml (a parameter file for validate and seismic), OUT/report/index.html. See README,
+'Designing a damper'; examples/design.toml is a small search, examples/design_firm.toml and design_soft.toml
+the paper's two sites.
+"""
+
+
+def _design(args) -> int:
+    from dataclasses import replace
+
+    from mrptmd.validation.design.config import MAX_GENERATIONS, load_design
+
+    config = load_design(args.config)
+    if args.generations is not None:
+        if not 1 <= args.generations <= MAX_GENERATIONS:
+            raise InputError(f"--generations {args.generations}: allowed 1-{MAX_GENERATIONS}")
+        config = replace(config, generations=args.generations)
+    if args.workers is not None and not 1 <= args.workers <= 256:
+        raise InputError(f"--workers {args.workers}: allowed 1-256")
+    out = Path(args.out) if args.out else Path("build") / "design" / config.name
+    from mrptmd.reports.design_report import build_design_report
+
+    if args.report:
+        if args.fresh:
+            raise InputError("--fresh with --report: --report draws the results there, --fresh would remove them")
+        from mrptmd.locks import output_lock
+
+        with output_lock(out, "design --report"):
+            print(f"design: report {build_design_report(out)}")
+        return 0
+    client = None
+    if args.scheduler:  # reached (or refused) before the output folder is touched
+        from mrptmd.validation.ensemble.runner import connect
+
+        client = connect(args.scheduler)
+    out = _output_folder(str(out))
+    from mrptmd.locks import terminate_as_interrupt
+    from mrptmd.validation.design.run import run_design
+
+    try:
+        with terminate_as_interrupt():
+            result = run_design(config, out, client=client, workers=args.workers, fresh=args.fresh)
+    finally:
+        if client is not None:
+            client.close()
+    report = build_design_report(out)
+    chosen = "no feasible design" if result.chosen is None else f"chosen design in {out / 'chosen.toml'}"
+    print(
+        f"design: {result.evaluations_run} evaluations run ({result.failed} failed), {result.evaluations_stored} from "
+        f"the store; front of {result.front_size}; {chosen}; report {report}"
+    )
+    return 0
+
+
 CALIBRATE_HELP = """\
 The posterior of a model-form candidate's constants (issue 17): the building's unknowns and the device law's
 constants, fitted (in log) to the 40 El Centro passive-off and passive-on numbers of Tables 1-2, with iid
@@ -719,6 +779,21 @@ def build_parser() -> argparse.ArgumentParser:
         "--fresh", action="store_true", help="empty the results folder of its study first (a changed config)"
     )
     study.set_defaults(func=_study)
+    design = sub.add_parser(
+        "design",
+        parents=[debug],
+        help="search the device and its controller for a building (NSGA-II on Dask), resumable",
+        description=DESIGN_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    design.add_argument("--config", metavar="FILE", required=True, help="the design's TOML file")
+    design.add_argument("--out", metavar="DIR", help="output folder (default: build/design/<config name>)")
+    design.add_argument("--generations", type=int, help="generations in all (default: the config's; more continue)")
+    design.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a LocalCluster)")
+    design.add_argument("--workers", type=int, help="local cluster workers (default: one per core)")
+    design.add_argument("--report", action="store_true", help="draw the report of the results there (no run)")
+    design.add_argument("--fresh", action="store_true", help="empty the output folder of its design first")
+    design.set_defaults(func=_design)
     calibrate = sub.add_parser(
         "calibrate",
         parents=[debug],

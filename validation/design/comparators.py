@@ -1,0 +1,88 @@
+"""What a design is compared with: the paper's device, and a classical passive TMD of the same pendulum mass.
+
+The passive TMD is the design's own pendulum (mass and length) with the damper locked (a yield torque far above
+any the motions reach, so the element never slips) on a spring and a viscous damper tuned by Warburton's optimum
+for white-noise ground acceleration and the main structure's displacement (Warburton 1982, Earthquake Eng. Struct.
+Dyn. 10, 381-401):
+
+    f_TMD / f_1 = sqrt(1 + mu/2) / (1 + mu),     zeta_TMD = sqrt(mu (1 + 3 mu/4) / (4 (1 + mu)(1 + mu/2)))
+
+with mu the pendulum mass over the first mode's modal mass (mode shape 1 at the 5th floor, the device's frame
+counted in the building). The spring is the torsional spring through the paper's gearbox (k_t solved for the
+locked pendulum's frequency), the damper the gearbox's viscous loss c_GB (solved for the damping ratio): both from
+the device's linear stick mode (python-control), so the comparator is the same model with a linear damper.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from mrptmd.validation.building import identification
+from mrptmd.validation.design.space import paper_candidate
+from mrptmd.validation.device import linear_analysis
+from mrptmd.validation.parameters import parameter_values, parameter_vector
+
+LOCKED_FORM = {"name": "torque_scale", "kappa": 1e9}  # yield torque x 1e9: the damper never slips
+
+
+def warburton(mu: float) -> tuple[float, float]:
+    """(frequency ratio f_TMD/f_1, damping ratio) of the optimal TMD for white-noise ground acceleration."""
+    return float(np.sqrt(1 + mu / 2) / (1 + mu)), float(np.sqrt(mu * (1 + 0.75 * mu) / (4 * (1 + mu) * (1 + mu / 2))))
+
+
+def modal_mass_ratio(setting, pendulum_mass_kg: float) -> tuple[float, float]:
+    """(mu, f_1 [Hz]): the pendulum over the first mode's modal mass at the 5th floor, the building without it."""
+    p = setting.p_building({"m_p": pendulum_mass_kg})
+    m, _, k, _ = identification.rigid_device_matrices(p)
+    m = m.copy()
+    m[-1, -1] -= pendulum_mass_kg  # the pendulum is the TMD, not part of the building it tunes to
+    omega_squared, shapes = scipy.linalg.eigh(k, m)
+    shape = shapes[:, 0] / shapes[-1, 0]
+    return float(pendulum_mass_kg / (shape @ m @ shape)), float(np.sqrt(omega_squared[0]) / (2 * np.pi))
+
+
+def _stick_mode(device: dict) -> tuple[float, float]:
+    frequencies, ratios = linear_analysis.natural_frequencies("stick", parameter_vector(device))
+    return float(frequencies[0]), float(ratios[0])
+
+
+def passive_tmd(setting, pendulum_mass_kg: float, length_m: float) -> dict:
+    """The optimal passive TMD of this pendulum (a system for ``evaluate``), with its tuning."""
+    mu, f_1 = modal_mass_ratio(setting, pendulum_mass_kg)
+    ratio, zeta = warburton(mu)
+    target_hz = ratio * f_1
+    device = {"m_p": pendulum_mass_kg, "l_p": length_m, "c_GB": 0.0}
+
+    def frequency_error(k_t):
+        return _stick_mode({**device, "k_t": k_t})[0] - target_hz
+
+    # Gravity alone gives the pendulum a frequency; below it no spring tunes it (then the softest spring is taken).
+    low, high = 1e-6, 1e4
+    k_t = scipy.optimize.brentq(frequency_error, low, high) if frequency_error(low) < 0 else low
+    device["k_t"] = float(k_t)
+
+    def damping_error(c_gb):
+        return _stick_mode({**device, "c_GB": c_gb})[1] - zeta
+
+    device["c_GB"] = float(scipy.optimize.brentq(damping_error, 0.0, 100.0))
+    achieved_hz, achieved_zeta = _stick_mode(device)
+    nominal = parameter_values()
+    return {
+        **device,
+        "N_S": nominal["N_S"],
+        "N_R": nominal["N_R"],
+        "controller": "passive",
+        "current_a": 0.0,
+        "form": dict(LOCKED_FORM),
+        "tuning": {"mu": mu, "f_1_hz": f_1, "f_tmd_hz": achieved_hz, "zeta_tmd": achieved_zeta},
+    }
+
+
+def paper_systems() -> dict[str, dict]:
+    """The paper's device with its controller (Eq. 24) and its passive-on tuning (1.8 A)."""
+    return {
+        "paper device, STFT (Eq. 24)": {**paper_candidate(), "controller": "eq24"},
+        "paper device, passive-on 1.8 A": paper_candidate("passive"),
+    }

@@ -1,0 +1,468 @@
+"""A design's configuration (TOML): the building, its site's motions, what may change, what is judged.
+
+    [design]
+    controllers = ["amplitude_aware"]      # of passive, stft, amplitude_aware; more than one: searched as well
+    objectives = ["p50:rms_disp_top", "p90:peak_drift", "max:peak_current_a"]   # metrics.QUANTITIES, minimised
+    population = 24                        # NSGA-II population
+    generations = 12                       # a resumed search may be given more
+    seed = 1                               # the search's random stream
+    choose = "knee"                        # the design taken from the front: "knee" or one objective (smallest)
+    fragility_scales = [0.5, 1.0, 1.5, 2.0, 3.0]    # held-out motions scaled, for the fragility curves
+    drift_threshold = 0.004                # peak inter-storey drift ratio the fragility curves count
+
+    [constraints]                          # upper limits, each a statistic over the design motions
+    "max:pendulum_angle_deg" = 30.0
+
+    [building]                             # identified: first mode, damping, first storey (paper's device rigid)
+    f_1_hz = 4.22                          # or given storey by storey: k = [5 values] N/m, c = [5 values] N*s/m
+    zeta_1 = 0.02
+    amplitude_factor = 1.0                 # the shaker's gain on every motion
+
+    [[motions]]                            # synthetic families (synthetic_motions.SITES): split by seed
+    site = "firm"
+    design = 8                             # seeds seed .. seed+7 judge candidates during the search
+    held_out = 16                          # the next 16 seeds judge only the front, after it
+    seed = 100
+
+    [records]                              # optional: a folder of record files, every one held out (or "design")
+    folder = "../shared/records"
+    set = "held_out"
+
+    [variables]                            # [low, high] searched; a number fixes it; omitted: space.VARIABLES
+    k_t = [0.4, 6.0]
+    r_i = 0.015
+
+    [gears]                                # the allowed set (space.allowed_gears), or pairs = [[9, 41], ...]
+    sun = [9, 21]
+    ring = [30, 63]
+    planets = 2
+
+Every problem of a file is reported at once, each naming the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from mrptmd.errors import InputError, read_input
+from mrptmd.generated import parameters as table
+from mrptmd.validation.building import identification
+from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.building.records import record_files
+from mrptmd.validation.building.synthetic_motions import SITES, family
+from mrptmd.validation.design import metrics
+from mrptmd.validation.design.evaluate import RecordMotion, Setting
+from mrptmd.validation.design.space import CONTROLLERS, GEAR_LIMITS, VARIABLES, Space, allowed_gears
+from mrptmd.validation.parameters import is_number, read_toml, shown, unknown_key
+
+TABLES = ("design", "constraints", "building", "motions", "records", "variables", "gears")
+DESIGN_KEYS = (
+    "controllers",
+    "objectives",
+    "population",
+    "generations",
+    "seed",
+    "choose",
+    "fragility_scales",
+    "drift_threshold",
+)
+BUILDING_KEYS = ("f_1_hz", "zeta_1", "first_storey_ratio", "k", "c", "m_f", "h_f", "amplitude_factor")
+MOTION_KEYS = ("site", "design", "held_out", "seed", "scale")
+DEFAULTS = {
+    "controllers": ["amplitude_aware"],
+    "objectives": ["p50:rms_disp_top", "p90:peak_drift"],
+    "population": 24,
+    "generations": 12,
+    "seed": 1,
+    "choose": "knee",
+    "fragility_scales": [0.5, 1.0, 1.5, 2.0, 3.0],
+    "drift_threshold": 0.004,
+}
+MAX_POPULATION, MAX_GENERATIONS, MAX_MOTIONS = 1000, 1000, 2000
+
+
+class DesignConfigError(InputError):
+    """A design file with problems; ``problems`` lists each, naming the key and what is allowed."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = problems
+        super().__init__("invalid design config:\n  " + "\n  ".join(problems))
+
+
+@dataclass(frozen=True)
+class MotionFamily:
+    site: str
+    design: int
+    held_out: int
+    seed: int
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class DesignConfig:
+    path: Path
+    controllers: tuple[str, ...]
+    objectives: tuple[str, ...]
+    constraints: tuple[tuple[str, float], ...]
+    population: int
+    generations: int
+    seed: int
+    choose: str
+    fragility_scales: tuple[float, ...]
+    drift_threshold: float
+    building: dict
+    setting: Setting
+    families: tuple[MotionFamily, ...]
+    records: Path | None
+    records_set: str
+    space: Space
+
+    @property
+    def name(self) -> str:
+        return self.path.stem
+
+
+def _integer(value, low, high) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
+
+
+def _number_in(value, low, high, closed_low=False) -> bool:
+    return is_number(value) and math.isfinite(value) and (low <= value if closed_low else low < value) and value <= high
+
+
+def _design_table(path, data, problems) -> dict:
+    for key in data:
+        if key not in DESIGN_KEYS:
+            problems.append(unknown_key(f"{path}: [design]", key, DESIGN_KEYS))
+    out = {**DEFAULTS, **{k: v for k, v in data.items() if k in DESIGN_KEYS}}
+    controllers = out["controllers"]
+    if not (isinstance(controllers, list) and controllers and all(c in CONTROLLERS for c in controllers)):
+        problems.append(
+            f"{path}: [design] controllers = {shown(controllers)}: a non-empty list of {', '.join(CONTROLLERS)}"
+        )
+        out["controllers"] = DEFAULTS["controllers"]
+    elif len(set(controllers)) != len(controllers):
+        problems.append(f"{path}: [design] controllers = {shown(controllers)}: a controller given twice")
+    objectives = out["objectives"]
+    if not (isinstance(objectives, list) and len(objectives) >= 1):
+        problems.append(
+            f"{path}: [design] objectives = {shown(objectives)}: a non-empty list such as ['p50:rms_disp_top']"
+        )
+        objectives = out["objectives"] = DEFAULTS["objectives"]
+    for spec in objectives:
+        try:
+            metrics.parse(spec)
+        except InputError as err:
+            problems.append(f"{path}: [design] objectives: {err}")
+    if len(set(map(str, objectives))) != len(objectives):
+        problems.append(f"{path}: [design] objectives = {shown(objectives)}: an objective given twice")
+    for key, high in (("population", MAX_POPULATION), ("generations", MAX_GENERATIONS)):
+        if not _integer(out[key], 2 if key == "population" else 1, high):
+            low = 2 if key == "population" else 1
+            problems.append(f"{path}: [design] {key} = {shown(out[key])}: an integer in {low}-{high}")
+    if not _integer(out["seed"], 0, 2**32 - 1):
+        problems.append(f"{path}: [design] seed = {shown(out['seed'])}: an integer in 0-{2**32 - 1}")
+    choose = out["choose"]
+    if choose != "knee" and choose not in objectives:
+        problems.append(
+            f"{path}: [design] choose = {shown(choose)}: 'knee' or one of the objectives {shown(objectives)}"
+        )
+    scales = out["fragility_scales"]
+    if not (isinstance(scales, list) and scales and all(_number_in(s, 0.0, 20.0) for s in scales)):
+        problems.append(f"{path}: [design] fragility_scales = {shown(scales)}: a non-empty list of numbers in (0, 20]")
+        out["fragility_scales"] = DEFAULTS["fragility_scales"]
+    elif len(set(scales)) != len(scales):
+        problems.append(f"{path}: [design] fragility_scales = {shown(scales)}: a scale given twice")
+    if not _number_in(out["drift_threshold"], 0.0, 0.5):
+        problems.append(
+            f"{path}: [design] drift_threshold = {shown(out['drift_threshold'])}: a drift ratio in (0, 0.5]"
+        )
+    return out
+
+
+def _constraints(path, data, problems) -> tuple[tuple[str, float], ...]:
+    out = []
+    for spec, limit in data.items():
+        try:
+            metrics.parse(spec)
+        except InputError as err:
+            problems.append(f"{path}: [constraints] {err}")
+            continue
+        if not (is_number(limit) and math.isfinite(limit)):
+            problems.append(f"{path}: [constraints] {spec!r} = {shown(limit)}: an upper limit, a finite number")
+            continue
+        out.append((spec, float(limit)))
+    return tuple(out)
+
+
+def _storeys(path, key, value, problems, allow_zero) -> tuple[float, ...] | None:
+    floors = identification.FLOORS
+    ok = (
+        isinstance(value, list)
+        and len(value) == floors
+        and all(is_number(v) and math.isfinite(v) and (v >= 0 if allow_zero else v > 0) for v in value)
+    )
+    if not ok:
+        sign = ">= 0" if allow_zero else "> 0"
+        problems.append(f"{path}: [building] {key} = {shown(value)}: {floors} finite numbers {sign}, storey 1 first")
+        return None
+    return tuple(float(v) for v in value)
+
+
+def _building(path, data, problems) -> tuple[dict, Setting | None]:
+    for key in data:
+        if key not in BUILDING_KEYS:
+            problems.append(unknown_key(f"{path}: [building]", key, BUILDING_KEYS))
+    rows = {r["name"]: r for r in table.BUILDING_PARAMETER_TABLE}
+    ranges = {
+        "f_1_hz": (0.0, 50.0, "Hz, the first mode with the paper's device rigid"),
+        "zeta_1": (0.0, 0.99, "the first mode's damping ratio"),
+        "first_storey_ratio": (0.0, 100.0, "the first storey's stiffness over the others'"),
+        "amplitude_factor": (0.0, 100.0, "the shaker's gain"),
+        "m_f": (0.0, 1e4, f"{rows['m_f']['unit']}, the floor mass"),
+        "h_f": (0.0, 100.0, f"{rows['h_f']['unit']}, the storey height"),
+    }
+    values = {}
+    for key, (low, high, what) in ranges.items():
+        if key in data:
+            if _number_in(data[key], low, high):
+                values[key] = float(data[key])
+            else:
+                problems.append(f"{path}: [building] {key} = {shown(data[key])}: allowed ({low:g}, {high:g}] ({what})")
+    given = [k for k in ("k", "c") if k in data]
+    identified_keys = [k for k in ("f_1_hz", "zeta_1", "first_storey_ratio") if k in data]
+    if given and identified_keys:
+        problems.append(
+            f"{path}: [building] {', '.join(given)} with {', '.join(identified_keys)}: give the storeys (k and c) or "
+            "the modes to identify them from, not both"
+        )
+        return values, None
+    if len(given) == 1:
+        problems.append(f"{path}: [building] {given[0]} without {'c' if given[0] == 'k' else 'k'}: give both")
+        return values, None
+    m_f = values.get("m_f", rows["m_f"]["value"])
+    h_f = values.get("h_f", rows["h_f"]["value"])
+    if given:
+        k = _storeys(path, "k", data["k"], problems, allow_zero=False)
+        c = _storeys(path, "c", data["c"], problems, allow_zero=True)
+        if k is None or c is None:
+            return values, None
+        values.update(k=list(k), c=list(c))
+    else:
+        try:
+            design = identification.design(
+                values.get("f_1_hz", identification.identify()["f_1_hz"]),
+                values.get("zeta_1", identification.ASSUMED_ZETA_1),
+                values.get("first_storey_ratio", 1.0),
+            )
+        except InputError as err:
+            problems.append(f"{path}: [building] {err}")
+            return values, None
+        k, c = tuple(float(v) for v in design["stiffness"]), tuple(float(v) for v in design["damping"])
+    controller = tuple(sorted(vars(StftController()).items()))
+    setting = Setting(k, c, float(m_f), float(h_f), values.get("amplitude_factor", 1.0), controller=controller)
+    return values, setting
+
+
+def _families(path, data, problems) -> tuple[MotionFamily, ...]:
+    if isinstance(data, dict):
+        problems.append(f"{path}: [motions] is a table; write [[motions]] (an array of tables), one per site")
+        return ()
+    if not isinstance(data, list):
+        problems.append(f"{path}: motions = {shown(data)}: [[motions]] sections, one per site")
+        return ()
+    out = []
+    for n, entry in enumerate(data):
+        where = f"{path}: [[motions]] #{n + 1}"
+        if not isinstance(entry, dict):
+            problems.append(f"{where} = {shown(entry)}: must be a table")
+            continue
+        for key in entry:
+            if key not in MOTION_KEYS:
+                problems.append(unknown_key(where, key, MOTION_KEYS))
+        site = entry.get("site")
+        if site not in SITES:
+            problems.append(f"{where} site = {shown(site)}: one of {', '.join(SITES)}")
+        design, held_out = entry.get("design", 8), entry.get("held_out", 16)
+        for key, value in (("design", design), ("held_out", held_out)):
+            if not _integer(value, 0, MAX_MOTIONS):
+                problems.append(f"{where} {key} = {shown(value)}: a number of motions in 0-{MAX_MOTIONS}")
+        seed = entry.get("seed", 0)
+        if not _integer(seed, 0, 2**62):
+            problems.append(f"{where} seed = {shown(seed)}: an integer in 0-{2**62}")
+        scale = entry.get("scale", 1.0)
+        if not _number_in(scale, 0.0, 20.0):
+            problems.append(f"{where} scale = {shown(scale)}: a number in (0, 20] (multiplies the site's PGA)")
+        out.append(MotionFamily(str(site), design, held_out, seed, float(scale) if is_number(scale) else 1.0))
+    sites = [f.site for f in out]
+    for site in sorted({s for s in sites if sites.count(s) > 1}):
+        problems.append(f"{path}: [[motions]] site {site!r} twice: one family per site (their files would share names)")
+    return tuple(out)
+
+
+def _records(path, data, problems) -> tuple[Path | None, str]:
+    for key in data:
+        if key not in ("folder", "set"):
+            problems.append(unknown_key(f"{path}: [records]", key, ("folder", "set")))
+    role = data.get("set", "held_out")
+    if role not in ("design", "held_out"):
+        problems.append(f"{path}: [records] set = {shown(role)}: 'design' or 'held_out'")
+    folder = data.get("folder")
+    if folder is None:
+        return None, role
+    if not (isinstance(folder, str) and folder):
+        problems.append(f"{path}: [records] folder = {shown(folder)}: a folder, as a string (relative to the file)")
+        return None, role
+    resolved = (path.parent / folder).resolve()
+    if not resolved.is_dir():
+        problems.append(f"{path}: [records] folder = {folder!r}: no folder {resolved}")
+        return None, role
+    return resolved, role
+
+
+def _space(path, variables, gears, controllers, problems) -> Space | None:
+    bounds, fixed = {}, {}
+    for key, value in variables.items():
+        if key not in VARIABLES:
+            problems.append(unknown_key(f"{path}: [variables]", key, VARIABLES))
+            continue
+        v = VARIABLES[key]
+        allowed = f"a number or [low, high] in [{v.low:g}, {v.high:g}] {v.unit} ({v.description}: {v.source})"
+        if is_number(value) and v.low <= value <= v.high:
+            fixed[key] = float(value)
+        elif (
+            isinstance(value, list)
+            and len(value) == 2
+            and all(is_number(x) for x in value)
+            and v.low <= value[0] < value[1] <= v.high
+        ):
+            bounds[key] = (float(value[0]), float(value[1]))
+        else:
+            problems.append(f"{path}: [variables] {key} = {shown(value)}: {allowed}")
+    for key, v in VARIABLES.items():
+        if key not in bounds and key not in fixed:
+            bounds[key] = (v.low, v.high)
+    if "current_a" in bounds and controllers and set(controllers) != {"passive"} and bounds["current_a"][1] <= 0:
+        problems.append(f"{path}: [variables] current_a: a semi-active controller needs a current above 0 A")
+    for key in gears:
+        if key not in ("sun", "ring", "planets", "pairs"):
+            problems.append(unknown_key(f"{path}: [gears]", key, ("sun", "ring", "planets", "pairs")))
+    if "pairs" in gears:
+        pairs = gears["pairs"]
+        good = (
+            isinstance(pairs, list)
+            and pairs
+            and all(
+                isinstance(p, list)
+                and len(p) == 2
+                and all(_integer(t, 1, 1000) for t in p)
+                and p[1] > p[0]
+                and (p[1] - p[0]) % 2 == 0
+                for p in pairs
+            )
+        )
+        if not good:
+            problems.append(
+                f"{path}: [gears] pairs = {shown(pairs)}: a list of [N_S, N_R] tooth counts with N_R > N_S and "
+                "N_R - N_S even (the planet has (N_R - N_S)/2 teeth)"
+            )
+            return None
+        found = sorted({tuple(p) for p in pairs}, key=lambda pair: (pair[1] / pair[0], pair))
+    else:
+        limits = {}
+        for key in ("sun", "ring"):
+            value = gears.get(key, list(GEAR_LIMITS[key]))
+            if not (
+                isinstance(value, list)
+                and len(value) == 2
+                and all(_integer(t, 1, 1000) for t in value)
+                and value[0] <= value[1]
+            ):
+                problems.append(f"{path}: [gears] {key} = {shown(value)}: [fewest, most] teeth, integers in 1-1000")
+                return None
+            limits[key] = value
+        planets = gears.get("planets", 2)
+        if not _integer(planets, 1, 12):
+            problems.append(f"{path}: [gears] planets = {shown(planets)}: an integer in 1-12")
+            return None
+        found = allowed_gears(limits["sun"], limits["ring"], planets)
+        if not found:
+            problems.append(
+                f"{path}: [gears] sun {limits['sun']}, ring {limits['ring']}, {planets} planets: no gearbox can be "
+                "built (the planet needs whole teeth, equal spacing and room between neighbours)"
+            )
+            return None
+    return Space(bounds, fixed, tuple(found), tuple(controllers))
+
+
+def load_design(path: str | Path) -> DesignConfig:
+    path = Path(path)
+    data = read_toml(path, "design config")
+    problems = []
+    for key in data:
+        if key not in TABLES:
+            problems.append(unknown_key(f"{path}:", key, TABLES))
+    tables = {}
+    for key in TABLES:
+        value = data.get(key, [] if key == "motions" else {})
+        if key != "motions" and not isinstance(value, dict):
+            problems.append(f"{path}: {key} = {shown(value)}: must be a table ([{key}])")
+            value = {}
+        tables[key] = value
+    design = _design_table(path, tables["design"], problems)
+    constraints = _constraints(path, tables["constraints"], problems)
+    building, setting = _building(path, tables["building"], problems)
+    families = _families(path, tables["motions"], problems)
+    records, records_set = _records(path, tables["records"], problems)
+    space = _space(path, tables["variables"], tables["gears"], design["controllers"], problems)
+    design_motions = sum(f.design for f in families) + (1 if records and records_set == "design" else 0)
+    held_out = sum(f.held_out for f in families) + (1 if records and records_set == "held_out" else 0)
+    if not any("motions" in p or "records" in p for p in problems):
+        if design_motions == 0:
+            problems.append(
+                f"{path}: no design motions: give [[motions]] with design > 0 (or [records] set = 'design')"
+            )
+        if held_out == 0:
+            problems.append(f"{path}: no held-out motions: give [[motions]] with held_out > 0 (or [records])")
+    if problems:
+        raise DesignConfigError(problems)
+    return DesignConfig(
+        path,
+        tuple(design["controllers"]),
+        tuple(design["objectives"]),
+        constraints,
+        design["population"],
+        design["generations"],
+        design["seed"],
+        design["choose"],
+        tuple(float(s) for s in design["fragility_scales"]),
+        float(design["drift_threshold"]),
+        building,
+        setting,
+        families,
+        records,
+        records_set,
+        space,
+    )
+
+
+# The held-out motions of a family start this far from its design seeds: no design seed is ever a held-out one.
+def motion_sets(config: DesignConfig, folder: Path) -> dict[str, tuple]:
+    """{"design": motions, "held_out": motions}: each family's first ``design`` seeds, then its next ``held_out``;
+    the records folder's files in the set it names. Synthetic motions are made when first needed (in ``folder``)."""
+    sets: dict[str, list] = {"design": [], "held_out": []}
+    for f in config.families:
+        motions = family(Path(folder), SITES[f.site], f.design + f.held_out, f.seed)
+        sets["design"] += [(m, f.scale) for m in motions[: f.design]]
+        sets["held_out"] += [(m, f.scale) for m in motions[f.design :]]
+    if config.records is not None:
+        files = record_files(config.records)
+        if not files:
+            raise InputError(f"{config.path}: [records] folder {config.records} holds no record files")
+        for file in files:
+            digest = hashlib.sha256(read_input(file, "record file", binary=True)).hexdigest()
+            sets[config.records_set].append((RecordMotion(Path(file), digest), 1.0))
+    return {name: tuple(entries) for name, entries in sets.items()}

@@ -1,0 +1,235 @@
+"""One candidate through the building on a set of motions: its per-motion quantities (``metrics.QUANTITIES``).
+
+Runs on a Dask worker (or in process). What a worker builds once is cached per process: the motions read or made,
+the no-TMD reference of each motion, and the current law of each device (its resonance map over current and
+amplitude on the compiled steady-state core, ``current_law.law_for_device``, then fitted). A candidate that cannot
+be run (parameters the table refuses, a diverged simulation) comes back as a failure with its reason, never as a
+raise: one bad corner of the space must not stop a search.
+
+A system is a candidate dict: device parameters by their parameter-table names, ``controller`` and ``current_a``,
+and optionally ``form`` (``DeviceForm`` constants). Controllers: "passive" (constant current_a), "stft" and
+"amplitude_aware" (``space.CONTROLLERS``), "eq24" (the paper's controller with the paper's Eq. 24: for the paper's
+device) and "no_tmd" (the device held rigid).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from mrptmd.errors import InputError
+from mrptmd.validation.building import identification, simulation
+from mrptmd.validation.building.controllers import LawController, StftController
+from mrptmd.validation.building.records import load_file
+from mrptmd.validation.building.synthetic_motions import SyntheticMotion
+from mrptmd.validation.design import metrics
+from mrptmd.validation.design.space import device_overrides
+from mrptmd.validation.device import current_law
+from mrptmd.validation.device.forms import DeviceForm
+from mrptmd.validation.parameters import parameter_vector
+
+SYSTEM_CONTROLLERS = ("passive", "stft", "amplitude_aware", "eq24", "no_tmd")
+HELD_AMPLITUDE_MM = 10.0  # Eq. 24's amplitude: the paper's Figures 5-6 and its law are at 10 mm
+
+
+@dataclass(frozen=True)
+class RecordMotion:
+    """A record file of the design's motions, known by its bytes."""
+
+    path: Path
+    sha256: str
+
+    @property
+    def name(self) -> str:
+        return Path(self.path).name
+
+
+@dataclass(frozen=True)
+class Setting:
+    """The building the design is for and how motions reach it: fixed for every candidate of a search."""
+
+    stiffness: tuple[float, ...]
+    damping: tuple[float, ...]
+    m_f: float
+    h_f: float
+    amplitude_factor: float = 1.0
+    time_scale: float = simulation.TIME_SCALE
+    acceleration_scale: float = simulation.LENGTH_SCALE / simulation.TIME_SCALE**2
+    controller: tuple = ()  # StftController settings as (name, value) pairs (hashable: workers cache by setting)
+
+    def p_building(self, device: dict | None) -> np.ndarray:
+        return identification.building_vector(self.stiffness, self.damping, device or None, m_f=self.m_f, h_f=self.h_f)
+
+    def similitude(self, scale: float) -> simulation.Similitude:
+        return simulation.Similitude(self.time_scale, self.acceleration_scale, self.amplitude_factor * scale)
+
+    @property
+    def first_mode_hz(self) -> float:
+        """The building's first mode with the paper's device held rigid (the no-TMD building)."""
+        return float(identification.modal_frequencies_hz(self.p_building(None))[0])
+
+
+def motion_record(motion):
+    return _synthetic(motion) if isinstance(motion, SyntheticMotion) else _record(str(motion.path), motion.sha256)
+
+
+@lru_cache(maxsize=512)
+def _record(path: str, sha256: str):
+    return load_file(Path(path))
+
+
+@lru_cache(maxsize=512)
+def _synthetic(motion: SyntheticMotion):
+    if not motion.path.exists():  # written once, by whichever process needs it first (atomically)
+        motion.write()
+    return load_file(motion.path)
+
+
+@lru_cache(maxsize=1024)
+def reference(setting: Setting, motion, scale: float) -> tuple[dict, np.ndarray]:
+    """(benchmark responses, floor metrics) of the no-TMD building under a motion at a scale."""
+    p = setting.p_building(None)
+    run = simulation.simulate(motion_record(motion), "no_tmd", p, setting.similitude(scale))
+    return simulation.benchmark_responses(run, p), simulation.floor_metrics(run)
+
+
+def device_law(device: dict, form: dict | None = None) -> tuple[current_law.CurrentLaw, object]:
+    return _device_law(tuple(sorted(device.items())), tuple(sorted((form or {}).items())))
+
+
+@lru_cache(maxsize=64)
+def _device_law(device_items: tuple, form_items: tuple):
+    form = DeviceForm(**dict(form_items)) if form_items else None
+    return current_law.law_for_device(parameter_vector(dict(device_items)), form)
+
+
+def tuning_range(map_table) -> tuple[float, float]:
+    """The 10 mm resonances [Hz] at 0 A and 3 A of a device's map (absolute transmissibility)."""
+    rows = map_table[(map_table["definition"] == "absolute") & (map_table["amplitude_mm"] == HELD_AMPLITUDE_MM)]
+    by_current = rows.set_index("current_A")["resonance_hz"]
+    return float(by_current.loc[by_current.index.min()]), float(by_current.loc[by_current.index.max()])
+
+
+def controller_for(system: dict, setting: Setting, law=None):
+    kind = system["controller"]
+    if kind == "eq24":
+        return StftController(**dict(setting.controller))
+    ceiling = float(system["current_a"])
+    tuned = float(law.current(setting.first_mode_hz, HELD_AMPLITUDE_MM))  # the passive-on tuning, as 1.8 A was
+    return LawController(
+        **{**dict(setting.controller), "initial_current_a": min(ceiling, tuned)},
+        law=law,
+        amplitude_mm=HELD_AMPLITUDE_MM if kind == "stft" else None,
+        ceiling_a=ceiling,
+    )
+
+
+def simulate(system: dict, setting: Setting, motion, scale: float = 1.0, law=None) -> simulation.SeismicRun:
+    """One system through the building under one motion."""
+    kind = system["controller"]
+    if kind not in SYSTEM_CONTROLLERS:
+        raise InputError(f"controller {kind!r}: one of {', '.join(SYSTEM_CONTROLLERS)}")
+    device = device_overrides(system)
+    p = setting.p_building(device)
+    record, similitude = motion_record(motion), setting.similitude(scale)
+    form = DeviceForm(**system.get("form", {}))
+    if kind == "no_tmd":
+        return simulation.simulate(record, "no_tmd", p, similitude)
+    if kind == "passive":
+        current = float(system["current_a"])
+        return simulation.simulate(record, simulation.CONSTANT_CURRENT, p, similitude, current_a=current, device=form)
+    if kind != "eq24" and law is None:
+        law, _ = device_law(device, system.get("form"))
+    return simulation.simulate(record, "semi_active", p, similitude, controller_for(system, setting, law), device=form)
+
+
+def motion_quantities(run: simulation.SeismicRun, setting: Setting, motion, scale: float) -> dict[str, float]:
+    """The per-motion quantities of a run (``metrics.QUANTITIES``), ratios against the no-TMD reference."""
+    reference_responses, reference_floors = reference(setting, motion, scale)
+    p = setting.p_building(None)
+    ours = simulation.benchmark_responses(run, p)
+    floors = simulation.floor_metrics(run)
+    ratio = simulation.index_ratio
+    return {
+        "rms_disp_top": ratio(floors["rms_disp_mm"][-1], reference_floors["rms_disp_mm"][-1]),
+        "peak_disp_top": ratio(floors["peak_disp_mm"][-1], reference_floors["peak_disp_mm"][-1]),
+        "peak_drift": ratio(ours["peak_drift_ratio"], reference_responses["peak_drift_ratio"]),
+        "peak_acc": ratio(ours["peak_acceleration"], reference_responses["peak_acceleration"]),
+        "rms_acc_top": ratio(floors["rms_acc_g"][-1], reference_floors["rms_acc_g"][-1]),
+        "pendulum_angle_deg": float(np.degrees(np.abs(run.theta_p).max())),
+        "peak_current_a": float(np.max(run.current)),
+    }
+
+
+def floor_rows(run: simulation.SeismicRun, setting: Setting) -> list[tuple[str, int, float]]:
+    """(quantity, floor, value) of the floor profiles: peak displacement [mm], peak acceleration [g], peak drift."""
+    floors = simulation.floor_metrics(run)
+    h_f = setting.h_f
+    drift = np.abs(np.diff(np.vstack([np.zeros_like(run.t), run.displacement]), axis=0)).max(axis=1) / h_f
+    rows = [("peak_disp_mm", k + 1, float(v)) for k, v in enumerate(floors["peak_disp_mm"])]
+    rows += [("peak_acc_g", k + 1, float(v)) for k, v in enumerate(floors["peak_acc_g"])]
+    rows += [("peak_drift_ratio", k + 1, float(v)) for k, v in enumerate(drift)]
+    return rows
+
+
+@dataclass
+class Evaluation:
+    """What one candidate did on a set of motions."""
+
+    status: str  # "ok" or "failed"
+    reason: str
+    seconds: float
+    per_motion: dict[str, list[float]]  # quantity -> one value per motion, in the set's order
+    motions: list[str]
+    tuning_hz: tuple[float, float] = (float("nan"), float("nan"))  # 10 mm resonance at 0 A and 3 A (semi-active)
+
+
+def evaluate(candidate: dict, setting: Setting, motions: tuple, factor: float = 1.0) -> Evaluation:
+    """A candidate on every (motion, scale) of a set, each scale times ``factor``; a failure is an Evaluation with
+    its reason, never a raise."""
+    started = time.perf_counter()
+    per_motion: dict[str, list[float]] = {q: [] for q in metrics.QUANTITIES}
+    names = [m.name for m, _ in motions]
+    tuning = (float("nan"), float("nan"))
+    try:
+        law = None
+        if candidate["controller"] in ("stft", "amplitude_aware"):
+            law, table = device_law(device_overrides(candidate), candidate.get("form"))
+            tuning = tuning_range(table)
+        for motion, scale in motions:
+            run = simulate(candidate, setting, motion, scale * factor, law)
+            for quantity, value in motion_quantities(run, setting, motion, scale * factor).items():
+                per_motion[quantity].append(value)
+    except (InputError, OSError) as err:
+        return Evaluation("failed", f"{type(err).__name__}: {err}", time.perf_counter() - started, {}, names, tuning)
+    except Exception as err:  # a bug of ours, or a corner the model cannot hold: the search goes on without it
+        reason = f"internal error ({type(err).__name__}: {err})"
+        return Evaluation("failed", reason, time.perf_counter() - started, {}, names, tuning)
+    bad = [q for q, values in per_motion.items() if not np.all(np.isfinite(values))]
+    if bad:  # a motion that leaves the no-TMD building at rest has no ratio: say so rather than rank a NaN
+        reason = f"not finite: {', '.join(bad)} (a motion the no-TMD building does not respond to?)"
+        return Evaluation("failed", reason, time.perf_counter() - started, {}, names, tuning)
+    return Evaluation("ok", "", time.perf_counter() - started, per_motion, names, tuning)
+
+
+def verification_rows(system: dict, setting: Setting, motions: tuple, factor: float) -> list[tuple]:
+    """(motion, pga_g, quantity, floor, value) rows of one system on every motion at ``factor`` times its scale: the
+    per-motion quantities (floor 0) and the floor profiles. A failure raises (the verification is not a search)."""
+    rows = []
+    law = None
+    if system["controller"] in ("stft", "amplitude_aware"):
+        law, _ = device_law(device_overrides(system), system.get("form"))
+    for motion, scale in motions:
+        record = motion_record(motion)
+        run = simulate(system, setting, motion, scale * factor, law)
+        pga = float(record.pga_g * scale * factor)
+        if system["controller"] != "no_tmd":
+            rows += [
+                (motion.name, pga, q, 0, v) for q, v in motion_quantities(run, setting, motion, scale * factor).items()
+            ]
+        rows += [(motion.name, pga, q, floor, v) for q, floor, v in floor_rows(run, setting)]
+    return rows

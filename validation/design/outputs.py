@@ -1,0 +1,288 @@
+"""The files a design search leaves (``run`` lists them): tables, the chosen design's parameter file, the facts."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mrptmd.generated import parameters as table
+from mrptmd.validation.design import evaluate, metrics
+from mrptmd.validation.design.space import DEVICE_VARIABLES, geometry_violation
+from mrptmd.validation.design.store import per_motion
+from mrptmd.validation.parameters import parameter_values
+
+VARIABLE_COLUMNS = (*DEVICE_VARIABLES, "N_S", "N_R", "current_a")
+# Always reported beside the objectives: the median and 90th-percentile reductions the closing note gives.
+REPORTED = (
+    "p50:rms_disp_top",
+    "p90:rms_disp_top",
+    "p50:peak_drift",
+    "p90:peak_drift",
+    "p50:peak_acc",
+    "p90:peak_acc",
+    "max:pendulum_angle_deg",
+    "max:peak_current_a",
+)
+# A constraint within this share of its limit, or a variable within this share of its range from a bound, is
+# called active.
+ACTIVE_SHARE = 0.02
+
+
+def _specs(config) -> list[str]:
+    specs = list(config.objectives) + [spec for spec, _ in config.constraints]
+    return list(dict.fromkeys([*specs, *REPORTED]))
+
+
+def _values(row: dict, candidate: dict, specs) -> dict[str, float]:
+    if row is None or row["status"] != "ok":
+        return {spec: float("nan") for spec in specs}
+    quantities = {k: np.asarray(v) for k, v in per_motion(row).items() if k != "motions"}
+    return {spec: metrics.value_of(spec, quantities, candidate) for spec in specs}
+
+
+def _variables(candidate: dict) -> dict:
+    return {"controller": candidate["controller"], **{n: candidate.get(n, float("nan")) for n in VARIABLE_COLUMNS}}
+
+
+def search_table(config, result) -> pd.DataFrame:
+    rows = []
+    for entry in result.asked:
+        candidate, row = entry["candidate"], entry["row"]
+        values = _values(row, candidate, [*config.objectives, *(s for s, _ in config.constraints)])
+        rows.append(
+            {
+                "generation": entry["generation"],
+                **_variables(candidate),
+                **values,
+                "geometry_violation_m": geometry_violation(candidate),
+                "feasible": bool(row["status"] == "ok" and np.all(entry["G"] <= 0)),
+                "status": row["status"],
+                "reason": row["reason"],
+                "seconds": row["seconds"],
+                "key": row["key"],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def pareto_table(config, front, chosen_index, held_out_rows) -> pd.DataFrame:
+    specs = _specs(config)
+    rows = []
+    for k, (entry, held) in enumerate(zip(front, held_out_rows, strict=True)):
+        candidate = entry["candidate"]
+        design = _values(entry["row"], candidate, specs)
+        held_values = _values(held, candidate, specs)
+        rows.append(
+            {
+                "member": k,
+                "chosen": k == chosen_index,
+                **_variables(candidate),
+                "tuning_0a_hz": entry["row"]["tuning_0a_hz"],
+                "tuning_3a_hz": entry["row"]["tuning_3a_hz"],
+                **{f"design {s}": design[s] for s in specs},
+                **{f"held_out {s}": held_values[s] for s in specs},
+                "key": entry["row"]["key"],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def comparators_table(config, judged) -> pd.DataFrame:
+    specs = _specs(config)
+    rows = []
+    for set_name, by_system in judged["compared"].items():
+        for name, row in by_system.items():
+            system = judged["bare_systems"][name]
+            rows.append(
+                {
+                    "system": name,
+                    "set": set_name,
+                    "status": row["status"],
+                    **_variables(system),
+                    **_values(row, system, specs),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def paper_choices_table(config, judged) -> pd.DataFrame:
+    specs = _specs(config)
+    rows = []
+    for sweep, entries, variable in (
+        ("passive current", judged["paper_currents"], "current_a"),
+        (f"spring ({judged['spring_controller']})", judged["paper_springs"], "k_t"),
+    ):
+        for candidate, row in entries:
+            rows.append(
+                {
+                    "sweep": sweep,
+                    "value": candidate[variable],
+                    "controller": candidate["controller"],
+                    "status": row["status"],
+                    **_values(row, candidate, specs),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(float(value))
+
+
+def parameter_file(config, chosen: dict) -> str:
+    """The chosen design in ``mrptmd params`` format: its device, the design's building, controller, similitude."""
+    setting = config.setting
+    device = parameter_values({n: chosen[n] for n in (*DEVICE_VARIABLES, "N_S", "N_R")})
+    kind = chosen["controller"]
+    lines = [
+        f"# The chosen design of `mrptmd design --config {config.path.name}` (mrptmd params format).",
+        "# validate --params FILE runs the paper's validation with this device (its own building and controller);",
+        "# seismic --params FILE runs it in the design's building:",
+    ]
+    if kind == "passive":
+        current = f"{chosen['current_a']:.4g}"
+        lines.append(f"#   mrptmd seismic --params FILE --record elcentro --mode constant_current --current {current}")
+    else:
+        lines.append("#   mrptmd seismic --params FILE --record elcentro --mode semi_active")
+    lines += ["", "[device]"]
+    rows = {r["name"]: r for r in table.PARAMETER_TABLE}
+    for name, value in device.items():
+        row = rows[name]
+        changed = "designed" if name in (*DEVICE_VARIABLES, "N_S", "N_R") else row["source"]
+        lines.append(f"# {row['description']} [{row['unit']}]; {changed}")
+        lines.append(f"{name} = {value!r}")
+    lines += ["", "# The design's building (fixed through the search).", "[building]"]
+    lines += [f"m_f = {setting.m_f!r}", f"h_f = {setting.h_f!r}"]
+    lines += [f"k_{k + 1} = {v!r}" for k, v in enumerate(setting.stiffness)]
+    lines += [f"c_{k + 1} = {v!r}" for k, v in enumerate(setting.damping)]
+    if kind != "passive":
+        law, _ = evaluate.device_law(device)
+        tuned = float(law.current(setting.first_mode_hz, evaluate.HELD_AMPLITUDE_MM))
+        law_name = "device_10mm" if kind == "stft" else "amplitude_aware"
+        lines += ["", "# The design's controller: its own current law, mapped for this device.", "[controller]"]
+        lines += [
+            f"law = {_toml_value(law_name)}",
+            f"ceiling_a = {float(chosen['current_a'])!r}",
+            f"initial_current_a = {min(float(chosen['current_a']), tuned)!r}",
+        ]
+    lines += ["", "[similitude]", f"time_scale = {setting.time_scale!r}"]
+    lines += [
+        f"acceleration_scale = {setting.acceleration_scale!r}",
+        f"amplitude_factor = {setting.amplitude_factor!r}",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _active(config, chosen_entry) -> dict:
+    """Which constraints and bounds hold the chosen design back."""
+    candidate, g = chosen_entry["candidate"], chosen_entry["G"]
+    constraints = []
+    for (spec, limit), value in zip(config.constraints, g, strict=False):
+        if value > -ACTIVE_SHARE * max(abs(limit), 1e-12):
+            constraints.append({"constraint": spec, "limit": limit, "value": float(value + limit)})
+    if g[-1] > -ACTIVE_SHARE * 0.004:
+        constraints.append(
+            {"constraint": "coil gap r_o - r_i >= 4 mm", "value_m": float(candidate["r_o"] - candidate["r_i"])}
+        )
+    bounds = []
+    for name, (low, high) in config.space.bounds.items():
+        value = candidate.get(name)
+        if value is None:
+            continue
+        span = high - low
+        if value - low <= ACTIVE_SHARE * span:
+            bounds.append({"variable": name, "bound": "lower", "limit": low, "value": value})
+        elif high - value <= ACTIVE_SHARE * span:
+            bounds.append({"variable": name, "bound": "upper", "limit": high, "value": value})
+    return {"constraints": constraints, "bounds": bounds}
+
+
+def _front_activity(config, front) -> dict:
+    """Per constraint and bound: the share of the front it holds (within ACTIVE_SHARE)."""
+    counts: Counter = Counter()
+    for entry in front:
+        active = _active(config, entry)
+        counts.update(c["constraint"] for c in active["constraints"])
+        counts.update(f"{b['variable']} {b['bound']}" for b in active["bounds"])
+    return {name: n / len(front) for name, n in sorted(counts.items())} if front else {}
+
+
+def _finite(value):
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    if isinstance(value, float | np.floating):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer | np.bool_):
+        return value.item()
+    return value
+
+
+def write_all(config, out: Path, result, front, chosen_index, judged, verification, maps, evaluations, seconds) -> dict:
+    out = Path(out)
+    search = search_table(config, result)
+    search.to_csv(out / "search.csv", index=False)
+    pareto = pareto_table(config, front, chosen_index, judged["front_held_out"])
+    pareto.to_csv(out / "pareto.csv", index=False)
+    compared = comparators_table(config, judged)
+    compared.to_csv(out / "comparators.csv", index=False)
+    choices = paper_choices_table(config, judged)
+    choices.to_csv(out / "paper_choices.csv", index=False)
+    verification.to_parquet(out / "verification.parquet", index=False)
+    maps.to_csv(out / "maps.csv", index=False)
+    chosen_entry = front[chosen_index] if chosen_index is not None else None
+    chosen_file = out / "chosen.toml"
+    if chosen_entry is not None:
+        chosen_file.write_text(parameter_file(config, chosen_entry["candidate"]))
+    elif chosen_file.exists():
+        chosen_file.unlink()  # a file of an earlier run's choice would stand for a design this run did not make
+    failures = Counter(e["row"]["reason"] for e in result.asked if e["row"]["status"] != "ok")
+    tmd = next(s for n, s in judged["systems"].items() if n.startswith("passive TMD"))
+    facts = {
+        "config": str(config.path),
+        "controllers": list(config.controllers),
+        "objectives": {spec: metrics.describe(spec) for spec in config.objectives},
+        "constraints": {spec: limit for spec, limit in config.constraints},
+        "population": config.population,
+        "generations": config.generations,
+        "seed": config.seed,
+        "choose": config.choose,
+        "sites": [f.site for f in config.families],
+        "motions": {
+            "design": int(sum(f.design for f in config.families)),
+            "held_out": int(sum(f.held_out for f in config.families)),
+        },
+        "records": str(config.records) if config.records else None,
+        "records_set": config.records_set,
+        "building_first_mode_hz": config.setting.first_mode_hz,
+        "asked": len(result.asked),
+        "unique": int(search["key"].nunique()) if len(search) else 0,
+        "evaluations_run": evaluations.ran,
+        "evaluations_stored": evaluations.reused,
+        "evaluation_seconds": evaluations.run_seconds,
+        "failed": int(sum(failures.values())),
+        "failure_reasons": dict(failures.most_common(5)),
+        "seconds": seconds,
+        "generation_history": result.generations,
+        "front_size": len(front),
+        "front_activity": _front_activity(config, front),
+        "passive_tmd_tuning": tmd["tuning"],
+        "drift_threshold": config.drift_threshold,
+        "fragility_scales": list(config.fragility_scales),
+    }
+    if chosen_entry is not None:
+        chosen = chosen_entry["candidate"]
+        facts["chosen"] = chosen
+        facts["chosen_active"] = _active(config, chosen_entry)
+        facts["chosen_objectives_design"] = dict(zip(config.objectives, map(float, chosen_entry["F"]), strict=True))
+    facts = _finite(facts)
+    (out / "design_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True) + "\n")
+    return facts

@@ -1,0 +1,136 @@
+"""Every evaluation of a design search, stored as Parquet and found again by what produced it.
+
+An evaluation's key hashes all that changes its numbers: the candidate (every value, as its exact float), the
+building and how motions reach it (``Setting``), the motions (a synthetic motion by its generator inputs, a record
+by its bytes) with their scales, the factor on them, and the code version (the simulation's packages, as the
+ensemble study counts them, and this package's evaluation modules). So a stopped search resumes by asking its
+questions again and finding the answers here, and a store can never answer for another building, another motion
+set or another code version: those are other keys. Rows are ``OUT/evaluations/part-NNNNN.parquet``, each part
+written under a temporary name and renamed, so a reader never sees half a file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib.util
+import json
+from functools import lru_cache
+from pathlib import Path
+
+import pandas as pd
+
+from mrptmd.errors import InputError
+from mrptmd.validation.design.evaluate import Evaluation
+from mrptmd.validation.ensemble.identity import code_version
+
+COLUMNS = ("key", "set", "status", "reason", "seconds", "tuning_0a_hz", "tuning_3a_hz", "candidate", "per_motion")
+# This package's modules whose code changes an evaluation's numbers (the search's own modules change only which
+# candidates are asked, not their answers).
+EVALUATION_MODULES = ("evaluate", "space", "metrics", "comparators")
+
+
+@lru_cache(maxsize=1)
+def design_code_version() -> str:
+    digests = {"simulation": code_version()}
+    for name in EVALUATION_MODULES:
+        spec = importlib.util.find_spec(f"mrptmd.validation.design.{name}")
+        digests[name] = hashlib.sha256(Path(spec.origin).read_bytes()).hexdigest()
+    return hashlib.sha256(json.dumps(digests, sort_keys=True).encode()).hexdigest()
+
+
+def _exact(value):
+    """A value as canonical JSON can hold it exactly: floats by repr (round-trips), containers recursively."""
+    if isinstance(value, dict):
+        return {str(k): _exact(v) for k, v in sorted(value.items())}
+    if isinstance(value, list | tuple):
+        return [_exact(v) for v in value]
+    if isinstance(value, float):
+        return repr(value)
+    if hasattr(value, "item"):  # a NumPy scalar
+        return _exact(value.item())
+    return value
+
+
+def motion_identity(motion) -> str:
+    return motion.sha256
+
+
+def evaluation_key(candidate: dict, setting, motions: tuple, factor: float = 1.0) -> str:
+    content = {
+        "candidate": _exact(candidate),
+        "setting": _exact(dataclasses.asdict(setting)),
+        "motions": [[motion_identity(m), repr(float(scale))] for m, scale in motions],
+        "factor": repr(float(factor)),
+        "code": design_code_version(),
+    }
+    return hashlib.sha256(json.dumps(content, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+def row_of(key: str, set_name: str, candidate: dict, evaluation: Evaluation) -> dict:
+    return {
+        "key": key,
+        "set": set_name,
+        "status": evaluation.status,
+        "reason": evaluation.reason,
+        "seconds": float(evaluation.seconds),
+        "tuning_0a_hz": float(evaluation.tuning_hz[0]),
+        "tuning_3a_hz": float(evaluation.tuning_hz[1]),
+        "candidate": json.dumps(_plain(candidate), sort_keys=True),
+        "per_motion": json.dumps({"motions": evaluation.motions, **evaluation.per_motion}),
+    }
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value.item() if hasattr(value, "item") else value
+
+
+class Store:
+    """The evaluations of a folder: ``get`` by key, ``add`` rows, ``flush`` to a new part."""
+
+    def __init__(self, out: Path, folder_name: str = "evaluations"):
+        self.folder = Path(out) / folder_name
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.rows: dict[str, dict] = {}
+        self.pending: list[dict] = []
+        for part in self.parts():
+            try:
+                frame = pd.read_parquet(part)
+            except (OSError, ValueError) as err:
+                raise InputError(f"design evaluations part {part}: unreadable ({err}); move it away") from None
+            missing = [c for c in COLUMNS if c not in frame.columns]
+            if missing:
+                raise InputError(f"design evaluations part {part}: no column {', '.join(missing)}; move it away")
+            for row in frame.to_dict("records"):
+                self.rows[row["key"]] = row  # a later part's row (a retried failure) replaces an earlier one
+
+    def parts(self) -> list[Path]:
+        return sorted(self.folder.glob("part-*.parquet"), key=lambda p: int(p.stem.split("-")[1]))
+
+    def get(self, key: str) -> dict | None:
+        return self.rows.get(key)
+
+    def add(self, row: dict) -> None:
+        self.rows[row["key"]] = row
+        self.pending.append(row)
+
+    def flush(self) -> None:
+        if not self.pending:
+            return
+        number = max((int(p.stem.split("-")[1]) for p in self.parts()), default=-1) + 1
+        target = self.folder / f"part-{number:05d}.parquet"
+        staging = self.folder / f".part-{number:05d}.parquet.tmp"
+        pd.DataFrame(self.pending, columns=list(COLUMNS)).to_parquet(staging, index=False)
+        staging.rename(target)
+        self.pending = []
+
+
+def per_motion(row: dict) -> dict:
+    """The per-motion quantities of a stored row (quantity -> list), and its motions' names under "motions"."""
+    return json.loads(row["per_motion"])
+
+
+def candidate_of(row: dict) -> dict:
+    return json.loads(row["candidate"])
