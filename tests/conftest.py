@@ -2,7 +2,7 @@
 
 In this process: the derivation, the records, the identified building and the coarse resonance map. In processes
 of their own, started as the session begins and running beside the tests on the machine's second core (a test
-that needs one waits for it): the examples as a user runs them, `mrptmd validate --quick`, the report-prose
+that needs one waits for it): the examples as a user runs them, `mrptmd validate --quick`, the small example design search, the report-prose
 test's small studies (nominal, a changed parameter, one seismic study) and the nominal one again for the
 byte-identical check.
 
@@ -243,11 +243,19 @@ def _prose_runs(folder: Path) -> dict:
     return runs
 
 
+def _design_run(folder: Path) -> dict:
+    """`mrptmd design --config examples/design.toml --workers 2` as a user runs it (about a minute, on its own)."""
+    out = folder / "out"
+    argv = [sys.executable, "-m", "mrptmd", "design", "--config", str(ROOT / "examples" / "design.toml")]
+    return {"out": out, "job": Job([*argv, "--out", str(out), "--workers", "2"], out)}
+
+
 # Fixture name -> what starts it. Each starts as the session begins when a selected test uses that fixture.
 BACKGROUND = {
     "quick_validate": _quick_validate,
     "examples": _examples,
     "prose_runs": _prose_runs,
+    "design_run": _design_run,
 }
 
 
@@ -302,3 +310,9 @@ def prose_runs(_background, tmp_path_factory) -> dict:
 @pytest.fixture(scope="session")
 def examples(_background, tmp_path_factory) -> dict[str, Job]:
     return _started("examples", _background, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def design_run(_background, tmp_path_factory) -> dict:
+    """The small example design search, run by the command line in its own process: {"out": folder, "job": Job}."""
+    return _started("design_run", _background, tmp_path_factory)
