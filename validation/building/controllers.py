@@ -13,6 +13,8 @@ building's own resonance in that signal pulls the estimate).
 
 ``AmplitudeAwareController`` keeps all of that and reads a second number off the same transform: the response
 amplitude at the dominant frequency, which sets the current through I(f, A) (``current_law``) instead of Eq. 24.
+``LawController`` holds any device's law, the amplitude read off the window or held at 10 mm; ``controller_for_law``
+builds the controller a parameter file's ``law`` names, with the driver's largest current ``ceiling_a``.
 """
 
 from __future__ import annotations
@@ -280,8 +282,8 @@ class LawController(StftController):
             raise InputError("law: a law controller needs a current law I(f, A) (current_law.fit)")
         if self.amplitude_mm is not None and not (_number(self.amplitude_mm) and self.amplitude_mm > 0):
             raise InputError(f"amplitude_mm = {shown(self.amplitude_mm)}: a base amplitude > 0 mm, or None")
-        if not (_number(self.ceiling_a) and 0 <= self.ceiling_a <= 3):
-            raise InputError(f"ceiling_a = {shown(self.ceiling_a)}: must be a number in [0, 3] A")
+        if problems := ceiling_problems(self.ceiling_a, self.initial_current_a):
+            raise InputError("\n".join(problems))
 
     def current_from(self, estimate: Estimate) -> float:
         amplitude = 1000.0 * estimate.displacement_amplitude if self.amplitude_mm is None else self.amplitude_mm
@@ -291,3 +293,60 @@ class LawController(StftController):
 @dataclass(frozen=True)
 class AmplitudeAwareController(LawController):
     """The amplitude-aware controller: a law controller reading the amplitude off its window, up to 3 A."""
+
+
+@dataclass(frozen=True)
+class CeiledEq24Controller(StftController):
+    """The paper's controller (Eq. 24 with its saturation) on a driver whose largest current is ``ceiling_a``.
+
+    Eq. 24 is not a device law a ``LawController`` could hold, so the ceiling is applied to its current here; at
+    3 A it changes nothing, and a 3 A run uses ``StftController`` itself (the run the paper's controller always was).
+    """
+
+    ceiling_a: float = 3.0
+
+    def __post_init__(self):
+        super().__post_init__()
+        if problems := ceiling_problems(self.ceiling_a, self.initial_current_a):
+            raise InputError("\n".join(problems))
+
+    def current_from(self, estimate: Estimate) -> float:
+        return min(super().current_from(estimate), self.ceiling_a)
+
+
+def ceiling_problems(ceiling_a, initial_current_a, initial_from: str = "") -> list[str]:
+    """The driver's largest current: in [0, 3] A, and no lower than the current a run starts at (the driver could
+    not give that either; ``initial_from`` says where that current came from, e.g. " (the default)")."""
+    if not (_number(ceiling_a) and 0 <= ceiling_a <= 3):
+        return [f"ceiling_a = {shown(ceiling_a)}: must be a number in [0, 3] A (the driver's largest current)"]
+    if _number(initial_current_a) and ceiling_a < initial_current_a <= 3:  # above 3 A: its own problem
+        return [
+            f"initial_current_a = {shown(initial_current_a)} A{initial_from}: above ceiling_a = {shown(ceiling_a)} A, "
+            f"the driver's largest current; must be in [0, {shown(ceiling_a)}] A"
+        ]
+    return []
+
+
+# The current laws a parameter file's [controller] may name: the paper's Eq. 24 (for the paper's device), a device's
+# own law at Eq. 24's held 10 mm (the paper's procedure for another device), and its own I(f, A) read off the window.
+LAWS = ("eq24", "device_10mm", "amplitude_aware")
+HELD_AMPLITUDE_MM = 10.0  # the amplitude Eq. 24 was fitted at (Figures 5-6)
+
+
+def controller_for_law(law: str, ceiling_a: float = 3.0, p_device=None, **settings):
+    """(controller, the map its law was fitted from or None) for one of ``LAWS`` on the device ``p_device``.
+
+    "eq24" with a 3 A ceiling is ``StftController`` itself, the paper's run unchanged; the device laws are mapped
+    and fitted here (``current_law.law_for_device``, about 0.8 s), so a changed device gets its own law.
+    """
+    if law not in LAWS:
+        raise InputError(f"law = {shown(law)}: must be one of {', '.join(map(repr, LAWS))}")
+    if law == "eq24":
+        if ceiling_a == 3.0:
+            return StftController(**settings), None
+        return CeiledEq24Controller(**settings, ceiling_a=ceiling_a), None
+    from mrptmd.validation.device.current_law import law_for_device
+
+    fitted, table = law_for_device(p_device)
+    held = HELD_AMPLITUDE_MM if law == "device_10mm" else None
+    return LawController(**settings, law=fitted, amplitude_mm=held, ceiling_a=ceiling_a), table
