@@ -261,10 +261,10 @@ SEISMIC_MODES = ("no_tmd", "passive_off", "passive_on", "semi_active", "constant
 
 def _seismic(args) -> int:
     from mrptmd.validation.building import identification, simulation
-    from mrptmd.validation.building.controllers import StftController
+    from mrptmd.validation.building.controllers import StftController, controller_for_law
     from mrptmd.validation.building.records import find_records, load_record, needs_records
-    from mrptmd.validation.parameters import parameter_values
-    from mrptmd.validation.studies.parameter_files import load_settings
+    from mrptmd.validation.parameters import parameter_values, parameter_vector
+    from mrptmd.validation.studies.parameter_files import LAW_DEFAULTS, LAW_KEYS, load_settings
 
     if args.mode not in SEISMIC_MODES:
         raise InputError(f"--mode {args.mode}: allowed {', '.join(SEISMIC_MODES)}")
@@ -289,7 +289,10 @@ def _seismic(args) -> int:
     settings = load_settings(args.params) if args.params else empty
     device = {**settings["device"], **dict(args.set or [])}  # the command line wins over the file
     parameter_values(device)
-    similitude_file, controller_file = settings["similitude"], settings["controller"]
+    similitude_file = settings["similitude"]
+    # The law and its ceiling choose the controller's class; the rest are the STFT's settings, whichever class.
+    controller_file = {k: v for k, v in settings["controller"].items() if k not in LAW_KEYS}
+    law_file = {k: v for k, v in settings["controller"].items() if k in LAW_KEYS}
     defaults = simulation.Similitude()
 
     def chosen(option, cli_value, file_values, section, key, default):
@@ -345,6 +348,12 @@ def _seismic(args) -> int:
                 for line in str(err).splitlines()
             ]
             raise InputError("\n".join(lines)) from None
+        law, ceiling_a = (law_file.get(key, LAW_DEFAULTS[key]) for key in LAW_KEYS)
+        # The device's law is mapped for the device this run simulates: the file's [device] with --set on top.
+        controller, law_map = controller_for_law(
+            law, ceiling_a, parameter_vector(device), **{**controller_file, "window_s": window, "delay_s": delay}
+        )
+        law_line = _law_line(law, ceiling_a, law_map, controller, f" (from {args.params})" if "law" in law_file else "")
     identified = identification.identify(device_overrides=device)
     storeys = settings["building"]
     floors = range(1, identification.FLOORS + 1)
@@ -370,6 +379,8 @@ def _seismic(args) -> int:
     run = simulation.simulate(record, args.mode, p, similitude, controller, current_a=args.current)
     metrics = simulation.floor_metrics(run)
     print(building)
+    if controlled:
+        print(law_line)
     print(f"{record.description}, mode {args.mode}: floor, peak/RMS displacement [mm], peak/RMS acceleration [g]")
     for floor in range(5):
         print(
@@ -379,11 +390,36 @@ def _seismic(args) -> int:
     return 0
 
 
+def _law_line(law: str, ceiling_a: float, law_map, controller, given: str) -> str:
+    """Which current law a semi_active run used and, for a device's own, the resonances it was mapped from."""
+    from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM
+
+    ceiling = f"; capped at {ceiling_a:g} A (ceiling_a)" if ceiling_a < 3 else ""
+    if law_map is None:
+        low, high = controller.saturation_hz
+        return (
+            f'controller: law "{law}"{given}, the paper\'s Eq. 24 with its saturation (0 A below {low:g} Hz, 3 A above '
+            f"{high:g} Hz), fitted to the paper's device{ceiling}"
+        )
+    at_10mm = law_map[(law_map["definition"] == "absolute") & (law_map["amplitude_mm"] == HELD_AMPLITUDE_MM)]
+    resonance = dict(zip(at_10mm["current_A"], at_10mm["resonance_hz"], strict=True))
+    kind = (
+        "I(f) at a held 10 mm (Eq. 24's procedure)"
+        if law == "device_10mm"
+        else f"I(f, A) at the amplitude read off the window ({controller.amplitude_estimate})"
+    )
+    return (
+        f'controller: law "{law}"{given}, the device\'s own {kind}, mapped for this device: its 10 mm resonance '
+        f"{resonance[0.0]:.3g} Hz at 0 A, {resonance[3.0]:.3g} Hz at 3 A{ceiling}"
+    )
+
+
 PARAMS_HELP = """\
 Parameter files hold the device parameters in TOML (top level or a [device] table), names and units as in
 generated/parameters.py. `mrptmd params --dump > mine.toml` writes the nominal file with every unit, range
 and source; `--check FILE` reports every problem of a file at once; `validate` and `seismic` take
---params FILE, and --set NAME=VALUE on top of it.
+--params FILE, and --set NAME=VALUE on top of it. [controller] law (eq24, device_10mm, amplitude_aware) and
+ceiling_a pick seismic's semi_active controller, the device's laws mapped for the run's device.
 """
 
 

@@ -115,7 +115,7 @@ def test_the_dumped_file_has_every_table_with_units_ranges_sources_and_is_accept
     tables = [line for line in lines if line.startswith("[")]
     assert tables == ["[device]", "[building]", "[controller]", "[similitude]"]
     keys = [k for k, line in enumerate(lines) if re.match(r"^(\w+|# [kc]_\d) = ", line)]
-    assert len(keys) == 24 + 12 + 8 + 3  # every key of every table, the ten storeys commented out
+    assert len(keys) == 24 + 12 + 10 + 3  # every key of every table, the ten storeys commented out
     for k in keys:  # each under its comment: unit, allowed range, source
         assert "allowed" in lines[k - 1] and ";" in lines[k - 1], (lines[k - 1], lines[k])
     for key in ("window_s", "hop_s", "band_hz", "time_scale", "amplitude_factor", "m_f", "# k_1", "m_p", "N_S"):
@@ -123,7 +123,7 @@ def test_the_dumped_file_has_every_table_with_units_ranges_sources_and_is_accept
     path = tmp_path / "mine.toml"
     path.write_text(text)
     assert main(["params", "--check", str(path)]) == 0
-    assert "24 device, 2 building, 8 controller, 3 similitude settings" in capsys.readouterr().out
+    assert "24 device, 2 building, 10 controller, 3 similitude settings" in capsys.readouterr().out
     from mrptmd.validation.parameters import parameter_values
 
     assert load_parameter_file(path) == parameter_values()  # validate takes it: the nominal device, nothing else

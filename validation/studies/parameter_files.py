@@ -3,8 +3,9 @@
 Tables: ``[device]`` (or the top level) with the device parameters, names and units as in
 ``generated/parameters.py``; ``[building]`` with m_f, h_f and the storeys' k_1..k_5, c_1..c_5; ``[controller]``
 with the fields of ``StftController`` (window_s, hop_s, band_hz, delay_s, initial_current_a, saturation_hz,
-source); ``[similitude]`` with time_scale, acceleration_scale, amplitude_factor. ``mrptmd params --dump``
-writes the nominal file. Every problem in a file is collected (unknown key with the nearest known names, a
+source, amplitude_estimate) and the current law: ``law`` (one of ``controllers.LAWS``) and ``ceiling_a``, the
+driver's largest current; ``[similitude]`` with time_scale, acceleration_scale, amplitude_factor. ``mrptmd params
+--dump`` writes the nominal file. Every problem in a file is collected (unknown key with the nearest known names, a
 value that is not a number, out of range, impossible tooth counts, a controller window shorter than its
 hop) and reported together, each naming the file, the key, the value, the unit and the allowed range.
 """
@@ -54,7 +55,18 @@ CONTROLLER_ROWS = {
         "",
         "ours",
     ),
+    "law": (
+        "current law: Eq. 24, the device's own at a held 10 mm, or its own I(f, A)",
+        ("eq24", "device_10mm", "amplitude_aware"),
+        "",
+        "",
+        "Eq. 24; the device's own fitted for [device]",
+    ),
+    "ceiling_a": ("the driver's largest current", "number", "A", "[0, 3], at least initial_current_a", "ours (3 A)"),
 }
+# The [controller] keys that choose the law rather than set the STFT (they are not StftController fields).
+LAW_KEYS = ("law", "ceiling_a")
+LAW_DEFAULTS = {"law": "eq24", "ceiling_a": 3.0}
 
 
 def _nominal_tables() -> dict[str, dict]:
@@ -69,7 +81,7 @@ def _nominal_tables() -> dict[str, dict]:
         "building": {
             row["name"]: row["value"] for row in table.BUILDING_PARAMETER_TABLE if row["name"] in ("m_f", "h_f")
         },
-        "controller": asdict(StftController()),
+        "controller": {**asdict(StftController()), **LAW_DEFAULTS},
         "similitude": asdict(Similitude()),
     }
 
@@ -120,9 +132,9 @@ def _tabled(path, section, values, rows, problems) -> dict[str, float]:
 
 
 def _controller(path, values, problems) -> dict:
-    from mrptmd.validation.building.controllers import SETTINGS, StftController
+    from mrptmd.validation.building.controllers import SETTINGS, StftController, ceiling_problems
 
-    known = SETTINGS  # the settings a file may give (the amplitude-aware controller's law is fitted, not given)
+    known = SETTINGS + LAW_KEYS  # a file names its law; the law itself is fitted for the device, not given
     unknown = [key for key in values if key not in known]
     problems += [unknown_key(f"{path}: [controller]", key, known) for key in unknown]
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if k in known}
@@ -142,10 +154,19 @@ def _controller(path, values, problems) -> dict:
         else:
             continue
         del given[key]
+    stft = {key: value for key, value in given.items() if key not in LAW_KEYS}
     try:
-        StftController(**given)  # its own checks: types, ranges, a window no shorter than the hop, the source
+        StftController(**stft)  # its own checks: types, ranges, a window no shorter than the hop, the source
     except ValueError as err:
         problems += [f"{path}: [controller] {line}" for line in str(err).splitlines()]
+    if "ceiling_a" in given:  # checked whatever the law: "eq24" takes a ceiling too
+        # An initial current refused above is not compared again; an unset one is the default the run would start at.
+        unset = StftController.initial_current_a if "initial_current_a" not in values else None
+        initial = stft.get("initial_current_a", unset)
+        initial_from = "" if "initial_current_a" in values else " (the default)"
+        problems += [
+            f"{path}: [controller] {line}" for line in ceiling_problems(given["ceiling_a"], initial, initial_from)
+        ]
     return given
 
 
