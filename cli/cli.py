@@ -418,8 +418,9 @@ PARAMS_HELP = """\
 Parameter files hold the device parameters in TOML (top level or a [device] table), names and units as in
 generated/parameters.py. `mrptmd params --dump > mine.toml` writes the nominal file with every unit, range
 and source; `--check FILE` reports every problem of a file at once; `validate` and `seismic` take
---params FILE, and --set NAME=VALUE on top of it. [controller] law (eq24, device_10mm, amplitude_aware) and
-ceiling_a pick seismic's semi_active controller, the device's laws mapped for the run's device.
+--params FILE, and --set NAME=VALUE on top of it. validate uses [device] only and names the other tables' values
+it leaves to seismic; [controller] law (eq24, device_10mm, amplitude_aware) and ceiling_a pick seismic's
+semi_active controller, the device's laws mapped for the run's device.
 """
 
 

@@ -217,18 +217,38 @@ def test_a_parameter_file_reports_every_problem_at_once(tmp_path, capsys):
         assert f"{path}: {piece}" in err, piece
 
 
-def test_validate_refuses_settings_that_only_seismic_uses(tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
+def test_validate_takes_the_device_and_names_the_settings_only_seismic_uses(tmp_path, capsys):
+    from mrptmd.cli import _device_overrides, build_parser
+
     path = tmp_path / "mine.toml"
-    path.write_text("[controller]\nwindow_s = 2.0\n")
-    assert main(["validate", "--quick", "--params", str(path), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err
-    assert "[controller] window_s = 2.0: changed from the nominal" in err and "apply to `mrptmd seismic`" in err, err
+    path.write_text(
+        '[device]\nm_p = 2.0\n[building]\nk_1 = 50000.0\nm_f = 4.5\n[controller]\nwindow_s = 2.0\nlaw = "device_10mm"\n'
+        "hop_s = 0.05\n[similitude]\ntime_scale = 0.5\n"
+    )
+    assert _device_overrides(build_parser().parse_args(["validate", "--params", str(path)])) == {"m_p": 2.0}
+    captured = capsys.readouterr()
+    assert captured.err == "" and len(captured.out.splitlines()) == 1, captured
+    unused = captured.out.split("not used: ")[1].split(" (")[0]
+    assert unused == (
+        "[building] k_1 = 50000.0, [building] m_f = 4.5, [controller] window_s = 2.0, "
+        "[controller] law = 'device_10mm', [similitude] time_scale = 0.5"
+    )  # hop_s is the nominal: validate runs as it says
+    assert (
+        captured.out.startswith(f"{path}: validate uses [device] only") and "apply to `mrptmd seismic`" in captured.out
+    )
 
 
 @pytest.mark.parametrize(
     ("text", "message"),
-    [("N_R = 40\n", "must be even"), ("m_p = [1, 2]\n", "not a number"), ("m_p = \n", "not a TOML file")],
+    [
+        ("N_R = 40\n", "must be even"),
+        ("m_p = [1, 2]\n", "not a number"),
+        ("m_p = \n", "not a TOML file"),
+        # the tables validate does not use are still checked: a bad value there is refused, not passed over
+        ('[controller]\nlaw = "eq25"\n', "law = 'eq25': one of 'eq24', 'device_10mm', 'amplitude_aware'"),
+        ("[controller]\nlaws = 1\n", "[controller] laws: unknown key; did you mean law?"),
+        ("[similitude]\ntime_scale = 0\n", "time_scale = 0: must be a finite number in (0.01, 10]"),
+    ],
 )
 def test_a_bad_parameter_file_is_refused_before_any_work(tmp_path, capsys, monkeypatch, text, message):
     monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records

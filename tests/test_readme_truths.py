@@ -126,10 +126,31 @@ def test_the_dumped_file_has_every_table_with_units_ranges_sources_and_is_accept
     assert "24 device, 2 building, 10 controller, 3 similitude settings" in capsys.readouterr().out
     from mrptmd.validation.parameters import parameter_values
 
-    assert load_parameter_file(path) == parameter_values()  # validate takes it: the nominal device, nothing else
-    path.write_text(text.replace("window_s = 1.0", "window_s = 2.0"))
-    with pytest.raises(ValueError, match=r"\[controller\] window_s = 2.0: changed from the nominal"):
-        load_parameter_file(path)  # a changed seismic-only value is refused, not dropped
+    notices = []
+    assert load_parameter_file(path, log=notices.append) == parameter_values()  # the nominal device, nothing else
+    assert notices == []  # every other value is the nominal: validate runs as the file says
+    path.write_text(text.replace("window_s = 1.0", "window_s = 2.0").replace('law = "eq24"', 'law = "amplitude_aware"'))
+    assert load_parameter_file(path, log=notices.append) == parameter_values()  # taken, not refused
+    assert notices == [
+        f"{path}: validate uses [device] only; not used: [controller] window_s = 2.0, [controller] law = "
+        "'amplitude_aware' (they apply to `mrptmd seismic`; validate identifies and calibrates its own building and "
+        "runs its own controllers)"
+    ]  # said, not dropped in silence
+
+
+def test_validate_runs_a_seismic_parameter_file_saying_what_it_leaves_to_seismic(tmp_path, monkeypatch, capsys):
+    _stub_pipeline(monkeypatch)
+    path = tmp_path / "design.toml"
+    path.write_text('[controller]\nlaw = "device_10mm"\nceiling_a = 2.0\n')
+    assert main(["validate", "--quick", "--params", str(path), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    notice = [line for line in out.splitlines() if "validate uses [device] only" in line]
+    assert len(notice) == 1 and notice[0].startswith(f"{path}: "), out
+    assert (
+        "not used: [controller] law = 'device_10mm', [controller] ceiling_a = 2.0 (they apply to `mrptmd seismic`"
+        in notice[0]
+    )
+    assert (tmp_path / "out" / "report" / "index.html").is_file()
 
 
 def test_seismic_runs_the_dumped_file_as_without_it(tmp_path, records_folder, capsys):

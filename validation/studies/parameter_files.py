@@ -5,7 +5,8 @@ Tables: ``[device]`` (or the top level) with the device parameters, names and un
 with the fields of ``StftController`` (window_s, hop_s, band_hz, delay_s, initial_current_a, saturation_hz,
 source, amplitude_estimate) and the current law: ``law`` (one of ``controllers.LAWS``) and ``ceiling_a``, the
 driver's largest current; ``[similitude]`` with time_scale, acceleration_scale, amplitude_factor. ``mrptmd params
---dump`` writes the nominal file. Every problem in a file is collected (unknown key with the nearest known names, a
+--dump`` writes the nominal file. ``validate`` takes ``[device]`` only and names the values of the other tables
+it leaves to ``seismic``. Every problem in a file is collected (unknown key with the nearest known names, a
 value that is not a number, out of range, impossible tooth counts, a controller window shorter than its
 hop) and reported together, each naming the file, the key, the value, the unit and the allowed range.
 """
@@ -86,27 +87,31 @@ def _nominal_tables() -> dict[str, dict]:
     }
 
 
-def load_parameter_file(path: str | Path) -> dict[str, float]:
+def load_parameter_file(path: str | Path, log=print) -> dict[str, float]:
     """The device overrides of a file for ``validate``, which identifies and calibrates its own building.
 
-    The other tables are accepted as ``params --dump`` writes them (so a dumped file serves every command); a
-    value changed there is refused, naming it, since validate would not use it."""
+    The other tables are checked like every table and accepted (a file written for ``seismic``, a design search's
+    say, serves validate too); a value there away from the nominal is not used, and ``log`` gets one line naming
+    each such key (a nominal one is what validate runs anyway)."""
     settings = load_settings(path)
+    if unused := unused_by_validate(settings):
+        log(
+            f"{path}: validate uses [device] only; not used: {', '.join(unused)} (they apply to `mrptmd seismic`; "
+            "validate identifies and calibrates its own building and runs its own controllers)"
+        )
+    return settings["device"]
+
+
+def unused_by_validate(settings: dict[str, dict]) -> list[str]:
+    """The keys of a file's [building], [controller] and [similitude] that would change a run, as "[table] key =
+    value": every one away from the nominal (the storeys have none: given, they replace the identified ones)."""
     nominal = _nominal_tables()
-    changed = [
+    return [
         f"[{name}] {key} = {shown(value)}"
         for name in SECTIONS[1:]
         for key, value in settings[name].items()
         if key not in nominal[name] or value != nominal[name][key]
     ]
-    if changed:
-        raise ParameterError(
-            [
-                f"{path}: {', '.join(changed)}: changed from the nominal; the [building], [controller] and "
-                "[similitude] tables apply to `mrptmd seismic`; validate identifies and calibrates its own building"
-            ]
-        )
-    return settings["device"]
 
 
 def _number_problem(path, section, key, value, row) -> str | None:
@@ -243,8 +248,9 @@ def nominal_file() -> str:
     nominal = _nominal_tables()
     lines = [
         "# MR-PTMD parameters (mrptmd params --dump). Edit values; remove lines to keep the nominal.",
-        "# validate --params FILE takes [device] (the other tables as written here); seismic --params FILE takes",
-        "# every table. Options given on the command line (--set, --k-s, --window, ...) override the file.",
+        "# validate --params FILE takes [device] (and names the other tables' changed values, which it does not use);",
+        "# seismic --params FILE takes every table. Options on the command line (--set, --k-s, --window, ...) override",
+        "# the file.",
         "[device]",
     ]
     for row in table.PARAMETER_TABLE:
