@@ -3,8 +3,10 @@
 Tables: ``[device]`` (or the top level) with the device parameters, names and units as in
 ``generated/parameters.py``; ``[building]`` with m_f, h_f and the storeys' k_1..k_5, c_1..c_5; ``[controller]``
 with the fields of ``StftController`` (window_s, hop_s, band_hz, delay_s, initial_current_a, saturation_hz,
-source); ``[similitude]`` with time_scale, acceleration_scale, amplitude_factor. ``mrptmd params --dump``
-writes the nominal file. Every problem in a file is collected (unknown key with the nearest known names, a
+source, amplitude_estimate) and the current law: ``law`` (one of ``controllers.LAWS``) and ``ceiling_a``, the
+driver's largest current; ``[similitude]`` with time_scale, acceleration_scale, amplitude_factor. ``mrptmd params
+--dump`` writes the nominal file. ``validate`` takes ``[device]`` only and names the values of the other tables
+it leaves to ``seismic``. Every problem in a file is collected (unknown key with the nearest known names, a
 value that is not a number, out of range, impossible tooth counts, a controller window shorter than its
 hop) and reported together, each naming the file, the key, the value, the unit and the allowed range.
 """
@@ -54,7 +56,18 @@ CONTROLLER_ROWS = {
         "",
         "ours",
     ),
+    "law": (
+        "current law: Eq. 24, the device's own at a held 10 mm, or its own I(f, A)",
+        ("eq24", "device_10mm", "amplitude_aware"),
+        "",
+        "",
+        "Eq. 24; the device's own fitted for [device]",
+    ),
+    "ceiling_a": ("the driver's largest current", "number", "A", "[0, 3], at least initial_current_a", "ours (3 A)"),
 }
+# The [controller] keys that choose the law rather than set the STFT (they are not StftController fields).
+LAW_KEYS = ("law", "ceiling_a")
+LAW_DEFAULTS = {"law": "eq24", "ceiling_a": 3.0}
 
 
 def _nominal_tables() -> dict[str, dict]:
@@ -69,32 +82,36 @@ def _nominal_tables() -> dict[str, dict]:
         "building": {
             row["name"]: row["value"] for row in table.BUILDING_PARAMETER_TABLE if row["name"] in ("m_f", "h_f")
         },
-        "controller": asdict(StftController()),
+        "controller": {**asdict(StftController()), **LAW_DEFAULTS},
         "similitude": asdict(Similitude()),
     }
 
 
-def load_parameter_file(path: str | Path) -> dict[str, float]:
+def load_parameter_file(path: str | Path, log=print) -> dict[str, float]:
     """The device overrides of a file for ``validate``, which identifies and calibrates its own building.
 
-    The other tables are accepted as ``params --dump`` writes them (so a dumped file serves every command); a
-    value changed there is refused, naming it, since validate would not use it."""
+    The other tables are checked like every table and accepted (a file written for ``seismic``, a design search's
+    say, serves validate too); a value there away from the nominal is not used, and ``log`` gets one line naming
+    each such key (a nominal one is what validate runs anyway)."""
     settings = load_settings(path)
+    if unused := unused_by_validate(settings):
+        log(
+            f"{path}: validate uses [device] only; not used: {', '.join(unused)} (they apply to `mrptmd seismic`; "
+            "validate identifies and calibrates its own building and runs its own controllers)"
+        )
+    return settings["device"]
+
+
+def unused_by_validate(settings: dict[str, dict]) -> list[str]:
+    """The keys of a file's [building], [controller] and [similitude] that would change a run, as "[table] key =
+    value": every one away from the nominal (the storeys have none: given, they replace the identified ones)."""
     nominal = _nominal_tables()
-    changed = [
+    return [
         f"[{name}] {key} = {shown(value)}"
         for name in SECTIONS[1:]
         for key, value in settings[name].items()
         if key not in nominal[name] or value != nominal[name][key]
     ]
-    if changed:
-        raise ParameterError(
-            [
-                f"{path}: {', '.join(changed)}: changed from the nominal; the [building], [controller] and "
-                "[similitude] tables apply to `mrptmd seismic`; validate identifies and calibrates its own building"
-            ]
-        )
-    return settings["device"]
 
 
 def _number_problem(path, section, key, value, row) -> str | None:
@@ -120,9 +137,9 @@ def _tabled(path, section, values, rows, problems) -> dict[str, float]:
 
 
 def _controller(path, values, problems) -> dict:
-    from mrptmd.validation.building.controllers import SETTINGS, StftController
+    from mrptmd.validation.building.controllers import SETTINGS, StftController, ceiling_problems
 
-    known = SETTINGS  # the settings a file may give (the amplitude-aware controller's law is fitted, not given)
+    known = SETTINGS + LAW_KEYS  # a file names its law; the law itself is fitted for the device, not given
     unknown = [key for key in values if key not in known]
     problems += [unknown_key(f"{path}: [controller]", key, known) for key in unknown]
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if k in known}
@@ -142,10 +159,19 @@ def _controller(path, values, problems) -> dict:
         else:
             continue
         del given[key]
+    stft = {key: value for key, value in given.items() if key not in LAW_KEYS}
     try:
-        StftController(**given)  # its own checks: types, ranges, a window no shorter than the hop, the source
+        StftController(**stft)  # its own checks: types, ranges, a window no shorter than the hop, the source
     except ValueError as err:
         problems += [f"{path}: [controller] {line}" for line in str(err).splitlines()]
+    if "ceiling_a" in given:  # checked whatever the law: "eq24" takes a ceiling too
+        # An initial current refused above is not compared again; an unset one is the default the run would start at.
+        unset = StftController.initial_current_a if "initial_current_a" not in values else None
+        initial = stft.get("initial_current_a", unset)
+        initial_from = "" if "initial_current_a" in values else " (the default)"
+        problems += [
+            f"{path}: [controller] {line}" for line in ceiling_problems(given["ceiling_a"], initial, initial_from)
+        ]
     return given
 
 
@@ -222,8 +248,9 @@ def nominal_file() -> str:
     nominal = _nominal_tables()
     lines = [
         "# MR-PTMD parameters (mrptmd params --dump). Edit values; remove lines to keep the nominal.",
-        "# validate --params FILE takes [device] (the other tables as written here); seismic --params FILE takes",
-        "# every table. Options given on the command line (--set, --k-s, --window, ...) override the file.",
+        "# validate --params FILE takes [device] (and names the other tables' changed values, which it does not use);",
+        "# seismic --params FILE takes every table. Options on the command line (--set, --k-s, --window, ...) override",
+        "# the file.",
         "[device]",
     ]
     for row in table.PARAMETER_TABLE:
