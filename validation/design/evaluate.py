@@ -23,7 +23,7 @@ import numpy as np
 
 from mrptmd.errors import InputError
 from mrptmd.validation.building import identification, simulation
-from mrptmd.validation.building.controllers import LawController, StftController
+from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, LawController, StftController
 from mrptmd.validation.building.records import load_file
 from mrptmd.validation.building.synthetic_motions import SyntheticMotion
 from mrptmd.validation.design import metrics
@@ -33,7 +33,6 @@ from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.parameters import parameter_vector
 
 SYSTEM_CONTROLLERS = ("passive", "stft", "amplitude_aware", "eq24", "no_tmd")
-HELD_AMPLITUDE_MM = 10.0  # Eq. 24's amplitude: the paper's Figures 5-6 and its law are at 10 mm
 
 
 @dataclass(frozen=True)

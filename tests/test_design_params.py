@@ -1,0 +1,111 @@
+"""The chosen design's parameter file stands for the design: `params --check`, `validate` and `seismic` take it,
+and seismic's run of it is the design search's own run of the chosen candidate, number for number."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+
+@pytest.fixture(scope="module")
+def finished(design_run):
+    code, log = design_run["job"].result(timeout=900)
+    assert code == 0, log
+    return design_run["out"]
+
+
+def test_the_search_wrote_its_files(finished):
+    for name in ("pareto.csv", "search.csv", "comparators.csv", "chosen.toml", "design_facts.json", "maps.csv"):
+        assert (finished / name).is_file(), name
+    pareto = pd.read_csv(finished / "pareto.csv")
+    assert pareto["chosen"].sum() == 1
+    facts = json.loads((finished / "design_facts.json").read_text())
+    chosen = pareto[pareto["chosen"]].iloc[0]
+    for name in ("m_p", "l_p", "k_t", "N_S", "N_R", "current_a"):
+        assert chosen[name] == pytest.approx(facts["chosen"][name], rel=1e-12), name
+    # Every front member is feasible on the design motions and none dominates another there.
+    objectives = [c for c in pareto.columns if c.startswith("design ") and c.split(" ", 1)[1] in facts["objectives"]]
+    values = pareto[objectives].to_numpy()
+    for k, row in enumerate(values):
+        dominated = np.all(values <= row, axis=1) & np.any(values < row, axis=1)
+        assert not dominated.any(), f"front member {k} is dominated"
+    search = pd.read_csv(finished / "search.csv")
+    assert len(search) == facts["population"] * facts["generations"]
+
+
+def test_params_check_and_validate_take_the_chosen_file(finished):
+    from mrptmd.validation.studies.parameter_files import load_parameter_file
+
+    checked = subprocess.run(
+        [sys.executable, "-m", "mrptmd", "params", "--check", str(finished / "chosen.toml")],
+        capture_output=True,
+        text=True,
+    )
+    assert checked.returncode == 0, checked.stderr
+    notices = []
+    device = load_parameter_file(finished / "chosen.toml", log=notices.append)
+    facts = json.loads((finished / "design_facts.json").read_text())
+    for name in ("m_p", "l_p", "k_t", "r_i", "w_i", "r_o", "w_o", "N_S", "N_R"):
+        assert device[name] == facts["chosen"][name], name
+    assert len(notices) == 1 and "[building] k_1" in notices[0]
+
+
+def test_seismic_runs_the_chosen_file_as_the_search_ran_the_design(finished, records_folder):
+    """The file read as `seismic` reads it (device, storeys, the law it names, ceiling and initial current) and run
+    on El Centro gives the search's own simulation of the chosen candidate, bit for bit."""
+    from mrptmd.validation.building import identification, simulation
+    from mrptmd.validation.building.controllers import StftController, controller_for_law
+    from mrptmd.validation.building.records import load_record
+    from mrptmd.validation.design import evaluate
+    from mrptmd.validation.design.config import load_design
+    from mrptmd.validation.parameters import parameter_vector
+    from mrptmd.validation.studies.parameter_files import load_settings
+
+    config = load_design(finished / "design.toml")
+    facts = json.loads((finished / "design_facts.json").read_text())
+    chosen = facts["chosen"]
+    settings = load_settings(finished / "chosen.toml")
+    storeys = settings["building"]
+    p = identification.building_vector(
+        [storeys[f"k_{k}"] for k in range(1, 6)],
+        [storeys[f"c_{k}"] for k in range(1, 6)],
+        settings["device"],
+        m_f=storeys["m_f"],
+        h_f=storeys["h_f"],
+    )
+    assert np.array_equal(p, config.setting.p_building(evaluate.device_overrides(chosen)))
+    similitude = simulation.Similitude(**settings["similitude"])
+    record = load_record("elcentro", records_folder)
+    if chosen["controller"] == "passive":
+        ours = simulation.simulate(record, simulation.CONSTANT_CURRENT, p, similitude, current_a=chosen["current_a"])
+    else:
+        file_controller = dict(settings["controller"])
+        law, ceiling = file_controller.pop("law"), file_controller.pop("ceiling_a")
+        base = {**vars(StftController()), **file_controller}
+        controller, _ = controller_for_law(law, ceiling, parameter_vector(settings["device"]), **base)
+        ours = simulation.simulate(record, "semi_active", p, similitude, controller)
+    search_run = evaluate.simulate(chosen, config.setting, _Direct(record), 1.0)
+    assert np.array_equal(ours.displacement, search_run.displacement)
+    assert np.array_equal(ours.current, search_run.current)
+
+
+class _Direct:
+    """A motion already read (the test hands the search the record seismic read)."""
+
+    def __init__(self, record):
+        self.record, self.name = record, record.name
+
+
+@pytest.fixture(autouse=True)
+def _direct_motions(monkeypatch):
+    from mrptmd.validation.design import evaluate
+
+    original = evaluate.motion_record
+    monkeypatch.setattr(
+        evaluate, "motion_record", lambda motion: motion.record if isinstance(motion, _Direct) else original(motion)
+    )
