@@ -220,6 +220,7 @@ def _verify(config, evaluations, judged, motions, out: Path, log) -> pd.DataFram
 
 
 def _maps(config, evaluations, judged, log) -> pd.DataFrame:
+    """In this process (a few seconds): a resumed search that finds every evaluation stored starts no cluster."""
     from mrptmd.validation.design.space import device_overrides
 
     tables = []
@@ -227,13 +228,8 @@ def _maps(config, evaluations, judged, log) -> pd.DataFrame:
     if judged["chosen"] is not None:
         systems["chosen design"] = judged["chosen"]
     log("[design] resonance maps of the chosen design and the paper's device")
-    client = evaluations._client()
-    futures = {
-        name: client.submit(_map, device_overrides(system), system.get("form"), pure=False)
-        for name, system in systems.items()
-    }
-    for name, future in futures.items():
-        table = future.result()
+    for name, system in systems.items():
+        table = _map(device_overrides(system), system.get("form"))
         table.insert(0, "system", name)
         tables.append(table)
     return pd.concat(tables, ignore_index=True)
