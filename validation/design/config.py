@@ -33,8 +33,8 @@
     r_i = 0.015
 
     [gears]                                # the allowed set (space.allowed_gears), or pairs = [[9, 41], ...]
-    sun = [9, 21]
-    ring = [30, 63]
+    sun = [9, 21]                          # (pairs, or sun and ring: not both; every pair must be buildable
+    ring = [30, 63]                        # with the planets)
     planets = 2
 
 Every problem of a file is reported at once, each naming the key and what is allowed.
@@ -51,11 +51,19 @@ from mrptmd.errors import InputError, read_input
 from mrptmd.generated import parameters as table
 from mrptmd.validation.building import identification
 from mrptmd.validation.building.controllers import StftController
-from mrptmd.validation.building.records import record_files
+from mrptmd.validation.building.records import RECORD_SUFFIXES, record_files
 from mrptmd.validation.building.synthetic_motions import SITES, family
 from mrptmd.validation.design import metrics
 from mrptmd.validation.design.evaluate import RecordMotion, Setting
-from mrptmd.validation.design.space import CONTROLLERS, GEAR_LIMITS, VARIABLES, Space, allowed_gears
+from mrptmd.validation.design.space import (
+    COIL_GAP_M,
+    CONTROLLERS,
+    DEFAULT_PLANETS,
+    GEAR_LIMITS,
+    VARIABLES,
+    Space,
+    allowed_gears,
+)
 from mrptmd.validation.parameters import is_number, read_toml, shown, unknown_key
 
 TABLES = ("design", "constraints", "building", "motions", "records", "variables", "gears")
@@ -251,6 +259,14 @@ def _building(path, data, problems) -> tuple[dict, Setting | None]:
         if k is None or c is None:
             return values, None
         values.update(k=list(k), c=list(c))
+        low, high, _ = ranges["f_1_hz"]
+        first = float(identification.modal_frequencies_hz(identification.building_vector(k, c, m_f=m_f, h_f=h_f))[0])
+        if not low < first <= high:
+            problems.append(
+                f"{path}: [building] k = {shown(data['k'])}: a first mode of {first:.4g} Hz with the paper's device "
+                f"rigid; allowed ({low:g}, {high:g}] Hz (as f_1_hz)"
+            )
+            return values, None
     else:
         try:
             design = identification.design(
@@ -284,7 +300,9 @@ def _families(path, data, problems) -> tuple[MotionFamily, ...]:
             if key not in MOTION_KEYS:
                 problems.append(unknown_key(where, key, MOTION_KEYS))
         site = entry.get("site")
-        if site not in SITES:
+        if site is None:
+            problems.append(f"{where} site: missing; one of {', '.join(SITES)}")
+        elif site not in SITES:
             problems.append(f"{where} site = {shown(site)}: one of {', '.join(SITES)}")
         design, held_out = entry.get("design", 8), entry.get("held_out", 16)
         for key, value in (("design", design), ("held_out", held_out)):
@@ -312,13 +330,24 @@ def _records(path, data, problems) -> tuple[Path | None, str]:
         problems.append(f"{path}: [records] set = {shown(role)}: 'design' or 'held_out'")
     folder = data.get("folder")
     if folder is None:
+        if "set" in data:
+            problems.append(f"{path}: [records] set = {shown(role)} without folder: give the folder of record files")
         return None, role
     if not (isinstance(folder, str) and folder):
         problems.append(f"{path}: [records] folder = {shown(folder)}: a folder, as a string (relative to the file)")
         return None, role
     resolved = (path.parent / folder).resolve()
+    if resolved.exists() and not resolved.is_dir():
+        problems.append(f"{path}: [records] folder = {folder!r}: {resolved} is a file; a folder of record files")
+        return None, role
     if not resolved.is_dir():
         problems.append(f"{path}: [records] folder = {folder!r}: no folder {resolved}")
+        return None, role
+    if not record_files(resolved):
+        problems.append(
+            f"{path}: [records] folder = {folder!r}: no record files in {resolved} "
+            f"(files ending {', '.join(RECORD_SUFFIXES)})"
+        )
         return None, role
     return resolved, role
 
@@ -330,8 +359,11 @@ def _space(path, variables, gears, controllers, problems) -> Space | None:
             problems.append(unknown_key(f"{path}: [variables]", key, VARIABLES))
             continue
         v = VARIABLES[key]
-        allowed = f"a number or [low, high] in [{v.low:g}, {v.high:g}] {v.unit} ({v.description}: {v.source})"
-        if is_number(value) and v.low <= value <= v.high:
+        allowed = (
+            f"a number, or [low, high] with low < high, in [{v.low:g}, {v.high:g}] {v.unit} ({v.description}: "
+            f"{v.source})"
+        )
+        if is_number(value) and math.isfinite(value) and v.low <= value <= v.high:
             fixed[key] = float(value)
         elif (
             isinstance(value, list)
@@ -345,13 +377,36 @@ def _space(path, variables, gears, controllers, problems) -> Space | None:
     for key, v in VARIABLES.items():
         if key not in bounds and key not in fixed:
             bounds[key] = (v.low, v.high)
-    if "current_a" in bounds and controllers and set(controllers) != {"passive"} and bounds["current_a"][1] <= 0:
-        problems.append(f"{path}: [variables] current_a: a semi-active controller needs a current above 0 A")
+    semi_active = [c for c in controllers if c != "passive"]
+    if semi_active and "current_a" in fixed and fixed["current_a"] <= 0:
+        problems.append(
+            f"{path}: [variables] current_a = {shown(variables['current_a'])}: the largest current of "
+            f"{', '.join(semi_active)}; allowed (0, {VARIABLES['current_a'].high:g}] A (0 A only with passive alone)"
+        )
+    r_i_low = fixed["r_i"] if "r_i" in fixed else bounds["r_i"][0]
+    r_o_high = fixed["r_o"] if "r_o" in fixed else bounds["r_o"][1]
+    if r_o_high - r_i_low < COIL_GAP_M:
+        given = ", ".join(f"{n} = {shown(variables[n])}" for n in ("r_i", "r_o") if n in variables)
+        problems.append(
+            f"{path}: [variables] {given}: no drums leave the coil's room between them, r_o - r_i >= "
+            f"{COIL_GAP_M:g} m (the largest r_o {r_o_high:g} m less the smallest r_i {r_i_low:g} m is "
+            f"{r_o_high - r_i_low:.4g} m)"
+        )
     for key in gears:
         if key not in ("sun", "ring", "planets", "pairs"):
             problems.append(unknown_key(f"{path}: [gears]", key, ("sun", "ring", "planets", "pairs")))
+    planets = gears.get("planets", DEFAULT_PLANETS)
+    if not _integer(planets, 1, 12):
+        problems.append(f"{path}: [gears] planets = {shown(planets)}: an integer in 1-12")
+        return None
     if "pairs" in gears:
         pairs = gears["pairs"]
+        limits = [key for key in ("sun", "ring") if key in gears]
+        if limits:
+            problems.append(
+                f"{path}: [gears] pairs with {' and '.join(limits)}: give the pairs or the tooth limits, not both"
+            )
+            return None
         good = (
             isinstance(pairs, list)
             and pairs
@@ -366,8 +421,18 @@ def _space(path, variables, gears, controllers, problems) -> Space | None:
         )
         if not good:
             problems.append(
-                f"{path}: [gears] pairs = {shown(pairs)}: a list of [N_S, N_R] tooth counts with N_R > N_S and "
-                "N_R - N_S even (the planet has (N_R - N_S)/2 teeth)"
+                f"{path}: [gears] pairs = {shown(pairs)}: a non-empty list of [N_S, N_R] tooth counts, integers in "
+                "1-1000, with N_R > N_S and N_R - N_S even (the planet has (N_R - N_S)/2 teeth)"
+            )
+            return None
+        if len({tuple(p) for p in pairs}) != len(pairs):
+            problems.append(f"{path}: [gears] pairs = {shown(pairs)}: a pair given twice")
+            return None
+        unbuildable = [p for p in pairs if not allowed_gears((p[0], p[0]), (p[1], p[1]), planets)]
+        if unbuildable:
+            problems.append(
+                f"{path}: [gears] pairs = {shown(pairs)}: {shown(unbuildable)} cannot be built with {planets} "
+                "planets (equal spacing needs (N_S + N_R)/planets whole, and neighbouring planets room between them)"
             )
             return None
         found = sorted({tuple(p) for p in pairs}, key=lambda pair: (pair[1] / pair[0], pair))
@@ -384,10 +449,6 @@ def _space(path, variables, gears, controllers, problems) -> Space | None:
                 problems.append(f"{path}: [gears] {key} = {shown(value)}: [fewest, most] teeth, integers in 1-1000")
                 return None
             limits[key] = value
-        planets = gears.get("planets", 2)
-        if not _integer(planets, 1, 12):
-            problems.append(f"{path}: [gears] planets = {shown(planets)}: an integer in 1-12")
-            return None
         found = allowed_gears(limits["sun"], limits["ring"], planets)
         if not found:
             problems.append(
