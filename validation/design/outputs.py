@@ -89,7 +89,19 @@ def pareto_table(config, front, chosen_index, held_out_rows) -> pd.DataFrame:
                 "key": entry["row"]["key"],
             }
         )
-    return pd.DataFrame(rows)
+    # An empty front keeps its header: a reader of pareto.csv finds the columns and no rows.
+    columns = [
+        "member",
+        "chosen",
+        "controller",
+        *VARIABLE_COLUMNS,
+        "tuning_0a_hz",
+        "tuning_3a_hz",
+        *(f"design {s}" for s in specs),
+        *(f"held_out {s}" for s in specs),
+        "key",
+    ]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def comparators_table(config, judged) -> pd.DataFrame:

@@ -22,11 +22,13 @@ import json
 import shutil
 import sys
 import time
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
+from mrptmd.errors import InputError
 from mrptmd.locks import output_lock
 from mrptmd.validation.design import comparators, evaluate, outputs
 from mrptmd.validation.design.config import DesignConfig, motion_sets
@@ -118,6 +120,7 @@ def _run(config, out, client, scheduler, workers, log, progress) -> DesignRun:
     evaluations = Evaluations(config, store, client, scheduler, workers, log, progress)
     try:
         result = search(config, evaluations, sets["design"], log)
+        _refuse_all_failed(config, result)
         front = pareto(config, result)
         log(f"[design] front: {len(front)} feasible non-dominated designs of {len(result.asked)} asked")
         chosen_index = choose(config, front) if front else None
@@ -131,8 +134,28 @@ def _run(config, out, client, scheduler, workers, log, progress) -> DesignRun:
         config, out, result, front, chosen_index, judged, verification, maps, evaluations, seconds
     )
     chosen = facts.get("chosen")
-    log(f"[design] wrote {out}: pareto.csv, comparators.csv, chosen.toml, design_facts.json ({seconds:.0f} s)")
+    if chosen is None:
+        log(
+            f"[design] no feasible design: none of the {len(result.asked)} asked meets the constraints; wrote {out}: "
+            f"pareto.csv (empty), comparators.csv, design_facts.json, no chosen.toml ({seconds:.0f} s)"
+        )
+    else:
+        log(f"[design] wrote {out}: pareto.csv, comparators.csv, chosen.toml, design_facts.json ({seconds:.0f} s)")
     return DesignRun(out, evaluations.ran, evaluations.reused, evaluations.failed, seconds, len(front), chosen)
+
+
+def _refuse_all_failed(config: DesignConfig, result) -> None:
+    """A search none of whose candidates could be run leaves nothing to judge: the config's building or bounds are
+    the matter (every evaluation is stored, so a corrected config that reaches the same questions reuses them)."""
+    rows = {e["row"]["key"]: e["row"] for e in result.asked}
+    if not rows or any(row["status"] == "ok" for row in rows.values()):
+        return
+    reasons = Counter(row["reason"] for row in rows.values()).most_common(2)
+    shown = "; ".join(f"{n} x {reason[:200]}{'...' if len(reason) > 200 else ''}" for reason, n in reasons)
+    raise InputError(
+        f"{config.path}: every one of the {len(rows)} candidates asked failed on the design motions, so there is "
+        f"nothing to judge; check [building] and [variables] ({shown})"
+    )
 
 
 def _systems(config: DesignConfig, chosen: dict | None) -> dict[str, dict]:
@@ -207,7 +230,13 @@ def _verify(config, evaluations, judged, motions, out: Path, log) -> pd.DataFram
         }
         for future in as_completed(futures):
             key, name, factor = futures[future]
-            rows = pd.DataFrame(future.result(), columns=["motion", "pga_g", "quantity", "floor", "value"])
+            try:
+                answer = future.result()
+            except InputError as err:  # the verification is not a search: a system it cannot run stops the run
+                raise InputError(
+                    f"{config.path}: verification of {name!r} at {factor:g} x the held-out motions: {err}"
+                ) from None
+            rows = pd.DataFrame(answer, columns=["motion", "pga_g", "quantity", "floor", "value"])
             rows.insert(0, "factor", float(factor))
             rows.insert(0, "system", name)
             rows.insert(0, "key", key)
