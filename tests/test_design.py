@@ -305,11 +305,11 @@ def test_the_config_keeps_what_it_was_given(tmp_path):
 
 
 def _buildable(n_s: int, n_r: int, planets: int) -> bool:
-    """Whole planet teeth, equal spacing and clearance between neighbouring planets' tips, reasoned afresh."""
+    """Whole planet teeth (at least 9), equal spacing and clearance between neighbouring planets' tips, afresh."""
     if n_r <= n_s or (n_r - n_s) % 2:
         return False
     n_p = (n_r - n_s) // 2
-    if (n_s + n_r) % planets:
+    if (n_s + n_r) % planets or n_p < 9:  # the planet no smaller than the paper's smallest gear (its 9-tooth sun)
         return False
     # planet centres on the circle of radius (N_S + N_P)/2 (module units), tips of radius N_P/2 + 1
     return planets == 1 or 2 * (n_s + n_p) / 2 * math.sin(math.pi / planets) > 2 * (n_p / 2 + 1)
@@ -663,3 +663,43 @@ def test_a_system_the_verification_cannot_run_stops_the_run_naming_it(base, clie
     message = str(caught.value)
     assert message.startswith(f"{base.config.path}: verification of '") and "at 1 x the held-out motions" in message
     assert "diverged" in message and (out / "pareto.csv").read_bytes() == (base.out / "pareto.csv").read_bytes()
+
+
+def test_a_planet_smaller_than_the_papers_sun_is_not_buildable():
+    assert (9, 11) not in allowed_gears((9, 9), (11, 11), 1) and (9, 27) in allowed_gears((9, 9), (27, 27), 1)
+
+
+def test_the_law_of_a_resonance_that_falls_back_with_current_follows_its_rising_envelope():
+    """A slice whose resonance dips at a middle current (as some stiff designs' do at small amplitude) used to stop
+    the law's fit (the inverse needs a rising f); its inverse now skips the dip."""
+    import pandas as pd
+
+    from mrptmd.validation.device import current_law
+
+    currents = [0.0, 0.5, 1.0, 1.8, 3.0]
+    rows = []
+    for amplitude, resonances in ((2.0, [2.0, 2.6, 2.4, 2.5, 3.3]), (10.0, [1.8, 2.2, 2.6, 3.0, 3.4])):
+        rows += [
+            {"current_A": c, "amplitude_mm": amplitude, "definition": "absolute", "resonance_hz": f}
+            for c, f in zip(currents, resonances, strict=True)
+        ]
+    law = current_law.fit(pd.DataFrame(rows))
+    frequencies = np.linspace(1.8, 3.4, 60)
+    for amplitude in (2.0, 10.0):
+        values = law.current(frequencies, amplitude)
+        assert np.all(np.diff(values) >= -1e-9) and values[0] == 0.0 and values[-1] == 3.0
+
+
+def test_a_pendulum_past_horizontal_is_a_failed_evaluation(monkeypatch):
+    from mrptmd.validation.design import evaluate, space
+
+    quantities = {q: 0.5 for q in evaluate.metrics.QUANTITIES} | {"pendulum_angle_deg": 120.0}
+    monkeypatch.setattr(evaluate, "simulate", lambda *args, **kwargs: None)
+    monkeypatch.setattr(evaluate, "motion_quantities", lambda *args, **kwargs: quantities)
+
+    class Motion:
+        name = "m.txt"
+
+    setting = evaluate.Setting((1.0,) * 5, (0.0,) * 5, 5.0, 0.18)
+    result = evaluate.evaluate(space.paper_candidate("passive"), setting, ((Motion(), 1.0),))
+    assert result.status == "failed" and "swung to 120 deg, past the 90 deg" in result.reason

@@ -60,6 +60,7 @@ from mrptmd.validation.design.space import (
     CONTROLLERS,
     DEFAULT_PLANETS,
     GEAR_LIMITS,
+    MIN_TEETH,
     VARIABLES,
     Space,
     allowed_gears,
@@ -432,7 +433,8 @@ def _space(path, variables, gears, controllers, problems) -> Space | None:
         if unbuildable:
             problems.append(
                 f"{path}: [gears] pairs = {shown(pairs)}: {shown(unbuildable)} cannot be built with {planets} "
-                "planets (equal spacing needs (N_S + N_R)/planets whole, and neighbouring planets room between them)"
+                f"planets (a planet of at least {MIN_TEETH} teeth, equal spacing needs (N_S + N_R)/planets whole, and "
+                "neighbouring planets room between them)"
             )
             return None
         found = sorted({tuple(p) for p in pairs}, key=lambda pair: (pair[1] / pair[0], pair))

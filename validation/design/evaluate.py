@@ -33,6 +33,8 @@ from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.parameters import parameter_vector
 
 SYSTEM_CONTROLLERS = ("passive", "stft", "amplitude_aware", "eq24", "no_tmd")
+# Past horizontal the pendulum would strike its frame (Figure 1): a run beyond it describes no device.
+MAX_SWING_DEG = 90.0
 
 
 @dataclass(frozen=True)
@@ -207,6 +209,10 @@ def evaluate(candidate: dict, setting: Setting, motions: tuple, factor: float = 
         return Evaluation("failed", f"{type(err).__name__}: {err}", time.perf_counter() - started, {}, names, tuning)
     except Exception as err:  # a bug of ours, or a corner the model cannot hold: the search goes on without it
         reason = f"internal error ({type(err).__name__}: {err})"
+        return Evaluation("failed", reason, time.perf_counter() - started, {}, names, tuning)
+    swing = max(per_motion["pendulum_angle_deg"], default=0.0)
+    if swing > MAX_SWING_DEG:  # the model's pendulum may go round; the device's cannot, so the result is not one
+        reason = f"the pendulum swung to {swing:.0f} deg, past the {MAX_SWING_DEG:g} deg the frame allows"
         return Evaluation("failed", reason, time.perf_counter() - started, {}, names, tuning)
     bad = [q for q, values in per_motion.items() if not np.all(np.isfinite(values))]
     if bad:  # a motion that leaves the no-TMD building at rest has no ratio: say so rather than rank a NaN

@@ -256,7 +256,7 @@ def _maps(config, evaluations, judged, log) -> pd.DataFrame:
     systems = {"paper device": paper_candidate()}
     if judged["chosen"] is not None:
         systems["chosen design"] = judged["chosen"]
-    log("[design] resonance maps of the chosen design and the paper's device")
+    log(f"[design] resonance maps of {' and '.join(systems)}")
     for name, system in systems.items():
         table = _map(device_overrides(system), system.get("form"))
         table.insert(0, "system", name)

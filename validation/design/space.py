@@ -5,10 +5,10 @@ bounds, one integer that picks a gear pair from the allowed set (ordered by rati
 are neighbouring gearboxes), and, when the search compares controllers, one integer that picks the controller.
 
 The gear pairs allowed are those a planetary gearbox of ``planets`` equally spaced planets can be built with:
-the planet has (N_R - N_S)/2 whole teeth, equal spacing needs (N_S + N_R)/planets whole, and neighbouring
-planets must clear each other's tips, (N_S + N_P)*sin(pi/planets) > N_P + 2 (module units, standard addendum).
-The paper's 9/41 passes with two planets and with no other count (50/3 is not whole; five planets collide), so
-two planets is the default reading of its Figure 4.
+the planet has (N_R - N_S)/2 whole teeth, no fewer than the paper's sun's 9; equal spacing needs (N_S + N_R)/planets
+whole; and neighbouring planets must clear each other's tips, (N_S + N_P)*sin(pi/planets) > N_P + 2 (module
+units, standard addendum). The paper's 9/41 passes with two planets and with no other count (50/3 is not whole;
+five planets collide), so two planets is the default reading of its Figure 4.
 
 The damper drums keep the paper's coil: Eq. 1-2 give the flux of its coil and gaps at 0-3 A, and are held for
 every candidate. So the drums may change only within the coil's geometry (the body of 47 mm diameter and 38 mm
@@ -62,6 +62,8 @@ DEVICE_VARIABLES = ("m_p", "l_p", "k_t", "r_i", "w_i", "r_o", "w_o")
 COIL_GAP_M = 0.004
 GEAR_LIMITS = {"sun": (9, 21), "ring": (30, 63)}  # teeth: the paper's 9 and 41 inside; a ring within the frame
 DEFAULT_PLANETS = 2
+# The fewest teeth a gear of the box may have: the paper's sun has 9 (cut with a profile shift to avoid undercut).
+MIN_TEETH = 9
 PAPER_GEAR = (9, 41)
 
 
@@ -73,7 +75,7 @@ def allowed_gears(sun=GEAR_LIMITS["sun"], ring=GEAR_LIMITS["ring"], planets=DEFA
     for n_s in range(int(sun[0]), int(sun[1]) + 1):
         for n_r in range(int(ring[0]), int(ring[1]) + 1):
             n_p = (n_r - n_s) / 2
-            if n_r <= n_s or n_p != int(n_p) or (n_s + n_r) % planets:
+            if n_r <= n_s or n_p != int(n_p) or n_p < MIN_TEETH or (n_s + n_r) % planets:
                 continue
             if planets > 1 and not (n_s + n_p) * math.sin(math.pi / planets) > n_p + 2:
                 continue

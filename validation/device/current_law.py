@@ -57,8 +57,10 @@ class CurrentLaw:
 def _slice_inverse(group: pd.DataFrame):
     ordered = group.sort_values("current_A")
     f, current = ordered["resonance_hz"].to_numpy(), ordered["current_A"].to_numpy()
-    # A flat run of the resonance (a tie on the 0.01 Hz grid) keeps its first current, so f strictly rises.
-    keep = np.concatenate([[True], np.diff(f) > 0])
+    # f must strictly rise for the inverse: a flat run (a tie on the 0.01 Hz grid) keeps its first current, and a
+    # resonance that falls back with more current (some stiff designs at small amplitude) is skipped until it
+    # rises above the highest before it, so the inverse follows the rising envelope (the least current for each f).
+    keep = np.concatenate([[True], f[1:] > np.maximum.accumulate(f)[:-1]])
     return PchipInterpolator(f[keep], current[keep], extrapolate=False), f[keep][0], f[keep][-1]
 
 
