@@ -2,9 +2,9 @@
 
 In this process: the derivation, the records, the identified building and the coarse resonance map. In processes
 of their own, started as the session begins and running beside the tests on the machine's second core (a test
-that needs one waits for it): the examples as a user runs them, `mrptmd validate --quick`, the small example design search, the report-prose
-test's small studies (nominal, a changed parameter, one seismic study) and the nominal one again for the
-byte-identical check.
+that needs one waits for it): the examples as a user runs them, `mrptmd validate --quick`, the small example
+design search, the report-prose test's small studies (nominal, a changed parameter, one seismic study) and the
+nominal one again for the byte-identical check.
 
 Tests that need only *some* records (formats, bad input, code paths, end-to-end runs) ask for ``records_folder``:
 the real records when present, else three project-made synthetic ones in the real formats
