@@ -4,7 +4,8 @@ Writes ``build/bench/bench.csv`` (case, implementation, size, median_s, min_s, m
 ratio_vs_baseline), ``build/bench/scaling.csv`` and ``build/bench/scaling.png`` (time against size,
 log-log, with the fitted exponents). ``max_error`` is the largest relative transmissibility error
 against the CasADi event-located reference on the fixed points ``integrator_checks.AGREEMENT_CASES``
-(for the building cases: against the same simulation in CasADi's virtual machine).
+(for the building cases: against the same simulation in CasADi's virtual machine; for the design search's
+generation: the Dask workers' answers against the in-process loop's).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -236,6 +238,161 @@ def study_cases(table: Table, folder: Path, repeat: int, log) -> None:
             table.rows[-1]["tasks_per_s"] = len(work) / timing.median_s
 
 
+# examples/design.toml with its population raised from 8 to 10 (--quick: its own 8; a test checks that nothing else
+# differs): the paper's device with each controller, then random candidates, on three synthetic firm-site motions.
+DESIGN_CONFIG = """
+[design]
+controllers = ["passive", "amplitude_aware"]
+objectives = ["p50:rms_disp_top", "p90:peak_drift"]
+population = {population}
+generations = 3
+seed = 1
+choose = "knee"
+fragility_scales = [0.5, 1.0, 2.0]
+drift_threshold = 0.004
+
+[constraints]
+"max:pendulum_angle_deg" = 30.0
+
+[building]
+
+[[motions]]
+site = "firm"
+design = 3
+held_out = 4
+seed = 100
+"""
+DESIGN_POPULATION = 10
+QUICK_DESIGN_POPULATION = 8
+DESIGN_FRESH = (
+    "the same candidates every repeat; before each, untimed, every process's evaluate caches are cleared (each "
+    "device's current law, i.e. its resonance map, and the no-TMD references; motions read and compiled cores stay "
+    "loaded) and the Dask runs get a new, empty store"
+)
+
+
+def fresh_design_caches() -> None:
+    """Forget what ``design.evaluate`` keeps per process between candidates: each device's current law (its
+    resonance map, fitted) and the no-TMD reference of each motion. Run in this process and, by ``Client.run``, on
+    every worker."""
+    from mrptmd.validation.design import evaluate
+
+    evaluate._device_law.cache_clear()
+    evaluate.reference.cache_clear()
+
+
+def warm_design(candidates: list[dict], setting, motions: tuple) -> None:
+    """One evaluation of each candidate given (one of each controller): the compiled cores loaded and the motions
+    read in this process."""
+    from mrptmd.validation.design import evaluate
+
+    for candidate in candidates:
+        evaluate.evaluate(candidate, setting, motions)
+
+
+def _evaluation_error(row: dict, evaluation) -> float:
+    """Largest relative difference of a stored row's per-motion quantities from an in-process evaluation's."""
+    from mrptmd.validation.design.store import per_motion
+
+    if row["status"] != evaluation.status:
+        return float("inf")
+    ours = per_motion(row)
+    differences = [
+        abs(a / b - 1) if b else abs(a)
+        for quantity, values in evaluation.per_motion.items()
+        for a, b in zip(ours[quantity], values, strict=True)
+    ]
+    return float(max(differences, default=0.0))
+
+
+def design_cases(
+    table: Table, repeat: int, quick: bool, log, config_text: str = DESIGN_CONFIG, population: int | None = None
+) -> None:
+    """One generation of the design search: its population evaluated by ``evaluate.evaluate`` in a plain loop in
+    this process (the baseline), then as the search runs it (``search.Evaluations`` on a client of
+    ``runner.client_for``: a LocalCluster of single-threaded worker processes) with one and with two workers. Each
+    client is started (timed: ``startup_s``) and warmed by one task on each worker (``warmup_s``) before the timed
+    repeats; the cluster is closed afterwards. ``max_error``: the workers' answers against the loop's;
+    ``evaluate_s``: the last repeat's evaluations' own times (``Evaluation.seconds``) added up, which tells the
+    dispatch's overhead (wall time beyond it, on one worker) from evaluations slowed by running side by side."""
+    from mrptmd.validation.design import evaluate, search
+    from mrptmd.validation.design.config import load_design, motion_sets
+    from mrptmd.validation.design.store import Store
+    from mrptmd.validation.ensemble.runner import client_for
+
+    population = population or (QUICK_DESIGN_POPULATION if quick else DESIGN_POPULATION)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "bench_design.toml"
+        path.write_text(config_text.format(population=population))
+        config = load_design(path)
+        setting = config.setting
+        motions = motion_sets(config, Path(tmp) / "motions")["design"]
+        candidates = [config.space.candidate(x) for x in search.initial_population(config)]
+        first_of_each = {}
+        for candidate in candidates:
+            first_of_each.setdefault(candidate["controller"], candidate)
+        warm = list(first_of_each.values())
+        counts = ", ".join(f"{sum(c['controller'] == k for c in candidates)} {k}" for k in first_of_each)
+        case = f"design search: one generation ({counts})"
+        size = f"{len(candidates)} candidates x {len(motions)} motions"
+        log(f"[{case}] {size}; {DESIGN_FRESH}")
+        warm_design(warm, setting, motions)
+        loop = time_call(
+            lambda: [evaluate.evaluate(c, setting, motions) for c in candidates],
+            repeat,
+            warmup=0,
+            setup=fresh_design_caches,
+        )
+        table.add(case, "evaluate in a loop, one process (no Dask)", size, loop, 0.0, True)
+        loop_busy_s = sum(e.seconds for e in loop.result)
+        table.rows[-1].update(evals_per_s=len(candidates) / loop.median_s, evaluate_s=loop_busy_s, fresh=DESIGN_FRESH)
+        log(f"  {len(candidates) / loop.median_s:.2f} evaluations/s in the loop")
+        for workers in (1, 2):
+            started = time.perf_counter()
+            client = client_for(None, workers)
+            cluster = client.cluster
+            try:
+                client.wait_for_workers(workers)
+                startup_s = time.perf_counter() - started
+                started = time.perf_counter()
+                addresses = list(client.scheduler_info()["workers"])
+                client.gather(
+                    [
+                        client.submit(
+                            warm_design, warm, setting, motions, workers=[a], allow_other_workers=False, pure=False
+                        )
+                        for a in addresses
+                    ]
+                )
+                warmup_s = time.perf_counter() - started
+                evaluations = search.Evaluations(config, None, client=client, log=lambda *_: None, progress=None)
+                stores = iter(range(10**6))
+
+                def fresh(client=client, evaluations=evaluations, workers=workers, stores=stores):
+                    client.run(fresh_design_caches)
+                    evaluations.store = Store(Path(tmp) / f"store-{workers}-{next(stores)}")
+
+                def generation(evaluations=evaluations):
+                    return evaluations.rows(candidates, "design", motions)
+
+                timing = time_call(generation, repeat, warmup=0, setup=fresh)
+            finally:
+                client.close()
+                cluster.close()
+            error = max(_evaluation_error(r, e) for r, e in zip(timing.result, loop.result, strict=True))
+            table.add(case, f"Dask LocalCluster, {workers} worker{'s' * (workers > 1)}", size, timing, error)
+            rate, busy_s = len(candidates) / timing.median_s, sum(r["seconds"] for r in timing.result)
+            table.rows[-1].update(
+                evals_per_s=rate, evaluate_s=busy_s, startup_s=startup_s, warmup_s=warmup_s, fresh=DESIGN_FRESH
+            )
+            log(
+                f"  {rate:.2f} evaluations/s on {workers} worker{'s' * (workers > 1)}, "
+                f"{loop.median_s / timing.median_s:.2f}x the loop; cluster start-up {startup_s:.1f} s, "
+                f"warm-up (one task on each worker) {warmup_s:.1f} s; the evaluations' own time {busy_s:.1f} s "
+                f"(the loop's {loop_busy_s:.1f} s)"
+            )
+
+
 def command_cases(table: Table, folder: Path | None, repeat: int, log) -> None:
     """Whole commands, as a user runs them: make derive and make validate (after install)."""
     executable = Path(sys.executable).with_name("mrptmd")
@@ -324,6 +481,7 @@ def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False
         study_cases(table, folder, min(repeat, 3), log)
     else:
         log("building cases skipped: no records folder (--records DIR or MRPTMD_RECORDS)")
+    design_cases(table, min(repeat, 3), quick, log)  # synthetic motions: no records needed
     if commands and not quick:
         command_cases(table, folder, repeat, log)
     frame = table.frame()

@@ -25,13 +25,22 @@ class Timing:
     result: object
 
 
-def time_call(function: Callable[[], object], repeat: int, warmup: int = 1) -> Timing:
-    """Median, min and max wall time of ``function()`` over ``repeat`` runs after ``warmup`` untimed ones."""
+def time_call(
+    function: Callable[[], object], repeat: int, warmup: int = 1, setup: Callable[[], object] | None = None
+) -> Timing:
+    """Median, min and max wall time of ``function()`` over ``repeat`` runs after ``warmup`` untimed ones.
+
+    ``setup()``, when given, runs before every run (warm-up and timed alike) and is not timed: what must be undone
+    between runs, such as a cache that would otherwise answer the next one."""
     result = None
     for _ in range(warmup):
+        if setup is not None:
+            setup()
         result = function()
     times = []
     for _ in range(repeat):
+        if setup is not None:
+            setup()
         start = time.perf_counter()
         result = function()
         times.append(time.perf_counter() - start)

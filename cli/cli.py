@@ -431,8 +431,11 @@ Cases: the standard Figure 5 sweep (8 currents x 361 frequencies) on the compile
 and finite coupling), in CasADi's virtual machine and on the NumPy fast path from rest; one steady-state
 point against the NumPy path, solve_ivp with events and the CasADi event integrator; the building with
 the STFT controller (El Centro, Mexico City) and the El Centro calibration, compiled against the virtual
-machine; make derive and make validate as whole commands; the cost growth with frequency points and
-record length. Each case is warmed up and run --repeat times; medians are reported.
+machine; one generation of the design search (examples/design.toml's first population, 10 candidates, 8
+with --quick, on its 3 synthetic motions; no records needed): evaluations per second in a plain loop, on a
+Dask LocalCluster of 1 and of 2 workers (start-up and warm-up reported apart, caches cleared before every
+repeat; at most 3 repeats); make derive and make validate as whole commands; the cost growth with frequency
+points and record length. Each case is warmed up and run --repeat times; medians are reported.
 
 Writes build/bench/bench.csv, scaling.csv and scaling.png.
 """

@@ -1,6 +1,7 @@
 """The benchmark harness: medians over repeats and ratios against the case's baseline (no speed asserted)."""
 
 import itertools
+from pathlib import Path
 
 import pytest
 
@@ -70,6 +71,7 @@ def test_outputs_replace_the_earlier_ones_only_when_all_are_written(tmp_path, mo
         (out / name).write_text("an earlier run\n")
     one_case = harness.Timing(1.0, 1.0, 1.0, None)
     monkeypatch.setattr(cases, "device_cases", lambda table, *_: table.add("case", "one", "n", one_case))
+    monkeypatch.setattr(cases, "design_cases", lambda *_: None)
 
     def interrupted(folder, *_args):
         (folder / "scaling.csv").write_text("half")
@@ -79,3 +81,50 @@ def test_outputs_replace_the_earlier_ones_only_when_all_are_written(tmp_path, mo
     with pytest.raises(KeyboardInterrupt):
         cases.run(out, None, repeat=1, quick=True, commands=False, log=lambda *_: None)
     assert {p.name: p.read_text() for p in out.iterdir()} == dict.fromkeys(cases.OUTPUTS, "an earlier run\n")
+
+
+def test_setup_runs_before_every_run_and_is_not_timed(monkeypatch):
+    clock = itertools.count(0.0, 0.5)
+    monkeypatch.setattr(harness.time, "perf_counter", lambda: next(clock))
+    events = []
+    timing = harness.time_call(lambda: events.append("run"), repeat=3, warmup=1, setup=lambda: events.append("setup"))
+    assert events == ["setup", "run"] * 4
+    assert timing.median_s == pytest.approx(0.5)  # one clock step per run: setup read no clock
+
+
+def test_the_design_bench_searches_the_example_config_with_only_its_population_changed(tmp_path):
+    from dataclasses import fields
+
+    from mrptmd.bench import cases
+    from mrptmd.validation.design.config import load_design
+
+    path = tmp_path / "bench_design.toml"
+    path.write_text(cases.DESIGN_CONFIG.format(population=cases.DESIGN_POPULATION))
+    ours, example = load_design(path), load_design(Path(__file__).resolve().parents[1] / "examples" / "design.toml")
+    assert ours.population == cases.DESIGN_POPULATION > cases.QUICK_DESIGN_POPULATION == example.population
+    for field in fields(example):
+        if field.name not in ("path", "population"):
+            assert getattr(ours, field.name) == getattr(example, field.name), field.name
+
+
+def test_the_design_bench_times_the_loop_and_one_and_two_workers_and_closes_its_clusters():
+    import multiprocessing
+
+    from mrptmd.bench import cases
+
+    before = set(multiprocessing.active_children())
+    table = harness.Table(log=lambda *_: None)
+    passive_only = cases.DESIGN_CONFIG.replace('["passive", "amplitude_aware"]', '["passive"]')
+    cases.design_cases(table, repeat=1, quick=True, log=lambda *_: None, config_text=passive_only, population=2)
+    frame = table.frame()
+    assert list(frame["implementation"]) == [
+        "evaluate in a loop, one process (no Dask)",
+        "Dask LocalCluster, 1 worker",
+        "Dask LocalCluster, 2 workers",
+    ]
+    assert list(frame["size"]) == ["2 candidates x 3 motions"] * 3
+    assert (frame["max_error"] == 0.0).all() and (frame["evals_per_s"] > 0).all()
+    assert frame["ratio_vs_baseline"].iloc[0] == 1.0 and frame["ratio_vs_baseline"].notna().all()
+    assert frame["startup_s"].iloc[1:].gt(0).all() and frame["warmup_s"].iloc[1:].gt(0).all()
+    assert frame["fresh"].eq(cases.DESIGN_FRESH).all() and (frame["evaluate_s"] > 0).all()
+    assert set(multiprocessing.active_children()) <= before  # every worker process ended
