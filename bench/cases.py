@@ -306,7 +306,13 @@ def _evaluation_error(row: dict, evaluation) -> float:
 
 
 def design_cases(
-    table: Table, repeat: int, quick: bool, log, config_text: str = DESIGN_CONFIG, population: int | None = None
+    table: Table,
+    repeat: int,
+    quick: bool,
+    log,
+    config_text: str = DESIGN_CONFIG,
+    population: int | None = None,
+    worker_counts: tuple[int, ...] = (1, 2),
 ) -> None:
     """One generation of the design search: its population evaluated by ``evaluate.evaluate`` in a plain loop in
     this process (the baseline), then as the search runs it (``search.Evaluations`` on a client of
@@ -347,7 +353,7 @@ def design_cases(
         loop_busy_s = sum(e.seconds for e in loop.result)
         table.rows[-1].update(evals_per_s=len(candidates) / loop.median_s, evaluate_s=loop_busy_s, fresh=DESIGN_FRESH)
         log(f"  {len(candidates) / loop.median_s:.2f} evaluations/s in the loop")
-        for workers in (1, 2):
+        for workers in worker_counts:
             started = time.perf_counter()
             client = client_for(None, workers)
             cluster = client.cluster

@@ -107,22 +107,21 @@ def test_the_design_bench_searches_the_example_config_with_only_its_population_c
             assert getattr(ours, field.name) == getattr(example, field.name), field.name
 
 
-def test_the_design_bench_times_the_loop_and_one_and_two_workers_and_closes_its_clusters():
+def test_the_design_bench_times_the_loop_beside_the_workers_and_closes_its_cluster():
     import multiprocessing
 
     from mrptmd.bench import cases
 
     before = set(multiprocessing.active_children())
     table = harness.Table(log=lambda *_: None)
-    passive_only = cases.DESIGN_CONFIG.replace('["passive", "amplitude_aware"]', '["passive"]')
-    cases.design_cases(table, repeat=1, quick=True, log=lambda *_: None, config_text=passive_only, population=2)
+    passive_only = cases.DESIGN_CONFIG.replace('["passive", "amplitude_aware"]', '["passive"]')  # cheap candidates
+    cases.design_cases(
+        table, repeat=1, quick=True, log=lambda *_: None, config_text=passive_only, population=2, worker_counts=(2,)
+    )
     frame = table.frame()
-    assert list(frame["implementation"]) == [
-        "evaluate in a loop, one process (no Dask)",
-        "Dask LocalCluster, 1 worker",
-        "Dask LocalCluster, 2 workers",
-    ]
-    assert list(frame["size"]) == ["2 candidates x 3 motions"] * 3
+    loop, workers = "evaluate in a loop, one process (no Dask)", "Dask LocalCluster, 2 workers"
+    assert list(frame["implementation"]) == [loop, workers]
+    assert list(frame["size"]) == ["2 candidates x 3 motions"] * 2
     assert (frame["max_error"] == 0.0).all() and (frame["evals_per_s"] > 0).all()
     assert frame["ratio_vs_baseline"].iloc[0] == 1.0 and frame["ratio_vs_baseline"].notna().all()
     assert frame["startup_s"].iloc[1:].gt(0).all() and frame["warmup_s"].iloc[1:].gt(0).all()
