@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 import resource
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -264,10 +265,12 @@ seed = 100
 """
 DESIGN_POPULATION = 10
 QUICK_DESIGN_POPULATION = 8
-DESIGN_FRESH = (
+# How no repeat is answered by an earlier one (bench.csv's column ``fresh``; the log line says it in full).
+DESIGN_FRESH = "caches cleared in every process, new store, before each repeat"
+DESIGN_FRESH_IN_FULL = (
     "the same candidates every repeat; before each, untimed, every process's evaluate caches are cleared (each "
-    "device's current law, i.e. its resonance map, and the no-TMD references; motions read and compiled cores stay "
-    "loaded) and the Dask runs get a new, empty store"
+    "device's current law, i.e. its resonance map, and the no-TMD references; the motions read and the compiled "
+    "cores stay loaded, as in a search's later generations) and the Dask runs get a new, empty store"
 )
 
 
@@ -319,8 +322,9 @@ def design_cases(
     ``runner.client_for``: a LocalCluster of single-threaded worker processes) with one and with two workers. Each
     client is started (timed: ``startup_s``) and warmed by one task on each worker (``warmup_s``) before the timed
     repeats; the cluster is closed afterwards. ``max_error``: the workers' answers against the loop's;
-    ``evaluate_s``: the last repeat's evaluations' own times (``Evaluation.seconds``) added up, which tells the
-    dispatch's overhead (wall time beyond it, on one worker) from evaluations slowed by running side by side."""
+    ``evaluate_s``: the evaluations' own times (``Evaluation.seconds``) added up, the median over the repeats,
+    which tells the dispatch's overhead (wall time beyond it, on one worker) from evaluations slowed by running
+    side by side (two workers on two cores)."""
     from mrptmd.validation.design import evaluate, search
     from mrptmd.validation.design.config import load_design, motion_sets
     from mrptmd.validation.design.store import Store
@@ -341,16 +345,18 @@ def design_cases(
         counts = ", ".join(f"{sum(c['controller'] == k for c in candidates)} {k}" for k in first_of_each)
         case = f"design search: one generation ({counts})"
         size = f"{len(candidates)} candidates x {len(motions)} motions"
-        log(f"[{case}] {size}; {DESIGN_FRESH}")
+        log(f"[{case}] {size}; {DESIGN_FRESH_IN_FULL}")
         warm_design(warm, setting, motions)
-        loop = time_call(
-            lambda: [evaluate.evaluate(c, setting, motions) for c in candidates],
-            repeat,
-            warmup=0,
-            setup=fresh_design_caches,
-        )
+        busy = []
+
+        def loop_generation(busy=busy):
+            evaluated = [evaluate.evaluate(c, setting, motions) for c in candidates]
+            busy.append(sum(e.seconds for e in evaluated))
+            return evaluated
+
+        loop = time_call(loop_generation, repeat, warmup=0, setup=fresh_design_caches)
         table.add(case, "evaluate in a loop, one process (no Dask)", size, loop, 0.0, True)
-        loop_busy_s = sum(e.seconds for e in loop.result)
+        loop_busy_s = statistics.median(busy)
         table.rows[-1].update(evals_per_s=len(candidates) / loop.median_s, evaluate_s=loop_busy_s, fresh=DESIGN_FRESH)
         log(f"  {len(candidates) / loop.median_s:.2f} evaluations/s in the loop")
         for workers in worker_counts:
@@ -378,8 +384,12 @@ def design_cases(
                     client.run(fresh_design_caches)
                     evaluations.store = Store(Path(tmp) / f"store-{workers}-{next(stores)}")
 
-                def generation(evaluations=evaluations):
-                    return evaluations.rows(candidates, "design", motions)
+                busy = []
+
+                def generation(evaluations=evaluations, busy=busy):
+                    rows = evaluations.rows(candidates, "design", motions)
+                    busy.append(sum(r["seconds"] for r in rows))
+                    return rows
 
                 timing = time_call(generation, repeat, warmup=0, setup=fresh)
             finally:
@@ -387,7 +397,7 @@ def design_cases(
                 cluster.close()
             error = max(_evaluation_error(r, e) for r, e in zip(timing.result, loop.result, strict=True))
             table.add(case, f"Dask LocalCluster, {workers} worker{'s' * (workers > 1)}", size, timing, error)
-            rate, busy_s = len(candidates) / timing.median_s, sum(r["seconds"] for r in timing.result)
+            rate, busy_s = len(candidates) / timing.median_s, statistics.median(busy)
             table.rows[-1].update(
                 evals_per_s=rate, evaluate_s=busy_s, startup_s=startup_s, warmup_s=warmup_s, fresh=DESIGN_FRESH
             )
