@@ -390,6 +390,16 @@ def activity_paragraph(files: DesignFiles) -> str:
             if items
             else "No constraint and no bound is active at the chosen design."
         )
+    held = f.get("chosen_constraints", [])
+    if held:
+        parts = [
+            f"{c['constraint']} <= {_number(c['limit'], 4)}: {_number(c['design'], 4)} on the design motions, "
+            f"{_number(c['held_out'], 4)} on the held-out ones" + ("" if c["held_out_met"] else " (not met)")
+            for c in held
+        ]
+        missed = sum(not c["held_out_met"] for c in held)
+        verdict = f"{missed} of {len(held)} not met on the held-out motions" if missed else "all met on both sets"
+        text += f" The chosen design's constraints ({verdict}): " + "; ".join(parts) + "."
     activity = f.get("front_activity", {})
     if activity:
         shares = "; ".join(f"{name} {100 * share:.0f} %" for name, share in activity.items())

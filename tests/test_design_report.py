@@ -247,6 +247,15 @@ def write_output(
             "constraints": [{"constraint": "max:pendulum_angle_deg", "limit": 30.0, "value": 29.8}],
         }
         facts["chosen_objectives_design"] = {s: 0.58 for s in objectives}
+        facts["chosen_constraints"] = [
+            {
+                "constraint": "max:pendulum_angle_deg",
+                "limit": 30.0,
+                "design": 29.8,
+                "held_out": 31.2,
+                "held_out_met": False,
+            }
+        ]
         (folder / "chosen.toml").write_text("[device]\nm_p = 2.4\nl_p = 0.09\n")
     (folder / "design_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True) + "\n")
     return folder
@@ -298,6 +307,9 @@ def test_the_report_of_a_small_search_states_its_numbers_from_the_files(tmp_path
     assert "gear 19/41 teeth" in summary and "current ceiling 2.3 A" in summary
     # what holds the chosen design back, and the front, from the facts
     assert "max:pendulum_angle_deg &lt;= 30 (value 29.8)" in summary
+    # a limit met on the design motions and missed on the held-out ones is said, not hidden
+    assert "constraints (1 of 1 not met on the held-out motions)" in summary
+    assert "29.8 on the design motions, 31.2 on the held-out ones (not met)" in summary
     assert "m_p at its upper bound 2.5 (value 2.4)" in summary
     assert "m_p upper 67 %; max:pendulum_angle_deg 33 %" in summary
     # the chosen design beats the paper's device everywhere and the passive TMD nowhere (the ratios above)

@@ -295,6 +295,19 @@ def write_all(config, out: Path, result, front, chosen_index, judged, verificati
         facts["chosen"] = chosen
         facts["chosen_active"] = _active(config, chosen_entry)
         facts["chosen_objectives_design"] = dict(zip(config.objectives, map(float, chosen_entry["F"]), strict=True))
+        # The constraints were met on the design motions; the held-out ones may not meet them (the search never
+        # saw them), which is the honest test of a limit such as the stroke.
+        row = pareto[pareto["chosen"]].iloc[0]
+        facts["chosen_constraints"] = [
+            {
+                "constraint": spec,
+                "limit": limit,
+                "design": float(row[f"design {spec}"]),
+                "held_out": float(row[f"held_out {spec}"]),
+                "held_out_met": bool(row[f"held_out {spec}"] <= limit),
+            }
+            for spec, limit in config.constraints
+        ]
     facts = _finite(facts)
     (out / "design_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True) + "\n")
     return facts
