@@ -706,6 +706,10 @@ def fragility_figure(curves: pd.DataFrame, threshold: float, path: Path) -> Path
         ax.plot(curve["pga_g"], curve["share_exceeding"], label=_system_label(system), **_line_style(system))
     if not curves.empty and curves["pga_g"].gt(0).all():
         ax.set_xscale("log")
+        # The scales' own PGAs as the ticks: log minor labels (4e-2, 6e-2, ...) overlap on a short axis.
+        ticks = sorted(curves["pga_g"].unique())
+        ax.set_xticks(ticks, [f"{t:.3g}" for t in ticks])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set(
         ylim=(-0.03, 1.03),
         xlabel="scaled PGA [g] (median over the held-out motions at each scale)",
