@@ -490,7 +490,12 @@ def test_the_base_search_ran_and_wrote_its_files(base):
     run = base.run
     first, stored = _generation(base.log, 1)
     assert first == 4 and stored == 0
-    assert run.evaluations_run == len(_keys(base.out)) and run.failed == 0
+    assert run.evaluations_run == len(_keys(base.out))
+    # the only failures are drums that leave the coil no room: refused before any simulation
+    search = pd.read_csv(base.out / "search.csv")
+    failed = search[search["status"] != "ok"]
+    assert run.failed == len(set(failed["key"])) and failed["reason"].str.startswith("unbuildable: r_o - r_i").all()
+    assert (failed["seconds"] < 0.05).all() and (failed["geometry_violation_m"] > 0).all()
     assert run.front_size >= 1 and run.chosen is not None and (base.out / "chosen.toml").is_file()
     pareto = pd.read_csv(base.out / "pareto.csv")
     assert len(pareto) == run.front_size and pareto["chosen"].sum() == 1
@@ -703,3 +708,28 @@ def test_a_pendulum_past_horizontal_is_a_failed_evaluation(monkeypatch):
     setting = evaluate.Setting((1.0,) * 5, (0.0,) * 5, 5.0, 0.18)
     result = evaluate.evaluate(space.paper_candidate("passive"), setting, ((Motion(), 1.0),))
     assert result.status == "failed" and "swung to 120 deg, past the 90 deg" in result.reason
+
+
+def test_every_choice_of_an_integer_variable_has_the_same_width(full_space):
+    """Each controller and gear pair is one unit of the searched real line (the end ones too)."""
+    space = full_space
+    k = space.names.index("controller")
+    grid = np.linspace(space.lower[k], space.upper[k], 30001)
+    x = np.tile((space.lower + space.upper) / 2, (grid.size, 1))
+    x[:, k] = grid
+    counts = pd.Series([space.candidate(row)["controller"] for row in x]).value_counts()
+    assert set(counts.index) == set(space.controllers)
+    assert counts.max() - counts.min() <= 0.01 * grid.size
+
+
+def test_a_motion_file_of_another_seed_is_never_read_for_this_one(tmp_path):
+    """Two families of one site and index share a file name; each motion is made afresh, not read from the file."""
+    from mrptmd.validation.building.synthetic_motions import SITES, family
+    from mrptmd.validation.design import evaluate
+
+    first = family(tmp_path, SITES["firm"], 1, 100)[0]
+    second = family(tmp_path, SITES["firm"], 1, 200)[0]
+    assert first.path == second.path and first.sha256 != second.sha256
+    a = evaluate.motion_record(first).acceleration_g.copy()
+    b = evaluate.motion_record(second).acceleration_g
+    assert not np.array_equal(a, b)

@@ -60,7 +60,8 @@ def passive_tmd(setting, pendulum_mass_kg: float, length_m: float) -> dict:
 
     # Gravity alone gives the pendulum a frequency; below it no spring tunes it (then the softest spring is taken).
     low, high = 1e-6, 1e4
-    k_t = scipy.optimize.brentq(frequency_error, low, high) if frequency_error(low) < 0 else low
+    reached = frequency_error(low) < 0
+    k_t = scipy.optimize.brentq(frequency_error, low, high) if reached else low
     device["k_t"] = float(k_t)
 
     def damping_error(c_gb):
@@ -76,7 +77,18 @@ def passive_tmd(setting, pendulum_mass_kg: float, length_m: float) -> dict:
         "controller": "passive",
         "current_a": 0.0,
         "form": dict(LOCKED_FORM),
-        "tuning": {"mu": mu, "f_1_hz": f_1, "f_tmd_hz": achieved_hz, "zeta_tmd": achieved_zeta},
+        "tuning": {
+            "mu": mu,
+            "f_1_hz": f_1,
+            "f_target_hz": target_hz,
+            "f_tmd_hz": achieved_hz,
+            "zeta_tmd": achieved_zeta,
+            "k_t_nm_per_rad": device["k_t"],
+            "c_gb_nms_per_rad": device["c_GB"],
+            # False: gravity alone tunes this pendulum above Warburton's frequency, so it is the softest spring's
+            # TMD, not the optimum.
+            "warburton_frequency_reached": bool(reached),
+        },
     }
 
 

@@ -27,7 +27,7 @@ from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, LawControl
 from mrptmd.validation.building.records import load_file
 from mrptmd.validation.building.synthetic_motions import SyntheticMotion
 from mrptmd.validation.design import metrics
-from mrptmd.validation.design.space import device_overrides
+from mrptmd.validation.design.space import COIL_GAP_M, device_overrides, geometry_violation
 from mrptmd.validation.device import current_law
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.parameters import parameter_vector
@@ -85,8 +85,9 @@ def _record(path: str, sha256: str):
 
 @lru_cache(maxsize=512)
 def _synthetic(motion: SyntheticMotion):
-    if not motion.path.exists():  # written once, by whichever process needs it first (atomically)
-        motion.write()
+    # Written each time a process first needs this motion, never taken from a file already there: the file's name
+    # ({site}_{k}.txt) does not say which seed or site parameters made it, and a folder may hold an earlier run's.
+    motion.write()
     return load_file(motion.path)
 
 
@@ -163,6 +164,7 @@ def motion_quantities(run: simulation.SeismicRun, setting: Setting, motion, scal
         "rms_acc_top": ratio(floors["rms_acc_g"][-1], reference_floors["rms_acc_g"][-1]),
         "pendulum_angle_deg": float(np.degrees(np.abs(run.theta_p).max())),
         "peak_current_a": float(np.max(run.current)),
+        "current_range_a": float(np.max(run.current) - np.min(run.current)),
     }
 
 
@@ -196,6 +198,11 @@ def evaluate(candidate: dict, setting: Setting, motions: tuple, factor: float = 
     per_motion: dict[str, list[float]] = {q: [] for q in metrics.QUANTITIES}
     names = [m.name for m, _ in motions]
     tuning = (float("nan"), float("nan"))
+    gap = geometry_violation(candidate)
+    if gap > 0:  # drums that leave the coil no room: not a device, so not simulated
+        room = 1000 * (COIL_GAP_M - gap)
+        reason = f"unbuildable: r_o - r_i = {room:.3g} mm, below the coil's {1000 * COIL_GAP_M:g} mm"
+        return Evaluation("failed", reason, time.perf_counter() - started, {}, names, tuning)
     try:
         law = None
         if candidate["controller"] in ("stft", "amplitude_aware"):
@@ -231,7 +238,7 @@ def verification_rows(system: dict, setting: Setting, motions: tuple, factor: fl
     for motion, scale in motions:
         record = motion_record(motion)
         run = simulate(system, setting, motion, scale * factor, law)
-        pga = float(record.pga_g * scale * factor)
+        pga = float(record.pga_g * scale * factor * setting.amplitude_factor)  # the record's PGA as the shaker plays it
         if system["controller"] != "no_tmd":
             rows += [
                 (motion.name, pga, q, 0, v) for q, v in motion_quantities(run, setting, motion, scale * factor).items()

@@ -22,6 +22,8 @@ QUANTITIES = {
     "rms_acc_top": ("5th-floor RMS absolute acceleration over no TMD", ""),
     "pendulum_angle_deg": ("largest pendulum angle (the stroke)", "deg"),
     "peak_current_a": ("largest damper current", "A"),
+    # 0 for a controller that never moves its current: a semi-active design that is in fact a passive one.
+    "current_range_a": ("range of the damper current over the motion", "A"),
 }
 # Of the design itself, not of a motion: the same for every statistic.
 DESIGN_QUANTITIES = {"pendulum_mass_kg": ("pendulum mass", "kg"), "spring_nm_per_rad": ("torsional spring", "N*m/rad")}

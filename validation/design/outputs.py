@@ -27,6 +27,7 @@ REPORTED = (
     "p90:peak_acc",
     "max:pendulum_angle_deg",
     "max:peak_current_a",
+    "max:current_range_a",
 )
 # A constraint within this share of its limit, or a variable within this share of its range from a bound, is
 # called active.

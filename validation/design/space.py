@@ -115,23 +115,27 @@ class Space:
         return [k for k, n in enumerate(self.names) if n in ("gear", "controller")]
 
     def _range(self, name):
+        # A choice of n is searched as a real number over [-0.5, n - 0.5] and rounded: each choice gets the same
+        # width. Over [0, n - 1] the two end choices would get half the others' (the first gear pair and the
+        # first and last controllers sampled half as often).
         if name == "gear":
-            return 0.0, float(len(self.gears) - 1)
+            return -0.5, len(self.gears) - 0.5
         if name == "controller":
-            return 0.0, float(len(self.controllers) - 1)
+            return -0.5, len(self.controllers) - 0.5
         return self.bounds[name]
+
+    def _choice(self, x, name, options):
+        return options[min(max(int(round(float(x[self.names.index(name)]))), 0), len(options) - 1)]
 
     def candidate(self, x) -> dict:
         """The design a vector stands for: every variable by name, the gear's teeth and the controller."""
         x = np.asarray(x, dtype=float)
         values = dict(self.fixed)
         values.update({n: float(v) for n, v in zip(self.names, x, strict=True) if n not in ("gear", "controller")})
-        gear = self.gears[int(round(x[self.names.index("gear")]))] if "gear" in self.names else self.gears[0]
-        controller = (
-            self.controllers[int(round(x[self.names.index("controller")]))]
-            if "controller" in self.names
-            else self.controllers[0]
-        )
+        gear = self._choice(x, "gear", self.gears) if "gear" in self.names else self.gears[0]
+        controller = self.controllers[0]
+        if "controller" in self.names:
+            controller = self._choice(x, "controller", self.controllers)
         values.update(N_S=float(gear[0]), N_R=float(gear[1]), controller=controller)
         return values
 
@@ -156,8 +160,10 @@ def device_overrides(candidate: dict) -> dict[str, float]:
 
 
 def geometry_violation(candidate: dict) -> float:
-    """How far [m] the drums leave less than the coil's room between them (<= 0: buildable)."""
-    return COIL_GAP_M - (candidate["r_o"] - candidate["r_i"])
+    """How far [m] the drums leave less than the coil's room between them (<= 0: buildable; the paper's drums
+    where a system does not give its own)."""
+    nominal = parameter_values()
+    return COIL_GAP_M - (candidate.get("r_o", nominal["r_o"]) - candidate.get("r_i", nominal["r_i"]))
 
 
 def paper_candidate(controller: str = "stft") -> dict:
