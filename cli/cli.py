@@ -568,7 +568,11 @@ def _design(args) -> int:
         config = replace(config, generations=args.generations)
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise InputError(f"--workers {args.workers}: allowed 1-256")
-    out = Path(args.out) if args.out else Path("build") / "design" / config.name
+    if args.workers is not None and args.scheduler:
+        raise InputError(f"--workers {args.workers} with --scheduler: the scheduler's cluster has its own workers")
+    from mrptmd.validation.design.run import default_out
+
+    out = Path(args.out) if args.out else default_out(config)
     from mrptmd.reports.design_report import build_design_report
 
     if args.report:

@@ -295,11 +295,30 @@ def front_paragraph(files: DesignFiles) -> str:
         if f.get("choose") == "knee"
         else f"the lowest {f.get('choose')}"
     )
-    return (
+    text = (
         f"The front: {_plural(front, 'feasible non-dominated design')} ({tally}). The chosen design is {how}, on the "
         f"design motions only. It is: {_design_line(files.chosen)}; its parameter file is chosen.toml "
         "(`mrptmd seismic --params chosen.toml`)."
     )
+    return text + still_current(files)
+
+
+def still_current(files: DesignFiles) -> str:
+    """A semi-active design whose controller never moves its current is a passive damper: say so."""
+    if files.chosen is None or files.chosen.get("controller") == "passive":
+        return ""
+    rows = files.comparators[
+        (files.comparators["system"] == "chosen design") & (files.comparators["set"] == "held_out")
+    ]
+    if rows.empty or "max:current_range_a" not in rows.columns or not np.isfinite(rows["max:current_range_a"].iloc[0]):
+        return ""
+    spread = float(rows["max:current_range_a"].iloc[0])
+    if spread == 0:
+        return (
+            " Its controller never moves the current on any held-out motion (it stays at its starting current, at "
+            f"most the {_number(files.chosen['current_a'], 3)} A ceiling): it is in effect a passive damper."
+        )
+    return f" Its current moves over up to {_number(spread, 3)} A on a held-out motion."
 
 
 def reductions(files: DesignFiles, set_name: str = "held_out") -> pd.DataFrame:

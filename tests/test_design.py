@@ -79,6 +79,16 @@ PAIRS = "a non-empty list of [N_S, N_R] tooth counts"
 NO_DESIGN = "no design motions: give [[motions]] with design > 0"
 NO_HELD_OUT = "no held-out motions: give [[motions]] with held_out > 0"
 
+FIXED_ALL = {
+    "m_p": 1.75,
+    "l_p": 0.07,
+    "k_t": 1.67,
+    "r_i": 0.015,
+    "w_i": 0.01,
+    "r_o": 0.02,
+    "w_o": 0.014,
+    "current_a": 1.8,
+}
 # (name, the file's text, what the message must say: the key and what is allowed)
 BAD_CONFIGS = [
     ("population a string", _text(_design("population = 4", 'population = "4"')), ["population = '4'", "2-1000"]),
@@ -236,6 +246,20 @@ BAD_CONFIGS = [
     ("planets 0", _text(extra="[gears]\nplanets = 0\n"), ["[gears] planets = 0:", "1-12"]),
     ("not TOML", "this is [not toml\n", ["not a TOML file"]),
     ("an array of [[design]] tables", "[[design]]\npopulation = 4\n", ["design = [", "must be a table ([design])"]),
+    (
+        "a floor mass for the identified building",
+        _text(building="f_1_hz = 4.22\nm_f = 12.0\n"),
+        ["[building] m_f without k and c", "give the storeys (k and c) with them"],
+    ),
+    (
+        "nothing left to search",
+        _text(
+            extra="[variables]\n"
+            + "".join(f"{name} = {value}\n" for name, value in FIXED_ALL.items())
+            + "[gears]\npairs = [[9, 41]]\n"
+        ),
+        ["every variable fixed, one gear pair and one controller: nothing is left to search"],
+    ),
 ]
 
 
@@ -733,3 +757,9 @@ def test_a_motion_file_of_another_seed_is_never_read_for_this_one(tmp_path):
     a = evaluate.motion_record(first).acceleration_g.copy()
     b = evaluate.motion_record(second).acceleration_g
     assert not np.array_equal(a, b)
+
+
+def test_workers_with_a_scheduler_is_refused(tmp_path, capsys):
+    path = _write(tmp_path, _text())
+    assert main(["design", "--config", str(path), "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert "--workers 2 with --scheduler" in capsys.readouterr().err

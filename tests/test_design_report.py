@@ -436,3 +436,12 @@ def test_the_report_of_the_example_search_names_the_chosen_design_and_its_figure
     problems, checked = page_problems(page)
     assert not problems, problems
     assert checked["images"] == len(FIGURES) and checked["links"] >= 10
+
+
+def test_a_semi_active_design_that_never_moves_its_current_is_called_passive():
+    empty = pd.DataFrame()
+    facts = {"chosen": {"controller": "stft", "current_a": 2.216}}
+    for spread, expected in ((0.0, "in effect a passive damper"), (1.25, "moves over up to 1.25 A")):
+        comparators = pd.DataFrame([{"system": "chosen design", "set": "held_out", "max:current_range_a": spread}])
+        files = design_report.DesignFiles(Path("."), facts, empty, empty, comparators, empty, empty, empty, None)
+        assert expected in design_report.still_current(files)

@@ -252,6 +252,15 @@ def _building(path, data, problems) -> tuple[dict, Setting | None]:
     if len(given) == 1:
         problems.append(f"{path}: [building] {given[0]} without {'c' if given[0] == 'k' else 'k'}: give both")
         return values, None
+    floors = [k for k in ("m_f", "h_f") if k in data]
+    if floors and not given:
+        # The identification sizes the storeys for the paper's 5 kg floors: another floor mass would move the first
+        # mode away from f_1_hz without a word.
+        problems.append(
+            f"{path}: [building] {', '.join(floors)} without k and c: the identified building has the paper's floors; "
+            "give the storeys (k and c) with them"
+        )
+        return values, None
     m_f = values.get("m_f", rows["m_f"]["value"])
     h_f = values.get("h_f", rows["h_f"]["value"])
     if given:
@@ -458,7 +467,13 @@ def _space(path, variables, gears, controllers, problems) -> Space | None:
                 "built (the planet needs whole teeth, equal spacing and room between neighbours)"
             )
             return None
-    return Space(bounds, fixed, tuple(found), tuple(controllers))
+    space = Space(bounds, fixed, tuple(found), tuple(controllers))
+    if not space.names:
+        problems.append(
+            f"{path}: [variables] every variable fixed, one gear pair and one controller: nothing is left to search"
+        )
+        return None
+    return space
 
 
 def load_design(path: str | Path) -> DesignConfig:

@@ -12,7 +12,7 @@ import pandas as pd
 
 from mrptmd.generated import parameters as table
 from mrptmd.validation.design import evaluate, metrics
-from mrptmd.validation.design.space import DEVICE_VARIABLES, geometry_violation
+from mrptmd.validation.design.space import COIL_GAP_M, DEVICE_VARIABLES, geometry_violation
 from mrptmd.validation.design.store import per_motion
 from mrptmd.validation.parameters import parameter_values
 
@@ -29,6 +29,8 @@ REPORTED = (
     "max:peak_current_a",
     "max:current_range_a",
 )
+# A design controller's name in a parameter file's [controller] law (building.controllers.LAWS): what seismic runs.
+PARAMETER_FILE_LAWS = {"stft": "device_10mm", "amplitude_aware": "amplitude_aware"}
 # A constraint within this share of its limit, or a variable within this share of its range from a bound, is
 # called active.
 ACTIVE_SHARE = 0.02
@@ -160,7 +162,7 @@ def parameter_file(config, chosen: dict) -> str:
         "# seismic --params FILE runs it in the design's building:",
     ]
     if kind == "passive":
-        current = f"{chosen['current_a']:.4g}"
+        current = repr(float(chosen["current_a"]))
         lines.append(f"#   mrptmd seismic --params FILE --record elcentro --mode constant_current --current {current}")
     else:
         lines.append("#   mrptmd seismic --params FILE --record elcentro --mode semi_active")
@@ -176,14 +178,15 @@ def parameter_file(config, chosen: dict) -> str:
     lines += [f"k_{k + 1} = {v!r}" for k, v in enumerate(setting.stiffness)]
     lines += [f"c_{k + 1} = {v!r}" for k, v in enumerate(setting.damping)]
     if kind != "passive":
+        # The controller the search ran, read back: its law's name in a parameter file and its starting current.
         law, _ = evaluate.device_law(device)
-        tuned = float(law.current(setting.first_mode_hz, evaluate.HELD_AMPLITUDE_MM))
-        law_name = "device_10mm" if kind == "stft" else "amplitude_aware"
+        controller = evaluate.controller_for(chosen, setting, law)
+        law_name = PARAMETER_FILE_LAWS[kind]
         lines += ["", "# The design's controller: its own current law, mapped for this device.", "[controller]"]
         lines += [
             f"law = {_toml_value(law_name)}",
             f"ceiling_a = {float(chosen['current_a'])!r}",
-            f"initial_current_a = {min(float(chosen['current_a']), tuned)!r}",
+            f"initial_current_a = {controller.initial_current_a!r}",
         ]
     lines += ["", "[similitude]", f"time_scale = {setting.time_scale!r}"]
     lines += [
@@ -200,7 +203,7 @@ def _active(config, chosen_entry) -> dict:
     for (spec, limit), value in zip(config.constraints, g, strict=False):
         if value > -ACTIVE_SHARE * max(abs(limit), 1e-12):
             constraints.append({"constraint": spec, "limit": limit, "value": float(value + limit)})
-    if g[-1] > -ACTIVE_SHARE * 0.004:
+    if g[-1] > -ACTIVE_SHARE * COIL_GAP_M:
         constraints.append(
             {"constraint": "coil gap r_o - r_i >= 4 mm", "value_m": float(candidate["r_o"] - candidate["r_i"])}
         )
@@ -269,10 +272,8 @@ def write_all(config, out: Path, result, front, chosen_index, judged, verificati
         "seed": config.seed,
         "choose": config.choose,
         "sites": [f.site for f in config.families],
-        "motions": {
-            "design": int(sum(f.design for f in config.families)),
-            "held_out": int(sum(f.held_out for f in config.families)),
-        },
+        "motions": judged["motion_counts"],  # families and records alike
+        "verification_failures": judged["verification_failures"],
         "records": str(config.records) if config.records else None,
         "records_set": config.records_set,
         "building_first_mode_hz": config.setting.first_mode_hz,
@@ -281,6 +282,8 @@ def write_all(config, out: Path, result, front, chosen_index, judged, verificati
         "evaluations_run": evaluations.ran,
         "evaluations_stored": evaluations.reused,
         "evaluation_seconds": evaluations.run_seconds,
+        # What the search's evaluations cost when they ran (this run's or an earlier one's, from the store).
+        "search_evaluation_seconds": float(search.drop_duplicates("key")["seconds"].sum()) if len(search) else 0.0,
         "failed": int(sum(failures.values())),
         "failure_reasons": dict(failures.most_common(5)),
         "seconds": seconds,

@@ -197,6 +197,8 @@ def _judge(config, evaluations, front, sets, chosen_index, log) -> dict:
         "paper_springs": list(zip(springs, spring_rows, strict=True)),
         "spring_controller": kind,
         "chosen": chosen,
+        "verification_failures": [],
+        "motion_counts": {name: len(motions) for name, motions in sets.items()},
     }
 
 
@@ -232,15 +234,17 @@ def _verify(config, evaluations, judged, motions, out: Path, log) -> pd.DataFram
             key, name, factor = futures[future]
             try:
                 answer = future.result()
-            except InputError as err:  # the verification is not a search: a system it cannot run stops the run
-                raise InputError(
-                    f"{config.path}: verification of {name!r} at {factor:g} x the held-out motions: {err}"
-                ) from None
+            except Exception as err:  # one system at one scale that cannot run must not cost the search's outputs
+                reason = f"{name!r} at {factor:g} x the held-out motions: {type(err).__name__}: {err}"
+                log(f"[design] verification failed: {reason}; left out of the curves and profiles")
+                judged["verification_failures"].append(reason)
+                continue
             rows = pd.DataFrame(answer, columns=["motion", "pga_g", "quantity", "floor", "value"])
             rows.insert(0, "factor", float(factor))
             rows.insert(0, "system", name)
             rows.insert(0, "key", key)
-            target = folder / f"part-{len(list(folder.glob('part-*.parquet'))):05d}.parquet"
+            number = max((int(p.stem.split("-")[1]) for p in folder.glob("part-*.parquet")), default=-1) + 1
+            target = folder / f"part-{number:05d}.parquet"
             staging = folder / f".{target.name}.tmp"
             rows.to_parquet(staging, index=False)
             staging.rename(target)

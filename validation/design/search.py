@@ -6,7 +6,8 @@ scheduler or a client is given), the store answers the rest, and the algorithm i
 constraints. The algorithm's random stream is seeded and depends only on what it was told, so a stopped search,
 run again, asks the same questions, finds every answer it had in the store and goes on from where it stopped;
 given more generations it goes further. The first population holds the paper's device (with each controller
-searched) where the bounds allow it, so the front is never worse than the paper's choice on the design motions.
+searched, each with its own law: not the paper's Eq. 24) where the bounds allow it, so the front starts from the
+paper's device rather than finding it by chance.
 
 Objectives are minimised; constraints are upper limits (g = value - limit <= 0), with the drums' geometry
 (``space.geometry_violation``) always among them. A failed evaluation is dominated by every other (objectives

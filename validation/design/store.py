@@ -104,7 +104,7 @@ class Store:
             if missing:
                 raise InputError(f"design evaluations part {part}: no column {', '.join(missing)}; move it away")
             for row in frame.to_dict("records"):
-                self.rows[row["key"]] = row  # a later part's row (a retried failure) replaces an earlier one
+                self.rows[row["key"]] = row  # a later part's row of a key replaces an earlier one
 
     def parts(self) -> list[Path]:
         return sorted(self.folder.glob("part-*.parquet"), key=lambda p: int(p.stem.split("-")[1]))
