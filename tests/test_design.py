@@ -676,7 +676,9 @@ def test_a_search_none_of_whose_candidates_runs_is_refused(client, tmp_path, mon
     assert not (tmp_path / "out" / "pareto.csv").exists()
 
 
-def test_a_system_the_verification_cannot_run_stops_the_run_naming_it(base, client, tmp_path, monkeypatch):
+def test_a_system_the_verification_cannot_run_is_recorded_and_the_outputs_still_written(
+    base, client, tmp_path, monkeypatch
+):
     out = _copy(base, tmp_path)
     shutil.rmtree(out / "verification")  # asked again; everything else is found in the store
     real = evaluate.verification_rows
@@ -687,11 +689,18 @@ def test_a_system_the_verification_cannot_run_stops_the_run_naming_it(base, clie
         return real(system, setting, motions, factor)
 
     monkeypatch.setattr(design_run, "evaluate", types.SimpleNamespace(verification_rows=diverging))
-    with pytest.raises(InputError) as caught:
-        run_design(base.config, out, client=client, log=lambda _: None, progress=None)
-    message = str(caught.value)
-    assert message.startswith(f"{base.config.path}: verification of '") and "at 1 x the held-out motions" in message
-    assert "diverged" in message and (out / "pareto.csv").read_bytes() == (base.out / "pareto.csv").read_bytes()
+    lines = []
+    run_design(base.config, out, client=client, log=lines.append, progress=None)
+    facts = json.loads((out / "design_facts.json").read_text())
+    failures = facts["verification_failures"]
+    assert len(failures) == 4 and all("at 1 x the held-out motions" in f and "diverged" in f for f in failures)
+    assert sum("verification failed:" in line for line in lines) == 4
+    # the search's outputs are all there, and only the no-TMD building is in the curves and profiles
+    assert (out / "pareto.csv").read_bytes() == (base.out / "pareto.csv").read_bytes()
+    assert set(pd.read_parquet(out / "verification.parquet")["system"]) == {"no TMD"}
+    from mrptmd.reports.design_report import build_design_report
+
+    assert build_design_report(out).is_file()  # the report draws what there is
 
 
 def test_a_planet_smaller_than_the_papers_sun_is_not_buildable():
