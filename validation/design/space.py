@@ -7,7 +7,7 @@ are neighbouring gearboxes), and, when the search compares controllers, one inte
 The gear pairs allowed are those a planetary gearbox of ``planets`` equally spaced planets can be built with:
 the planet has (N_R - N_S)/2 whole teeth, no fewer than the paper's sun's 9; equal spacing needs (N_S + N_R)/planets
 whole; and neighbouring planets must clear each other's tips, (N_S + N_P)*sin(pi/planets) > N_P + 2 (module
-units, standard addendum). The paper's 9/41 passes with two planets and with no other count (50/3 is not whole;
+units, standard addendum). The paper's 9/41 passes with two planets and no other count above one (50/3 is not whole;
 five planets collide), so two planets is the default reading of its Figure 4.
 
 The damper drums keep the paper's coil: Eq. 1-2 give the flux of its coil and gaps at 0-3 A, and are held for
