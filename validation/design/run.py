@@ -34,7 +34,7 @@ from mrptmd.validation.design import comparators, evaluate, outputs
 from mrptmd.validation.design.config import DesignConfig, motion_sets
 from mrptmd.validation.design.search import Evaluations, choose, pareto, search
 from mrptmd.validation.design.space import paper_candidate
-from mrptmd.validation.design.store import Store, evaluation_key
+from mrptmd.validation.design.store import Store, evaluation_key, write_part
 
 OUTPUTS = (
     "design.toml",
@@ -243,11 +243,7 @@ def _verify(config, evaluations, judged, motions, out: Path, log) -> pd.DataFram
             rows.insert(0, "factor", float(factor))
             rows.insert(0, "system", name)
             rows.insert(0, "key", key)
-            number = max((int(p.stem.split("-")[1]) for p in folder.glob("part-*.parquet")), default=-1) + 1
-            target = folder / f"part-{number:05d}.parquet"
-            staging = folder / f".{target.name}.tmp"
-            rows.to_parquet(staging, index=False)
-            staging.rename(target)
+            write_part(folder, rows)
             stored = pd.concat([stored, rows], ignore_index=True)
     return stored[stored["key"].isin(wanted)].drop(columns="key").reset_index(drop=True)
 

@@ -119,12 +119,18 @@ class Store:
     def flush(self) -> None:
         if not self.pending:
             return
-        number = max((int(p.stem.split("-")[1]) for p in self.parts()), default=-1) + 1
-        target = self.folder / f"part-{number:05d}.parquet"
-        staging = self.folder / f".part-{number:05d}.parquet.tmp"
-        pd.DataFrame(self.pending, columns=list(COLUMNS)).to_parquet(staging, index=False)
-        staging.rename(target)
+        write_part(self.folder, pd.DataFrame(self.pending, columns=list(COLUMNS)))
         self.pending = []
+
+
+def write_part(folder: Path, frame: pd.DataFrame) -> Path:
+    """``frame`` as the folder's next part (one past the highest number there), under a temporary name, renamed."""
+    number = max((int(p.stem.split("-")[1]) for p in Path(folder).glob("part-*.parquet")), default=-1) + 1
+    target = Path(folder) / f"part-{number:05d}.parquet"
+    staging = Path(folder) / f".part-{number:05d}.parquet.tmp"
+    frame.to_parquet(staging, index=False)
+    staging.rename(target)
+    return target
 
 
 def per_motion(row: dict) -> dict:
