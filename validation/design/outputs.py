@@ -12,8 +12,8 @@ import pandas as pd
 
 from mrptmd.generated import parameters as table
 from mrptmd.validation.design import evaluate, metrics
+from mrptmd.validation.design.search import spec_values
 from mrptmd.validation.design.space import COIL_GAP_M, DEVICE_VARIABLES, geometry_violation
-from mrptmd.validation.design.store import per_motion
 from mrptmd.validation.parameters import parameter_values
 
 VARIABLE_COLUMNS = (*DEVICE_VARIABLES, "N_S", "N_R", "current_a")
@@ -41,13 +41,6 @@ def _specs(config) -> list[str]:
     return list(dict.fromkeys([*specs, *REPORTED]))
 
 
-def _values(row: dict, candidate: dict, specs) -> dict[str, float]:
-    if row is None or row["status"] != "ok":
-        return {spec: float("nan") for spec in specs}
-    quantities = {k: np.asarray(v) for k, v in per_motion(row).items() if k != "motions"}
-    return {spec: metrics.value_of(spec, quantities, candidate) for spec in specs}
-
-
 def _variables(candidate: dict) -> dict:
     return {"controller": candidate["controller"], **{n: candidate.get(n, float("nan")) for n in VARIABLE_COLUMNS}}
 
@@ -56,7 +49,7 @@ def search_table(config, result) -> pd.DataFrame:
     rows = []
     for entry in result.asked:
         candidate, row = entry["candidate"], entry["row"]
-        values = _values(row, candidate, [*config.objectives, *(s for s, _ in config.constraints)])
+        values = spec_values(row, candidate, [*config.objectives, *(s for s, _ in config.constraints)])
         rows.append(
             {
                 "generation": entry["generation"],
@@ -78,8 +71,8 @@ def pareto_table(config, front, chosen_index, held_out_rows) -> pd.DataFrame:
     rows = []
     for k, (entry, held) in enumerate(zip(front, held_out_rows, strict=True)):
         candidate = entry["candidate"]
-        design = _values(entry["row"], candidate, specs)
-        held_values = _values(held, candidate, specs)
+        design = spec_values(entry["row"], candidate, specs)
+        held_values = spec_values(held, candidate, specs)
         rows.append(
             {
                 "member": k,
@@ -119,7 +112,7 @@ def comparators_table(config, judged) -> pd.DataFrame:
                     "set": set_name,
                     "status": row["status"],
                     **_variables(system),
-                    **_values(row, system, specs),
+                    **spec_values(row, system, specs),
                 }
             )
     return pd.DataFrame(rows)
@@ -139,7 +132,7 @@ def paper_choices_table(config, judged) -> pd.DataFrame:
                     "value": candidate[variable],
                     "controller": candidate["controller"],
                     "status": row["status"],
-                    **_values(row, candidate, specs),
+                    **spec_values(row, candidate, specs),
                 }
             )
     return pd.DataFrame(rows)

@@ -18,7 +18,6 @@ Only these are removed by ``fresh``.
 
 from __future__ import annotations
 
-import json
 import shutil
 import sys
 import time
@@ -126,7 +125,7 @@ def _run(config, out, client, scheduler, workers, log, progress) -> DesignRun:
         chosen_index = choose(config, front) if front else None
         judged = _judge(config, evaluations, front, sets, chosen_index, log)
         verification = _verify(config, evaluations, judged, sets["held_out"], out, log)
-        maps = _maps(config, evaluations, judged, log)
+        maps = _maps(judged, log)
     finally:
         evaluations.close()
     seconds = time.perf_counter() - started
@@ -248,7 +247,7 @@ def _verify(config, evaluations, judged, motions, out: Path, log) -> pd.DataFram
     return stored[stored["key"].isin(wanted)].drop(columns="key").reset_index(drop=True)
 
 
-def _maps(config, evaluations, judged, log) -> pd.DataFrame:
+def _maps(judged, log) -> pd.DataFrame:
     """In this process (a few seconds): a resumed search that finds every evaluation stored starts no cluster."""
     from mrptmd.validation.design.space import device_overrides
 
@@ -271,7 +270,3 @@ def _map(device: dict, form: dict | None) -> pd.DataFrame:
 
     form_value = DeviceForm(**form) if form else PUBLISHED
     return resonance_map(*MAP_GRID, p=parameter_vector(device), device=form_value, log=lambda *_: None)
-
-
-def facts_of(out: Path) -> dict:
-    return json.loads((Path(out) / "design_facts.json").read_text())

@@ -25,7 +25,7 @@ import numpy as np
 from mrptmd.validation.design import evaluate, metrics
 from mrptmd.validation.design.config import DesignConfig
 from mrptmd.validation.design.space import geometry_violation, paper_candidate
-from mrptmd.validation.design.store import Store, candidate_of, evaluation_key, per_motion, row_of
+from mrptmd.validation.design.store import Store, evaluation_key, per_motion, row_of
 
 FAILED = 1e6
 
@@ -130,14 +130,22 @@ class Evaluations:
         self.run_seconds += time.perf_counter() - started
 
 
+def spec_values(row: dict | None, candidate: dict, specs) -> dict[str, float]:
+    """Each objective or constraint spec's value for one stored evaluation; NaN for one that failed (or is missing)."""
+    if row is None or row["status"] != "ok":
+        return {spec: float("nan") for spec in specs}
+    quantities = {k: np.asarray(v) for k, v in per_motion(row).items() if k != "motions"}
+    return {spec: metrics.value_of(spec, quantities, candidate) for spec in specs}
+
+
 def objective_values(config: DesignConfig, candidate: dict, row: dict) -> tuple[np.ndarray, np.ndarray]:
     """(F, G) of one stored evaluation: objectives, then constraint values minus their limits and the geometry."""
     n_g = len(config.constraints) + 1
     if row["status"] != "ok":
         return np.full(len(config.objectives), FAILED), np.full(n_g, FAILED)
-    quantities = {k: np.asarray(v) for k, v in per_motion(row).items() if k != "motions"}
-    f = np.array([metrics.value_of(spec, quantities, candidate) for spec in config.objectives])
-    g = [metrics.value_of(spec, quantities, candidate) - limit for spec, limit in config.constraints]
+    values = spec_values(row, candidate, [*config.objectives, *(spec for spec, _ in config.constraints)])
+    f = np.array([values[spec] for spec in config.objectives])
+    g = [values[spec] - limit for spec, limit in config.constraints]
     g.append(geometry_violation(candidate))
     return f, np.array(g)
 
@@ -276,7 +284,3 @@ def choose(config: DesignConfig, front: list[dict]) -> int:
     if config.choose == "knee":
         return knee(values)
     return int(np.argmin(values[:, config.objectives.index(config.choose)]))
-
-
-def stored_candidate(row: dict) -> dict:
-    return candidate_of(row)

@@ -52,15 +52,11 @@ def _exact(value):
     return value
 
 
-def motion_identity(motion) -> str:
-    return motion.sha256
-
-
 def evaluation_key(candidate: dict, setting, motions: tuple, factor: float = 1.0) -> str:
     content = {
         "candidate": _exact(candidate),
         "setting": _exact(dataclasses.asdict(setting)),
-        "motions": [[motion_identity(m), repr(float(scale))] for m, scale in motions],
+        "motions": [[m.sha256, repr(float(scale))] for m, scale in motions],
         "factor": repr(float(factor)),
         "code": design_code_version(),
     }
