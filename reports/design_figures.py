@@ -38,6 +38,7 @@ SEARCHES = {"design": "the MR design search", "baseline": "the baseline search (
 SYSTEM_STYLES = {  # systems by the start of their name: marker, colour
     CHOSEN: ("*", "C0"),
     "best passive TMD": ("^", "C2"),
+    "closed-form TMD retuned": ("<", "C6"),  # before the plain closed form, whose name starts its own
     "closed-form TMD": ("v", "C4"),
     "paper device, STFT": ("s", "C3"),
     "paper device, passive": ("D", "C1"),

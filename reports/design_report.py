@@ -83,7 +83,14 @@ __all__ = ["FIGURES", "FILES", "OPTIONAL_FILES", "DesignFiles", "build_design_re
 VARIABLES = ("controller", "m_p", "l_p", "k_t", "c_GB", "r_i", "w_i", "r_o", "w_o", "gear", "current_a")
 TABLE_WIDTH = 8  # columns a table shows beside its key columns before it is split (a laptop screen's worth)
 YES_NO = ("chosen", "feasible", "converged", "search_converged")  # the files' boolean columns
-FINDING_WORDS = {"better": "better", "worse": "worse", "no difference beyond the scatter": "no difference"}
+FINDING_WORDS = {
+    "better": "better",
+    "worse": "worse",
+    "equivalent": "equivalent",
+    "no difference beyond the scatter": "no difference",
+}
+# The verdict the summary leads with: against the stronger passive TMD of each cell, else the searched one's.
+HEADLINE_VERDICTS = ("verdict_passive", "verdict")
 
 
 def _held_out_count(files: DesignFiles):
@@ -119,6 +126,10 @@ def _cell_place(cell: dict) -> str:
     return f"the {cell['level']} level in the {cell['scenario']} building"
 
 
+def headline_key(files: DesignFiles) -> str:
+    return next((k for k in HEADLINE_VERDICTS if (files.facts.get(k) or {}).get("objectives")), "verdict")
+
+
 def verdict_sentence(files: DesignFiles, key: str = "verdict") -> str:
     """The verdict of design_facts.json's ``key`` in one sentence: where the MR design is better or worse than the
     system it was judged against, beyond the scatter of the motions and the seeds."""
@@ -142,8 +153,14 @@ def verdict_sentence(files: DesignFiles, key: str = "verdict") -> str:
                 out.append(f"the {spec_words(objective['spec'])} at {listed(places)}")
         return out
 
-    better, worse = where("better"), where("worse")
-    rest = sum(c["finding"] not in ("better", "worse") for _, c in cells)
+    better, worse, equivalent = where("better"), where("worse"), where("equivalent")
+    rest = sum(c["finding"] not in ("better", "worse", "equivalent") for _, c in cells)
+    margin = verdict.get("equivalence_margin_pp")
+    alike = (
+        f"; equivalent (within +-{margin:g} points, the seed scatter too) in {', and in '.join(equivalent)}"
+        if equivalent and margin is not None
+        else ""
+    )
     head = (
         f"Verdict against the {against}, on the {_held_out_count(files)} held-out motions, in "
         f"{plural(len(cells), 'objective-cell')} ({plural(len(objectives), 'objective')} x "
@@ -152,40 +169,14 @@ def verdict_sentence(files: DesignFiles, key: str = "verdict") -> str:
     if not better and not worse:
         return (
             f"{head}: the MR design is neither better nor worse beyond the scatter of the motions and the seeds in "
-            "any of them."
+            f"any of them{alike}."
         )
     found = [
         f"better beyond the scatter in {', and in '.join(better)}" if better else "better nowhere",
         f"worse beyond the scatter in {', and in '.join(worse)}" if worse else "worse nowhere",
     ]
     same = f"; no difference beyond the scatter in the other {rest}" if rest else ""
-    return f"{head}: the MR design is {'; '.join(found)}{same}."
-
-
-def verdict_details(files: DesignFiles, key: str = "verdict") -> list[str]:
-    """Per objective, in words: each cell's two reductions, their difference with its interval, the finding."""
-    verdict = files.facts.get(key) or {}
-    # the system's name without its mass and source (said in the sentence before): "best passive TMD"
-    against = system_label(verdict.get("against") or "the other system").split(",")[0]
-    confidence = 100 * float(verdict.get("confidence", math.nan))
-    out = []
-    for objective in verdict.get("objectives") or []:
-        words = spec_words(objective["spec"])
-        parts = []
-        for cell in objective["cells"]:
-            low, high = cell["interval_pp"]
-            title = cell_words(cell["level"], cell["scenario"])
-            parts.append(
-                f"{title[0].upper()}{title[1:]}: MR design {cell['ours_reduction_pct']:.1f} %, {against} "
-                f"{cell['theirs_reduction_pct']:.1f} %, difference {cell['difference_pp']:+.1f} points "
-                f"({confidence:.0f} % interval {low:+.1f} to {high:+.1f}; seed scatter "
-                f"{cell.get('seed_scatter_pp', objective['seed_scatter_pp']):.1f}): {cell['finding']}."
-            )
-        out.append(
-            f"{words[0].upper()}{words[1:]}, its reduction over no TMD against the {against} (seed scatter up to "
-            f"{objective['seed_scatter_pp']:.1f} points). " + " ".join(parts)
-        )
-    return out
+    return f"{head}: the MR design is {'; '.join(found)}{alike}{same}."
 
 
 def verdict_rule(files: DesignFiles) -> str:
@@ -196,9 +187,13 @@ def verdict_rule(files: DesignFiles) -> str:
         "percentage points (positive: the MR design reduces more), with a paired bootstrap interval "
         f"({confidence:.0f} %, {verdict.get('resamples', '?')} resamples of the held-out motions, the same motions "
         "for both systems). A cell is better or worse only where the interval excludes zero and the difference "
-        "exceeds the seed scatter (the spread of the seeds' own choices on the held-out motions, in that cell); else "
-        "there is no "
-        "difference beyond the scatter."
+        "exceeds the seed scatter (the spread of the seeds' own choices on the held-out motions, in that cell). It is "
+        "equivalent where the interval and the seed scatter both lie within "
+        f"+-{verdict.get('equivalence_margin_pp', 2):g} points (equivalence_margin: two one-sided tests at 5 % "
+        "each); else there is no difference beyond the scatter, which is not the same as none. The stronger "
+        "passive TMD is, in each cell, whichever of the searched "
+        "and the closed-form TMD reduces more on the held-out motions, so the MR design is better only where it is "
+        "better than both."
     )
 
 
@@ -214,6 +209,7 @@ def verdict_table(files: DesignFiles, key: str = "verdict") -> pd.DataFrame:
                     "objective": spec_words(objective["spec"]),
                     "level": cell["level"],
                     "building": cell["scenario"],
+                    **({"against": _short_system(cell["against"])} if "against" in cell else {}),
                     "MR design's reduction [%]": cell["ours_reduction_pct"],
                     "its reduction [%]": cell["theirs_reduction_pct"],
                     "difference [points]": cell["difference_pp"],
@@ -223,6 +219,11 @@ def verdict_table(files: DesignFiles, key: str = "verdict") -> pd.DataFrame:
                 }
             )
     return pd.DataFrame(rows)
+
+
+def _short_system(name: str) -> str:
+    """A system's name without its mass and source: "best passive TMD", "closed-form TMD"."""
+    return system_label(name).split(",")[0]
 
 
 # ----------------------------------------------------------------------------------------------------- the summary
@@ -337,6 +338,19 @@ def first_modes_paragraph(files: DesignFiles) -> str:
             f"(its first mode {number(tuning.get('f_1_hz'), 4)} Hz: the "
             + (f"{number(mass, 3)} kg pendulum" if mass is not None else "pendulum")
             + " taken off, its device's frame kept), as Warburton's optimum defines it."
+        )
+    retuned = f.get("retuned_tmd_tunings") or {}
+    if retuned:
+        parts = [
+            f"{_short_system(name).replace('closed-form TMD retuned to the ', '')} (its first mode "
+            f"{number(t.get('f_1_hz'), 4)} Hz, the TMD at {number(t.get('f_tmd_hz'), 4)} Hz)"
+            for name, t in retuned.items()
+        ]
+        text += (
+            " Every device is tuned to the nominal building, the one [building] gives, and meets the others as "
+            "built: a building is seldom known better before it is built. What that costs is shown by the same closed "
+            "form retuned to " + listed(parts) + ": a designer who knew that building. In that building's cells the "
+            "retuned TMD's lead over the nominal closed form is the price of designing for the nominal building."
         )
     return text
 
@@ -725,11 +739,14 @@ def _caption(text: str, name: str) -> str:
 
 def _summary(doc: Document, files: DesignFiles) -> None:
     doc.heading("Summary")
-    doc.paragraph(verdict_sentence(files))
-    for text in verdict_details(files):
-        doc.paragraph(text)
-    if files.facts.get("verdict_closed_form"):
-        doc.paragraph(verdict_sentence(files, "verdict_closed_form"))
+    headline = headline_key(files)
+    doc.paragraph(verdict_sentence(files, headline))
+    table = verdict_table(files, headline)
+    if not table.empty:
+        doc.table(table, digits=3)
+    for key in ("verdict", "verdict_closed_form"):
+        if key != headline and files.facts.get(key):
+            doc.paragraph(verdict_sentence(files, key))
     doc.paragraph(chosen_paragraph(files))
     doc.paragraph(cells_paragraph(files))
     doc.paragraph(search_paragraph(files))
@@ -931,7 +948,10 @@ def _tables_section(doc: Document, files: DesignFiles) -> None:
     for key in ("verdict", "verdict_closed_form"):
         table = verdict_table(files, key)
         if not table.empty:
-            doc.paragraph(f"Against the {system_label(facts[key]['against'])} (its reduction in the fifth column):")
+            doc.paragraph(
+                f"Against the {system_label(facts[key]['against'])} (its reduction in the column after the MR "
+                "design's):"
+            )
             doc.table(table, digits=3)
     doc.heading("Every system, aggregated over the cells", 3)
     doc.paragraph(

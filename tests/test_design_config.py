@@ -93,6 +93,12 @@ HOSTILE = [
         ["[design] tolerance = 1:", "a share in (0, 1)"],
     ),
     (
+        "an equivalence margin of nothing (no difference could ever be shown too small to matter)",
+        _text("equivalence_margin = 0\n"),
+        None,
+        ["[design] equivalence_margin = 0:", "percentage points of a reduction in (0, 100]"],
+    ),
+    (
         "patience past the generations",
         _generations(4, "patience = 10\n"),
         None,
@@ -377,7 +383,7 @@ def test_the_limits_let_through_what_is_inside_them(tmp_path):
         "detuning = [1.0]", "detuning = [0.8, 1.0, 4.5]"
     )
     text = _text(
-        "tolerance = 0.999\npatience = 10\nmin_generations = 11\n",
+        "tolerance = 0.999\npatience = 10\nmin_generations = 11\nequivalence_margin = 100\n",
         base=base,
         baseline="search = true\ngenerations = 11\n",
         # Just inside the limits of the smallest record (coarse.txt, 0.2 g) and the largest (strong.txt, 0.6 g).
@@ -392,6 +398,7 @@ def test_the_limits_let_through_what_is_inside_them(tmp_path):
     config = load_design(path)
     assert [s.name for s in config.scenarios] == ["nominal", "softer", "calibrated"]
     assert config.scenarios[2].setting.first_mode_hz == pytest.approx(CALIBRATED["f_1_hz"], rel=1e-9)
+    assert config.equivalence_margin == 100.0
     assert config.tolerance == 0.999 and config.detuning == (0.8, 1.0, 4.5) and len(config.levels) == 2
 
 

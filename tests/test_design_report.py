@@ -30,6 +30,7 @@ from mrptmd.validation.design import comparators, metrics, outputs
 from mrptmd.validation.design.config import load_design
 from mrptmd.validation.design.evaluate import Evaluation
 from mrptmd.validation.design.run import PAPER_CURRENTS_A, PAPER_SPRING_FACTORS, baseline_config
+from mrptmd.validation.design.run import judged_systems as run_systems
 from mrptmd.validation.design.search import SearchResult, choose, objective_values, pareto
 from mrptmd.validation.design.space import paper_candidate
 from mrptmd.validation.design.store import row_of
@@ -46,6 +47,8 @@ THRESHOLD = 0.004
 CHOSEN_RATIOS = {"design/nominal": 0.40, "maximum/nominal": 0.60, "design/softer": 0.50, "maximum/softer": 0.50}
 TMD_RATIOS = dict.fromkeys(CHOSEN_RATIOS, 0.50)
 CLOSED_FORM_RATIOS = dict.fromkeys(CHOSEN_RATIOS, 0.55)
+# The closed form retuned to the softer building: better than the nominal one there, worse where it was tuned.
+RETUNED_RATIOS = {"design/nominal": 0.58, "maximum/nominal": 0.58, "design/softer": 0.45, "maximum/softer": 0.45}
 PAPER_RATIOS = dict.fromkeys(CHOSEN_RATIOS, 0.95)
 RATIO_QUANTITIES = ("rms_disp_top", "peak_disp_top", "peak_drift", "peak_acc", "rms_acc_top")
 # The trade-off along a front: t in [-1, 1] moves the displacement up and the drift down.
@@ -233,9 +236,7 @@ def write_output(
     chosen = front[chosen_index]["candidate"] if front else None
     mass, length = (chosen["m_p"], chosen["l_p"]) if chosen else (1.75, 0.07)
     baseline = None
-    systems = {}
     if chosen is not None:
-        systems["chosen design"] = chosen
         derived = baseline_config(config, mass)
         # two passive TMDs of the chosen mass, the first the baseline's knee (a front of two: the first is nearest)
         tmds = [
@@ -255,13 +256,14 @@ def write_output(
             "chosen_index": index,
             "chosen": base_front[index]["candidate"],
         }
-        systems[f"best passive TMD, {mass:.3g} kg (same search)"] = baseline["chosen"]
-    systems[f"closed-form TMD, {mass:.3g} kg (Warburton, ground acceleration)"] = comparators.passive_tmd(
-        config.setting, mass, length
-    )
-    systems.update(comparators.paper_systems())
+    systems = run_systems(config, chosen, baseline)
     bare = {name: {k: v for k, v in s.items() if k != "tuning"} for name, s in systems.items()}
-    ratios = {"chosen design": CHOSEN_RATIOS, "best passive TMD": TMD_RATIOS, "closed-form TMD": CLOSED_FORM_RATIOS}
+    ratios = {
+        "chosen design": CHOSEN_RATIOS,
+        "best passive TMD": TMD_RATIOS,
+        outputs.RETUNED: RETUNED_RATIOS,
+        "closed-form TMD": CLOSED_FORM_RATIOS,
+    }
     compared = {}
     for set_name, motions in (("design", DESIGN_MOTIONS), ("held_out", HELD_OUT)):
         compared[set_name] = {}
@@ -380,17 +382,33 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
     for spec in config.objectives:
         assert findings[(spec, "design", "nominal")] == "better"
         assert findings[(spec, "maximum", "nominal")] == "worse"
-        assert (
-            findings[(spec, "design", "softer")]
-            == findings[(spec, "maximum", "softer")]
-            == ("no difference beyond the scatter")
-        )
+        # the same made-up ratio for both: a difference of nothing, shown to be within the margin
+        assert findings[(spec, "design", "softer")] == findings[(spec, "maximum", "softer")] == "equivalent"
     html = design_report.build_design_report(out).read_text()
     summary = _section(html, "summary")
     assert html.index("Contents") < html.index('id="summary"') < html.index("<figure>")
-    sentence = _words(design_report.verdict_sentence(read_design(out)))
-    # the verdict is the summary's first sentence
-    assert summary.index("<p>") + 3 == summary.index(sentence)
+    files = read_design(out)
+    headline = _words(design_report.verdict_sentence(files, "verdict_passive"))
+    # the verdict against the stronger passive TMD of each cell is the summary's first sentence
+    assert summary.index("<p>") + 3 == summary.index(headline)
+    assert (
+        f"Verdict against the {outputs.STRONGER_PASSIVE}, on the 4 held-out motions, in 8 objective-cells" in headline
+    )
+    # in each cell, the passive TMD judged against is the one that reduces more (the searched one's 0.50 beats the
+    # closed form's 0.55 in every cell of the made-up answers)
+    merged = facts["verdict_passive"]["objectives"]
+    for searched, closed, both in zip(
+        facts["verdict"]["objectives"], facts["verdict_closed_form"]["objectives"], merged, strict=True
+    ):
+        for a, b, cell in zip(searched["cells"], closed["cells"], both["cells"], strict=True):
+            stronger = a if a["difference_pp"] <= b["difference_pp"] else b
+            assert cell["difference_pp"] == stronger["difference_pp"] and cell["finding"] == stronger["finding"]
+            assert cell["against"] == facts["verdict"]["against"]
+            # the summary's table: each cell's interval and finding
+            low, high = cell["interval_pp"]
+            assert f"{low:+.1f} to {high:+.1f}" in summary
+    sentence = _words(design_report.verdict_sentence(files))
+    assert sentence in summary
     against = facts["verdict"]["against"]
     assert f"Verdict against the {against}, on the 4 held-out motions, in 8 objective-cells" in sentence
     better = ", and in ".join(
@@ -402,20 +420,15 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
         "worse beyond the scatter in the median 5th-floor RMS displacement at the maximum level in the nominal"
         in sentence
     )
-    assert sentence.endswith("no difference beyond the scatter in the other 4.")
-    # every cell's two reductions, the difference, its interval and the seed scatter, as the facts give them
+    assert (
+        "; equivalent (within +-2 points, the seed scatter too) in the median 5th-floor RMS displacement at "
+        in sentence
+    )
+    # every cell of the 8 is better, worse or equivalent: none is left undecided
+    assert sentence.endswith("at the design level in the softer building and the maximum level in the softer building.")
+    assert "no difference beyond the scatter in the other" not in sentence
     for objective in facts["verdict"]["objectives"]:
-        assert f"(seed scatter up to {objective['seed_scatter_pp']:.1f} points)" in summary
         for cell in objective["cells"]:
-            low, high = cell["interval_pp"]
-            title = f"{cell['level'].capitalize()} level, {cell['scenario']} building"
-            expected = (
-                f"{title}: MR design {cell['ours_reduction_pct']:.1f} %, best passive TMD "
-                f"{cell['theirs_reduction_pct']:.1f} %, difference {cell['difference_pp']:+.1f} points "
-                f"(90 % interval {low:+.1f} to {high:+.1f}; seed scatter {cell['seed_scatter_pp']:.1f}): "
-                f"{cell['finding']}."
-            )
-            assert expected in summary, expected
             # the difference is the two reductions' (the facts are consistent with themselves)
             assert cell["difference_pp"] == pytest.approx(cell["ours_reduction_pct"] - cell["theirs_reduction_pct"])
     # the closed form's verdict too: the chosen design (0.40-0.60) against its 0.55 everywhere
@@ -658,7 +671,7 @@ def test_the_frequency_responses_are_drawn_per_system_and_their_peaks_named_from
 
     designs = list(dict.fromkeys(peaks["design"]))
     tmds = [d for d in designs if d.startswith(("best passive TMD", "closed-form TMD"))]
-    assert len(designs) == 5 and len(tmds) == 2  # every compared system's pendulum moved
+    assert len(designs) == 6 and len(tmds) == 3  # every compared system's pendulum moved (the retuned TMD too)
     assert f"without a TMD {peak(designs[0], 'no_tmd')};" in section
     for design in designs:
         name = _words(design_report.system_label(design))
@@ -673,7 +686,10 @@ def test_the_frequency_responses_are_drawn_per_system_and_their_peaks_named_from
             # how it was linearised: the stroke and the current it was taken at, the swing against the yield
             assert f"the {name} at {row['stroke_mm']:.3g} mm and {row['current_a']:.3g} A, a swing of" in section
             assert f"{np.degrees(row['theta_amplitude_rad']):.3g} deg against its yield angle" in section
-    assert "The best passive TMD and the closed-form TMD are passive TMDs, their dampers locked" in section
+    assert (
+        "The best passive TMD, the closed-form TMD and the closed-form TMD retuned to the softer building are passive "
+        "TMDs, their dampers locked" in section
+    )
     # the figure: a panel per system, the chosen first; in each the file's curves, a TMD without an MR model
     drawn = _Drawn(monkeypatch, design_response_figures)
     design_response_figures.frequency_figure(files, out / "frequency.png")
@@ -694,7 +710,9 @@ def test_the_frequency_responses_are_drawn_per_system_and_their_peaks_named_from
             assert np.allclose(lines[label].get_ydata(), curve["magnitude"])
     # the peaks' table: the no-TMD building once, then each system's models
     table = design_practice.peaks_table(files)
-    assert list(table["model of the building"]).count("no TMD") == 1 and len(table) == 1 + 2 * 3 + 2
+    assert (
+        list(table["model of the building"]).count("no TMD") == 1 and len(table) == 1 + 2 * 3 + 3
+    )  # three MR devices (two models each), three TMDs
 
 
 def test_a_search_whose_frequency_files_are_absent_says_so_and_still_draws_every_figure(tmp_path, config):

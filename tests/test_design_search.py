@@ -116,11 +116,41 @@ def test_the_paired_bootstrap_finds_a_shift_and_not_noise():
     shifted = theirs - 0.05 + rng.normal(0.0, 0.01, 40)  # ours about 5 points better on every motion
     difference, low, high = verdict.paired_difference(shifted, theirs, "p50", np.random.default_rng(0))
     assert difference == pytest.approx(5.0, abs=1.0) and 0 < low < difference < high
-    assert verdict.finding(difference, low, high, scatter=1.0) == "better"
-    assert verdict.finding(difference, low, high, scatter=6.0) == "no difference beyond the scatter"
+    assert verdict.finding(difference, low, high, scatter=1.0, margin=2.0) == "better"
+    assert verdict.finding(difference, low, high, scatter=6.0, margin=2.0) == "no difference beyond the scatter"
     noise = theirs[rng.permutation(40)]
     difference, low, high = verdict.paired_difference(noise, theirs, "p50", np.random.default_rng(0))
-    assert low < 0 < high and verdict.finding(difference, low, high, 0.0) == "no difference beyond the scatter"
+    assert low < 0 < high
+    assert verdict.finding(difference, low, high, 0.0, margin=2.0) == "no difference beyond the scatter"
+
+
+def test_equivalence_is_shown_only_within_the_margin_and_the_seed_scatter():
+    rng = np.random.default_rng(6)
+    theirs = rng.uniform(0.4, 0.8, 40)
+    alike = theirs + rng.normal(0.0, 0.002, 40)  # ours within a fraction of a point on every motion
+    difference, low, high = verdict.paired_difference(alike, theirs, "p50", np.random.default_rng(0))
+    assert -1.0 < low < high < 1.0
+    assert verdict.finding(difference, low, high, scatter=0.5, margin=2.0) == "equivalent"
+    # a seed scatter beyond the margin: another seed's design might differ by more than the margin
+    assert verdict.finding(difference, low, high, scatter=3.0, margin=2.0) == "no difference beyond the scatter"
+    assert verdict.finding(difference, low, high, scatter=0.5, margin=0.5) == "no difference beyond the scatter"
+
+
+def test_the_stronger_passive_tmd_of_each_cell_is_the_one_judged_against():
+    def one(against, differences, findings):
+        cells = [
+            {"scenario": "nominal", "level": lv, "difference_pp": d, "finding": f}
+            for lv, d, f in zip(("service", "design"), differences, findings, strict=True)
+        ]
+        return {"against": against, "objectives": [{"spec": "p50:rms_disp_top", "cells": cells}]}
+
+    searched = one("searched", [3.0, -0.5], ["better", "no difference beyond the scatter"])
+    closed = one("closed", [0.5, 1.0], ["no difference beyond the scatter", "better"])
+    merged = verdict.against_stronger(searched, closed, "the stronger passive TMD")
+    cells = merged["objectives"][0]["cells"]
+    assert [c["against"] for c in cells] == ["closed", "searched"]
+    assert [c["finding"] for c in cells] == ["no difference beyond the scatter"] * 2
+    assert "do not differ" in merged["summary"]
 
 
 SPRING_SEARCH = """\

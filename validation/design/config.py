@@ -15,6 +15,8 @@
     choose = "knee"                        # the design taken from the front: "knee" or one objective (smallest)
     fragility_scales = [0.5, 1.0, 1.5, 2.0, 3.0]    # held-out motions scaled, for the fragility curves
     drift_threshold = 0.004                # peak inter-storey drift ratio the fragility curves count
+    equivalence_margin = 2.0               # percentage points: the verdict's "equivalent" when the difference's
+                                           # interval and the seed scatter lie within it
 
     [constraints]                          # upper limits, each a statistic over the design motions, in every cell
     "max:pendulum_angle_deg" = 30.0
@@ -134,6 +136,7 @@ DESIGN_KEYS = (
     "patience",
     "min_generations",
     "detuning",
+    "equivalence_margin",
 )
 SCENARIO_KEYS = ("name", "f_1_factor", "zeta_factor", "f_1_hz", "zeta_1", "first_storey_ratio", "facts")
 BASELINE_KEYS = ("search", "population", "generations")
@@ -158,6 +161,7 @@ DEFAULTS = {
     "patience": 5,
     "min_generations": 8,
     "detuning": [0.8, 0.9, 1.0, 1.1, 1.2],
+    "equivalence_margin": 2.0,
 }
 BASELINE_DEFAULTS = {"search": True, "population": 16, "generations": 30}
 DEFAULT_LEVELS = {"design": 1.0}
@@ -249,6 +253,7 @@ class DesignConfig:
     min_generations: int = 8
     detuning: tuple[float, ...] = (0.8, 0.9, 1.0, 1.1, 1.2)
     baseline: Baseline = Baseline(True, 16, 30)
+    equivalence_margin: float = 2.0  # percentage points of a reduction
 
     @property
     def name(self) -> str:
@@ -370,6 +375,11 @@ def _design_table(path, data, problems) -> dict:
     if not _number_in(out["drift_threshold"], 0.0, 0.5):
         problems.append(
             f"{path}: [design] drift_threshold = {shown(out['drift_threshold'])}: a drift ratio in (0, 0.5]"
+        )
+    if not _number_in(out["equivalence_margin"], 0.0, 100.0):
+        problems.append(
+            f"{path}: [design] equivalence_margin = {shown(out['equivalence_margin'])}: percentage points of a "
+            "reduction in (0, 100]"
         )
     return out
 
@@ -1150,6 +1160,7 @@ def load_design(path: str | Path, generations: int | None = None) -> DesignConfi
         design["min_generations"],
         tuple(float(r) for r in design["detuning"]),
         baseline,
+        float(design["equivalence_margin"]),
     )
 
 

@@ -433,12 +433,18 @@ def _rank_correlation(config, pareto: pd.DataFrame) -> dict[str, float | None]:
     return out
 
 
+# The closed form tuned to another scenario's building than the nominal one (named after it).
+RETUNED = "closed-form TMD retuned to the"
+# In each cell, the better of the searched and the closed-form passive TMD on the held-out motions.
+STRONGER_PASSIVE = "stronger passive TMD of the same mass (searched or closed-form, cell by cell)"
+
+
 def _baseline_name(judged) -> str | None:
     return next((n for n in judged["systems"] if n.startswith("best passive TMD")), None)
 
 
 def _closed_form_name(judged) -> str:
-    return next(n for n in judged["systems"] if n.startswith("closed-form TMD"))
+    return next(n for n in judged["systems"] if n.startswith("closed-form TMD,"))
 
 
 def write_all(
@@ -548,6 +554,9 @@ def write_all(
         "front_size": len(front),
         "front_activity": _front_activity(config, front),
         "closed_form_tmd_tuning": closed_form["tuning"],
+        "retuned_tmd_tunings": {
+            name: system["tuning"] for name, system in judged["systems"].items() if name.startswith(RETUNED)
+        },
         "closed_form_tmd": _closed_form_name(judged),
         "baseline": _baseline_name(judged),
         "drift_threshold": config.drift_threshold,
@@ -575,6 +584,9 @@ def write_all(
         facts["front_rank_correlation"] = _rank_correlation(config, pareto)
         facts["verdict"] = verdict.verdict(config, judged, "chosen design", _baseline_name(judged))
         facts["verdict_closed_form"] = verdict.verdict(config, judged, "chosen design", _closed_form_name(judged))
+        facts["verdict_passive"] = verdict.against_stronger(
+            facts["verdict"], facts["verdict_closed_form"], STRONGER_PASSIVE
+        )
     facts = _finite(facts)
     (out / "design_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True) + "\n")
     return facts

@@ -254,9 +254,10 @@ def seed_fronts(config, results) -> dict[int, list[dict]]:
     return {r.seed: pareto(config, [r]) for r in results}
 
 
-def _systems(config: DesignConfig, chosen: dict | None, baseline: dict | None) -> dict[str, dict]:
+def judged_systems(config: DesignConfig, chosen: dict | None, baseline: dict | None) -> dict[str, dict]:
     """The systems the chosen design is judged beside: the best passive TMD of its mass by the same search,
-    Warburton's closed-form TMD for ground acceleration, and the paper's device."""
+    Warburton's closed-form TMD for ground acceleration (tuned to the nominal building, and retuned to each other
+    scenario's), and the paper's device."""
     systems = {}
     if chosen is not None:
         systems["chosen design"] = chosen
@@ -266,6 +267,12 @@ def _systems(config: DesignConfig, chosen: dict | None, baseline: dict | None) -
     systems[f"closed-form TMD, {mass:.3g} kg (Warburton, ground acceleration)"] = comparators.passive_tmd(
         config.setting, mass, length
     )
+    # What tuning to the wrong building costs: the same closed form tuned to each other scenario's building
+    # (a designer who knew it), judged in every cell as the others are.
+    for scenario in config.scenarios[1:]:
+        systems[f"{outputs.RETUNED} {scenario.name} building, {mass:.3g} kg"] = comparators.passive_tmd(
+            scenario.setting, mass, length
+        )
     systems.update(comparators.paper_systems())
     return systems
 
@@ -286,7 +293,7 @@ def _judge(config, evaluations, front, sets, chosen_index, results, baseline, lo
         baseline_held = evaluations.rows(
             [e["candidate"] for e in baseline["front"]], "held_out", sets["held_out"], "held-out baseline front: "
         )
-    systems = _systems(config, chosen, baseline)
+    systems = judged_systems(config, chosen, baseline)
     bare = {name: {k: v for k, v in s.items() if k != "tuning"} for name, s in systems.items()}
     compared = {}
     for set_name in ("design", "held_out"):

@@ -5,7 +5,12 @@ For each ratio objective and each cell, the difference of the two systems' reduc
 percentage points (positive: the MR design reduces more), with a paired bootstrap interval over the held-out
 motions (the same motions resampled for both, so the motions' shared difficulty cancels). A finding is "better" or
 "worse" only where the interval excludes zero and the difference exceeds the seed scatter (the spread of the
-seeds' own choices on the held-out motions in the same cell); else "no difference beyond the scatter".
+seeds' own choices on the held-out motions in the same cell); "equivalent" where the interval and the seed scatter
+lie within the config's equivalence margin (two one-sided tests at 5 % each, as the 90 % interval gives them: a
+difference too small to matter, shown, not merely not found); else "no difference beyond the scatter".
+
+The passive TMD a design must beat is the stronger of two in each cell: the one the same search found and
+Warburton's closed form (``against_stronger``): an MR design is better only where it is better than both.
 """
 
 from __future__ import annotations
@@ -51,11 +56,16 @@ def seed_scatter(config, judged, spec: str) -> dict[str, float]:
     return out
 
 
-def finding(difference: float, low: float, high: float, scatter: float) -> str:
+FINDINGS = ("better", "worse", "equivalent", "no difference beyond the scatter")
+
+
+def finding(difference: float, low: float, high: float, scatter: float, margin: float) -> str:
     if low > 0 and difference > scatter:
         return "better"
     if high < 0 and -difference > scatter:
         return "worse"
+    if -margin < low and high < margin and scatter < margin:
+        return "equivalent"
     return "no difference beyond the scatter"
 
 
@@ -78,7 +88,7 @@ def verdict(config, judged, ours: str, theirs: str | None) -> dict:
         for cell in config.cells:
             a, b = mine[cell.label][quantity], other[cell.label][quantity]
             difference, low, high = paired_difference(a, b, statistic, rng)
-            found = finding(difference, low, high, scatter[cell.label])
+            found = finding(difference, low, high, scatter[cell.label], config.equivalence_margin)
             cells.append(
                 {
                     "scenario": cell.scenario,
@@ -94,18 +104,44 @@ def verdict(config, judged, ours: str, theirs: str | None) -> dict:
             place = f"{cell.level}/{cell.scenario}"
             (better if found == "better" else worse if found == "worse" else []).append(f"{spec} at {place}")
         objectives.append({"spec": spec, "seed_scatter_pp": max(scatter.values(), default=0.0), "cells": cells})
-    if better and not worse:
-        summary = f"the MR design beats {theirs} beyond the scatter in {', '.join(better)}, and loses nowhere"
-    elif better:
-        summary = f"the MR design beats {theirs} in {', '.join(better)}, and loses in {', '.join(worse)}"
-    elif worse:
-        summary = f"the MR design beats {theirs} nowhere beyond the scatter, and loses in {', '.join(worse)}"
-    else:
-        summary = f"the MR design and {theirs} do not differ beyond the scatter of the motions and the seeds"
     return {
         "against": theirs,
         "confidence": CONFIDENCE,
         "resamples": RESAMPLES,
+        "equivalence_margin_pp": config.equivalence_margin,
         "objectives": objectives,
-        "summary": summary,
+        "summary": _summary(theirs, better, worse),
     }
+
+
+def _summary(theirs: str, better: list[str], worse: list[str]) -> str:
+    if better and not worse:
+        return f"the MR design beats {theirs} beyond the scatter in {', '.join(better)}, and loses nowhere"
+    if better:
+        return f"the MR design beats {theirs} in {', '.join(better)}, and loses in {', '.join(worse)}"
+    if worse:
+        return f"the MR design beats {theirs} nowhere beyond the scatter, and loses in {', '.join(worse)}"
+    return f"the MR design and {theirs} do not differ beyond the scatter of the motions and the seeds"
+
+
+def against_stronger(first: dict, second: dict, name: str) -> dict:
+    """Two verdicts of the same design against two passive TMDs merged cell by cell: in each cell the passive TMD
+    that reduces more on the held-out motions (the smaller difference) is the one judged against, so a cell is
+    "better" only where the MR design is better than both. Each cell says which it was (``against``)."""
+    if not first.get("objectives") or not second.get("objectives"):
+        return first if first.get("objectives") else second
+    objectives, better, worse = [], [], []
+    for a, b in zip(first["objectives"], second["objectives"], strict=True):
+        cells = []
+        for cell_a, cell_b in zip(a["cells"], b["cells"], strict=True):
+            cell, against = (cell_a, first["against"])
+            if cell_b["difference_pp"] < cell_a["difference_pp"]:
+                cell, against = (cell_b, second["against"])
+            cells.append({**cell, "against": against})
+            place = f"{cell['level']}/{cell['scenario']}"
+            if cell["finding"] == "better":
+                better.append(f"{a['spec']} at {place}")
+            elif cell["finding"] == "worse":
+                worse.append(f"{a['spec']} at {place}")
+        objectives.append({**a, "cells": cells})
+    return {**first, "against": name, "objectives": objectives, "summary": _summary(name, better, worse)}
