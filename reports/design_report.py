@@ -288,7 +288,32 @@ def chosen_paragraph(files: DesignFiles) -> str:
     baseline = f.get("baseline")
     if baseline and files.comparator(baseline) is not None:
         text += f" The stroke of the {system_label(baseline)}: {stroke_words(files, baseline)}."
-    return text + still_current(files)
+    return text + optimism_sentence(files) + still_current(files)
+
+
+def optimism_sentence(files: DesignFiles) -> str:
+    """The chosen design's objectives on the motions that chose it beside the held-out ones: the first are the
+    optimistic ones (the best of many candidates on few motions), the second the ones to quote."""
+    chosen = files.pareto[truthy(files.pareto["chosen"])] if "chosen" in files.pareto else files.pareto.iloc[0:0]
+    if chosen.empty:
+        return ""
+    row = chosen.iloc[0]
+    parts = []
+    for spec in files.facts.get("objectives", []):
+        design, held = row.get(f"design {spec}"), row.get(f"held_out {spec}")
+        if design is None or held is None:
+            continue
+        parts.append(
+            f"the {spec_words(spec)} {100 * (1 - design):.1f} % on the design motions, "
+            f"{100 * (1 - held):.1f} % held out"
+        )
+    if not parts:
+        return ""
+    return (
+        " Its reductions over no TMD, aggregated over the cells: " + "; ".join(parts) + ". The design motions chose "
+        "it among every candidate asked, so their numbers are optimistic; the held-out ones (other motions, other "
+        "sites, records) are the ones to quote."
+    )
 
 
 def still_current(files: DesignFiles) -> str:

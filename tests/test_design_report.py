@@ -453,6 +453,13 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
     assert held["max:pendulum_stroke_mm"] == pytest.approx(
         LENGTH_MM * np.sin(np.radians(held["max:pendulum_angle_deg"]))
     )
+    # the chosen design on the motions that chose it beside the held-out ones, from pareto.csv
+    row = pd.read_csv(out / "pareto.csv").query("chosen").iloc[0]
+    spec = "p50:rms_disp_top"
+    assert (
+        f"the median 5th-floor RMS displacement {100 * (1 - row[f'design {spec}']):.1f} % on the design motions, "
+        f"{100 * (1 - row[f'held_out {spec}']):.1f} % held out" in summary
+    )
     # the levels, buildings and how they are aggregated
     assert "2 intensity levels (design (motions x 1, weight 1) and maximum (motions x 2, weight 1))" in summary
     assert "softer (first mode 3.796 Hz)" in summary and facts["aggregation"] in summary
