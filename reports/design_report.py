@@ -221,6 +221,26 @@ def verdict_table(files: DesignFiles, key: str = "verdict") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def verdict_grid(files: DesignFiles, key: str) -> pd.DataFrame:
+    """The verdict at a glance: a row per level and building, a column per objective holding the difference
+    [points] with its interval and the finding (and which passive TMD it was judged against, where that varies by
+    cell); every number is the facts' (``verdict_table`` has each in its own column)."""
+    verdict = files.facts.get(key) or {}
+    rows: dict[tuple[str, str], dict] = {}
+    for objective in verdict.get("objectives") or []:
+        for cell in objective["cells"]:
+            low, high = cell["interval_pp"]
+            row = rows.setdefault(
+                (cell["level"], cell["scenario"]), {"level": cell["level"], "building": cell["scenario"]}
+            )
+            against = f", against the {_short_system(cell['against'])}" if "against" in cell else ""
+            row[f"{spec_words(objective['spec'])}: MR minus passive [points]"] = (
+                f"{cell['difference_pp']:+.1f} ({low:+.1f} to {high:+.1f}): "
+                f"{FINDING_WORDS.get(cell['finding'], cell['finding'])}{against}"
+            )
+    return pd.DataFrame(list(rows.values()))
+
+
 def _short_system(name: str) -> str:
     """A system's name without its mass and source: "best passive TMD", "closed-form TMD"."""
     return system_label(name).split(",")[0]
@@ -418,8 +438,9 @@ def search_paragraph(files: DesignFiles) -> str:
     return text
 
 
-def convergence_sentence(files: DesignFiles) -> str:
-    """Whether each search's seeds converged, plainly ("not converged" where one stopped at its cap)."""
+def convergence_sentence(files: DesignFiles, with_asked: bool = True) -> str:
+    """Whether each search's seeds converged, plainly ("not converged" where one stopped at its cap); with the
+    controllers asked per generation unless ``with_asked`` is False (the summary's short form)."""
     lines = convergence_lines(files)
     rule = files.facts.get("stopping_rule") or {}
     if not lines:
@@ -442,7 +463,7 @@ def convergence_sentence(files: DesignFiles) -> str:
         f"the hypervolume of the feasible front grew by less than {number(rule.get('tolerance'), 3)} of itself over "
         f"the last {rule.get('patience', '?')} generations, after at least {rule.get('min_generations', '?')}"
     )
-    asked = asked_sentence(files)
+    asked = asked_sentence(files) if with_asked else ""
     return (
         f"Convergence (the stopping rule: {how}). " + " ".join(parts) + " " + verdict + (f" {asked}" if asked else "")
     )
@@ -766,16 +787,16 @@ def _summary(doc: Document, files: DesignFiles) -> None:
     doc.heading("Summary")
     headline = headline_key(files)
     doc.paragraph(verdict_sentence(files, headline))
-    table = verdict_table(files, headline)
-    if not table.empty:
-        doc.table(table, digits=3)
+    grid = verdict_grid(files, headline)
+    if not grid.empty:
+        doc.table(grid)
     for key in ("verdict", "verdict_closed_form"):
         if key != headline and files.facts.get(key):
             doc.paragraph(verdict_sentence(files, key))
     doc.paragraph(chosen_paragraph(files))
     doc.paragraph(cells_paragraph(files))
     doc.paragraph(search_paragraph(files))
-    doc.paragraph(convergence_sentence(files))
+    doc.paragraph(convergence_sentence(files, with_asked=False))
     ranks = rank_sentence(files)
     if ranks:
         doc.paragraph(ranks)

@@ -811,6 +811,8 @@ def test_the_controllers_asked_per_generation_are_counted_from_convergence_csv_a
         # the amplitude-aware candidate of generation 1 is the only one: it dies out
         assert f"the amplitude-aware controller died out in seed {seed} (asked none from generation 2 on)" in html
     assert "Controllers asked per generation by the MR search" in _section(html, "convergence")
+    # the summary says whether each seed converged; the per-generation counts are the convergence section's
+    assert "Controllers asked per generation" not in _section(html, "summary")
     assert (
         design_practice._died_out(3, [1, 2, 3], "stft", [0, 0, 0])
         == "seed 3 never asked the STFT (the paper's Eq. 24) controller"
