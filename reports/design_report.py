@@ -189,11 +189,11 @@ def verdict_rule(files: DesignFiles) -> str:
         "for both systems). A cell is better or worse only where the interval excludes zero and the difference "
         "exceeds the seed scatter (the spread of the seeds' own choices on the held-out motions, in that cell). It is "
         "equivalent where the interval and the seed scatter both lie within "
-        f"+-{verdict.get('equivalence_margin_pp', 2):g} points (equivalence_margin: two one-sided tests at 5 % "
-        "each); else there is no difference beyond the scatter, which is not the same as none. The stronger "
-        "passive TMD is, in each cell, whichever of the searched "
-        "and the closed-form TMD reduces more on the held-out motions, so the MR design is better only where it is "
-        "better than both."
+        f"+-{verdict.get('equivalence_margin_pp', 2):g} points (equivalence_margin: two one-sided tests at "
+        f"{(100 - confidence) / 2:g} % each); else there is no difference beyond the scatter, which is not the same as "
+        "none. The stronger passive TMD is, in each objective and cell, whichever of the searched and the closed-form "
+        "TMD reduces more on the held-out motions, except that the MR design is better only where it is better than "
+        "both; as the choice is made on the same motions, its worse and equivalent cells lean towards the passive TMD."
     )
 
 
@@ -301,7 +301,8 @@ def optimism_sentence(files: DesignFiles) -> str:
     parts = []
     for spec in files.facts.get("objectives", []):
         design, held = row.get(f"design {spec}"), row.get(f"held_out {spec}")
-        if design is None or held is None:
+        # a reduction is a ratio's (a current or a mass objective has none); a failed set has no value
+        if not is_ratio(spec) or design is None or held is None or not (np.isfinite(design) and np.isfinite(held)):
             continue
         parts.append(
             f"the {spec_words(spec)} {100 * (1 - design):.1f} % on the design motions, "
@@ -770,7 +771,8 @@ def _summary(doc: Document, files: DesignFiles) -> None:
     if not table.empty:
         doc.table(table, digits=3)
     for key in ("verdict", "verdict_closed_form"):
-        if key != headline and files.facts.get(key):
+        # not the headline again (the stronger passive TMD is one of these where the other has no verdict)
+        if key != headline and files.facts.get(key) and files.facts.get(key) != files.facts.get(headline):
             doc.paragraph(verdict_sentence(files, key))
     doc.paragraph(chosen_paragraph(files))
     doc.paragraph(cells_paragraph(files))

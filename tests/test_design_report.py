@@ -23,9 +23,10 @@ from report_links import page_problems
 from mrptmd.cli import main
 from mrptmd.errors import InputError, MissingInputError
 from mrptmd.reports import design_practice, design_report, design_response_figures
-from mrptmd.reports.design_figures import FIGURES, convergence_lines, seed_outcome
+from mrptmd.reports.design_figures import FIGURES, convergence_lines, seed_outcome, truthy
 from mrptmd.reports.design_files import read_design
 from mrptmd.reports.design_verification import floor_profiles, fragility
+from mrptmd.reports.document import Document
 from mrptmd.validation.design import comparators, metrics, outputs
 from mrptmd.validation.design.config import load_design
 from mrptmd.validation.design.evaluate import Evaluation
@@ -463,6 +464,30 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
     # the levels, buildings and how they are aggregated
     assert "2 intensity levels (design (motions x 1, weight 1) and maximum (motions x 2, weight 1))" in summary
     assert "softer (first mode 3.796 Hz)" in summary and facts["aggregation"] in summary
+
+
+def test_the_optimism_sentence_gives_reductions_of_ratio_objectives_only(small):
+    files = read_design(small[0])
+    spec = "max:peak_current_a"  # an objective that is no ratio to no TMD: it has no reduction
+    files.facts["objectives"] = {**files.facts["objectives"], spec: "the largest peak current"}
+    chosen = truthy(files.pareto["chosen"])
+    files.pareto[f"design {spec}"] = np.where(chosen, 1.8, np.nan)
+    files.pareto[f"held_out {spec}"] = np.where(chosen, 1.8, np.nan)
+    sentence = design_report.optimism_sentence(files)
+    assert "on the design motions" in sentence and "median 5th-floor RMS displacement" in sentence
+    assert "peak current" not in sentence and "-80.0 %" not in sentence
+
+
+def test_a_verdict_against_one_passive_tmd_only_is_said_once_in_the_summary(small):
+    """Without the searched baseline, the stronger passive TMD's verdict is the closed form's: said once."""
+    files = read_design(small[0])
+    files.facts["verdict"] = {"against": None, "objectives": [], "summary": "no baseline to compare with"}
+    files.facts["verdict_passive"] = files.facts["verdict_closed_form"]
+    doc = Document("test")
+    design_report._summary(doc, files)
+    paragraphs = [b[1] for b in doc.blocks if b[0] == "paragraph"]
+    sentence = design_report.verdict_sentence(files, "verdict_closed_form")
+    assert paragraphs[0] == sentence and paragraphs.count(sentence) == 1
 
 
 def test_every_level_and_building_has_its_table_of_reductions_from_cells_csv(small):

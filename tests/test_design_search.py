@@ -153,6 +153,47 @@ def test_the_stronger_passive_tmd_of_each_cell_is_the_one_judged_against():
     assert "do not differ" in merged["summary"]
 
 
+def test_the_merged_verdict_is_better_only_where_it_is_better_than_both():
+    def one(against, spec, cells):
+        return {
+            "against": against,
+            "objectives": [
+                {
+                    "spec": spec,
+                    "cells": [
+                        {
+                            "scenario": "nominal",
+                            "level": level,
+                            "difference_pp": d,
+                            "interval_pp": [lo, hi],
+                            "finding": verdict.finding(d, lo, hi, 0.0, 2.0),
+                        }
+                        for level, (d, lo, hi) in zip(("service", "design", "maximum"), cells, strict=True)
+                    ],
+                }
+            ],
+        }
+
+    nan = float("nan")
+    # service: better than the searched one (its difference the smaller), not shown better than the closed form (a
+    # wider interval); design: better than both; maximum: the closed form's difference unknown
+    searched = one("searched", "p50:rms_disp_top", [(3.0, 1.0, 5.0), (3.0, 1.0, 5.0), (3.0, 1.0, 5.0)])
+    closed = one("closed", "p50:rms_disp_top", [(4.0, -1.0, 9.0), (5.0, 4.0, 6.0), (nan, nan, nan)])
+    assert [c["finding"] for c in searched["objectives"][0]["cells"]] == ["better"] * 3
+    merged = verdict.against_stronger(searched, closed, "the stronger passive TMD")
+    cells = merged["objectives"][0]["cells"]
+    assert [c["against"] for c in cells] == ["closed", "searched", "closed"]
+    assert [c["finding"] for c in cells] == [
+        "no difference beyond the scatter",
+        "better",
+        "no difference beyond the scatter",
+    ]
+    assert merged["summary"].endswith("in p50:rms_disp_top at design/nominal, and loses nowhere")
+    # verdicts of different objectives (or cells) are not merged by their order
+    with pytest.raises(ValueError, match="different objectives"):
+        verdict.against_stronger(searched, one("closed", "p90:peak_drift", [(0.0, -1.0, 1.0)] * 3), "x")
+
+
 SPRING_SEARCH = """\
 [design]
 controllers = ["passive"]

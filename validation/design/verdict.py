@@ -10,7 +10,9 @@ lie within the config's equivalence margin (two one-sided tests at 5 % each, as 
 difference too small to matter, shown, not merely not found); else "no difference beyond the scatter".
 
 The passive TMD a design must beat is the stronger of two in each cell: the one the same search found and
-Warburton's closed form (``against_stronger``): an MR design is better only where it is better than both.
+Warburton's closed form (``against_stronger``): an MR design is better only where it is better than both; "worse"
+and "equivalent" are against the one that reduces more on the same held-out motions (a choice that favours the
+passive TMD).
 """
 
 from __future__ import annotations
@@ -126,17 +128,22 @@ def _summary(theirs: str, better: list[str], worse: list[str]) -> str:
 
 def against_stronger(first: dict, second: dict, name: str) -> dict:
     """Two verdicts of the same design against two passive TMDs merged cell by cell: in each cell the passive TMD
-    that reduces more on the held-out motions (the smaller difference) is the one judged against, so a cell is
-    "better" only where the MR design is better than both. Each cell says which it was (``against``)."""
+    that reduces more on the held-out motions (the smaller difference) is the one judged against, except that a cell
+    is "better" only where the MR design is better than both (an intersection-union test: each at its own level, no
+    correction needed), so where it is better than one only, the other is the one judged against. Each cell says which
+    it was (``against``). The choice is made on the same held-out motions, so "worse" and "equivalent" are judged
+    against the better-looking of the two: a selection that leans towards the passive TMD."""
     if not first.get("objectives") or not second.get("objectives"):
         return first if first.get("objectives") else second
     objectives, better, worse = [], [], []
     for a, b in zip(first["objectives"], second["objectives"], strict=True):
+        if a["spec"] != b["spec"]:
+            raise ValueError(f"two verdicts of different objectives merged: {a['spec']} and {b['spec']}")
         cells = []
         for cell_a, cell_b in zip(a["cells"], b["cells"], strict=True):
-            cell, against = (cell_a, first["against"])
-            if cell_b["difference_pp"] < cell_a["difference_pp"]:
-                cell, against = (cell_b, second["against"])
+            if (cell_a["level"], cell_a["scenario"]) != (cell_b["level"], cell_b["scenario"]):
+                raise ValueError(f"two verdicts of different cells merged in {a['spec']}")
+            cell, against = _judged_against(cell_a, cell_b, first["against"], second["against"])
             cells.append({**cell, "against": against})
             place = f"{cell['level']}/{cell['scenario']}"
             if cell["finding"] == "better":
@@ -145,3 +152,16 @@ def against_stronger(first: dict, second: dict, name: str) -> dict:
                 worse.append(f"{a['spec']} at {place}")
         objectives.append({**a, "cells": cells})
     return {**first, "against": name, "objectives": objectives, "summary": _summary(name, better, worse)}
+
+
+def _judged_against(cell_a: dict, cell_b: dict, name_a, name_b) -> tuple[dict, str]:
+    """The cell (and its system) the MR design is judged against: the one it is not shown better than where it is
+    better than the other only; else (better than both, or than neither) the one with the smaller difference, an
+    unknown (NaN) difference before a known one."""
+    better_a, better_b = cell_a["finding"] == "better", cell_b["finding"] == "better"
+    if better_a != better_b:
+        return (cell_b, name_b) if better_a else (cell_a, name_a)
+    d_a, d_b = cell_a["difference_pp"], cell_b["difference_pp"]
+    if not np.isnan(d_a) and (np.isnan(d_b) or d_b < d_a):
+        return cell_b, name_b
+    return cell_a, name_a
