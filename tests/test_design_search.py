@@ -133,7 +133,10 @@ def test_equivalence_is_shown_only_within_the_margin_and_the_seed_scatter():
     assert verdict.finding(difference, low, high, scatter=0.5, margin=2.0) == "equivalent"
     # a seed scatter beyond the margin: another seed's design might differ by more than the margin
     assert verdict.finding(difference, low, high, scatter=3.0, margin=2.0) == "no difference beyond the scatter"
-    assert verdict.finding(difference, low, high, scatter=0.5, margin=0.5) == "no difference beyond the scatter"
+    # an interval past the margin (its lower end about -0.26 points), the seed scatter well inside it
+    assert -0.5 < low < -0.2
+    assert verdict.finding(difference, low, high, scatter=0.1, margin=0.2) == "no difference beyond the scatter"
+    assert verdict.finding(difference, low, high, scatter=0.1, margin=0.5) == "equivalent"
 
 
 def test_the_stronger_passive_tmd_of_each_cell_is_the_one_judged_against():
