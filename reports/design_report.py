@@ -368,15 +368,16 @@ def first_modes_paragraph(files: DesignFiles) -> str:
     retuned = f.get("retuned_tmd_tunings") or {}
     if retuned:
         parts = [
-            f"{_short_system(name).replace('closed-form TMD retuned to the ', '')} (its first mode "
+            f"{_short_system(name).replace('closed-form TMD retuned to ', '')} (its first mode "
             f"{number(t.get('f_1_hz'), 4)} Hz, the TMD at {number(t.get('f_tmd_hz'), 4)} Hz)"
             for name, t in retuned.items()
         ]
         text += (
             " Every device is tuned to the nominal building, the one [building] gives, and meets the others as "
             "built: a building is seldom known better before it is built. What that costs is shown by the same closed "
-            "form retuned to " + listed(parts) + ": a designer who knew that building. In that building's cells the "
-            "retuned TMD's lead over the nominal closed form is the price of designing for the nominal building."
+            "form retuned to " + listed(parts) + ": a designer who knew the building. In that building's cells the "
+            "retuned TMD's lead over the nominal closed form is what designing for the nominal building costs a "
+            "closed-form passive TMD (not the MR design, whose controller may follow the building)."
         )
     return text
 

@@ -490,6 +490,23 @@ def test_a_verdict_against_one_passive_tmd_only_is_said_once_in_the_summary(smal
     assert paragraphs[0] == sentence and paragraphs.count(sentence) == 1
 
 
+def test_the_closed_form_retuned_to_another_building_is_tuned_to_its_first_mode(small, config):
+    facts = json.loads((small[0] / "design_facts.json").read_text())
+    nominal = facts["closed_form_tmd_tuning"]
+    (name, retuned), *others = facts["retuned_tmd_tunings"].items()
+    assert not others and name.startswith(f"{outputs.RETUNED} softer building, ")
+    # the softer building's first mode is the nominal one's x 0.9 (examples/design.toml): so is the one it is tuned to
+    assert config.scenarios[1].name == "softer"
+    assert retuned["f_1_hz"] == pytest.approx(0.9 * nominal["f_1_hz"], rel=1e-6)
+    assert retuned["f_tmd_hz"] < nominal["f_tmd_hz"] and retuned["mu"] == pytest.approx(nominal["mu"], rel=1e-6)
+    assert facts["closed_form_tmd"] != name and facts["closed_form_tmd"].startswith("closed-form TMD, ")
+    paragraph = design_report.first_modes_paragraph(read_design(small[0]))
+    assert (
+        f"the same closed form retuned to the softer building (its first mode {retuned['f_1_hz']:.4g} Hz, the TMD at "
+        f"{retuned['f_tmd_hz']:.4g} Hz)" in paragraph
+    )
+
+
 def test_every_level_and_building_has_its_table_of_reductions_from_cells_csv(small):
     out, html = small
     files = read_design(out)
