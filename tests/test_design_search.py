@@ -133,7 +133,10 @@ def test_equivalence_is_shown_only_within_the_margin_and_the_seed_scatter():
     assert verdict.finding(difference, low, high, scatter=0.5, margin=2.0) == "equivalent"
     # a seed scatter beyond the margin: another seed's design might differ by more than the margin
     assert verdict.finding(difference, low, high, scatter=3.0, margin=2.0) == "no difference beyond the scatter"
-    assert verdict.finding(difference, low, high, scatter=0.5, margin=0.5) == "no difference beyond the scatter"
+    # an interval past the margin (its lower end about -0.26 points), the seed scatter well inside it
+    assert -0.5 < low < -0.2
+    assert verdict.finding(difference, low, high, scatter=0.1, margin=0.2) == "no difference beyond the scatter"
+    assert verdict.finding(difference, low, high, scatter=0.1, margin=0.5) == "equivalent"
 
 
 def test_the_stronger_passive_tmd_of_each_cell_is_the_one_judged_against():
@@ -151,6 +154,47 @@ def test_the_stronger_passive_tmd_of_each_cell_is_the_one_judged_against():
     assert [c["against"] for c in cells] == ["closed", "searched"]
     assert [c["finding"] for c in cells] == ["no difference beyond the scatter"] * 2
     assert "do not differ" in merged["summary"]
+
+
+def test_the_merged_verdict_is_better_only_where_it_is_better_than_both():
+    def one(against, spec, cells):
+        return {
+            "against": against,
+            "objectives": [
+                {
+                    "spec": spec,
+                    "cells": [
+                        {
+                            "scenario": "nominal",
+                            "level": level,
+                            "difference_pp": d,
+                            "interval_pp": [lo, hi],
+                            "finding": verdict.finding(d, lo, hi, 0.0, 2.0),
+                        }
+                        for level, (d, lo, hi) in zip(("service", "design", "maximum"), cells, strict=True)
+                    ],
+                }
+            ],
+        }
+
+    nan = float("nan")
+    # service: better than the searched one (its difference the smaller), not shown better than the closed form (a
+    # wider interval); design: better than both; maximum: the closed form's difference unknown
+    searched = one("searched", "p50:rms_disp_top", [(3.0, 1.0, 5.0), (3.0, 1.0, 5.0), (3.0, 1.0, 5.0)])
+    closed = one("closed", "p50:rms_disp_top", [(4.0, -1.0, 9.0), (5.0, 4.0, 6.0), (nan, nan, nan)])
+    assert [c["finding"] for c in searched["objectives"][0]["cells"]] == ["better"] * 3
+    merged = verdict.against_stronger(searched, closed, "the stronger passive TMD")
+    cells = merged["objectives"][0]["cells"]
+    assert [c["against"] for c in cells] == ["closed", "searched", "closed"]
+    assert [c["finding"] for c in cells] == [
+        "no difference beyond the scatter",
+        "better",
+        "no difference beyond the scatter",
+    ]
+    assert merged["summary"].endswith("in p50:rms_disp_top at design/nominal, and loses nowhere")
+    # verdicts of different objectives (or cells) are not merged by their order
+    with pytest.raises(ValueError, match="different objectives"):
+        verdict.against_stronger(searched, one("closed", "p90:peak_drift", [(0.0, -1.0, 1.0)] * 3), "x")
 
 
 SPRING_SEARCH = """\
