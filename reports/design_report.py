@@ -203,7 +203,6 @@ def verdict_table(files: DesignFiles, key: str = "verdict") -> pd.DataFrame:
     rows = []
     for objective in verdict.get("objectives") or []:
         for cell in objective["cells"]:
-            low, high = cell["interval_pp"]
             rows.append(
                 {
                     "objective": spec_words(objective["spec"]),
@@ -213,7 +212,7 @@ def verdict_table(files: DesignFiles, key: str = "verdict") -> pd.DataFrame:
                     "MR design's reduction [%]": cell["ours_reduction_pct"],
                     "its reduction [%]": cell["theirs_reduction_pct"],
                     "difference [points]": cell["difference_pp"],
-                    f"{confidence:.0f} % interval [points]": f"{low:+.1f} to {high:+.1f}",
+                    f"{confidence:.0f} % interval [points]": _interval_words(cell),
                     "seed scatter [points]": cell.get("seed_scatter_pp", objective["seed_scatter_pp"]),
                     "finding": FINDING_WORDS.get(cell["finding"], cell["finding"]),
                 }
@@ -229,16 +228,25 @@ def verdict_grid(files: DesignFiles, key: str) -> pd.DataFrame:
     rows: dict[tuple[str, str], dict] = {}
     for objective in verdict.get("objectives") or []:
         for cell in objective["cells"]:
-            low, high = cell["interval_pp"]
             row = rows.setdefault(
                 (cell["level"], cell["scenario"]), {"level": cell["level"], "building": cell["scenario"]}
             )
             against = f", against the {_short_system(cell['against'])}" if "against" in cell else ""
             row[f"{spec_words(objective['spec'])}: MR minus passive [points]"] = (
-                f"{cell['difference_pp']:+.1f} ({low:+.1f} to {high:+.1f}): "
+                f"{_signed(cell['difference_pp'])} ({_interval_words(cell)}): "
                 f"{FINDING_WORDS.get(cell['finding'], cell['finding'])}{against}"
             )
     return pd.DataFrame(list(rows.values()))
+
+
+def _signed(value) -> str:
+    """A difference in points with its sign; "n/a" where a system failed (the facts hold null for NaN)."""
+    return f"{value:+.1f}" if value is not None and math.isfinite(value) else "n/a"
+
+
+def _interval_words(cell: dict) -> str:
+    low, high = cell.get("interval_pp") or (None, None)
+    return f"{_signed(low)} to {_signed(high)}" if _signed(low) != "n/a" and _signed(high) != "n/a" else "n/a"
 
 
 def _short_system(name: str) -> str:

@@ -921,3 +921,14 @@ def test_the_report_of_the_example_search_names_the_chosen_design_and_its_figure
     problems, checked = page_problems(page)
     assert not problems, problems
     assert checked["images"] == len(FIGURES) and checked["links"] >= 10
+
+
+def test_a_cell_whose_system_failed_reads_not_available_in_the_verdict_tables():
+    """design_facts.json holds null for a NaN difference and interval (a system that failed on the held-out set)."""
+    cell = {"scenario": "nominal", "level": "design", "difference_pp": None, "interval_pp": [None, None]}
+    cell |= {"ours_reduction_pct": None, "theirs_reduction_pct": 40.0, "seed_scatter_pp": 0.0, "finding": "worse"}
+    facts = {"verdict": {"objectives": [{"spec": "p50:rms_disp_top", "seed_scatter_pp": 0.0, "cells": [cell]}]}}
+    files = types.SimpleNamespace(facts=facts)
+    grid = design_report.verdict_grid(files, "verdict")
+    assert grid.iloc[0, 2] == "n/a (n/a): worse"
+    assert design_report.verdict_table(files).iloc[0]["nan % interval [points]"] == "n/a"
