@@ -85,6 +85,24 @@ def test_current_law_returns_the_map_and_saturates(law_map):
     assert np.abs(errors["resonance_error_hz"]).max() < 0.05
 
 
+def test_one_current_asked_alone_is_the_array_paths_to_the_bit(law_map):
+    """A controller asks one (f, A) per hop through the buffered path; it gives the array path's numbers exactly,
+    NaN and out-of-range values included, and a law used so still pickles (to a worker)."""
+    import pickle
+
+    from mrptmd.validation.device import current_law
+
+    law = current_law.fit(law_map)
+    rng = np.random.default_rng(3)
+    f = np.concatenate([rng.uniform(0.5, 12.0, 400), [np.nan, 2.5, 0.0, 50.0]])
+    a = np.concatenate([rng.uniform(0.01, 40.0, 400), [5.0, np.nan, 1e-9, 1e3]])
+    one = np.array([law.current(float(x), float(y)) for x, y in zip(f, a, strict=True)])
+    assert np.array_equal(one, law.current(f, a), equal_nan=True)
+    assert np.isnan(one[-4:-2]).all() and not np.isnan(one[-2:]).any()
+    again = pickle.loads(pickle.dumps(law))
+    assert again.current(3.0, 5.0) == law.current(np.array(3.0), np.array(5.0))
+
+
 def test_eq24_is_nearest_to_its_own_10_mm_slice(law_map):
     from mrptmd.validation.device import current_law
 

@@ -262,6 +262,8 @@ def simulate(
     gap_in[...], friction_in[...] = device.gap_rad, chain.joint_friction_n
     yield_torque = lru_cache(maxsize=64)(lambda current: float(device.yield_torque(current, p_building)))
     creep_rate = lru_cache(maxsize=64)(lambda current: float(device.creep_rate(current, p_building)))
+    if not device.creeps:  # exactly 0 at every current: a semi-active run's ever-new currents need not ask
+        creep_rate = lambda current: 0.0  # noqa: E731
     states = np.zeros((padded.size, N_X))
     accs = np.zeros((padded.size, N_Q - 1))
     currents = np.zeros(padded.size)

@@ -20,7 +20,9 @@ both, tried first, was not monotone: it fell by up to 0.20 A between slices).
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -29,6 +31,7 @@ import scipy.sparse as sparse
 from scipy.interpolate import PchipInterpolator
 
 from mrptmd.errors import InputError
+from mrptmd.validation.numerics.compiled import Buffered
 from mrptmd.validation.published import eq24
 
 CURRENT_RANGE_A = (0.0, 3.0)
@@ -47,11 +50,36 @@ class CurrentLaw:
 
     def current(self, f_hz, amplitude_mm) -> np.ndarray:
         """I(f, A) [A]; f and A are held inside the fitted ranges (outside them the law is saturated or flat)."""
+        if isinstance(f_hz, float | int) and isinstance(amplitude_mm, float | int):
+            return self._current_of_one(float(f_hz), float(amplitude_mm))
         f = np.clip(np.asarray(f_hz, dtype=float), *self.frequency_range_hz)
         a = np.clip(np.asarray(amplitude_mm, dtype=float), self.amplitude_grid_mm[0], self.amplitude_grid_mm[-1])
         f, a = np.broadcast_arrays(f, a)
         values = np.array(self.function(np.vstack([f.ravel(), np.log10(a.ravel())]))).reshape(f.shape)
         return np.clip(values, *CURRENT_RANGE_A)  # only rounding can leave [0, 3]: the coefficients are inside
+
+    def _current_of_one(self, f_hz: float, amplitude_mm: float) -> np.float64:
+        """The same numbers for one (f, A), without the arrays' overhead: a controller asks once per hop, and the
+        array path (a DM built from a stacked array, then read back) cost 28 % of a long semi-active run
+        (pyinstrument, a 120 s motion); the function bound to NumPy buffers once per thread costs 1 % of that."""
+        low, high = self.frequency_range_hz
+        # min(max(...)) is np.clip for one number (a NaN first stays NaN, as np.clip keeps it)
+        f = min(max(f_hz, low), high)
+        a = min(max(amplitude_mm, self.amplitude_grid_mm[0]), self.amplitude_grid_mm[-1])
+        bound = getattr(self._bound, "function", None)
+        if bound is None:  # CasADi's buffers are not shared between threads
+            bound = self._bound.function = Buffered(self.function)
+        bound.inputs[0][0, 0], bound.inputs[0][0, 1] = f, np.log10(a)
+        value = float(bound()[0][0, 0])
+        return np.float64(min(max(value, CURRENT_RANGE_A[0]), CURRENT_RANGE_A[1]))
+
+    @cached_property
+    def _bound(self) -> threading.local:
+        return threading.local()
+
+    def __getstate__(self) -> dict:
+        """A law travels (to a Dask worker, a cache) without its bound buffers, which each process makes anew."""
+        return {k: v for k, v in self.__dict__.items() if k != "_bound"}
 
 
 def _slice_inverse(group: pd.DataFrame):
