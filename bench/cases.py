@@ -18,7 +18,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -386,6 +386,49 @@ def _evaluation_error(row: dict, evaluation) -> float:
     return float(max(differences, default=0.0))
 
 
+def _array_path_law(law):
+    """The law as a controller asked it before the one-number path: every (f, A) through the array path."""
+    from mrptmd.validation.device.current_law import CurrentLaw
+
+    @dataclass(frozen=True)
+    class ArrayPathLaw(CurrentLaw):
+        def current(self, f_hz, amplitude_mm):
+            return super().current(np.asarray(f_hz, dtype=float), np.asarray(amplitude_mm, dtype=float))
+
+    return ArrayPathLaw(law.function, law.frequency_range_hz, law.amplitude_grid_mm)
+
+
+def law_step_cases(table: Table, repeat: int, quick: bool, log) -> None:
+    """A semi-active run with the paper's device's own law I(f, A) (the amplitude-aware controller) on a long
+    soft-site motion (``SITES['soft']``, 120 s; ``--quick``: its first 30 s), the controller asking the law once
+    per hop: through the one-number path (buffered) and through the array path it took before, in the same run.
+    ``max_error``: the runs' floor metrics against each other (equal to the bit)."""
+    from mrptmd.validation.building.controllers import AmplitudeAwareController
+    from mrptmd.validation.building.synthetic_motions import SITES, motion
+    from mrptmd.validation.device import current_law
+
+    site = SITES["soft"]
+    t, acceleration_g = motion(site, 2000)
+    if quick:
+        t, acceleration_g = t[: t.size // 4], acceleration_g[: t.size // 4]
+    record = Record("soft_2000", "a synthetic soft-site motion", Path("soft_2000.txt"), site.dt_s, acceleration_g)
+    p = identification.vector_of(identification.identify())
+    law = current_law.law_for_device()[0]
+    case = f"building + MR-PTMD + its own law I(f, A), a soft-site motion ({record.duration:.0f} s)"
+    log(f"[{case}]")
+    runs = {}
+    for name, used in (
+        ("one number a call, buffered", law),
+        ("every call through arrays (before)", _array_path_law(law)),
+    ):
+        controller = AmplitudeAwareController(law=used)
+        runs[name] = time_call(lambda c=controller: simulation.simulate(record, "semi_active", p, None, c), repeat)
+    size = f"{acceleration_g.size} samples"
+    after, before = runs.values()
+    table.add(case, "one number a call, buffered", size, after, _metrics_error(after.result, before.result))
+    table.add(case, "every call through arrays (before)", size, before, 0.0, True)
+
+
 def design_cases(
     table: Table,
     repeat: int,
@@ -576,6 +619,7 @@ def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False
     else:
         log("building cases skipped: no records folder (--records DIR or MRPTMD_RECORDS)")
     law_cases(table, min(repeat, 3), quick, log)
+    law_step_cases(table, min(repeat, 3), quick, log)
     design_cases(table, min(repeat, 3), quick, log)  # synthetic motions: no records needed
     if commands and not quick:
         command_cases(table, folder, repeat, log)

@@ -72,6 +72,7 @@ def test_outputs_replace_the_earlier_ones_only_when_all_are_written(tmp_path, mo
     one_case = harness.Timing(1.0, 1.0, 1.0, None)
     monkeypatch.setattr(cases, "device_cases", lambda table, *_: table.add("case", "one", "n", one_case))
     monkeypatch.setattr(cases, "design_cases", lambda *_: None)
+    monkeypatch.setattr(cases, "law_step_cases", lambda *_: None)
 
     def interrupted(folder, *_args):
         (folder / "scaling.csv").write_text("half")
@@ -156,3 +157,14 @@ def test_the_law_bench_times_the_loop_beside_the_batches_with_the_same_answers(m
     ]
     assert (frame["max_error"] == 0.0).all() and (frame["law_max_diff_a"] == 0.0).all()
     assert frame["ratio_vs_baseline"].iloc[0] == 1.0 and (frame["laws_per_s"] > 0).all()
+
+
+def test_the_law_step_bench_times_the_buffered_law_beside_the_array_path_with_equal_runs():
+    from mrptmd.bench import cases
+
+    table = harness.Table(log=lambda *_: None)
+    cases.law_step_cases(table, repeat=1, quick=True, log=lambda *_: None)
+    frame = table.frame()
+    assert list(frame["implementation"]) == ["one number a call, buffered", "every call through arrays (before)"]
+    assert frame["max_error"].iloc[0] == 0.0  # the same run to the bit, whichever path the law is asked through
+    assert frame["ratio_vs_baseline"].iloc[1] == 1.0 and frame["size"].iloc[0] == "3000 samples"
