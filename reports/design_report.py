@@ -89,6 +89,7 @@ FINDING_WORDS = {
     "equivalent": "equivalent",
     "no difference beyond the scatter": "no difference",
 }
+LISTED_CELLS = 3  # a verdict sentence names at most this many cells of a finding per objective, else counts them
 # The verdict the summary leads with: against the stronger passive TMD of each cell, else the searched one's.
 HEADLINE_VERDICTS = ("verdict_passive", "verdict")
 
@@ -144,18 +145,30 @@ def verdict_sentence(files: DesignFiles, key: str = "verdict") -> str:
         return f"No verdict against {against}: {verdict.get('summary', 'none given')}."
     cells = [(o["spec"], c) for o in objectives for c in o["cells"]]
 
+    margin = verdict.get("equivalence_margin_pp")
+
+    def place(cell: dict, finding: str) -> str:
+        """A cell in words; a better or worse one with its difference, said small where the margin holds it."""
+        if finding == "equivalent" or cell.get("difference_pp") is None:
+            return _cell_place(cell)
+        small = margin is not None and abs(cell["difference_pp"]) < margin
+        return f"{_cell_place(cell)} ({cell['difference_pp']:+.1f} points{', inside the margin' if small else ''})"
+
     def where(finding: str) -> list[str]:
-        """Per objective, the cells of a finding: 'the median ... at the design level in the nominal building'."""
+        """Per objective, the cells of a finding: 'the median ... at the design level in the nominal building', or
+        how many of its cells where they are more than a sentence can list (the table names them)."""
         out = []
         for objective in objectives:
-            places = [_cell_place(c) for c in objective["cells"] if c["finding"] == finding]
-            if places:
-                out.append(f"the {spec_words(objective['spec'])} at {listed(places)}")
+            places = [place(c, finding) for c in objective["cells"] if c["finding"] == finding]
+            words = spec_words(objective["spec"])
+            if len(places) > LISTED_CELLS:
+                out.append(f"the {words} in {len(places)} of its {len(objective['cells'])} cells")
+            elif places:
+                out.append(f"the {words} at {listed(places)}")
         return out
 
     better, worse, equivalent = where("better"), where("worse"), where("equivalent")
     rest = sum(c["finding"] not in ("better", "worse", "equivalent") for _, c in cells)
-    margin = verdict.get("equivalence_margin_pp")
     alike = (
         f"; equivalent (within +-{margin:g} points, the seed scatter too) in {', and in '.join(equivalent)}"
         if equivalent and margin is not None

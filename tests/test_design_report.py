@@ -412,15 +412,26 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
     assert sentence in summary
     against = facts["verdict"]["against"]
     assert f"Verdict against the {against}, on the 4 held-out motions, in 8 objective-cells" in sentence
+    # each better or worse cell with its difference (the made-up 0.40 and 0.60 against 0.50: 10 points, beyond the
+    # 2-point margin, so not said to be inside it)
+    differences = {
+        (o["spec"], c["level"], c["scenario"]): c["difference_pp"]
+        for o in facts["verdict"]["objectives"]
+        for c in o["cells"]
+    }
     better = ", and in ".join(
-        f"the {w} at the design level in the nominal building"
-        for w in ("median 5th-floor RMS displacement", "90th-percentile largest peak inter-storey drift")
+        f"the {w} at the design level in the nominal building ({differences[(spec, 'design', 'nominal')]:+.1f} points)"
+        for w, spec in (
+            ("median 5th-floor RMS displacement", "p50:rms_disp_top"),
+            ("90th-percentile largest peak inter-storey drift", "p90:peak_drift"),
+        )
     )
     assert f"better beyond the scatter in {better}" in sentence
     assert (
-        "worse beyond the scatter in the median 5th-floor RMS displacement at the maximum level in the nominal"
-        in sentence
+        "worse beyond the scatter in the median 5th-floor RMS displacement at the maximum level in the nominal "
+        f"building ({differences[('p50:rms_disp_top', 'maximum', 'nominal')]:+.1f} points)" in sentence
     )
+    assert "inside the margin" not in sentence
     assert (
         "; equivalent (within +-2 points, the seed scatter too) in the median 5th-floor RMS displacement at "
         in sentence
@@ -932,3 +943,22 @@ def test_a_cell_whose_system_failed_reads_not_available_in_the_verdict_tables():
     grid = design_report.verdict_grid(files, "verdict")
     assert grid.iloc[0, 2] == "n/a (n/a): worse"
     assert design_report.verdict_table(files).iloc[0]["nan % interval [points]"] == "n/a"
+
+
+def test_a_verdict_sentence_counts_the_cells_of_a_common_finding_and_says_a_small_difference_is_small():
+    def cell(level, difference, finding):
+        return {"scenario": "nominal", "level": level, "difference_pp": difference, "finding": finding}
+
+    levels = ("a", "b", "c", "d", "e")
+    cells = [cell(lv, 0.1, "equivalent") for lv in levels] + [cell("f", 0.9, "better")]
+    objectives = [{"spec": "p50:rms_disp_top", "seed_scatter_pp": 0.5, "cells": cells}]
+    facts = {"verdict": {"against": "best passive TMD", "equivalence_margin_pp": 2.0, "objectives": objectives}}
+    files = types.SimpleNamespace(facts=facts, chosen={"m_p": 1.0})
+    sentence = design_report.verdict_sentence(files)
+    # five equivalent cells are counted, not listed; the one better cell is named with its difference
+    median = "the median 5th-floor RMS displacement"
+    assert f"equivalent (within +-2 points, the seed scatter too) in {median} in 5 of its 6 cells" in sentence
+    assert (
+        f"better beyond the scatter in {median} at the f level in the nominal building (+0.9 points, inside the "
+        "margin)" in sentence
+    )
