@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import textwrap
+import zlib
 from pathlib import Path
 
 import matplotlib
@@ -38,7 +39,6 @@ SEARCHES = {"design": "the MR design search", "baseline": "the baseline search (
 SYSTEM_STYLES = {  # systems by the start of their name: marker, colour
     CHOSEN: ("*", "C0"),
     "best passive TMD": ("^", "C2"),
-    "closed-form TMD retuned": ("<", "C6"),  # before the plain closed form, whose name starts its own
     "closed-form TMD": ("v", "C4"),
     "paper device, STFT": ("s", "C3"),
     "paper device, passive": ("D", "C1"),
@@ -52,7 +52,13 @@ def truthy(column: pd.Series) -> pd.Series:
     return column.astype(str).str.lower().eq("true")
 
 
+# The closed form retuned to each other building: told apart by their names (a stable pick, whatever the order).
+RETUNED_STYLES = (("<", "C6"), (">", "C8"), ("<", "C9"), (">", "C7"))
+
+
 def _style(name: str) -> tuple[str, str]:
+    if name.startswith("closed-form TMD retuned"):
+        return RETUNED_STYLES[zlib.crc32(name.split(",")[0].encode()) % len(RETUNED_STYLES)]
     for start, style in SYSTEM_STYLES.items():
         if name.startswith(start):
             return style
