@@ -58,9 +58,6 @@ def seed_scatter(config, judged, spec: str) -> dict[str, float]:
     return out
 
 
-FINDINGS = ("better", "worse", "equivalent", "no difference beyond the scatter")
-
-
 def finding(difference: float, low: float, high: float, scatter: float, margin: float) -> str:
     if low > 0 and difference > scatter:
         return "better"
