@@ -124,16 +124,24 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
     if mechanisms_path.exists():
         mechanisms = pd.read_csv(mechanisms_path)
         mechanism_facts = json.loads((results / "mechanism_facts.json").read_text())
-        chosen = mechanisms.set_index("model").loc[mechanism_facts["defended"]]
         meeting = mechanism_facts["meets_target"]
-        doc.paragraph(
+        failed = mechanism_facts.get("failed_fits", [])
+        opening = (
             f"Mechanism study: {len(mechanisms)} candidates (device laws and test-chain parts) fitted on the rig and "
-            f"the El Centro passive columns together; {len(meeting) or 'none'} meet the target"
-            f"{' (' + ', '.join(meeting) + ')' if meeting else ''}. The defended one (lowest AICc) is "
-            f"{mechanism_facts['defended']}: prediction misfit {chosen['prediction_misfit']:.3f}, rig "
-            f"{chosen['resonance_0A_hz']:.2f} / {chosen['resonance_3A_hz']:.2f} Hz, Mexico City 5th-floor peaks "
-            f"{chosen['mexico_peak_acc_5_g']} g against the paper's {chosen['mexico_peak_acc_5_paper_g']} g."
+            f"the El Centro passive columns together; {len(failed) or 'no'} fit(s) failed"
+            f"{' (' + ', '.join(failed) + ', not ranked)' if failed else ''}; {len(meeting) or 'none'} meet the target"
+            f"{' (' + ', '.join(meeting) + ')' if meeting else ''}."
         )
+        if mechanism_facts["defended"] is None:
+            doc.paragraph(f"{opening} No fit converged, so no mechanism is defended.")
+        else:
+            chosen = mechanisms.set_index("model").loc[mechanism_facts["defended"]]
+            doc.paragraph(
+                f"{opening} The defended one (lowest AICc of the converged fits) is "
+                f"{mechanism_facts['defended']}: prediction misfit {chosen['prediction_misfit']:.3f}, rig "
+                f"{chosen['resonance_0A_hz']:.2f} / {chosen['resonance_3A_hz']:.2f} Hz, Mexico City 5th-floor peaks "
+                f"{chosen['mexico_peak_acc_5_g']} g against the paper's {chosen['mexico_peak_acc_5_paper_g']} g."
+            )
 
     _derivation_section(doc, results)
     _parameter_section(doc, results)

@@ -29,8 +29,11 @@ def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.4))
     target = facts["target"]
     for k, row in enumerate(summary.itertuples()):
-        left.plot(row.calibration_misfit, row.prediction_misfit, ms=8, label=row.model, **_style(k))
-        right.plot(row.resonance_0A_hz, row.resonance_3A_hz, ms=8, alpha=0.8, **_style(k))
+        # A failed fit's point is where its search stopped, not its optimum: hollow, and named so.
+        hollow = {} if row.converged else {"mfc": "none"}
+        label = row.model if row.converged else f"{row.model} (fit failed)"
+        left.plot(row.calibration_misfit, row.prediction_misfit, ms=8, label=label, **_style(k), **hollow)
+        right.plot(row.resonance_0A_hz, row.resonance_3A_hz, ms=8, alpha=0.8, **_style(k), **hollow)
     left.axhline(target["prediction_misfit"], color="k", ls=":", lw=1, label="target (prediction)")
     left.set(
         xlabel=f"calibration misfit (RMS log error, {facts['fitted_cells']} fitted numbers)",
@@ -127,7 +130,7 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
             f"Mexico City 5th-floor peak accelerations within {100 * target['mexico_peak_share']:g} %)."
         )
     misses = []
-    for row in summary.itertuples():
+    for row in summary[summary["converged"]].itertuples():
         fails = []
         if abs(row.resonance_0A_hz - f0) > target["rig_hz"] or abs(row.resonance_3A_hz - f3) > target["rig_hz"]:
             fails.append(f"rig {row.resonance_0A_hz:.2f}/{row.resonance_3A_hz:.2f} Hz")
@@ -136,7 +139,21 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
         if row.mexico_peak_acc_5_error_pct > 100 * target["mexico_peak_share"]:
             fails.append(f"Mexico City floor 5 up to {row.mexico_peak_acc_5_error_pct:.0f} % off")
         misses.append(f"{row.model}: {', '.join(fails) if fails else 'meets it'}")
+    failed = summary[~summary["converged"]]
+    failures = (
+        f" {len(failed)} fit(s) failed and are not ranked, their misfits being where a search stopped: "
+        + "; ".join(f"{row.model} ({row.fit.removeprefix('failed: ')})" for row in failed.itertuples())
+        + "."
+        if len(failed)
+        else " Every fit converged."
+    )
+    if facts["defended"] is None:
+        return (
+            f"{opening} No fit converged within {facts['settings']['evaluations']} residual calls per start, so no "
+            "mechanism is defended and no misfit here is a result (a quick run's budget is too small by design)."
+        )
     best = summary.set_index("model").loc[facts["defended"]]
+    summary = summary[summary["converged"]]
     lowest = summary.loc[summary["prediction_misfit"].idxmin()]
     ours = summary["mexico_peak_acc_5_g"].str.split(" / ").apply(lambda v: [float(x) for x in v])
     paper = summary["mexico_peak_acc_5_paper_g"].str.split(" / ").apply(lambda v: [float(x) for x in v])
@@ -156,8 +173,9 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
     else:
         closing = f" Mexico City 5th-floor peaks against the paper's: from {spread}."
     return (
-        f"{opening} Candidate by candidate: {'; '.join(misses)}. The defended model (lowest AICc, chosen on the "
-        f"fitted data only) is {facts['defended']} (AICc {best['aicc']:.1f}, prediction misfit "
+        f"{opening}{failures} Candidate by candidate: {'; '.join(misses)}. The defended model (lowest AICc of the "
+        f"converged fits, chosen on the fitted data only) is {facts['defended']} (AICc {best['aicc']:.1f}, "
+        f"{best['fit']}, prediction misfit "
         f"{best['prediction_misfit']:.3f}); the lowest prediction misfit of all is {lowest['model']}'s "
         f"({lowest['prediction_misfit']:.3f})." + closing
     )
@@ -203,10 +221,15 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         f"El Centro passive columns together ({facts['n_data']} numbers: the {facts['rig_amplitude_mm']:g} mm "
         "resonances at 0 A and 3 A and 2.5 A equal to 3 A, each over its stated precision, and the "
         f"{facts['fitted_cells']} passive-off and passive-on numbers as log-ratios over a cell scale of "
-        f"{facts['cell_scale']:g}), by the shared least-squares routine with at most {settings['evaluations']} "
-        "residual calls per start: the simplest mechanism from several buildings, every other from the optima of "
-        f"the mechanisms it extends. The {facts['predicted_cells']} other numbers (El Centro semi-active, all of "
-        "Mexico City) are predictions."
+        f"{facts['cell_scale']:g}), by the shared least-squares routine. Its starts: the simplest mechanism from "
+        "several buildings, every other from the optima of the mechanisms it extends, and each also from the "
+        f"{settings['refine']} lowest of {settings['screen']} Sobol points over all its bounds (seed "
+        f"{settings['seed']}). Every start runs to its own convergence test (forward differences of relative step "
+        f"{settings['diff_step']:g}); {settings['evaluations']} residual calls per start is a guard, and a fit whose "
+        "best start reaches it has failed: it is shown, hollow, and not ranked. 'Starts agree' counts the converged "
+        f"starts within {100 * facts['agreement']:g} % of the best cost: one alone is an optimum no other start "
+        "confirms. "
+        f"The {facts['predicted_cells']} other numbers (El Centro semi-active, all of Mexico City) are predictions."
     )
     doc.paragraph(_verdict(summary, facts))
     doc.figure(
@@ -219,6 +242,18 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         "Mexico City peak floor accelerations (all predictions) under every mechanism, beside Table 4.",
     )
     doc.table(summary[facts["summary_columns"]], digits=4)
+    if facts["defended"] is not None:
+        _defended_part(doc, results, facts, fig_dir)
+    _robustness_part(doc, results)
+    doc.heading("Every mechanism: constants, Mexico City floor 5, convergence", 4)
+    doc.table(summary.drop(columns=[c for c in facts["summary_columns"] if c != "model"]), digits=4)
+    doc.heading("Errors per table, fitted and predicted cells apart", 4)
+    doc.table(pd.read_csv(results / "mechanism_tables.csv"), digits=3)
+    doc.heading("The paper's claims under each mechanism", 4)
+    doc.table(pd.read_csv(results / "mechanism_claims.csv"), digits=4)
+
+
+def _defended_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:
     doc.heading(f"Identifiability and uncertainty of the defended model, {facts['defended']}", 4)
     doc.paragraph(_constants_paragraph(facts))
     profiles = pd.read_csv(results / "mechanism_profiles.csv")
@@ -235,9 +270,42 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     )
     doc.heading("Correlation of the fitted constants (Gauss-Newton)", 4)
     doc.table(pd.read_csv(results / "mechanism_correlation.csv"), digits=3)
-    doc.heading("Every mechanism: constants, Mexico City floor 5, convergence", 4)
-    doc.table(summary.drop(columns=[c for c in facts["summary_columns"] if c != "model"]), digits=4)
-    doc.heading("Errors per table, fitted and predicted cells apart", 4)
-    doc.table(pd.read_csv(results / "mechanism_tables.csv"), digits=3)
-    doc.heading("The paper's claims under each mechanism", 4)
-    doc.table(pd.read_csv(results / "mechanism_claims.csv"), digits=4)
+
+
+def robustness_sentence(verdict: dict) -> str:
+    first, second = verdict["settings_first"], verdict["settings_second"]
+    how = (
+        f"The study was run again with another Sobol design (seed {second['seed']} for {first['seed']}) and a "
+        f"difference step of {second['diff_step']:g} for {first['diff_step']:g}."
+    )
+    if verdict["defended_first"] is None:
+        return f"{how} No fit converged in the first run, so there is no conclusion to test."
+    found = []
+    if not verdict["same_converged_fits"]:
+        only = [
+            f"{', '.join(names)} converged in the {run} run only"
+            for run, names in (("first", verdict["converged_first_only"]), ("second", verdict["converged_second_only"]))
+            if names
+        ]
+        found.append("; ".join(only))
+    elif not verdict["same_ranking"]:
+        found.append("the converged fits rank differently by AICc")
+    if verdict["defended_first"] != verdict["defended_second"]:
+        found.append(f"the defended model moved from {verdict['defended_first']} to {verdict['defended_second']}")
+    change = verdict["defended_misfit_change"]
+    misfit = f"the defended model's misfits moved by {change:.2g} (agreement: {verdict['misfit_agreement']:g})"
+    if verdict["holds"]:
+        return f"{how} The conclusions hold: the same fits converge, they rank the same, and {misfit}."
+    if change is not None and change > verdict["misfit_agreement"]:
+        found.append(misfit)
+    return f"{how} The conclusions do not hold under it, so they depend on the optimiser: " + "; ".join(found) + "."
+
+
+def _robustness_part(doc, results: Path) -> None:
+    path = results / "mechanism_robustness.json"
+    if not path.exists():
+        return
+    verdict = json.loads(path.read_text())
+    doc.heading("Do the conclusions depend on the optimiser?", 4)
+    doc.paragraph(robustness_sentence(verdict))
+    doc.table(pd.read_csv(results / "mechanism_robustness.csv"), digits=4)

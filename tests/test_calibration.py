@@ -8,7 +8,7 @@ from mrptmd.errors import InputError
 from mrptmd.validation.building import calibration as building_calibration
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
-from mrptmd.validation.numerics.calibration import calibrate
+from mrptmd.validation.numerics.calibration import AGREEMENT, calibrate, global_calibrate, sobol_points
 from mrptmd.validation.studies import model_form_study, seismic_study
 
 T = np.linspace(0.0, 4.0, 40)
@@ -48,6 +48,51 @@ def test_reports_hitting_its_budget_honestly_and_counts_every_call():
     assert result.evaluations == calls[0] <= 12
     assert result.cost > 1e-6  # not there yet, and it does not say it is
     assert result.cost <= float(np.sum(residuals(np.array([9.0, 4.5, -4.0])) ** 2))
+
+
+def _two_valleys(x):
+    # A shallow valley near x = -2 (cost 0.25) and the deep one at x = 3 (cost 0), a ridge between them.
+    (v,) = x
+    return np.array([(v + 2.0) * (v - 3.0) / 3.0, 0.5 * (1.0 - np.exp(-((v - 3.0) ** 2)))])
+
+
+def test_the_sobol_screen_finds_the_valley_a_local_start_misses_and_counts_the_starts_that_agree():
+    lower, upper = [-5.0], [5.0]
+    local = calibrate(_two_valleys, lower, upper, [[-3.0]], 1e-10, 200)
+    assert local.converged and abs(local.x[0] + 2.0) < 1e-3  # the shallow valley: a converged local fit
+    found = global_calibrate(_two_valleys, lower, upper, [[-3.0]], screen=16, refine=3, seed=4, tolerance=1e-10)
+    assert found.converged and abs(found.x[0] - 3.0) < 1e-4 and found.cost < local.cost
+    assert len(found.starts) == 4 and found.screened == 16 and found.sobol_seed == 4
+    assert found.evaluations == 16 + sum(s.evaluations for s in found.starts)
+    costs = [s.cost for s in found.starts]
+    assert found.agreeing == sum(
+        s.converged and c <= found.cost * (1 + AGREEMENT) + 1e-300 for s, c in zip(found.starts, costs)
+    )
+    assert 1 <= found.agreeing < 4  # the local start's valley does not agree
+    record = found.record()
+    assert record["starts_agreeing"] == found.agreeing and record["screened"] == 16
+
+
+def test_a_batched_screen_gives_the_same_fit_and_the_design_is_seeded_and_balanced():
+    batch_calls = [0]
+
+    def batch(points):
+        batch_calls[0] += 1
+        return np.array([_two_valleys(x) for x in points])
+
+    args = (_two_valleys, [-5.0], [5.0], [[-3.0]])
+    one = global_calibrate(*args, screen=8, refine=2, seed=1, tolerance=1e-10)
+    two = global_calibrate(*args, screen=8, refine=2, seed=1, tolerance=1e-10, residuals_batch=batch)
+    assert batch_calls[0] == 1 and np.array_equal(one.x, two.x) and one.cost == two.cost
+    a, b = sobol_points([0.0, 1.0], [1.0, 3.0], 8, 2), sobol_points([0.0, 1.0], [1.0, 3.0], 8, 2)
+    assert np.array_equal(a, b) and not np.array_equal(a, sobol_points([0.0, 1.0], [1.0, 3.0], 8, 3))
+    assert np.all(a >= [0.0, 1.0]) and np.all(a <= [1.0, 3.0])
+    # a balanced design: every half of each axis holds half the points
+    assert np.sum(a[:, 0] < 0.5) == 4 and np.sum(a[:, 1] < 2.0) == 4
+    with pytest.raises(InputError, match="power of two"):
+        sobol_points([0.0], [1.0], 12, 0)
+    with pytest.raises(InputError, match="refine"):
+        global_calibrate(*args, screen=2, refine=3)
 
 
 def test_names_the_active_bounds_and_refuses_bad_input():

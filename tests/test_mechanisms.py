@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import replace
 
@@ -193,13 +192,15 @@ def test_target_needs_the_rig_the_predictions_and_mexico_city():
         assert not mechanism_study.meets_target({**good, **change})
 
 
-def test_a_small_study_writes_every_file_and_its_report_section(records_folder, tmp_path):
+def test_a_small_study_writes_every_file_and_its_report_section_and_ranks_no_failed_fit(records_folder, tmp_path):
+    """A budget of 3 calls per start (raised to one Jacobian) stops every start: every fit failed, none is ranked,
+    none defended, none meets the target, and the report says so rather than quoting a misfit."""
     from distributed import Client, LocalCluster
 
     from mrptmd.reports.document import Document
     from mrptmd.reports.mechanism_section import add_mechanism_section
 
-    settings = mechanism_study.StudySettings(evaluations=3, profile_evaluations=2, starts=1)
+    settings = mechanism_study.StudySettings(evaluations=3, profile_evaluations=2, starts=1, screen=2, refine=1)
     chosen = [BY_NAME[name] for name in ("published", "backlash")]
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
         with Client(cluster) as client:
@@ -209,25 +210,82 @@ def test_a_small_study_writes_every_file_and_its_report_section(records_folder, 
     summary = pd.read_csv(tmp_path / "mechanisms.csv")
     assert tuple(summary.columns[: len(mechanism_study.MECHANISM_COLUMNS)]) == mechanism_study.MECHANISM_COLUMNS
     assert list(summary["model"]) == ["published", "backlash"]
-    # The budget of 3 per start, raised to one Jacobian; backlash starts from the published optimum and from the
-    # calibrated building (and checks the published optimum itself, one call more), unless it was fitted again from
-    # a profile point, its one start then.
-    refit = facts["refit_from_profile"] is not None and facts["defended"] == "backlash"
-    assert list(summary["starts"]) == [1, 1 if refit else 2]
-    assert (summary["evaluations"] <= summary["starts"] * (summary["n_fitted"] + 1) + [0, 1]).all()
-    profiles = pd.read_csv(tmp_path / "mechanism_profiles.csv")
-    assert list(profiles.columns) == ["model", "constant", "value", "cost", "converged"]
-    assert set(profiles["model"]) == {facts["defended"]}
-    bands = pd.read_csv(tmp_path / "mechanism_bands.csv")
-    assert len(bands) == 80 and ((bands["q05"] <= bands["ours"]) & (bands["ours"] <= bands["q95"])).all()
-    assert json.loads((tmp_path / "mechanism_facts.json").read_text())["band_coverage"] == bands["inside"].mean()
+    # published: the calibrated building and one Sobol point; backlash: the published optimum twice (its new
+    # constant at its start, and neutral), the building and one Sobol point.
+    assert list(summary["starts"]) == [2, 4]
+    assert (summary["evaluations"] <= summary["starts"] * (summary["n_fitted"] + 1) + 2).all()
+    assert not summary["converged"].any() and not summary["meets_target"].any()
+    assert summary["fit"].str.startswith("failed: budget").all()
+    assert facts["defended"] is None and facts["failed_fits"] == ["published", "backlash"]
+    assert facts["constants"] == [] and not (tmp_path / "mechanism_bands.csv").exists()
+    assert len(pd.read_csv(tmp_path / "mechanism_profiles.csv")) == 0
+    assert facts["convergence"]["published"]["screened"] == 2
     doc = Document("mechanisms")
     add_mechanism_section(doc, tmp_path, tmp_path / "figures")
     prose = " ".join(text for kind, text in doc.prose() if kind == "paragraph")
-    assert f"The defended model (lowest AICc, chosen on the fitted data only) is {facts['defended']}" in prose
+    assert "No fit converged within 3 residual calls per start, so no mechanism is defended" in prose
+    assert "Identifiability" not in " ".join(text for kind, text in doc.prose())
     doc.to_html()  # figures are drawn when the document is written
-    assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == 4
-    assert replace(settings, starts=2).starts == 2
+    assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == 2
+
+
+def _summary(aicc, converged, calibration=(0.2, 0.2, 0.2), prediction=(0.6, 0.4, 0.5)):
+    return pd.DataFrame(
+        {
+            "model": ["published", "backlash", "table_highpass"],
+            "aicc": aicc,
+            "converged": converged,
+            "fit": ["converged" if c else "failed: budget" for c in converged],
+            "calibration_misfit": calibration,
+            "prediction_misfit": prediction,
+        }
+    )
+
+
+def _facts(summary):
+    return {"defended": mechanism_study.defended(summary), "settings": {"seed": 0, "diff_step": 0.001}}
+
+
+@pytest.mark.parametrize(
+    ("second", "holds", "why"),
+    [
+        (_summary([40.0, 35.0, 30.0], [True, True, True], prediction=(0.6, 0.4, 0.5004)), True, None),
+        (_summary([40.0, 29.0, 30.0], [True, True, True]), False, "same_ranking"),
+        (_summary([40.0, 35.0, 30.0], [True, False, True]), False, "same_converged_fits"),
+        (_summary([40.0, 35.0, 30.0], [True, True, True], prediction=(0.6, 0.4, 0.503)), False, "misfit"),
+    ],
+)
+def test_the_robustness_check_holds_only_for_the_same_fits_ranking_defended_model_and_misfits(second, holds, why):
+    from mrptmd.reports.mechanism_section import robustness_sentence
+    from mrptmd.validation.studies import mechanism_robustness
+
+    first = _summary([40.0, 35.0, 30.0], [True, True, True])
+    table, verdict = mechanism_robustness.compare(first, second, _facts(first), _facts(second))
+    assert verdict["holds"] is holds and verdict["defended_first"] == "table_highpass"
+    assert list(table.columns) == list(mechanism_robustness.ROBUSTNESS_COLUMNS)
+    assert list(table["rank_first"]) == [3, 2, 1]
+    if why == "same_ranking":
+        assert not verdict["same_ranking"] and verdict["defended_second"] == "backlash"
+    if why == "same_converged_fits":
+        assert verdict["converged_first_only"] == ["backlash"] and pd.isna(table["rank_second"][1])
+    if why == "misfit":
+        assert verdict["defended_misfit_change"] == pytest.approx(0.003)
+    verdict["settings_second"] = {"seed": 1, "diff_step": 0.01}
+    sentence = robustness_sentence(verdict)
+    assert ("The conclusions hold" in sentence) is holds
+    if why == "same_converged_fits":
+        assert "backlash converged in the first run only" in sentence
+    if why == "same_ranking":
+        assert "moved from table_highpass to backlash" in sentence
+
+
+def test_a_failed_fit_is_never_defended_whatever_its_aicc():
+    summary = _summary([40.0, 20.0, 30.0], [True, False, True])
+    assert mechanism_study.defended(summary) == "table_highpass"
+    assert mechanism_study.defended(_summary([40.0, 20.0, 30.0], [False, False, False])) is None
+    converged = {"converged": True, "starts_agreeing": 3, "starts": 5, "status": "x"}
+    assert mechanism_study.fit_status(converged) == "converged, 3 of 5 starts agree"
+    assert mechanism_study.fit_status({**converged, "converged": False, "status": "budget"}) == "failed: budget"
 
 
 def test_an_unreachable_damping_form_is_a_large_residual_as_in_residuals_batch(some_records, monkeypatch):

@@ -12,11 +12,16 @@ restarted from its end point, and it has converged when a whole restart lowers t
 ``tolerance`` (relative).
 The accepted iterates are the points where the Jacobian is taken; from them come the final step and the
 cost change over the last iterations.
+
+``global_calibrate`` makes it global: it screens a scrambled Sobol design over the bounds (one residual call a
+point, batched where the problem can), refines the lowest points and the given starts each to its own
+convergence test, and counts the starts that agree on the best optimum (converged, cost within ``AGREEMENT`` of
+it). A fit whose best start stopped at its budget has not converged: it is a failed fit, never a result.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.optimize
@@ -24,6 +29,9 @@ import scipy.optimize
 from mrptmd.errors import InputError
 
 LAST_ITERATIONS = 3  # the cost change is reported over this many accepted iterations
+# Two starts agree on an optimum when both converged and their costs differ by less than this share of the best:
+# 1e-3 of the cost is about 5e-4 of an RMS misfit, below anything the studies read.
+AGREEMENT = 1e-3
 
 
 @dataclass(frozen=True)
@@ -54,6 +62,13 @@ class Calibration:
     diff_step: float
     names: tuple[str, ...]
     starts: tuple[StartResult, ...] = field(default_factory=tuple)
+    screened: int = 0  # Sobol points whose cost chose some of the starts (``global_calibrate``)
+    sobol_seed: int | None = None
+
+    @property
+    def agreeing(self) -> int:
+        """Starts that converged to the best optimum (cost within ``AGREEMENT`` of it)."""
+        return agreeing_starts(self.starts, self.cost)
 
     def record(self) -> dict:
         """The convergence record as plain numbers (for JSON)."""
@@ -72,7 +87,60 @@ class Calibration:
             "diff_step": self.diff_step,
             "starts": len(self.starts),
             "starts_converged": sum(s.converged for s in self.starts),
+            "starts_agreeing": self.agreeing,
+            "screened": self.screened,
+            "sobol_seed": self.sobol_seed,
+            "agreement": AGREEMENT,
         }
+
+
+def agreeing_starts(starts, best_cost: float) -> int:
+    return sum(s.converged and s.cost <= best_cost + AGREEMENT * max(best_cost, 1e-300) for s in starts)
+
+
+def sobol_points(lower, upper, count: int, seed: int) -> np.ndarray:
+    """``count`` (a power of two, so the design keeps its balance) scrambled Sobol points inside the bounds."""
+    from scipy.stats import qmc
+
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    if count < 1 or count & (count - 1):
+        raise InputError(f"Sobol points = {count}: must be a power of two (1, 2, 4, ... 1024)")
+    unit = qmc.Sobol(lower.size, scramble=True, seed=seed).random_base2(int(count).bit_length() - 1)
+    return lower + unit * (upper - lower)
+
+
+def global_calibrate(
+    residuals,
+    lower,
+    upper,
+    starts=(),
+    screen: int = 16,
+    refine: int = 3,
+    seed: int = 0,
+    residuals_batch=None,
+    **local,
+) -> Calibration:
+    """``calibrate`` from the given starts and from the ``refine`` lowest of ``screen`` Sobol points (seed ``seed``).
+
+    ``residuals_batch`` (rows of points -> rows of residuals, the same numbers as ``residuals``) screens the design
+    in one call where the problem can batch. The screening calls count in ``evaluations``.
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    if refine < 0 or (refine > 0 and screen < refine):
+        raise InputError(f"refine = {refine}: must be >= 0 and at most the {screen} screened points")
+    chosen = []
+    if refine:
+        points = sobol_points(lower, upper, screen, seed)
+        found = residuals_batch(points) if residuals_batch is not None else [residuals(x) for x in points]
+        costs = [float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2)) for r in np.asarray(found, dtype=float)]
+        chosen = [points[k] for k in np.argsort(costs, kind="stable")[:refine]]
+    result = calibrate(residuals, lower, upper, [*starts, *chosen], **local)
+    return replace(
+        result,
+        evaluations=result.evaluations + (screen if refine else 0),
+        screened=screen if refine else 0,
+        sobol_seed=seed if refine else None,
+    )
 
 
 class _BudgetReached(Exception):

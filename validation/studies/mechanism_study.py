@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -40,6 +40,7 @@ MECHANISM_COLUMNS = (
     "mexico_peak_acc_5_g",
     "claims_held",
     "aicc",
+    "fit",
 )
 FITTED_ON = "rig at 10 mm (0 A, 3 A, 2.5 A = 3 A) and El Centro passive-off and passive-on (Tables 1-2, 40 numbers)"
 # The study's target (what "explains the building and keeps the rig" means here): both 10 mm resonances within this
@@ -49,15 +50,26 @@ TARGET_PREDICTION_MISFIT = 0.25
 TARGET_MEXICO_PEAK_SHARE = 0.30
 PROFILE_SIGMAS = (-2.0, -1.0, 1.0, 2.0)  # profile points in Laplace standard errors either side of the optimum
 PROFILE_FALLBACK_STEP = 0.5  # in log space, where a constant's standard error is not finite or the bounds are near
+PROFILE_COLUMNS = ("model", "constant", "value", "cost", "converged")
 QUANTILE_90 = 1.6448536269514722  # the standard normal's 95th percentile: a two-sided 90 % band
 
 
 @dataclass(frozen=True)
 class StudySettings:
     # Residual calls per start (finite differences too), and per profile point; never fewer than one Jacobian's.
-    evaluations: int = 150
-    profile_evaluations: int = 30
+    # A start that reaches its budget has not converged: the budget is a guard, set well above what a fit needs.
+    evaluations: int = 600
+    profile_evaluations: int = 60
     starts: int = 2  # buildings the simplest mechanism starts from (its children start from it)
+    screen: int = 16  # Sobol points over every bound, one residual call each (a power of two)
+    refine: int = 2  # the lowest of them, refined as starts
+    seed: int = 0  # of the Sobol design
+    diff_step: float = calibration.DIFF_STEP  # relative forward-difference step of the Jacobian
+
+    def robustness(self) -> StudySettings:
+        """The same study under another Sobol design and a ten times larger difference step: a conclusion that
+        moves under this depends on the optimiser, not on the data."""
+        return replace(self, seed=self.seed + 1, diff_step=10 * self.diff_step)
 
 
 def _buildings(calibrated: dict, count: int) -> list[dict]:
@@ -70,18 +82,19 @@ def _buildings(calibrated: dict, count: int) -> list[dict]:
     return [calibrated, *others][:count]
 
 
-def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int, *parents: dict) -> dict:
+def fit(factory: ProblemFactory, buildings: list[dict], settings: StudySettings, *parents: dict) -> dict:
     """Calibrate one mechanism and judge it (a task: everything it needs comes in, plain data goes out).
 
-    Starts: each parent's optimum extended to this mechanism with the new constants at their starts (inside their
-    range, where the cost has a slope to follow), then ``buildings``. The parents' optima themselves, the new constants
-    at their neutral values, are kept where they fit better: a mechanism that extends another never fits worse
-    than it merely because its search ended in another valley.
+    Starts: each parent's optimum extended to this mechanism, once with the new constants at their starts (inside
+    their range, where the cost has a slope to follow) and once at their neutral values (the parent's own fit, so a
+    mechanism that extends another never fits worse than it merely because its search ended in another valley);
+    then ``buildings``, and the lowest ``settings.refine`` of a Sobol screen over every bound. Each start runs to its
+    own convergence test within ``settings.evaluations`` calls; a best start that stops at that budget is a failed fit.
     """
     started = time.perf_counter()
     problem = factory.build()
     count = [0]
-    starts = [problem.extend(p["names"], p["x"], neutral=False) for p in parents]
+    starts = [problem.extend(p["names"], p["x"], neutral=neutral) for p in parents for neutral in (False, True)]
     if not problem.mechanism.device:
         # A test-chain part on the derived element leaves the rig alone, so its search is cheap: it also starts from
         # three points across its constants' ranges (the table high-pass's cost has two valleys, near 1 and 3 Hz).
@@ -92,32 +105,34 @@ def fit(factory: ProblemFactory, buildings: list[dict], evaluations: int, *paren
         count[0] += 1
         return problem.residuals(x)
 
-    result = least_squares.calibrate(
+    def residuals_batch(xs):
+        count[0] += len(xs)
+        return problem.residuals_batch(xs)
+
+    result = least_squares.global_calibrate(
         residuals,
         problem.low,
         problem.high,
         starts,
+        screen=settings.screen,
+        refine=settings.refine,
+        seed=settings.seed,
+        residuals_batch=residuals_batch,
         tolerance=calibration.TOLERANCE,
-        max_evaluations=max(evaluations, len(problem.names) + 1),
-        diff_step=calibration.DIFF_STEP,
+        max_evaluations=max(settings.evaluations, len(problem.names) + 1),
+        diff_step=settings.diff_step,
         names=problem.names,
     )
-    x, cost, record = np.asarray(result.x, dtype=float), float(result.cost), result.record()
-    for parent in parents:
-        neutral = problem.extend(parent["names"], parent["x"], neutral=True)
-        r = residuals(neutral)
-        if float(r @ r) < cost:
-            x, cost = neutral, float(r @ r)
-            record = {**record, "cost": cost, "status": f"the optimum of {parent['mechanism']} (neutral) kept"}
+    x = np.asarray(result.x, dtype=float)
     verdict = judge(problem, x)
     return {
         "mechanism": factory.mechanism,
         "names": problem.names,
-        "starts": len(starts),
+        "starts": len(result.starts),
         "x": x,
-        "cost": cost,
+        "cost": float(result.cost),
         "evaluations": count[0],
-        "convergence": record,
+        "convergence": result.record(),
         "seconds": time.perf_counter() - started,
         **verdict,
     }
@@ -181,6 +196,7 @@ def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
         "mexico_peak_acc_5_g": " / ".join(f"{mexico[m]:.3f}" for m in mexico),
         "claims_held": cells.claims_held(outcome["claims"]),
         "aicc": cells.aicc(outcome["cost"], problem.n_data, n_fitted),
+        "fit": fit_status(outcome["convergence"]),
         "description": mechanism.description,
         "resonance_2p5A_hz": rig[2.5],
         "mexico_peak_acc_5_paper_g": " / ".join(f"{paper[m]:.3f}" for m in paper),
@@ -189,15 +205,27 @@ def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
         "evaluations": outcome["evaluations"],
         "starts": outcome["starts"],
         "converged": bool(outcome["convergence"]["converged"]),
+        "starts_agreeing": int(outcome["convergence"]["starts_agreeing"]),
         "constants": "; ".join(f"{k} = {v:.4g}" for k, v in outcome["constants"].items()),
     }
-    row["meets_target"] = meets_target(row)
+    row["meets_target"] = row["converged"] and meets_target(row)  # a failed fit is no result, good or bad
     return row
 
 
-def defended(summary: pd.DataFrame) -> str:
-    """The lowest AICc: chosen on the fitted data alone (the predictions judge it, they do not pick it)."""
-    return str(summary.loc[summary["aicc"].idxmin(), "model"])
+def fit_status(record: dict) -> str:
+    """What a reader must know before reading a misfit: the fit converged (and how many starts agree), or failed."""
+    if not record["converged"]:
+        return f"failed: {record['status']}"
+    return f"converged, {record['starts_agreeing']} of {record['starts']} starts agree"
+
+
+def defended(summary: pd.DataFrame) -> str | None:
+    """The lowest AICc of the converged fits: chosen on the fitted data alone (the predictions judge it, they do not
+    pick it); a fit that failed is no candidate, whatever its misfit."""
+    converged = summary[summary["converged"]]
+    if converged.empty:
+        return None
+    return str(converged.loc[converged["aicc"].idxmin(), "model"])
 
 
 def laplace(problem, x, diff_step: float = calibration.DIFF_STEP) -> dict:
@@ -237,7 +265,7 @@ def laplace(problem, x, diff_step: float = calibration.DIFF_STEP) -> dict:
     }
 
 
-def profile_point(factory: ProblemFactory, x_opt, index: int, value: float, evaluations: int) -> dict:
+def profile_point(factory: ProblemFactory, x_opt, index: int, value: float, evaluations: int, diff_step: float) -> dict:
     """The calibration cost with constant ``index`` held at ``value`` (log), the others re-optimised from x_opt."""
     problem = factory.build()
     free = [k for k in range(len(x_opt)) if k != index]
@@ -255,7 +283,7 @@ def profile_point(factory: ProblemFactory, x_opt, index: int, value: float, eval
         [np.clip(np.asarray(x_opt, dtype=float)[free], problem.low[free], problem.high[free])],
         tolerance=calibration.TOLERANCE,
         max_evaluations=max(evaluations, len(free) + 1),
-        diff_step=calibration.DIFF_STEP,
+        diff_step=diff_step,
         names=[problem.names[k] for k in free],
     )
     return {
@@ -305,17 +333,28 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         # misses); a root starts from every building.
         parents = [futures[name] for name in m.parents if name in futures]
         own = buildings if not parents else buildings[:1]
-        futures[m.name] = client.submit(fit, f, own, settings.evaluations, *parents, pure=False)
+        futures[m.name] = client.submit(fit, f, own, settings, *parents, pure=False)
     outcomes = _wait_all(client, [futures[m.name] for m in mechanisms], log, "fits")
     summary = pd.DataFrame([summary_row(f, o) for f, o in zip(factories, outcomes, strict=True)])
     best = defended(summary)
+    outcomes_by_name = dict(zip([f.mechanism for f in factories], outcomes, strict=True))
+    if best is None:
+        log("[mechanisms] no fit converged within its budget: no mechanism is defended")
+        return {
+            "summary": summary,
+            "outcomes": outcomes_by_name,
+            "defended": None,
+            "laplace": None,
+            "problem": factories[0].build(),  # for what every mechanism shares: the data, the targets
+            "profiles": pd.DataFrame(columns=list(PROFILE_COLUMNS)),
+        }
     factory = factories[[f.mechanism for f in factories].index(best)]
     outcome = outcomes[[f.mechanism for f in factories].index(best)]
     problem = factory.build()
-    log(f"[mechanisms] defended (lowest AICc): {best}; its Laplace covariance and profiles")
-    band = laplace(problem, outcome["x"])
+    log(f"[mechanisms] defended (lowest AICc of the converged fits): {best}; its Laplace covariance and profiles")
+    band = laplace(problem, outcome["x"], settings.diff_step)
     points = profile_values(problem, outcome["x"], band["se"])
-    arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations) for k, v in points]
+    arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations, settings.diff_step) for k, v in points]
     profiles = _gather(client, profile_point, arguments, log, "profiles")
     lowest = min(profiles, key=lambda row: row["cost"])
     if lowest["cost"] < outcome["cost"] * (1 - calibration.TOLERANCE):
@@ -326,7 +365,7 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
             f"({lowest['cost']:.4g} < {outcome['cost']:.4g}): fitting {best} again from it"
         )
         point = {"names": problem.names, "x": lowest["x"], "mechanism": f"{best} at its profile point"}
-        refit = client.submit(fit, factory, [], settings.evaluations, point, pure=False).result()
+        refit = client.submit(fit, factory, [], replace(settings, refine=0), point, pure=False).result()
         refit["refit_from_profile"] = {
             "constant": lowest["constant"],
             "value": lowest["value"],
@@ -336,9 +375,9 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         outcomes[[f.mechanism for f in factories].index(best)] = refit
         row = summary.index[summary["model"] == best][0]
         summary.loc[row] = pd.Series(summary_row(factory, refit))
-        band = laplace(problem, outcome["x"])
+        band = laplace(problem, outcome["x"], settings.diff_step)
         points = profile_values(problem, outcome["x"], band["se"])
-        arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations) for k, v in points]
+        arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations, settings.diff_step) for k, v in points]
         profiles = _gather(client, profile_point, arguments, log, "profiles again")
     optimum = [
         {
@@ -350,7 +389,9 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         }
         for k, n in enumerate(problem.names)
     ]
-    profile_table = pd.DataFrame([{k: v for k, v in p.items() if k != "x"} for p in profiles] + optimum)
+    profile_table = pd.DataFrame([{k: v for k, v in p.items() if k != "x"} for p in profiles] + optimum)[
+        list(PROFILE_COLUMNS)
+    ]
     profile_table = profile_table.sort_values(["constant", "value"], ignore_index=True)
     return {
         "summary": summary,
@@ -419,15 +460,12 @@ def write_mechanism_study(
     held = pd.concat([o["claims"].assign(model=name) for name, o in study["outcomes"].items()], ignore_index=True)
     held.to_csv(out_dir / "mechanism_claims.csv", index=False)
     problem, band, best = study["problem"], study["laplace"], study["defended"]
-    bands = bands_table(problem, band, best)
-    bands.to_csv(out_dir / "mechanism_bands.csv", index=False)
-    names = list(problem.names)
-    correlation = pd.DataFrame(band["correlation"], index=names, columns=names)
-    correlation.to_csv(out_dir / "mechanism_correlation.csv", index_label="constant")
-    x = study["outcomes"][best]["x"]
+    uncertainty = _defended_uncertainty(out_dir, problem, band, best, study["outcomes"]) if best else {}
     facts = {
         "defended": best,
-        "selection": "lowest AICc (fitted data only)",
+        "selection": "lowest AICc of the converged fits (fitted data only)",
+        "failed_fits": [str(m) for m in summary.loc[~summary["converged"], "model"]],
+        "agreement": least_squares.AGREEMENT,  # the share of the best cost within which starts agree
         "cell_scale": problem.cell_scale,
         "rig_targets_hz": [list(t) for t in problem.rig_targets],
         "n_data": problem.n_data,
@@ -440,6 +478,38 @@ def write_mechanism_study(
             "mexico_peak_share": TARGET_MEXICO_PEAK_SHARE,
         },
         "meets_target": [str(m) for m in summary.loc[summary["meets_target"], "model"]],
+        "constants": [],
+        "refit_from_profile": None,
+        **uncertainty,
+        "settings": {
+            "evaluations": settings.evaluations,
+            "starts": settings.starts,
+            "profile_evaluations": settings.profile_evaluations,
+            "screen": settings.screen,
+            "refine": settings.refine,
+            "seed": settings.seed,
+            "diff_step": settings.diff_step,
+        },
+        "summary_columns": list(MECHANISM_COLUMNS),
+        "convergence": {name: o["convergence"] for name, o in study["outcomes"].items()},
+        "seconds": {name: o["seconds"] for name, o in study["outcomes"].items()},
+        # Every mechanism's end point to the last digit, for ``mrptmd calibrate`` to start its chain around.
+        "optima": {name: dict(zip(o["names"], o["x"].tolist(), strict=True)) for name, o in study["outcomes"].items()},
+        "costs": {name: o["cost"] for name, o in study["outcomes"].items()},  # wall times stay out of the CSVs
+    }
+    (out_dir / "mechanism_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=float))
+    return facts
+
+
+def _defended_uncertainty(out_dir, problem, band: dict, best: str, outcomes: dict) -> dict:
+    """The defended model's bands and correlation into ``out_dir``; its constants' intervals and coverage as facts."""
+    bands = bands_table(problem, band, best)
+    bands.to_csv(out_dir / "mechanism_bands.csv", index=False)
+    names = list(problem.names)
+    correlation = pd.DataFrame(band["correlation"], index=names, columns=names)
+    correlation.to_csv(out_dir / "mechanism_correlation.csv", index_label="constant")
+    x = outcomes[best]["x"]
+    return {
         "constants": [
             {
                 "constant": n,
@@ -455,18 +525,5 @@ def write_mechanism_study(
         "predictive_coverage": float(bands["inside_predictive"].mean()),
         "cell_scatter": float(band["scatter"]),
         # Set when a profile point lay below the first fit's end and the defended model was fitted again from it.
-        "refit_from_profile": study["outcomes"][best].get("refit_from_profile"),
-        "settings": {
-            "evaluations": settings.evaluations,
-            "starts": settings.starts,
-            "profile_evaluations": settings.profile_evaluations,
-        },
-        "summary_columns": list(MECHANISM_COLUMNS),
-        "convergence": {name: o["convergence"] for name, o in study["outcomes"].items()},
-        "seconds": {name: o["seconds"] for name, o in study["outcomes"].items()},
-        # Every mechanism's end point to the last digit, for ``mrptmd calibrate`` to start its chain around.
-        "optima": {name: dict(zip(o["names"], o["x"].tolist(), strict=True)) for name, o in study["outcomes"].items()},
-        "costs": {name: o["cost"] for name, o in study["outcomes"].items()},  # wall times stay out of the CSVs
+        "refit_from_profile": outcomes[best].get("refit_from_profile"),
     }
-    (out_dir / "mechanism_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=float))
-    return facts

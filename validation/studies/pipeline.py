@@ -19,6 +19,7 @@ from mrptmd.validation.building.records import NO_RECORDS
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import (
     controller_study,
+    mechanism_robustness,
     mechanism_study,
     model_form_study,
     seismic_study,
@@ -133,5 +134,9 @@ def _fit_studies(results, settings, records, folder, calibrated, client, clock, 
         )
     with clock("mechanism study"):
         facts["mechanisms"] = mechanism_study.write_mechanism_study(
+            results, folder, calibrated, settings.mechanisms, client=client, log=log
+        )
+    with clock("mechanism study, robustness run"):
+        facts["mechanism_robustness"] = mechanism_robustness.write_robustness(
             results, folder, calibrated, settings.mechanisms, client=client, log=log
         )

@@ -168,7 +168,7 @@ class MechanismPosterior:
             problem.loaded["elcentro"], load_published_tables(), simulation.Similitude(), StftController()
         )
         factory = ProblemFactory(self.mechanism, self.records_folder)
-        fit = mechanism_study.fit(factory, [building], self.evaluations)
+        fit = mechanism_study.fit(factory, [building], mechanism_study.StudySettings(evaluations=self.evaluations))
         log(f"[posterior] {self.mechanism}: least-squares cost {fit['cost']:.4g} after {fit['evaluations']} calls")
         return np.asarray(fit["x"], dtype=float)
 
