@@ -109,13 +109,17 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
     forms_path = results / "model_forms.csv"
     if forms_path.exists():
         forms = pd.read_csv(forms_path)
-        best_model = json.loads((results / "model_form_facts.json").read_text())["best_model"]
-        best = forms[forms["model"] == best_model].iloc[0]
-        published_misfit = forms[forms["form"] == "published"]["prediction_misfit"].min()
         form_facts = json.loads((results / "model_form_facts.json").read_text())
+        best_model = form_facts["best_model"]
+    if forms_path.exists() and best_model is None:
+        doc.paragraph(f"Model-form study: none of the {len(forms)} fits converged, so no device model is named best.")
+    elif forms_path.exists():
+        best = forms[forms["model"] == best_model].iloc[0]
+        published_misfit = forms[(forms["form"] == "published") & forms["converged"]]["prediction_misfit"].min()
         doc.paragraph(
-            f"Model-form study: of {len(forms)} device models (fitted on the El Centro passive columns only), "
-            f"{best['model']} predicts the other {form_facts['predicted_numbers']} published numbers best (RMS log "
+            f"Model-form study: of {len(forms)} device models (fitted on the El Centro passive columns only; "
+            f"{len(form_facts['failed_fits']) or 'no'} fit(s) failed and are not ranked), {best['model']} predicts "
+            f"the other {form_facts['predicted_numbers']} published numbers best (RMS log "
             f"error {best['prediction_misfit']:.3f} against {published_misfit:.3f} for the published element), with "
             f"its 3 A resonance at {form_facts['resonance_amplitude_mm']:g} mm at {best['resonance_3A_hz']:.2f} Hz "
             f"(published {published['resonance_3A']:g} Hz)."

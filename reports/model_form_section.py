@@ -25,10 +25,14 @@ def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 4.6))
     for k, (form, group) in enumerate(summary.groupby("form", sort=False)):
         for marker, (_, row) in zip("os", group.iterrows(), strict=False):
-            ax.plot(row["calibration_misfit"], row["prediction_misfit"], f"C{k}{marker}", ms=8)
+            # A failed fit's point is where its search stopped: drawn hollow, as a stop and not an optimum.
+            hollow = {} if row["converged"] else {"mfc": "none"}
+            ax.plot(row["calibration_misfit"], row["prediction_misfit"], f"C{k}{marker}", ms=8, **hollow)
         ax.plot([], [], f"C{k}o", label=form)
     ax.plot([], [], "ko", mfc="none", label=f"zeta_1 held at {100 * facts['held_zeta_1']:g} %")
     ax.plot([], [], "ks", mfc="none", label="zeta_1 free")
+    if not summary["converged"].all():
+        ax.plot([], [], "o", color="0.5", mfc="none", label="hollow: the fit failed (not ranked)")
     ax.set(
         xlabel=f"calibration misfit (RMS log error, {facts['fitted_numbers']} fitted numbers)",
         ylabel=f"prediction misfit (RMS log error, {facts['predicted_numbers']} predicted numbers)",
@@ -80,13 +84,29 @@ def _profiles_figure(profiles: pd.DataFrame, damping: str, record: str, summary:
     return _save(fig, out)
 
 
+def _failures(summary: pd.DataFrame, facts: dict) -> str:
+    failed = summary[~summary["converged"]]
+    if failed.empty:
+        return f"Every fit converged within {facts['search']['evaluations']} residual calls per start. "
+    return (
+        f"{len(failed)} of {len(summary)} fits failed (their best start stopped at its budget of "
+        f"{facts['search']['evaluations']} residual calls), so their misfits are where a search stopped and they are "
+        f"not ranked: {', '.join(failed['model'])}. "
+    )
+
+
 def _verdict(summary: pd.DataFrame, facts: dict, published_range: str) -> str:
+    if facts["best_model"] is None:
+        return _failures(summary, facts) + "No fit converged, so no model is named best."
+    failures = _failures(summary, facts)
+    summary = summary[summary["converged"]]
     best = summary[summary["model"] == facts["best_model"]].iloc[0]
     fitted_best = summary.loc[summary["calibration_misfit"].idxmin()]
     keeps = summary["keeps_figure_6"].astype(bool)
     published = summary[summary["form"] == "published"]["prediction_misfit"].min()
-    text = (
-        f"The best on the predictions is {best['model']}: RMS log error {best['prediction_misfit']:.3f} on the "
+    text = failures + (
+        f"The best on the predictions (of the converged fits) is {best['model']}: RMS log error "
+        f"{best['prediction_misfit']:.3f} on the "
         f"{facts['predicted_numbers']} predicted numbers (the published element: {published:.3f}), largest error "
         f"{best['largest_prediction_error_pct']:.0f} %, claims {best['claims_held']}, fitted constants "
         f"{best['device_constants']}. "
@@ -163,7 +183,10 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
         "0.5-2 % in free vibration) and, separately, free within "
         f"{100 * facts['zeta_1_range'][0]:g}-{100 * facts['zeta_1_range'][1]:g} %. Everything else is a prediction: "
         "El Centro semi-active (the paper's controller) and all of Mexico City. Beside the misfits, the 0 A and 3 A "
-        f"resonances at {facts['resonance_amplitude_mm']:g} mm say whether the fitted device still shows Figures 5-6."
+        f"resonances at {facts['resonance_amplitude_mm']:g} mm say whether the fitted device still shows Figures 5-6. "
+        f"Each fit starts from the calibrated building and from the {facts['search']['refine']} lowest of "
+        f"{facts['search']['screen']} Sobol points over its bounds (seed {facts['search']['seed']}), every start to "
+        f"its own convergence test (difference step {facts['search']['diff_step']:g})."
     )
     checks = pd.read_csv(results / "checks.csv").set_index("id")["published"]
     published_range = f"{checks['resonance_0A']:g} and {checks['resonance_3A']:g} Hz"
@@ -190,6 +213,8 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
     doc.heading("The paper's claims under each model", 4)
     doc.table(pd.read_csv(results / "model_form_claims.csv"), digits=4)
 
+    if facts["best_model"] is None:
+        return
     doc.heading(f"The best model on the predictions, {facts['best_model']}: its map and its controllers", 4)
     if (results / "model_form_amplitude_map.csv").exists():
         doc.figure(

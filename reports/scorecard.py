@@ -74,7 +74,7 @@ def scorecard(results: Path) -> pd.DataFrame:
             rows.append(_share((table["holds"] == "yes").sum(), len(table), area, what, _claims_missed(table)))
     forms = results / "model_form_claims.csv"
     facts = results / "model_form_facts.json"
-    if forms.exists() and facts.exists():
+    if forms.exists() and facts.exists() and json.loads(facts.read_text())["best_model"] is not None:
         best = json.loads(facts.read_text())["best_model"]
         table = pd.read_csv(forms)
         table = table[table["model"] == best]

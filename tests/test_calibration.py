@@ -8,7 +8,7 @@ from mrptmd.errors import InputError
 from mrptmd.validation.building import calibration as building_calibration
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
-from mrptmd.validation.numerics.calibration import AGREEMENT, calibrate, global_calibrate, sobol_points
+from mrptmd.validation.numerics.calibration import AGREEMENT, Search, calibrate, global_calibrate, sobol_points
 from mrptmd.validation.studies import model_form_study, seismic_study
 
 T = np.linspace(0.0, 4.0, 40)
@@ -60,13 +60,13 @@ def test_the_sobol_screen_finds_the_valley_a_local_start_misses_and_counts_the_s
     lower, upper = [-5.0], [5.0]
     local = calibrate(_two_valleys, lower, upper, [[-3.0]], 1e-10, 200)
     assert local.converged and abs(local.x[0] + 2.0) < 1e-3  # the shallow valley: a converged local fit
-    found = global_calibrate(_two_valleys, lower, upper, [[-3.0]], screen=16, refine=3, seed=4, tolerance=1e-10)
+    found = global_calibrate(_two_valleys, lower, upper, [[-3.0]], Search(200, 16, 3, 4), tolerance=1e-10)
     assert found.converged and abs(found.x[0] - 3.0) < 1e-4 and found.cost < local.cost
     assert len(found.starts) == 4 and found.screened == 16 and found.sobol_seed == 4
     assert found.evaluations == 16 + sum(s.evaluations for s in found.starts)
     costs = [s.cost for s in found.starts]
     assert found.agreeing == sum(
-        s.converged and c <= found.cost * (1 + AGREEMENT) + 1e-300 for s, c in zip(found.starts, costs)
+        s.converged and c <= found.cost * (1 + AGREEMENT) + 1e-300 for s, c in zip(found.starts, costs, strict=True)
     )
     assert 1 <= found.agreeing < 4  # the local start's valley does not agree
     record = found.record()
@@ -81,8 +81,8 @@ def test_a_batched_screen_gives_the_same_fit_and_the_design_is_seeded_and_balanc
         return np.array([_two_valleys(x) for x in points])
 
     args = (_two_valleys, [-5.0], [5.0], [[-3.0]])
-    one = global_calibrate(*args, screen=8, refine=2, seed=1, tolerance=1e-10)
-    two = global_calibrate(*args, screen=8, refine=2, seed=1, tolerance=1e-10, residuals_batch=batch)
+    one = global_calibrate(*args, Search(200, 8, 2, 1), tolerance=1e-10)
+    two = global_calibrate(*args, Search(200, 8, 2, 1), batch, tolerance=1e-10)
     assert batch_calls[0] == 1 and np.array_equal(one.x, two.x) and one.cost == two.cost
     a, b = sobol_points([0.0, 1.0], [1.0, 3.0], 8, 2), sobol_points([0.0, 1.0], [1.0, 3.0], 8, 2)
     assert np.array_equal(a, b) and not np.array_equal(a, sobol_points([0.0, 1.0], [1.0, 3.0], 8, 3))
@@ -92,7 +92,8 @@ def test_a_batched_screen_gives_the_same_fit_and_the_design_is_seeded_and_balanc
     with pytest.raises(InputError, match="power of two"):
         sobol_points([0.0], [1.0], 12, 0)
     with pytest.raises(InputError, match="refine"):
-        global_calibrate(*args, screen=2, refine=3)
+        Search(screen=2, refine=3)
+    assert Search(seed=2, diff_step=1e-3).robustness() == Search(seed=3, diff_step=1e-2)
 
 
 def test_names_the_active_bounds_and_refuses_bad_input():

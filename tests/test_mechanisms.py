@@ -14,6 +14,7 @@ from mrptmd.validation.building import identification
 from mrptmd.validation.device import rig
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.numerics.calibration import Search, fit_status
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import mechanism_problem, mechanism_study
 from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProblem
@@ -200,7 +201,7 @@ def test_a_small_study_writes_every_file_and_its_report_section_and_ranks_no_fai
     from mrptmd.reports.document import Document
     from mrptmd.reports.mechanism_section import add_mechanism_section
 
-    settings = mechanism_study.StudySettings(evaluations=3, profile_evaluations=2, starts=1, screen=2, refine=1)
+    settings = mechanism_study.StudySettings(Search(evaluations=3, screen=2, refine=1), profile_evaluations=2, starts=1)
     chosen = [BY_NAME[name] for name in ("published", "backlash")]
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
         with Client(cluster) as client:
@@ -284,8 +285,8 @@ def test_a_failed_fit_is_never_defended_whatever_its_aicc():
     assert mechanism_study.defended(summary) == "table_highpass"
     assert mechanism_study.defended(_summary([40.0, 20.0, 30.0], [False, False, False])) is None
     converged = {"converged": True, "starts_agreeing": 3, "starts": 5, "status": "x"}
-    assert mechanism_study.fit_status(converged) == "converged, 3 of 5 starts agree"
-    assert mechanism_study.fit_status({**converged, "converged": False, "status": "budget"}) == "failed: budget"
+    assert fit_status(converged) == "converged, 3 of 5 starts agree"
+    assert fit_status({**converged, "converged": False, "status": "budget"}) == "failed: budget"
 
 
 def test_an_unreachable_damping_form_is_a_large_residual_as_in_residuals_batch(some_records, monkeypatch):

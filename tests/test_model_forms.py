@@ -14,6 +14,7 @@ from mrptmd.generated import mr_torque
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.numerics.calibration import Search
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import model_form_study
 
@@ -115,7 +116,7 @@ def test_calibration_recovers_known_device_and_building_constants(some_records):
     # 240: the budget counts every residual call now, the finite differences too (6 per Jacobian here); 40 were
     # least_squares' own evaluations, the Jacobian's not counted.
     fit = model_form_study.calibrate(
-        candidate, held, {"elcentro": record}, synthetic, [start], 240, log=lambda *_: None
+        candidate, held, {"elcentro": record}, synthetic, [start], Search(240, refine=0), log=lambda *_: None
     )
     assert fit["cost"] < 1e-6
     assert fit["device"].kappa == pytest.approx(0.3, rel=0.02)
@@ -132,7 +133,7 @@ def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_pa
         tmp_path,
         loaded,
         calibrated,
-        max_evaluations=8,  # every residual call counted now: at least one Jacobian (6 calls for torque_scale)
+        search=Search(300, screen=2, refine=1),
         map_currents=(0.0, 1.0, 2.0, 3.0),
         map_amplitudes_mm=(1.0, 10.0),
         controller_scales=(1.0,),
@@ -143,7 +144,8 @@ def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_pa
     )
     summary = pd.read_csv(tmp_path / "model_forms.csv")
     assert tuple(summary.columns[: len(model_form_study.MODEL_FORM_COLUMNS)]) == model_form_study.MODEL_FORM_COLUMNS
-    assert len(summary) == 2 and facts["best_model"] in set(summary["model"])
+    assert len(summary) == 2 and facts["best_model"] in set(summary.loc[summary["converged"], "model"])
+    assert summary["fit"].str.startswith(("converged", "failed")).all() and facts["search"]["screen"] == 2
     profiles = pd.read_csv(tmp_path / "model_form_profiles.csv")
     fitted = profiles[profiles["role"] == "fitted"]
     assert set(zip(fitted["record"], fitted["mode"], strict=True)) == set(model_form_study.FITTED_ON)
@@ -170,7 +172,7 @@ def test_candidates_fitted_as_dask_tasks_are_the_serial_fits(some_records):
     published = load_published_tables()
     calibrated = {"f_1_hz": 3.27, "first_storey_ratio": 2.5, "zeta_1": 0.007, "amplitude_factor": 1.3}
     chosen = [c for c in model_form_study.CANDIDATES if c.name in ("published", "torque_scale")]
-    args = (some_records, published, calibrated, 8, chosen, model_form_study.SETTINGS[:1])
+    args = (some_records, published, calibrated, Search(8, screen=2, refine=1), chosen, model_form_study.SETTINGS[:1])
     serial = model_form_study.run_model_form_study(*args, log=lambda *_: None)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         with Client(cluster) as client:

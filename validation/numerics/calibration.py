@@ -94,6 +94,45 @@ class Calibration:
         }
 
 
+@dataclass(frozen=True)
+class Search:
+    """How a study searches for its optima with ``global_calibrate``: one table for every study that fits."""
+
+    # Residual calls per start (finite differences too), never fewer than one Jacobian's. A start that reaches it
+    # has not converged: the budget is a guard, set well above what a fit needs.
+    evaluations: int = 600
+    screen: int = 32  # Sobol points over every bound, one residual call each (a power of two)
+    refine: int = 2  # the lowest of them, refined as starts
+    seed: int = 0  # of the Sobol design
+    diff_step: float = 1e-3  # relative forward-difference step of the Jacobian
+
+    def __post_init__(self):
+        if self.evaluations < 1 or self.refine < 0 or self.screen < max(self.refine, 1) or self.diff_step <= 0:
+            raise InputError(f"search {self}: evaluations >= 1, refine >= 0, screen >= refine and >= 1, diff_step > 0")
+
+    def robustness(self) -> Search:
+        """The same search under another Sobol design and a ten times larger difference step: a conclusion that
+        moves under this depends on the optimiser, not on the data."""
+        return replace(self, seed=self.seed + 1, diff_step=10 * self.diff_step)
+
+    def record(self) -> dict:
+        return {
+            "evaluations": self.evaluations,
+            "screen": self.screen,
+            "refine": self.refine,
+            "seed": self.seed,
+            "diff_step": self.diff_step,
+        }
+
+
+def fit_status(record: dict) -> str:
+    # ``Calibration.record``'s keys: a study writes this beside every misfit it reports
+    """What a reader must know before reading a misfit: the fit converged (and how many starts agree), or failed."""
+    if not record["converged"]:
+        return f"failed: {record['status']}"
+    return f"converged, {record['starts_agreeing']} of {record['starts']} starts agree"
+
+
 def agreeing_starts(starts, best_cost: float) -> int:
     return sum(s.converged and s.cost <= best_cost + AGREEMENT * max(best_cost, 1e-300) for s in starts)
 
@@ -114,27 +153,34 @@ def global_calibrate(
     lower,
     upper,
     starts=(),
-    screen: int = 16,
-    refine: int = 3,
-    seed: int = 0,
+    search: Search = Search(),
     residuals_batch=None,
-    **local,
+    tolerance: float = 1e-6,
+    names=None,
 ) -> Calibration:
-    """``calibrate`` from the given starts and from the ``refine`` lowest of ``screen`` Sobol points (seed ``seed``).
+    """``calibrate`` from the given starts and from the ``search.refine`` lowest of ``search.screen`` Sobol points.
 
     ``residuals_batch`` (rows of points -> rows of residuals, the same numbers as ``residuals``) screens the design
     in one call where the problem can batch. The screening calls count in ``evaluations``.
     """
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
-    if refine < 0 or (refine > 0 and screen < refine):
-        raise InputError(f"refine = {refine}: must be >= 0 and at most the {screen} screened points")
+    screen, refine, seed = search.screen, search.refine, search.seed
     chosen = []
     if refine:
         points = sobol_points(lower, upper, screen, seed)
         found = residuals_batch(points) if residuals_batch is not None else [residuals(x) for x in points]
         costs = [float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2)) for r in np.asarray(found, dtype=float)]
         chosen = [points[k] for k in np.argsort(costs, kind="stable")[:refine]]
-    result = calibrate(residuals, lower, upper, [*starts, *chosen], **local)
+    result = calibrate(
+        residuals,
+        lower,
+        upper,
+        [*starts, *chosen],
+        tolerance=tolerance,
+        max_evaluations=max(search.evaluations, lower.size + 1),
+        diff_step=search.diff_step,
+        names=names,
+    )
     return replace(
         result,
         evaluations=result.evaluations + (screen if refine else 0),

@@ -56,20 +56,13 @@ QUANTILE_90 = 1.6448536269514722  # the standard normal's 95th percentile: a two
 
 @dataclass(frozen=True)
 class StudySettings:
-    # Residual calls per start (finite differences too), and per profile point; never fewer than one Jacobian's.
-    # A start that reaches its budget has not converged: the budget is a guard, set well above what a fit needs.
-    evaluations: int = 600
-    profile_evaluations: int = 60
+    search: least_squares.Search = least_squares.Search()  # each mechanism's fit
+    profile_evaluations: int = 60  # residual calls per profile point (never fewer than one Jacobian's)
     starts: int = 2  # buildings the simplest mechanism starts from (its children start from it)
-    screen: int = 16  # Sobol points over every bound, one residual call each (a power of two)
-    refine: int = 2  # the lowest of them, refined as starts
-    seed: int = 0  # of the Sobol design
-    diff_step: float = calibration.DIFF_STEP  # relative forward-difference step of the Jacobian
 
     def robustness(self) -> StudySettings:
-        """The same study under another Sobol design and a ten times larger difference step: a conclusion that
-        moves under this depends on the optimiser, not on the data."""
-        return replace(self, seed=self.seed + 1, diff_step=10 * self.diff_step)
+        """The same study under ``Search.robustness``: another Sobol design and difference step."""
+        return replace(self, search=self.search.robustness())
 
 
 def _buildings(calibrated: dict, count: int) -> list[dict]:
@@ -88,8 +81,9 @@ def fit(factory: ProblemFactory, buildings: list[dict], settings: StudySettings,
     Starts: each parent's optimum extended to this mechanism, once with the new constants at their starts (inside
     their range, where the cost has a slope to follow) and once at their neutral values (the parent's own fit, so a
     mechanism that extends another never fits worse than it merely because its search ended in another valley);
-    then ``buildings``, and the lowest ``settings.refine`` of a Sobol screen over every bound. Each start runs to its
-    own convergence test within ``settings.evaluations`` calls; a best start that stops at that budget is a failed fit.
+    then ``buildings``, and the lowest ``settings.search.refine`` of a Sobol screen over every bound. Each start runs
+    to its own convergence test within ``settings.search.evaluations`` calls; a best start that stops at that budget
+    is a failed fit.
     """
     started = time.perf_counter()
     problem = factory.build()
@@ -114,13 +108,9 @@ def fit(factory: ProblemFactory, buildings: list[dict], settings: StudySettings,
         problem.low,
         problem.high,
         starts,
-        screen=settings.screen,
-        refine=settings.refine,
-        seed=settings.seed,
-        residuals_batch=residuals_batch,
+        settings.search,
+        residuals_batch,
         tolerance=calibration.TOLERANCE,
-        max_evaluations=max(settings.evaluations, len(problem.names) + 1),
-        diff_step=settings.diff_step,
         names=problem.names,
     )
     x = np.asarray(result.x, dtype=float)
@@ -196,7 +186,7 @@ def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
         "mexico_peak_acc_5_g": " / ".join(f"{mexico[m]:.3f}" for m in mexico),
         "claims_held": cells.claims_held(outcome["claims"]),
         "aicc": cells.aicc(outcome["cost"], problem.n_data, n_fitted),
-        "fit": fit_status(outcome["convergence"]),
+        "fit": least_squares.fit_status(outcome["convergence"]),
         "description": mechanism.description,
         "resonance_2p5A_hz": rig[2.5],
         "mexico_peak_acc_5_paper_g": " / ".join(f"{paper[m]:.3f}" for m in paper),
@@ -210,13 +200,6 @@ def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
     }
     row["meets_target"] = row["converged"] and meets_target(row)  # a failed fit is no result, good or bad
     return row
-
-
-def fit_status(record: dict) -> str:
-    """What a reader must know before reading a misfit: the fit converged (and how many starts agree), or failed."""
-    if not record["converged"]:
-        return f"failed: {record['status']}"
-    return f"converged, {record['starts_agreeing']} of {record['starts']} starts agree"
 
 
 def defended(summary: pd.DataFrame) -> str | None:
@@ -352,9 +335,10 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
     outcome = outcomes[[f.mechanism for f in factories].index(best)]
     problem = factory.build()
     log(f"[mechanisms] defended (lowest AICc of the converged fits): {best}; its Laplace covariance and profiles")
-    band = laplace(problem, outcome["x"], settings.diff_step)
+    profile_search = (settings.profile_evaluations, settings.search.diff_step)
+    band = laplace(problem, outcome["x"], settings.search.diff_step)
     points = profile_values(problem, outcome["x"], band["se"])
-    arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations, settings.diff_step) for k, v in points]
+    arguments = [(factory, outcome["x"], k, v, *profile_search) for k, v in points]
     profiles = _gather(client, profile_point, arguments, log, "profiles")
     lowest = min(profiles, key=lambda row: row["cost"])
     if lowest["cost"] < outcome["cost"] * (1 - calibration.TOLERANCE):
@@ -365,7 +349,8 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
             f"({lowest['cost']:.4g} < {outcome['cost']:.4g}): fitting {best} again from it"
         )
         point = {"names": problem.names, "x": lowest["x"], "mechanism": f"{best} at its profile point"}
-        refit = client.submit(fit, factory, [], replace(settings, refine=0), point, pure=False).result()
+        from_point = replace(settings, search=replace(settings.search, refine=0))
+        refit = client.submit(fit, factory, [], from_point, point, pure=False).result()
         refit["refit_from_profile"] = {
             "constant": lowest["constant"],
             "value": lowest["value"],
@@ -375,9 +360,9 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         outcomes[[f.mechanism for f in factories].index(best)] = refit
         row = summary.index[summary["model"] == best][0]
         summary.loc[row] = pd.Series(summary_row(factory, refit))
-        band = laplace(problem, outcome["x"], settings.diff_step)
+        band = laplace(problem, outcome["x"], settings.search.diff_step)
         points = profile_values(problem, outcome["x"], band["se"])
-        arguments = [(factory, outcome["x"], k, v, settings.profile_evaluations, settings.diff_step) for k, v in points]
+        arguments = [(factory, outcome["x"], k, v, *profile_search) for k, v in points]
         profiles = _gather(client, profile_point, arguments, log, "profiles again")
     optimum = [
         {
@@ -482,13 +467,9 @@ def write_mechanism_study(
         "refit_from_profile": None,
         **uncertainty,
         "settings": {
-            "evaluations": settings.evaluations,
+            **settings.search.record(),
             "starts": settings.starts,
             "profile_evaluations": settings.profile_evaluations,
-            "screen": settings.screen,
-            "refine": settings.refine,
-            "seed": settings.seed,
-            "diff_step": settings.diff_step,
         },
         "summary_columns": list(MECHANISM_COLUMNS),
         "convergence": {name: o["convergence"] for name, o in study["outcomes"].items()},

@@ -22,6 +22,7 @@ from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.device import rig
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.numerics import calibration as fitting_calibration
+from mrptmd.validation.numerics.calibration import Search
 from mrptmd.validation.published import claims
 from mrptmd.validation.published.registry import load_published, load_published_tables
 from mrptmd.validation.studies import cells
@@ -32,6 +33,7 @@ HELD_ZETA_1 = 0.01
 # Our reading (the paper gives the range to 0.1 Hz); the derived element itself is 5 % and 2 % off.
 FIGURE_6_TOLERANCE = 0.10
 ZETA_1_RANGE = (0.005, 0.05)
+SEARCH = Search()  # each candidate's fit: the Sobol screen, its refinement, the budget per start, the step
 MODEL_FORM_COLUMNS = (
     "model",
     "n_fitted",
@@ -42,6 +44,7 @@ MODEL_FORM_COLUMNS = (
     "resonance_0A_hz",
     "resonance_3A_hz",
     "claims_held",
+    "fit",
 )
 
 
@@ -176,11 +179,12 @@ def _judged_metrics(loaded, design, gain, device, keys) -> dict:
     return metrics
 
 
-def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60, log=print) -> dict:
+def calibrate(candidate, setting, loaded, published, starts, search=SEARCH, log=print) -> dict:
     """The shared routine (``numerics.calibration``: bounded least squares in log space) on the 40 log-ratios.
 
-    Several starts because the misfit has local minima (a stiff-and-light and a soft-and-damped building
-    explain passive-off alike); the best end point is kept.
+    Several starts, ``starts`` and the lowest of a Sobol screen (``search``), because the misfit has local minima (a
+    stiff-and-light and a soft-and-damped building explain passive-off alike); the best end point is kept, and a
+    best start that stopped at its budget is a failed fit.
     """
     nominal_f1 = identification.identify()["f_1_hz"]
     names = _names(candidate, setting)
@@ -192,15 +196,8 @@ def calibrate(candidate, setting, loaded, published, starts, max_evaluations=60,
         count[0] += 1
         return fitted(z)
 
-    best = fitting_calibration.calibrate(
-        residuals,
-        low,
-        high,
-        starts,
-        tolerance=calibration.TOLERANCE,
-        max_evaluations=max_evaluations,
-        diff_step=calibration.DIFF_STEP,
-        names=[n[0] for n in names],
+    best = fitting_calibration.global_calibrate(
+        residuals, low, high, starts, search, tolerance=calibration.TOLERANCE, names=[n[0] for n in names]
     )
     design, gain, device = _unpack(best.x, candidate, setting, nominal_f1)
     cost = float(best.cost)
@@ -252,7 +249,7 @@ def judge(fit: dict, loaded, published) -> dict:
     }
 
 
-def candidate_fits(candidate, loaded, published, calibrated, max_evaluations=60, settings=SETTINGS, log=print):
+def candidate_fits(candidate, loaded, published, calibrated, search=SEARCH, settings=SETTINGS, log=print):
     """One candidate in every damping setting (the held setting first: its end point starts the free one); a task.
 
     Returns (summary rows, profile rows, {label: (fit, verdict)}).
@@ -264,7 +261,7 @@ def candidate_fits(candidate, loaded, published, calibrated, max_evaluations=60,
         starts = [_start(candidate, setting, calibrated, nominal_f1)]
         if setting.zeta_free and held_x is not None:
             starts.append(_held_to_free(held_x, candidate))  # the free fit can only improve on the held one
-        fit = calibrate(candidate, setting, loaded, published, starts, max_evaluations, log)
+        fit = calibrate(candidate, setting, loaded, published, starts, search, log)
         if not setting.zeta_free:
             held_x = fit["x"]
         verdict = judge(fit, loaded, published)
@@ -282,6 +279,7 @@ def candidate_fits(candidate, loaded, published, calibrated, max_evaluations=60,
                 "resonance_0A_hz": (low := float((ends := rig.resonances(device, (0.0, 3.0)))[0])),
                 "resonance_3A_hz": (high := float(ends[1])),
                 "claims_held": cells.claims_held(verdict["claims"]),
+                "fit": fitting_calibration.fit_status(fit["convergence"]),
                 "keeps_figure_6": keeps_figure_6(low, high),
                 "form": candidate.name,
                 "damping": setting.label,
@@ -293,6 +291,8 @@ def candidate_fits(candidate, loaded, published, calibrated, max_evaluations=60,
                 "device_constants": "; ".join(f"{name} = {getattr(device, name):.4g}" for name, *_ in candidate.free)
                 or "none",
                 "evaluations": fit["evaluations"],
+                "converged": bool(fit["convergence"]["converged"]),
+                "starts_agreeing": int(fit["convergence"]["starts_agreeing"]),
             }
         )
         for row in verdict["rows"]:
@@ -306,13 +306,13 @@ def _quiet(*_args, **_kwargs):
 
 
 def run_model_form_study(
-    loaded, published, calibrated, max_evaluations=60, candidates=CANDIDATES, settings=SETTINGS, log=print, client=None
+    loaded, published, calibrated, search=SEARCH, candidates=CANDIDATES, settings=SETTINGS, log=print, client=None
 ) -> dict:
     """Every candidate in every damping setting: the summary table, the per-cell profiles and each fit.
 
     With a Dask ``client`` the candidates are fitted as independent tasks (the same fits, in the same order).
     """
-    arguments = [(c, loaded, published, calibrated, max_evaluations, settings) for c in candidates]
+    arguments = [(c, loaded, published, calibrated, search, settings) for c in candidates]
     if client is None:
         results = [candidate_fits(*args, log=log) for args in arguments]
     else:
@@ -369,8 +369,12 @@ def published_building(loaded, published, calibrated, fits=None, max_evaluations
     return out
 
 
-def best_model(summary: pd.DataFrame) -> str:
-    return str(summary.loc[summary["prediction_misfit"].idxmin(), "model"])
+def best_model(summary: pd.DataFrame) -> str | None:
+    """The converged fit that predicts best; a failed fit is no candidate, whatever its misfit."""
+    converged = summary[summary["converged"]]
+    if converged.empty:
+        return None
+    return str(converged.loc[converged["prediction_misfit"].idxmin(), "model"])
 
 
 def with_device(fit: dict):
@@ -382,7 +386,7 @@ def write_model_form_study(
     out_dir,
     loaded,
     calibrated,
-    max_evaluations=60,
+    search=SEARCH,
     map_currents=None,
     map_amplitudes_mm=None,
     controller_scales=None,
@@ -396,14 +400,11 @@ def write_model_form_study(
     """The study into ``out_dir``, then the best model's resonance map, current law and controller study."""
     import json
 
-    from mrptmd.validation.device import amplitude_map, current_law
-    from mrptmd.validation.studies import controller_study
-
     if not {"elcentro", "mexico"} <= set(loaded):
         log("[model forms] skipped: needs the El Centro and Mexico City records")
         return {}
     published = load_published_tables()
-    study = run_model_form_study(loaded, published, calibrated, max_evaluations, candidates, settings, log, client)
+    study = run_model_form_study(loaded, published, calibrated, search, candidates, settings, log, client)
     summary, profiles = study["summary"], study["profiles"]
     summary.to_csv(out_dir / "model_forms.csv", index=False)
     profiles.to_csv(out_dir / "model_form_profiles.csv", index=False)
@@ -420,7 +421,51 @@ def write_model_form_study(
         f"{'yes' if check['same_as_seismic'] else 'no'} (largest difference {check['largest_relative_difference']:.1e})"
     )
     best = best_model(summary)
-    fit, _ = study["fits"][best]
+    if best is None:
+        log("[model forms] no fit converged within its budget: no best model, no map and no controllers of it")
+        best_device, scales = None, []
+    else:
+        best_device, scales = _best_model_studies(
+            out_dir,
+            loaded,
+            study["fits"][best][0],
+            best,
+            map_currents,
+            map_amplitudes_mm,
+            controller_scales,
+            constant_current_step_a,
+            log,
+        )
+    facts = {
+        "best_model": best,
+        "held_zeta_1": HELD_ZETA_1,
+        "zeta_1_range": list(ZETA_1_RANGE),
+        "candidates": {c.name: c.description for c in CANDIDATES},
+        "best_device": best_device,
+        "failed_fits": [str(m) for m in summary.loc[~summary["converged"], "model"]],
+        "search": search.record(),
+        "controller_scales": list(scales),
+        "summary_columns": list(MODEL_FORM_COLUMNS),  # the headline columns of model_forms.csv, for the report
+        "resonance_amplitude_mm": 1000 * rig.RIG_AMPLITUDE_M,
+        "published_building": check,
+        "calibrations": {label: fit["convergence"] for label, (fit, _) in study["fits"].items()},
+        # How many published cells each model is fitted on and judged on (the same for every model).
+        "fitted_numbers": int((profiles[profiles["model"] == summary["model"].iloc[0]]["role"] == "fitted").sum()),
+        "predicted_numbers": int(
+            (profiles[profiles["model"] == summary["model"].iloc[0]]["role"] == "prediction").sum()
+        ),
+    }
+    (out_dir / "model_form_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
+    return facts
+
+
+def _best_model_studies(
+    out_dir, loaded, fit, best, map_currents, map_amplitudes_mm, controller_scales, constant_current_step_a, log
+):
+    """The best model's resonance map, current law and controller study into ``out_dir``: (its device, scales)."""
+    from mrptmd.validation.device import amplitude_map, current_law
+    from mrptmd.validation.studies import controller_study
+
     p, similitude, device = with_device(fit)
     log(f"[model forms] best on the predictions: {best}; its resonance map, current law and controller study")
     currents = map_currents or tuple(np.round(np.arange(0.0, 3.0 + 1e-9, 0.2), 6))
@@ -433,24 +478,8 @@ def write_model_form_study(
         loaded, p, similitude, law, scales, constant_current_step_a, log=log, device=device
     )
     controllers["comparison"].to_csv(out_dir / "model_form_controllers.csv", index=False)
-    facts = {
-        "best_model": best,
-        "held_zeta_1": HELD_ZETA_1,
-        "zeta_1_range": list(ZETA_1_RANGE),
-        "candidates": {c.name: c.description for c in CANDIDATES},
-        "best_device": {name: getattr(device, name) for name in ("name", "kappa", "torque_offset_nm")}
-        | {
-            "carrier_stiffness_nm_per_rad": min(device.carrier_stiffness_nm_per_rad, 1e300),
-            "exponent": min(device.exponent, 1e300),
-        },
-        "controller_scales": list(scales),
-        "summary_columns": list(MODEL_FORM_COLUMNS),  # the headline columns of model_forms.csv, for the report
-        "resonance_amplitude_mm": 1000 * rig.RIG_AMPLITUDE_M,
-        "published_building": check,
-        "calibrations": {label: fit["convergence"] for label, (fit, _) in study["fits"].items()},
-        # How many published cells each model is fitted on and judged on (the same for every model).
-        "fitted_numbers": int((profiles[profiles["model"] == best]["role"] == "fitted").sum()),
-        "predicted_numbers": int((profiles[profiles["model"] == best]["role"] == "prediction").sum()),
+    best_device = {name: getattr(device, name) for name in ("name", "kappa", "torque_offset_nm")} | {
+        "carrier_stiffness_nm_per_rad": min(device.carrier_stiffness_nm_per_rad, 1e300),
+        "exponent": min(device.exponent, 1e300),
     }
-    (out_dir / "model_form_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
-    return facts
+    return best_device, scales

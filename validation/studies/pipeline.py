@@ -16,6 +16,7 @@ from pathlib import Path
 
 from mrptmd.validation.building import calibration
 from mrptmd.validation.building.records import NO_RECORDS
+from mrptmd.validation.numerics.calibration import Search
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import (
     controller_study,
@@ -38,7 +39,7 @@ class PipelineSettings:
     calibration_evaluations: int = calibration.MAX_EVALUATIONS  # per start
     controller_scales: tuple[float, ...] = controller_study.SCALES
     constant_current_step_a: float = 0.1
-    model_form_evaluations: int = 150  # per start, every residual call (finite differences too)
+    model_form_search: Search = model_form_study.SEARCH
     model_form_map_currents: tuple[float, ...] | None = None  # None: the study's own grid
     model_form_map_amplitudes_mm: tuple[float, ...] | None = None
     model_form_controller_scales: tuple[float, ...] | None = None  # None: the controller study's scales
@@ -57,11 +58,13 @@ class PipelineSettings:
             calibration_evaluations=60,
             controller_scales=(0.5, 1.0),
             constant_current_step_a=0.25,
-            model_form_evaluations=8,
+            model_form_search=Search(evaluations=8, screen=2, refine=1),
             model_form_map_currents=(0.0, 1.0, 2.0, 3.0),
             model_form_map_amplitudes_mm=(1.0, 10.0),
             model_form_controller_scales=(1.0,),
-            mechanisms=mechanism_study.StudySettings(evaluations=8, profile_evaluations=3, starts=1),
+            mechanisms=mechanism_study.StudySettings(
+                Search(evaluations=8, screen=2, refine=1), profile_evaluations=3, starts=1
+            ),
             quick=True,
         )
 
@@ -124,7 +127,7 @@ def _fit_studies(results, settings, records, folder, calibrated, client, clock, 
             results,
             records,
             calibrated,
-            max_evaluations=settings.model_form_evaluations,
+            search=settings.model_form_search,
             map_currents=settings.model_form_map_currents,
             map_amplitudes_mm=settings.model_form_map_amplitudes_mm,
             controller_scales=settings.model_form_controller_scales,

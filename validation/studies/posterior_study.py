@@ -29,6 +29,7 @@ from mrptmd.validation.building import simulation
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import RECORDS, load_record
 from mrptmd.validation.numerics import posterior
+from mrptmd.validation.numerics.calibration import Search
 from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import cells
 from mrptmd.validation.studies import model_form_study as mfs
@@ -168,7 +169,8 @@ class MechanismPosterior:
             problem.loaded["elcentro"], load_published_tables(), simulation.Similitude(), StftController()
         )
         factory = ProblemFactory(self.mechanism, self.records_folder)
-        fit = mechanism_study.fit(factory, [building], mechanism_study.StudySettings(evaluations=self.evaluations))
+        settings = mechanism_study.StudySettings(search=Search(evaluations=self.evaluations))
+        fit = mechanism_study.fit(factory, [building], settings)
         log(f"[posterior] {self.mechanism}: least-squares cost {fit['cost']:.4g} after {fit['evaluations']} calls")
         return np.asarray(fit["x"], dtype=float)
 
@@ -190,7 +192,7 @@ def optimum(factory: ModelFormProblem, max_evaluations: int = 60, log=print) -> 
     )
     candidate, setting = candidate_named(factory.candidate), factory.setting
     start = mfs.first_start(candidate, setting, building)
-    fit = mfs.calibrate(candidate, setting, loaded, published, [start], max_evaluations, log)
+    fit = mfs.calibrate(candidate, setting, loaded, published, [start], Search(max_evaluations, refine=0), log)
     return np.asarray(fit["x"], dtype=float)
 
 
