@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .figures import _save  # noqa: E402
+from .robustness_part import robustness_part  # noqa: E402
 
 MODES = ("passive_off", "passive_on", "semi_active")
 
@@ -244,7 +245,7 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     doc.table(summary[facts["summary_columns"]], digits=4)
     if facts["defended"] is not None:
         _defended_part(doc, results, facts, fig_dir)
-    _robustness_part(doc, results)
+    robustness_part(doc, results, "mechanism", "the defended model")
     doc.heading("Every mechanism: constants, Mexico City floor 5, convergence", 4)
     doc.table(summary.drop(columns=[c for c in facts["summary_columns"] if c != "model"]), digits=4)
     doc.heading("Errors per table, fitted and predicted cells apart", 4)
@@ -270,42 +271,3 @@ def _defended_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:
     )
     doc.heading("Correlation of the fitted constants (Gauss-Newton)", 4)
     doc.table(pd.read_csv(results / "mechanism_correlation.csv"), digits=3)
-
-
-def robustness_sentence(verdict: dict) -> str:
-    first, second = verdict["settings_first"], verdict["settings_second"]
-    how = (
-        f"The study was run again with another Sobol design (seed {second['seed']} for {first['seed']}) and a "
-        f"difference step of {second['diff_step']:g} for {first['diff_step']:g}."
-    )
-    if verdict["defended_first"] is None:
-        return f"{how} No fit converged in the first run, so there is no conclusion to test."
-    found = []
-    if not verdict["same_converged_fits"]:
-        only = [
-            f"{', '.join(names)} converged in the {run} run only"
-            for run, names in (("first", verdict["converged_first_only"]), ("second", verdict["converged_second_only"]))
-            if names
-        ]
-        found.append("; ".join(only))
-    elif not verdict["same_ranking"]:
-        found.append("the converged fits rank differently by AICc")
-    if verdict["defended_first"] != verdict["defended_second"]:
-        found.append(f"the defended model moved from {verdict['defended_first']} to {verdict['defended_second']}")
-    change = verdict["defended_misfit_change"]
-    misfit = f"the defended model's misfits moved by {change:.2g} (agreement: {verdict['misfit_agreement']:g})"
-    if verdict["holds"]:
-        return f"{how} The conclusions hold: the same fits converge, they rank the same, and {misfit}."
-    if change is not None and change > verdict["misfit_agreement"]:
-        found.append(misfit)
-    return f"{how} The conclusions do not hold under it, so they depend on the optimiser: " + "; ".join(found) + "."
-
-
-def _robustness_part(doc, results: Path) -> None:
-    path = results / "mechanism_robustness.json"
-    if not path.exists():
-        return
-    verdict = json.loads(path.read_text())
-    doc.heading("Do the conclusions depend on the optimiser?", 4)
-    doc.paragraph(robustness_sentence(verdict))
-    doc.table(pd.read_csv(results / "mechanism_robustness.csv"), digits=4)

@@ -16,6 +16,7 @@ from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 from . import figures  # noqa: E402
 from .controller_section import LABELS, TITLES, fifth_floor_beside_paper  # noqa: E402
 from .figures import _save  # noqa: E402
+from .robustness_part import robustness_part  # noqa: E402
 
 QUANTITIES = {"peak_disp_mm": "peak disp. [mm]", "rms_disp_mm": "RMS disp. [mm]", "peak_acc_g": "peak acc. [g]"}
 QUANTITIES |= {"rms_acc_g": "RMS acc. [g]"}
@@ -206,6 +207,7 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
             )
     headline = facts["summary_columns"]
     doc.table(summary[[*headline, "keeps_figure_6"]], digits=4)
+    robustness_part(doc, results, "model_form", "the best model on the predictions")
     doc.heading("Fitted constants, damping and AICc", 4)
     doc.table(summary.drop(columns=[c for c in (*headline, "keeps_figure_6") if c != "model"]), digits=4)
     doc.heading("Errors per table, fitted and predicted cells apart", 4)

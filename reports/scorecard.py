@@ -99,6 +99,13 @@ def scorecard(results: Path) -> pd.DataFrame:
         what = "mechanisms meeting the target (rig kept, predictions and Mexico City floor 5 within it)"
         missed = ", ".join(summary.loc[~summary["meets_target"].astype(bool), "model"])
         rows.append(_share(int(summary["meets_target"].astype(bool).sum()), len(summary), "mechanisms", what, missed))
+    for name, area in (("model_form", "model forms"), ("mechanism", "mechanisms")):
+        path = results / f"{name}_robustness.json"
+        if path.exists():
+            verdict = json.loads(path.read_text())
+            what = "conclusions unchanged under another Sobol design and difference step"
+            missed = "" if verdict["holds"] else "they move: see the study's section"
+            rows.append(_share(int(verdict["holds"]), 1, area, what, missed))
     return pd.DataFrame(rows, columns=COLUMNS)
 
 

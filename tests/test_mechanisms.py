@@ -243,10 +243,6 @@ def _summary(aicc, converged, calibration=(0.2, 0.2, 0.2), prediction=(0.6, 0.4,
     )
 
 
-def _facts(summary):
-    return {"defended": mechanism_study.defended(summary), "settings": {"seed": 0, "diff_step": 0.001}}
-
-
 @pytest.mark.parametrize(
     ("second", "holds", "why"),
     [
@@ -257,27 +253,29 @@ def _facts(summary):
     ],
 )
 def test_the_robustness_check_holds_only_for_the_same_fits_ranking_defended_model_and_misfits(second, holds, why):
-    from mrptmd.reports.mechanism_section import robustness_sentence
-    from mrptmd.validation.studies import mechanism_robustness
+    from mrptmd.reports.robustness_part import robustness_sentence
+    from mrptmd.validation.studies import robustness
 
     first = _summary([40.0, 35.0, 30.0], [True, True, True])
-    table, verdict = mechanism_robustness.compare(first, second, _facts(first), _facts(second))
-    assert verdict["holds"] is holds and verdict["defended_first"] == "table_highpass"
-    assert list(table.columns) == list(mechanism_robustness.ROBUSTNESS_COLUMNS)
+    chosen = (mechanism_study.defended(first), mechanism_study.defended(second))
+    searches = (Search().record(), Search().robustness().record())
+    table, verdict = robustness.compare(first, second, chosen, searches, "aicc")
+    assert verdict["holds"] is holds and verdict["chosen_first"] == "table_highpass"
+    assert list(table.columns) == list(robustness.ROBUSTNESS_COLUMNS)
     assert list(table["rank_first"]) == [3, 2, 1]
     if why == "same_ranking":
-        assert not verdict["same_ranking"] and verdict["defended_second"] == "backlash"
+        assert not verdict["same_ranking"] and verdict["chosen_second"] == "backlash"
     if why == "same_converged_fits":
         assert verdict["converged_first_only"] == ["backlash"] and pd.isna(table["rank_second"][1])
     if why == "misfit":
-        assert verdict["defended_misfit_change"] == pytest.approx(0.003)
-    verdict["settings_second"] = {"seed": 1, "diff_step": 0.01}
-    sentence = robustness_sentence(verdict)
+        assert verdict["chosen_misfit_change"] == pytest.approx(0.003)
+    sentence = robustness_sentence(verdict, "the defended model")
+    assert "seed 1 for 0" in sentence and "difference step of 0.01 for 0.001" in sentence
     assert ("The conclusions hold" in sentence) is holds
     if why == "same_converged_fits":
         assert "backlash converged in the first run only" in sentence
     if why == "same_ranking":
-        assert "moved from table_highpass to backlash" in sentence
+        assert "the defended model moved from table_highpass to backlash" in sentence
 
 
 def test_a_failed_fit_is_never_defended_whatever_its_aicc():

@@ -20,9 +20,9 @@ from mrptmd.validation.numerics.calibration import Search
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import (
     controller_study,
-    mechanism_robustness,
     mechanism_study,
     model_form_study,
+    robustness,
     seismic_study,
     synthetic_study,
 )
@@ -139,7 +139,12 @@ def _fit_studies(results, settings, records, folder, calibrated, client, clock, 
         facts["mechanisms"] = mechanism_study.write_mechanism_study(
             results, folder, calibrated, settings.mechanisms, client=client, log=log
         )
+    # Each study again under another Sobol design and difference step: do its conclusions move with the optimiser?
+    with clock("model-form study, robustness run"):
+        facts["model_form_robustness"] = robustness.model_form_robustness(
+            results, records, calibrated, settings.model_form_search, client=client, log=log
+        )
     with clock("mechanism study, robustness run"):
-        facts["mechanism_robustness"] = mechanism_robustness.write_robustness(
+        facts["mechanism_robustness"] = robustness.mechanism_robustness(
             results, folder, calibrated, settings.mechanisms, client=client, log=log
         )

@@ -1,0 +1,160 @@
+"""Do a study's conclusions depend on the optimiser? The model-form and mechanism studies run again under another
+Sobol design and another difference step (``Search.robustness``), compared model by model.
+
+It holds when the same fits converge, the converged fits rank the same (the mechanisms by AICc, the model forms by
+prediction misfit, each as the study chooses), the same model is chosen, and the chosen model's calibration and
+prediction misfits agree within ``MISFIT_AGREEMENT``. Anything else is a conclusion of the optimiser, and the
+report says which.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+MISFIT_AGREEMENT = 1e-3  # RMS log error: a thousandth, far below any difference the study reads
+ROBUSTNESS_COLUMNS = (
+    "model",
+    "fit_first",
+    "fit_second",
+    "ranked_by_first",
+    "ranked_by_second",
+    "rank_first",
+    "rank_second",
+    "calibration_misfit_first",
+    "calibration_misfit_second",
+    "prediction_misfit_first",
+    "prediction_misfit_second",
+    "largest_misfit_change",
+)
+
+
+def _ranks(summary: pd.DataFrame, ranked_by: str) -> pd.Series:
+    """1 = the lowest ``ranked_by`` among the converged fits; a failed fit has no rank."""
+    converged = summary[summary["converged"].astype(bool)]
+    ranks = converged[ranked_by].rank(method="first").astype(int)
+    return pd.Series(ranks.values, index=converged["model"]).reindex(summary["model"])
+
+
+def compare(first: pd.DataFrame, second: pd.DataFrame, chosen: tuple, searches: tuple, ranked_by: str) -> tuple:
+    """(the per-model table, the verdict) of two runs of a study on the same data: ``chosen`` the model each run
+    chose (or None), ``searches`` each run's ``Search.record()``, ``ranked_by`` the column the study ranks by."""
+    a, b = first.set_index("model"), second.set_index("model").reindex(first["model"])
+    ranks_a, ranks_b = _ranks(first, ranked_by), _ranks(b.reset_index(), ranked_by)
+    rows = []
+    for model in first["model"]:
+        change = max(
+            abs(a.loc[model, "calibration_misfit"] - b.loc[model, "calibration_misfit"]),
+            abs(a.loc[model, "prediction_misfit"] - b.loc[model, "prediction_misfit"]),
+        )
+        rows.append(
+            {
+                "model": model,
+                "fit_first": a.loc[model, "fit"],
+                "fit_second": b.loc[model, "fit"],
+                "ranked_by_first": a.loc[model, ranked_by],
+                "ranked_by_second": b.loc[model, ranked_by],
+                "rank_first": ranks_a[model],
+                "rank_second": ranks_b[model],
+                "calibration_misfit_first": a.loc[model, "calibration_misfit"],
+                "calibration_misfit_second": b.loc[model, "calibration_misfit"],
+                "prediction_misfit_first": a.loc[model, "prediction_misfit"],
+                "prediction_misfit_second": b.loc[model, "prediction_misfit"],
+                "largest_misfit_change": change,
+            }
+        )
+    table = pd.DataFrame(rows, columns=list(ROBUSTNESS_COLUMNS))
+    converged_a = set(first.loc[first["converged"].astype(bool), "model"])
+    converged_b = set(second.loc[second["converged"].astype(bool), "model"])
+    same_fits = converged_a == converged_b
+    same_ranking = same_fits and all(ranks_a[m] == ranks_b[m] for m in converged_a)
+    defended, defended_second = chosen
+    same_defended = defended == defended_second
+    defended_change = (
+        float(table.loc[table["model"] == defended, "largest_misfit_change"].iloc[0]) if defended else None
+    )
+    misfits_agree = defended_change is not None and defended_change <= MISFIT_AGREEMENT
+    verdict = {
+        "holds": bool(defended is not None and same_fits and same_ranking and same_defended and misfits_agree),
+        "same_converged_fits": same_fits,
+        "converged_first_only": sorted(converged_a - converged_b),
+        "converged_second_only": sorted(converged_b - converged_a),
+        "same_ranking": bool(same_ranking),
+        "chosen_first": defended,
+        "chosen_second": defended_second,
+        "chosen_misfit_change": defended_change,
+        "misfit_agreement": MISFIT_AGREEMENT,
+        "ranked_by": ranked_by,
+        "search_first": searches[0],
+        "search_second": searches[1],
+    }
+    return table, verdict
+
+
+def write_verdict(results, name: str, table: pd.DataFrame, verdict: dict, log=print) -> dict:
+    """``{name}_robustness.csv`` and ``.json`` into ``results``."""
+    import json
+
+    table.to_csv(results / f"{name}_robustness.csv", index=False)
+    (results / f"{name}_robustness.json").write_text(json.dumps(verdict, indent=1, sort_keys=True, default=float))
+    log(f"[{name}] robustness: {'holds' if verdict['holds'] else 'does not hold'}")
+    return verdict
+
+
+def mechanism_robustness(results, records_folder, calibrated, settings, client=None, log=print) -> dict:
+    """The mechanism study again under ``settings.robustness()`` into ``results/mechanism_robustness/`` (its own
+    files), compared with the first run's in ``results``, which must be there."""
+    import json
+
+    from mrptmd.validation.studies import mechanism_study
+
+    if not (results / "mechanisms.csv").exists():
+        return {}
+    folder = results / "mechanism_robustness"
+    folder.mkdir(exist_ok=True)
+    second = settings.robustness()
+    log(
+        f"[mechanisms] robustness: the study again with Sobol seed {second.search.seed}, difference step "
+        f"{second.search.diff_step:g}"
+    )
+    second_facts = mechanism_study.write_mechanism_study(
+        folder, records_folder, calibrated, second, client=client, log=log
+    )
+    first_facts = json.loads((results / "mechanism_facts.json").read_text())
+    table, verdict = compare(
+        pd.read_csv(results / "mechanisms.csv"),
+        pd.read_csv(folder / "mechanisms.csv"),
+        (first_facts["defended"], second_facts["defended"]),
+        (settings.search.record(), second.search.record()),
+        "aicc",
+    )
+    return write_verdict(results, "mechanism", table, verdict, log)
+
+
+def model_form_robustness(results, loaded, calibrated, search, client=None, log=print) -> dict:
+    """The model-form study's fits again under ``search.robustness()`` (its summary into
+    ``results/model_form_robustness/``), compared with the first run's in ``results``, which must be there."""
+    import json
+
+    from mrptmd.validation.published.registry import load_published_tables
+    from mrptmd.validation.studies import model_form_study
+
+    if not (results / "model_forms.csv").exists():  # the study needs El Centro and Mexico City
+        return {}
+    folder = results / "model_form_robustness"
+    folder.mkdir(exist_ok=True)
+    second = search.robustness()
+    log(f"[model forms] robustness: the fits again with Sobol seed {second.seed}, difference step {second.diff_step:g}")
+    study = model_form_study.run_model_form_study(
+        loaded, load_published_tables(), calibrated, second, log=log, client=client
+    )
+    study["summary"].to_csv(folder / "model_forms.csv", index=False)
+    first = pd.read_csv(results / "model_forms.csv")
+    first_best = json.loads((results / "model_form_facts.json").read_text())["best_model"]
+    table, verdict = compare(
+        first,
+        study["summary"],
+        (first_best, model_form_study.best_model(study["summary"])),
+        (search.record(), second.record()),
+        "prediction_misfit",
+    )
+    return write_verdict(results, "model_form", table, verdict, log)
