@@ -103,6 +103,8 @@ def scorecard(results: Path) -> pd.DataFrame:
         path = results / f"{name}_robustness.json"
         if path.exists():
             verdict = json.loads(path.read_text())
+            if verdict["chosen_first"] is None:  # no fit converged: no conclusion to test
+                continue
             what = "conclusions unchanged under another Sobol design and difference step"
             missed = "" if verdict["holds"] else "they move: see the study's section"
             rows.append(_share(int(verdict["holds"]), 1, area, what, missed))

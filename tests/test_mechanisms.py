@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
 
@@ -16,7 +17,7 @@ from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.numerics.calibration import Search, fit_status
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.studies import mechanism_problem, mechanism_study
+from mrptmd.validation.studies import mechanism_problem, mechanism_study, robustness
 from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProblem
 
 
@@ -208,6 +209,9 @@ def test_a_small_study_writes_every_file_and_its_report_section_and_ranks_no_fai
             facts = mechanism_study.write_mechanism_study(
                 tmp_path, records_folder, CALIBRATED, settings, client=client, mechanisms=chosen, log=lambda *_: None
             )
+            again = robustness.mechanism_robustness(
+                tmp_path, records_folder, CALIBRATED, settings, client, chosen, log=lambda *_: None
+            )
     summary = pd.read_csv(tmp_path / "mechanisms.csv")
     assert tuple(summary.columns[: len(mechanism_study.MECHANISM_COLUMNS)]) == mechanism_study.MECHANISM_COLUMNS
     assert list(summary["model"]) == ["published", "backlash"]
@@ -221,6 +225,11 @@ def test_a_small_study_writes_every_file_and_its_report_section_and_ranks_no_fai
     assert facts["constants"] == [] and not (tmp_path / "mechanism_bands.csv").exists()
     assert len(pd.read_csv(tmp_path / "mechanism_profiles.csv")) == 0
     assert facts["convergence"]["published"]["screened"] == 2
+    # The robustness run: its own folder, another seed and step, nothing to test where nothing converged.
+    assert again["chosen_first"] is None and not again["holds"] and again["search_second"]["seed"] == 1
+    second = json.loads((tmp_path / "mechanism_robustness" / "mechanism_facts.json").read_text())
+    assert second["settings"]["diff_step"] == 10 * facts["settings"]["diff_step"]
+    assert len(pd.read_csv(tmp_path / "mechanism_robustness.csv")) == 2
     doc = Document("mechanisms")
     add_mechanism_section(doc, tmp_path, tmp_path / "figures")
     prose = " ".join(text for kind, text in doc.prose() if kind == "paragraph")
@@ -254,7 +263,6 @@ def _summary(aicc, converged, calibration=(0.2, 0.2, 0.2), prediction=(0.6, 0.4,
 )
 def test_the_robustness_check_holds_only_for_the_same_fits_ranking_defended_model_and_misfits(second, holds, why):
     from mrptmd.reports.robustness_part import robustness_sentence
-    from mrptmd.validation.studies import robustness
 
     first = _summary([40.0, 35.0, 30.0], [True, True, True])
     chosen = (mechanism_study.defended(first), mechanism_study.defended(second))

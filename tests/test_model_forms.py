@@ -155,6 +155,26 @@ def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_pa
     assert published["resonance_3A_hz"] == pytest.approx(4.69, abs=0.02)
     controllers = pd.read_csv(tmp_path / "model_form_controllers.csv", dtype={"floor": str})
     assert set(controllers["record"]) == set(loaded)
+    # The fits again under another Sobol design and step, compared with these: a verdict whichever way it goes.
+    from mrptmd.validation.studies import robustness
+
+    verdict = robustness.model_form_robustness(
+        tmp_path,
+        loaded,
+        calibrated,
+        Search(300, screen=2, refine=1),
+        None,
+        candidates,
+        model_form_study.SETTINGS[:1],
+        log=lambda *_: None,
+    )
+    assert verdict["chosen_first"] == facts["best_model"] and verdict["search_second"]["diff_step"] == 0.01
+    table = pd.read_csv(tmp_path / "model_form_robustness.csv")
+    assert list(table["model"]) == list(summary["model"])
+    change = table.set_index("model").loc[facts["best_model"], "largest_misfit_change"]
+    assert verdict["holds"] == (
+        verdict["same_ranking"] and verdict["chosen_second"] == facts["best_model"] and change <= 1e-3
+    )
 
 
 def test_keeping_figure_6_means_both_ends_near_the_published_range():

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import pandas as pd
 
+from mrptmd.validation.studies.mechanism_problem import MECHANISMS
+
 MISFIT_AGREEMENT = 1e-3  # RMS log error: a thousandth, far below any difference the study reads
 ROBUSTNESS_COLUMNS = (
     "model",
@@ -96,11 +98,14 @@ def write_verdict(results, name: str, table: pd.DataFrame, verdict: dict, log=pr
 
     table.to_csv(results / f"{name}_robustness.csv", index=False)
     (results / f"{name}_robustness.json").write_text(json.dumps(verdict, indent=1, sort_keys=True, default=float))
-    log(f"[{name}] robustness: {'holds' if verdict['holds'] else 'does not hold'}")
+    word = "holds" if verdict["holds"] else "does not hold"
+    log(f"[{name}] robustness: {word if verdict['chosen_first'] else 'nothing to test (no fit converged)'}")
     return verdict
 
 
-def mechanism_robustness(results, records_folder, calibrated, settings, client=None, log=print) -> dict:
+def mechanism_robustness(
+    results, records_folder, calibrated, settings, client=None, mechanisms=None, log=print
+) -> dict:
     """The mechanism study again under ``settings.robustness()`` into ``results/mechanism_robustness/`` (its own
     files), compared with the first run's in ``results``, which must be there."""
     import json
@@ -117,7 +122,7 @@ def mechanism_robustness(results, records_folder, calibrated, settings, client=N
         f"{second.search.diff_step:g}"
     )
     second_facts = mechanism_study.write_mechanism_study(
-        folder, records_folder, calibrated, second, client=client, log=log
+        folder, records_folder, calibrated, second, client=client, mechanisms=mechanisms or MECHANISMS, log=log
     )
     first_facts = json.loads((results / "mechanism_facts.json").read_text())
     table, verdict = compare(
@@ -130,7 +135,9 @@ def mechanism_robustness(results, records_folder, calibrated, settings, client=N
     return write_verdict(results, "mechanism", table, verdict, log)
 
 
-def model_form_robustness(results, loaded, calibrated, search, client=None, log=print) -> dict:
+def model_form_robustness(
+    results, loaded, calibrated, search, client=None, candidates=None, settings=None, log=print
+) -> dict:
     """The model-form study's fits again under ``search.robustness()`` (its summary into
     ``results/model_form_robustness/``), compared with the first run's in ``results``, which must be there."""
     import json
@@ -145,7 +152,14 @@ def model_form_robustness(results, loaded, calibrated, search, client=None, log=
     second = search.robustness()
     log(f"[model forms] robustness: the fits again with Sobol seed {second.seed}, difference step {second.diff_step:g}")
     study = model_form_study.run_model_form_study(
-        loaded, load_published_tables(), calibrated, second, log=log, client=client
+        loaded,
+        load_published_tables(),
+        calibrated,
+        second,
+        candidates or model_form_study.CANDIDATES,
+        settings or model_form_study.SETTINGS,
+        log=log,
+        client=client,
     )
     study["summary"].to_csv(folder / "model_forms.csv", index=False)
     first = pd.read_csv(results / "model_forms.csv")
