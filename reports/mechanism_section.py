@@ -246,6 +246,7 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     if facts["defended"] is not None:
         _defended_part(doc, results, facts, fig_dir)
     robustness_part(doc, results, "mechanism", "the defended model")
+    _platform_part(doc, results)
     doc.heading("Every mechanism: constants, Mexico City floor 5, convergence", 4)
     doc.table(summary.drop(columns=[c for c in facts["summary_columns"] if c != "model"]), digits=4)
     doc.heading("Errors per table, fitted and predicted cells apart", 4)
@@ -271,3 +272,42 @@ def _defended_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:
     )
     doc.heading("Correlation of the fitted constants (Gauss-Newton)", 4)
     doc.table(pd.read_csv(results / "mechanism_correlation.csv"), digits=3)
+
+
+def platform_sentence(platform: pd.DataFrame) -> str:
+    """Each table mechanism's strokes beside the records' own, and what the platform having run them all excludes."""
+    parts = []
+    for model, rows in platform.groupby("model", sort=False):
+        own = rows[rows["table"] == "the mechanism's table"].set_index("record")
+        asked = rows[rows["table"] == "the records as scaled"].set_index("record")
+        strokes = ", ".join(
+            f"{record} {own.loc[record, 'stroke_pp_mm']:.1f} mm of {asked.loc[record, 'stroke_pp_mm']:.1f}"
+            for record in own.index
+        )
+        parts.append(f"{model} ({own['fit'].iloc[0]}): {strokes}")
+    text = (
+        "What each fitted table asks of the platform: the table's peak-to-peak stroke for each record through the "
+        "mechanism's table part, beside the stroke the record asks as scaled (at the mechanism's own gain; "
+        "building/platform.py, twice integrated and baseline corrected). " + "; ".join(parts) + "."
+    )
+    asked = platform[platform["table"] == "the records as scaled"].groupby("record")["stroke_pp_mm"].min()
+    if {"mexico", "northridge"} <= set(asked.index) and asked["northridge"] > asked["mexico"]:
+        text += (
+            f" The platform ran Northridge, which asks {asked['northridge']:.1f} mm against Mexico City's "
+            f"{asked['mexico']:.1f} mm: a stroke limit that clipped Mexico City alone is excluded, and a table "
+            "part that calms Mexico City must be a property of how every record was driven (a filtered drive), "
+            "not a limit only Mexico City reached."
+        )
+    return text
+
+
+def _platform_part(doc, results: Path) -> None:
+    path = results / "mechanism_platform.csv"
+    if not path.exists():
+        return
+    platform = pd.read_csv(path)
+    if platform.empty:
+        return
+    doc.heading("What the fitted table parts ask of the platform", 4)
+    doc.paragraph(platform_sentence(platform))
+    doc.table(platform, digits=4)

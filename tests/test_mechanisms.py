@@ -324,3 +324,34 @@ def test_a_chain_part_is_searched_from_across_its_range(problems):
     for share, x in zip((1 / 6, 1 / 2, 5 / 6), points, strict=True):
         np.testing.assert_array_equal(x[:4], x_parent)
         np.testing.assert_allclose(x[4:], problem.low[4:] + share * (problem.high[4:] - problem.low[4:]))
+
+
+def test_a_fitted_high_pass_asks_the_platform_less_stroke_and_the_report_says_what_northridge_excludes(
+    records_folder, problems
+):
+    from mrptmd.reports.mechanism_section import platform_sentence
+    from mrptmd.validation.building import platform
+    from mrptmd.validation.building.records import load_record
+    from mrptmd.validation.building.simulation import Similitude
+
+    factory = mechanism_problem.ProblemFactory("table_highpass", str(records_folder))
+    problem = factory.build()
+    x = problem.extend(problems["published"].names, problems["published"].start(CALIBRATED), neutral=False)
+    x[-1] = math.log(3.0)  # a 3 Hz high-pass
+    records = {name: load_record(name, records_folder) for name in ("elcentro", "mexico")}
+    rows = pd.DataFrame(mechanism_study.platform_rows(factory, x, "converged, 2 of 8 starts agree", records))
+    assert list(rows.columns) == list(mechanism_study.PLATFORM_COLUMNS)
+    assert len(rows) == 4
+    own = rows[rows["table"] == "the mechanism's table"].set_index("record")["stroke_pp_mm"]
+    asked = rows[rows["table"] == "the records as scaled"].set_index("record")["stroke_pp_mm"]
+    assert (own < asked).all()  # the high-pass takes the long periods, and with them most of the stroke
+    gain = problem.unpack(x).gain
+    assert asked["mexico"] == pytest.approx(
+        platform.demand(records["mexico"], Similitude(amplitude_factor=gain))["stroke_pp_mm"]
+    )
+    northridge = rows[rows["record"] == "elcentro"].assign(record="northridge")
+    northridge["stroke_pp_mm"] = [40.0, 5.0]  # as scaled, it asks more than Mexico City; through the table 5 mm
+    sentence = platform_sentence(pd.concat([rows, northridge], ignore_index=True))
+    assert "table_highpass (converged, 2 of 8 starts agree): elcentro" in sentence
+    assert "a stroke limit that clipped Mexico City alone is excluded" in sentence
+    assert "excluded" not in platform_sentence(rows)  # without Northridge there is nothing to exclude

@@ -128,6 +128,29 @@ def fit(factory: ProblemFactory, buildings: list[dict], settings: StudySettings,
     }
 
 
+PLATFORM_RECORDS = ("elcentro", "mexico", "northridge")  # the records the platform ran (Section 4.2)
+PLATFORM_COLUMNS = ("model", "fit", "record", "table", "stroke_pp_mm", "peak_velocity_mm_s", "peak_acceleration_g")
+
+
+def platform_rows(factory: ProblemFactory, x, fit: str, records: dict) -> list[dict]:
+    """What the mechanism's fitted table asks of the platform for each record beside what the records ask as scaled
+    (its own gain both times): the physical reading of a fitted table constant."""
+    from mrptmd.validation.building import platform
+    from mrptmd.validation.building.simulation import Similitude
+    from mrptmd.validation.building.test_chain import IDEAL_CHAIN
+
+    model = factory.build().unpack(x)
+    similitude = Similitude(amplitude_factor=model.gain)
+    rows = []
+    for name, record in records.items():
+        for table, chain in (("the records as scaled", IDEAL_CHAIN), ("the mechanism's table", model.chain)):
+            rows.append(
+                {"model": factory.mechanism, "fit": fit, "record": name, "table": table}
+                | platform.demand(record, similitude, chain)
+            )
+    return rows
+
+
 def judge(problem, x) -> dict:
     """Misfits, rig, Mexico City floor 5 and claims of the point ``x`` of ``problem``."""
     model = problem.unpack(x)
@@ -444,6 +467,7 @@ def write_mechanism_study(
     cells.per_table_errors(rows).to_csv(out_dir / "mechanism_tables.csv", index=False)
     held = pd.concat([o["claims"].assign(model=name) for name, o in study["outcomes"].items()], ignore_index=True)
     held.to_csv(out_dir / "mechanism_claims.csv", index=False)
+    _platform_table(out_dir, records_folder, study, mechanisms)
     problem, band, best = study["problem"], study["laplace"], study["defended"]
     uncertainty = _defended_uncertainty(out_dir, problem, band, best, study["outcomes"]) if best else {}
     facts = {
@@ -508,3 +532,27 @@ def _defended_uncertainty(out_dir, problem, band: dict, best: str, outcomes: dic
         # Set when a profile point lay below the first fit's end and the defended model was fitted again from it.
         "refit_from_profile": outcomes[best].get("refit_from_profile"),
     }
+
+
+def _platform_table(out_dir, records_folder, study: dict, mechanisms) -> None:
+    """``mechanism_platform.csv``: each mechanism whose table part changes the table's motion, against the records
+    as scaled, for every record the platform ran that is in ``records_folder``."""
+    from pathlib import Path
+
+    from mrptmd.validation.building.records import RECORDS, load_record
+
+    # A record not in the folder has no rows; the others are there.
+    records = {
+        name: load_record(name, Path(records_folder))
+        for name in PLATFORM_RECORDS
+        if (Path(records_folder) / RECORDS[name].filename).is_file()
+    }
+    table_parts = {"table_highpass_hz", "table_hz", "table_delay_s"}
+    rows = []
+    for m in mechanisms:
+        if not table_parts & {name for name, *_ in m.chain}:
+            continue
+        outcome = study["outcomes"][m.name]
+        fit = least_squares.fit_status(outcome["convergence"])
+        rows += platform_rows(ProblemFactory(m.name, str(records_folder)), outcome["x"], fit, records)
+    pd.DataFrame(rows, columns=list(PLATFORM_COLUMNS)).to_csv(out_dir / "mechanism_platform.csv", index=False)
