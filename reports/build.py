@@ -13,6 +13,7 @@ from mrptmd.errors import MissingInputError
 from . import figures
 from .document import Document
 from .posterior_section import add_posterior_section, posterior_folders
+from .robustness_part import robustness_clause
 from .scorecard import conclusion, scorecard
 from .seismic_section import add_seismic_section
 
@@ -115,14 +116,15 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
         doc.paragraph(f"Model-form study: none of the {len(forms)} fits converged, so no device model is named best.")
     elif forms_path.exists():
         best = forms[forms["model"] == best_model].iloc[0]
-        published_misfit = forms[(forms["form"] == "published") & forms["converged"]]["prediction_misfit"].min()
+        published_fits = forms[(forms["form"] == "published") & forms["converged"]]["prediction_misfit"]
+        published_misfit = f"{published_fits.min():.3f}" if len(published_fits) else "n/a (its fits failed)"
         doc.paragraph(
             f"Model-form study: of {len(forms)} device models (fitted on the El Centro passive columns only; "
             f"{len(form_facts['failed_fits']) or 'no'} fit(s) failed and are not ranked), {best['model']} predicts "
             f"the other {form_facts['predicted_numbers']} published numbers best (RMS log "
-            f"error {best['prediction_misfit']:.3f} against {published_misfit:.3f} for the published element), with "
+            f"error {best['prediction_misfit']:.3f} against {published_misfit} for the published element), with "
             f"its 3 A resonance at {form_facts['resonance_amplitude_mm']:g} mm at {best['resonance_3A_hz']:.2f} Hz "
-            f"(published {published['resonance_3A']:g} Hz)."
+            f"(published {published['resonance_3A']:g} Hz)." + robustness_clause(results, "model_form")
         )
     mechanisms_path = results / "mechanisms.csv"
     if mechanisms_path.exists():
@@ -145,6 +147,7 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
                 f"{mechanism_facts['defended']}: prediction misfit {chosen['prediction_misfit']:.3f}, rig "
                 f"{chosen['resonance_0A_hz']:.2f} / {chosen['resonance_3A_hz']:.2f} Hz, Mexico City 5th-floor peaks "
                 f"{chosen['mexico_peak_acc_5_g']} g against the paper's {chosen['mexico_peak_acc_5_paper_g']} g."
+                + robustness_clause(results, "mechanism")
             )
 
     _derivation_section(doc, results)

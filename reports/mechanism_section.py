@@ -56,7 +56,7 @@ def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
     return _save(fig, out)
 
 
-def _mexico_figure(cells: pd.DataFrame, out: Path) -> Path:
+def _mexico_figure(cells: pd.DataFrame, out: Path, failed=frozenset()) -> Path:
     """Mexico City peak acceleration per floor, every mechanism beside the paper (the 2-3x of the model-form study)."""
     peak = cells[(cells["record"] == "mexico") & (cells["quantity"] == "peak_acc_g")]
     fig, axes = plt.subplots(1, len(MODES), figsize=(12, 3.8), sharey=True)
@@ -66,8 +66,10 @@ def _mexico_figure(cells: pd.DataFrame, out: Path) -> Path:
         ax.plot(reference["published"], reference["floor"], "ko-", mfc="none", lw=2, label="paper (Table 4)")
         for k, (model, line) in enumerate(group.groupby("model", sort=False)):
             line = line.sort_values("floor")
-            style = {**_style(k), "ls": "-"}
-            ax.plot(line["ours"], line["floor"], lw=1, ms=3, label=model, **style)
+            # A failed fit's lines are where its search stopped: dashed and named so, never read as a prediction.
+            style = {**_style(k), "ls": "--" if model in failed else "-"}
+            label = f"{model} (fit failed)" if model in failed else model
+            ax.plot(line["ours"], line["floor"], lw=1, ms=3, label=label, **style)
         ax.set(title=f"Mexico City {mode.replace('_', '-')}", xlabel="peak absolute acceleration [g]")
         ax.set_yticks(range(1, 6))
         ax.grid(alpha=0.3)
@@ -151,7 +153,7 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
     if facts["defended"] is None:
         return (
             f"{opening} No fit converged within {facts['settings']['evaluations']} residual calls per start, so no "
-            "mechanism is defended and no misfit here is a result (a quick run's budget is too small by design)."
+            "mechanism is defended and no misfit here is a result (raise the evaluations per start)."
         )
     best = summary.set_index("model").loc[facts["defended"]]
     summary = summary[summary["converged"]]
@@ -185,7 +187,13 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
 def _constants_paragraph(facts: dict) -> str:
     refit = facts.get("refit_from_profile")
     opening = ""
-    if refit:
+    if refit and refit.get("refit", "").startswith("failed"):
+        opening = (
+            f"The fit ended at a cost of {refit['previous_cost']:.4g}; a profile point ({refit['constant']} = "
+            f"{refit['value']:.4g}) lay below it, and the fit from there {refit['refit']}, so the first fit stands: "
+            "it is not the lowest point its own profiles found. "
+        )
+    elif refit:
         opening = (
             f"The first fit ended at a cost of {refit['previous_cost']:.4g}; a profile point ({refit['constant']} = "
             f"{refit['value']:.4g}) lay below it, so the model was fitted again from there and profiled anew. "
@@ -227,7 +235,7 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         f"{settings['refine']} lowest of {settings['screen']} Sobol points over all its bounds (seed "
         f"{settings['seed']}). Every start runs to its own convergence test (forward differences of relative step "
         f"{settings['diff_step']:g}); {settings['evaluations']} residual calls per start is a guard, and a fit whose "
-        "best start reaches it has failed: it is shown, hollow, and not ranked. 'Starts agree' counts the converged "
+        "best start reaches it has failed: it is shown, hollow, and not ranked. 'Starts reach its cost' counts the converged "
         f"starts within {100 * facts['agreement']:g} % of the best cost: one alone is an optimum no other start "
         "confirms. "
         f"The {facts['predicted_cells']} other numbers (El Centro semi-active, all of Mexico City) are predictions."
@@ -239,7 +247,7 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         "(right).",
     )
     doc.figure(
-        lambda: _mexico_figure(cells, fig_dir / "mechanisms_mexico.png"),
+        lambda: _mexico_figure(cells, fig_dir / "mechanisms_mexico.png", frozenset(facts.get("failed_fits", []))),
         "Mexico City peak floor accelerations (all predictions) under every mechanism, beside Table 4.",
     )
     doc.table(summary[facts["summary_columns"]], digits=4)
@@ -277,6 +285,9 @@ def _defended_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:
 def platform_sentence(platform: pd.DataFrame) -> str:
     """Each table mechanism's strokes beside the records' own, and what the platform having run them all excludes."""
     parts = []
+    platform = platform[~platform["fit"].str.startswith("failed")]  # a failed fit's table is no reading of the lab
+    if platform.empty:
+        return "Every fit with a table part failed: none of their tables is read here."
     for model, rows in platform.groupby("model", sort=False):
         own = rows[rows["table"] == "the mechanism's table"].set_index("record")
         asked = rows[rows["table"] == "the records as scaled"].set_index("record")
@@ -287,8 +298,9 @@ def platform_sentence(platform: pd.DataFrame) -> str:
         parts.append(f"{model} ({own['fit'].iloc[0]}): {strokes}")
     text = (
         "What each fitted table asks of the platform: the table's peak-to-peak stroke for each record through the "
-        "mechanism's table part, beside the stroke the record asks as scaled (at the mechanism's own gain; "
-        "building/platform.py, twice integrated and baseline corrected). " + "; ".join(parts) + "."
+        "mechanism's table part, beside the stroke the record asks as scaled (at the mechanism's own gain, one gain "
+        "for every record as the calibration assumes; building/platform.py, integrated twice from rest, less a "
+        "constant acceleration offset). " + "; ".join(parts) + "."
     )
     asked = platform[platform["table"] == "the records as scaled"].groupby("record")["stroke_pp_mm"].min()
     if {"mexico", "northridge"} <= set(asked.index) and asked["northridge"] > asked["mexico"]:

@@ -30,8 +30,8 @@ def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
             hollow = {} if row["converged"] else {"mfc": "none"}
             ax.plot(row["calibration_misfit"], row["prediction_misfit"], f"C{k}{marker}", ms=8, **hollow)
         ax.plot([], [], f"C{k}o", label=form)
-    ax.plot([], [], "ko", mfc="none", label=f"zeta_1 held at {100 * facts['held_zeta_1']:g} %")
-    ax.plot([], [], "ks", mfc="none", label="zeta_1 free")
+    ax.plot([], [], "o", color="0.5", label=f"zeta_1 held at {100 * facts['held_zeta_1']:g} %")
+    ax.plot([], [], "s", color="0.5", label="zeta_1 free")
     if not summary["converged"].all():
         ax.plot([], [], "o", color="0.5", mfc="none", label="hollow: the fit failed (not ranked)")
     ax.set(
@@ -70,7 +70,9 @@ def _profiles_figure(profiles: pd.DataFrame, damping: str, record: str, summary:
             role = reference["role"].iloc[0] if not reference.empty else ""
             for k, model in enumerate(models):
                 line = here[here["model"] == model].sort_values("floor")
-                ax.plot(line["ours"], line["floor"], f"C{k}-", lw=1.3, label=f"model: {model.split(' (')[0]}")
+                failed = not bool(summary.set_index("model").loc[model, "converged"])
+                label = f"model: {model.split(' (')[0]}" + (" (fit failed)" if failed else "")
+                ax.plot(line["ours"], line["floor"], f"C{k}{'--' if failed else '-'}", lw=1.3, label=label)
             ax.plot(reference["published"], reference["floor"], "ko", mfc="none", ms=6, label="published (Tables 1-4)")
             ax.set_title(f"{mode.replace('_', '-')}: {label}\n[{role}]", fontsize=10)
             ax.xaxis.set_major_locator(MaxNLocator(nbins=3, min_n_ticks=2))
@@ -90,9 +92,10 @@ def _failures(summary: pd.DataFrame, facts: dict) -> str:
     if failed.empty:
         return f"Every fit converged within {facts['search']['evaluations']} residual calls per start. "
     return (
-        f"{len(failed)} of {len(summary)} fits failed (their best start stopped at its budget of "
-        f"{facts['search']['evaluations']} residual calls), so their misfits are where a search stopped and they are "
-        f"not ranked: {', '.join(failed['model'])}. "
+        f"{len(failed)} of {len(summary)} fits failed (budget {facts['search']['evaluations']} residual calls per "
+        "start), so their misfits are where a search stopped and they are not ranked: "
+        + "; ".join(f"{row.model} ({row.fit})" for row in failed.itertuples())
+        + ". "
     )
 
 

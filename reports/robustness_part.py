@@ -13,7 +13,9 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
     first, second = verdict["search_first"], verdict["search_second"]
     how = (
         f"The study was run again with another Sobol design (seed {second['seed']} for {first['seed']}) and a "
-        f"difference step of {second['diff_step']:g} for {first['diff_step']:g}."
+        f"difference step of {second['diff_step']:g} for {first['diff_step']:g}; the study's own starts (the "
+        "calibrated building, a parent's optimum) are the same in both runs, so this tests the refined Sobol starts "
+        "and the difference step, not every start."
     )
     if verdict["chosen_first"] is None:
         return f"{how} No fit converged in the first run, so there is no conclusion to test."
@@ -25,6 +27,8 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
             if names
         ]
         found.append("; ".join(only))
+    elif not verdict.get("scores_finite", True):
+        found.append(f"a converged fit has no finite {verdict['ranked_by'].replace('_', ' ')}")
     elif not verdict["same_ranking"]:
         found.append(f"the converged fits rank differently by {verdict['ranked_by'].replace('_', ' ')}")
     if verdict["chosen_first"] != verdict["chosen_second"]:
@@ -33,9 +37,25 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
     misfit = f"{chosen}'s misfits moved by {change:.2g} (agreement: {verdict['misfit_agreement']:g})"
     if verdict["holds"]:
         return f"{how} The conclusions hold: the same fits converge, they rank the same, and {misfit}."
-    if change is not None and change > verdict["misfit_agreement"]:
+    if change is not None and not change <= verdict["misfit_agreement"]:  # a NaN change is no agreement either
         found.append(misfit)
     return f"{how} The conclusions do not hold under it, so they depend on the optimiser: " + "; ".join(found) + "."
+
+
+def robustness_clause(results: Path, name: str) -> str:
+    """A sentence for the summary: whether the study's conclusions hold under another optimiser setting."""
+    path = results / f"{name}_robustness.json"
+    if not path.exists():
+        return ""
+    verdict = json.loads(path.read_text())
+    if verdict["chosen_first"] is None:
+        return ""
+    if verdict["holds"]:
+        return " Its conclusions hold under another Sobol design and difference step."
+    return (
+        " Its conclusions do not hold under another Sobol design and difference step (there "
+        f"{verdict['chosen_second'] or 'no model'} is chosen): they depend on the optimiser."
+    )
 
 
 def robustness_part(doc, results: Path, name: str, chosen: str) -> None:

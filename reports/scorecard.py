@@ -96,9 +96,14 @@ def scorecard(results: Path) -> pd.DataFrame:
     mechanism_facts = results / "mechanism_facts.json"
     if mechanisms.exists() and mechanism_facts.exists():
         summary = pd.read_csv(mechanisms)
-        what = "mechanisms meeting the target (rig kept, predictions and Mexico City floor 5 within it)"
-        missed = ", ".join(summary.loc[~summary["meets_target"].astype(bool), "model"])
-        rows.append(_share(int(summary["meets_target"].astype(bool).sum()), len(summary), "mechanisms", what, missed))
+        # A failed fit is no result, good or bad: it is neither counted nor missed, only named.
+        converged = summary[summary["converged"].astype(bool)]
+        what = "converged mechanisms meeting the target (rig kept, predictions and Mexico City floor 5 within it)"
+        missed = ", ".join(converged.loc[~converged["meets_target"].astype(bool), "model"])
+        failed = ", ".join(summary.loc[~summary["converged"].astype(bool), "model"])
+        missed += f"{'; ' if missed and failed else ''}{'failed fits, not judged: ' + failed if failed else ''}"
+        passed = int(converged["meets_target"].astype(bool).sum())
+        rows.append(_share(passed, len(converged), "mechanisms", what, missed))
     for name, area in (("model_form", "model forms"), ("mechanism", "mechanisms")):
         path = results / f"{name}_robustness.json"
         if path.exists():

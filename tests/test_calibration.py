@@ -8,7 +8,7 @@ from mrptmd.errors import InputError
 from mrptmd.validation.building import calibration as building_calibration
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
-from mrptmd.validation.numerics.calibration import AGREEMENT, Search, calibrate, global_calibrate, sobol_points
+from mrptmd.validation.numerics.calibration import Search, calibrate, global_calibrate, sobol_points
 from mrptmd.validation.studies import model_form_study, seismic_study
 
 T = np.linspace(0.0, 4.0, 40)
@@ -64,11 +64,8 @@ def test_the_sobol_screen_finds_the_valley_a_local_start_misses_and_counts_the_s
     assert found.converged and abs(found.x[0] - 3.0) < 1e-4 and found.cost < local.cost
     assert len(found.starts) == 4 and found.screened == 16 and found.sobol_seed == 4
     assert found.evaluations == 16 + sum(s.evaluations for s in found.starts)
-    costs = [s.cost for s in found.starts]
-    assert found.agreeing == sum(
-        s.converged and c <= found.cost * (1 + AGREEMENT) + 1e-300 for s, c in zip(found.starts, costs, strict=True)
-    )
-    assert 1 <= found.agreeing < 4  # the local start's valley does not agree
+    ends = sorted(round(float(s.x[0]), 3) for s in found.starts)
+    assert found.agreeing == ends.count(3.0) == 2  # two starts reach the deep valley; the shallow one's do not
     record = found.record()
     assert record["starts_agreeing"] == found.agreeing and record["screened"] == 16
 
@@ -94,6 +91,27 @@ def test_a_batched_screen_gives_the_same_fit_and_the_design_is_seeded_and_balanc
     with pytest.raises(InputError, match="refine"):
         Search(screen=2, refine=3)
     assert Search(seed=2, diff_step=1e-3).robustness() == Search(seed=3, diff_step=1e-2)
+
+
+@pytest.mark.parametrize(
+    ("stopped_cost", "converged"),
+    [(10.0 - 5e-3, True), (9.0, False)],  # a hair below the converged start (within AGREEMENT of it), far below
+)
+def test_a_start_stopped_a_hair_below_a_converged_one_leaves_the_fit_converged(monkeypatch, stopped_cost, converged):
+    from mrptmd.validation.numerics import calibration as routine
+
+    ends = {1.0: (10.0, True, "converged after 1 restart(s): test"), 2.0: (stopped_cost, False, "budget")}
+
+    def one_start(residuals, lower, upper, start, *args):
+        cost, done, status = ends[float(start[0])]
+        x = np.array(start, dtype=float)
+        r = np.array([np.sqrt(cost)])
+        return routine.StartResult(x, x, cost, 5, 2, done, status), [(x, cost, r), (x, cost, r)]
+
+    monkeypatch.setattr(routine, "_one_start", one_start)
+    fit = calibrate(lambda x: x, [0.0], [5.0], [[1.0], [2.0]], 1e-6, 10)
+    assert fit.converged is converged
+    assert fit.cost == (10.0 if converged else stopped_cost)
 
 
 def test_names_the_active_bounds_and_refuses_bad_input():

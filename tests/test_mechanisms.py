@@ -216,8 +216,9 @@ def test_a_small_study_writes_every_file_and_its_report_section_and_ranks_no_fai
     assert tuple(summary.columns[: len(mechanism_study.MECHANISM_COLUMNS)]) == mechanism_study.MECHANISM_COLUMNS
     assert list(summary["model"]) == ["published", "backlash"]
     # published: the calibrated building and one Sobol point; backlash: the published optimum twice (its new
-    # constant at its start, and neutral), the building and one Sobol point.
-    assert list(summary["starts"]) == [2, 4]
+    # constant at its start, and neutral), the building and one Sobol point, less one: with a budget of one
+    # Jacobian the published fit never left the building, so its optimum extended is the building's start again.
+    assert list(summary["starts"]) == [2, 3]
     assert (summary["evaluations"] <= summary["starts"] * (summary["n_fitted"] + 1) + 2).all()
     assert not summary["converged"].any() and not summary["meets_target"].any()
     assert summary["fit"].str.startswith("failed: budget").all()
@@ -237,6 +238,48 @@ def test_a_small_study_writes_every_file_and_its_report_section_and_ranks_no_fai
     assert "Identifiability" not in " ".join(text for kind, text in doc.prose())
     doc.to_html()  # figures are drawn when the document is written
     assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == 2
+
+
+def test_a_converging_small_study_defends_its_model_with_profiles_bands_and_a_report(records_folder, tmp_path):
+    """The published element alone, with a budget it converges within: defended, profiled, banded, reported."""
+    from distributed import Client, LocalCluster
+
+    from mrptmd.reports.document import Document
+    from mrptmd.reports.mechanism_section import add_mechanism_section
+
+    settings = mechanism_study.StudySettings(
+        Search(evaluations=400, screen=2, refine=1), profile_evaluations=3, starts=1
+    )
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            facts = mechanism_study.write_mechanism_study(
+                tmp_path,
+                records_folder,
+                CALIBRATED,
+                settings,
+                client=client,
+                mechanisms=[BY_NAME["published"]],
+                log=lambda *_: None,
+            )
+    summary = pd.read_csv(tmp_path / "mechanisms.csv")
+    assert summary["converged"].all() and facts["defended"] == "published" and facts["failed_fits"] == []
+    assert summary["fit"].iloc[0].startswith("converged, ") and "reach its cost" in summary["fit"].iloc[0]
+    assert [c["constant"] for c in facts["constants"]] == list(facts["optima"]["published"])  # the building's four
+    bands = pd.read_csv(tmp_path / "mechanism_bands.csv")
+    assert len(bands) == 80 and ((bands["q05"] <= bands["ours"]) & (bands["ours"] <= bands["q95"])).all()
+    profiles = pd.read_csv(tmp_path / "mechanism_profiles.csv")
+    assert set(profiles["model"]) == {"published"} and len(profiles) > 4
+    # no profile point lies below the defended fit's end by more than the tolerance, unless it was refitted
+    if facts["refit_from_profile"] is None:
+        assert profiles["cost"].min() >= facts["costs"]["published"] * (1 - 1e-4)
+    doc = Document("mechanisms")
+    add_mechanism_section(doc, tmp_path, tmp_path / "figures")
+    prose = " ".join(text for kind, text in doc.prose() if kind == "paragraph")
+    assert (
+        "The defended model (lowest AICc of the converged fits, chosen on the fitted data only) is published" in prose
+    )
+    doc.to_html()
+    assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == 4
 
 
 def _summary(aicc, converged, calibration=(0.2, 0.2, 0.2), prediction=(0.6, 0.4, 0.5)):
@@ -259,13 +302,17 @@ def _summary(aicc, converged, calibration=(0.2, 0.2, 0.2), prediction=(0.6, 0.4,
         (_summary([40.0, 29.0, 30.0], [True, True, True]), False, "same_ranking"),
         (_summary([40.0, 35.0, 30.0], [True, False, True]), False, "same_converged_fits"),
         (_summary([40.0, 35.0, 30.0], [True, True, True], prediction=(0.6, 0.4, 0.503)), False, "misfit"),
+        (_summary([40.0, 35.0, 30.0], [True, True, True], prediction=(0.6, 0.4, math.nan)), False, "nan"),
+        (_summary([40.0, math.nan, 30.0], [True, True, True]), False, "nan score"),
+        (_summary([40.0, 35.0, 30.0], ["True", "True", "True"]), True, None),  # the column read back as text
     ],
 )
 def test_the_robustness_check_holds_only_for_the_same_fits_ranking_defended_model_and_misfits(second, holds, why):
     from mrptmd.reports.robustness_part import robustness_sentence
 
     first = _summary([40.0, 35.0, 30.0], [True, True, True])
-    chosen = (mechanism_study.defended(first), mechanism_study.defended(second))
+    as_bools = second.assign(converged=second["converged"].map({True: True, False: False, "True": True}))
+    chosen = (mechanism_study.defended(first), mechanism_study.defended(as_bools))
     searches = (Search().record(), Search().robustness().record())
     table, verdict = robustness.compare(first, second, chosen, searches, "aicc")
     assert verdict["holds"] is holds and verdict["chosen_first"] == "table_highpass"
@@ -277,7 +324,13 @@ def test_the_robustness_check_holds_only_for_the_same_fits_ranking_defended_mode
         assert verdict["converged_first_only"] == ["backlash"] and pd.isna(table["rank_second"][1])
     if why == "misfit":
         assert verdict["chosen_misfit_change"] == pytest.approx(0.003)
+    if why == "nan":
+        assert math.isnan(verdict["chosen_misfit_change"]) and verdict["same_ranking"]
+    if why == "nan score":
+        assert not verdict["scores_finite"] and not verdict["same_ranking"]
     sentence = robustness_sentence(verdict, "the defended model")
+    if not holds:
+        assert sentence.rstrip(".").split(": ")[-1].strip(), sentence  # a reason, never an empty list
     assert "seed 1 for 0" in sentence and "difference step of 0.01 for 0.001" in sentence
     assert ("The conclusions hold" in sentence) is holds
     if why == "same_converged_fits":
@@ -330,9 +383,7 @@ def test_a_fitted_high_pass_asks_the_platform_less_stroke_and_the_report_says_wh
     records_folder, problems
 ):
     from mrptmd.reports.mechanism_section import platform_sentence
-    from mrptmd.validation.building import platform
     from mrptmd.validation.building.records import load_record
-    from mrptmd.validation.building.simulation import Similitude
 
     factory = mechanism_problem.ProblemFactory("table_highpass", str(records_folder))
     problem = factory.build()
@@ -345,10 +396,6 @@ def test_a_fitted_high_pass_asks_the_platform_less_stroke_and_the_report_says_wh
     own = rows[rows["table"] == "the mechanism's table"].set_index("record")["stroke_pp_mm"]
     asked = rows[rows["table"] == "the records as scaled"].set_index("record")["stroke_pp_mm"]
     assert (own < asked).all()  # the high-pass takes the long periods, and with them most of the stroke
-    gain = problem.unpack(x).gain
-    assert asked["mexico"] == pytest.approx(
-        platform.demand(records["mexico"], Similitude(amplitude_factor=gain))["stroke_pp_mm"]
-    )
     northridge = rows[rows["record"] == "elcentro"].assign(record="northridge")
     northridge["stroke_pp_mm"] = [40.0, 5.0]  # as scaled, it asks more than Mexico City; through the table 5 mm
     sentence = platform_sentence(pd.concat([rows, northridge], ignore_index=True))

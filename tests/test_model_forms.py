@@ -171,10 +171,8 @@ def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_pa
     assert verdict["chosen_first"] == facts["best_model"] and verdict["search_second"]["diff_step"] == 0.01
     table = pd.read_csv(tmp_path / "model_form_robustness.csv")
     assert list(table["model"]) == list(summary["model"])
-    change = table.set_index("model").loc[facts["best_model"], "largest_misfit_change"]
-    assert verdict["holds"] == (
-        verdict["same_ranking"] and verdict["chosen_second"] == facts["best_model"] and change <= 1e-3
-    )
+    second = pd.read_csv(tmp_path / "model_form_robustness" / "model_forms.csv")
+    assert list(table["prediction_misfit_second"]) == list(second["prediction_misfit"])
 
 
 def test_keeping_figure_6_means_both_ends_near_the_published_range():

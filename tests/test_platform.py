@@ -34,6 +34,7 @@ def test_a_sine_asks_its_closed_form_stroke_velocity_and_acceleration():
     w = 2 * math.pi * f
     found = platform.demand(_sine(f, amplitude_mm), UNIT)
     assert found["stroke_pp_mm"] == pytest.approx(2 * amplitude_mm, rel=1e-3)
+    assert found["peak_displacement_mm"] == pytest.approx(amplitude_mm, rel=1e-3)
     assert found["peak_velocity_mm_s"] == pytest.approx(amplitude_mm * w, rel=1e-3)
     assert found["peak_acceleration_g"] == pytest.approx(1e-3 * amplitude_mm * w**2 / G, rel=1e-3)
 
@@ -48,6 +49,21 @@ def test_a_high_passed_table_moves_by_the_filters_gain_at_the_sines_frequency(ra
     ideal = platform.demand(_sine(f), UNIT)
     filtered = platform.demand(_sine(f), UNIT, replace(IDEAL_CHAIN, table_highpass_hz=cutoff))
     assert filtered["stroke_pp_mm"] / ideal["stroke_pp_mm"] == pytest.approx(gain, rel=5e-3)
+
+
+def test_a_constant_acceleration_offset_is_removed_and_a_drift_free_record_is_left_as_it_is():
+    """The offset a_0 integrates to a_0 t^2 / 2, a displacement no table makes: the stroke is the clean record's.
+    A record that ends at rest where it began has no offset to remove: its stroke is its plain double integral."""
+    clean = _sine()
+    offset = replace(clean, acceleration_g=clean.acceleration_g + 1e-3)
+    assert platform.demand(offset, UNIT)["stroke_pp_mm"] == pytest.approx(
+        platform.demand(clean, UNIT)["stroke_pp_mm"], rel=2e-3
+    )
+    dt = clean.dt
+    plain = np.cumsum(np.cumsum(clean.acceleration_g * G) * dt) * dt
+    assert platform.demand(clean, UNIT)["stroke_pp_mm"] == pytest.approx(1000 * np.ptp(plain), rel=2e-3)
+    _, x, v, _ = platform.table_motion(offset, UNIT)
+    assert x[0] == 0.0 and v[0] == 0.0  # from rest
 
 
 def test_the_amplitude_factor_and_the_time_scale_enter_as_similitude_says():
@@ -73,4 +89,6 @@ def test_the_records_demand_is_the_frequency_domain_one(some_records):
         displacement_spectrum[keep] = spectrum[keep] / -((2 * np.pi * f[keep]) ** 2)
         d = np.fft.irfft(displacement_spectrum, n)[: a.size]
         found = platform.demand(record, similitude)["stroke_pp_mm"]
+        # The two methods remove a record's baseline differently (an offset from rest, content below 0.1 Hz), which
+        # moves the stroke by some per cent; a method error would move it by far more.
         assert found == pytest.approx(1000 * (d.max() - d.min()), rel=0.1), record.name

@@ -29,8 +29,10 @@ import scipy.optimize
 from mrptmd.errors import InputError
 
 LAST_ITERATIONS = 3  # the cost change is reported over this many accepted iterations
-# Two starts agree on an optimum when both converged and their costs differ by less than this share of the best:
-# 1e-3 of the cost is about 5e-4 of an RMS misfit, below anything the studies read.
+# Two starts reach the same optimum when both converged and their costs differ by less than this share of the best
+# (1e-3 of the cost is about 5e-4 of an RMS misfit, below anything the studies read), or by less than this much in
+# absolute terms where the best cost is below 1 (the residuals are in units of their precision, so a cost gap of
+# 1e-3 is nothing there; a relative test alone would call two fits of cost 1e-27 and 1e-26 different optima).
 AGREEMENT = 1e-3
 
 
@@ -126,15 +128,19 @@ class Search:
 
 
 def fit_status(record: dict) -> str:
-    # ``Calibration.record``'s keys: a study writes this beside every misfit it reports
-    """What a reader must know before reading a misfit: the fit converged (and how many starts agree), or failed."""
+    """What a reader must know before reading a misfit (from ``Calibration.record``): the fit converged, and how
+    many starts reach its cost, or it failed."""
     if not record["converged"]:
         return f"failed: {record['status']}"
-    return f"converged, {record['starts_agreeing']} of {record['starts']} starts agree"
+    return f"converged, {record['starts_agreeing']} of {record['starts']} starts reach its cost"
+
+
+def same_optimum(cost: float, best_cost: float) -> bool:
+    return cost <= best_cost + AGREEMENT * max(best_cost, 1.0)
 
 
 def agreeing_starts(starts, best_cost: float) -> int:
-    return sum(s.converged and s.cost <= best_cost + AGREEMENT * max(best_cost, 1e-300) for s in starts)
+    return sum(s.converged and same_optimum(s.cost, best_cost) for s in starts)
 
 
 def sobol_points(lower, upper, count: int, seed: int) -> np.ndarray:
@@ -225,6 +231,11 @@ def calibrate(
         results.append(results_for)
         histories.append(history)
     k = int(np.argmin([r.cost for r in results]))
+    if not results[k].converged:
+        # A start still creeping down at its budget, a hair below one that converged, has found no other optimum:
+        # the converged one stands for it (a start far below every converged one leaves the fit failed).
+        reached = [i for i, r in enumerate(results) if r.converged and same_optimum(r.cost, results[k].cost)]
+        k = min(reached, key=lambda i: results[i].cost) if reached else k
     best, history = results[k], histories[k]
     costs = [c for _, c, _ in history]
     points = [x for x, _, _ in history]

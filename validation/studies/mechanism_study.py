@@ -94,6 +94,9 @@ def fit(factory: ProblemFactory, buildings: list[dict], settings: StudySettings,
         # three points across its constants' ranges (the table high-pass's cost has two valleys, near 1 and 3 Hz).
         starts += [x for p in parents for x in problem.spread(p["names"], p["x"])]
     starts += [problem.start(b) for b in buildings]
+    # A start given twice (a parent whose constants are all this mechanism's, a refit's own point) would be fitted
+    # twice and count as two starts that agree: each once, in the order given.
+    starts = [x for k, x in enumerate(starts) if not any(np.array_equal(x, y) for y in starts[:k])]
 
     def residuals(x):
         count[0] += 1
@@ -129,7 +132,16 @@ def fit(factory: ProblemFactory, buildings: list[dict], settings: StudySettings,
 
 
 PLATFORM_RECORDS = ("elcentro", "mexico", "northridge")  # the records the platform ran (Section 4.2)
-PLATFORM_COLUMNS = ("model", "fit", "record", "table", "stroke_pp_mm", "peak_velocity_mm_s", "peak_acceleration_g")
+PLATFORM_COLUMNS = (
+    "model",
+    "fit",
+    "record",
+    "table",
+    "stroke_pp_mm",
+    "peak_displacement_mm",
+    "peak_velocity_mm_s",
+    "peak_acceleration_g",
+)
 
 
 def platform_rows(factory: ProblemFactory, x, fit: str, records: dict) -> list[dict]:
@@ -374,11 +386,13 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         point = {"names": problem.names, "x": lowest["x"], "mechanism": f"{best} at its profile point"}
         from_point = replace(settings, search=replace(settings.search, refine=0))
         refit = client.submit(fit, factory, [], from_point, point, pure=False).result()
-        refit["refit_from_profile"] = {
-            "constant": lowest["constant"],
-            "value": lowest["value"],
-            "previous_cost": outcome["cost"],
-        }
+        note = {"constant": lowest["constant"], "value": lowest["value"], "previous_cost": outcome["cost"]}
+        if not refit["convergence"]["converged"]:
+            # A refit that failed is no result: the converged fit stays defended, and the report says what happened.
+            log(f"[mechanisms] the refit of {best} from its profile point failed; its first fit stands")
+            outcome["refit_from_profile"] = {**note, "refit": least_squares.fit_status(refit["convergence"])}
+            return _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
+        refit["refit_from_profile"] = {**note, "refit": least_squares.fit_status(refit["convergence"])}
         outcome = refit
         outcomes[[f.mechanism for f in factories].index(best)] = refit
         row = summary.index[summary["model"] == best][0]
@@ -387,6 +401,10 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         points = profile_values(problem, outcome["x"], band["se"])
         arguments = [(factory, outcome["x"], k, v, *profile_search) for k, v in points]
         profiles = _gather(client, profile_point, arguments, log, "profiles again")
+    return _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
+
+
+def _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome) -> dict:
     optimum = [
         {
             "model": best,
@@ -470,6 +488,9 @@ def write_mechanism_study(
     _platform_table(out_dir, records_folder, study, mechanisms)
     problem, band, best = study["problem"], study["laplace"], study["defended"]
     uncertainty = _defended_uncertainty(out_dir, problem, band, best, study["outcomes"]) if best else {}
+    if not best:  # an earlier run's bands in this folder would read as this run's
+        for name in ("mechanism_bands.csv", "mechanism_correlation.csv"):
+            (out_dir / name).unlink(missing_ok=True)
     facts = {
         "defended": best,
         "selection": "lowest AICc of the converged fits (fitted data only)",

@@ -424,6 +424,8 @@ def write_model_form_study(
     if best is None:
         log("[model forms] no fit converged within its budget: no best model, no map and no controllers of it")
         best_device, scales = None, []
+        for name in ("model_form_amplitude_map.csv", "model_form_controllers.csv"):  # an earlier run's, not this one's
+            (out_dir / name).unlink(missing_ok=True)
     else:
         best_device, scales = _best_model_studies(
             out_dir,

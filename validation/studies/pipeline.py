@@ -140,10 +140,11 @@ def _fit_studies(results, settings, records, folder, calibrated, client, clock, 
             results, folder, calibrated, settings.mechanisms, client=client, log=log
         )
     # Each study again under another Sobol design and difference step: do its conclusions move with the optimiser?
-    with clock("model-form study, robustness run"):
-        facts["model_form_robustness"] = robustness.model_form_robustness(
-            results, records, calibrated, settings.model_form_search, client=client, log=log
-        )
+    if facts["model_forms"]:  # the study ran (it needs El Centro and Mexico City)
+        with clock("model-form study, robustness run"):
+            facts["model_form_robustness"] = robustness.model_form_robustness(
+                results, records, calibrated, settings.model_form_search, client=client, log=log
+            )
     with clock("mechanism study, robustness run"):
         facts["mechanism_robustness"] = robustness.mechanism_robustness(
             results, folder, calibrated, settings.mechanisms, client=client, log=log

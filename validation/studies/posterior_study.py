@@ -159,9 +159,12 @@ class MechanismPosterior:
             known = facts.get("optima", {}).get(self.mechanism)
             if known and set(known) == set(problem.names):
                 x = np.array([known[name] for name in problem.names])
+                record = facts.get("convergence", {}).get(self.mechanism, {})
+                # A chain may start anywhere it then leaves; but a reader should know it began at a failed fit.
+                failed = "" if record.get("converged", True) else ", a fit that failed: the chain starts at its stop"
                 log(
                     f"[posterior] {self.mechanism}: starting around the mechanism study's fit in {self.start_from} "
-                    f"(cost {facts['costs'][self.mechanism]:.4g})"
+                    f"(cost {facts['costs'][self.mechanism]:.4g}{failed})"
                 )
                 return np.clip(x, problem.low, problem.high)
             log(f"[posterior] {self.mechanism}: no fit of it in {self.start_from}; fitting it alone first")

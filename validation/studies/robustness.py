@@ -9,6 +9,9 @@ report says which.
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pandas as pd
 
 from mrptmd.validation.studies.mechanism_problem import MECHANISMS
@@ -30,10 +33,16 @@ ROBUSTNESS_COLUMNS = (
 )
 
 
+def _converged(summary: pd.DataFrame) -> pd.Series:
+    """The ``converged`` column as booleans, whether read back as bools or strings; a missing row has not."""
+    truth = {True: True, False: False, "True": True, "False": False}
+    return summary["converged"].map(truth).fillna(False).astype(bool)
+
+
 def _ranks(summary: pd.DataFrame, ranked_by: str) -> pd.Series:
-    """1 = the lowest ``ranked_by`` among the converged fits; a failed fit has no rank."""
-    converged = summary[summary["converged"].astype(bool)]
-    ranks = converged[ranked_by].rank(method="first").astype(int)
+    """1 = the lowest ``ranked_by`` among the converged fits (floats: a failed fit, or a non-finite score, has none)."""
+    converged = summary[_converged(summary)]
+    ranks = converged[ranked_by].rank(method="first")
     return pd.Series(ranks.values, index=converged["model"]).reindex(summary["model"])
 
 
@@ -44,9 +53,16 @@ def compare(first: pd.DataFrame, second: pd.DataFrame, chosen: tuple, searches: 
     ranks_a, ranks_b = _ranks(first, ranked_by), _ranks(b.reset_index(), ranked_by)
     rows = []
     for model in first["model"]:
-        change = max(
-            abs(a.loc[model, "calibration_misfit"] - b.loc[model, "calibration_misfit"]),
-            abs(a.loc[model, "prediction_misfit"] - b.loc[model, "prediction_misfit"]),
+        # np.max, not max: a NaN misfit in either run must make the change NaN, never be skipped
+        change = float(
+            np.max(
+                np.abs(
+                    [
+                        a.loc[model, "calibration_misfit"] - b.loc[model, "calibration_misfit"],
+                        a.loc[model, "prediction_misfit"] - b.loc[model, "prediction_misfit"],
+                    ]
+                )
+            )
         )
         rows.append(
             {
@@ -65,22 +81,28 @@ def compare(first: pd.DataFrame, second: pd.DataFrame, chosen: tuple, searches: 
             }
         )
     table = pd.DataFrame(rows, columns=list(ROBUSTNESS_COLUMNS))
-    converged_a = set(first.loc[first["converged"].astype(bool), "model"])
-    converged_b = set(second.loc[second["converged"].astype(bool), "model"])
+    converged_a = set(first.loc[_converged(first), "model"])
+    converged_b = set(b.index[_converged(b.reset_index()).to_numpy()])
     same_fits = converged_a == converged_b
-    same_ranking = same_fits and all(ranks_a[m] == ranks_b[m] for m in converged_a)
+    scores_finite = bool(
+        np.isfinite(table.loc[table["model"].isin(converged_a), ["rank_first", "rank_second"]]).all(None)
+    )
+    same_ranking = same_fits and scores_finite and all(ranks_a[m] == ranks_b[m] for m in converged_a)
     defended, defended_second = chosen
     same_defended = defended == defended_second
     defended_change = (
         float(table.loc[table["model"] == defended, "largest_misfit_change"].iloc[0]) if defended else None
     )
-    misfits_agree = defended_change is not None and defended_change <= MISFIT_AGREEMENT
+    misfits_agree = (
+        defended_change is not None and math.isfinite(defended_change) and defended_change <= MISFIT_AGREEMENT
+    )
     verdict = {
         "holds": bool(defended is not None and same_fits and same_ranking and same_defended and misfits_agree),
         "same_converged_fits": same_fits,
         "converged_first_only": sorted(converged_a - converged_b),
         "converged_second_only": sorted(converged_b - converged_a),
         "same_ranking": bool(same_ranking),
+        "scores_finite": scores_finite,
         "chosen_first": defended,
         "chosen_second": defended_second,
         "chosen_misfit_change": defended_change,
