@@ -235,9 +235,9 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         f"{settings['refine']} lowest of {settings['screen']} Sobol points over all its bounds (seed "
         f"{settings['seed']}). Every start runs to its own convergence test (forward differences of relative step "
         f"{settings['diff_step']:g}); {settings['evaluations']} residual calls per start is a guard, and a fit whose "
-        "best start reaches it has failed: it is shown, hollow, and not ranked. 'Starts reach its cost' counts the converged "
-        f"starts within {100 * facts['agreement']:g} % of the best cost: one alone is an optimum no other start "
-        "confirms. "
+        "best start reaches it has failed: it is shown, hollow, and not ranked. 'Starts reach its cost' counts the "
+        f"converged starts within {100 * facts['agreement']:g} % of the best cost: one alone is an optimum no other "
+        "start confirms. "
         f"The {facts['predicted_cells']} other numbers (El Centro semi-active, all of Mexico City) are predictions."
     )
     doc.paragraph(_verdict(summary, facts))
