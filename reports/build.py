@@ -120,7 +120,12 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
         published_misfit = f"{published_fits.min():.3f}" if len(published_fits) else "n/a (its fits failed)"
         doc.paragraph(
             f"Model-form study: of {len(forms)} device models (fitted on the El Centro passive columns only; "
-            f"{len(form_facts['failed_fits']) or 'no'} fit(s) failed and are not ranked), {best['model']} predicts "
+            + (
+                f"{len(form_facts['failed_fits'])} fit(s) failed and are not ranked"
+                if form_facts["failed_fits"]
+                else "every fit converged"
+            )
+            + f"), {best['model']} predicts "
             f"the other {form_facts['predicted_numbers']} published numbers best (RMS log "
             f"error {best['prediction_misfit']:.3f} against {published_misfit} for the published element), with "
             f"its 3 A resonance at {form_facts['resonance_amplitude_mm']:g} mm at {best['resonance_3A_hz']:.2f} Hz "
@@ -134,8 +139,9 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
         failed = mechanism_facts.get("failed_fits", [])
         opening = (
             f"Mechanism study: {len(mechanisms)} candidates (device laws and test-chain parts) fitted on the rig and "
-            f"the El Centro passive columns together; {len(failed) or 'no'} fit(s) failed"
-            f"{' (' + ', '.join(failed) + ', not ranked)' if failed else ''}; {len(meeting) or 'none'} meet the target"
+            "the El Centro passive columns together; "
+            + (f"{len(failed)} fit(s) failed ({', '.join(failed)}, not ranked)" if failed else "every fit converged")
+            + f"; {len(meeting) or 'none'} meet the target"
             f"{' (' + ', '.join(meeting) + ')' if meeting else ''}."
         )
         if mechanism_facts["defended"] is None:

@@ -250,7 +250,8 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         lambda: _mexico_figure(cells, fig_dir / "mechanisms_mexico.png", frozenset(facts.get("failed_fits", []))),
         "Mexico City peak floor accelerations (all predictions) under every mechanism, beside Table 4.",
     )
-    doc.table(summary[facts["summary_columns"]], digits=4)
+    # What every candidate is fitted on is one sentence above, not a column of the same long text in every row.
+    doc.table(summary[[c for c in facts["summary_columns"] if c != "fitted_on"]], digits=4)
     if facts["defended"] is not None:
         _defended_part(doc, results, facts, fig_dir)
     robustness_part(doc, results, "mechanism", "the defended model")

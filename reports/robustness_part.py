@@ -8,6 +8,9 @@ from pathlib import Path
 import pandas as pd
 
 
+RANKED_BY = {"aicc": "AICc", "prediction_misfit": "prediction misfit"}
+
+
 def robustness_sentence(verdict: dict, chosen: str) -> str:
     """``chosen``: what the study chooses ("the defended model", "the best model on the predictions")."""
     first, second = verdict["search_first"], verdict["search_second"]
@@ -28,9 +31,9 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
         ]
         found.append("; ".join(only))
     elif not verdict.get("scores_finite", True):
-        found.append(f"a converged fit has no finite {verdict['ranked_by'].replace('_', ' ')}")
+        found.append(f"a converged fit has no finite {RANKED_BY.get(verdict['ranked_by'], verdict['ranked_by'])}")
     elif not verdict["same_ranking"]:
-        found.append(f"the converged fits rank differently by {verdict['ranked_by'].replace('_', ' ')}")
+        found.append(f"the converged fits rank differently by {RANKED_BY.get(verdict['ranked_by'], verdict['ranked_by'])}")
     if verdict["chosen_first"] != verdict["chosen_second"]:
         found.append(f"{chosen} moved from {verdict['chosen_first']} to {verdict['chosen_second']}")
     change = verdict["chosen_misfit_change"]
