@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pandas as pd
 
-
 RANKED_BY = {"aicc": "AICc", "prediction_misfit": "prediction misfit"}
 
 
@@ -23,6 +22,7 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
     if verdict["chosen_first"] is None:
         return f"{how} No fit converged in the first run, so there is no conclusion to test."
     found = []
+    criterion = RANKED_BY.get(verdict["ranked_by"], verdict["ranked_by"])
     if not verdict["same_converged_fits"]:
         only = [
             f"{', '.join(names)} converged in the {run} run only"
@@ -31,9 +31,9 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
         ]
         found.append("; ".join(only))
     elif not verdict.get("scores_finite", True):
-        found.append(f"a converged fit has no finite {RANKED_BY.get(verdict['ranked_by'], verdict['ranked_by'])}")
+        found.append(f"a converged fit has no finite {criterion}")
     elif not verdict["same_ranking"]:
-        found.append(f"the converged fits rank differently by {RANKED_BY.get(verdict['ranked_by'], verdict['ranked_by'])}")
+        found.append(f"the converged fits rank differently by {criterion}")
     if verdict["chosen_first"] != verdict["chosen_second"]:
         found.append(f"{chosen} moved from {verdict['chosen_first']} to {verdict['chosen_second']}")
     change = verdict["chosen_misfit_change"]
