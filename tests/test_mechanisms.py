@@ -331,7 +331,7 @@ def test_the_robustness_check_holds_only_for_the_same_fits_ranking_defended_mode
     sentence = robustness_sentence(verdict, "the defended model")
     if not holds:
         assert sentence.rstrip(".").split(": ")[-1].strip(), sentence  # a reason, never an empty list
-    assert "seed 1 for 0" in sentence and "difference step of 0.01 for 0.001" in sentence
+    assert "seed 1 for 0" in sentence and "difference step of 1e-05 for 1e-06" in sentence
     assert ("The conclusions hold" in sentence) is holds
     if why == "same_converged_fits":
         assert "backlash converged in the first run only" in sentence
@@ -344,7 +344,7 @@ def test_a_failed_fit_is_never_defended_whatever_its_aicc():
     assert mechanism_study.defended(summary) == "table_highpass"
     assert mechanism_study.defended(_summary([40.0, 20.0, 30.0], [False, False, False])) is None
     converged = {"converged": True, "starts_agreeing": 3, "starts": 5, "status": "x"}
-    assert fit_status(converged) == "converged, 3 of 5 starts agree"
+    assert fit_status(converged) == "converged, 3 of 5 starts reach its cost"
     assert fit_status({**converged, "converged": False, "status": "budget"}) == "failed: budget"
 
 

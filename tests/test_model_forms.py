@@ -168,7 +168,8 @@ def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_pa
         model_form_study.SETTINGS[:1],
         log=lambda *_: None,
     )
-    assert verdict["chosen_first"] == facts["best_model"] and verdict["search_second"]["diff_step"] == 0.01
+    assert verdict["chosen_first"] == facts["best_model"]
+    assert verdict["search_second"]["diff_step"] == pytest.approx(1e-5)
     table = pd.read_csv(tmp_path / "model_form_robustness.csv")
     assert list(table["model"]) == list(summary["model"])
     second = pd.read_csv(tmp_path / "model_form_robustness" / "model_forms.csv")

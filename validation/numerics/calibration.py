@@ -106,7 +106,11 @@ class Search:
     screen: int = 32  # Sobol points over every bound, one residual call each (a power of two)
     refine: int = 2  # the lowest of them, refined as starts
     seed: int = 0  # of the Sobol design
-    diff_step: float = 1e-3  # relative forward-difference step of the Jacobian
+    # Relative forward-difference step of the Jacobian, in the log space the studies fit in. The costs are smooth
+    # far below 1e-5 there (deterministic runs), while their valleys are narrow: a step of 1e-3 misjudges the
+    # gradient along a valley's floor by the stiff direction's curvature times the step, and the search stops on
+    # its step test far from the floor (published, mechanism study: cost 96.3 at 1e-3, 94.6 at 1e-6).
+    diff_step: float = 1e-6
 
     def __post_init__(self):
         if self.evaluations < 1 or self.refine < 0 or self.screen < max(self.refine, 1) or self.diff_step <= 0:
