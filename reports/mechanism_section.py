@@ -307,9 +307,9 @@ def platform_sentence(platform: pd.DataFrame) -> str:
     if {"mexico", "northridge"} <= set(asked.index) and asked["northridge"] > asked["mexico"]:
         text += (
             f" The platform ran Northridge, which asks {asked['northridge']:.1f} mm against Mexico City's "
-            f"{asked['mexico']:.1f} mm: a stroke limit that clipped Mexico City alone is excluded, and a table "
-            "part that calms Mexico City must be a property of how every record was driven (a filtered drive), "
-            "not a limit only Mexico City reached."
+            f"{asked['mexico']:.1f} mm (as scaled, at the smallest gain of these fits): a stroke limit that clipped "
+            "Mexico City alone is excluded, and a table part that calms Mexico City must be a property of how every "
+            "record was driven (a filtered drive), not a limit only Mexico City reached."
         )
     return text
 

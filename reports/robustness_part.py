@@ -37,11 +37,18 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
     if verdict["chosen_first"] != verdict["chosen_second"]:
         found.append(f"{chosen} moved from {verdict['chosen_first']} to {verdict['chosen_second']}")
     change = verdict["chosen_misfit_change"]
-    misfit = f"{chosen}'s misfits moved by {change:.2g} (agreement: {verdict['misfit_agreement']:g})"
+    misfit = f"the misfits of {chosen} moved by {change:.2g} (agreement: {verdict['misfit_agreement']:g})"
     if verdict["holds"]:
         return f"{how} The conclusions hold: the same fits converge, they rank the same, and {misfit}."
+    same_choice = verdict["chosen_first"] == verdict["chosen_second"]
     if change is not None and not change <= verdict["misfit_agreement"]:  # a NaN change is no agreement either
         found.append(misfit)
+    elif same_choice:
+        # The headline survives even where the ranking below it does not: say which part moved.
+        return (
+            f"{how} {chosen[0].upper() + chosen[1:]} is the same, {verdict['chosen_first']}, and {misfit}; but the "
+            "ranking of the others depends on the optimiser: " + "; ".join(found) + "."
+        )
     return f"{how} The conclusions do not hold under it, so they depend on the optimiser: " + "; ".join(found) + "."
 
 
@@ -55,6 +62,16 @@ def robustness_clause(results: Path, name: str) -> str:
         return ""
     if verdict["holds"]:
         return " Its conclusions hold under another Sobol design and difference step."
+    change = verdict["chosen_misfit_change"]
+    if (
+        verdict["chosen_first"] == verdict["chosen_second"]
+        and change is not None
+        and change <= verdict["misfit_agreement"]
+    ):
+        return (
+            " Under another Sobol design and difference step the same model is chosen with the same misfits, but "
+            "the ranking of the others moves."
+        )
     return (
         " Its conclusions do not hold under another Sobol design and difference step (there "
         f"{verdict['chosen_second'] or 'no model'} is chosen): they depend on the optimiser."

@@ -337,6 +337,8 @@ def test_the_robustness_check_holds_only_for_the_same_fits_ranking_defended_mode
         assert "backlash converged in the first run only" in sentence
     if why == "same_ranking":
         assert "the defended model moved from table_highpass to backlash" in sentence
+    if why == "same_converged_fits":  # the defended model stays, its misfits agree: the sentence says that part holds
+        assert "The defended model is the same, table_highpass" in sentence and "ranking of the others" in sentence
 
 
 def test_a_failed_fit_is_never_defended_whatever_its_aicc():
