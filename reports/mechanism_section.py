@@ -176,11 +176,60 @@ def _verdict(summary: pd.DataFrame, facts: dict) -> str:
     else:
         closing = f" Mexico City 5th-floor peaks against the paper's: from {spread}."
     return (
-        f"{opening}{failures} Candidate by candidate: {'; '.join(misses)}. The defended model (lowest AICc of the "
-        f"converged fits, chosen on the fitted data only) is {facts['defended']} (AICc {best['aicc']:.1f}, "
-        f"{best['fit']}, prediction misfit "
+        f"{opening}{failures} Candidate by candidate: {'; '.join(misses)}. The defended model ("
+        f"{facts['selection']}) "
+        f"is {facts['defended']} ({_evidence_words(best)}AICc {best['aicc']:.1f}, {best['fit']}, prediction misfit "
         f"{best['prediction_misfit']:.3f}); the lowest prediction misfit of all is {lowest['model']}'s "
         f"({lowest['prediction_misfit']:.3f})." + closing
+    )
+
+
+def _evidence_words(row) -> str:
+    """'log evidence -17.5 +- 0.04 (nested sampling), ' or '' where the row has none."""
+    value = row.get("log_evidence", np.nan)
+    if not np.isfinite(value):
+        return ""
+    error = row.get("log_evidence_error", np.nan)
+    spread = f" +- {error:.2f}" if np.isfinite(error) else ""
+    return f"log evidence {value:.2f}{spread} ({row['evidence_method']}), "
+
+
+def evidence_paragraph(summary: pd.DataFrame, facts: dict) -> str:
+    """What the evidence says, ranked, and how far each sampled value lies from its Laplace approximation."""
+    evidence = facts.get("evidence") or {}
+    converged = summary[summary["converged"] & np.isfinite(summary["log_evidence"].astype(float))]
+    if converged.empty:
+        return "No converged fit has a finite evidence."
+    ranked = converged.sort_values("log_evidence", ascending=False)
+    settings = evidence.get("settings")
+    method = (
+        f"by nested importance sampling (nautilus, {settings['live']} live points, to an effective sample of "
+        f"{settings['effective']}, seed {settings['seed']}) for every converged fit within "
+        f"{evidence['window_nats']:g} nats of the best Laplace approximation, by that approximation elsewhere"
+        if settings
+        else "by the Laplace approximation about each converged fit (no sampler in this run)"
+    )
+    sampled = ranked[ranked["evidence_method"].str.startswith("nested")]
+    gaps = "; ".join(
+        f"{row.model} {row.log_evidence:.2f} against {row.log_evidence_laplace:.2f}" for row in sampled.itertuples()
+    )
+    sampler_check = f" Sampled beside Laplace: {gaps}." if gaps else ""
+    runner_up = ranked.iloc[1] if len(ranked) > 1 else None
+    against = (
+        f" Against the runner-up, {runner_up['model']}, the log Bayes factor is {-runner_up['log_bayes_factor']:.2f} "
+        f"(a factor of {np.exp(-runner_up['log_bayes_factor']):.3g})."
+        if runner_up is not None
+        else ""
+    )
+    groups = ", ".join(evidence.get("groups", []))
+    low, high = evidence.get("sigma_bounds", (np.nan, np.nan))
+    return (
+        "The evidence (the likelihood averaged over the prior: uniform in each constant's logarithm within its "
+        "bounds) weighs fit against the room a model has to fit. Its likelihood has one Gaussian error scale per "
+        f"group ({groups}): the rig's at its stated precision, each cell class's a model discrepancy, log-uniform on "
+        f"{low:g}-{high:g} and integrated out in closed form. Computed {method}." + sampler_check + against + " "
+        "A log Bayes factor above 1 is worth noting, above 3 strong, above 5 decisive (Kass and Raftery's scale in "
+        "natural logarithms, halved); it depends on the bounds, which are the constants' physical ranges."
     )
 
 
@@ -241,6 +290,14 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         f"The {facts['predicted_cells']} other numbers (El Centro semi-active, all of Mexico City) are predictions."
     )
     doc.paragraph(_verdict(summary, facts))
+    if "log_evidence" in summary and np.isfinite(summary.loc[summary["converged"], "log_evidence"]).any():
+        doc.paragraph(evidence_paragraph(summary, facts))
+        doc.figure(
+            lambda: _evidence_figure(summary, fig_dir / "mechanisms_evidence.png"),
+            "Each converged mechanism's log evidence (filled: nested sampling with its error; hollow: Laplace) "
+            "beside its AICc (as -AICc/2, on the same scale of log-likelihood units): a model the two rank apart is "
+            "one whose room to fit the criteria weigh differently.",
+        )
     doc.figure(
         lambda: _misfit_figure(summary, facts, fig_dir / "mechanisms_misfit.png"),
         "Each mechanism: misfit on the fitted and the predicted numbers (left), and the rig resonances it keeps "
@@ -254,6 +311,7 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     doc.table(summary[[c for c in facts["summary_columns"] if c != "fitted_on"]], digits=4)
     if facts["defended"] is not None:
         _defended_part(doc, results, facts, fig_dir)
+        _predictive_part(doc, results, facts, fig_dir)
     robustness_part(doc, results, "mechanism", "the defended model")
     _platform_part(doc, results)
     doc.heading("Every mechanism: constants, Mexico City floor 5, convergence", 4)
@@ -262,6 +320,95 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     doc.table(pd.read_csv(results / "mechanism_tables.csv"), digits=3)
     doc.heading("The paper's claims under each mechanism", 4)
     doc.table(pd.read_csv(results / "mechanism_claims.csv"), digits=4)
+
+
+def _evidence_figure(summary: pd.DataFrame, path: Path) -> Path:
+    rows = summary[summary["converged"] & np.isfinite(summary["log_evidence"].astype(float))]
+    rows = rows.sort_values("log_evidence")
+    fig, ax = plt.subplots(figsize=(7.5, 0.4 * len(rows) + 1.4))
+    y = np.arange(len(rows))
+    sampled = rows["evidence_method"].str.startswith("nested").to_numpy()
+    best = rows["log_evidence"].max()
+    values = rows["log_evidence"].to_numpy() - best
+    errors = np.nan_to_num(rows["log_evidence_error"].to_numpy())
+    ax.errorbar(values[sampled], y[sampled], xerr=errors[sampled], fmt="o", color="C0", label="log evidence (sampled)")
+    ax.plot(values[~sampled], y[~sampled], "o", mfc="none", color="C0", label="log evidence (Laplace)")
+    aic = -0.5 * rows["aicc"].to_numpy()
+    ax.plot(aic - aic.max(), y, "s", mfc="none", color="C1", label="-AICc/2")
+    ax.set_yticks(y, rows["model"])
+    ax.set_xlabel("relative to the best [nats]")
+    ax.axvline(0, color="0.7", lw=0.8)
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _predictive_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:
+    predictive = facts.get("predictive")
+    if not predictive:
+        return
+    doc.heading(f"Posterior-predictive bands of {predictive['model']}, with the model's discrepancy", 4)
+    per_table = pd.DataFrame(
+        [{"table": name, **values} for name, values in predictive["per_table"].items()]
+        + [
+            {
+                "table": "all",
+                "cells": predictive["cells"],
+                "coverage_50": predictive["coverage_50"],
+                "coverage_90": predictive["coverage_90"],
+            }
+        ]
+    )
+    doc.paragraph(predictive_sentence(predictive))
+    table = pd.read_csv(results / "mechanism_predictive.csv")
+    doc.figure(
+        lambda: _predictive_figure(table, fig_dir / "mechanisms_predictive.png"),
+        "Posterior-predictive 50 % (thick) and 90 % (thin) bands on every predicted number, as a ratio to the paper's "
+        "value (green: the 90 % band holds it).",
+    )
+    doc.table(per_table, digits=3)
+
+
+def predictive_sentence(predictive: dict) -> str:
+    """The coverage of each band against its nominal share and the binomial spread of that share."""
+    cells = predictive["cells"]
+    parts = []
+    for share, key in ((0.5, "coverage_50"), (0.9, "coverage_90")):
+        spread = 2 * np.sqrt(share * (1 - share) / cells)
+        parts.append(
+            f"the {100 * share:.0f} % bands hold {100 * predictive[key]:.0f} % (nominal {100 * share:.0f} +- "
+            f"{100 * spread:.0f} %, two binomial standard errors for {cells} cells)"
+        )
+    within = all(
+        abs(predictive[key] - share) <= 2 * np.sqrt(share * (1 - share) / cells)
+        for share, key in ((0.5, "coverage_50"), (0.9, "coverage_90"))
+    )
+    verdict = "within sampling error of nominal" if within else "not within sampling error of nominal"
+    return (
+        f"From the sampler's posterior: each point's model on the {cells} unfitted cells, with a draw of its quantity "
+        "class's discrepancy scale given that point's fitted residuals, and that error. Over all cells "
+        + " and ".join(parts)
+        + f": {verdict}. The cells are not independent (one model error moves a whole column), so the binomial "
+        "spread is the least the coverage can scatter by."
+    )
+
+
+def _predictive_figure(table: pd.DataFrame, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(9, 3.2))
+    x = np.arange(len(table))
+    ratio = {q: table[q] / table["published"] for q in ("q05", "q25", "q50", "q75", "q95")}
+    colour = np.where(table["inside_90"], "tab:green", "tab:red")
+    ax.vlines(x, ratio["q05"], ratio["q95"], colors=colour, lw=1)
+    ax.vlines(x, ratio["q25"], ratio["q75"], colors=colour, lw=3)
+    ax.plot(x, ratio["q50"], "k.", ms=3)
+    ax.axhline(1.0, color="0.5", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_ylabel("ours / paper")
+    labels = table["record"] + " " + table["mode"]
+    starts = [k for k in range(len(table)) if k == 0 or labels.iloc[k] != labels.iloc[k - 1]]
+    ax.set_xticks(starts, labels.iloc[starts], fontsize=7, rotation=20, ha="left")
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def _defended_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:

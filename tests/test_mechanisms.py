@@ -16,6 +16,7 @@ from mrptmd.validation.device import rig
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.numerics.calibration import Search, fit_status
+from mrptmd.validation.numerics.evidence import EvidenceSettings
 from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.studies import mechanism_problem, mechanism_study, robustness
 from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProblem
@@ -248,7 +249,11 @@ def test_a_converging_small_study_defends_its_model_with_profiles_bands_and_a_re
     from mrptmd.reports.mechanism_section import add_mechanism_section
 
     settings = mechanism_study.StudySettings(
-        Search(evaluations=400, screen=2, refine=1), profile_evaluations=3, starts=1
+        Search(evaluations=400, screen=2, refine=1),
+        profile_evaluations=3,
+        starts=1,
+        evidence=EvidenceSettings(live=30, effective=60, batch=32, max_calls=4000),
+        predictive_draws=8,
     )
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
         with Client(cluster) as client:
@@ -276,10 +281,24 @@ def test_a_converging_small_study_defends_its_model_with_profiles_bands_and_a_re
     add_mechanism_section(doc, tmp_path, tmp_path / "figures")
     prose = " ".join(text for kind, text in doc.prose() if kind == "paragraph")
     assert (
-        "The defended model (lowest AICc of the converged fits, chosen on the fitted data only) is published" in prose
+        "The defended model (highest evidence of the converged fits, chosen on the fitted data only) is published"
+        in prose
     )
+    # The evidence: the sampler's where it finished (beside its Laplace approximation), a Bayes factor of 0 to itself
+    assert summary["evidence_method"].iloc[0] in (
+        "nested sampling (nautilus)",
+        "Laplace (the sampler stopped at its budget)",
+    )
+    assert np.isfinite(summary["log_evidence"].iloc[0]) and summary["log_bayes_factor"].iloc[0] == 0.0
+    if summary["evidence_method"].iloc[0].startswith("nested"):
+        predictive = pd.read_csv(tmp_path / "mechanism_predictive.csv")
+        assert len(predictive) == 80 and (predictive["q05"] <= predictive["q25"]).all()
+        assert (predictive["q25"] <= predictive["q75"]).all() and (predictive["q75"] <= predictive["q95"]).all()
+        assert set(facts["predictive"]["per_table"]) == {"Table 1", "Table 2", "Table 3", "Table 4"}
+        assert "Posterior-predictive" in " ".join(text for _, text in doc.prose())
     doc.to_html()
-    assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == 4
+    figures = 6 if facts["predictive"] else 5  # the evidence, and the predictive bands where sampled
+    assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == figures
 
 
 def _summary(aicc, converged, calibration=(0.2, 0.2, 0.2), prediction=(0.6, 0.4, 0.5)):

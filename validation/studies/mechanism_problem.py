@@ -41,6 +41,13 @@ CELL_SCALE = 0.15
 RIG_CURRENTS_A = (0.0, 2.5, 3.0)
 # (name, lower, upper): the building calibration's bounds, so that every study searches the same buildings.
 BUILDING = tuple((name, low, high) for name, (low, high) in zip(calibration.NAMES, calibration.BOUNDS, strict=True))
+# The discrepancy classes of the likelihood: a model's error on a displacement and on an acceleration differ.
+DISCREPANCY_CLASS = {
+    "peak_disp_mm": "displacement",
+    "rms_disp_mm": "displacement",
+    "peak_acc_g": "acceleration",
+    "rms_acc_g": "acceleration",
+}
 NON_FINITE_RESIDUAL = 10.0  # a diverged or silent run: a log-ratio of 10 (a factor of 22 000), never a NaN
 
 
@@ -375,6 +382,29 @@ class MechanismProblem:
             logs = np.where(np.isfinite(logs), logs, NON_FINITE_RESIDUAL)
             out[row] = np.concatenate([logs / self.cell_scale, self.rig_residuals(xs[row])])
         return out
+
+    def likelihood_groups(self) -> tuple:
+        """The likelihood's groups (``numerics.evidence``): the fitted cells' displacements and their accelerations,
+        each with its own discrepancy scale (integrated out), and the rig at its stated precision (its residuals are in
+        units of it). A quantity class, not a record: the El Centro cells cannot tell a scale for Mexico City apart."""
+        from mrptmd.validation.numerics.evidence import Group
+
+        classes = [DISCREPANCY_CLASS[quantity] for _, quantity, _, _ in self.fitted]
+        groups = [Group(name, tuple(k for k, c in enumerate(classes) if c == name)) for name in dict.fromkeys(classes)]
+        rig = tuple(range(len(self.fitted), self.n_data))
+        return (*groups, Group("rig", rig, 1.0))
+
+    def unscaled(self, residuals) -> np.ndarray:
+        """``residuals`` rows with the cells as log-ratios again (the rig stays in units of its precision)."""
+        r = np.array(residuals, dtype=float, ndmin=2)
+        r[:, : len(self.fitted)] *= self.cell_scale
+        return r
+
+    def log_likelihood_batch(self, xs) -> np.ndarray:
+        """The log-likelihood (``likelihood_groups``) of every row of ``xs``, one batched building run."""
+        from mrptmd.validation.numerics.evidence import grouped_log_likelihood
+
+        return grouped_log_likelihood(self.unscaled(self.residuals_batch(xs)), self.likelihood_groups())
 
     def predictions(self, x) -> np.ndarray:
         """log of the 80 predicted cells (``published_predictions``' order)."""

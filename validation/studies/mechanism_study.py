@@ -21,11 +21,12 @@ import pandas as pd
 from mrptmd.validation.building import calibration, identification
 from mrptmd.validation.device import rig
 from mrptmd.validation.numerics import calibration as least_squares
+from mrptmd.validation.numerics import evidence as model_evidence
 from mrptmd.validation.published import claims
 from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import cells
 from mrptmd.validation.studies.cluster import local_client
-from mrptmd.validation.studies.mechanism_problem import MECHANISMS, ProblemFactory
+from mrptmd.validation.studies.mechanism_problem import DISCREPANCY_CLASS, MECHANISMS, ProblemFactory
 
 MECHANISM_COLUMNS = (
     "model",
@@ -40,6 +41,10 @@ MECHANISM_COLUMNS = (
     "mexico_peak_acc_5_g",
     "claims_held",
     "aicc",
+    "log_evidence",
+    "log_evidence_error",
+    "log_bayes_factor",
+    "evidence_method",
     "fit",
 )
 FITTED_ON = "rig at 10 mm (0 A, 3 A, 2.5 A = 3 A) and El Centro passive-off and passive-on (Tables 1-2, 40 numbers)"
@@ -54,15 +59,27 @@ PROFILE_COLUMNS = ("model", "constant", "value", "cost", "converged")
 QUANTILE_90 = 1.6448536269514722  # the standard normal's 95th percentile: a two-sided 90 % band
 
 
+# The sampler's evidence for every converged fit within this many nats of the best Laplace evidence (and where the
+# Laplace one is not finite); further behind, a Laplace error would have to exceed e^10 to change a ranking.
+EVIDENCE_WINDOW = 10.0
+EVIDENCE = model_evidence.EvidenceSettings(live=100, effective=500)
+PREDICTIVE_DRAWS = 100  # posterior points the defended model's predictive bands are over (each four building runs)
+PREDICTIVE_BANDS = (0.5, 0.9)
+
+
 @dataclass(frozen=True)
 class StudySettings:
     search: least_squares.Search = least_squares.Search()  # each mechanism's fit
     profile_evaluations: int = 60  # residual calls per profile point (never fewer than one Jacobian's)
     starts: int = 2  # buildings the simplest mechanism starts from (its children start from it)
+    evidence: model_evidence.EvidenceSettings | None = EVIDENCE  # None: the Laplace evidence alone
+    predictive_draws: int = PREDICTIVE_DRAWS
 
     def robustness(self) -> StudySettings:
-        """The same study under ``Search.robustness``: another Sobol design and difference step."""
-        return replace(self, search=self.search.robustness())
+        """The same study under ``Search.robustness`` (another Sobol design and difference step) and another seed of
+        the evidence sampler."""
+        evidence = None if self.evidence is None else replace(self.evidence, seed=self.evidence.seed + 1)
+        return replace(self, search=self.search.robustness(), evidence=evidence)
 
 
 def _buildings(calibrated: dict, count: int) -> list[dict]:
@@ -131,6 +148,22 @@ def fit(factory: ProblemFactory, buildings: list[dict], settings: StudySettings,
     }
 
 
+PREDICTIVE_COLUMNS = (
+    "model",
+    "record",
+    "mode",
+    "quantity",
+    "floor",
+    "table",
+    "published",
+    "q05",
+    "q25",
+    "q50",
+    "q75",
+    "q95",
+    "inside_50",
+    "inside_90",
+)
 PLATFORM_RECORDS = ("elcentro", "mexico", "northridge")  # the records the platform ran (Section 4.2)
 PLATFORM_COLUMNS = (
     "model",
@@ -238,12 +271,84 @@ def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
 
 
 def defended(summary: pd.DataFrame) -> str | None:
-    """The lowest AICc of the converged fits: chosen on the fitted data alone (the predictions judge it, they do not
-    pick it); a fit that failed is no candidate, whatever its misfit."""
+    """The highest evidence of the converged fits (the lowest AICc where no evidence is finite): chosen on the fitted
+    data alone (the predictions judge it, they do not pick it); a fit that failed is no candidate, whatever its
+    misfit."""
     converged = summary[summary["converged"]]
     if converged.empty:
         return None
+    if "log_evidence" in converged and np.isfinite(converged["log_evidence"].astype(float)).any():
+        return str(converged.loc[converged["log_evidence"].astype(float).idxmax(), "model"])
     return str(converged.loc[converged["aicc"].idxmin(), "model"])
+
+
+def selection(summary: pd.DataFrame) -> str:
+    """How ``defended`` chose, in words."""
+    converged = summary[summary["converged"]]
+    if "log_evidence" in converged and np.isfinite(converged["log_evidence"].astype(float)).any():
+        return "highest evidence of the converged fits, chosen on the fitted data only"
+    return "lowest AICc of the converged fits, chosen on the fitted data only, no evidence being finite"
+
+
+def laplace_evidence(factory: ProblemFactory, x, diff_step: float) -> float:
+    """The Laplace log evidence about the fit's end (a task: k + 1 residual vectors in one batched run)."""
+    problem = factory.build()
+    x = np.asarray(x, dtype=float)
+    steps = np.array(
+        [
+            diff_step * max(1.0, abs(v)) * (1 if v + diff_step * max(1.0, abs(v)) <= hi else -1)
+            for v, hi in zip(x, problem.high, strict=True)
+        ]
+    )
+    points = np.vstack([x, x + np.diag(steps)])
+    r = problem.unscaled(problem.residuals_batch(points))
+    jacobian = (r[1:] - r[0]).T / steps
+    return model_evidence.laplace_log_evidence(r[0], jacobian, problem.likelihood_groups(), problem.low, problem.high)
+
+
+def sampled_evidence(factory: ProblemFactory, settings: model_evidence.EvidenceSettings, draws: int) -> dict:
+    """The sampler's evidence of one mechanism and ``draws`` equally weighted posterior points (a task)."""
+    problem = factory.build()
+    found = model_evidence.log_evidence(problem.log_likelihood_batch, problem.low, problem.high, settings)
+    return {**found.record(), "draws": found.resample(draws, settings.seed)}
+
+
+def _with_evidence(summary, factories, outcomes, settings: StudySettings, client, log) -> tuple[pd.DataFrame, dict]:
+    """``summary`` with every converged fit's evidence (the sampler's within ``EVIDENCE_WINDOW`` of the best Laplace
+    one, where ``settings.evidence`` is set; Laplace's elsewhere) and the posterior draws of those sampled."""
+    summary = summary.copy()
+    converged = [k for k in range(len(factories)) if bool(summary.loc[k, "converged"])]
+    arguments = [(factories[k], outcomes[k]["x"], settings.search.diff_step) for k in converged]
+    laplace_values = _gather(client, laplace_evidence, arguments, log, "Laplace evidence") if converged else []
+    summary["log_evidence_laplace"] = np.nan
+    for k, value in zip(converged, laplace_values, strict=True):
+        summary.loc[k, "log_evidence_laplace"] = value
+    summary["log_evidence"] = summary["log_evidence_laplace"]
+    summary["log_evidence_error"] = np.nan
+    summary["evidence_method"] = np.where(summary["converged"], "Laplace", "none: the fit failed")
+    summary["evidence_calls"] = 0
+    draws = {}
+    finite = [v for v in laplace_values if math.isfinite(v)]
+    if settings.evidence is not None and converged:
+        top = max(finite) if finite else math.inf
+        chosen = [
+            k
+            for k, v in zip(converged, laplace_values, strict=True)
+            if not math.isfinite(v) or v >= top - EVIDENCE_WINDOW
+        ]
+        names = ", ".join(factories[k].mechanism for k in chosen)
+        log(f"[mechanisms] evidence by nested sampling for {names} (within {EVIDENCE_WINDOW:g} nats, Laplace)")
+        arguments = [(factories[k], settings.evidence, settings.predictive_draws) for k in chosen]
+        for k, found in zip(chosen, _gather(client, sampled_evidence, arguments, log, "evidence"), strict=True):
+            summary.loc[k, "evidence_calls"] = found["evidence_calls"]
+            if found["evidence_converged"]:
+                summary.loc[k, "log_evidence"] = found["log_evidence"]
+                summary.loc[k, "log_evidence_error"] = found["log_evidence_error"]
+                summary.loc[k, "evidence_method"] = "nested sampling (nautilus)"
+                draws[factories[k].mechanism] = found["draws"]
+            else:  # a sampler that stopped at its budget is no result: Laplace's stands, and the row says so
+                summary.loc[k, "evidence_method"] = "Laplace (the sampler stopped at its budget)"
+    return summary, draws
 
 
 def laplace(problem, x, diff_step: float = calibration.DIFF_STEP) -> dict:
@@ -354,7 +459,14 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         futures[m.name] = client.submit(fit, f, own, settings, *parents, pure=False)
     outcomes = _wait_all(client, [futures[m.name] for m in mechanisms], log, "fits")
     summary = pd.DataFrame([summary_row(f, o) for f, o in zip(factories, outcomes, strict=True)])
+    summary, draws = _with_evidence(summary, factories, outcomes, settings, client, log)
     best = defended(summary)
+    if best is not None:
+        best_evidence = float(summary.loc[summary["model"] == best, "log_evidence"].iloc[0])
+        summary["log_bayes_factor"] = summary["log_evidence"].astype(float) - best_evidence
+    else:
+        summary["log_bayes_factor"] = np.nan
+    summary = summary[[*MECHANISM_COLUMNS, *(c for c in summary.columns if c not in MECHANISM_COLUMNS)]]
     outcomes_by_name = dict(zip([f.mechanism for f in factories], outcomes, strict=True))
     if best is None:
         log("[mechanisms] no fit converged within its budget: no mechanism is defended")
@@ -365,11 +477,12 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
             "laplace": None,
             "problem": factories[0].build(),  # for what every mechanism shares: the data, the targets
             "profiles": pd.DataFrame(columns=list(PROFILE_COLUMNS)),
+            "predictive": None,
         }
     factory = factories[[f.mechanism for f in factories].index(best)]
     outcome = outcomes[[f.mechanism for f in factories].index(best)]
     problem = factory.build()
-    log(f"[mechanisms] defended (lowest AICc of the converged fits): {best}; its Laplace covariance and profiles")
+    log(f"[mechanisms] defended ({selection(summary)}): {best}; its Laplace covariance and profiles")
     profile_search = (settings.profile_evaluations, settings.search.diff_step)
     band = laplace(problem, outcome["x"], settings.search.diff_step)
     points = profile_values(problem, outcome["x"], band["se"])
@@ -391,17 +504,72 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
             # A refit that failed is no result: the converged fit stays defended, and the report says what happened.
             log(f"[mechanisms] the refit of {best} from its profile point failed; its first fit stands")
             outcome["refit_from_profile"] = {**note, "refit": least_squares.fit_status(refit["convergence"])}
-            return _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
+            study = _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
+            return {**study, "predictive": _predictive(factory, draws.get(best), settings, client, log)}
         refit["refit_from_profile"] = {**note, "refit": least_squares.fit_status(refit["convergence"])}
         outcome = refit
         outcomes[[f.mechanism for f in factories].index(best)] = refit
         row = summary.index[summary["model"] == best][0]
-        summary.loc[row] = pd.Series(summary_row(factory, refit))
+        for key, value in summary_row(factory, refit).items():  # its evidence is the prior's integral: it stays
+            summary.loc[row, key] = value
         band = laplace(problem, outcome["x"], settings.search.diff_step)
         points = profile_values(problem, outcome["x"], band["se"])
         arguments = [(factory, outcome["x"], k, v, *profile_search) for k, v in points]
         profiles = _gather(client, profile_point, arguments, log, "profiles again")
-    return _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
+    study = _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
+    return {**study, "predictive": _predictive(factory, draws.get(best), settings, client, log)}
+
+
+def predictive_runs(factory: ProblemFactory, xs) -> dict:
+    """The fitted residuals (log-ratios) and the 80 predicted logs at every posterior point of ``xs`` (a task)."""
+    problem = factory.build()
+    xs = np.atleast_2d(np.asarray(xs, dtype=float))
+    return {
+        "residuals": problem.unscaled(problem.residuals_batch(xs)),
+        "predictions": np.array([problem.predictions(x) for x in xs]),
+    }
+
+
+def _predictive(factory: ProblemFactory, draws, settings: StudySettings, client, log) -> pd.DataFrame | None:
+    """Posterior-predictive bands on the 80 unfitted cells from the sampler's posterior points: each point's model,
+    plus a draw of each quantity class's discrepancy scale given that point's fitted residuals (the likelihood's own
+    model of the error), plus that error. None where the defended model has no sampled posterior."""
+    if draws is None or len(draws) == 0:
+        return None
+    log(f"[mechanisms] predictive bands of {factory.mechanism}: {len(draws)} posterior points")
+    chunks = [c for c in np.array_split(np.asarray(draws), 4) if len(c)]
+    parts = _gather(client, predictive_runs, [(factory, c) for c in chunks], log, "predictive runs")
+    residuals = np.vstack([p["residuals"] for p in parts])
+    predictions = np.vstack([p["predictions"] for p in parts])
+    problem = factory.build()
+    rng = np.random.default_rng(0 if settings.evidence is None else settings.evidence.seed)
+    groups = {g.name: g for g in problem.likelihood_groups() if g.sigma is None}
+    sigma = {name: model_evidence.sigma_posterior_draws(residuals, g, rng) for name, g in groups.items()}
+    per_point = 20  # discrepancy draws per posterior point
+    rows = []
+    for j, (key, quantity, floor, theirs) in enumerate(problem.predicted):
+        scale = sigma[DISCREPANCY_CLASS[quantity]]
+        samples = predictions[:, j][:, None] + scale[:, None] * rng.standard_normal((len(scale), per_point))
+        q05, q25, q50, q75, q95 = np.exp(np.quantile(samples, [0.05, 0.25, 0.5, 0.75, 0.95]))
+        rows.append(
+            {
+                "model": factory.mechanism,
+                "record": key[0],
+                "mode": key[1],
+                "quantity": quantity,
+                "floor": floor + 1,
+                "table": cells.TABLE_OF[(key[0], quantity)],
+                "published": theirs,
+                "q05": q05,
+                "q25": q25,
+                "q50": q50,
+                "q75": q75,
+                "q95": q95,
+                "inside_50": bool(q25 <= theirs <= q75),
+                "inside_90": bool(q05 <= theirs <= q95),
+            }
+        )
+    return pd.DataFrame(rows, columns=list(PREDICTIVE_COLUMNS))
 
 
 def _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome) -> dict:
@@ -491,9 +659,17 @@ def write_mechanism_study(
     if not best:  # an earlier run's bands in this folder would read as this run's
         for name in ("mechanism_bands.csv", "mechanism_correlation.csv"):
             (out_dir / name).unlink(missing_ok=True)
+    predictive = _write_predictive(out_dir, study.get("predictive"))
     facts = {
         "defended": best,
-        "selection": "lowest AICc of the converged fits (fitted data only)",
+        "selection": selection(summary),
+        "evidence": {
+            "settings": None if settings.evidence is None else settings.evidence.record(),
+            "window_nats": EVIDENCE_WINDOW,
+            "sigma_bounds": list(model_evidence.SIGMA_BOUNDS),
+            "groups": [g.name for g in problem.likelihood_groups()],
+        },
+        "predictive": predictive,
         "failed_fits": [str(m) for m in summary.loc[~summary["converged"], "model"]],
         "agreement": least_squares.AGREEMENT,  # the share of the best cost within which starts agree
         "cell_scale": problem.cell_scale,
@@ -552,6 +728,32 @@ def _defended_uncertainty(out_dir, problem, band: dict, best: str, outcomes: dic
         "cell_scatter": float(band["scatter"]),
         # Set when a profile point lay below the first fit's end and the defended model was fitted again from it.
         "refit_from_profile": outcomes[best].get("refit_from_profile"),
+    }
+
+
+def _write_predictive(out_dir, table: pd.DataFrame | None) -> dict | None:
+    """``mechanism_predictive.csv`` and the coverage of its 50 % and 90 % bands per table (None, and no file, where
+    the defended model has no sampled posterior)."""
+    path = out_dir / "mechanism_predictive.csv"
+    if table is None:
+        path.unlink(missing_ok=True)
+        return None
+    table.to_csv(path, index=False)
+    per_table = {
+        name: {
+            "cells": len(g),
+            "coverage_50": float(g["inside_50"].mean()),
+            "coverage_90": float(g["inside_90"].mean()),
+        }
+        for name, g in table.groupby("table")
+    }
+    return {
+        "model": str(table["model"].iloc[0]),
+        "bands": list(PREDICTIVE_BANDS),
+        "cells": len(table),
+        "coverage_50": float(table["inside_50"].mean()),
+        "coverage_90": float(table["inside_90"].mean()),
+        "per_table": per_table,
     }
 
 

@@ -63,7 +63,11 @@ class PipelineSettings:
             model_form_map_amplitudes_mm=(1.0, 10.0),
             model_form_controller_scales=(1.0,),
             mechanisms=mechanism_study.StudySettings(
-                Search(evaluations=8, screen=2, refine=1), profile_evaluations=3, starts=1
+                Search(evaluations=8, screen=2, refine=1),
+                profile_evaluations=3,
+                starts=1,
+                evidence=None,
+                predictive_draws=0,
             ),
             quick=True,
         )

@@ -1,7 +1,8 @@
 """Do a study's conclusions depend on the optimiser? The model-form and mechanism studies run again under another
-Sobol design and another difference step (``Search.robustness``), compared model by model.
+Sobol design and another difference step (``Search.robustness``; the mechanisms' evidence sampler with another
+seed), compared model by model.
 
-It holds when the same fits converge, the converged fits rank the same (the mechanisms by AICc, the model forms by
+It holds when the same fits converge, the converged fits rank the same (the mechanisms by evidence, the model forms by
 prediction misfit, each as the study chooses), the same model is chosen, and the chosen model's calibration and
 prediction misfits agree within ``MISFIT_AGREEMENT``. Anything else is a conclusion of the optimiser, and the
 report says which.
@@ -39,18 +40,22 @@ def _converged(summary: pd.DataFrame) -> pd.Series:
     return summary["converged"].map(truth).fillna(False).astype(bool)
 
 
-def _ranks(summary: pd.DataFrame, ranked_by: str) -> pd.Series:
-    """1 = the lowest ``ranked_by`` among the converged fits (floats: a failed fit, or a non-finite score, has none)."""
+def _ranks(summary: pd.DataFrame, ranked_by: str, ascending: bool = True) -> pd.Series:
+    """1 = the lowest ``ranked_by`` (the highest, ``ascending`` False) among the converged fits (floats: a failed fit,
+    or a non-finite score, has none)."""
     converged = summary[_converged(summary)]
-    ranks = converged[ranked_by].rank(method="first")
+    ranks = converged[ranked_by].rank(method="first", ascending=ascending)
     return pd.Series(ranks.values, index=converged["model"]).reindex(summary["model"])
 
 
-def compare(first: pd.DataFrame, second: pd.DataFrame, chosen: tuple, searches: tuple, ranked_by: str) -> tuple:
+def compare(
+    first: pd.DataFrame, second: pd.DataFrame, chosen: tuple, searches: tuple, ranked_by: str, ascending: bool = True
+) -> tuple:
     """(the per-model table, the verdict) of two runs of a study on the same data: ``chosen`` the model each run
-    chose (or None), ``searches`` each run's ``Search.record()``, ``ranked_by`` the column the study ranks by."""
+    chose (or None), ``searches`` each run's ``Search.record()``, ``ranked_by`` the column the study ranks by (the
+    best lowest, or highest with ``ascending`` False)."""
     a, b = first.set_index("model"), second.set_index("model").reindex(first["model"])
-    ranks_a, ranks_b = _ranks(first, ranked_by), _ranks(b.reset_index(), ranked_by)
+    ranks_a, ranks_b = _ranks(first, ranked_by, ascending), _ranks(b.reset_index(), ranked_by, ascending)
     rows = []
     for model in first["model"]:
         # np.max, not max: a NaN misfit in either run must make the change NaN, never be skipped
@@ -152,7 +157,8 @@ def mechanism_robustness(
         pd.read_csv(folder / "mechanisms.csv"),
         (first_facts["defended"], second_facts["defended"]),
         (settings.search.record(), second.search.record()),
-        "aicc",
+        "log_evidence",
+        ascending=False,
     )
     return write_verdict(results, "mechanism", table, verdict, log)
 
