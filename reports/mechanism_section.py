@@ -348,6 +348,7 @@ def _predictive_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:
     if not predictive:
         return
     doc.heading(f"Posterior-predictive bands of {predictive['model']}, with the model's discrepancy", 4)
+    inner, outer = (100 * share for share in predictive["bands"])
     per_table = pd.DataFrame(
         [{"table": name, **values} for name, values in predictive["per_table"].items()]
         + [
@@ -363,8 +364,8 @@ def _predictive_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:
     table = pd.read_csv(results / "mechanism_predictive.csv")
     doc.figure(
         lambda: _predictive_figure(table, fig_dir / "mechanisms_predictive.png"),
-        "Posterior-predictive 50 % (thick) and 90 % (thin) bands on every predicted number, as a ratio to the paper's "
-        "value (green: the 90 % band holds it).",
+        f"Posterior-predictive {inner:.0f} % (thick) and {outer:.0f} % (thin) bands on every predicted number, as a "
+        f"ratio to the paper's value (green: the {outer:.0f} % band holds it).",
     )
     doc.table(per_table, digits=3)
 
@@ -373,7 +374,8 @@ def predictive_sentence(predictive: dict) -> str:
     """The coverage of each band against its nominal share and the binomial spread of that share."""
     cells = predictive["cells"]
     parts = []
-    for share, key in ((0.5, "coverage_50"), (0.9, "coverage_90")):
+    pairs = list(zip(predictive["bands"], ("coverage_50", "coverage_90"), strict=True))
+    for share, key in pairs:
         spread = 2 * np.sqrt(share * (1 - share) / cells)
         parts.append(
             f"the {100 * share:.0f} % bands hold {100 * predictive[key]:.0f} % (nominal {100 * share:.0f} +- "
@@ -381,7 +383,7 @@ def predictive_sentence(predictive: dict) -> str:
         )
     within = all(
         abs(predictive[key] - share) <= 2 * np.sqrt(share * (1 - share) / cells)
-        for share, key in ((0.5, "coverage_50"), (0.9, "coverage_90"))
+        for share, key in pairs
     )
     verdict = "within sampling error of nominal" if within else "not within sampling error of nominal"
     return (

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-RANKED_BY = {"aicc": "AICc", "prediction_misfit": "prediction misfit"}
+RANKED_BY = {"aicc": "AICc", "prediction_misfit": "prediction misfit", "log_evidence": "evidence"}
 
 
 def robustness_sentence(verdict: dict, chosen: str) -> str:
@@ -19,6 +19,8 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
         "calibrated building, a parent's optimum) are the same in both runs, so this tests the refined Sobol starts "
         "and the difference step, not every start."
     )
+    if first.get("evidence_seed") is not None and second.get("evidence_seed") is not None:
+        how += f" The evidence sampler ran with seed {second['evidence_seed']} for {first['evidence_seed']}."
     if verdict["chosen_first"] is None:
         return f"{how} No fit converged in the first run, so there is no conclusion to test."
     found = []

@@ -156,7 +156,10 @@ def mechanism_robustness(
         pd.read_csv(results / "mechanisms.csv"),
         pd.read_csv(folder / "mechanisms.csv"),
         (first_facts["defended"], second_facts["defended"]),
-        (settings.search.record(), second.search.record()),
+        tuple(
+            {**run.search.record(), "evidence_seed": None if run.evidence is None else run.evidence.seed}
+            for run in (settings, second)
+        ),
         "log_evidence",
         ascending=False,
     )
