@@ -294,7 +294,8 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         doc.paragraph(evidence_paragraph(summary, facts))
         doc.figure(
             lambda: _evidence_figure(summary, fig_dir / "mechanisms_evidence.png"),
-            "Each converged mechanism's log evidence (filled: nested sampling with its error; hollow: Laplace) "
+            "Each converged mechanism's log evidence (filled: nested sampling with its error; hollow: the Laplace "
+            "approximation) relative to the best, "
             "beside its AICc (as -AICc/2, on the same scale of log-likelihood units): a model the two rank apart is "
             "one whose room to fit the criteria weigh differently.",
         )
@@ -325,21 +326,21 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
 def _evidence_figure(summary: pd.DataFrame, path: Path) -> Path:
     rows = summary[summary["converged"] & np.isfinite(summary["log_evidence"].astype(float))]
     rows = rows.sort_values("log_evidence")
-    fig, ax = plt.subplots(figsize=(7.5, 0.4 * len(rows) + 1.4))
+    fig, ax = plt.subplots(figsize=(7.5, 0.4 * len(rows) + 2.0))
     y = np.arange(len(rows))
     sampled = rows["evidence_method"].str.startswith("nested").to_numpy()
     best = rows["log_evidence"].max()
     values = rows["log_evidence"].to_numpy() - best
     errors = np.nan_to_num(rows["log_evidence_error"].to_numpy())
     ax.errorbar(values[sampled], y[sampled], xerr=errors[sampled], fmt="o", color="C0", label="log evidence (sampled)")
-    ax.plot(values[~sampled], y[~sampled], "o", mfc="none", color="C0", label="log evidence (Laplace)")
+    laplace = rows["log_evidence_laplace"].to_numpy() - best
+    ax.plot(laplace, y, "o", mfc="none", color="C2", label="Laplace approximation")
     aic = -0.5 * rows["aicc"].to_numpy()
-    ax.plot(aic - aic.max(), y, "s", mfc="none", color="C1", label="-AICc/2")
+    ax.plot(aic - aic.max(), y, "s", mfc="none", color="C1", label="-AICc/2 (relative to its best)")
     ax.set_yticks(y, rows["model"])
     ax.set_xlabel("relative to the best [nats]")
     ax.axvline(0, color="0.7", lw=0.8)
-    ax.legend(fontsize=8, loc="lower left")
-    fig.tight_layout()
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=3, frameon=False)
     return _save(fig, path)
 
 
@@ -381,10 +382,7 @@ def predictive_sentence(predictive: dict) -> str:
             f"the {100 * share:.0f} % bands hold {100 * predictive[key]:.0f} % (nominal {100 * share:.0f} +- "
             f"{100 * spread:.0f} %, two binomial standard errors for {cells} cells)"
         )
-    within = all(
-        abs(predictive[key] - share) <= 2 * np.sqrt(share * (1 - share) / cells)
-        for share, key in pairs
-    )
+    within = all(abs(predictive[key] - share) <= 2 * np.sqrt(share * (1 - share) / cells) for share, key in pairs)
     verdict = "within sampling error of nominal" if within else "not within sampling error of nominal"
     return (
         f"From the sampler's posterior: each point's model on the {cells} unfitted cells, with a draw of its quantity "
