@@ -84,6 +84,25 @@ def test_rig_resonance_is_the_peak_of_an_independent_fine_sweep():
         assert abs(grid[np.argmax(response)] - found) <= 0.011, current
 
 
+def test_many_devices_rig_in_one_batch_is_each_device_alone_to_the_bit():
+    """One compiled call per law (a Bouc-Wen device among Jenkin ones is batched apart), each device's resonances
+    those it has alone: a run's steady state is its own."""
+    from mrptmd.validation.device.forms import DeviceRuns
+
+    devices = [
+        DeviceForm("backlash", gap_rad=0.01),
+        DeviceForm("bouc_wen", exponent=2.0),
+        DeviceForm("backlash_rate_dependent", gap_rad=0.003, creep_damping_nms=0.5, creep_damping_nms_per_a=2.0),
+        DeviceForm(),
+        DeviceForm("backlash", gap_rad=0.01),  # twice: the same numbers twice
+    ]
+    batched = rig.resonances_batch(devices, (0.0, 3.0))
+    alone = np.array([rig.resonances(d, (0.0, 3.0)) for d in devices])
+    assert batched.shape == (5, 2) and np.array_equal(batched, alone)
+    with pytest.raises(InputError, match="different laws"):
+        DeviceRuns(devices[:2])
+
+
 def test_residuals_are_the_scaled_cells_then_the_rig_over_its_precision(problems):
     problem = problems["published"]
     x = problem.start(CALIBRATED)

@@ -137,3 +137,53 @@ class DeviceForm:
 
 
 PUBLISHED = DeviceForm()
+
+
+class DeviceRuns:
+    """One device per run of a batch (``shooting.steady_state``'s ``device``): many devices' sweeps in one compiled
+    call. It answers what a ``DeviceForm`` answers, each run with its own device's numbers; every device must run
+    the same law (the compiled step is the law's)."""
+
+    def __init__(self, devices):
+        self.devices = tuple(devices)
+        if not self.devices or not all(isinstance(d, DeviceForm) for d in self.devices):
+            raise InputError("DeviceRuns needs one DeviceForm per run (at least one)")
+        laws = {d.law for d in self.devices}
+        if len(laws) > 1:
+            raise InputError(
+                f"DeviceRuns: the devices run different laws ({', '.join(sorted(laws))}); batch each apart"
+            )
+        self.law = laws.pop()
+        self._groups = {}
+        for k, d in enumerate(self.devices):
+            self._groups.setdefault(d, []).append(k)
+        self.exponent = np.array([min(d.exponent, 1e6) for d in self.devices])
+        self.gap_rad = np.array([d.gap_rad for d in self.devices])
+
+    def __len__(self) -> int:
+        return len(self.devices)
+
+    def _per_run(self, p_device) -> np.ndarray:
+        p_device = np.asarray(p_device, dtype=float)
+        if p_device.ndim == 1:
+            return np.broadcast_to(p_device[:, None], (p_device.size, len(self)))
+        if p_device.shape[1] != len(self):
+            raise InputError(f"p has {p_device.shape[1]} columns for {len(self)} devices: one per run")
+        return p_device
+
+    def _each(self, method: str, p_device, *leading) -> np.ndarray:
+        p_runs = self._per_run(p_device)
+        out = np.empty(len(self))
+        for device, runs in self._groups.items():
+            args = [np.broadcast_to(np.asarray(a, dtype=float), (len(self),))[runs] for a in leading]
+            out[runs] = np.broadcast_to(getattr(device, method)(*args, p_runs[:, runs]), (len(runs),))
+        return out
+
+    def stiffness(self, p_device) -> np.ndarray:
+        return self._each("stiffness", p_device)
+
+    def yield_torque(self, current_a, p_device) -> np.ndarray:
+        return self._each("yield_torque", p_device, current_a)
+
+    def creep_rate(self, current_a, p_device) -> np.ndarray:
+        return self._each("creep_rate", p_device, current_a)

@@ -149,8 +149,9 @@ def excitation(
     h = np.full(np.shape(frequency_hz), 1.0 / steps_per_cycle)
     k_p = np.broadcast_to(device.stiffness(p_runs), h.shape)
     t_y = np.broadcast_to(device.yield_torque(current_a, p_runs), h.shape)
-    exponent = np.full(h.shape, min(device.exponent, 1e6))
-    gap = np.full(h.shape, device.gap_rad)
+    # A float for one device, one value per run for ``forms.DeviceRuns``.
+    exponent = np.broadcast_to(np.minimum(device.exponent, 1e6), h.shape)
+    gap = np.broadcast_to(device.gap_rad, h.shape)
     creep = np.broadcast_to(device.creep_rate(current_a, p_runs), h.shape)
     return np.vstack(
         [p_runs, amplitude_m, frequency_hz, k_p, t_y, h, np.cos(np.pi * h), np.sin(np.pi * h), exponent, gap, creep]

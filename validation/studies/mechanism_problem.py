@@ -48,6 +48,7 @@ DISCREPANCY_CLASS = {
     "peak_acc_g": "acceleration",
     "rms_acc_g": "acceleration",
 }
+RIG_CACHE = 4096  # devices whose rig resonances a problem keeps
 NON_FINITE_RESIDUAL = 10.0  # a diverged or silent run: a log-ratio of 10 (a factor of 22 000), never a NaN
 
 
@@ -238,7 +239,7 @@ class MechanismProblem:
         )
         self.nominal_f1 = identification.identify()["f_1_hz"]
         self.controller = StftController()
-        self._resonances = lru_cache(maxsize=256)(self._resonances_uncached)
+        self._rig = {}  # DeviceForm -> its rig resonances: the building's constants do not move them
 
     @property
     def n_data(self) -> int:
@@ -295,8 +296,19 @@ class MechanismProblem:
         design = chain.design(self.nominal_f1 * f_factor, float(zeta), float(ratio))
         return Model(design, float(gain), device, chain)
 
-    def _resonances_uncached(self, device: DeviceForm) -> tuple[float, ...]:
-        return tuple(float(f) for f in rig.resonances(device, RIG_CURRENTS_A))
+    def _resonances(self, device: DeviceForm) -> tuple[float, ...]:
+        return self._resonances_of([device])[0]
+
+    def _resonances_of(self, devices) -> list[tuple[float, ...]]:
+        """The rig's resonances of every device, those not yet known in one batched sweep (``rig.resonances_batch``:
+        each device's numbers are those it has alone)."""
+        missing = list(dict.fromkeys(d for d in devices if d not in self._rig))
+        if missing:
+            if len(self._rig) + len(missing) > RIG_CACHE:
+                self._rig.clear()  # a sampler's devices rarely repeat: a bounded memory, not a clever one
+            found = rig.resonances_batch(missing, RIG_CURRENTS_A)
+            self._rig.update({d: tuple(float(f) for f in row) for d, row in zip(missing, found, strict=True)})
+        return [self._rig[d] for d in devices]
 
     def resonances(self, model: Model) -> dict[float, float]:
         """The rig's 10 mm resonances [Hz] at ``RIG_CURRENTS_A`` (cached: the building's constants do not move them)."""
@@ -336,7 +348,10 @@ class MechanismProblem:
 
     def rig_residuals(self, x) -> np.ndarray:
         """(f_0A - 2.3, f_3A - 4.6, f_3A - f_2.5A) over their stated precision."""
-        f = dict(zip(RIG_CURRENTS_A, self._resonances(self.device(x)), strict=True))
+        return self._rig_residuals_of(self._resonances(self.device(x)))
+
+    def _rig_residuals_of(self, resonances) -> np.ndarray:
+        f = dict(zip(RIG_CURRENTS_A, resonances, strict=True))
         ours = (f[0.0], f[3.0], f[3.0] - f[2.5])
         return np.array([(o - value) / tol for o, (value, tol) in zip(ours, self.rig_targets, strict=True)])
 
@@ -350,6 +365,7 @@ class MechanismProblem:
         xs = np.asarray(xs, dtype=float)
         if xs.ndim != 2 or xs.shape[0] < 1 or xs.shape[1] != len(self.names):
             raise InputError(f"xs has shape {xs.shape}: must be (runs >= 1, {len(self.names)}), one point per row")
+        self._resonances_of([self.device(x) for x in xs])  # every row's rig in one batch, then read from the cache
         every = [self._model_or_none(x) for x in xs]
         built = [i for i, m in enumerate(every) if m is not None]  # an unreachable damping form: its row is refused
         out = np.full((len(xs), self.n_data), NON_FINITE_RESIDUAL / self.cell_scale)
