@@ -299,6 +299,7 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
             "beside its AICc (as -AICc/2, on the same scale of log-likelihood units): a model the two rank apart is "
             "one whose room to fit the criteria weigh differently.",
         )
+    _cv_part(doc, results, summary, facts, fig_dir)
     doc.figure(
         lambda: _misfit_figure(summary, facts, fig_dir / "mechanisms_misfit.png"),
         "Each mechanism: misfit on the fitted and the predicted numbers (left), and the rig resonances it keeps "
@@ -321,6 +322,66 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     doc.table(pd.read_csv(results / "mechanism_tables.csv"), digits=3)
     doc.heading("The paper's claims under each mechanism", 4)
     doc.table(pd.read_csv(results / "mechanism_claims.csv"), digits=4)
+
+
+def cv_sentence(summary: pd.DataFrame, folds: pd.DataFrame, facts: dict) -> str:
+    """What the folds say: the lowest cross-validated error, and where it and the evidence part."""
+    fold_names = list(dict.fromkeys(folds["fold"]))
+    finite = summary[np.isfinite(summary["cv_error"].astype(float))]
+    opening = (
+        f"Cross-validation: each converged mechanism on {len(fold_names)} folds ({', '.join(fold_names)}): the "
+        "study's own (fitted on El Centro, judged on the Mexico City passive columns), its reverse (fitted on Mexico "
+        "City's passive columns, judged on El Centro's), and each table of the passive columns left out in turn "
+        "(fitted on the other three). Each fold is refitted from the study's optimum (one start: a fold tests what "
+        "the data support near the fit, not another search). The error is the RMS log error on the judged cells, "
+        "averaged over the folds; a fold whose fit failed leaves its mechanism without one."
+    )
+    if finite.empty:
+        return opening + " No mechanism has every fold converged."
+    best = finite.loc[finite["cv_error"].astype(float).idxmin()]
+    defended = facts.get("defended")
+    relation = (
+        "the defended model too"
+        if best["model"] == defended
+        else f"not the defended {defended}"
+        + (
+            f" ({float(summary.set_index('model').loc[defended, 'cv_error']):.3f})"
+            if defended in set(finite["model"])
+            else " (which has no cross-validated error)"
+        )
+    )
+    return opening + f" The lowest is {best['model']}'s, {best['cv_error']:.3f}: {relation}."
+
+
+def _cv_part(doc, results: Path, summary: pd.DataFrame, facts: dict, fig_dir: Path) -> None:
+    path = results / "mechanism_cv.csv"
+    if not path.exists() or "cv_error" not in summary:
+        return
+    folds = pd.read_csv(path)
+    if folds.empty:
+        return
+    doc.paragraph(cv_sentence(summary, folds, facts))
+    doc.figure(
+        lambda: _cv_figure(folds, fig_dir / "mechanisms_cv.png"),
+        "Each mechanism's error on each fold's judged cells (RMS log error; hollow: the fold's fit failed).",
+    )
+    doc.table(folds.pivot(index="model", columns="fold", values="judged_error").reset_index(), digits=3)
+
+
+def _cv_figure(folds: pd.DataFrame, path: Path) -> Path:
+    models = list(dict.fromkeys(folds["model"]))
+    names = list(dict.fromkeys(folds["fold"]))
+    fig, ax = plt.subplots(figsize=(8, 0.4 * len(models) + 1.8))
+    for j, fold in enumerate(names):
+        rows = folds[folds["fold"] == fold].set_index("model").reindex(models)
+        ok = rows["fit"].astype(str).str.startswith("converged").to_numpy()
+        y = np.arange(len(models)) + (j - len(names) / 2) * 0.08
+        ax.plot(rows["judged_error"].to_numpy()[ok], y[ok], "o", color=f"C{j}", ms=4, label=fold)
+        ax.plot(rows["judged_error"].to_numpy()[~ok], y[~ok], "o", mfc="none", color=f"C{j}", ms=4)
+    ax.set_yticks(np.arange(len(models)), models)
+    ax.set_xlabel("RMS log error on the judged cells")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=3, frameon=False)
+    return _save(fig, path)
 
 
 def _evidence_figure(summary: pd.DataFrame, path: Path) -> Path:

@@ -18,7 +18,7 @@ from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.numerics.calibration import Search, fit_status
 from mrptmd.validation.numerics.evidence import EvidenceSettings
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.studies import mechanism_problem, mechanism_study, robustness
+from mrptmd.validation.studies import cells, mechanism_problem, mechanism_study, robustness
 from mrptmd.validation.studies.mechanism_problem import BY_NAME, MechanismProblem
 
 
@@ -273,6 +273,7 @@ def test_a_converging_small_study_defends_its_model_with_profiles_bands_and_a_re
         starts=1,
         evidence=EvidenceSettings(live=30, effective=60, batch=32, max_calls=4000),
         predictive_draws=8,
+        cross_validation=False,  # its folds are tested on their own below: five refits are minutes
     )
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
         with Client(cluster) as client:
@@ -318,6 +319,32 @@ def test_a_converging_small_study_defends_its_model_with_profiles_bands_and_a_re
     doc.to_html()
     figures = 6 if facts["predictive"] else 5  # the evidence, and the predictive bands where sampled
     assert len(list((tmp_path / "figures").glob("mechanisms_*.png"))) == figures
+    # The folds' part, from a fold table as the study writes it (its own test above makes the numbers).
+    folds = pd.DataFrame(
+        [
+            {
+                "model": "published",
+                "fold": fold,
+                "fitted_cells": 40,
+                "judged_cells": 20,
+                "fit": "converged, 1 of 1",
+                "calibration_misfit": 0.2,
+                "judged_error": 0.3 + 0.01 * k,
+            }
+            for k, fold in enumerate(mechanism_study.CV_FOLDS)
+        ],
+        columns=list(mechanism_study.CV_COLUMNS),
+    )
+    folds.to_csv(tmp_path / "mechanism_cv.csv", index=False)
+    summary.assign(cv_error=mechanism_study.cv_errors(folds)["published"]).to_csv(
+        tmp_path / "mechanisms.csv", index=False
+    )
+    doc = Document("mechanisms")
+    add_mechanism_section(doc, tmp_path, tmp_path / "figures")
+    prose = " ".join(text for kind, text in doc.prose() if kind == "paragraph")
+    assert "The lowest is published's, 0.325: the defended model too." in prose
+    doc.to_html()
+    assert (tmp_path / "figures" / "mechanisms_cv.png").exists()
 
 
 def _summary(aicc, converged, calibration=(0.2, 0.2, 0.2), prediction=(0.6, 0.4, 0.5)):
@@ -442,3 +469,43 @@ def test_a_fitted_high_pass_asks_the_platform_less_stroke_and_the_report_says_wh
     assert "table_highpass (converged, 2 of 8 starts agree): elcentro" in sentence
     assert "a stroke limit that clipped Mexico City alone is excluded" in sentence
     assert "excluded" not in platform_sentence(rows)  # without Northridge there is nothing to exclude
+
+
+def test_every_fold_judges_only_cells_it_was_not_fitted_on_and_the_passive_tables_are_each_judged_once():
+    from mrptmd.validation.published.registry import load_published_tables
+    from mrptmd.validation.studies.mechanism_problem import FOLDS
+
+    published = load_published_tables()
+    judged_by_table = {}
+    for name, fold in FOLDS.items():
+        fitted = {(key, q, floor) for key, q, floor, _ in fold.fitted(published)}
+        judged = {(key, q, floor) for key, q, floor, _ in fold.judged(published)}
+        assert fitted and judged and not fitted & judged, name
+        assert all(mode != "semi_active" for (_, mode), *_ in fitted | judged), name  # passive columns only
+        if name.startswith("without_table_"):
+            judged_by_table[name] = {cells.TABLE_OF[(key[0], q)] for key, q, _ in judged}
+    assert judged_by_table == {f"without_table_{k}": {f"Table {k}"} for k in (1, 2, 3, 4)}
+    assert len(FOLDS["study"].fitted(published)) == 40 and len(FOLDS["mexico_to_elcentro"].judged(published)) == 40
+    with pytest.raises(InputError, match="fold = 'nope'"):
+        MechanismProblem(BY_NAME["published"], {"elcentro": None, "mexico": None}, fold="nope")
+
+
+def test_a_fold_refits_from_the_studys_optimum_and_a_fold_stopped_at_its_budget_is_no_cv_error(some_records):
+    from mrptmd.validation.studies.mechanism_problem import ProblemFactory
+
+    factory = ProblemFactory("published", "unused")
+    problems = {
+        fold: MechanismProblem(BY_NAME["published"], some_records, fold=fold) for fold in ("study", "without_table_2")
+    }
+    x = problems["study"].start(CALIBRATED)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(ProblemFactory, "build", lambda self: problems[self.fold])
+        study = mechanism_study.cross_validate(factory, x, Search(evaluations=5), "converged, 1 of 1 starts")
+        fold = mechanism_study.cross_validate(replace(factory, fold="without_table_2"), x, Search(evaluations=5), "-")
+    assert study["fit"] == "converged, 1 of 1 starts" and study["judged_cells"] == 40 and study["fitted_cells"] == 40
+    assert fold["fit"].startswith("failed") and fold["fitted_cells"] == 60 and fold["judged_cells"] == 20
+    assert np.isfinite(study["judged_error"]) and np.isfinite(fold["judged_error"])
+    table = pd.DataFrame([study, fold])
+    assert math.isnan(mechanism_study.cv_errors(table)["published"])  # one fold failed: no CV error
+    table.loc[1, "fit"] = "converged, 1 of 1 starts"
+    assert mechanism_study.cv_errors(table)["published"] == pytest.approx(table["judged_error"].mean())

@@ -217,7 +217,9 @@ class Model:
 class MechanismProblem:
     """The calibration problem of one mechanism on loaded records (``residuals``, ``predictions``, bounds in log)."""
 
-    def __init__(self, mechanism: Mechanism, loaded: dict, cell_scale: float = CELL_SCALE):
+    def __init__(self, mechanism: Mechanism, loaded: dict, cell_scale: float = CELL_SCALE, fold: str = "study"):
+        if fold not in FOLDS:
+            raise InputError(f"fold = {fold!r}: one of {', '.join(FOLDS)}")
         if not {"elcentro", "mexico"} <= set(loaded):
             raise InputError("the mechanism study needs the El Centro and Mexico City records")
         if not (math.isfinite(cell_scale) and cell_scale > 0):
@@ -227,7 +229,10 @@ class MechanismProblem:
         self.names = tuple(c[0] for c in constants)
         self.low, self.high = np.log([c[1] for c in constants]), np.log([c[2] for c in constants])
         published_tables = load_published_tables()
-        self.fitted = cells.targets(published_tables, FITTED_ON)
+        self.fold = FOLDS[fold]
+        self.fitted = self.fold.fitted(published_tables)
+        self.fitted_keys = tuple(dict.fromkeys(key for key, *_ in self.fitted))
+        self.judged = self.fold.judged(published_tables)
         self.predicted = cells.targets(published_tables, PREDICTED)
         self._fitted_theirs = np.array([t[3] for t in self.fitted])
         self.published_predictions = np.log([t[3] for t in self.predicted])
@@ -343,7 +348,7 @@ class MechanismProblem:
         model = self._model_or_none(x)
         if model is None:
             return np.full(len(self.fitted), NON_FINITE_RESIDUAL)
-        r = self._logs(self.metrics(model, FITTED_ON), self.fitted) - np.log(self._fitted_theirs)
+        r = self._logs(self.metrics(model, self.fitted_keys), self.fitted) - np.log(self._fitted_theirs)
         return np.where(np.isfinite(r), r, NON_FINITE_RESIDUAL)
 
     def rig_residuals(self, x) -> np.ndarray:
@@ -377,7 +382,7 @@ class MechanismProblem:
         metrics = [{} for _ in models]
         p = np.column_stack([m.p_building for m in models])
         chains = [m.chain for m in models]
-        for record, mode in FITTED_ON:
+        for record, mode in self.fitted_keys:
             counts = batch.substeps(self.loaded[record], p, chains=chains)
             keys = [(int(c), m.device.law) for c, m in zip(counts, models, strict=True)]
             for group in sorted(set(keys)):
@@ -430,6 +435,15 @@ class MechanismProblem:
         r = self._logs(self.metrics(model, PREDICTED), self.predicted)
         return np.where(np.isfinite(r), r, self.published_predictions + NON_FINITE_RESIDUAL)
 
+    def judged_error(self, x) -> float:
+        """The RMS log error of the fold's judged cells at ``x`` (cells it was not fitted on)."""
+        model = self._model_or_none(x)
+        if model is None:
+            return math.nan
+        keys = tuple(dict.fromkeys(key for key, *_ in self.judged))
+        logs = self._logs(self.metrics(model, keys), self.judged) - np.log([t[3] for t in self.judged])
+        return float(np.sqrt(np.mean(logs**2))) if np.all(np.isfinite(logs)) else math.nan
+
     def all_metrics(self, x) -> dict:
         return self.metrics(self.unpack(x), (*FITTED_ON, *PREDICTED))
 
@@ -443,12 +457,51 @@ class MechanismProblem:
 
 
 @dataclass(frozen=True)
+class Fold:
+    """Which published cells a fit sees and which judge it: the passive columns of ``fitted_on`` less the tables
+    ``left_out``, judged on those of ``judged_on`` in the tables ``judged_tables`` (all of them where empty)."""
+
+    name: str
+    fitted_on: tuple
+    judged_on: tuple = ()
+    left_out: tuple = ()
+    judged_tables: tuple = ()
+
+    def fitted(self, published: pd.DataFrame) -> list:
+        return [t for t in cells.targets(published, self.fitted_on) if _table(t) not in self.left_out]
+
+    def judged(self, published: pd.DataFrame) -> list:
+        every = cells.targets(published, self.judged_on)
+        return [t for t in every if not self.judged_tables or _table(t) in self.judged_tables]
+
+
+def _table(target) -> str:
+    (record, _), quantity, *_ = target
+    return cells.TABLE_OF[(record, quantity)]
+
+
+PASSIVE = ("passive_off", "passive_on")
+BOTH_PASSIVE = tuple((record, mode) for record in ("elcentro", "mexico") for mode in PASSIVE)
+# The study's own fit (El Centro to Mexico City), its reverse, and each table of the passive columns left out in
+# turn (fitted on the other three): the cross-validation folds. The semi-active columns stay predictions throughout.
+FOLDS = {
+    "study": Fold("study", FITTED_ON, tuple(("mexico", mode) for mode in PASSIVE)),
+    "mexico_to_elcentro": Fold("mexico_to_elcentro", tuple(("mexico", m) for m in PASSIVE), FITTED_ON),
+    **{
+        f"without_table_{k}": Fold(f"without_table_{k}", BOTH_PASSIVE, BOTH_PASSIVE, (f"Table {k}",), (f"Table {k}",))
+        for k in (1, 2, 3, 4)
+    },
+}
+
+
+@dataclass(frozen=True)
 class ProblemFactory:
     """What a Dask worker needs to build a problem: picklable, the problem itself is built (and cached) there."""
 
     mechanism: str
     records_folder: str
     cell_scale: float = CELL_SCALE
+    fold: str = "study"
 
     def build(self) -> MechanismProblem:
         return _built(self)
@@ -462,4 +515,4 @@ def _built(factory: ProblemFactory) -> MechanismProblem:
 
     folder = Path(factory.records_folder)
     loaded = {name: load_record(name, folder) for name in ("elcentro", "mexico")}
-    return MechanismProblem(mechanism(factory.mechanism), loaded, factory.cell_scale)
+    return MechanismProblem(mechanism(factory.mechanism), loaded, factory.cell_scale, factory.fold)

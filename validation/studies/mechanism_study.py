@@ -26,7 +26,7 @@ from mrptmd.validation.published import claims
 from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import cells
 from mrptmd.validation.studies.cluster import local_client
-from mrptmd.validation.studies.mechanism_problem import DISCREPANCY_CLASS, MECHANISMS, ProblemFactory
+from mrptmd.validation.studies.mechanism_problem import DISCREPANCY_CLASS, FOLDS, MECHANISMS, ProblemFactory
 
 MECHANISM_COLUMNS = (
     "model",
@@ -45,6 +45,7 @@ MECHANISM_COLUMNS = (
     "log_evidence_error",
     "log_bayes_factor",
     "evidence_method",
+    "cv_error",
     "fit",
 )
 FITTED_ON = "rig at 10 mm (0 A, 3 A, 2.5 A = 3 A) and El Centro passive-off and passive-on (Tables 1-2, 40 numbers)"
@@ -74,12 +75,14 @@ class StudySettings:
     starts: int = 2  # buildings the simplest mechanism starts from (its children start from it)
     evidence: model_evidence.EvidenceSettings | None = EVIDENCE  # None: the Laplace evidence alone
     predictive_draws: int = PREDICTIVE_DRAWS
+    cross_validation: bool = True
 
     def robustness(self) -> StudySettings:
         """The same study under ``Search.robustness`` (another Sobol design and difference step) and another seed of
-        the evidence sampler."""
+        the evidence sampler, without the cross-validation."""
         evidence = None if self.evidence is None else replace(self.evidence, seed=self.evidence.seed + 1)
-        return replace(self, search=self.search.robustness(), evidence=evidence)
+        # The folds refit from each fit's end: they test the data's support, not the optimiser, so they run once.
+        return replace(self, search=self.search.robustness(), evidence=evidence, cross_validation=False)
 
 
 def _buildings(calibrated: dict, count: int) -> list[dict]:
@@ -164,6 +167,61 @@ PREDICTIVE_COLUMNS = (
     "inside_50",
     "inside_90",
 )
+CV_COLUMNS = ("model", "fold", "fitted_cells", "judged_cells", "fit", "calibration_misfit", "judged_error")
+CV_FOLDS = tuple(FOLDS)
+
+
+def cross_validate(factory: ProblemFactory, x, search: least_squares.Search, study_fit: str) -> dict:
+    """One fold of one mechanism (a task): refitted from the study's optimum (the study's own fold is the study's
+    fit), judged on the cells the fold left out."""
+    problem = factory.build()
+    x = np.asarray(x, dtype=float)
+    fit = study_fit
+    if factory.fold != "study":
+        result = least_squares.calibrate(
+            problem.residuals,
+            problem.low,
+            problem.high,
+            [x],
+            tolerance=calibration.TOLERANCE,
+            max_evaluations=search.evaluations,
+            diff_step=search.diff_step,
+            names=problem.names,
+        )
+        x, fit = np.asarray(result.x, dtype=float), least_squares.fit_status(result.record())
+    fitted = problem.unscaled(problem.residuals(x))[0, : len(problem.fitted)]
+    return {
+        "model": factory.mechanism,
+        "fold": factory.fold,
+        "fitted_cells": len(problem.fitted),
+        "judged_cells": len(problem.judged),
+        "fit": fit,
+        "calibration_misfit": float(np.sqrt(np.mean(fitted**2))),
+        "judged_error": problem.judged_error(x),
+    }
+
+
+def _cross_validation(summary, factories, outcomes, settings: StudySettings, client, log) -> pd.DataFrame:
+    """Every converged mechanism on every fold (``mechanism_problem.FOLDS``); a failed fit has no folds."""
+    arguments = []
+    for k, factory in enumerate(factories):
+        if not bool(summary.loc[k, "converged"]):
+            continue
+        for fold in CV_FOLDS:
+            arguments.append((replace(factory, fold=fold), outcomes[k]["x"], settings.search, summary.loc[k, "fit"]))
+    rows = _gather(client, cross_validate, arguments, log, "cross-validation") if arguments else []
+    return pd.DataFrame(rows, columns=list(CV_COLUMNS))
+
+
+def cv_errors(table: pd.DataFrame) -> dict:
+    """Each model's mean judged error over the folds; NaN where a fold's fit failed (its error is no result)."""
+    out = {}
+    for model, rows in table.groupby("model", sort=False):
+        ok = rows["fit"].str.startswith("converged") & np.isfinite(rows["judged_error"].astype(float))
+        out[model] = float(rows["judged_error"].mean()) if ok.all() else math.nan
+    return out
+
+
 PLATFORM_RECORDS = ("elcentro", "mexico", "northridge")  # the records the platform ran (Section 4.2)
 PLATFORM_COLUMNS = (
     "model",
@@ -460,6 +518,11 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
     outcomes = _wait_all(client, [futures[m.name] for m in mechanisms], log, "fits")
     summary = pd.DataFrame([summary_row(f, o) for f, o in zip(factories, outcomes, strict=True)])
     summary, draws = _with_evidence(summary, factories, outcomes, settings, client, log)
+    folds = (
+        _cross_validation(summary, factories, outcomes, settings, client, log) if settings.cross_validation else None
+    )
+    errors = cv_errors(folds) if folds is not None else {}
+    summary["cv_error"] = [errors.get(name, math.nan) for name in summary["model"]]
     best = defended(summary)
     if best is not None:
         best_evidence = float(summary.loc[summary["model"] == best, "log_evidence"].iloc[0])
@@ -478,6 +541,7 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
             "problem": factories[0].build(),  # for what every mechanism shares: the data, the targets
             "profiles": pd.DataFrame(columns=list(PROFILE_COLUMNS)),
             "predictive": None,
+            "folds": folds,
         }
     factory = factories[[f.mechanism for f in factories].index(best)]
     outcome = outcomes[[f.mechanism for f in factories].index(best)]
@@ -505,7 +569,8 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
             log(f"[mechanisms] the refit of {best} from its profile point failed; its first fit stands")
             outcome["refit_from_profile"] = {**note, "refit": least_squares.fit_status(refit["convergence"])}
             study = _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
-            return {**study, "predictive": _predictive(factory, draws.get(best), settings, client, log)}
+            predictive = _predictive(factory, draws.get(best), settings, client, log)
+            return {**study, "predictive": predictive, "folds": folds}
         refit["refit_from_profile"] = {**note, "refit": least_squares.fit_status(refit["convergence"])}
         outcome = refit
         outcomes[[f.mechanism for f in factories].index(best)] = refit
@@ -517,7 +582,8 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         arguments = [(factory, outcome["x"], k, v, *profile_search) for k, v in points]
         profiles = _gather(client, profile_point, arguments, log, "profiles again")
     study = _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
-    return {**study, "predictive": _predictive(factory, draws.get(best), settings, client, log)}
+    predictive = _predictive(factory, draws.get(best), settings, client, log)
+    return {**study, "predictive": predictive, "folds": folds}
 
 
 def predictive_runs(factory: ProblemFactory, xs) -> dict:
@@ -660,6 +726,11 @@ def write_mechanism_study(
         for name in ("mechanism_bands.csv", "mechanism_correlation.csv"):
             (out_dir / name).unlink(missing_ok=True)
     predictive = _write_predictive(out_dir, study.get("predictive"))
+    folds_path = out_dir / "mechanism_cv.csv"
+    if study.get("folds") is None:
+        folds_path.unlink(missing_ok=True)  # an earlier run's folds would read as this run's
+    else:
+        study["folds"].to_csv(folds_path, index=False)
     facts = {
         "defended": best,
         "selection": selection(summary),
@@ -670,6 +741,20 @@ def write_mechanism_study(
             "groups": [g.name for g in problem.likelihood_groups()],
         },
         "predictive": predictive,
+        "cross_validation": {
+            "folds": {
+                name: {
+                    "fitted_on": [list(k) for k in FOLDS[name].fitted_on],
+                    "left_out": list(FOLDS[name].left_out),
+                    "judged_on": [list(k) for k in FOLDS[name].judged_on],
+                    "judged_tables": list(FOLDS[name].judged_tables),
+                }
+                for name in CV_FOLDS
+            },
+            "start": "each fold refitted from the study's optimum (one start); the study's fold is its own fit",
+        }
+        if settings.cross_validation
+        else None,
         "failed_fits": [str(m) for m in summary.loc[~summary["converged"], "model"]],
         "agreement": least_squares.AGREEMENT,  # the share of the best cost within which starts agree
         "cell_scale": problem.cell_scale,

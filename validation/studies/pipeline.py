@@ -68,6 +68,7 @@ class PipelineSettings:
                 starts=1,
                 evidence=None,
                 predictive_draws=0,
+                cross_validation=False,
             ),
             quick=True,
         )
