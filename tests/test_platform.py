@@ -92,3 +92,29 @@ def test_the_records_demand_is_the_frequency_domain_one(some_records):
         # The two methods remove a record's baseline differently (an offset from rest, content below 0.1 Hz), which
         # moves the stroke by some per cent; a method error would move it by far more.
         assert found == pytest.approx(1000 * (d.max() - d.min()), rel=0.1), record.name
+
+
+@pytest.mark.parametrize("limit_mm", [2.0, 5.0, 20.0])
+def test_a_stroke_limited_table_moves_s_tanh_x_over_s(limit_mm):
+    """x_table = S tanh(x / S): a sine of amplitude X reaches S tanh(X / S), whatever the limit (far above it: X)."""
+    amplitude_mm = 5.0
+    found = platform.demand(_sine(2.0, amplitude_mm), UNIT, replace(IDEAL_CHAIN, table_stroke_mm=limit_mm))
+    expected = limit_mm * math.tanh(amplitude_mm / limit_mm)
+    assert found["peak_displacement_mm"] == pytest.approx(expected, rel=2e-3)
+
+
+@pytest.mark.parametrize("limit_mm_s", [20.0, 60.0, 300.0])
+def test_a_velocity_limited_table_moves_at_v_tanh_v_over_v(limit_mm_s):
+    """v_table = V tanh(v / V): a sine of peak velocity X w reaches V tanh(X w / V)."""
+    amplitude_mm, f = 5.0, 2.0
+    peak = amplitude_mm * 2 * math.pi * f
+    found = platform.demand(_sine(f, amplitude_mm), UNIT, replace(IDEAL_CHAIN, table_velocity_mm_s=limit_mm_s))
+    assert found["peak_velocity_mm_s"] == pytest.approx(limit_mm_s * math.tanh(peak / limit_mm_s), rel=2e-3)
+
+
+def test_platform_limits_are_refused_outside_their_range_by_name():
+    from mrptmd.errors import InputError
+
+    for name in ("table_stroke_mm", "table_velocity_mm_s"):
+        with pytest.raises(InputError, match=name):
+            replace(IDEAL_CHAIN, **{name: 0.0})

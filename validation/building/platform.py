@@ -14,23 +14,16 @@ the table started.
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
 
 from mrptmd.validation.building.simulation import G, Similitude
-from mrptmd.validation.building.test_chain import IDEAL_CHAIN, TestChain
+from mrptmd.validation.building.test_chain import IDEAL_CHAIN, TestChain, kinematics
 
 
 def table_motion(record, similitude: Similitude, chain: TestChain = IDEAL_CHAIN):
     """(t [s], displacement [m], velocity [m/s], acceleration [m/s^2]) of the table from rest, model time, its
-    acceleration less the constant offset the velocity shows."""
+    acceleration less the constant offset the velocity shows (``test_chain.kinematics``)."""
     dt, commanded = similitude.scaled(record)
-    acceleration = chain.table_acceleration(dt, commanded)
-    t = dt * np.arange(acceleration.size)
-    velocity = cumulative_trapezoid(acceleration, dx=dt, initial=0.0)
-    offset = float(t @ velocity) / float(t @ t)  # m/s^2: the velocity's best line through the origin
-    velocity = velocity - offset * t
-    displacement = cumulative_trapezoid(velocity, dx=dt, initial=0.0)
-    return t, displacement, velocity, acceleration - offset
+    return kinematics(dt, chain.table_acceleration(dt, commanded))
 
 
 def demand(record, similitude: Similitude, chain: TestChain = IDEAL_CHAIN) -> dict:

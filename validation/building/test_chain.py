@@ -41,6 +41,13 @@ ideal sensors. The tests of Section 4 had a chain in between, each part of which
    stroke-limited table or a drive signal filtered to fit its stroke (the paper does not say how the records were
    prepared for the platform). It removes long periods, which the soft-site Mexico City record is made of.
 
+6. Platform limits (``table_stroke_mm``, ``table_velocity_mm_s``): the 6-DOF linear-actuator platform's stroke or
+   velocity, as a soft saturation of the table's motion (the commanded acceleration integrated from rest, its
+   constant offset removed as ``kinematics`` does): a stroke limit S gives x = S tanh(x_c / S), a velocity limit V
+   gives v = V tanh(v_c / V), and the table's acceleration is the exact second (first) derivative of that. A motion
+   well inside a limit passes unchanged; one that reaches it is flattened there, as an actuator at its end stops or
+   its valve's flow limit would flatten it. Limits in lab millimetres (model time).
+
 The defaults are the ideal chain (``IDEAL_CHAIN``): no filter, no delay, modal damping; with it ``simulate`` returns
 the very arrays it returned before the chain existed. Off states (inf, 0, None) are outside ``BOUNDS``: a fit in
 log space switches a part on and then moves its constants within their range.
@@ -99,6 +106,20 @@ BOUNDS: dict[str, tuple[float, float, str, str]] = {
         "stroke: from 0.1 Hz (a 2.5 s prototype period at the 1:4 time scale, nothing cut) to 4 Hz (about the "
         "building's first mode: more would have cut the resonant response Tables 1-4 show)",
     ),
+    "table_stroke_mm": (
+        1.0,
+        100.0,
+        "mm",
+        "the platform's largest excursion from centre: from 1 mm (less than any record asks at the 1:4 time scale) "
+        "to 100 mm (a large laboratory actuator's half stroke; the records as scaled ask 8-20 mm)",
+    ),
+    "table_velocity_mm_s": (
+        10.0,
+        1000.0,
+        "mm/s",
+        "the platform's largest speed: from 10 mm/s (a tenth of what El Centro asks as scaled) to 1 m/s (a fast "
+        "servo-hydraulic or electric actuator; the records as scaled ask 95-255 mm/s)",
+    ),
     "joint_friction_n": (
         1e-3,
         5.0,
@@ -144,6 +165,8 @@ class TestChain:
     zeta_2: float | None = None  # mode-2 damping ratio [-] of the "two_mode" form, and only of it
     joint_friction_n: float = 0.0  # Coulomb friction at each storey's joints [N]; 0: none (integrated modes only)
     table_highpass_hz: float = 0.0  # the table drive's second-order high-pass [Hz, model time]; 0: none
+    table_stroke_mm: float = math.inf  # the platform's half stroke, a soft limit [mm]; inf: none
+    table_velocity_mm_s: float = math.inf  # the platform's largest speed, a soft limit [mm/s]; inf: none
 
     def __post_init__(self):
         _check("table_hz", self.table_hz, 0.0, math.inf, True, False, " Hz (inf: no table filter)")
@@ -152,6 +175,8 @@ class TestChain:
         _check("sensor_hz", self.sensor_hz, 0.0, math.inf, True, False, " Hz (inf: no sensor filter)")
         _check("joint_friction_n", self.joint_friction_n, 0.0, math.inf, False, True, " N")
         _check("table_highpass_hz", self.table_highpass_hz, 0.0, math.inf, False, True, " Hz (0: no high-pass)")
+        _check("table_stroke_mm", self.table_stroke_mm, 0.0, math.inf, True, False, " mm (inf: no stroke limit)")
+        _check("table_velocity_mm_s", self.table_velocity_mm_s, 0.0, math.inf, True, False, " mm/s (inf: none)")
         if self.damping not in identification.DAMPING_FORMS:
             raise InputError(f"damping = {self.damping!r}: must be one of {identification.DAMPING_FORMS}")
         if (self.damping == "two_mode") != (self.zeta_2 is not None):
@@ -191,7 +216,23 @@ class TestChain:
                 2 * math.pi * self.table_highpass_hz
             )  # a second-order Butterworth high-pass: s^2/(s^2 + sqrt2 w s + w^2)
             out = _first_order_hold_filter([1.0, 0.0, 0.0], [1.0, math.sqrt(2.0) * w, w * w], dt, out, None)
+        if math.isfinite(self.table_stroke_mm) or math.isfinite(self.table_velocity_mm_s):
+            out = self._limited(dt, out)
         return out
+
+    def _limited(self, dt: float, acceleration: np.ndarray) -> np.ndarray:
+        """The platform's soft stroke and velocity limits on the table's motion (see the module docstring)."""
+        _, displacement, velocity, acceleration = kinematics(dt, acceleration)
+        if math.isfinite(self.table_stroke_mm):
+            half = self.table_stroke_mm / 1000
+            u = np.tanh(displacement / half)
+            squeeze = 1 - u**2  # sech^2
+            acceleration = squeeze * (acceleration - 2 * u * velocity**2 / half)
+            velocity = squeeze * velocity
+        if math.isfinite(self.table_velocity_mm_s):
+            limit = self.table_velocity_mm_s / 1000
+            acceleration = acceleration * (1 - np.tanh(velocity / limit) ** 2)
+        return acceleration
 
     def sensor_acceleration(self, dt: float, acceleration: np.ndarray) -> np.ndarray:
         """What the accelerometers read of the absolute accelerations ``acceleration`` (..., samples) at ``dt``."""
@@ -215,6 +256,22 @@ class TestChain:
 
 
 IDEAL_CHAIN = TestChain()
+
+
+def kinematics(dt: float, acceleration: np.ndarray):
+    """(t, displacement [m], velocity [m/s], acceleration [m/s^2]) of a table from rest driven by ``acceleration``
+    (spacing ``dt``), integrated twice with the constant acceleration offset removed: a record's baseline is not
+    exactly zero, and an offset integrates to a velocity ramp no table makes; it is the least-squares line through
+    the origin of the velocity (v = a_0 t), which keeps the table at rest at the start."""
+    from scipy.integrate import cumulative_trapezoid
+
+    acceleration = np.asarray(acceleration, dtype=float)
+    t = dt * np.arange(acceleration.size)
+    velocity = cumulative_trapezoid(acceleration, dx=dt, initial=0.0)
+    offset = float(t @ velocity) / float(t @ t) if acceleration.size > 1 else 0.0
+    velocity = velocity - offset * t
+    displacement = cumulative_trapezoid(velocity, dx=dt, initial=0.0)
+    return t, displacement, velocity, acceleration - offset
 
 
 def _first_order_hold_filter(num, den, dt: float, signal: np.ndarray, start) -> np.ndarray:

@@ -88,6 +88,9 @@ NEUTRAL = {
     "table_delay_s": test_chain.BOUNDS["table_delay_s"][0],
     "joint_friction_n": test_chain.BOUNDS["joint_friction_n"][0],
     "table_highpass_hz": test_chain.BOUNDS["table_highpass_hz"][0],
+    # At their upper bounds the records as scaled stay well inside them (tanh(x/S) within 1-2 % of x/S).
+    "table_stroke_mm": test_chain.BOUNDS["table_stroke_mm"][1],
+    "table_velocity_mm_s": test_chain.BOUNDS["table_velocity_mm_s"][1],
     "zeta_2_ratio": 3.1,
 }
 
@@ -100,6 +103,8 @@ def _chain_constant(name: str, start: float) -> tuple[str, float, float, float]:
 SENSOR = (_chain_constant("sensor_hz", 20.0),)
 FRICTION = (_chain_constant("joint_friction_n", 0.5),)
 HIGHPASS = (_chain_constant("table_highpass_hz", 1.0),)
+STROKE = (_chain_constant("table_stroke_mm", 10.0),)
+VELOCITY = (_chain_constant("table_velocity_mm_s", 100.0),)
 # zeta_2 as a multiple of the fitted zeta_1: the 'two_mode' form reaches about 1.6-5.7 times zeta_1 on the calibrated
 # buildings with every storey damper >= 0 (outside, a point is refused as unreachable); the modal form gives 3.1.
 ZETA_2_RATIO = (("zeta_2_ratio", 2.0, 5.0, 3.1),)
@@ -175,6 +180,22 @@ MECHANISMS = (
         "the derived element, and a table that cannot follow long periods (a high-pass on its motion)",
         (),
         HIGHPASS,
+        parents=("published",),
+    ),
+    Mechanism(
+        "table_stroke",
+        "published",
+        "the derived element, and a platform whose stroke is limited (a soft end stop at +-S)",
+        (),
+        STROKE,
+        parents=("published",),
+    ),
+    Mechanism(
+        "table_velocity",
+        "published",
+        "the derived element, and a platform whose speed is limited (a soft limit at +-V)",
+        (),
+        VELOCITY,
         parents=("published",),
     ),
     Mechanism(

@@ -855,7 +855,7 @@ def _platform_table(out_dir, records_folder, study: dict, mechanisms) -> None:
         for name in PLATFORM_RECORDS
         if (Path(records_folder) / RECORDS[name].filename).is_file()
     }
-    table_parts = {"table_highpass_hz", "table_hz", "table_delay_s"}
+    table_parts = {"table_highpass_hz", "table_hz", "table_delay_s", "table_stroke_mm", "table_velocity_mm_s"}
     rows = []
     for m in mechanisms:
         if not table_parts & {name for name, *_ in m.chain}:
