@@ -7,6 +7,7 @@ import math
 import shutil
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 from mrptmd.errors import DivergedError, InputError
@@ -642,6 +643,14 @@ Writes OUT/posterior_chain.h5 (the chain, written step by step), posterior_diagn
 sd, quantiles, R-hat, ESS, autocorrelation time), posterior_bands.csv (per judged cell: the published value and
 the 5/50/95 % predictions) and posterior_facts.json. A rerun with a larger --steps continues the stored chain; a
 chain of another model, setting, records or walker count is refused.
+
+--sampler nested (mechanisms only): the mechanism study's likelihood instead, one Gaussian error scale per group
+(the rig at its stated precision, the displacement and the acceleration cells each a model discrepancy integrated
+out), sampled by nested importance sampling (nautilus) twice, seeds SEED and SEED+1. Its draws are independent, so
+the effective sample is the importance weights' and R-hat compares the two runs; converged when every R-hat is at
+most 1.01 and the effective sample at least 400. Writes posterior_diagnostics.csv, posterior_predictive.csv (50 %
+and 90 % bands with the discrepancy, per judged cell) and posterior_facts.json (coverage per table, the evidence of
+each run, likelihood calls per second). It starts afresh each time.
 """
 
 
@@ -676,13 +685,23 @@ def _calibrate(args) -> int:
         candidate = posterior_study.candidate_named(args.model)
         setting = model_form_study.SETTINGS[1] if args.zeta_free else model_form_study.SETTINGS[0]
         k = len(model_form_study.fitted_constants(candidate, setting))
-    if args.walkers < 2 * k:
-        raise InputError(
-            f"--walkers {args.walkers}: allowed >= {2 * k} (twice the {k} constants {args.model} fits"
-            f"{' with zeta_1 free' if args.zeta_free else ''})"
-        )
-    if args.steps < 1:
-        raise InputError(f"--steps {args.steps}: allowed >= 1")
+    if args.sampler == "nested":
+        if args.family != "mechanisms":
+            raise InputError("--sampler nested goes with --family mechanisms (its likelihood is the mechanisms')")
+        if args.walkers is not None or args.steps is not None:
+            raise InputError("--walkers and --steps are emcee's: --sampler nested runs to its effective sample")
+        if not 100 <= args.effective <= 10**6:
+            raise InputError(f"--effective {args.effective}: allowed 100-1000000")
+    else:
+        if args.walkers is None or args.steps is None:
+            raise InputError("--sampler emcee needs --walkers and --steps (or use --sampler nested)")
+        if args.walkers < 2 * k:
+            raise InputError(
+                f"--walkers {args.walkers}: allowed >= {2 * k} (twice the {k} constants {args.model} fits"
+                f"{' with zeta_1 free' if args.zeta_free else ''})"
+            )
+        if args.steps < 1:
+            raise InputError(f"--steps {args.steps}: allowed >= 1")
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise InputError(f"--workers {args.workers}: allowed 1-256")
     if not 0 <= args.seed <= posterior.MAX_SEED:  # before the optimum: NumPy's RandomState refuses it only after that
@@ -712,12 +731,28 @@ def _calibrate(args) -> int:
                 from mrptmd.validation.ensemble.runner import client_for
 
                 client = client_for(None, args.workers)
-            facts = posterior_study.run_posterior(
-                factory, out, args.walkers, args.steps, client=client, seed=args.seed, log=_progress
-            )
+            if args.sampler == "nested":
+                settings = replace(posterior_study.NESTED, effective=args.effective)
+                seeds = (args.seed, args.seed + 1)
+                facts = posterior_study.run_nested_posterior(
+                    factory, out, settings, seeds, client=client, log=_progress
+                )
+            else:
+                facts = posterior_study.run_posterior(
+                    factory, out, args.walkers, args.steps, client=client, seed=args.seed, log=_progress
+                )
     finally:
         if client is not None:
             client.close()
+    if args.sampler == "nested":
+        word = "converged" if facts["converged"] else "NOT converged"
+        print(
+            f"calibrate: {args.model} by nested sampling, two runs: {word} (R-hat up to {facts['r_hat_max']:.4f}, "
+            f"target {facts['targets']['r_hat']}; effective sample {facts['effective_sample']:.0f}, target "
+            f"{facts['targets']['ess']}), {facts['calls_per_second']:.1f} likelihood calls/s; coverage of the "
+            f"judged cells {facts['coverage']:.2f}; results in {out}"
+        )
+        return 0
     rate = facts["runs_per_second"]
     print(
         f"calibrate: {facts['steps']} steps x {facts['walkers']} walkers of {args.model}, acceptance "
@@ -892,8 +927,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     calibrate.add_argument("--model", required=True, help="a candidate: published, torque_scale, backlash, ...")
     calibrate.add_argument("--zeta-free", action="store_true", help="fit the first-mode damping too (0.5-5 %%)")
-    calibrate.add_argument("--walkers", type=int, required=True, help="emcee walkers (at least twice the constants)")
-    calibrate.add_argument("--steps", type=int, required=True, help="steps in all (a stored chain is continued)")
+    calibrate.add_argument(
+        "--sampler",
+        choices=("emcee", "nested"),
+        default="emcee",
+        help="emcee's chain (default), or nested sampling with the discrepancy likelihood, two runs (mechanisms)",
+    )
+    calibrate.add_argument("--walkers", type=int, help="emcee walkers (at least twice the constants)")
+    calibrate.add_argument("--steps", type=int, help="emcee steps in all (a stored chain is continued)")
+    calibrate.add_argument(
+        "--effective", type=int, default=1000, help="nested: the effective sample each run reaches (default 1000)"
+    )
     calibrate.add_argument("--out", metavar="DIR", required=True, help="output folder (the chain and its summaries)")
     calibrate.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")
     calibrate.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")

@@ -183,6 +183,10 @@ def test_calibrate_refuses_bad_model_form_input_naming_it_and_its_range(argv, me
         (["--model", "published", "--walkers", "8", "--steps", "2", "--from-results", "nowhere"], "no mechanism_facts"),
         (["--model", "published", "--walkers", "8", "--steps", "2", "--seed", "-1"], "--seed -1: allowed 0-4294967295"),
         (["--model", "published", "--walkers", "8", "--steps", "2", "--seed", str(2**32)], "allowed 0-4294967295"),
+        (["--model", "published", "--sampler", "nested", "--walkers", "8"], "--walkers and --steps are emcee's"),
+        (["--model", "published", "--sampler", "nested", "--effective", "10"], "--effective 10: allowed 100-1000000"),
+        (["--model", "published"], "--sampler emcee needs --walkers and --steps"),
+        (["--model", "published", "--sampler", "nested", "--family", "model_forms"], "goes with --family mechanisms"),
     ],
 )
 def test_calibrate_refuses_bad_input_naming_it_and_its_range(argv, message, tmp_path, capsys):
@@ -310,3 +314,23 @@ def test_sample_refuses_a_seed_numpy_cannot_take(tmp_path):
     with pytest.raises(InputError, match="seed -1: allowed 0-4294967295"):
         posterior.sample(Linear(), 8, 2, tmp_path / "chain.h5", seed=-1)
     assert not (tmp_path / "chain.h5").exists()
+
+
+def test_a_nested_posterior_runs_twice_and_says_whether_it_converged(records_folder, tmp_path):
+    """A budget far below the targets: the files, the between-run R-hat and an honest "not converged"."""
+    import pandas as pd
+
+    from mrptmd.validation.numerics.evidence import EvidenceSettings
+    from mrptmd.validation.studies import posterior_study
+
+    factory = posterior_study.MechanismPosterior("published", str(records_folder))
+    settings = EvidenceSettings(live=20, effective=40, batch=20, max_calls=400)  # stops at its budget
+    facts = posterior_study.run_nested_posterior(factory, tmp_path, settings, (0, 1), log=lambda *_: None, band_draws=4)
+    diagnostics = pd.read_csv(tmp_path / "posterior_diagnostics.csv")
+    assert list(diagnostics["constant"]) == list(facts["constants"]) and len(diagnostics) == 4
+    assert (diagnostics["r_hat"] > 0).all() and (diagnostics["q05"] <= diagnostics["q95"]).all()
+    assert facts["effective_sample"] < posterior_study.ESS_TARGET and facts["converged"] is False
+    assert len(facts["log_evidence"]) == 2 and facts["likelihood_calls"] > 0
+    predictive = pd.read_csv(tmp_path / "posterior_predictive.csv")
+    assert len(predictive) == 80 and 0 <= facts["coverage"] <= 1
+    assert set(facts["predictive"]["per_table"]) == {"Table 1", "Table 2", "Table 3", "Table 4"}

@@ -569,7 +569,7 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
             log(f"[mechanisms] the refit of {best} from its profile point failed; its first fit stands")
             outcome["refit_from_profile"] = {**note, "refit": least_squares.fit_status(refit["convergence"])}
             study = _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
-            predictive = _predictive(factory, draws.get(best), settings, client, log)
+            predictive = posterior_predictive(factory, draws.get(best), _seed(settings), client, log)
             return {**study, "predictive": predictive, "folds": folds}
         refit["refit_from_profile"] = {**note, "refit": least_squares.fit_status(refit["convergence"])}
         outcome = refit
@@ -582,8 +582,12 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         arguments = [(factory, outcome["x"], k, v, *profile_search) for k, v in points]
         profiles = _gather(client, profile_point, arguments, log, "profiles again")
     study = _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
-    predictive = _predictive(factory, draws.get(best), settings, client, log)
+    predictive = posterior_predictive(factory, draws.get(best), _seed(settings), client, log)
     return {**study, "predictive": predictive, "folds": folds}
+
+
+def _seed(settings: StudySettings) -> int:
+    return 0 if settings.evidence is None else settings.evidence.seed
 
 
 def predictive_runs(factory: ProblemFactory, xs) -> dict:
@@ -596,7 +600,7 @@ def predictive_runs(factory: ProblemFactory, xs) -> dict:
     }
 
 
-def _predictive(factory: ProblemFactory, draws, settings: StudySettings, client, log) -> pd.DataFrame | None:
+def posterior_predictive(factory: ProblemFactory, draws, seed: int, client, log) -> pd.DataFrame | None:
     """Posterior-predictive bands on the 80 unfitted cells from the sampler's posterior points: each point's model,
     plus a draw of each quantity class's discrepancy scale given that point's fitted residuals (the likelihood's own
     model of the error), plus that error. None where the defended model has no sampled posterior."""
@@ -604,11 +608,14 @@ def _predictive(factory: ProblemFactory, draws, settings: StudySettings, client,
         return None
     log(f"[mechanisms] predictive bands of {factory.mechanism}: {len(draws)} posterior points")
     chunks = [c for c in np.array_split(np.asarray(draws), 4) if len(c)]
-    parts = _gather(client, predictive_runs, [(factory, c) for c in chunks], log, "predictive runs")
+    if client is None:  # in this process (``mrptmd calibrate`` without workers)
+        parts = [predictive_runs(factory, c) for c in chunks]
+    else:
+        parts = _gather(client, predictive_runs, [(factory, c) for c in chunks], log, "predictive runs")
     residuals = np.vstack([p["residuals"] for p in parts])
     predictions = np.vstack([p["predictions"] for p in parts])
     problem = factory.build()
-    rng = np.random.default_rng(0 if settings.evidence is None else settings.evidence.seed)
+    rng = np.random.default_rng(seed)
     groups = {g.name: g for g in problem.likelihood_groups() if g.sigma is None}
     sigma = {name: model_evidence.sigma_posterior_draws(residuals, g, rng) for name, g in groups.items()}
     per_point = 20  # discrepancy draws per posterior point
@@ -725,7 +732,7 @@ def write_mechanism_study(
     if not best:  # an earlier run's bands in this folder would read as this run's
         for name in ("mechanism_bands.csv", "mechanism_correlation.csv"):
             (out_dir / name).unlink(missing_ok=True)
-    predictive = _write_predictive(out_dir, study.get("predictive"))
+    predictive = write_predictive(out_dir, study.get("predictive"))
     folds_path = out_dir / "mechanism_cv.csv"
     if study.get("folds") is None:
         folds_path.unlink(missing_ok=True)  # an earlier run's folds would read as this run's
@@ -816,10 +823,10 @@ def _defended_uncertainty(out_dir, problem, band: dict, best: str, outcomes: dic
     }
 
 
-def _write_predictive(out_dir, table: pd.DataFrame | None) -> dict | None:
-    """``mechanism_predictive.csv`` and the coverage of its 50 % and 90 % bands per table (None, and no file, where
-    the defended model has no sampled posterior)."""
-    path = out_dir / "mechanism_predictive.csv"
+def write_predictive(out_dir, table: pd.DataFrame | None, name: str = "mechanism_predictive.csv") -> dict | None:
+    """``name`` (the predictive bands) and the coverage of its 50 % and 90 % bands per table (None, and no file,
+    where the model has no sampled posterior)."""
+    path = out_dir / name
     if table is None:
         path.unlink(missing_ok=True)
         return None

@@ -16,8 +16,9 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,7 @@ from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import RECORDS, load_record
 from mrptmd.validation.numerics import posterior
 from mrptmd.validation.numerics.calibration import Search
+from mrptmd.validation.numerics.evidence import EvidenceSettings
 from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import cells
 from mrptmd.validation.studies import model_form_study as mfs
@@ -276,3 +278,98 @@ def run_posterior(
 
 def _workers(client) -> int:
     return len(client.scheduler_info().get("workers", {})) if client is not None else 0
+
+
+# The nested sampler's posterior (``numerics.evidence``): independent weighted draws, so its effective sample size is
+# the draws', not a chain's, and two seeds' runs give a between-run R-hat. Converged: every constant's R-hat at or
+# below R_HAT_TARGET and the effective sample at or above ESS_TARGET, both runs finished.
+NESTED = EvidenceSettings(live=200, effective=1000)
+NESTED_SEEDS = (0, 1)
+R_HAT_TARGET, ESS_TARGET = 1.01, 400
+NESTED_DRAWS = 4000  # equally weighted draws per run the summaries are over
+
+
+def run_nested_posterior(
+    factory: MechanismPosterior,
+    out_dir,
+    settings: EvidenceSettings = NESTED,
+    seeds=NESTED_SEEDS,
+    client=None,
+    log=print,
+    band_draws: int = BAND_SAMPLES,
+) -> dict:
+    """A mechanism's posterior by nested sampling with the discrepancy likelihood (``mechanism_problem``), two seeds
+    apart: ``posterior_diagnostics.csv`` (R-hat between the runs, the effective sample), ``posterior_predictive.csv``
+    (50 % and 90 % bands with the model's discrepancy, their coverage per table) and ``posterior_facts.json``."""
+    import arviz as az
+
+    from mrptmd.validation.studies import mechanism_study
+
+    out = Path(out_dir)
+    problem_factory = ProblemFactory(factory.mechanism, factory.records_folder)
+    started = time.perf_counter()
+    arguments = [(problem_factory, replace(settings, seed=seed), NESTED_DRAWS) for seed in seeds]
+    if client is None:
+        runs = []
+        for k, args in enumerate(arguments, start=1):
+            log(f"[posterior] {factory.mechanism}: nested sampling, run {k} of {len(arguments)}")
+            runs.append(mechanism_study.sampled_evidence(*args))
+    else:
+        log(f"[posterior] {factory.mechanism}: nested sampling, {len(arguments)} runs on the cluster")
+        runs = client.gather([client.submit(mechanism_study.sampled_evidence, *a, pure=False) for a in arguments])
+    seconds = time.perf_counter() - started
+    draws = np.stack([run["draws"] for run in runs])  # (runs, draws, k)
+    names = tuple(f"log {name}" for name in problem_factory.build().names)
+    effective = float(sum(run["evidence_effective"] for run in runs))
+    rows = []
+    for j, name in enumerate(names):
+        values = draws[:, :, j]
+        pooled = values.ravel()
+        rows.append(
+            {
+                "constant": name,
+                "mean": float(pooled.mean()),
+                "sd": float(pooled.std(ddof=1)),
+                "q05": float(np.quantile(pooled, 0.05)),
+                "q50": float(np.quantile(pooled, 0.5)),
+                "q95": float(np.quantile(pooled, 0.95)),
+                "r_hat": float(az.rhat(values)),
+                "ess_bulk": effective,  # importance weights: one effective size for every constant
+                "ess_tail": effective,
+                "autocorr_time": math.nan,  # independent draws: no chain
+            }
+        )
+    table = pd.DataFrame(rows, columns=list(DIAGNOSTIC_COLUMNS))
+    table.to_csv(out / "posterior_diagnostics.csv", index=False)
+    finished = all(run["evidence_converged"] for run in runs)
+    converged = bool(finished and (table["r_hat"] <= R_HAT_TARGET).all() and effective >= ESS_TARGET)
+    thinned = draws.reshape(-1, draws.shape[-1])[:: max(1, draws.shape[0] * draws.shape[1] // band_draws)][:band_draws]
+    bands_started = time.perf_counter()
+    predictive = mechanism_study.posterior_predictive(problem_factory, thinned, seeds[0], client, log)
+    band_seconds = time.perf_counter() - bands_started
+    coverage = mechanism_study.write_predictive(out, predictive, "posterior_predictive.csv")
+    calls = int(sum(run["evidence_calls"] for run in runs))
+    facts = {
+        "model": factory.mechanism,
+        "sampler": "nested (nautilus)",
+        "settings": settings.record(),
+        "seeds": list(seeds),
+        "constants": list(names),
+        "log_evidence": [run["log_evidence"] for run in runs],
+        "log_evidence_error": [run["log_evidence_error"] for run in runs],
+        "likelihood_calls": calls,
+        "effective_sample": effective,
+        "r_hat_max": float(table["r_hat"].max()),
+        "converged": converged,
+        "targets": {"r_hat": R_HAT_TARGET, "ess": ESS_TARGET},
+        "runs_finished": finished,
+        "calls_per_second": calls / seconds if seconds > 0 else None,
+        "seconds": seconds,
+        "band_seconds": band_seconds,
+        "predictive": coverage,
+        "coverage": coverage["coverage_90"] if coverage else None,
+        "workers": _workers(client),
+        "identity": factory.identity(),
+    }
+    (out / "posterior_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True, default=float))
+    return facts
