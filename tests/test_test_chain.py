@@ -246,6 +246,8 @@ def test_bounds_are_physical_ranges_inside_what_the_chain_accepts():
         "zeta_2",
         "joint_friction_n",
         "table_highpass_hz",
+        "table_stroke_mm",
+        "table_velocity_mm_s",
     }
     for name, (low, high, unit, why) in BOUNDS.items():
         assert 0 < low < high < math.inf and unit and len(why) > 40, name
