@@ -487,9 +487,44 @@ def convergence_sentence(files: DesignFiles, with_asked: bool = True) -> str:
         f"the last {rule.get('patience', '?')} generations, after at least {rule.get('min_generations', '?')}"
     )
     asked = asked_sentence(files) if with_asked else ""
+    spread = seed_spread_sentence(files)
     return (
-        f"Convergence (the stopping rule: {how}). " + " ".join(parts) + " " + verdict + (f" {asked}" if asked else "")
+        f"Convergence (the stopping rule: {how}). "
+        + " ".join(parts)
+        + " "
+        + verdict
+        + (f" {spread}" if spread else "")
+        + (f" {asked}" if asked else "")
     )
+
+
+SEED_GAP = 0.10  # seeds whose last hypervolumes differ by more than this share of the best have not found one front
+
+
+def seed_spread_sentence(files: DesignFiles) -> str:
+    """The seeds' last hypervolumes side by side; where they lie far apart, what the stopping rule does not say."""
+    table, parts, apart = files.convergence, [], False
+    for search in ("design", "baseline"):
+        rows = table[table["search"] == search]
+        if rows.empty:
+            continue
+        last = rows.sort_values("generation").groupby("seed")["hypervolume"].last()
+        if len(last) < 2 or not last.max() > 0:
+            continue
+        gap = 1 - last.min() / last.max()
+        apart = apart or gap > SEED_GAP
+        what = "the MR search" if search == "design" else "the baseline"
+        parts.append(f"{what} {number(last.min(), 3)}-{number(last.max(), 3)} (the lowest {100 * gap:.0f} % below)")
+    if not parts:
+        return ""
+    text = "The seeds' last hypervolumes: " + "; ".join(parts) + "."
+    if apart:
+        text += (
+            f" Seeds more than {100 * SEED_GAP:.0f} % apart: a seed's stopping rule says that it stopped improving, "
+            "not that it reached another seed's front; the choice is made on every seed's front together, and more "
+            "seeds or a larger population is the check of whether a better front exists."
+        )
+    return text
 
 
 def objectives_paragraph(files: DesignFiles) -> str:

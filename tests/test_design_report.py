@@ -962,3 +962,23 @@ def test_a_verdict_sentence_counts_the_cells_of_a_common_finding_and_says_a_smal
         f"better beyond the scatter in {median} at the f level in the nominal building (+0.9 points, inside the "
         "margin)" in sentence
     )
+
+
+def test_seeds_whose_fronts_end_far_apart_are_said_to_be_so():
+    """The stopping rule is a seed's own: where the seeds' last hypervolumes lie more than SEED_GAP apart, the report
+    says the rule does not mean they found one front (the soft example: 0.0184 against 0.0275)."""
+    from types import SimpleNamespace
+
+    def files(last):
+        rows = [
+            {"search": "design", "seed": seed, "generation": g, "hypervolume": value * g / 3}
+            for seed, value in enumerate(last, start=1)
+            for g in (1, 2, 3)
+        ]
+        return SimpleNamespace(convergence=pd.DataFrame(rows))
+
+    apart = design_report.seed_spread_sentence(files([0.0184, 0.0275, 0.0249]))
+    assert "the MR search 0.0184-0.0275 (the lowest 33 % below)" in apart and "stopped improving" in apart
+    close = design_report.seed_spread_sentence(files([0.2157, 0.2150, 0.2150]))
+    assert "the lowest 0 % below" in close and "stopped improving" not in close
+    assert design_report.seed_spread_sentence(files([0.1])) == ""  # one seed: nothing to compare
