@@ -19,6 +19,7 @@ it does not report, so a study checks the estimate with another seed (``Evidence
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -142,13 +143,7 @@ class EvidenceSettings:
                 raise InputError(f"evidence {name} = {getattr(self, name)}: must be >= 1")
 
     def record(self) -> dict:
-        return {
-            "live": self.live,
-            "effective": self.effective,
-            "batch": self.batch,
-            "max_calls": self.max_calls,
-            "seed": self.seed,
-        }
+        return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True)
