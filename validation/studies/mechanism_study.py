@@ -167,7 +167,7 @@ PREDICTIVE_COLUMNS = (
     "inside_50",
     "inside_90",
 )
-CV_COLUMNS = ("model", "fold", "fitted_cells", "judged_cells", "fit", "calibration_misfit", "judged_error")
+CV_COLUMNS = ("model", "fold", "fitted_cells", "judged_cells", "fit", "calibration_misfit", "judged_error", "gain")
 CV_FOLDS = tuple(FOLDS)
 
 
@@ -198,6 +198,8 @@ def cross_validate(factory: ProblemFactory, x, search: least_squares.Search, stu
         "fit": fit,
         "calibration_misfit": float(np.sqrt(np.mean(fitted**2))),
         "judged_error": problem.judged_error(x),
+        # The shaker gain this fold's records ask for: fitted on one record alone, a per-record drive gain.
+        "gain": float(np.exp(x[list(problem.names).index("gain")])),
     }
 
 

@@ -18,6 +18,9 @@ import pandas as pd
 from mrptmd.validation.studies.mechanism_problem import MECHANISMS
 
 MISFIT_AGREEMENT = 1e-3  # RMS log error: a thousandth, far below any difference the study reads
+# Two scores closer than this many of their combined sampling errors (in both runs) are a tie: a sampled evidence
+# is a random number, and two models it cannot tell apart may come in either order without the conclusion moving.
+TIE_ERRORS = 2.0
 ROBUSTNESS_COLUMNS = (
     "model",
     "fit_first",
@@ -48,12 +51,40 @@ def _ranks(summary: pd.DataFrame, ranked_by: str, ascending: bool = True) -> pd.
     return pd.Series(ranks.values, index=converged["model"]).reindex(summary["model"])
 
 
+def _swapped_beyond_error(a: pd.DataFrame, b: pd.DataFrame, models, ranked_by: str, error: str | None) -> list:
+    """The pairs of ``models`` the two runs order differently by ``ranked_by`` though at least one run tells them
+    apart by more than ``TIE_ERRORS`` of their combined ``error`` (none: every difference counts)."""
+
+    def margin(run, m, n):
+        if error is None or error not in run.columns:
+            return 0.0
+        e = np.nan_to_num(run.loc[[m, n], error].astype(float).to_numpy(), nan=0.0)
+        return TIE_ERRORS * float(np.hypot(*e))
+
+    swapped = []
+    models = list(models)
+    for i, m in enumerate(models):
+        for n in models[i + 1 :]:
+            da = float(a.loc[m, ranked_by] - a.loc[n, ranked_by])
+            db = float(b.loc[m, ranked_by] - b.loc[n, ranked_by])
+            if np.sign(da) != np.sign(db) and (abs(da) > margin(a, m, n) or abs(db) > margin(b, m, n)):
+                swapped.append((m, n))
+    return swapped
+
+
 def compare(
-    first: pd.DataFrame, second: pd.DataFrame, chosen: tuple, searches: tuple, ranked_by: str, ascending: bool = True
+    first: pd.DataFrame,
+    second: pd.DataFrame,
+    chosen: tuple,
+    searches: tuple,
+    ranked_by: str,
+    ascending: bool = True,
+    error: str | None = None,
 ) -> tuple:
     """(the per-model table, the verdict) of two runs of a study on the same data: ``chosen`` the model each run
     chose (or None), ``searches`` each run's ``Search.record()``, ``ranked_by`` the column the study ranks by (the
-    best lowest, or highest with ``ascending`` False)."""
+    best lowest, or highest with ``ascending`` False), ``error`` the column of its sampling error, if it has one:
+    two models within ``TIE_ERRORS`` of it are tied, in either order."""
     a, b = first.set_index("model"), second.set_index("model").reindex(first["model"])
     ranks_a, ranks_b = _ranks(first, ranked_by, ascending), _ranks(b.reset_index(), ranked_by, ascending)
     rows = []
@@ -92,9 +123,17 @@ def compare(
     scores_finite = bool(
         np.isfinite(table.loc[table["model"].isin(converged_a), ["rank_first", "rank_second"]]).all(None)
     )
-    same_ranking = same_fits and scores_finite and all(ranks_a[m] == ranks_b[m] for m in converged_a)
+    swapped = _swapped_beyond_error(a, b, sorted(converged_a), ranked_by, error) if same_fits and scores_finite else []
+    same_ranking = same_fits and scores_finite and not swapped
     defended, defended_second = chosen
-    same_defended = defended == defended_second
+    # A choice between two tied models is no conclusion of the data: either run's choice is the same one.
+    tied_choice = (
+        defended is not None
+        and defended_second in converged_a
+        and not _swapped_beyond_error(a, b, [defended, defended_second], ranked_by, error)
+        and error is not None
+    )
+    same_defended = defended == defended_second or bool(same_ranking and tied_choice)
     defended_change = (
         float(table.loc[table["model"] == defended, "largest_misfit_change"].iloc[0]) if defended else None
     )
@@ -107,6 +146,9 @@ def compare(
         "converged_first_only": sorted(converged_a - converged_b),
         "converged_second_only": sorted(converged_b - converged_a),
         "same_ranking": bool(same_ranking),
+        "swapped_beyond_error": [list(p) for p in swapped],
+        "tied_choice": bool(defended != defended_second and same_defended),
+        "tie_errors": TIE_ERRORS if error is not None else None,
         "scores_finite": scores_finite,
         "chosen_first": defended,
         "chosen_second": defended_second,
@@ -162,6 +204,7 @@ def mechanism_robustness(
         ),
         "log_evidence",
         ascending=False,
+        error="log_evidence_error",
     )
     return write_verdict(results, "mechanism", table, verdict, log)
 
