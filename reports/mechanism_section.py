@@ -316,12 +316,97 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         _predictive_part(doc, results, facts, fig_dir)
     robustness_part(doc, results, "mechanism", "the defended model")
     _platform_part(doc, results)
+    _verdict_part(doc, facts)
     doc.heading("Every mechanism: constants, Mexico City floor 5, convergence", 4)
     doc.table(summary.drop(columns=[c for c in facts["summary_columns"] if c != "model"]), digits=4)
     doc.heading("Errors per table, fitted and predicted cells apart", 4)
     doc.table(pd.read_csv(results / "mechanism_tables.csv"), digits=3)
     doc.heading("The paper's claims under each mechanism", 4)
     doc.table(pd.read_csv(results / "mechanism_claims.csv"), digits=4)
+
+
+def _named(models, candidates) -> str:
+    return ", ".join(f"{m} ({candidates[m]['log_bayes_factor']:+.2f})" for m in models) or "none"
+
+
+def referee_paragraph(verdict: dict) -> str:
+    """The verdict a referee can check: what the evidence supports and excludes, what the paper's account of its
+    tests contradicts, each record's drive gain, and the measurement that would decide between the survivors."""
+    candidates = verdict["candidates"]
+    order = verdict["order"]
+    by_class = {
+        c: [m for m in order if candidates[m]["class"] == c] for c in ("disfavoured", "excluded by the evidence")
+    }
+    text = (
+        f"What the data support: by the evidence on the fitted data (log Bayes factor against the defended model in "
+        f"brackets), within {-verdict['supported_within']:g} nats: {_named(verdict['supported'], candidates)}; "
+        f"disfavoured (up to {-verdict['excluded_at']:g} nats behind): {_named(by_class['disfavoured'], candidates)}; "
+        f"excluded ({-verdict['excluded_at']:g} nats or more behind): "
+        f"{_named(by_class['excluded by the evidence'], candidates)}."
+    )
+    if verdict["failed"]:
+        text += f" No verdict on the fits that failed: {', '.join(verdict['failed'])}."
+    flags = verdict["platform_flags"]
+    if flags:
+        parts = []
+        for model, rows in flags.items():
+            changes = ", ".join(
+                f"{row['record']} {row['asked_mm']:.1f} -> {row['table_mm']:.1f} mm ({100 * row['change']:+.0f} %)"
+                for row in rows
+            )
+            parts.append(f"{model} ({changes})")
+        text += (
+            " What the paper's account of its tests contradicts: a fitted table that changes a record's "
+            f"peak-to-peak stroke by more than {100 * verdict['stroke_change']:g} %, where Section 4.2 says the "
+            "records were adjusted by the 1:4 time scale alone and the same platform ran Northridge (the largest "
+            "stroke of the three): " + "; ".join(parts) + ". Such a table is a drive prepared otherwise than "
+            "the paper says, or a fit of something else."
+        )
+    gains = verdict["drive_gains"]
+    if gains:
+        low, high = verdict["drive_gain_ratio_range"]
+        text += (
+            " Each record's drive gain, the shaker gain its passive columns ask for when fitted alone (El Centro: "
+            "the study's fit; Mexico City: the reverse fold): Mexico City's over El Centro's is "
+            f"{low:.2f}-{high:.2f} across the mechanisms. The paper gives the records' time scale, "
+            "not their amplitude scale; a ratio far from 1 says the model needs Mexico City played weaker (or "
+            "stronger) than El Centro's normalisation, which the table's recorded peak acceleration would confirm "
+            "or exclude."
+        )
+    survivors = verdict["survivors"]
+    text += (
+        f" Surviving both the evidence and the platform: {', '.join(survivors)}."
+        if survivors
+        else " No candidate survives both the evidence and the platform."
+    )
+    deciding = verdict.get("deciding")
+    if deciding:
+        first, second = deciding["between"]
+        text += f" What would decide between {first} and {second}: {deciding['measurement']}."
+    return text
+
+
+def _drive_gain_table(verdict: dict) -> pd.DataFrame:
+    rows = [
+        {
+            "model": model,
+            "El Centro gain": g["elcentro"],
+            "Mexico City gain": g["mexico"],
+            "Mexico City / El Centro": g["mexico_over_elcentro"],
+        }
+        for model, g in verdict["drive_gains"].items()
+    ]
+    return pd.DataFrame(rows)
+
+
+def _verdict_part(doc, facts: dict) -> None:
+    verdict = facts.get("verdict")
+    if not verdict or not verdict.get("candidates"):
+        return
+    doc.heading("The verdict: what the data support, what they exclude, what would decide", 4)
+    doc.paragraph(referee_paragraph(verdict))
+    if verdict["drive_gains"]:
+        doc.table(_drive_gain_table(verdict), digits=3)
 
 
 def cv_sentence(summary: pd.DataFrame, folds: pd.DataFrame, facts: dict) -> str:

@@ -35,13 +35,28 @@ def robustness_sentence(verdict: dict, chosen: str) -> str:
     elif not verdict.get("scores_finite", True):
         found.append(f"a converged fit has no finite {criterion}")
     elif not verdict["same_ranking"]:
-        found.append(f"the converged fits rank differently by {criterion}")
-    if verdict["chosen_first"] != verdict["chosen_second"]:
+        pairs = verdict.get("swapped_beyond_error") or []
+        named = f" ({'; '.join(f'{a} and {b}' for a, b in pairs)} swap by more than their errors)" if pairs else ""
+        found.append(f"the converged fits rank differently by {criterion}{named}")
+    tied = verdict.get("tied_choice", False)
+    if verdict["chosen_first"] != verdict["chosen_second"] and not tied:
         found.append(f"{chosen} moved from {verdict['chosen_first']} to {verdict['chosen_second']}")
     change = verdict["chosen_misfit_change"]
     misfit = f"the misfits of {chosen} moved by {change:.2g} (agreement: {verdict['misfit_agreement']:g})"
+    ties = (
+        f" Two evidences within {verdict['tie_errors']:g} of their combined sampling errors are a tie and may come "
+        "in either order"
+        + (
+            f"; the first run chose {verdict['chosen_first']}, the second {verdict['chosen_second']}, which the "
+            "evidence cannot tell apart: the data do not choose between them."
+            if tied
+            else "."
+        )
+        if verdict.get("tie_errors")
+        else ""
+    )
     if verdict["holds"]:
-        return f"{how} The conclusions hold: the same fits converge, they rank the same, and {misfit}."
+        return f"{how} The conclusions hold: the same fits converge, they rank the same, and {misfit}.{ties}"
     same_choice = verdict["chosen_first"] == verdict["chosen_second"]
     if change is not None and not change <= verdict["misfit_agreement"]:  # a NaN change is no agreement either
         found.append(misfit)

@@ -63,6 +63,8 @@ class Mechanism:
     chain: tuple[tuple[str, float, float, float], ...] = ()
     fixed_chain: dict = field(default_factory=dict)
     parents: tuple[str, ...] = ()  # the mechanisms this one extends: its search also starts from their optima
+    # The one measurement that would confirm or exclude this mechanism, which the paper does not report.
+    decided_by: str = ""
 
     @property
     def parts(self) -> str:
@@ -111,13 +113,19 @@ ZETA_2_RATIO = (("zeta_2_ratio", 2.0, 5.0, 3.1),)
 TABLE = (_chain_constant("table_hz", 20.0), _chain_constant("table_delay_s", 0.005))
 
 MECHANISMS = (
-    Mechanism("published", "published", "Jenkin element with the Eq. 1-5 yield torque (the derived model)"),
+    Mechanism(
+        "published",
+        "published",
+        "Jenkin element with the Eq. 1-5 yield torque (the derived model)",
+        decided_by="nothing beyond the paper's own: it is the reference every other candidate extends",
+    ),
     Mechanism(
         "torque_scale",
         "torque_scale",
         "Jenkin element, yield torque kappa*T_Eq5(I) + T_0",
         (KAPPA, OFFSET),
         parents=("published",),
+        decided_by="the damper's yield torque at 0, 1.8 and 3 A measured on a torque rig (kappa and T_0 read directly)",
     ),
     Mechanism(
         "backlash",
@@ -125,6 +133,7 @@ MECHANISMS = (
         "gear play of half-width b in series with the Jenkin element",
         (GAP,),
         parents=("published",),
+        decided_by="the gear train's play: the ring's free rotation with the carrier locked, read by a dial gauge",
     ),
     Mechanism(
         "rate_dependent",
@@ -132,6 +141,10 @@ MECHANISMS = (
         "Maxwell pre-yield creep, dashpot c_a + c_b*I",
         CREEP,
         parents=("published",),
+        decided_by=(
+            "a rig sweep at two rates of the same small amplitude: creep moves the resonance with frequency, "
+            "a yield element does not"
+        ),
     ),
     Mechanism(
         "backlash_torque_scale",
@@ -139,6 +152,7 @@ MECHANISMS = (
         "gear play and the torque scale",
         (GAP, KAPPA, OFFSET),
         parents=("backlash", "torque_scale"),
+        decided_by="the gear train's play and the damper's yield torque, each measured directly",
     ),
     Mechanism(
         "backlash_rate_dependent",
@@ -146,6 +160,7 @@ MECHANISMS = (
         "gear play and the pre-yield creep",
         (GAP, *CREEP),
         parents=("backlash", "rate_dependent"),
+        decided_by="the gear train's play, and a rig sweep at two rates of the same small amplitude",
     ),
     # The test-chain parts on the derived element: they ask whether the chain, not the device, explains the tables
     # (and a fit without the device's constants moves no rig resonance, so it costs a tenth as much).
@@ -156,6 +171,7 @@ MECHANISMS = (
         (),
         SENSOR,
         parents=("published",),
+        decided_by="the capacitor C_X on the ADXL203 boards (f = 5 uF / C_X)",
     ),
     Mechanism(
         "table_tracking",
@@ -165,6 +181,7 @@ MECHANISMS = (
         TABLE,
         {"table_damping": 0.7},
         parents=("published",),
+        decided_by="the table's own acceleration recorded during a test, beside its command",
     ),
     Mechanism(
         "joint_friction",
@@ -173,6 +190,7 @@ MECHANISMS = (
         (),
         FRICTION,
         parents=("published",),
+        decided_by="free decay of the bare building at two amplitudes: friction damps the smaller one more",
     ),
     Mechanism(
         "table_highpass",
@@ -181,6 +199,10 @@ MECHANISMS = (
         (),
         HIGHPASS,
         parents=("published",),
+        decided_by=(
+            "the table's recorded acceleration under Mexico City, or the drive file played: does it hold the "
+            "record's long periods?"
+        ),
     ),
     Mechanism(
         "table_stroke",
@@ -189,6 +211,7 @@ MECHANISMS = (
         (),
         STROKE,
         parents=("published",),
+        decided_by="the platform's stroke, and the table's recorded displacement under Mexico City",
     ),
     Mechanism(
         "table_velocity",
@@ -197,6 +220,7 @@ MECHANISMS = (
         (),
         VELOCITY,
         parents=("published",),
+        decided_by="the platform's speed limit, and the table's recorded velocity under Mexico City",
     ),
     Mechanism(
         "two_mode_damping",
@@ -206,6 +230,7 @@ MECHANISMS = (
         ZETA_2_RATIO,
         {"damping": "two_mode"},
         parents=("published",),
+        decided_by="the bare building's second-mode damping, from a sine sweep or free decay about 12-13 Hz",
     ),
 )
 BY_NAME = {m.name: m for m in MECHANISMS}

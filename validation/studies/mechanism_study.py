@@ -27,6 +27,7 @@ from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import cells
 from mrptmd.validation.studies.cluster import local_client
 from mrptmd.validation.studies.mechanism_problem import DISCREPANCY_CLASS, FOLDS, MECHANISMS, ProblemFactory
+from mrptmd.validation.studies.mechanism_verdict import referee_verdict
 
 MECHANISM_COLUMNS = (
     "model",
@@ -728,7 +729,7 @@ def write_mechanism_study(
     cells.per_table_errors(rows).to_csv(out_dir / "mechanism_tables.csv", index=False)
     held = pd.concat([o["claims"].assign(model=name) for name, o in study["outcomes"].items()], ignore_index=True)
     held.to_csv(out_dir / "mechanism_claims.csv", index=False)
-    _platform_table(out_dir, records_folder, study, mechanisms)
+    platform = _platform_table(out_dir, records_folder, study, mechanisms)
     problem, band, best = study["problem"], study["laplace"], study["defended"]
     uncertainty = _defended_uncertainty(out_dir, problem, band, best, study["outcomes"]) if best else {}
     if not best:  # an earlier run's bands in this folder would read as this run's
@@ -765,6 +766,7 @@ def write_mechanism_study(
         if settings.cross_validation
         else None,
         "failed_fits": [str(m) for m in summary.loc[~summary["converged"], "model"]],
+        "verdict": referee_verdict(summary, platform, study.get("folds")),
         "agreement": least_squares.AGREEMENT,  # the share of the best cost within which starts agree
         "cell_scale": problem.cell_scale,
         "rig_targets_hz": [list(t) for t in problem.rig_targets],
@@ -851,7 +853,7 @@ def write_predictive(out_dir, table: pd.DataFrame | None, name: str = "mechanism
     }
 
 
-def _platform_table(out_dir, records_folder, study: dict, mechanisms) -> None:
+def _platform_table(out_dir, records_folder, study: dict, mechanisms) -> pd.DataFrame:
     """``mechanism_platform.csv``: each mechanism whose table part changes the table's motion, against the records
     as scaled, for every record the platform ran that is in ``records_folder``."""
     from pathlib import Path
@@ -872,4 +874,6 @@ def _platform_table(out_dir, records_folder, study: dict, mechanisms) -> None:
         outcome = study["outcomes"][m.name]
         fit = least_squares.fit_status(outcome["convergence"])
         rows += platform_rows(ProblemFactory(m.name, str(records_folder)), outcome["x"], fit, records)
-    pd.DataFrame(rows, columns=list(PLATFORM_COLUMNS)).to_csv(out_dir / "mechanism_platform.csv", index=False)
+    table = pd.DataFrame(rows, columns=list(PLATFORM_COLUMNS))
+    table.to_csv(out_dir / "mechanism_platform.csv", index=False)
+    return table

@@ -121,7 +121,7 @@ def compare(
     converged_b = set(b.index[_converged(b.reset_index()).to_numpy()])
     same_fits = converged_a == converged_b
     scores_finite = bool(
-        np.isfinite(table.loc[table["model"].isin(converged_a), ["rank_first", "rank_second"]]).all(None)
+        np.isfinite(table.loc[table["model"].isin(converged_a), ["rank_first", "rank_second"]]).all(axis=None)
     )
     swapped = _swapped_beyond_error(a, b, sorted(converged_a), ranked_by, error) if same_fits and scores_finite else []
     same_ranking = same_fits and scores_finite and not swapped
