@@ -147,6 +147,39 @@ def batch_cases(table: Table, record: Record, repeat: int, quick: bool, log) -> 
             table.rows[-1]["runs_per_s"] = size / timing.median_s
 
 
+POSTERIOR_MECHANISM = "backlash_rate_dependent"  # the rival of the defended model: a device law, the rig in every point
+POSTERIOR_POINTS, QUICK_POSTERIOR_POINTS = 32, 4
+
+
+def posterior_cases(table: Table, folder: Path, repeat: int, quick: bool, log) -> None:
+    """Log-likelihood evaluations per second of a device mechanism, as a sampler asks them: one point at a time with
+    no rig cache (the baseline: what the first chains paid, a rig sweep at three currents per point), and a batch of
+    points in one call (the rig sweeps of every point batched and cached, the building runs batched). Points spread
+    about the mechanism's start, each a new device; ``max_error`` is the largest log-likelihood difference."""
+    from mrptmd.validation.numerics.evidence import grouped_log_likelihood
+    from mrptmd.validation.studies.mechanism_problem import ProblemFactory
+
+    problem = ProblemFactory(POSTERIOR_MECHANISM, str(folder)).build()
+    count = QUICK_POSTERIOR_POINTS if quick else POSTERIOR_POINTS
+    unit = np.random.default_rng(0).uniform(0.45, 0.55, (count, len(problem.names)))
+    xs = problem.low + unit * (problem.high - problem.low)
+    case = f"{POSTERIOR_MECHANISM} log-likelihood, {count} points"
+    log(f"[{case}]")
+    groups = problem.likelihood_groups()
+
+    def one_at_a_time():
+        return np.array([float(grouped_log_likelihood(problem.unscaled(problem.residuals(x)), groups)[0]) for x in xs])
+
+    forget = problem._rig.clear  # noqa: SLF001 - the cache must not answer a timed run
+    single = time_call(one_at_a_time, repeat, setup=forget)
+    table.add(case, "one point at a time, no rig cache", f"{count} points", single, 0.0, True)
+    table.rows[-1]["evaluations_per_s"] = count / single.median_s
+    batched = time_call(lambda: problem.log_likelihood_batch(xs), repeat, setup=forget)
+    error = float(np.max(np.abs(batched.result - single.result)))
+    table.add(case, "one batched call (rig and building)", f"{count} points", batched, error)
+    table.rows[-1]["evaluations_per_s"] = count / batched.median_s
+
+
 def _floor_error(ours: dict, reference: dict) -> float:
     return float(max(np.max(np.abs(ours[q] / reference[q] - 1)) for q in simulation.QUANTITIES))
 
@@ -615,6 +648,7 @@ def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False
     if loaded:
         batch_cases(table, loaded["elcentro"], repeat, quick, log)
     if loaded:
+        posterior_cases(table, folder, min(repeat, 3), quick, log)
         study_cases(table, folder, min(repeat, 3), log)
     else:
         log("building cases skipped: no records folder (--records DIR or MRPTMD_RECORDS)")

@@ -168,3 +168,14 @@ def test_the_law_step_bench_times_the_buffered_law_beside_the_array_path_with_eq
     assert list(frame["implementation"]) == ["one number a call, buffered", "every call through arrays (before)"]
     assert frame["max_error"].iloc[0] == 0.0  # the same run to the bit, whichever path the law is asked through
     assert frame["ratio_vs_baseline"].iloc[1] == 1.0 and frame["size"].iloc[0] == "3000 samples"
+
+
+def test_the_posterior_bench_times_one_point_at_a_time_beside_the_batch_with_equal_likelihoods(records_folder):
+    from mrptmd.bench import cases
+
+    table = harness.Table(log=lambda *_: None)
+    cases.posterior_cases(table, records_folder, repeat=1, quick=True, log=lambda *_: None)
+    frame = table.frame()
+    assert list(frame["implementation"]) == ["one point at a time, no rig cache", "one batched call (rig and building)"]
+    assert frame["max_error"].iloc[1] < 1e-9  # the batch is the same likelihood, not an approximation of it
+    assert (frame["evaluations_per_s"] > 0).all() and frame["size"].iloc[0] == f"{cases.QUICK_POSTERIOR_POINTS} points"
