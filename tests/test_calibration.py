@@ -8,7 +8,7 @@ from mrptmd.errors import InputError
 from mrptmd.validation.building import calibration as building_calibration
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
-from mrptmd.validation.numerics.calibration import Search, calibrate, global_calibrate, sobol_points
+from mrptmd.validation.numerics.calibration import Search, calibrate, global_calibrate, sobol_points, spread_lowest
 from mrptmd.validation.studies import model_form_study, seismic_study
 
 T = np.linspace(0.0, 4.0, 40)
@@ -91,6 +91,20 @@ def test_a_batched_screen_gives_the_same_fit_and_the_design_is_seeded_and_balanc
     with pytest.raises(InputError, match="refine"):
         Search(screen=2, refine=3)
     assert Search(seed=2, diff_step=1e-3).robustness() == Search(seed=3, diff_step=1e-2)
+
+
+def test_spread_starts_are_the_lowest_points_of_different_valleys():
+    # Five low points in one corner, one a little higher in the far corner: the lowest three are all the corner's;
+    # spread, the second start is the far one, and the rest are filled from the lowest left.
+    points = np.array([[0.0, 0.0], [0.05, 0.0], [0.0, 0.05], [0.05, 0.05], [0.02, 0.02], [1.0, 1.0]])
+    costs = [1.0, 1.1, 1.2, 1.3, 1.4, 2.0]
+    assert spread_lowest(points, costs, 3, 0.0, np.zeros(2), np.ones(2)) == [0, 1, 2]
+    assert spread_lowest(points, costs, 3, 0.25, np.zeros(2), np.ones(2)) == [0, 5, 1]
+    # In the bounds' own units: the same points on [0, 10]^2 are the same distances apart
+    assert spread_lowest(10 * points, costs, 2, 0.25, np.zeros(2), 10 * np.ones(2)) == [0, 5]
+    with pytest.raises(InputError, match="spread"):
+        Search(spread=1.0)
+    assert Search(spread=0.25).record()["spread"] == 0.25
 
 
 @pytest.mark.parametrize(

@@ -21,6 +21,7 @@ it). A fit whose best start stopped at its budget has not converged: it is a fai
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -111,10 +112,17 @@ class Search:
     # gradient along a valley's floor by the stiff direction's curvature times the step, and the search stops on
     # its step test far from the floor (published, mechanism study: cost 96.3 at 1e-3, 94.6 at 1e-6).
     diff_step: float = 1e-6
+    # The refined points' least distance from each other, as a share of the unit cube's diagonal: 0 refines the
+    # lowest points whatever their place (they often lie in one valley); above it, each next start is the lowest point
+    # at least this far from every one chosen, so the starts fall in different valleys (filled with the lowest left
+    # where the design has too few such points).
+    spread: float = 0.0
 
     def __post_init__(self):
         if self.evaluations < 1 or self.refine < 0 or self.screen < max(self.refine, 1) or self.diff_step <= 0:
             raise InputError(f"search {self}: evaluations >= 1, refine >= 0, screen >= refine and >= 1, diff_step > 0")
+        if not 0 <= self.spread < 1:
+            raise InputError(f"search spread = {self.spread!r}: must be in [0, 1) of the unit cube's diagonal")
 
     def robustness(self) -> Search:
         """The same search under another Sobol design and a ten times larger difference step: a conclusion that
@@ -128,6 +136,7 @@ class Search:
             "refine": self.refine,
             "seed": self.seed,
             "diff_step": self.diff_step,
+            "spread": self.spread,
         }
 
 
@@ -180,7 +189,7 @@ def global_calibrate(
         points = sobol_points(lower, upper, screen, seed)
         found = residuals_batch(points) if residuals_batch is not None else [residuals(x) for x in points]
         costs = [float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2)) for r in np.asarray(found, dtype=float)]
-        chosen = [points[k] for k in np.argsort(costs, kind="stable")[:refine]]
+        chosen = [points[k] for k in spread_lowest(points, costs, refine, search.spread, lower, upper)]
     result = calibrate(
         residuals,
         lower,
@@ -197,6 +206,23 @@ def global_calibrate(
         screened=screen if refine else 0,
         sobol_seed=seed if refine else None,
     )
+
+
+def spread_lowest(points, costs, count: int, spread: float, lower, upper) -> list[int]:
+    """Indices of ``count`` low points: the lowest, then each next-lowest at least ``spread`` of the unit cube's
+    diagonal from every one chosen; where too few are that far apart, the lowest of the rest."""
+    order = list(np.argsort(costs, kind="stable"))
+    if spread <= 0:
+        return order[:count]
+    unit = (np.asarray(points, dtype=float) - lower) / (upper - lower)
+    least = spread * math.sqrt(unit.shape[1])
+    chosen: list[int] = []
+    for k in order:
+        if len(chosen) == count:
+            break
+        if all(np.linalg.norm(unit[k] - unit[j]) >= least for j in chosen):
+            chosen.append(k)
+    return chosen + [k for k in order if k not in chosen][: count - len(chosen)]
 
 
 class _BudgetReached(Exception):
