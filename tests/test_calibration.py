@@ -172,3 +172,29 @@ def test_seismic_and_model_form_studies_give_the_same_building_for_the_published
     for key, value in (("f_1_hz", truth["f_1_hz"]), ("first_storey_ratio", 1.8), ("zeta_1", 0.01)):
         assert seismic[key] == pytest.approx(value, rel=building_calibration.SAME_BUILDING_RTOL)
     assert seismic["amplitude_factor"] == pytest.approx(1.2, rel=building_calibration.SAME_BUILDING_RTOL)
+
+
+@pytest.mark.parametrize("batched", [False, True])
+def test_differential_evolution_finds_the_deep_valley_under_either_seed_and_counts_its_calls(batched):
+    calls = [0]
+
+    def residuals(x):
+        calls[0] += 1
+        return _two_valleys(x)
+
+    def batch(points):
+        calls[0] += len(points)
+        return np.array([_two_valleys(x) for x in points])
+
+    ends = []
+    for seed in (0, 1):
+        calls[0] = 0
+        search = Search(200, 16, 2, seed, method="differential_evolution", generations=20, population=8)
+        found = global_calibrate(residuals, [-5.0], [5.0], [[-3.0]], search, batch if batched else None, 1e-10)
+        assert found.converged and abs(found.x[0] - 3.0) < 1e-4
+        assert found.evaluations == calls[0] and found.screened > 16  # the evolution's calls, not the screen's size
+        ends.append(found.x[0])
+    assert ends[0] == pytest.approx(ends[1], abs=1e-6)
+    assert Search(method="differential_evolution").record()["generations"] == 40
+    with pytest.raises(InputError, match="method"):
+        Search(method="annealing")

@@ -17,6 +17,10 @@ cost change over the last iterations.
 point, batched where the problem can), refines the lowest points and the given starts each to its own
 convergence test, and counts the starts that agree on the best optimum (converged, cost within ``AGREEMENT`` of
 it). A fit whose best start stopped at its budget has not converged: it is a failed fit, never a result.
+Where valleys are many and near-equal in cost, so that Sobol points refined locally land in a different valley
+under each design, ``Search.method = "differential_evolution"`` screens by SciPy's differential evolution instead
+(its initial population a Sobol design, seeded, unpolished; batched where the problem can): its final
+population's lowest members are the refined starts.
 """
 
 from __future__ import annotations
@@ -97,6 +101,9 @@ class Calibration:
         }
 
 
+SEARCH_METHODS = ("sobol", "differential_evolution")
+
+
 @dataclass(frozen=True)
 class Search:
     """How a study searches for its optima with ``global_calibrate``: one table for every study that fits."""
@@ -117,8 +124,17 @@ class Search:
     # at least this far from every one chosen, so the starts fall in different valleys (filled with the lowest left
     # where the design has too few such points).
     spread: float = 0.0
+    # How the starts to refine are found: "sobol", the lowest points of one Sobol design; "differential_evolution",
+    # SciPy's differential evolution over the bounds for ``generations`` at ``population`` members per constant.
+    method: str = "sobol"
+    generations: int = 40
+    population: int = 10
 
     def __post_init__(self):
+        if self.method not in SEARCH_METHODS:
+            raise InputError(f"search method = {self.method!r}: one of {SEARCH_METHODS}")
+        if self.generations < 1 or self.population < 5:
+            raise InputError(f"search generations = {self.generations}, population = {self.population}: >= 1, >= 5")
         if self.evaluations < 1 or self.refine < 0 or self.screen < max(self.refine, 1) or self.diff_step <= 0:
             raise InputError(f"search {self}: evaluations >= 1, refine >= 0, screen >= refine and >= 1, diff_step > 0")
         if not 0 <= self.spread < 1:
@@ -137,6 +153,8 @@ class Search:
             "seed": self.seed,
             "diff_step": self.diff_step,
             "spread": self.spread,
+            "method": self.method,
+            **({"generations": self.generations, "population": self.population} if self.method != "sobol" else {}),
         }
 
 
@@ -185,10 +203,13 @@ def global_calibrate(
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     screen, refine, seed = search.screen, search.refine, search.seed
     chosen = []
-    if refine:
+    if refine and search.method == "differential_evolution":
+        points, costs, screen = _evolved(residuals, residuals_batch, lower, upper, search)
+        chosen = [points[k] for k in spread_lowest(points, costs, refine, search.spread, lower, upper)]
+    elif refine:
         points = sobol_points(lower, upper, screen, seed)
         found = residuals_batch(points) if residuals_batch is not None else [residuals(x) for x in points]
-        costs = [float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2)) for r in np.asarray(found, dtype=float)]
+        costs = [_screen_cost(r) for r in np.asarray(found, dtype=float)]
         chosen = [points[k] for k in spread_lowest(points, costs, refine, search.spread, lower, upper)]
     result = calibrate(
         residuals,
@@ -206,6 +227,38 @@ def global_calibrate(
         screened=screen if refine else 0,
         sobol_seed=seed if refine else None,
     )
+
+
+def _screen_cost(r) -> float:
+    return float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2))  # a diverged point is a high one, never a NaN
+
+
+def _evolved(residuals, residuals_batch, lower, upper, search: Search):
+    """(final population, its costs, residual calls) of SciPy's differential evolution over the bounds."""
+    calls = [0]
+
+    def cost(x):
+        calls[0] += 1
+        return _screen_cost(residuals(x))
+
+    def costs(xs):  # SciPy's vectorized form: one column per member
+        calls[0] += xs.shape[1]
+        return np.array([_screen_cost(r) for r in np.asarray(residuals_batch(xs.T), dtype=float)])
+
+    batched = residuals_batch is not None
+    found = scipy.optimize.differential_evolution(
+        costs if batched else cost,
+        list(zip(lower, upper, strict=True)),
+        maxiter=search.generations,
+        popsize=search.population,
+        init="sobol",
+        seed=search.seed,
+        polish=False,  # the refinement is ours: counted, budgeted, to its own convergence test
+        tol=1e-3,
+        vectorized=batched,
+        updating="deferred" if batched else "immediate",
+    )
+    return found.population, list(found.population_energies), calls[0]
 
 
 def spread_lowest(points, costs, count: int, spread: float, lower, upper) -> list[int]:
