@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .figures import _save  # noqa: E402
-from .robustness_part import robustness_part  # noqa: E402
+from .robustness_part import robustness_part, search_words  # noqa: E402
 
 MODES = ("passive_off", "passive_on", "semi_active")
 
@@ -280,9 +280,8 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
         "resonances at 0 A and 3 A and 2.5 A equal to 3 A, each over its stated precision, and the "
         f"{facts['fitted_cells']} passive-off and passive-on numbers as log-ratios over a cell scale of "
         f"{facts['cell_scale']:g}), by the shared least-squares routine. Its starts: the simplest mechanism from "
-        "several buildings, every other from the optima of the mechanisms it extends, and each also from the "
-        f"{settings['refine']} lowest of {settings['screen']} Sobol points over all its bounds (seed "
-        f"{settings['seed']}). Every start runs to its own convergence test (forward differences of relative step "
+        "several buildings, every other from the optima of the mechanisms it extends, and each also from "
+        f"{search_words(settings)}. Every start runs to its own convergence test (forward differences of relative step "
         f"{settings['diff_step']:g}); {settings['evaluations']} residual calls per start is a guard, and a fit whose "
         "best start reaches it has failed: it is shown, hollow, and not ranked. 'Starts reach its cost' counts the "
         f"converged starts within {100 * facts['agreement']:g} % of the best cost: one alone is an optimum no other "

@@ -16,7 +16,7 @@ from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 from . import figures  # noqa: E402
 from .controller_section import LABELS, TITLES, fifth_floor_beside_paper  # noqa: E402
 from .figures import _save  # noqa: E402
-from .robustness_part import robustness_part  # noqa: E402
+from .robustness_part import robustness_part, search_words  # noqa: E402
 
 QUANTITIES = {"peak_disp_mm": "peak disp. [mm]", "rms_disp_mm": "RMS disp. [mm]", "peak_acc_g": "peak acc. [g]"}
 QUANTITIES |= {"rms_acc_g": "RMS acc. [g]"}
@@ -188,8 +188,7 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
         f"{100 * facts['zeta_1_range'][0]:g}-{100 * facts['zeta_1_range'][1]:g} %. Everything else is a prediction: "
         "El Centro semi-active (the paper's controller) and all of Mexico City. Beside the misfits, the 0 A and 3 A "
         f"resonances at {facts['resonance_amplitude_mm']:g} mm say whether the fitted device still shows Figures 5-6. "
-        f"Each fit starts from the calibrated building and from the {facts['search']['refine']} lowest of "
-        f"{facts['search']['screen']} Sobol points over its bounds (seed {facts['search']['seed']}), every start to "
+        f"Each fit starts from the calibrated building and from {search_words(facts['search'])}, every start to "
         f"its own convergence test (difference step {facts['search']['diff_step']:g})."
     )
     checks = pd.read_csv(results / "checks.csv").set_index("id")["published"]

@@ -10,14 +10,34 @@ import pandas as pd
 RANKED_BY = {"aicc": "AICc", "prediction_misfit": "prediction misfit", "log_evidence": "evidence"}
 
 
+def search_words(search: dict) -> str:
+    """Where a search's refined starts come from, in words (``Search.record()``)."""
+    if search.get("method", "sobol") == "differential_evolution":
+        return (
+            f"the {search['refine']} lowest members of a differential evolution over its bounds "
+            f"({search['generations']} generations of {search['population']} members per constant, Sobol initial "
+            f"population, seed {search['seed']})"
+        )
+    spread = (
+        f", each at least {search['spread']:g} of the bounds' diagonal from the others" if search.get("spread") else ""
+    )
+    seed = search["seed"]
+    return f"the {search['refine']} lowest of {search['screen']} Sobol points over its bounds (seed {seed}{spread})"
+
+
+def _design(search: dict) -> str:
+    return "differential evolution" if search.get("method", "sobol") == "differential_evolution" else "Sobol design"
+
+
 def robustness_sentence(verdict: dict, chosen: str) -> str:
     """``chosen``: what the study chooses ("the defended model", "the best model on the predictions")."""
     first, second = verdict["search_first"], verdict["search_second"]
+    design = _design(first)
     how = (
-        f"The study was run again with another Sobol design (seed {second['seed']} for {first['seed']}) and a "
+        f"The study was run again with another {design} (seed {second['seed']} for {first['seed']}) and a "
         f"difference step of {second['diff_step']:g} for {first['diff_step']:g}; the study's own starts (the "
-        "calibrated building, a parent's optimum) are the same in both runs, so this tests the refined Sobol starts "
-        "and the difference step, not every start."
+        f"calibrated building, a parent's optimum) are the same in both runs, so this tests the starts the {design} "
+        "gives and the difference step, not every start."
     )
     if first.get("evidence_seed") is not None and second.get("evidence_seed") is not None:
         how += f" The evidence sampler ran with seed {second['evidence_seed']} for {first['evidence_seed']}."
@@ -77,8 +97,9 @@ def robustness_clause(results: Path, name: str) -> str:
     verdict = json.loads(path.read_text())
     if verdict["chosen_first"] is None:
         return ""
+    design = _design(verdict["search_first"])
     if verdict["holds"]:
-        return " Its conclusions hold under another Sobol design and difference step."
+        return f" Its conclusions hold under another {design} seed and difference step."
     change = verdict["chosen_misfit_change"]
     if (
         verdict["chosen_first"] == verdict["chosen_second"]
@@ -86,11 +107,11 @@ def robustness_clause(results: Path, name: str) -> str:
         and change <= verdict["misfit_agreement"]
     ):
         return (
-            " Under another Sobol design and difference step the same model is chosen with the same misfits, but "
+            f" Under another {design} seed and difference step the same model is chosen with the same misfits, but "
             "the ranking of the others moves."
         )
     return (
-        " Its conclusions do not hold under another Sobol design and difference step (there "
+        f" Its conclusions do not hold under another {design} seed and difference step (there "
         f"{verdict['chosen_second'] or 'no model'} is chosen): they depend on the optimiser."
     )
 
