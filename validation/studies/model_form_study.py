@@ -33,7 +33,11 @@ HELD_ZETA_1 = 0.01
 # Our reading (the paper gives the range to 0.1 Hz); the derived element itself is 5 % and 2 % off.
 FIGURE_6_TOLERANCE = 0.10
 ZETA_1_RANGE = (0.005, 0.05)
-SEARCH = Search()  # each candidate's fit: the Sobol screen, its refinement, the budget per start, the step
+# Each candidate's fit. The costs have valleys within a few per cent of each other whose predictions differ (six
+# Sobol screens of the torque scale, refined, ended in three: calibration misfits 0.155, 0.156 and 0.168, prediction
+# misfits 0.64-1.00), so the starts come from differential evolution. Under two seeds and difference steps it gives
+# 9 of the 10 fits' calibration misfits within 1e-4 of each other, where the Sobol screen of 32 points gave 3.
+SEARCH = Search(refine=3, method="differential_evolution")
 MODEL_FORM_COLUMNS = (
     "model",
     "n_fitted",
