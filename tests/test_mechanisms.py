@@ -310,6 +310,10 @@ def test_a_converging_small_study_defends_its_model_with_profiles_bands_and_a_re
         "Laplace (the sampler stopped at its budget)",
     )
     assert np.isfinite(summary["log_evidence"].iloc[0]) and summary["log_bayes_factor"].iloc[0] == 0.0
+    # The verdict: the one candidate supported and surviving (no table part), nothing to decide between
+    verdict = facts["verdict"]
+    assert verdict["survivors"] == ["published"] and verdict["deciding"] is None and verdict["platform_flags"] == {}
+    assert "Surviving both the evidence and the platform: published." in prose
     if summary["evidence_method"].iloc[0].startswith("nested"):
         predictive = pd.read_csv(tmp_path / "mechanism_predictive.csv")
         assert len(predictive) == 80 and (predictive["q05"] <= predictive["q25"]).all()
