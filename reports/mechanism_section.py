@@ -345,6 +345,11 @@ def referee_paragraph(verdict: dict) -> str:
     )
     if verdict["failed"]:
         text += f" No verdict on the fits that failed: {', '.join(verdict['failed'])}."
+    if verdict.get("unresolved"):
+        text += (
+            " Unresolved, their samplers having stopped at their budget (the Laplace value in brackets, not set "
+            f"beside the sampled ones): {_named(verdict['unresolved'], candidates)}."
+        )
     flags = verdict["platform_flags"]
     if flags:
         parts = []

@@ -146,3 +146,29 @@ def test_evidences_within_twice_their_combined_error_are_a_tie_in_either_order(s
     else:
         assert verdict["swapped_beyond_error"] == [["backlash", "table_highpass"]]
         assert "backlash and table_highpass swap by more than their errors" in sentence
+
+
+def test_a_mechanism_whose_sampler_stopped_is_neither_defended_nor_ranked_beside_sampled_evidence():
+    from mrptmd.validation.studies import mechanism_study
+    from mrptmd.validation.studies.mechanism_verdict import SAMPLED, STOPPED, UNRESOLVED
+
+    summary = pd.DataFrame(
+        {
+            "model": ["published", "backlash_rate_dependent", "table_highpass"],
+            "converged": [True, True, True],
+            "aicc": [40.0, 30.0, 35.0],
+            "log_evidence": [-20.0, -10.9, -17.5],  # the stopped one's Laplace value flatters it
+            "evidence_method": [SAMPLED, STOPPED, SAMPLED],
+        }
+    )
+    assert mechanism_study.defended(summary) == "table_highpass"
+    assert "backlash_rate_dependent unranked" in mechanism_study.selection(summary)
+    verdict = referee_verdict(summary.assign(log_bayes_factor=summary["log_evidence"] + 17.5), None, None)
+    assert verdict["candidates"]["backlash_rate_dependent"]["class"] == UNRESOLVED
+    assert (
+        verdict["unresolved"] == ["backlash_rate_dependent"] and "backlash_rate_dependent" not in verdict["survivors"]
+    )
+    assert "Unresolved, their samplers having stopped" in referee_paragraph(verdict)
+    # Where no sampler finished, the Laplace values rank as before
+    laplace = summary.assign(evidence_method="Laplace")
+    assert mechanism_study.defended(laplace) == "backlash_rate_dependent"

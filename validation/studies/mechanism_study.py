@@ -27,7 +27,7 @@ from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import cells
 from mrptmd.validation.studies.cluster import local_client
 from mrptmd.validation.studies.mechanism_problem import DISCREPANCY_CLASS, FOLDS, MECHANISMS, ProblemFactory
-from mrptmd.validation.studies.mechanism_verdict import referee_verdict
+from mrptmd.validation.studies.mechanism_verdict import SAMPLED, STOPPED, referee_verdict
 
 MECHANISM_COLUMNS = (
     "model",
@@ -64,7 +64,11 @@ QUANTILE_90 = 1.6448536269514722  # the standard normal's 95th percentile: a two
 # The sampler's evidence for every converged fit within this many nats of the best Laplace evidence (and where the
 # Laplace one is not finite); further behind, a Laplace error would have to exceed e^10 to change a ranking.
 EVIDENCE_WINDOW = 10.0
-EVIDENCE = model_evidence.EvidenceSettings(live=100, effective=500)
+# A budget of likelihood calls per mechanism: a device law's call sweeps the rig (about 0.12 s on the 2-core machine),
+# and two of them ran past 5,700 s each unfinished at 40,000; 10,000 bounds a device law at about 20-35 min. A run
+# that reaches it has no evidence: its Laplace value is shown and it is not ranked by evidence (``defended``).
+EVIDENCE = model_evidence.EvidenceSettings(live=100, effective=500, max_calls=10000)
+
 PREDICTIVE_DRAWS = 100  # posterior points the defended model's predictive bands are over (each four building runs)
 PREDICTIVE_BANDS = (0.5, 0.9)
 
@@ -331,24 +335,43 @@ def summary_row(factory: ProblemFactory, outcome: dict) -> dict:
     return row
 
 
+def _ranked_by_evidence(summary: pd.DataFrame) -> pd.DataFrame:
+    """The converged fits whose evidence ranks them: a sampler's that finished where any did (a mechanism whose
+    sampler stopped at its budget has only a Laplace value, which flatters a barely determined constant: it is not
+    set beside sampled ones), otherwise every finite Laplace value."""
+    converged = summary[summary["converged"].astype(bool)]
+    if "log_evidence" not in converged:
+        return converged.iloc[:0]
+    finite = converged[np.isfinite(converged["log_evidence"].astype(float))]
+    sampled = finite[finite["evidence_method"] == SAMPLED] if "evidence_method" in finite else finite.iloc[:0]
+    return sampled if not sampled.empty else finite
+
+
 def defended(summary: pd.DataFrame) -> str | None:
-    """The highest evidence of the converged fits (the lowest AICc where no evidence is finite): chosen on the fitted
-    data alone (the predictions judge it, they do not pick it); a fit that failed is no candidate, whatever its
-    misfit."""
-    converged = summary[summary["converged"]]
+    """The highest evidence of the converged fits (``_ranked_by_evidence``; the lowest AICc where no evidence is
+    finite): chosen on the fitted data alone (the predictions judge it, they do not pick it); a fit that failed is no
+    candidate, whatever its misfit."""
+    converged = summary[summary["converged"].astype(bool)]
     if converged.empty:
         return None
-    if "log_evidence" in converged and np.isfinite(converged["log_evidence"].astype(float)).any():
-        return str(converged.loc[converged["log_evidence"].astype(float).idxmax(), "model"])
+    ranked = _ranked_by_evidence(summary)
+    if not ranked.empty:
+        return str(ranked.loc[ranked["log_evidence"].astype(float).idxmax(), "model"])
     return str(converged.loc[converged["aicc"].idxmin(), "model"])
 
 
 def selection(summary: pd.DataFrame) -> str:
     """How ``defended`` chose, in words."""
-    converged = summary[summary["converged"]]
-    if "log_evidence" in converged and np.isfinite(converged["log_evidence"].astype(float)).any():
-        return "highest evidence of the converged fits, chosen on the fitted data only"
-    return "lowest AICc of the converged fits, chosen on the fitted data only, no evidence being finite"
+    ranked = _ranked_by_evidence(summary)
+    if ranked.empty:
+        return "lowest AICc of the converged fits, chosen on the fitted data only, no evidence being finite"
+    stopped = summary["evidence_method"] == STOPPED if "evidence_method" in summary else pd.Series(False, summary.index)
+    if "evidence_method" in ranked and (ranked["evidence_method"] == SAMPLED).all() and stopped.any():
+        return (
+            "highest sampled evidence of the converged fits, chosen on the fitted data only; "
+            f"{', '.join(summary.loc[stopped, 'model'])} unranked, the sampler having stopped at its budget"
+        )
+    return "highest evidence of the converged fits, chosen on the fitted data only"
 
 
 def laplace_evidence(factory: ProblemFactory, x, diff_step: float) -> float:
@@ -405,10 +428,10 @@ def _with_evidence(summary, factories, outcomes, settings: StudySettings, client
             if found["evidence_converged"]:
                 summary.loc[k, "log_evidence"] = found["log_evidence"]
                 summary.loc[k, "log_evidence_error"] = found["log_evidence_error"]
-                summary.loc[k, "evidence_method"] = "nested sampling (nautilus)"
+                summary.loc[k, "evidence_method"] = SAMPLED
                 draws[factories[k].mechanism] = found["draws"]
             else:  # a sampler that stopped at its budget is no result: Laplace's stands, and the row says so
-                summary.loc[k, "evidence_method"] = "Laplace (the sampler stopped at its budget)"
+                summary.loc[k, "evidence_method"] = STOPPED
     return summary, draws
 
 

@@ -25,6 +25,10 @@ EXCLUDED = -5.0
 # account of its tests contradicts: Section 4.2 says the records were adjusted by the 1:4 time scale, nothing else,
 # and the platform ran Northridge (Christie et al. 2019), the record that asks the largest stroke.
 STROKE_CHANGE = 0.25
+# How a mechanism's evidence was found (``mechanisms.csv`` ``evidence_method``).
+SAMPLED = "nested sampling (nautilus)"
+STOPPED = "Laplace (the sampler stopped at its budget)"
+UNRESOLVED = "unresolved: its sampler stopped at its budget"
 RECORD_WORDS = {"elcentro": "El Centro", "mexico": "Mexico City", "northridge": "Northridge"}
 # Which fold fits which record alone: its shaker gain is that record's drive gain.
 GAIN_FOLDS = {"elcentro": "study", "mexico": "mexico_to_elcentro"}
@@ -87,9 +91,10 @@ def referee_verdict(summary: pd.DataFrame, platform: pd.DataFrame | None, folds:
     converged = summary[summary["converged"].astype(bool)]
     for row in converged.itertuples():
         factor = float(getattr(row, "log_bayes_factor", math.nan))
+        stopped = getattr(row, "evidence_method", "") == STOPPED
         candidates[row.model] = {
             "log_bayes_factor": factor,
-            "class": _class_of(factor),
+            "class": UNRESOLVED if stopped else _class_of(factor),
             "contradicted_by_the_platform": bool(flags.get(row.model)),
             "decided_by": BY_NAME[row.model].decided_by if row.model in BY_NAME else "",
         }
@@ -124,5 +129,6 @@ def referee_verdict(summary: pd.DataFrame, platform: pd.DataFrame | None, folds:
             else None
         ),
         "failed": [str(m) for m in summary.loc[~summary["converged"].astype(bool), "model"]],
+        "unresolved": [m for m in order if candidates[m]["class"] == UNRESOLVED],
         "deciding": deciding,
     }
