@@ -692,6 +692,8 @@ def _calibrate(args) -> int:
             raise InputError("--walkers and --steps are emcee's: --sampler nested runs to its effective sample")
         if not 100 <= args.effective <= 10**6:
             raise InputError(f"--effective {args.effective}: allowed 100-1000000")
+        if args.live is not None and not 50 <= args.live <= 20000:
+            raise InputError(f"--live {args.live}: allowed 50-20000")
     else:
         if args.walkers is None or args.steps is None:
             raise InputError("--sampler emcee needs --walkers and --steps (or use --sampler nested)")
@@ -732,7 +734,8 @@ def _calibrate(args) -> int:
 
                 client = client_for(None, args.workers)
             if args.sampler == "nested":
-                settings = replace(posterior_study.NESTED, effective=args.effective)
+                live = posterior_study.NESTED.live if args.live is None else args.live
+                settings = replace(posterior_study.NESTED, effective=args.effective, live=live)
                 seeds = (args.seed, args.seed + 1)
                 facts = posterior_study.run_nested_posterior(
                     factory, out, settings, seeds, client=client, log=_progress
@@ -937,6 +940,12 @@ def build_parser() -> argparse.ArgumentParser:
     calibrate.add_argument("--steps", type=int, help="emcee steps in all (a stored chain is continued)")
     calibrate.add_argument(
         "--effective", type=int, default=1000, help="nested: the effective sample each run reaches (default 1000)"
+    )
+    calibrate.add_argument(
+        "--live",
+        type=int,
+        help="nested: live points (default 200); more explore separate valleys better, which R-hat between the runs "
+        "tests",
     )
     calibrate.add_argument("--out", metavar="DIR", required=True, help="output folder (the chain and its summaries)")
     calibrate.add_argument("--records", metavar="DIR", help="earthquake records folder (default: $MRPTMD_RECORDS)")

@@ -185,6 +185,7 @@ def test_calibrate_refuses_bad_model_form_input_naming_it_and_its_range(argv, me
         (["--model", "published", "--walkers", "8", "--steps", "2", "--seed", str(2**32)], "allowed 0-4294967295"),
         (["--model", "published", "--sampler", "nested", "--walkers", "8"], "--walkers and --steps are emcee's"),
         (["--model", "published", "--sampler", "nested", "--effective", "10"], "--effective 10: allowed 100-1000000"),
+        (["--model", "published", "--sampler", "nested", "--live", "10"], "--live 10: allowed 50-20000"),
         (["--model", "published"], "--sampler emcee needs --walkers and --steps"),
         (["--model", "published", "--sampler", "nested", "--family", "model_forms"], "goes with --family mechanisms"),
     ],
