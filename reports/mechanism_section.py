@@ -214,7 +214,11 @@ def evidence_paragraph(summary: pd.DataFrame, facts: dict) -> str:
         f"{row.model} {row.log_evidence:.2f} against {row.log_evidence_laplace:.2f}" for row in sampled.itertuples()
     )
     sampler_check = f" Sampled beside Laplace: {gaps}." if gaps else ""
-    runner_up = ranked.iloc[1] if len(ranked) > 1 else None
+    # A sampler stopped at its budget leaves a Laplace value that is not set beside the sampled ones (the verdict
+    # calls it unresolved): the runner-up is the next of the ranked.
+    stopped = ranked["evidence_method"].str.contains("stopped at its budget")
+    rankable = ranked[~stopped] if sampled.shape[0] else ranked
+    runner_up = rankable.iloc[1] if len(rankable) > 1 else None
     against = (
         f" Against the runner-up, {runner_up['model']}, the log Bayes factor is {-runner_up['log_bayes_factor']:.2f} "
         f"(a factor of {np.exp(-runner_up['log_bayes_factor']):.3g})."
