@@ -390,7 +390,9 @@ def referee_paragraph(verdict: dict) -> str:
     deciding = verdict.get("deciding")
     if deciding:
         first, second = deciding["between"]
-        text += f" What would decide between {first} and {second}: {deciding['measurement']}."
+        measurement = deciding["measurement"]
+        stop = "" if measurement.endswith(("?", ".")) else "."
+        text += f" What would decide between {first} and {second}: {measurement}{stop}"
     return text
 
 
