@@ -125,9 +125,9 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
                 if form_facts["failed_fits"]
                 else "every fit converged"
             )
-            + f"), {best['model']} predicts "
-            f"the other {form_facts['predicted_numbers']} published numbers best (RMS log "
-            f"error {best['prediction_misfit']:.3f} against {published_misfit} for the published element), with "
+            + f"), the lowest AICc is {best['model']}'s; it predicts "
+            f"the other {form_facts['predicted_numbers']} published numbers with an RMS log "
+            f"error of {best['prediction_misfit']:.3f} (the published element: {published_misfit}), with "
             f"its 3 A resonance at {form_facts['resonance_amplitude_mm']:g} mm at {best['resonance_3A_hz']:.2f} Hz "
             f"(published {published['resonance_3A']:g} Hz)." + robustness_clause(results, "model_form")
         )

@@ -105,15 +105,15 @@ def _verdict(summary: pd.DataFrame, facts: dict, published_range: str) -> str:
     failures = _failures(summary, facts)
     summary = summary[summary["converged"]]
     best = summary[summary["model"] == facts["best_model"]].iloc[0]
-    fitted_best = summary.loc[summary["calibration_misfit"].idxmin()]
+    best_predictor = summary.loc[summary["prediction_misfit"].idxmin()]
     keeps = summary["keeps_figure_6"].astype(bool)
     published = summary[summary["form"] == "published"]["prediction_misfit"].min()
     text = failures + (
-        f"The best on the predictions (of the converged fits) is {best['model']}: RMS log error "
-        f"{best['prediction_misfit']:.3f} on the "
-        f"{facts['predicted_numbers']} predicted numbers (the published element: {published:.3f}), largest error "
-        f"{best['largest_prediction_error_pct']:.0f} %, claims {best['claims_held']}, fitted constants "
-        f"{best['device_constants']}. "
+        f"Chosen on the {facts['fitted_numbers']} fitted numbers alone (the lowest AICc of the converged fits): "
+        f"{best['model']}, AICc {best['aicc']:.1f}, calibration misfit {best['calibration_misfit']:.3f}. Judged on "
+        f"the {facts['predicted_numbers']} numbers it was not fitted on: RMS log error {best['prediction_misfit']:.3f} "
+        f"(the published element's best: {published:.3f}), largest error {best['largest_prediction_error_pct']:.0f} %, "
+        f"claims {best['claims_held']}, fitted constants {best['device_constants']}. "
     )
     amplitude = f"{facts['resonance_amplitude_mm']:g} mm"
     if keeps[best.name]:
@@ -124,21 +124,20 @@ def _verdict(summary: pd.DataFrame, facts: dict, published_range: str) -> str:
             f"{best['resonance_3A_hz']:.2f} Hz against the published {published_range}, so it fits the building "
             "at the device's expense. "
         )
+    if best_predictor.name != best.name:
+        text += (
+            f"The lowest prediction misfit of the converged fits is {best_predictor['model']}'s "
+            f"({best_predictor['prediction_misfit']:.3f}, AICc {best_predictor['aicc']:.1f}): what fits the El Centro "
+            "passive columns best is not what predicts the rest best, and choosing on the predictions would make "
+            "them a fit, not a test. "
+        )
     keepers = summary[keeps]
     if not keepers.empty and not keeps[best.name]:
-        alt = keepers.loc[keepers["prediction_misfit"].idxmin()]
+        alt = keepers.loc[keepers["aicc"].idxmin()]
         text += (
-            f"Of the models that keep Figure 6, the best on the predictions is {alt['model']} "
-            f"({alt['prediction_misfit']:.3f}). "
+            f"Of the models that keep Figure 6, the lowest AICc is {alt['model']}'s ({alt['aicc']:.1f}, prediction "
+            f"misfit {alt['prediction_misfit']:.3f}). "
         )
-    text += (
-        f"The best fit of the calibration columns, {fitted_best['model']} (misfit "
-        f"{fitted_best['calibration_misfit']:.3f}, the lowest AICc {summary['aicc'].min():.1f} is "
-        f"{summary.loc[summary['aicc'].idxmin(), 'model']}), predicts with {fitted_best['prediction_misfit']:.3f}: "
-        "the information criterion on the fitted columns alone would have picked the wrong model."
-        if fitted_best.name != best.name
-        else ""
-    )
     return text
 
 
@@ -209,7 +208,7 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
             )
     headline = facts["summary_columns"]
     doc.table(summary[[*headline, "keeps_figure_6"]], digits=4)
-    robustness_part(doc, results, "model_form", "the best model on the predictions")
+    robustness_part(doc, results, "model_form", "the model of the lowest AICc")
     doc.heading("Fitted constants, damping and AICc", 4)
     doc.table(summary.drop(columns=[c for c in (*headline, "keeps_figure_6") if c != "model"]), digits=4)
     doc.heading("Errors per table, fitted and predicted cells apart", 4)
@@ -219,13 +218,13 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
 
     if facts["best_model"] is None:
         return
-    doc.heading(f"The best model on the predictions, {facts['best_model']}: its map and its controllers", 4)
+    doc.heading(f"The chosen model, {facts['best_model']}: its map and its controllers", 4)
     if (results / "model_form_amplitude_map.csv").exists():
         doc.figure(
             lambda: figures.amplitude_heat_map(
-                results, fig_dir / "model_form_heat_map.png", "model_form_amplitude_map.csv", " (best device model)"
+                results, fig_dir / "model_form_heat_map.png", "model_form_amplitude_map.csv", " (chosen device model)"
             ),
-            "Resonance over current and amplitude with the best device model.",
+            "Resonance over current and amplitude with the chosen device model (lowest AICc).",
         )
     controllers = results / "model_form_controllers.csv"
     if controllers.exists():

@@ -30,7 +30,7 @@ def _design(search: dict) -> str:
 
 
 def robustness_sentence(verdict: dict, chosen: str) -> str:
-    """``chosen``: what the study chooses ("the defended model", "the best model on the predictions")."""
+    """``chosen``: what the study chooses ("the defended model", "the model of the lowest AICc")."""
     first, second = verdict["search_first"], verdict["search_second"]
     design = _design(first)
     how = (

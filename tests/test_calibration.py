@@ -8,7 +8,14 @@ from mrptmd.errors import InputError
 from mrptmd.validation.building import calibration as building_calibration
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController
-from mrptmd.validation.numerics.calibration import Search, calibrate, global_calibrate, sobol_points, spread_lowest
+from mrptmd.validation.numerics.calibration import (
+    Search,
+    calibrate,
+    fit_status,
+    global_calibrate,
+    sobol_points,
+    spread_lowest,
+)
 from mrptmd.validation.studies import model_form_study, seismic_study
 
 T = np.linspace(0.0, 4.0, 40)
@@ -196,5 +203,19 @@ def test_differential_evolution_finds_the_deep_valley_under_either_seed_and_coun
         ends.append(found.x[0])
     assert ends[0] == pytest.approx(ends[1], abs=1e-6)
     assert Search(method="differential_evolution").record()["generations"] == 40
+
+
+def test_an_evolution_stopped_at_its_generations_says_so():
+    enough = Search(200, 16, 2, 0, method="differential_evolution", generations=300, population=8)
+    found = global_calibrate(_two_valleys, [-5.0], [5.0], [[-3.0]], enough, tolerance=1e-10)
+    assert found.evolution_converged and 1 < found.generations < 300  # it met SciPy's test before the cap
+    assert "evolution" not in fit_status(found.record())
+    capped = Search(200, 16, 2, 0, method="differential_evolution", generations=1, population=8)
+    found = global_calibrate(_two_valleys, [-5.0], [5.0], [[-3.0]], capped, tolerance=1e-10)
+    record = found.record()
+    assert record["generations"] == 1 and record["evolution_converged"] is False
+    assert "evolution stopped at 1 generations" in fit_status(record)
+    sobol = global_calibrate(_two_valleys, [-5.0], [5.0], [[-3.0]], Search(200, 16, 2, 0), tolerance=1e-10)
+    assert sobol.record()["evolution_converged"] is None and "evolution" not in fit_status(sobol.record())
     with pytest.raises(InputError, match="method"):
         Search(method="annealing")

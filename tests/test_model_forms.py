@@ -176,6 +176,19 @@ def test_the_study_writes_its_table_with_fitted_and_predicted_cells_apart(tmp_pa
     assert list(table["prediction_misfit_second"]) == list(second["prediction_misfit"])
 
 
+def test_the_chosen_model_is_the_lowest_aicc_of_the_converged_fits_whatever_it_predicts():
+    summary = pd.DataFrame(
+        {
+            "model": ["fits best", "predicts best", "stopped"],
+            "aicc": [-160.0, -110.0, -200.0],
+            "prediction_misfit": [0.8, 0.6, 0.1],
+            "converged": [True, True, False],
+        }
+    )
+    assert model_form_study.best_model(summary) == "fits best"  # the judged cells never choose
+    assert model_form_study.best_model(summary.assign(converged=False)) is None
+
+
 def test_keeping_figure_6_means_both_ends_near_the_published_range():
     assert model_form_study.keeps_figure_6(2.18, 4.69)  # the derived element: 5 % and 2 % off
     assert not model_form_study.keeps_figure_6(2.19, 2.67)  # a 3 A resonance 42 % low

@@ -71,6 +71,10 @@ class Calibration:
     starts: tuple[StartResult, ...] = field(default_factory=tuple)
     screened: int = 0  # Sobol points whose cost chose some of the starts (``global_calibrate``)
     sobol_seed: int | None = None
+    # The differential evolution's generations and whether its population met SciPy's convergence test before its
+    # cap (None: no evolution). A capped evolution leaves the refinement converged but the global stage unproven.
+    generations: int | None = None
+    evolution_converged: bool | None = None
 
     @property
     def agreeing(self) -> int:
@@ -98,6 +102,8 @@ class Calibration:
             "screened": self.screened,
             "sobol_seed": self.sobol_seed,
             "agreement": AGREEMENT,
+            "generations": self.generations,
+            "evolution_converged": self.evolution_converged,
         }
 
 
@@ -163,7 +169,10 @@ def fit_status(record: dict) -> str:
     many starts reach its cost, or it failed."""
     if not record["converged"]:
         return f"failed: {record['status']}"
-    return f"converged, {record['starts_agreeing']} of {record['starts']} starts reach its cost"
+    words = f"converged, {record['starts_agreeing']} of {record['starts']} starts reach its cost"
+    if record.get("evolution_converged") is False:
+        words += f"; its evolution stopped at {record['generations']} generations"
+    return words
 
 
 def same_optimum(cost: float, best_cost: float) -> bool:
@@ -202,9 +211,9 @@ def global_calibrate(
     """
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     screen, refine, seed = search.screen, search.refine, search.seed
-    chosen = []
+    chosen, evolution = [], {}
     if refine and search.method == "differential_evolution":
-        points, costs, screen = _evolved(residuals, residuals_batch, lower, upper, search)
+        points, costs, screen, evolution = _evolved(residuals, residuals_batch, lower, upper, search)
         chosen = [points[k] for k in spread_lowest(points, costs, refine, search.spread, lower, upper)]
     elif refine:
         points = sobol_points(lower, upper, screen, seed)
@@ -226,6 +235,7 @@ def global_calibrate(
         evaluations=result.evaluations + (screen if refine else 0),
         screened=screen if refine else 0,
         sobol_seed=seed if refine else None,
+        **evolution,
     )
 
 
@@ -234,7 +244,8 @@ def _screen_cost(r) -> float:
 
 
 def _evolved(residuals, residuals_batch, lower, upper, search: Search):
-    """(final population, its costs, residual calls) of SciPy's differential evolution over the bounds."""
+    """(final population, its costs, residual calls, its generations and convergence) of SciPy's differential
+    evolution over the bounds."""
     calls = [0]
 
     def cost(x):
@@ -258,7 +269,8 @@ def _evolved(residuals, residuals_batch, lower, upper, search: Search):
         vectorized=batched,
         updating="deferred" if batched else "immediate",
     )
-    return found.population, list(found.population_energies), calls[0]
+    evolution = {"generations": int(found.nit), "evolution_converged": bool(found.success)}
+    return found.population, list(found.population_energies), calls[0], evolution
 
 
 def spread_lowest(points, costs, count: int, spread: float, lower, upper) -> list[int]:

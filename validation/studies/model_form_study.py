@@ -43,6 +43,7 @@ MODEL_FORM_COLUMNS = (
     "n_fitted",
     "fitted_on",
     "calibration_misfit",
+    "aicc",
     "prediction_misfit",
     "largest_prediction_error_pct",
     "resonance_0A_hz",
@@ -278,6 +279,7 @@ def candidate_fits(candidate, loaded, published, calibrated, search=SEARCH, sett
                 "n_fitted": n_fitted,
                 "fitted_on": "El Centro passive-off and passive-on, Tables 1-2 (40 numbers)",
                 "calibration_misfit": verdict["calibration_misfit"],
+                "aicc": cells.aicc(fit["cost"], 2 * 20, n_fitted),
                 "prediction_misfit": verdict["prediction_misfit"],
                 "largest_prediction_error_pct": verdict["largest_prediction_error_pct"],
                 "resonance_0A_hz": (low := float((ends := rig.resonances(device, (0.0, 3.0)))[0])),
@@ -287,7 +289,6 @@ def candidate_fits(candidate, loaded, published, calibrated, search=SEARCH, sett
                 "keeps_figure_6": keeps_figure_6(low, high),
                 "form": candidate.name,
                 "damping": setting.label,
-                "aicc": cells.aicc(fit["cost"], 2 * 20, n_fitted),
                 "zeta_1": fit["design"]["zeta_1"],
                 "f_1_hz": fit["design"]["f_1_hz"],
                 "first_storey_ratio": fit["design"]["first_storey_ratio"],
@@ -374,11 +375,15 @@ def published_building(loaded, published, calibrated, fits=None, max_evaluations
 
 
 def best_model(summary: pd.DataFrame) -> str | None:
-    """The converged fit that predicts best; a failed fit is no candidate, whatever its misfit."""
+    """The converged fit of the lowest AICc: chosen on the 40 fitted numbers alone, so that its prediction misfit on
+    the other 80 is a judgement, not a choice made on them; a failed fit is no candidate, whatever its misfit."""
     converged = summary[summary["converged"]]
     if converged.empty:
         return None
-    return str(converged.loc[converged["prediction_misfit"].idxmin(), "model"])
+    return str(converged.loc[converged[CHOSEN_BY].idxmin(), "model"])
+
+
+CHOSEN_BY = "aicc"  # the column best_model minimises, and the one the robustness check ranks by
 
 
 def with_device(fit: dict):
@@ -473,7 +478,7 @@ def _best_model_studies(
     from mrptmd.validation.studies import controller_study
 
     p, similitude, device = with_device(fit)
-    log(f"[model forms] best on the predictions: {best}; its resonance map, current law and controller study")
+    log(f"[model forms] chosen by AICc: {best}; its resonance map, current law and controller study")
     currents = map_currents or tuple(np.round(np.arange(0.0, 3.0 + 1e-9, 0.2), 6))
     amplitudes = map_amplitudes_mm or amplitude_map.AMPLITUDES_MM
     table = amplitude_map.resonance_map(currents, amplitudes, device=device, log=lambda *_: None)

@@ -3,7 +3,7 @@ Sobol design and another difference step (``Search.robustness``; the mechanisms'
 seed), compared model by model.
 
 It holds when the same fits converge, the converged fits rank the same (the mechanisms by evidence, the model forms by
-prediction misfit, each as the study chooses), the same model is chosen, and the chosen model's calibration and
+AICc, each as the study chooses, both on the fitted data alone), the same model is chosen, and the chosen model's calibration and
 prediction misfits agree within ``MISFIT_AGREEMENT``. Anything else is a conclusion of the optimiser, and the
 report says which.
 """
@@ -243,6 +243,6 @@ def model_form_robustness(
         study["summary"],
         (first_best, model_form_study.best_model(study["summary"])),
         (search.record(), second.record()),
-        "prediction_misfit",
+        model_form_study.CHOSEN_BY,
     )
     return write_verdict(results, "model_form", table, verdict, log)
