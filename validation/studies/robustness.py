@@ -4,8 +4,8 @@ seed), compared model by model.
 
 It holds when the same fits converge, the converged fits rank the same (the mechanisms by evidence, the model
 forms by AICc, each as the study chooses, both on the fitted data alone), the same model is chosen, and the chosen
-model's calibration and prediction misfits agree within ``MISFIT_AGREEMENT``. Anything else is a conclusion of the optimiser, and the
-report says which.
+model's calibration and prediction misfits agree within ``MISFIT_AGREEMENT``. Anything else is a conclusion of the
+optimiser, and the report says which.
 """
 
 from __future__ import annotations
