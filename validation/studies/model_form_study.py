@@ -35,9 +35,11 @@ FIGURE_6_TOLERANCE = 0.10
 ZETA_1_RANGE = (0.005, 0.05)
 # Each candidate's fit. The costs have valleys within a few per cent of each other whose predictions differ (six
 # Sobol screens of the torque scale, refined, ended in three: calibration misfits 0.155, 0.156 and 0.168, prediction
-# misfits 0.64-1.00), so the starts come from differential evolution. Under two seeds and difference steps it gives
-# 9 of the 10 fits' calibration misfits within 1e-4 of each other, where the Sobol screen of 32 points gave 3.
-SEARCH = Search(refine=3, method="differential_evolution")
+# misfits 0.64-1.00), so the starts come from differential evolution, run to SciPy's own convergence test: at 10
+# members per constant 40 generations stopped before it (torque scale and compliance, zeta_1 free: misfits 0.1016 and
+# 0.1068 under two seeds); at 15 it met the test in 85 and 100 generations, and still ended in two valleys (0.1014 and
+# 0.1059): the fit's optimum depends on the seed, and the robustness check says so.
+SEARCH = Search(refine=3, method="differential_evolution", generations=200, population=15)
 MODEL_FORM_COLUMNS = (
     "model",
     "n_fitted",
