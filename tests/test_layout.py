@@ -12,7 +12,7 @@ from mrptmd.cli import main
 from mrptmd.errors import DivergedError, InputError, MissingInputError
 
 ROOT = Path(__file__).resolve().parents[1]
-ROOMS = {"building", "design", "device", "ensemble", "numerics", "published", "studies"}
+ROOMS = {"api", "building", "design", "device", "ensemble", "numerics", "published", "studies"}
 
 
 def test_validation_is_rooms_and_at_most_three_top_level_modules():

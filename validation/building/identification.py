@@ -31,7 +31,10 @@ _BUILDING_NAMES = tuple(r["name"] for r in table.BUILDING_PARAMETER_TABLE)
 
 
 def _per_storey(name, value, allow_zero):
-    values = np.broadcast_to(np.asarray(value, dtype=float), (FLOORS,))
+    given = np.asarray(value, dtype=float)
+    if given.size not in (1, FLOORS):
+        raise InputError(f"{name}: {given.size} values given; one for every storey, or {FLOORS} (storey 1 first)")
+    values = np.broadcast_to(given.reshape(-1) if given.size == FLOORS else given.reshape(()), (FLOORS,))
     ok = np.isfinite(values) & ((values >= 0) if allow_zero else (values > 0))
     if not ok.all():
         raise InputError(

@@ -1,0 +1,129 @@
+"""The Python API: ``import mrptmd`` and its typed results, checked against the rooms it calls and the command
+line it stands beside."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import numpy as np
+import pandas as pd
+import pytest
+
+import mrptmd
+from mrptmd.cli import main
+from mrptmd.errors import InputError
+from mrptmd.validation.device.sine import sine_response
+
+
+def test_every_public_name_resolves_from_the_package_and_nothing_else_does():
+    assert 15 <= len(mrptmd.__all__) <= 25 and len(set(mrptmd.__all__)) == len(mrptmd.__all__)
+    for name in mrptmd.__all__:
+        assert getattr(mrptmd, name) is not None, name
+    assert set(mrptmd.__all__) <= set(dir(mrptmd))
+    with pytest.raises(AttributeError, match="no attribute 'simulate'"):
+        mrptmd.simulate  # noqa: B018  a room's name is not the package's
+
+
+def test_a_frequency_response_is_the_steady_state_solver_s_and_peaks_where_the_rig_reads_its_resonance():
+    device = mrptmd.Device()
+    frequencies = np.round(np.arange(1.8, 5.01, 0.1), 2)
+    response = device.frequency_response(frequencies, current_a=(0.0, 3.0))
+    direct = sine_response(frequencies, 3.0, 0.01, device.p)
+    assert np.array_equal(response.absolute[1], direct.absolute_transmissibility)
+    assert np.array_equal(response.relative[1], direct.relative_transmissibility)
+    fine = device.resonances((0.0, 3.0))
+    assert np.abs(response.peaks_hz().to_numpy() - fine.to_numpy()).max() <= 0.05 + 1e-9  # half the grid step
+    frame = response.to_frame()
+    assert len(frame) == 2 * frequencies.size and set(frame["current_a"]) == {0.0, 3.0}
+    ax = response.plot()
+    assert len(ax.lines) == 2 and "transmissibility" in ax.get_ylabel()
+
+
+def test_a_changed_device_changes_its_response_and_a_bad_name_or_value_is_refused_by_name():
+    stiff = mrptmd.Device({"k_t": 2 * mrptmd.Device().parameters["k_t"]})
+    assert stiff.resonances((0.0,)).iloc[0] > mrptmd.Device().resonances((0.0,)).iloc[0]
+    with pytest.raises(InputError, match="m_pp"):
+        mrptmd.Device({"m_pp": 1.0})
+    with pytest.raises(InputError, match="m_p"):
+        mrptmd.Device({"m_p": -1.0})
+    with pytest.raises(InputError, match="current"):
+        mrptmd.Device().frequency_response([2.0], current_a=(4.0,))
+
+
+def test_the_api_s_seismic_run_is_the_command_line_s(records_folder, capsys):
+    run = mrptmd.seismic("elcentro", "passive_on", records=records_folder)
+    assert main(["seismic", "--record", "elcentro", "--mode", "passive_on", "--records", str(records_folder)]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    table = [line.split() for line in printed if line.startswith("  ") and len(line.split()) == 5]
+    assert [int(row[0]) for row in table] == [1, 2, 3, 4, 5]
+    ours = run.to_frame()[["peak_disp_mm", "rms_disp_mm", "peak_acc_g", "rms_acc_g"]].to_numpy()
+    assert np.allclose(ours, np.array([row[1:] for row in table], dtype=float), atol=5e-5, rtol=0)  # its 4 decimals
+    assert run.histories["displacement_mm"].shape == (5, run.t.size)
+    assert run.sources["building"].startswith("identified") and run.sources["mode"] == "passive_on"
+    long = run.histories_frame()
+    assert len(long) == 5 * run.t.size and {"t_s", "floor", "displacement_mm", "acceleration_g"} <= set(long)
+    assert len(run.plot(floors=(1, 5)).lines) == 2
+
+
+def test_a_seismic_run_refuses_what_it_would_not_use_and_says_each_setting_s_source():
+    motion = mrptmd.synthetic_record("firm", seed=3)
+    assert motion.acceleration_g.size > 100 and motion.name == "firm_seed3"
+    with pytest.raises(InputError, match="window_s: controller settings apply to mode 'semi_active' only"):
+        mrptmd.seismic(motion, "passive_off", window_s=2.0)
+    with pytest.raises(InputError, match="mode = 'active'"):
+        mrptmd.seismic(motion, "active")
+    with pytest.raises(InputError, match="site = 'rock'"):
+        mrptmd.synthetic_record("rock")
+    with pytest.raises(InputError, match="neither a published record"):
+        mrptmd.seismic("no_such_record", "passive_off")
+    run = mrptmd.seismic(motion, "semi_active", window_s=2.0)
+    assert run.sources["window_s"] == "2" and run.sources["delay_s"].endswith("(the default)")
+
+
+def test_a_building_is_checked_storey_by_storey_and_a_missing_calibration_names_the_command(tmp_path):
+    identified = mrptmd.Building.identified()
+    storeys = mrptmd.Building(identified.stiffness_n_per_m[0], identified.damping_ns_per_m[0])
+    assert np.allclose(storeys.modal_frequencies_hz(), identified.modal_frequencies_hz())
+    with pytest.raises(InputError, match="stiffness"):
+        mrptmd.Building((1e5,) * 4, (10.0,) * 5)
+    with pytest.raises(InputError, match="make validate"):
+        mrptmd.Building.calibrated(tmp_path)
+    with pytest.raises(InputError, match="amplitude_factor"):
+        mrptmd.Building(1e5, 10.0, amplitude_factor=0.0)
+
+
+def test_a_finished_design_reads_back_as_its_front_and_draws_it(design_run):
+    code, output = design_run["job"].result(timeout=600)
+    assert code == 0, output[-2000:]
+    found = mrptmd.DesignResult.read(design_run["out"])
+    front = pd.read_csv(design_run["out"] / "pareto.csv")
+    assert found.to_frame().equals(front) and found.front_size == len(front)
+    assert set(found.objectives) == {"p50:rms_disp_top", "p90:peak_drift"}
+    ax = found.plot("held_out")
+    assert len(ax.collections) >= 1 and "held-out" in ax.get_title()
+    with pytest.raises(InputError, match="no finished design search"):
+        mrptmd.DesignResult.read(design_run["out"] / "nowhere")
+
+
+@pytest.mark.parametrize("module", ["device", "building"])
+def test_the_examples_in_the_api_s_docstrings_run(module):
+    import doctest
+    import importlib
+
+    found = doctest.testmod(importlib.import_module(f"mrptmd.validation.api.{module}"), raise_on_error=False)
+    assert found.attempted >= 2 and found.failed == 0
+
+
+def test_the_readme_s_python_snippet_runs(records_folder, monkeypatch):
+    """The README's "From Python" block as written, on the tests' records folder; its design search is the one
+    ``test_a_finished_design_reads_back_as_its_front_and_draws_it`` runs, so it is left out here."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    block = re.search(r"From Python:.*?```python\n(.*?)```", (root / "README.md").read_text(), re.S).group(1)
+    lines = [line for line in block.splitlines() if "mrptmd.design(" not in line and not line.startswith("found.")]
+    assert len(lines) >= 8 and sum("mrptmd.design(" in line for line in block.splitlines()) == 1
+    monkeypatch.chdir(root)
+    scope = {}
+    exec("\n".join(lines).replace('"../shared/records"', repr(str(records_folder))), scope)  # noqa: S102
+    assert scope["run"].mode == "constant_current" and scope["sweep"].absolute.shape == (2, 5)

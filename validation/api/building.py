@@ -1,0 +1,97 @@
+"""The scale building of the Python API: five storeys, identified from the device (the paper's way), given storey
+by storey, or the one the validation run calibrated."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mrptmd.errors import InputError
+from mrptmd.validation.api.device import Device
+from mrptmd.validation.building import identification
+
+
+@dataclass(frozen=True)
+class Building:
+    """A five-storey shear building (storey 1 at the ground).
+
+    Parameters
+    ----------
+    stiffness_n_per_m, damping_ns_per_m : tuple of 5 floats
+        Storey stiffness [N/m] and damping [N s/m].
+    floor_mass_kg, storey_height_m : float, optional
+        The floor mass [kg] and storey height [m]; the paper's unless given.
+    amplitude_factor : float, optional
+        The shaker's gain on the record (1: the record as scaled by the 1:4 similitude).
+    source : str
+        Where the building came from, in words.
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> building = mrptmd.Building.identified()
+    >>> round(float(building.modal_frequencies_hz()[0]), 3)  # Eq. 24 at 1.8 A, the design current
+    4.218
+    """
+
+    stiffness_n_per_m: tuple
+    damping_ns_per_m: tuple
+    floor_mass_kg: float | None = None
+    storey_height_m: float | None = None
+    amplitude_factor: float = 1.0
+    source: str = "given storey by storey"
+
+    def __post_init__(self):
+        for name in ("stiffness_n_per_m", "damping_ns_per_m"):
+            values = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
+            if values.size == 1:
+                values = np.repeat(values, identification.FLOORS)
+            object.__setattr__(self, name, tuple(float(v) for v in values))
+        if not (np.isfinite(self.amplitude_factor) and 0 < self.amplitude_factor <= 100):
+            raise InputError(f"amplitude_factor = {self.amplitude_factor!r}: allowed (0, 100] (the shaker's gain)")
+        self.vector()  # every storey value checked here, by name
+
+    @classmethod
+    def identified(cls, target_hz: float | None = None, zeta_1: float = identification.ASSUMED_ZETA_1, device=None):
+        """Uniform storeys with the first mode at ``target_hz`` [Hz] (default: Eq. 24 at 1.8 A, the paper's
+        design current) and damping ratio ``zeta_1`` there (default 2 %, the value assumed for Tables 1-4), with
+        ``device`` on the roof."""
+        device = device or Device()
+        found = identification.identify(target_hz, zeta_1, device.overrides)
+        return cls(
+            tuple(found["stiffness"]),
+            tuple(found["damping"]),
+            source=f"identified: uniform storeys, first mode {found['f_1_hz']:.4g} Hz, zeta_1 {found['zeta_1']:.2%}",
+        )
+
+    @classmethod
+    def calibrated(cls, results="build/results"):
+        """The building the validation run calibrated to El Centro passive-off (``seismic_facts.json`` in
+        ``results``), with its shaker gain."""
+        path = Path(results) / "seismic_facts.json"
+        if not path.is_file():
+            raise InputError(f"{path}: not found; run `make validate` (or mrptmd validate --out {results}) first")
+        try:
+            found = json.loads(path.read_text())["calibrated_building"]
+        except (ValueError, KeyError) as err:
+            raise InputError(f"{path}: not a validation run's seismic facts ({err})") from None
+        return cls(
+            tuple(found["stiffness"]),
+            tuple(found["damping"]),
+            amplitude_factor=float(found["amplitude_factor"]),
+            source=f"calibrated to El Centro passive-off ({path}), first mode {found['f_1_hz']:.4g} Hz",
+        )
+
+    def vector(self, device: Device | None = None) -> np.ndarray:
+        """The building vector the compiled cores take: the device's entries, then the building's."""
+        device = device or Device()
+        return identification.building_vector(
+            self.stiffness_n_per_m, self.damping_ns_per_m, device.overrides, self.floor_mass_kg, self.storey_height_m
+        )
+
+    def modal_frequencies_hz(self, device: Device | None = None) -> np.ndarray:
+        """The five modal frequencies [Hz] with the device held rigid."""
+        return identification.modal_frequencies_hz(self.vector(device))

@@ -1,0 +1,132 @@
+"""The device of the Python API: the MR-PTMD's parameters (the paper's unless changed) and its law, with its
+frequency response, its resonances at the rig's amplitude and its resonance map."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mrptmd.validation.api.results import FrequencyResponse, ResonanceMap
+from mrptmd.validation.device import rig
+from mrptmd.validation.device.amplitude_map import resonance_map
+from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
+from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.parameters import parameter_values, parameter_vector
+
+FIGURE_5_CURRENTS_A = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
+RIG_AMPLITUDE_MM = 1000 * rig.RIG_AMPLITUDE_M
+
+
+@dataclass(frozen=True)
+class Device:
+    """The MR-PTMD.
+
+    Parameters
+    ----------
+    overrides : mapping of str to float, optional
+        Device parameters that differ from the paper's (``m_p``, ``l_p``, ``k_t``, ...; each checked against its
+        unit's range, an unknown name refused with the nearest known one).
+    form : DeviceForm, optional
+        The damper's law: the paper's Jenkin element (the default) or a candidate (``DeviceForm("torque_scale",
+        kappa=0.2)``).
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> device = mrptmd.Device({"m_p": 2.0})
+    >>> device.parameters["m_p"]
+    2.0
+    """
+
+    overrides: Mapping[str, float] = field(default_factory=dict)
+    form: DeviceForm = PUBLISHED
+
+    def __post_init__(self):
+        object.__setattr__(self, "overrides", dict(self.overrides))
+        parameter_values(self.overrides)  # refused here, by name, not in the first run
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """Every device parameter by name, the paper's value where not overridden."""
+        return dict(parameter_values(self.overrides))
+
+    @property
+    def p(self) -> np.ndarray:
+        """The checked parameter vector the generated functions take."""
+        return parameter_vector(self.overrides)
+
+    def frequency_response(
+        self, frequency_hz, current_a=FIGURE_5_CURRENTS_A, amplitude_mm: float = RIG_AMPLITUDE_MM, coupling="rigid"
+    ) -> FrequencyResponse:
+        """The steady state on a sine base motion at every (current, frequency), by the compiled periodic solver.
+
+        Parameters
+        ----------
+        frequency_hz : array_like
+            Frequencies [Hz], each > 0.
+        current_a : array_like, optional
+            Damper currents [A], each in [0, 3]; default 0 to 3 A in steps of 0.5 A.
+        amplitude_mm : float, optional
+            Base displacement amplitude [mm]; default the rig's 10 mm (the paper's Figures 5-6).
+        coupling : {"rigid", "finite"}, optional
+            The frame held rigid (the paper's model) or its own mode kept (``k_a``, ``c_a``).
+
+        Returns
+        -------
+        FrequencyResponse
+        """
+        frequency = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+        currents = np.atleast_1d(np.asarray(current_a, dtype=float))
+        grid_current, grid_frequency = np.meshgrid(currents, frequency, indexing="ij")
+        amplitude_m = float(amplitude_mm) / 1000
+        runs = sine_response(
+            grid_frequency.ravel(), grid_current.ravel(), amplitude_m, self.p, coupling=coupling, device=self.form
+        )
+        shape = grid_frequency.shape
+        return FrequencyResponse(
+            frequency_hz=frequency,
+            current_a=currents,
+            amplitude_mm=float(amplitude_mm),
+            absolute=runs.absolute_transmissibility.reshape(shape),
+            relative=runs.relative_transmissibility.reshape(shape),
+        )
+
+    def resonances(self, current_a=(0.0, 3.0), amplitude_mm: float = RIG_AMPLITUDE_MM):
+        """The absolute-transmissibility resonance [Hz] at each current, located on a 0.01 Hz grid and refined by a
+        parabola (as the paper's rig reads Figure 6).
+
+        Returns
+        -------
+        pandas.Series
+            Resonance [Hz] indexed by current [A].
+        """
+        import pandas as pd
+
+        currents = np.atleast_1d(np.asarray(current_a, dtype=float))
+        found = rig.resonances(self.form, tuple(currents), float(amplitude_mm) / 1000, self.p)
+        return pd.Series(found, index=pd.Index(currents, name="current_a"), name="resonance_hz")
+
+    def resonance_map(self, current_a, amplitude_mm, f_min: float = 1.0, f_max: float = 12.0, log=None) -> ResonanceMap:
+        """Resonance, peak and pendulum angle at every (current, base amplitude), both transmissibilities.
+
+        Parameters
+        ----------
+        current_a, amplitude_mm : array_like
+            Currents [A] in [0, 3] and base amplitudes [mm].
+        f_min, f_max : float, optional
+            The band searched [Hz].
+        log : callable, optional
+            Progress lines (one per amplitude); none by default.
+        """
+        frame = resonance_map(
+            list(np.atleast_1d(current_a)),
+            list(np.atleast_1d(amplitude_mm)),
+            f_min,
+            f_max,
+            p=self.p,
+            log=log or (lambda *_: None),
+            device=self.form,
+        )
+        return ResonanceMap(frame)

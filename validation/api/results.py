@@ -1,0 +1,240 @@
+"""The typed results of the Python API: each holds its numbers with their units, turns into a pandas frame
+(``to_frame``) and draws itself (``plot``, returning the axes). No physics here: the numbers come from the rooms
+below, and a result only labels and draws them."""
+
+from __future__ import annotations
+
+import textwrap
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+FLOOR_QUANTITIES = {  # name: (label, unit)
+    "displacement_mm": ("floor displacement relative to the table", "mm"),
+    "acceleration_g": ("absolute floor acceleration", "g"),
+}
+
+
+def _axes(ax):
+    """The axes to draw into: the caller's, or a new figure's."""
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(figsize=(7, 4))[1]
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """Steady-state transmissibility of the device on a sine base motion, one value per (current, frequency).
+
+    Attributes
+    ----------
+    frequency_hz : ndarray, shape (n,)
+        The base motion's frequencies [Hz].
+    current_a : ndarray, shape (m,)
+        The damper currents [A].
+    amplitude_mm : float
+        The base displacement amplitude [mm].
+    absolute, relative : ndarray, shape (m, n)
+        Absolute and relative transmissibility: the pendulum mass's amplitude (absolute, or relative to the frame)
+        over the base amplitude [-].
+    """
+
+    frequency_hz: np.ndarray
+    current_a: np.ndarray
+    amplitude_mm: float
+    absolute: np.ndarray
+    relative: np.ndarray
+
+    def peaks_hz(self, reading: str = "absolute") -> pd.Series:
+        """The grid frequency of the largest transmissibility at each current [Hz] (the grid's resolution; the
+        device's ``resonances`` locates a peak finely)."""
+        values = self._reading(reading)
+        return pd.Series(self.frequency_hz[np.argmax(values, axis=1)], index=pd.Index(self.current_a, name="current_a"))
+
+    def _reading(self, reading: str) -> np.ndarray:
+        if reading not in ("absolute", "relative"):
+            raise ValueError(f"reading = {reading!r}: 'absolute' or 'relative'")
+        return self.absolute if reading == "absolute" else self.relative
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per (current, frequency): current_a, frequency_hz, amplitude_mm, absolute, relative."""
+        current, frequency = np.meshgrid(self.current_a, self.frequency_hz, indexing="ij")
+        return pd.DataFrame(
+            {
+                "current_a": current.ravel(),
+                "frequency_hz": frequency.ravel(),
+                "amplitude_mm": self.amplitude_mm,
+                "absolute": self.absolute.ravel(),
+                "relative": self.relative.ravel(),
+            }
+        )
+
+    def plot(self, reading: str = "absolute", ax=None):
+        """Transmissibility against frequency, one line per current (as the paper's Figure 5)."""
+        ax = _axes(ax)
+        for current, values in zip(self.current_a, self._reading(reading), strict=True):
+            ax.plot(self.frequency_hz, values, label=f"{current:g} A")
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel(f"{reading} transmissibility [-]")
+        ax.set_title(f"base amplitude {self.amplitude_mm:g} mm")
+        ax.legend(title="current", fontsize="small")
+        return ax
+
+
+@dataclass(frozen=True)
+class ResonanceMap:
+    """Resonance frequency over current and base amplitude.
+
+    Attributes
+    ----------
+    frame : DataFrame
+        One row per (current, amplitude, definition): ``current_A``, ``amplitude_mm``, ``definition`` (absolute or
+        relative transmissibility), ``resonance_hz``, ``peak``, ``pendulum_angle_rad``.
+    """
+
+    frame: pd.DataFrame
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.frame.copy()
+
+    def plot(self, definition: str = "absolute", ax=None):
+        """Resonance against current, one line per amplitude."""
+        ax = _axes(ax)
+        rows = self.frame[self.frame["definition"] == definition]
+        for amplitude, group in rows.groupby("amplitude_mm"):
+            ax.plot(group["current_A"], group["resonance_hz"], marker="o", label=f"{amplitude:g} mm")
+        ax.set_xlabel("current [A]")
+        ax.set_ylabel(f"resonance ({definition}) [Hz]")
+        ax.legend(title="base amplitude", fontsize="small")
+        return ax
+
+
+@dataclass(frozen=True)
+class SeismicResult:
+    """One record through the scale building in one mode.
+
+    Attributes
+    ----------
+    record, mode : str
+        The record's name and the mode (``no_tmd``, ``passive_off``, ``passive_on``, ``semi_active`` or
+        ``constant_current``).
+    t : ndarray, shape (n,)
+        Model time [s] (the record's time over the similitude's time scale).
+    histories : dict of str to ndarray, shape (5, n)
+        Floor x time: ``displacement_mm`` (relative to the table) and ``acceleration_g`` (absolute).
+    current_a : ndarray, shape (n,)
+        The damper's current [A].
+    metrics : DataFrame
+        Per floor (1-5): peak and RMS displacement [mm] and acceleration [g].
+    sources : dict of str to str
+        Each setting the run used and where it came from (the default, a parameter file, an argument).
+    """
+
+    record: str
+    mode: str
+    t: np.ndarray
+    histories: dict
+    current_a: np.ndarray
+    metrics: pd.DataFrame
+    sources: dict = field(default_factory=dict)
+    slip_fraction: float = 0.0
+
+    def to_frame(self) -> pd.DataFrame:
+        """The floor metrics (one row per floor)."""
+        return self.metrics.copy()
+
+    def histories_frame(self) -> pd.DataFrame:
+        """The time histories in long form: t, floor, and one column per quantity."""
+        floors = np.arange(1, next(iter(self.histories.values())).shape[0] + 1)
+        floor, t = np.meshgrid(floors, self.t, indexing="ij")
+        columns = {"t_s": t.ravel(), "floor": floor.ravel()}
+        columns.update({name: values.ravel() for name, values in self.histories.items()})
+        return pd.DataFrame(columns)
+
+    def plot(self, quantity: str = "displacement_mm", floors=(5,), ax=None):
+        """A quantity's history at the given floors."""
+        if quantity not in FLOOR_QUANTITIES:
+            raise ValueError(f"quantity = {quantity!r}: one of {tuple(FLOOR_QUANTITIES)}")
+        ax = _axes(ax)
+        label, unit = FLOOR_QUANTITIES[quantity]
+        for floor in floors:
+            ax.plot(self.t, self.histories[quantity][floor - 1], lw=0.8, label=f"floor {floor}")
+        ax.set_xlabel("model time [s]")
+        ax.set_ylabel(f"{label} [{unit}]")
+        ax.set_title(f"{self.record}, {self.mode.replace('_', ' ')}")
+        ax.legend(fontsize="small")
+        return ax
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """A design search's outcome, read from its folder.
+
+    Attributes
+    ----------
+    out : Path
+        The folder it wrote (``pareto.csv``, ``chosen.toml``, the report).
+    evaluations_run, evaluations_stored, failed, front_size : int
+        Evaluations made in this run, taken from the store, failed; designs on the front.
+    chosen : dict or None
+        The chosen design's variables, or None where none is feasible.
+    front : DataFrame
+        The Pareto front (``pareto.csv``): one row per design, its variables and, per objective, its value on the
+        design motions (``design <objective>``) and on the held-out ones (``held_out <objective>``).
+    objectives : dict of str to str
+        Each objective's name and what it measures.
+    """
+
+    out: object
+    evaluations_run: int
+    evaluations_stored: int
+    failed: int
+    front_size: int
+    chosen: dict | None
+    front: pd.DataFrame
+    objectives: dict
+
+    @classmethod
+    def read(cls, out) -> DesignResult:
+        """A finished design search's folder (``pareto.csv`` and ``design_facts.json`` in ``out``)."""
+        import json
+        from pathlib import Path
+
+        from mrptmd.errors import InputError
+
+        out = Path(out)
+        files = [out / "design_facts.json", out / "pareto.csv"]
+        missing = [str(f) for f in files if not f.is_file()]
+        if missing:
+            raise InputError(f"{', '.join(missing)}: not found; {out} holds no finished design search")
+        try:
+            facts = json.loads(files[0].read_text())
+            counts = {k: int(facts[k]) for k in ("evaluations_run", "evaluations_stored", "failed", "front_size")}
+            objectives = dict(facts["objectives"])
+        except (ValueError, KeyError, TypeError) as err:
+            raise InputError(f"{files[0]}: not a design search's facts ({err})") from None
+        return cls(out=out, **counts, chosen=facts.get("chosen"), front=pd.read_csv(files[1]), objectives=objectives)
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.front.copy()
+
+    def plot(self, motions: str = "design", ax=None):
+        """The front in its first two objectives on the design (or ``held_out``) motions; the chosen design
+        ringed."""
+        if motions not in ("design", "held_out"):
+            raise ValueError(f"motions = {motions!r}: 'design' or 'held_out'")
+        names = list(self.objectives)[:2]
+        x, y = (f"{motions} {name}" for name in names)
+        ax = _axes(ax)
+        ax.scatter(self.front[x], self.front[y], s=18, label="front")
+        chosen = self.front[self.front["chosen"].astype(str) == "True"] if "chosen" in self.front else self.front[:0]
+        if len(chosen):
+            ax.scatter(chosen[x], chosen[y], s=90, facecolors="none", edgecolors="k", label="chosen")
+        ax.set_xlabel(textwrap.fill(self.objectives[names[0]], 45))
+        ax.set_ylabel(textwrap.fill(self.objectives[names[1]], 45))
+        ax.set_title(f"design front ({len(self.front)} designs, {motions.replace('_', '-')} motions)")
+        ax.legend(fontsize="small")
+        return ax
