@@ -15,6 +15,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Building",
+    "CalibrationSpec",
     "Device",
     "DeviceForm",
     "DesignResult",
@@ -24,12 +25,14 @@ __all__ = [
     "LAWS",
     "MODES",
     "RECORDS",
+    "PosteriorResult",
     "RIG_AMPLITUDE_MM",
     "Record",
     "ResonanceMap",
     "SITES",
     "SeismicResult",
     "Site",
+    "calibrate",
     "design",
     "record",
     "seismic",

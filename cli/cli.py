@@ -7,7 +7,6 @@ import math
 import shutil
 import sys
 import tempfile
-from dataclasses import replace
 from pathlib import Path
 
 from mrptmd.errors import DivergedError, InputError
@@ -654,113 +653,69 @@ each run, likelihood calls per second). It starts afresh each time.
 """
 
 
-def _default_results() -> str | None:
-    """The project's validate results, when a mechanism study is in them: a chain starts around its fit."""
-    from mrptmd.paths import project_folder
+CALIBRATE_OPTIONS = {
+    name: "--" + name.replace("_", "-")
+    for name in (
+        "family",
+        "sampler",
+        "zeta_free",
+        "walkers",
+        "steps",
+        "effective",
+        "live",
+        "seed",
+        "from_results",
+        "workers",
+        "scheduler",
+        "out",
+    )
+}
 
-    folder = project_folder()
-    results = folder / "build" / "results" if folder else None
-    return str(results) if results and (results / "mechanism_facts.json").is_file() else None
+
+def _option(name: str, value=None) -> str:
+    """How calibrate's messages name a setting: its option as typed (``--walkers 4``, ``--zeta-free``)."""
+    option = CALIBRATE_OPTIONS[name]
+    return option if value is None or isinstance(value, bool) else f"{option} {value}"
 
 
 def _calibrate(args) -> int:
-    from mrptmd.validation.building.records import find_records, needs_records
-    from mrptmd.validation.numerics import posterior
-    from mrptmd.validation.studies import model_form_study, posterior_study
+    from mrptmd.validation.api.calibration import CalibrationSpec, run_calibration
 
-    if args.family == "mechanisms":
-        from mrptmd.validation.studies import mechanism_problem
-
-        chosen = mechanism_problem.mechanism(args.model)  # unknown: refused with a suggestion
-        if args.zeta_free:
-            raise InputError("--zeta-free goes with --family model_forms: a mechanism always fits zeta_1 (0.1-10 %)")
-        k = len(mechanism_problem.BUILDING) + len(chosen.device) + len(chosen.chain)
-        if args.from_results and not (Path(args.from_results) / "mechanism_facts.json").is_file():
-            raise InputError(
-                f"--from-results {args.from_results}: no mechanism_facts.json there (a validate run with the records "
-                "writes one)"
-            )
-
-    else:
-        candidate = posterior_study.candidate_named(args.model)
-        setting = model_form_study.SETTINGS[1] if args.zeta_free else model_form_study.SETTINGS[0]
-        k = len(model_form_study.fitted_constants(candidate, setting))
-    if args.sampler == "nested":
-        if args.family != "mechanisms":
-            raise InputError("--sampler nested goes with --family mechanisms (its likelihood is the mechanisms')")
-        if args.walkers is not None or args.steps is not None:
-            raise InputError("--walkers and --steps are emcee's: --sampler nested runs to its effective sample")
-        if not 100 <= args.effective <= 10**6:
-            raise InputError(f"--effective {args.effective}: allowed 100-1000000")
-        if args.live is not None and not 50 <= args.live <= 20000:
-            raise InputError(f"--live {args.live}: allowed 50-20000")
-    else:
-        if args.walkers is None or args.steps is None:
-            raise InputError("--sampler emcee needs --walkers and --steps (or use --sampler nested)")
-        if args.walkers < 2 * k:
-            raise InputError(
-                f"--walkers {args.walkers}: allowed >= {2 * k} (twice the {k} constants {args.model} fits"
-                f"{' with zeta_1 free' if args.zeta_free else ''})"
-            )
-        if args.steps < 1:
-            raise InputError(f"--steps {args.steps}: allowed >= 1")
-    if args.workers is not None and not 1 <= args.workers <= 256:
-        raise InputError(f"--workers {args.workers}: allowed 1-256")
-    if not 0 <= args.seed <= posterior.MAX_SEED:  # before the optimum: NumPy's RandomState refuses it only after that
-        raise InputError(f"--seed {args.seed}: allowed 0-{posterior.MAX_SEED}")
-    if args.workers is not None and args.scheduler:
-        raise InputError("--workers with --scheduler: the scheduler's workers are used; give one of them")
-    folder = _records_folder(args.records)
-    if folder is None:
-        raise InputError(needs_records(f"calibrate --model {args.model}", find_records(args.records)[1]))
-    _load_records(folder)  # a missing or malformed record refused before any work
-    if args.family == "mechanisms":
-        start_from = args.from_results or _default_results()
-        factory = posterior_study.MechanismPosterior(args.model, str(folder), start_from=start_from)
-    else:
-        factory = posterior_study.ModelFormProblem(args.model, bool(args.zeta_free), str(folder))
-    client = None
-    if args.scheduler:  # reached (or refused) before the output folder is touched
-        from mrptmd.validation.ensemble.runner import connect
-
-        client = connect(args.scheduler)
-    try:
-        out = _output_folder(args.out)
-        from mrptmd.locks import output_lock, terminate_as_interrupt
-
-        with terminate_as_interrupt(), output_lock(out, f"calibrate --model {args.model}"):
-            if client is None and args.workers is not None:
-                from mrptmd.validation.ensemble.runner import client_for
-
-                client = client_for(None, args.workers)
-            if args.sampler == "nested":
-                live = posterior_study.NESTED.live if args.live is None else args.live
-                settings = replace(posterior_study.NESTED, effective=args.effective, live=live)
-                seeds = (args.seed, args.seed + 1)
-                facts = posterior_study.run_nested_posterior(
-                    factory, out, settings, seeds, client=client, log=_progress
-                )
-            else:
-                facts = posterior_study.run_posterior(
-                    factory, out, args.walkers, args.steps, client=client, seed=args.seed, log=_progress
-                )
-    finally:
-        if client is not None:
-            client.close()
+    spec = CalibrationSpec(
+        args.model,
+        family=args.family,
+        sampler=args.sampler,
+        zeta_free=bool(args.zeta_free),
+        walkers=args.walkers,
+        steps=args.steps,
+        effective=args.effective,
+        live=args.live,
+        seed=args.seed,
+        records=args.records,
+        from_results=args.from_results,
+        workers=args.workers,
+        scheduler=args.scheduler,
+    )
+    found = run_calibration(
+        spec, args.out, _option, log=_progress, records_said=lambda f, source: print(f"records: {f} (from {source})")
+    )
+    facts = found.facts
     if args.sampler == "nested":
         word = "converged" if facts["converged"] else "NOT converged"
         print(
             f"calibrate: {args.model} by nested sampling, two runs: {word} (R-hat up to {facts['r_hat_max']:.4f}, "
             f"target {facts['targets']['r_hat']}; effective sample {facts['effective_sample']:.0f}, target "
             f"{facts['targets']['ess']}), {facts['calls_per_second']:.1f} likelihood calls/s; coverage of the "
-            f"judged cells {facts['coverage']:.2f}; results in {out}"
+            f"judged cells {facts['coverage']:.2f}; results in {found.out}"
         )
         return 0
     rate = facts["runs_per_second"]
     print(
-        f"calibrate: {facts['steps']} steps x {facts['walkers']} walkers of {args.model}, acceptance "
+        f"calibrate: {facts['steps']} steps x {facts['walkers']} walkers of {args.model}, "
+        f"{'converged' if facts['converged'] else 'NOT converged'} (R-hat <= {facts['targets']['r_hat']} and bulk "
+        f"ESS >= {facts['targets']['ess']} for every constant), acceptance "
         f"{facts['acceptance']:.2f}, coverage of the judged cells {facts['coverage']:.2f}"
-        f"{f', {rate:.1f} evaluations/s' if rate else ''}; results in {out}"
+        f"{f', {rate:.1f} evaluations/s' if rate else ''}; results in {found.out}"
     )
     return 0
 

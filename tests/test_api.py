@@ -127,3 +127,22 @@ def test_the_readme_s_python_snippet_runs(records_folder, monkeypatch):
     scope = {}
     exec("\n".join(lines).replace('"../shared/records"', repr(str(records_folder))), scope)  # noqa: S102
     assert scope["run"].mode == "constant_current" and scope["sweep"].absolute.shape == (2, 5)
+
+
+def test_calibrate_from_python_names_its_arguments_and_reads_back_as_a_typed_result(records_folder, tmp_path):
+    with pytest.raises(InputError, match=r"steps = 0: allowed >= 1"):
+        mrptmd.calibrate("published", tmp_path / "o", family="model_forms", sampler="emcee", walkers=6, steps=0)
+    with pytest.raises(InputError, match=r"walkers and steps are emcee's: sampler = 'nested' runs"):
+        mrptmd.calibrate("table_highpass", tmp_path / "o", walkers=8)
+    with pytest.raises(InputError, match="unknown setting.*chains"):
+        mrptmd.calibrate("table_highpass", tmp_path / "o", chains=4)
+    assert not (tmp_path / "o").exists()  # refused before any folder was made
+    found = mrptmd.calibrate(
+        "published", tmp_path / "post", family="model_forms", sampler="emcee", walkers=6, steps=2,
+        records=str(records_folder), log=lambda *_: None,
+    )  # fmt: skip
+    assert found.model.startswith("published") and found.facts["converged"] is False  # two steps: it says so
+    assert list(found.to_frame()["constant"]) == ["log f_factor", "log first_storey_ratio", "log gain"]
+    assert len(found.bands) == 80 and "NOT converged" in found.plot().get_title()
+    with pytest.raises(InputError, match="no finished posterior run"):
+        mrptmd.PosteriorResult.read(tmp_path)

@@ -3,11 +3,14 @@
 turn into pandas frames (``to_frame``) and draw themselves (``plot``)."""
 
 from mrptmd.validation.api.building import Building as Building
+from mrptmd.validation.api.calibration import CalibrationSpec as CalibrationSpec
+from mrptmd.validation.api.calibration import calibrate as calibrate
 from mrptmd.validation.api.device import FIGURE_5_CURRENTS_A as FIGURE_5_CURRENTS_A
 from mrptmd.validation.api.device import RIG_AMPLITUDE_MM as RIG_AMPLITUDE_MM
 from mrptmd.validation.api.device import Device as Device
 from mrptmd.validation.api.results import DesignResult as DesignResult
 from mrptmd.validation.api.results import FrequencyResponse as FrequencyResponse
+from mrptmd.validation.api.results import PosteriorResult as PosteriorResult
 from mrptmd.validation.api.results import ResonanceMap as ResonanceMap
 from mrptmd.validation.api.results import SeismicResult as SeismicResult
 from mrptmd.validation.api.runs import design as design

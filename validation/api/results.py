@@ -238,3 +238,89 @@ class DesignResult:
         ax.set_title(f"design front ({len(self.front)} designs, {motions.replace('_', '-')} motions)")
         ax.legend(fontsize="small")
         return ax
+
+
+@dataclass(frozen=True)
+class PosteriorResult:
+    """A posterior run's outcome, read from its folder.
+
+    Attributes
+    ----------
+    out : Path
+        The folder (``posterior_facts.json``, ``posterior_diagnostics.csv`` and the bands).
+    model, sampler : str
+        The candidate and the sampler that ran.
+    converged : bool
+        Whether every constant met the convergence criterion (R-hat and effective sample); a run that did not is
+        no result, and says so.
+    diagnostics : DataFrame
+        Per constant: mean, sd, quantiles, R-hat, ESS.
+    bands : DataFrame
+        Per judged cell: the published value and the predictive quantiles (``q05``, ``q50``, ``q95``).
+    facts : dict
+        Everything else the run wrote (coverage, evidence, likelihood calls per second, its settings).
+    """
+
+    out: object
+    model: str
+    sampler: str
+    converged: bool
+    diagnostics: pd.DataFrame
+    bands: pd.DataFrame
+    facts: dict
+
+    @classmethod
+    def read(cls, out) -> PosteriorResult:
+        import json
+        from pathlib import Path
+
+        from mrptmd.errors import InputError
+
+        out = Path(out)
+        facts_path = out / "posterior_facts.json"
+        bands_path = next(
+            (out / n for n in ("posterior_predictive.csv", "posterior_bands.csv") if (out / n).is_file()), None
+        )
+        if not facts_path.is_file() or bands_path is None or not (out / "posterior_diagnostics.csv").is_file():
+            raise InputError(
+                f"{out}: holds no finished posterior run (posterior_facts.json, its diagnostics and bands)"
+            )
+        try:
+            facts = json.loads(facts_path.read_text())
+            model, sampler = str(facts["model"]), str(facts.get("sampler", "emcee"))
+        except (ValueError, KeyError) as err:
+            raise InputError(f"{facts_path}: not a posterior run's facts ({err})") from None
+        return cls(
+            out=out,
+            model=model,
+            sampler=sampler,
+            converged=bool(facts.get("converged", False)),
+            diagnostics=pd.read_csv(out / "posterior_diagnostics.csv"),
+            bands=pd.read_csv(bands_path),
+            facts=facts,
+        )
+
+    def to_frame(self) -> pd.DataFrame:
+        """The per-constant diagnostics."""
+        return self.diagnostics.copy()
+
+    def plot(self, ax=None):
+        """Each judged cell's predictive median and 90 % band against the published value (log axes; on the
+        diagonal is a perfect prediction)."""
+        ax = _axes(ax)
+        bands = self.bands
+        inside = bands["inside_90"] if "inside_90" in bands else bands["inside"]
+        for flag, colour, label in ((True, "tab:blue", "band holds the paper's value"), (False, "tab:red", "misses")):
+            rows = bands[inside.astype(bool) == flag]
+            errors = np.vstack([rows["q50"] - rows["q05"], rows["q95"] - rows["q50"]])
+            ax.errorbar(rows["published"], rows["q50"], yerr=errors, fmt="o", ms=3, color=colour, label=label)
+        low, high = float(bands[["published", "q05"]].min().min()), float(bands[["published", "q95"]].max().max())
+        ax.plot([low, high], [low, high], "k:", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("published value")
+        ax.set_ylabel("predicted (median, 90 % band)")
+        word = "converged" if self.converged else "NOT converged"
+        ax.set_title(f"{self.model}, {self.sampler}: {word}")
+        ax.legend(fontsize="small")
+        return ax

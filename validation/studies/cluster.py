@@ -8,6 +8,7 @@ about a dozen tasks and every worker process loads CasADi and the compiled cores
 from __future__ import annotations
 
 import os
+import time
 from contextlib import contextmanager
 
 MAX_WORKERS = 8
@@ -30,3 +31,20 @@ def local_client(workers: int | None = None):
     finally:
         client.close()
         cluster.close()
+
+
+def gather(client, function, argument_lists, log, label: str) -> list:
+    """``function`` of every argument list as tasks on ``client``, gathered in order; ``label: k/n done`` logged as
+    each finishes (``label`` names the study and the stage, e.g. "[mechanisms] evidence")."""
+    futures = [client.submit(function, *args, pure=False) for args in argument_lists]
+    return wait_all(client, futures, log, label)
+
+
+def wait_all(client, futures, log, label: str) -> list:
+    """The results of ``futures`` in order, ``label: k/n done`` logged as each finishes."""
+    from distributed import as_completed
+
+    started = time.perf_counter()
+    for done, _ in enumerate(as_completed(futures), start=1):
+        log(f"{label}: {done}/{len(futures)} done ({time.perf_counter() - started:.0f} s)")
+    return client.gather(futures)

@@ -24,7 +24,7 @@ from mrptmd.validation.numerics import calibration as least_squares
 from mrptmd.validation.numerics import evidence as model_evidence
 from mrptmd.validation.published import claims
 from mrptmd.validation.published.registry import load_published_tables
-from mrptmd.validation.studies import cells
+from mrptmd.validation.studies import cells, cluster
 from mrptmd.validation.studies.cluster import local_client
 from mrptmd.validation.studies.mechanism_problem import DISCREPANCY_CLASS, FOLDS, MECHANISMS, ProblemFactory
 from mrptmd.validation.studies.mechanism_verdict import SAMPLED, STOPPED, referee_verdict
@@ -216,7 +216,7 @@ def _cross_validation(summary, factories, outcomes, settings: StudySettings, cli
             continue
         for fold in CV_FOLDS:
             arguments.append((replace(factory, fold=fold), outcomes[k]["x"], settings.search, summary.loc[k, "fit"]))
-    rows = _gather(client, cross_validate, arguments, log, "cross-validation") if arguments else []
+    rows = cluster.gather(client, cross_validate, arguments, log, "[mechanisms] cross-validation") if arguments else []
     return pd.DataFrame(rows, columns=list(CV_COLUMNS))
 
 
@@ -403,7 +403,9 @@ def _with_evidence(summary, factories, outcomes, settings: StudySettings, client
     summary = summary.copy()
     converged = [k for k in range(len(factories)) if bool(summary.loc[k, "converged"])]
     arguments = [(factories[k], outcomes[k]["x"], settings.search.diff_step) for k in converged]
-    laplace_values = _gather(client, laplace_evidence, arguments, log, "Laplace evidence") if converged else []
+    laplace_values = (
+        cluster.gather(client, laplace_evidence, arguments, log, "[mechanisms] Laplace evidence") if converged else []
+    )
     summary["log_evidence_laplace"] = np.nan
     for k, value in zip(converged, laplace_values, strict=True):
         summary.loc[k, "log_evidence_laplace"] = value
@@ -423,7 +425,9 @@ def _with_evidence(summary, factories, outcomes, settings: StudySettings, client
         names = ", ".join(factories[k].mechanism for k in chosen)
         log(f"[mechanisms] evidence by nested sampling for {names} (within {EVIDENCE_WINDOW:g} nats, Laplace)")
         arguments = [(factories[k], settings.evidence, settings.predictive_draws) for k in chosen]
-        for k, found in zip(chosen, _gather(client, sampled_evidence, arguments, log, "evidence"), strict=True):
+        for k, found in zip(
+            chosen, cluster.gather(client, sampled_evidence, arguments, log, "[mechanisms] evidence"), strict=True
+        ):
             summary.loc[k, "evidence_calls"] = found["evidence_calls"]
             if found["evidence_converged"]:
                 summary.loc[k, "log_evidence"] = found["log_evidence"]
@@ -515,20 +519,6 @@ def profile_values(problem, x_opt, se) -> list[tuple[int, float]]:
     return points
 
 
-def _gather(client, function, argument_lists, log, label):
-    """Submit every call, gather in order; progress as they finish."""
-    futures = [client.submit(function, *args, pure=False) for args in argument_lists]
-    return _wait_all(client, futures, log, label)
-
-
-def _wait_all(client, futures, log, label):
-    from distributed import as_completed
-
-    for done, _ in enumerate(as_completed(futures), start=1):
-        log(f"[mechanisms] {label}: {done}/{len(futures)} done")
-    return client.gather(futures)
-
-
 def run_mechanism_study(records_folder, calibrated, client, settings=StudySettings(), mechanisms=MECHANISMS, log=print):
     """Every mechanism's fit and verdict, then the defended one's profiles and Laplace bands."""
     buildings = _buildings(calibrated, settings.starts)
@@ -541,7 +531,7 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         parents = [futures[name] for name in m.parents if name in futures]
         own = buildings if not parents else buildings[:1]
         futures[m.name] = client.submit(fit, f, own, settings, *parents, pure=False)
-    outcomes = _wait_all(client, [futures[m.name] for m in mechanisms], log, "fits")
+    outcomes = cluster.wait_all(client, [futures[m.name] for m in mechanisms], log, "[mechanisms] fits")
     summary = pd.DataFrame([summary_row(f, o) for f, o in zip(factories, outcomes, strict=True)])
     summary, draws = _with_evidence(summary, factories, outcomes, settings, client, log)
     folds = (
@@ -577,7 +567,7 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
     band = laplace(problem, outcome["x"], settings.search.diff_step)
     points = profile_values(problem, outcome["x"], band["se"])
     arguments = [(factory, outcome["x"], k, v, *profile_search) for k, v in points]
-    profiles = _gather(client, profile_point, arguments, log, "profiles")
+    profiles = cluster.gather(client, profile_point, arguments, log, "[mechanisms] profiles")
     lowest = min(profiles, key=lambda row: row["cost"])
     if lowest["cost"] < outcome["cost"] * (1 - calibration.TOLERANCE):
         # A profile point below the fit's end: the fit stopped short (its budget, or a collapsed trust region). Fit
@@ -606,7 +596,7 @@ def run_mechanism_study(records_folder, calibrated, client, settings=StudySettin
         band = laplace(problem, outcome["x"], settings.search.diff_step)
         points = profile_values(problem, outcome["x"], band["se"])
         arguments = [(factory, outcome["x"], k, v, *profile_search) for k, v in points]
-        profiles = _gather(client, profile_point, arguments, log, "profiles again")
+        profiles = cluster.gather(client, profile_point, arguments, log, "[mechanisms] profiles again")
     study = _defended_study(summary, factories, outcomes, best, problem, band, profiles, outcome)
     predictive = posterior_predictive(factory, draws.get(best), _seed(settings), client, log)
     return {**study, "predictive": predictive, "folds": folds}
@@ -637,7 +627,9 @@ def posterior_predictive(factory: ProblemFactory, draws, seed: int, client, log)
     if client is None:  # in this process (``mrptmd calibrate`` without workers)
         parts = [predictive_runs(factory, c) for c in chunks]
     else:
-        parts = _gather(client, predictive_runs, [(factory, c) for c in chunks], log, "predictive runs")
+        parts = cluster.gather(
+            client, predictive_runs, [(factory, c) for c in chunks], log, "[mechanisms] predictive runs"
+        )
     residuals = np.vstack([p["residuals"] for p in parts])
     predictions = np.vstack([p["predictions"] for p in parts])
     problem = factory.build()

@@ -271,9 +271,26 @@ def run_posterior(
         "identity": identity,
         # A diagnostic the chain is too short for (R-hat, ESS: 4 steps per walker after burn-in) is empty.
         "short_chain": diag["steps"] < 4,
+        "converged": _chain_converged(diag),
+        "targets": {"r_hat": R_HAT_TARGET, "ess": ESS_TARGET},
     }
     (out / "posterior_facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
     return facts
+
+
+def _chain_converged(diag: dict) -> bool:
+    """The nested posterior's criterion on a chain: every constant's R-hat at most R_HAT_TARGET and bulk ESS at
+    least ESS_TARGET (a chain too short for them has not converged)."""
+    if diag["steps"] < 4:
+        return False
+    values = diag["constants"].values()
+    return all(
+        v["r_hat"] is not None
+        and v["ess_bulk"] is not None
+        and v["r_hat"] <= R_HAT_TARGET
+        and v["ess_bulk"] >= ESS_TARGET
+        for v in values
+    )
 
 
 def _workers(client) -> int:
@@ -303,7 +320,7 @@ def run_nested_posterior(
     (50 % and 90 % bands with the model's discrepancy, their coverage per table) and ``posterior_facts.json``."""
     import arviz as az
 
-    from mrptmd.validation.studies import mechanism_study
+    from mrptmd.validation.studies import cluster, mechanism_study
 
     out = Path(out_dir)
     problem_factory = ProblemFactory(factory.mechanism, factory.records_folder)
@@ -316,7 +333,9 @@ def run_nested_posterior(
             runs.append(mechanism_study.sampled_evidence(*args))
     else:
         log(f"[posterior] {factory.mechanism}: nested sampling, {len(arguments)} runs on the cluster")
-        runs = client.gather([client.submit(mechanism_study.sampled_evidence, *a, pure=False) for a in arguments])
+        runs = cluster.gather(
+            client, mechanism_study.sampled_evidence, arguments, log, f"[posterior] {factory.mechanism}"
+        )
     seconds = time.perf_counter() - started
     draws = np.stack([run["draws"] for run in runs])  # (runs, draws, k)
     names = tuple(f"log {name}" for name in problem_factory.build().names)

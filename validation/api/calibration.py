@@ -1,0 +1,225 @@
+"""Calibrate of the Python API: the posterior of a candidate's constants, the one checker and runner the command
+line's ``calibrate`` calls too (it names its options, the API its arguments, in the same messages)."""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from mrptmd.errors import InputError
+from mrptmd.validation.api.results import PosteriorResult
+
+FAMILIES = ("mechanisms", "model_forms")
+SAMPLERS = ("emcee", "nested")
+EFFECTIVE_RANGE = (100, 10**6)
+LIVE_RANGE = (50, 20000)
+WORKERS_RANGE = (1, 256)
+
+
+_NAME_ONLY = object()
+
+
+def argument(name: str, value=_NAME_ONLY) -> str:
+    """How a message names a setting from Python: ``walkers = 4`` (or ``walkers``, its name alone)."""
+    return name if value is _NAME_ONLY else f"{name} = {value!r}"
+
+
+@dataclass(frozen=True)
+class CalibrationSpec:
+    """What one posterior run is: the candidate, the sampler and its sizes, where the records and the starting fit
+    come from, and the cluster.
+
+    Parameters
+    ----------
+    model : str
+        A candidate of ``family``: a mechanism (``table_highpass``, ``backlash``, ...) or a model form.
+    family : {"mechanisms", "model_forms"}
+        Whose candidates ``model`` names.
+    sampler : {"emcee", "nested"}
+        emcee's ensemble chain (``walkers``, ``steps``; continued by a rerun) or nested importance sampling, two
+        runs to ``effective`` draws (mechanisms only; R-hat between the runs).
+    zeta_free : bool
+        Model forms: fit the first-mode damping too (0.5-5 %).
+    walkers, steps : int, optional
+        emcee's walkers (at least twice the constants) and steps in all.
+    effective, live : int, optional
+        Nested: each run's effective sample (100-1000000) and its live points (50-20000; default 200).
+    seed : int
+        emcee's seed, or the first nested run's (the second takes ``seed + 1``).
+    records : path, optional
+        The records folder (default: ``MRPTMD_RECORDS``, else ``../shared/records``).
+    from_results : path, optional
+        A validation run's results whose mechanism fit starts the chain (default: the project's, when there).
+    workers, scheduler : optional
+        A local cluster of ``workers`` processes, or a running scheduler's address; neither: in this process.
+    """
+
+    model: str
+    family: str = "mechanisms"
+    sampler: str = "nested"
+    zeta_free: bool = False
+    walkers: int | None = None
+    steps: int | None = None
+    effective: int = 1000
+    live: int | None = None
+    seed: int = 0
+    records: str | None = None
+    from_results: str | None = None
+    workers: int | None = None
+    scheduler: str | None = None
+
+    def constants(self, named: Callable[[str, object], str] = argument) -> int:
+        """How many constants the candidate fits; every setting checked first (``named`` says how a message names
+        one: the API its arguments, the command line its options)."""
+        from mrptmd.validation.numerics import posterior
+        from mrptmd.validation.studies import mechanism_problem, model_form_study, posterior_study
+
+        if self.family not in FAMILIES:
+            raise InputError(f"{named('family', self.family)}: one of {', '.join(FAMILIES)}")
+        if self.sampler not in SAMPLERS:
+            raise InputError(f"{named('sampler', self.sampler)}: one of {', '.join(SAMPLERS)}")
+        if self.family == "mechanisms":
+            chosen = mechanism_problem.mechanism(self.model)  # unknown: refused with a suggestion
+            if self.zeta_free:
+                raise InputError(
+                    f"{named('zeta_free', True)} goes with {named('family', 'model_forms')}: a mechanism always fits "
+                    "zeta_1 (0.1-10 %)"
+                )
+            k = len(mechanism_problem.BUILDING) + len(chosen.device) + len(chosen.chain)
+            if self.from_results and not (Path(self.from_results) / "mechanism_facts.json").is_file():
+                raise InputError(
+                    f"{named('from_results', self.from_results)}: no mechanism_facts.json there (a validate run with "
+                    "the records writes one)"
+                )
+        else:
+            candidate = posterior_study.candidate_named(self.model)
+            setting = model_form_study.SETTINGS[1] if self.zeta_free else model_form_study.SETTINGS[0]
+            k = len(model_form_study.fitted_constants(candidate, setting))
+        if self.sampler == "nested":
+            if self.family != "mechanisms":
+                raise InputError(
+                    f"{named('sampler', 'nested')} goes with {named('family', 'mechanisms')} (its likelihood is the "
+                    "mechanisms')"
+                )
+            if self.walkers is not None or self.steps is not None:
+                raise InputError(
+                    f"{named('walkers')} and {named('steps')} are emcee's: {named('sampler', 'nested')} runs to its "
+                    "effective sample"
+                )
+            if not EFFECTIVE_RANGE[0] <= self.effective <= EFFECTIVE_RANGE[1]:
+                raise InputError(f"{named('effective', self.effective)}: allowed {EFFECTIVE_RANGE[0]}-1000000")
+            if self.live is not None and not LIVE_RANGE[0] <= self.live <= LIVE_RANGE[1]:
+                raise InputError(f"{named('live', self.live)}: allowed {LIVE_RANGE[0]}-{LIVE_RANGE[1]}")
+        else:
+            if self.walkers is None or self.steps is None:
+                raise InputError(
+                    f"{named('sampler', 'emcee')} needs {named('walkers')} and {named('steps')} (or use "
+                    f"{named('sampler', 'nested')})"
+                )
+            if self.walkers < 2 * k:
+                raise InputError(
+                    f"{named('walkers', self.walkers)}: allowed >= {2 * k} (twice the {k} constants {self.model} fits"
+                    f"{' with zeta_1 free' if self.zeta_free else ''})"
+                )
+            if self.steps < 1:
+                raise InputError(f"{named('steps', self.steps)}: allowed >= 1")
+        if self.workers is not None and not WORKERS_RANGE[0] <= self.workers <= WORKERS_RANGE[1]:
+            raise InputError(f"{named('workers', self.workers)}: allowed {WORKERS_RANGE[0]}-{WORKERS_RANGE[1]}")
+        if not 0 <= self.seed <= posterior.MAX_SEED:  # before the optimum: RandomState refuses it only after that
+            raise InputError(f"{named('seed', self.seed)}: allowed 0-{posterior.MAX_SEED}")
+        if self.workers is not None and self.scheduler:
+            raise InputError(
+                f"{named('workers', self.workers)} with {named('scheduler', self.scheduler)}: the scheduler's "
+                "workers are used; give one of them"
+            )
+        return k
+
+
+def default_results() -> str | None:
+    """The project's validate results, when a mechanism study is in them: a chain starts around its fit."""
+    from mrptmd.paths import project_folder
+
+    folder = project_folder()
+    results = folder / "build" / "results" if folder else None
+    return str(results) if results and (results / "mechanism_facts.json").is_file() else None
+
+
+def writable_folder(text, named: Callable[[str, object], str] = argument) -> Path:
+    """The output folder, created and probed for writing before any work starts."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{named('out', str(text))}: is a file; give a folder for the output")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as err:
+        raise InputError(f"{named('out', str(text))}: cannot write there ({err.strerror or err})") from None
+    return path
+
+
+def run_calibration(
+    spec: CalibrationSpec, out, named: Callable[[str, object], str] = argument, log=print, records_said=None
+) -> PosteriorResult:
+    """``spec`` checked, its records read, then the posterior into ``out`` (locked against a second writer; SIGTERM
+    stops it as Ctrl-C does). ``records_said``: told the records folder found, before any work."""
+    from mrptmd.locks import output_lock, terminate_as_interrupt
+    from mrptmd.validation.building.records import RECORDS, find_records, load_record, needs_records
+    from mrptmd.validation.studies import posterior_study
+
+    spec.constants(named)
+    folder, source = find_records(spec.records)
+    if folder is None:
+        raise InputError(needs_records(f"calibrate {spec.model}", source))
+    if records_said is not None:
+        records_said(folder, source)
+    for name in RECORDS:  # a missing or malformed record refused before any work
+        load_record(name, folder)
+    if spec.family == "mechanisms":
+        start_from = spec.from_results or default_results()
+        factory = posterior_study.MechanismPosterior(spec.model, str(folder), start_from=start_from)
+    else:
+        factory = posterior_study.ModelFormProblem(spec.model, bool(spec.zeta_free), str(folder))
+    client = None
+    if spec.scheduler:  # reached (or refused) before the output folder is touched
+        from mrptmd.validation.ensemble.runner import connect
+
+        client = connect(spec.scheduler)
+    try:
+        out = writable_folder(out, named)
+        with terminate_as_interrupt(), output_lock(out, f"calibrate --model {spec.model}"):
+            if client is None and spec.workers is not None:
+                from mrptmd.validation.ensemble.runner import client_for
+
+                client = client_for(None, spec.workers)
+            if spec.sampler == "nested":
+                live = posterior_study.NESTED.live if spec.live is None else spec.live
+                settings = replace(posterior_study.NESTED, effective=spec.effective, live=live)
+                seeds = (spec.seed, spec.seed + 1)
+                posterior_study.run_nested_posterior(factory, out, settings, seeds, client=client, log=log)
+            else:
+                posterior_study.run_posterior(
+                    factory, out, spec.walkers, spec.steps, client=client, seed=spec.seed, log=log
+                )
+    finally:
+        if client is not None:
+            client.close()
+    return PosteriorResult.read(out)
+
+
+def calibrate(model: str, out, *, log=print, **settings) -> PosteriorResult:
+    """The posterior of ``model``'s constants into ``out``: ``CalibrationSpec``'s settings as keywords (nested
+    sampling of a mechanism by default).
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> mrptmd.calibrate("table_highpass", "build/posterior", effective=400)  # doctest: +SKIP
+    """
+    allowed = [name for name in CalibrationSpec.__dataclass_fields__ if name != "model"]
+    unknown = sorted(set(settings) - set(allowed))
+    if unknown:
+        raise InputError(f"calibrate: unknown setting(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
+    return run_calibration(CalibrationSpec(model, **settings), out, log=log)
