@@ -899,7 +899,7 @@ def build_parser() -> argparse.ArgumentParser:
     calibrate.add_argument(
         "--live",
         type=int,
-        help="nested: live points (default 200); more explore separate valleys better, which R-hat between the runs "
+        help="nested: live points (default 800); more explore separate valleys better, which R-hat between the runs "
         "tests",
     )
     calibrate.add_argument("--out", metavar="DIR", required=True, help="output folder (the chain and its summaries)")

@@ -45,7 +45,7 @@ class CalibrationSpec:
     walkers, steps : int, optional
         emcee's walkers (at least twice the constants) and steps in all.
     effective, live : int, optional
-        Nested: each run's effective sample (100-1000000) and its live points (50-20000; default 200).
+        Nested: each run's effective sample (100-1000000) and its live points (50-20000; default 800).
     seed : int
         emcee's seed, or the first nested run's (the second takes ``seed + 1``).
     records : path, optional

@@ -300,7 +300,9 @@ def _workers(client) -> int:
 # The nested sampler's posterior (``numerics.evidence``): independent weighted draws, so its effective sample size is
 # the draws', not a chain's, and two seeds' runs give a between-run R-hat. Converged: every constant's R-hat at or
 # below R_HAT_TARGET and the effective sample at or above ESS_TARGET, both runs finished.
-NESTED = EvidenceSettings(live=200, effective=1000)
+# 800 live points: at 200 the two runs weighted the high-pass's two valleys (about 1 and 3 Hz) differently (R-hat
+# 1.023, and 1.017 at three times the effective sample); at 800 they agree (R-hat 1.0011, 57,856 calls in 18 min).
+NESTED = EvidenceSettings(live=800, effective=1000)
 NESTED_SEEDS = (0, 1)
 R_HAT_TARGET, ESS_TARGET = 1.01, 400
 NESTED_DRAWS = 4000  # equally weighted draws per run the summaries are over
