@@ -17,13 +17,13 @@ LINK_TREE := $(wildcard build/__editable__.mrptmd-*)
 # build/records (where `mrptmd records fetch` writes when there is no ../shared).
 RECORDS ?= $(or $(MRPTMD_RECORDS),$(wildcard ../shared/records),$(wildcard build/records))
 
-.PHONY: validate derive test lint bench clean FORCE
+.PHONY: validate derive test lint bench docs clean FORCE
 
 $(INSTALLED): pyproject.toml constraints.txt $(MODULES) $(if $(LINK_TREE),,FORCE)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	PYTHONWARNINGS='ignore:Editable installation' \
-		$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]' --config-settings editable_mode=strict
+		$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,docs]' --config-settings editable_mode=strict
 	touch $@
 
 validate: $(INSTALLED)
@@ -37,6 +37,12 @@ derive: $(INSTALLED)
 # project and its tests again (pytest's assertion rewriting included), several seconds of the suite.
 test: $(INSTALLED)
 	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest
+
+# The manual into build/docs (index.html): the API reference, the gallery executed at its small size; every Sphinx
+# warning is an error.
+docs: $(INSTALLED)
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs build/docs
+	@echo "docs: build/docs/index.html"
 
 bench: $(INSTALLED)
 	@$(BIN)/mrptmd derive --check || $(BIN)/mrptmd derive

@@ -1,9 +1,10 @@
-"""The Python API from a notebook: a Figure 5 sweep, one seismic run and a small damper design, with only
-``import mrptmd``.
+"""
+The Python API: a Figure 5 sweep, one seismic run and a small design
+====================================================================
 
-Each result is typed, turns into a pandas frame (``to_frame``) and draws itself (``plot``, returning the axes).
-
-    python examples/python_api.py [--out DIR] [--small]
+Only ``import mrptmd``: each result is typed, turns into a pandas frame (``to_frame``) and draws itself (``plot``,
+returning the axes). Run it as ``python examples/python_api.py [--out DIR] [--small]``; the manual's gallery runs it
+with ``--small``.
 """
 
 import matplotlib
@@ -11,74 +12,56 @@ import matplotlib
 matplotlib.use("Agg")
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 from _common import arguments
 
 import mrptmd
 
-# A design file of the smallest useful size: one controller, one seed, a population of 4 for 2 generations, and
-# synthetic motions (no records needed). examples/design.toml shows every table.
-SMALL_DESIGN = """\
-[design]
-controllers = ["passive"]
-objectives = ["p50:rms_disp_top", "p90:peak_drift"]
-population = 4
-generations = 2
-seeds = [1]
-fragility_scales = [1.0]
-detuning = [1.0]
+args = arguments("The Python API: a Figure 5 sweep, one seismic run and a small design")
 
-[levels]
-design = 1.0
+# %%
+# The device's frequency response
+# -------------------------------
+# The steady state on a 10 mm sine base motion (the rig of the paper's Figures 5-6) at four currents, by the compiled
+# periodic solver. ``resonances`` locates each peak finely, as Figure 6 reads it.
+device = mrptmd.Device()
+step = 0.25 if args.small else 0.02
+response = device.frequency_response(np.arange(1.0, 8.0 + step / 2, step), current_a=(0.0, 1.0, 2.0, 3.0))
+ax = response.plot()
+ax.figure.savefig(args.out / "frequency_response.png", dpi=110)
+print("the grid's peak at each current [Hz]:", response.peaks_hz().to_dict())
+print("resonances located finely [Hz]:", device.resonances((0.0, 3.0)).round(3).to_dict())
 
-[baseline]
-population = 4
-generations = 1
+# %%
+# One seismic run
+# ---------------
+# A synthetic firm-site motion through the identified building under the paper's controller (a published record
+# by name works the same: ``mrptmd.seismic("mexico", ...)`` with the records folder at hand). ``sources`` says
+# where each setting came from.
+motion = mrptmd.synthetic_record("firm", seed=7)
+run = mrptmd.seismic(motion, "semi_active", mrptmd.Building.identified())
+ax = run.plot(floors=(1, 5))
+ax.figure.savefig(args.out / "seismic_run.png", dpi=110)
+print(run.to_frame().round(4).to_string(index=False))
+print({name: run.sources[name] for name in ("building", "law", "window_s")})
 
-[building]
-
-[[motions]]
-site = "firm"
-design = 2
-held_out = 2
-seed = 100
-"""
-
-
-def main():
-    args = arguments(__doc__.splitlines()[0])
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
-
-    # 1. The device's frequency response at the rig's 10 mm base amplitude (the paper's Figure 5).
-    device = mrptmd.Device()
-    step = 0.25 if args.small else 0.02
-    response = device.frequency_response(np.arange(1.0, 8.0 + step / 2, step), current_a=(0.0, 1.0, 2.0, 3.0))
-    response.plot(ax=axes[0])
-    print("Figure 5 sweep, the grid's peak at each current [Hz]:")
-    print(response.peaks_hz().to_string())
-    print("resonances located finely (Figure 6's reading) [Hz]:", device.resonances((0.0, 3.0)).round(3).tolist())
-
-    # 2. One seismic run: a synthetic firm-site motion (or a published record: mrptmd.seismic("mexico", ...)).
-    motion = mrptmd.synthetic_record("firm", seed=7)
-    run = mrptmd.seismic(motion, "semi_active", mrptmd.Building.identified())
-    run.plot(floors=(1, 5), ax=axes[1])
-    print(f"\n{run.record}, {run.mode}:")
-    print(run.to_frame().round(4).to_string(index=False))
-    print("where each setting came from:", run.sources)
-
-    # 3. A small damper design: the search, the held-out motions and the best passive TMD beside it.
-    config = Path(args.out) / "small_design.toml"
-    config.write_text(SMALL_DESIGN)
-    found = mrptmd.design(config, Path(args.out) / "design", workers=2, fresh=True, log=lambda *_: None)
-    found.plot(ax=axes[2])
-    print(f"\ndesign: {found.evaluations_run} evaluations, front of {found.front_size}; chosen: {found.chosen}")
-
-    fig.tight_layout()
-    path = Path(args.out) / "python_api.png"
-    fig.savefig(path, dpi=110)
-    print(f"figure: {path}")
-
-
-if __name__ == "__main__":
-    main()
+# %%
+# A small damper design
+# ---------------------
+# The search for the paper's building and two synthetic motions, judged on two held-out ones and beside the best
+# passive TMD the same search finds. A design file of the smallest useful size: one controller, one seed, a
+# population of 4 for 2 generations; ``examples/design.toml`` shows every table. ``in_process`` evaluates here, one
+# candidate at a time: a search of this size needs no worker processes (which would import this script again).
+config = Path(args.out) / "small_design.toml"
+config.write_text(
+    '[design]\ncontrollers = ["passive"]\nobjectives = ["p50:rms_disp_top", "p90:peak_drift"]\npopulation = 4\n'
+    "generations = 2\nseeds = [1]\nfragility_scales = [1.0]\ndetuning = [1.0]\n[levels]\ndesign = 1.0\n"
+    '[baseline]\npopulation = 4\ngenerations = 1\n[building]\n[[motions]]\nsite = "firm"\ndesign = 2\n'
+    "held_out = 2\nseed = 100\n"
+)
+found = mrptmd.design(
+    config, Path(args.out) / "design", fresh=True, in_process=True, log=lambda *_: None, progress=None
+)
+ax = found.plot("held_out")
+ax.figure.savefig(args.out / "design_front.png", dpi=110)
+print(f"{found.evaluations_run} evaluations, a front of {found.front_size}; chosen: {found.chosen}")

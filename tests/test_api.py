@@ -146,3 +146,11 @@ def test_calibrate_from_python_names_its_arguments_and_reads_back_as_a_typed_res
     assert len(found.bands) == 80 and "NOT converged" in found.plot().get_title()
     with pytest.raises(InputError, match="no finished posterior run"):
         mrptmd.PosteriorResult.read(tmp_path)
+
+
+def test_a_design_in_this_process_takes_no_cluster_settings():
+    from pathlib import Path
+
+    config = Path(__file__).resolve().parents[1] / "examples" / "design.toml"
+    with pytest.raises(InputError, match="in_process = True runs no cluster"):
+        mrptmd.design(config, in_process=True, workers=2)
