@@ -13,6 +13,36 @@ Subpackages (one-way layering):
 
 __version__ = "0.1.0"
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # what a type checker sees; at run time the names are imported on first use
+    from mrptmd.validation.api import (
+        FIGURE_5_CURRENTS_A,
+        FORMS,
+        LAWS,
+        MODES,
+        RECORDS,
+        RIG_AMPLITUDE_MM,
+        SITES,
+        Building,
+        CalibrationSpec,
+        DesignResult,
+        Device,
+        DeviceForm,
+        FrequencyResponse,
+        PosteriorResult,
+        Record,
+        ResonanceMap,
+        SeismicResult,
+        Site,
+        calibrate,
+        design,
+        record,
+        record_from_array,
+        seismic,
+        synthetic_record,
+    )
+
 __all__ = [
     "Building",
     "CalibrationSpec",
@@ -35,6 +65,7 @@ __all__ = [
     "calibrate",
     "design",
     "record",
+    "record_from_array",
     "seismic",
     "synthetic_record",
 ]

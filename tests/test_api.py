@@ -4,6 +4,7 @@ line it stands beside."""
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
@@ -14,11 +15,24 @@ from mrptmd.errors import InputError
 from mrptmd.validation.device.sine import sine_response
 
 
-def test_every_public_name_resolves_from_the_package_and_nothing_else_does():
-    assert 15 <= len(mrptmd.__all__) <= 25 and len(set(mrptmd.__all__)) == len(mrptmd.__all__)
-    for name in mrptmd.__all__:
-        assert getattr(mrptmd, name) is not None, name
-    assert set(mrptmd.__all__) <= set(dir(mrptmd))
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+def test_import_mrptmd_is_light_and_exports_exactly_the_api_s_names():
+    import inspect
+    import subprocess
+    import sys
+
+    probe = "import sys, mrptmd; print('mrptmd.validation' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True).stdout.strip() == "False"
+    from mrptmd.validation import api
+
+    public = {name for name, value in vars(api).items() if not name.startswith("_") and not inspect.ismodule(value)}
+    assert set(mrptmd.__all__) == public and 15 <= len(mrptmd.__all__) <= 25
+    assert all(getattr(mrptmd, name) is getattr(api, name) for name in mrptmd.__all__)
     with pytest.raises(AttributeError, match="no attribute 'simulate'"):
         mrptmd.simulate  # noqa: B018  a room's name is not the package's
 
@@ -36,6 +50,21 @@ def test_a_frequency_response_is_the_steady_state_solver_s_and_peaks_where_the_r
     assert len(frame) == 2 * frequencies.size and set(frame["current_a"]) == {0.0, 3.0}
     ax = response.plot()
     assert len(ax.lines) == 2 and "transmissibility" in ax.get_ylabel()
+    given = plt.subplots()[1]
+    assert response.plot("relative", ax=given) is given and len(given.lines) == 2
+
+
+def test_a_resonance_map_is_the_device_s_resonances_at_each_amplitude():
+    device = mrptmd.Device()
+    found = device.resonance_map((0.0, 3.0), (10.0,))
+    frame = found.to_frame()
+    absolute = frame[frame["definition"] == "absolute"].set_index("current_A")["resonance_hz"]
+    assert np.allclose(absolute.to_numpy(), device.resonances((0.0, 3.0)).to_numpy(), atol=0.011)  # its 0.01 Hz grid
+    assert len(found.plot().lines) == 1
+    with pytest.raises(InputError, match="definition = 'absolut'"):
+        found.plot("absolut")
+    with pytest.raises(InputError, match=r"amplitude_mm = \(-1.0,\)"):
+        device.resonance_map((0.0,), (-1.0,))
 
 
 def test_a_changed_device_changes_its_response_and_a_bad_name_or_value_is_refused_by_name():
@@ -45,23 +74,65 @@ def test_a_changed_device_changes_its_response_and_a_bad_name_or_value_is_refuse
         mrptmd.Device({"m_pp": 1.0})
     with pytest.raises(InputError, match="m_p"):
         mrptmd.Device({"m_p": -1.0})
-    with pytest.raises(InputError, match="current"):
+    with pytest.raises(InputError, match=r"current_a = \(4.0,\): one or more numbers, each in \[0, 3\] A"):
         mrptmd.Device().frequency_response([2.0], current_a=(4.0,))
+    with pytest.raises(InputError, match=r"amplitude_mm = -10: a finite number > 0 \[mm\]"):
+        mrptmd.Device().frequency_response([2.0], amplitude_mm=-10)
+    with pytest.raises(InputError, match="form = 3"):
+        mrptmd.Device(form=3)
 
 
-def test_the_api_s_seismic_run_is_the_command_line_s(records_folder, capsys):
-    run = mrptmd.seismic("elcentro", "passive_on", records=records_folder)
-    assert main(["seismic", "--record", "elcentro", "--mode", "passive_on", "--records", str(records_folder)]) == 0
-    printed = capsys.readouterr().out.splitlines()
-    table = [line.split() for line in printed if line.startswith("  ") and len(line.split()) == 5]
+def test_a_device_is_immutable_hashable_and_takes_a_form_by_name():
+    device = mrptmd.Device({"m_p": 2})
+    with pytest.raises(TypeError):
+        device.overrides["m_p"] = -5.0  # checked once, so never changed after
+    assert device == mrptmd.Device({"m_p": 2.0}) and len({device, mrptmd.Device({"m_p": 2.0})}) == 1
+    assert mrptmd.Device(form="torque_scale").form == mrptmd.DeviceForm("torque_scale")
+
+
+def _printed_floors(capsys) -> np.ndarray:
+    lines = capsys.readouterr().out.splitlines()
+    table = [line.split() for line in lines if line.startswith("  ") and len(line.split()) == 5]
     assert [int(row[0]) for row in table] == [1, 2, 3, 4, 5]
+    return np.array([row[1:] for row in table], dtype=float)
+
+
+@pytest.mark.parametrize(
+    ("mode", "api", "argv"),
+    [
+        ("passive_on", {}, []),
+        ("semi_active", {"window_s": 2.0, "delay_s": 0.25}, ["--window", "2.0", "--delay", "0.25"]),
+        ("semi_active", {"law": "device_10mm"}, ["--params", "LAW"]),
+        ("no_tmd", {"device": {"m_p": 2.0}, "no_tmd_device": "own"}, ["--set", "m_p=2.0", "--no-tmd-device", "own"]),
+    ],
+)
+def test_the_api_s_seismic_run_is_the_command_line_s(mode, api, argv, records_folder, capsys, tmp_path):
+    if "LAW" in argv:
+        law = tmp_path / "law.toml"
+        law.write_text('[controller]\nlaw = "device_10mm"\n')
+        argv = ["--params", str(law)]
+    if "device" in api:
+        api = {**api, "device": mrptmd.Device(api["device"])}
+    run = mrptmd.seismic("elcentro", mode, records=records_folder, **api)
+    assert main(["seismic", "--record", "elcentro", "--mode", mode, "--records", str(records_folder), *argv]) == 0
     ours = run.to_frame()[["peak_disp_mm", "rms_disp_mm", "peak_acc_g", "rms_acc_g"]].to_numpy()
-    assert np.allclose(ours, np.array([row[1:] for row in table], dtype=float), atol=5e-5, rtol=0)  # its 4 decimals
+    assert np.allclose(ours, _printed_floors(capsys), atol=5e-5, rtol=0)  # its four decimals
     assert run.histories["displacement_mm"].shape == (5, run.t.size)
-    assert run.sources["building"].startswith("identified") and run.sources["mode"] == "passive_on"
+    assert run.sources["building"].startswith("identified") and run.sources["mode"] == mode
+
+
+def test_a_seismic_run_s_histories_are_labelled_read_only_and_drawn(records_folder):
+    run = mrptmd.seismic("elcentro", "passive_off", records=records_folder)
     long = run.histories_frame()
     assert len(long) == 5 * run.t.size and {"t_s", "floor", "displacement_mm", "acceleration_g"} <= set(long)
-    assert len(run.plot(floors=(1, 5)).lines) == 2
+    assert np.allclose(
+        long.groupby("floor")["displacement_mm"].apply(lambda v: np.abs(v).max()), run.metrics["peak_disp_mm"]
+    )
+    with pytest.raises(ValueError, match="read-only"):
+        run.histories["displacement_mm"][0, 0] = 1.0
+    assert len(run.plot(floors=(1, 5)).lines) == 2 and len(run.plot(floors=5).lines) == 1
+    with pytest.raises(InputError, match="floors = \\(0,\\): floors 1-5"):
+        run.plot(floors=(0,))
 
 
 def test_a_seismic_run_refuses_what_it_would_not_use_and_says_each_setting_s_source():
@@ -75,8 +146,28 @@ def test_a_seismic_run_refuses_what_it_would_not_use_and_says_each_setting_s_sou
         mrptmd.synthetic_record("rock")
     with pytest.raises(InputError, match="neither a published record"):
         mrptmd.seismic("no_such_record", "passive_off")
+    with pytest.raises(InputError, match="delay_s = 0.02: shorter than one controller hop"):
+        mrptmd.seismic(motion, "semi_active", delay_s=0.02)
+    with pytest.raises(InputError, match="no_tmd_device='own'"):
+        mrptmd.seismic(motion, "no_tmd", device=mrptmd.Device({"m_p": 2.0}))
+    with pytest.raises(InputError, match="30 g, outside"):
+        mrptmd.seismic(mrptmd.record_from_array(np.full(500, 30.0), 0.01), "passive_off")
     run = mrptmd.seismic(motion, "semi_active", window_s=2.0)
     assert run.sources["window_s"] == "2" and run.sources["delay_s"].endswith("(the default)")
+    default = mrptmd.seismic(motion, "semi_active")
+    assert not np.array_equal(run.current_a, default.current_a)  # the window was used, not only named
+
+
+def test_a_building_runs_the_device_it_was_identified_with():
+    heavy = mrptmd.Device({"m_p": 5.0})
+    building = mrptmd.Building.identified(device=heavy)
+    assert building.modal_frequencies_hz()[0] == pytest.approx(mrptmd.Building.identified().modal_frequencies_hz()[0])
+    motion = mrptmd.synthetic_record("firm", seed=3)
+    alone = mrptmd.seismic(motion, "passive_off", building)
+    both = mrptmd.seismic(motion, "passive_off", building, heavy)
+    assert alone.to_frame().equals(both.to_frame()) and "another device" not in alone.sources["building"]
+    other = mrptmd.seismic(motion, "passive_off", building, mrptmd.Device())
+    assert "another device" in other.sources["building"]
 
 
 def test_a_building_is_checked_storey_by_storey_and_a_missing_calibration_names_the_command(tmp_path):
@@ -89,6 +180,10 @@ def test_a_building_is_checked_storey_by_storey_and_a_missing_calibration_names_
         mrptmd.Building.calibrated(tmp_path)
     with pytest.raises(InputError, match="amplitude_factor"):
         mrptmd.Building(1e5, 10.0, amplitude_factor=0.0)
+    with pytest.raises(InputError, match="m_f = 0.0"):
+        mrptmd.Building(1e5, 10.0, floor_mass_kg=0.0)  # a zero given is refused, never read as the paper's
+    with pytest.raises(InputError, match="zeta_1 = 2: a damping ratio in \\(0, 1\\)"):
+        mrptmd.Building.identified(zeta_1=2)
 
 
 def test_a_finished_design_reads_back_as_its_front_and_draws_it(design_run):
@@ -136,6 +231,10 @@ def test_calibrate_from_python_names_its_arguments_and_reads_back_as_a_typed_res
         mrptmd.calibrate("table_highpass", tmp_path / "o", walkers=8)
     with pytest.raises(InputError, match="unknown setting.*chains"):
         mrptmd.calibrate("table_highpass", tmp_path / "o", chains=4)
+    with pytest.raises(InputError, match="effective = 500.0: a whole number"):
+        mrptmd.calibrate("table_highpass", tmp_path / "o", effective=500.0)
+    with pytest.raises(InputError, match="seed = 4294967295: allowed 0-4294967294"):
+        mrptmd.calibrate("table_highpass", tmp_path / "o", seed=2**32 - 1)  # its second run takes seed + 1
     assert not (tmp_path / "o").exists()  # refused before any folder was made
     found = mrptmd.calibrate(
         "published", tmp_path / "post", family="model_forms", sampler="emcee", walkers=6, steps=2,

@@ -16,6 +16,7 @@ from mrptmd.validation.api.results import SeismicResult as SeismicResult
 from mrptmd.validation.api.runs import design as design
 from mrptmd.validation.api.seismic import MODES as MODES
 from mrptmd.validation.api.seismic import record as record
+from mrptmd.validation.api.seismic import record_from_array as record_from_array
 from mrptmd.validation.api.seismic import seismic as seismic
 from mrptmd.validation.api.seismic import synthetic_record as synthetic_record
 from mrptmd.validation.building.controllers import LAWS as LAWS

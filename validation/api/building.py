@@ -4,7 +4,7 @@ by storey, or the one the validation run calibrated."""
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +25,10 @@ class Building:
     floor_mass_kg, storey_height_m : float, optional
         The floor mass [kg] and storey height [m]; the paper's unless given.
     amplitude_factor : float, optional
-        The shaker's gain on the record (1: the record as scaled by the 1:4 similitude).
+        The shaker's gain on the record (1: the record as scaled by the 1:4 similitude), in (0, 100].
+    device : Device, optional
+        The device on the roof, whose mass and inertia the storeys carry (the paper's unless given); a seismic run
+        of this building runs this device unless told another.
     source : str
         Where the building came from, in words.
 
@@ -42,35 +45,70 @@ class Building:
     floor_mass_kg: float | None = None
     storey_height_m: float | None = None
     amplitude_factor: float = 1.0
+    device: Device = field(default_factory=Device)
     source: str = "given storey by storey"
 
     def __post_init__(self):
+        if not isinstance(self.device, Device):
+            raise InputError(f"device = {self.device!r}: a mrptmd.Device")
         for name in ("stiffness_n_per_m", "damping_ns_per_m"):
             values = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
             if values.size == 1:
                 values = np.repeat(values, identification.FLOORS)
             object.__setattr__(self, name, tuple(float(v) for v in values))
-        if not (np.isfinite(self.amplitude_factor) and 0 < self.amplitude_factor <= 100):
+        factor = self.amplitude_factor
+        if (
+            isinstance(factor, bool)
+            or not isinstance(factor, int | float)
+            or not (np.isfinite(factor) and 0 < factor <= 100)
+        ):
             raise InputError(f"amplitude_factor = {self.amplitude_factor!r}: allowed (0, 100] (the shaker's gain)")
         self.vector()  # every storey value checked here, by name
 
     @classmethod
     def identified(cls, target_hz: float | None = None, zeta_1: float = identification.ASSUMED_ZETA_1, device=None):
-        """Uniform storeys with the first mode at ``target_hz`` [Hz] (default: Eq. 24 at 1.8 A, the paper's
-        design current) and damping ratio ``zeta_1`` there (default 2 %, the value assumed for Tables 1-4), with
-        ``device`` on the roof."""
+        """Uniform storeys with the first mode at ``target_hz`` with the device held rigid.
+
+        Parameters
+        ----------
+        target_hz : float, optional
+            The first mode [Hz], > 0; default Eq. 24 at 1.8 A (the paper's design current).
+        zeta_1 : float, optional
+            Its damping ratio, in (0, 1) (0.02 is 2 %); default 0.02, the value assumed for Tables 1-4.
+        device : Device, optional
+            The device on the roof; the paper's unless given.
+
+        Returns
+        -------
+        Building
+        """
         device = device or Device()
-        found = identification.identify(target_hz, zeta_1, device.overrides)
+        if isinstance(zeta_1, bool) or not isinstance(zeta_1, int | float) or not 0 < zeta_1 < 1:
+            raise InputError(f"zeta_1 = {zeta_1!r}: a damping ratio in (0, 1) (0.02 is 2 %)")
+        if target_hz is not None and (isinstance(target_hz, bool) or not isinstance(target_hz, int | float)):
+            raise InputError(f"target_hz = {target_hz!r}: a frequency [Hz] > 0")
+        found = identification.identify(target_hz, zeta_1, dict(device.overrides))
         return cls(
             tuple(found["stiffness"]),
             tuple(found["damping"]),
+            device=device,
             source=f"identified: uniform storeys, first mode {found['f_1_hz']:.4g} Hz, zeta_1 {found['zeta_1']:.2%}",
         )
 
     @classmethod
     def calibrated(cls, results="build/results"):
-        """The building the validation run calibrated to El Centro passive-off (``seismic_facts.json`` in
-        ``results``), with its shaker gain."""
+        """The building the validation run calibrated to El Centro passive-off, with its shaker gain (the paper's
+        device on the roof).
+
+        Parameters
+        ----------
+        results : path, optional
+            A validation run's results folder (``seismic_facts.json`` in it); default ``build/results``.
+
+        Returns
+        -------
+        Building
+        """
         path = Path(results) / "seismic_facts.json"
         if not path.is_file():
             raise InputError(f"{path}: not found; run `make validate` (or mrptmd validate --out {results}) first")
@@ -86,12 +124,17 @@ class Building:
         )
 
     def vector(self, device: Device | None = None) -> np.ndarray:
-        """The building vector the compiled cores take: the device's entries, then the building's."""
-        device = device or Device()
+        """The building vector the compiled cores take: the device's entries (``device``, else the building's
+        own), then the building's."""
+        device = device or self.device
         return identification.building_vector(
-            self.stiffness_n_per_m, self.damping_ns_per_m, device.overrides, self.floor_mass_kg, self.storey_height_m
+            self.stiffness_n_per_m,
+            self.damping_ns_per_m,
+            dict(device.overrides),
+            self.floor_mass_kg,
+            self.storey_height_m,
         )
 
     def modal_frequencies_hz(self, device: Device | None = None) -> np.ndarray:
-        """The five modal frequencies [Hz] with the device held rigid."""
+        """The five modal frequencies [Hz] with the device (``device``, else the building's own) held rigid."""
         return identification.modal_frequencies_hz(self.vector(device))

@@ -39,15 +39,18 @@ class CalibrationSpec:
         Whose candidates ``model`` names.
     sampler : {"emcee", "nested"}
         emcee's ensemble chain (``walkers``, ``steps``; continued by a rerun) or nested importance sampling, two
-        runs to ``effective`` draws (mechanisms only; R-hat between the runs).
+        runs to ``effective`` draws (mechanisms only; R-hat between the runs). Default ``nested`` here, the sampler
+        whose runs converge for the defended model (the command line's default is ``emcee``).
     zeta_free : bool
         Model forms: fit the first-mode damping too (0.5-5 %).
     walkers, steps : int, optional
         emcee's walkers (at least twice the constants) and steps in all.
-    effective, live : int, optional
-        Nested: each run's effective sample (100-1000000) and its live points (50-20000; default 800).
+    effective : int
+        Nested: each run's effective sample, 100-1000000 (default 1000).
+    live : int, optional
+        Nested: its live points, 50-20000 (default 800).
     seed : int
-        emcee's seed, or the first nested run's (the second takes ``seed + 1``).
+        emcee's seed, or the first nested run's (the second takes ``seed + 1``); 0 to 2**32 - 1.
     records : path, optional
         The records folder (default: ``MRPTMD_RECORDS``, else ``../shared/records``).
     from_results : path, optional
@@ -76,6 +79,12 @@ class CalibrationSpec:
         from mrptmd.validation.numerics import posterior
         from mrptmd.validation.studies import mechanism_problem, model_form_study, posterior_study
 
+        for name in ("walkers", "steps", "effective", "live", "seed", "workers"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
+                raise InputError(f"{named(name, value)}: a whole number")
+        if self.effective is None:
+            raise InputError(f"{named('effective', None)}: a whole number (the nested runs' effective sample)")
         if self.family not in FAMILIES:
             raise InputError(f"{named('family', self.family)}: one of {', '.join(FAMILIES)}")
         if self.sampler not in SAMPLERS:
@@ -94,6 +103,11 @@ class CalibrationSpec:
                     "the records writes one)"
                 )
         else:
+            if self.from_results:
+                raise InputError(
+                    f"{named('from_results', self.from_results)}: a mechanism's starting fit; a model form's chain "
+                    "starts from its own fit"
+                )
             candidate = posterior_study.candidate_named(self.model)
             setting = model_form_study.SETTINGS[1] if self.zeta_free else model_form_study.SETTINGS[0]
             k = len(model_form_study.fitted_constants(candidate, setting))
@@ -127,8 +141,10 @@ class CalibrationSpec:
                 raise InputError(f"{named('steps', self.steps)}: allowed >= 1")
         if self.workers is not None and not WORKERS_RANGE[0] <= self.workers <= WORKERS_RANGE[1]:
             raise InputError(f"{named('workers', self.workers)}: allowed {WORKERS_RANGE[0]}-{WORKERS_RANGE[1]}")
-        if not 0 <= self.seed <= posterior.MAX_SEED:  # before the optimum: RandomState refuses it only after that
-            raise InputError(f"{named('seed', self.seed)}: allowed 0-{posterior.MAX_SEED}")
+        # Before the optimum: RandomState refuses a seed only after it. The second nested run takes seed + 1.
+        top = posterior.MAX_SEED - (self.sampler == "nested")
+        if not 0 <= self.seed <= top:
+            raise InputError(f"{named('seed', self.seed)}: allowed 0-{top}")
         if self.workers is not None and self.scheduler:
             raise InputError(
                 f"{named('workers', self.workers)} with {named('scheduler', self.scheduler)}: the scheduler's "
@@ -210,8 +226,24 @@ def run_calibration(
 
 
 def calibrate(model: str, out, *, log=print, **settings) -> PosteriorResult:
-    """The posterior of ``model``'s constants into ``out``: ``CalibrationSpec``'s settings as keywords (nested
-    sampling of a mechanism by default).
+    """The posterior of ``model``'s constants into ``out``.
+
+    Parameters
+    ----------
+    model : str
+        A mechanism (``table_highpass``, ``backlash``, ...) or, with ``family="model_forms"``, a model form.
+    out : path
+        The folder to write (created; one writer at a time).
+    log : callable, optional
+        Progress lines.
+    **settings
+        ``CalibrationSpec``'s other fields (``family``, ``sampler``, ``walkers``, ``steps``, ``effective``,
+        ``live``, ``seed``, ``records``, ``from_results``, ``workers``, ``scheduler``); nested sampling of a
+        mechanism by default.
+
+    Returns
+    -------
+    PosteriorResult
 
     Examples
     --------

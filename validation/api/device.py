@@ -5,13 +5,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
+from mrptmd.errors import InputError
 from mrptmd.validation.api.results import FrequencyResponse, ResonanceMap
 from mrptmd.validation.device import rig
 from mrptmd.validation.device.amplitude_map import resonance_map
-from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
+from mrptmd.validation.device.forms import FORMS, PUBLISHED, DeviceForm
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_values, parameter_vector
 
@@ -19,7 +21,7 @@ FIGURE_5_CURRENTS_A = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 RIG_AMPLITUDE_MM = 1000 * rig.RIG_AMPLITUDE_M
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Device:
     """The MR-PTMD.
 
@@ -28,9 +30,9 @@ class Device:
     overrides : mapping of str to float, optional
         Device parameters that differ from the paper's (``m_p``, ``l_p``, ``k_t``, ...; each checked against its
         unit's range, an unknown name refused with the nearest known one).
-    form : DeviceForm, optional
+    form : DeviceForm or str, optional
         The damper's law: the paper's Jenkin element (the default) or a candidate (``DeviceForm("torque_scale",
-        kappa=0.2)``).
+        kappa=0.2)``, or a form's name for its default constants).
 
     Examples
     --------
@@ -44,8 +46,23 @@ class Device:
     form: DeviceForm = PUBLISHED
 
     def __post_init__(self):
-        object.__setattr__(self, "overrides", dict(self.overrides))
-        parameter_values(self.overrides)  # refused here, by name, not in the first run
+        if not isinstance(self.overrides, Mapping):
+            raise InputError(f"overrides = {self.overrides!r}: a mapping of parameter name to value")
+        parameter_values(dict(self.overrides))  # refused here, by name, not in the first run
+        # Read-only, so that a device checked once stays the device it was checked as.
+        object.__setattr__(self, "overrides", MappingProxyType({k: float(v) for k, v in self.overrides.items()}))
+        form = DeviceForm(self.form) if isinstance(self.form, str) else self.form
+        if not isinstance(form, DeviceForm):
+            raise InputError(f"form = {self.form!r}: a DeviceForm or one of its names ({', '.join(FORMS)})")
+        object.__setattr__(self, "form", form)
+
+    def __hash__(self):
+        return hash((tuple(sorted(self.overrides.items())), self.form))
+
+    def __eq__(self, other):
+        if not isinstance(other, Device):
+            return NotImplemented
+        return dict(self.overrides) == dict(other.overrides) and self.form == other.form
 
     @property
     def parameters(self) -> dict[str, float]:
@@ -77,8 +94,9 @@ class Device:
         -------
         FrequencyResponse
         """
-        frequency = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
-        currents = np.atleast_1d(np.asarray(current_a, dtype=float))
+        frequency = _array("frequency_hz", frequency_hz, 0.0, np.inf, "Hz", closed_low=False)
+        currents = _array("current_a", current_a, 0.0, 3.0, "A")
+        _positive("amplitude_mm", amplitude_mm, "mm")
         grid_current, grid_frequency = np.meshgrid(currents, frequency, indexing="ij")
         amplitude_m = float(amplitude_mm) / 1000
         runs = sine_response(
@@ -97,6 +115,13 @@ class Device:
         """The absolute-transmissibility resonance [Hz] at each current, located on a 0.01 Hz grid and refined by a
         parabola (as the paper's rig reads Figure 6).
 
+        Parameters
+        ----------
+        current_a : array_like, optional
+            Damper currents [A], each in [0, 3]; default 0 and 3 A, the ends of Figure 6.
+        amplitude_mm : float, optional
+            Base displacement amplitude [mm]; default the rig's 10 mm.
+
         Returns
         -------
         pandas.Series
@@ -104,7 +129,8 @@ class Device:
         """
         import pandas as pd
 
-        currents = np.atleast_1d(np.asarray(current_a, dtype=float))
+        currents = _array("current_a", current_a, 0.0, 3.0, "A")
+        _positive("amplitude_mm", amplitude_mm, "mm")
         found = rig.resonances(self.form, tuple(currents), float(amplitude_mm) / 1000, self.p)
         return pd.Series(found, index=pd.Index(currents, name="current_a"), name="resonance_hz")
 
@@ -119,10 +145,18 @@ class Device:
             The band searched [Hz].
         log : callable, optional
             Progress lines (one per amplitude); none by default.
+
+        Returns
+        -------
+        ResonanceMap
         """
+        currents = _array("current_a", current_a, 0.0, 3.0, "A")
+        amplitudes = _array("amplitude_mm", amplitude_mm, 0.0, np.inf, "mm", closed_low=False)
+        if not 0 < f_min < f_max:
+            raise InputError(f"f_min = {f_min!r}, f_max = {f_max!r}: need 0 < f_min < f_max [Hz]")
         frame = resonance_map(
-            list(np.atleast_1d(current_a)),
-            list(np.atleast_1d(amplitude_mm)),
+            list(currents),
+            list(amplitudes),
             f_min,
             f_max,
             p=self.p,
@@ -130,3 +164,26 @@ class Device:
             device=self.form,
         )
         return ResonanceMap(frame)
+
+
+def _array(name: str, values, low: float, high: float, unit: str, closed_low: bool = True) -> np.ndarray:
+    """``values`` as a 1-D float array, refused by ``name`` unless every one is finite and in its range."""
+    try:
+        found = np.atleast_1d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {values!r}: numbers [{unit}]") from None
+    below = found < low if closed_low else found <= low
+    if found.ndim != 1 or found.size == 0 or not np.all(np.isfinite(found)) or np.any(below | (found > high)):
+        bracket = "[" if closed_low else "("
+        raise InputError(f"{name} = {values!r}: one or more numbers, each in {bracket}{low:g}, {high:g}] {unit}")
+    return found
+
+
+def _positive(name: str, value, unit: str) -> float:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float | np.floating)
+        or not (np.isfinite(value) and value > 0)
+    ):
+        raise InputError(f"{name} = {value!r}: a finite number > 0 [{unit}]")
+    return float(value)

@@ -16,6 +16,13 @@ FLOOR_QUANTITIES = {  # name: (label, unit)
 }
 
 
+def _choice(name: str, value, allowed) -> None:
+    if value not in allowed:
+        from mrptmd.errors import InputError
+
+        raise InputError(f"{name} = {value!r}: one of {', '.join(map(repr, allowed))}")
+
+
 def _axes(ax):
     """The axes to draw into: the caller's, or a new figure's."""
     if ax is not None:
@@ -50,13 +57,23 @@ class FrequencyResponse:
 
     def peaks_hz(self, reading: str = "absolute") -> pd.Series:
         """The grid frequency of the largest transmissibility at each current [Hz] (the grid's resolution; the
-        device's ``resonances`` locates a peak finely)."""
+        device's ``resonances`` locates a peak finely).
+
+        Parameters
+        ----------
+        reading : {"absolute", "relative"}, optional
+            Which transmissibility.
+
+        Returns
+        -------
+        pandas.Series
+            Frequency [Hz] indexed by current [A].
+        """
         values = self._reading(reading)
         return pd.Series(self.frequency_hz[np.argmax(values, axis=1)], index=pd.Index(self.current_a, name="current_a"))
 
     def _reading(self, reading: str) -> np.ndarray:
-        if reading not in ("absolute", "relative"):
-            raise ValueError(f"reading = {reading!r}: 'absolute' or 'relative'")
+        _choice("reading", reading, ("absolute", "relative"))
         return self.absolute if reading == "absolute" else self.relative
 
     def to_frame(self) -> pd.DataFrame:
@@ -73,7 +90,19 @@ class FrequencyResponse:
         )
 
     def plot(self, reading: str = "absolute", ax=None):
-        """Transmissibility against frequency, one line per current (as the paper's Figure 5)."""
+        """Transmissibility against frequency, one line per current (as the paper's Figure 5).
+
+        Parameters
+        ----------
+        reading : {"absolute", "relative"}, optional
+            Which transmissibility.
+        ax : matplotlib Axes, optional
+            Where to draw; a new figure's axes unless given.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
         ax = _axes(ax)
         for current, values in zip(self.current_a, self._reading(reading), strict=True):
             ax.plot(self.frequency_hz, values, label=f"{current:g} A")
@@ -91,17 +120,32 @@ class ResonanceMap:
     Attributes
     ----------
     frame : DataFrame
-        One row per (current, amplitude, definition): ``current_A``, ``amplitude_mm``, ``definition`` (absolute or
-        relative transmissibility), ``resonance_hz``, ``peak``, ``pendulum_angle_rad``.
+        One row per (current, amplitude, definition): ``current_A`` [A], ``amplitude_mm`` [mm], ``definition``
+        (``absolute`` or ``relative`` transmissibility), ``resonance_hz`` [Hz], ``peak_transmissibility`` [-] and
+        ``pendulum_angle_rad`` [rad] at the resonance (the columns of ``amplitude_map.csv``).
     """
 
     frame: pd.DataFrame
 
     def to_frame(self) -> pd.DataFrame:
+        """The map, one row per (current, amplitude, definition)."""
         return self.frame.copy()
 
     def plot(self, definition: str = "absolute", ax=None):
-        """Resonance against current, one line per amplitude."""
+        """Resonance against current, one line per amplitude.
+
+        Parameters
+        ----------
+        definition : {"absolute", "relative"}, optional
+            Which transmissibility's resonance.
+        ax : matplotlib Axes, optional
+            Where to draw; a new figure's axes unless given.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        _choice("definition", definition, ("absolute", "relative"))
         ax = _axes(ax)
         rows = self.frame[self.frame["definition"] == definition]
         for amplitude, group in rows.groupby("amplitude_mm"):
@@ -131,6 +175,8 @@ class SeismicResult:
         Per floor (1-5): peak and RMS displacement [mm] and acceleration [g].
     sources : dict of str to str
         Each setting the run used and where it came from (the default, a parameter file, an argument).
+    slip_fraction : float
+        The share of the record's steps in which the damper slipped.
     """
 
     record: str
@@ -155,9 +201,30 @@ class SeismicResult:
         return pd.DataFrame(columns)
 
     def plot(self, quantity: str = "displacement_mm", floors=(5,), ax=None):
-        """A quantity's history at the given floors."""
-        if quantity not in FLOOR_QUANTITIES:
-            raise ValueError(f"quantity = {quantity!r}: one of {tuple(FLOOR_QUANTITIES)}")
+        """A quantity's history at the given floors.
+
+        Parameters
+        ----------
+        quantity : {"displacement_mm", "acceleration_g"}, optional
+            Which history.
+        floors : int or sequence of int, optional
+            Floors 1-5 (1 the lowest); default the top floor.
+        ax : matplotlib Axes, optional
+            Where to draw; a new figure's axes unless given.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        _choice("quantity", quantity, tuple(FLOOR_QUANTITIES))
+        count = self.histories[quantity].shape[0]
+        floors = (floors,) if isinstance(floors, int | np.integer) else tuple(floors)
+        if not floors or any(
+            isinstance(f, bool) or not isinstance(f, int | np.integer) or not 1 <= f <= count for f in floors
+        ):
+            from mrptmd.errors import InputError
+
+            raise InputError(f"floors = {floors!r}: floors 1-{count} (1 the lowest)")
         ax = _axes(ax)
         label, unit = FLOOR_QUANTITIES[quantity]
         for floor in floors:
@@ -219,13 +286,24 @@ class DesignResult:
         return cls(out=out, **counts, chosen=facts.get("chosen"), front=pd.read_csv(files[1]), objectives=objectives)
 
     def to_frame(self) -> pd.DataFrame:
+        """The Pareto front, one row per design."""
         return self.front.copy()
 
     def plot(self, motions: str = "design", ax=None):
-        """The front in its first two objectives on the design (or ``held_out``) motions; the chosen design
-        ringed."""
-        if motions not in ("design", "held_out"):
-            raise ValueError(f"motions = {motions!r}: 'design' or 'held_out'")
+        """The front in its first two objectives; the chosen design ringed.
+
+        Parameters
+        ----------
+        motions : {"design", "held_out"}, optional
+            The objectives' values on the design motions or on the held-out ones.
+        ax : matplotlib Axes, optional
+            Where to draw; a new figure's axes unless given.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        _choice("motions", motions, ("design", "held_out"))
         names = list(self.objectives)[:2]
         x, y = (f"{motions} {name}" for name in names)
         ax = _axes(ax)
@@ -271,6 +349,7 @@ class PosteriorResult:
 
     @classmethod
     def read(cls, out) -> PosteriorResult:
+        """A finished posterior run's folder (``posterior_facts.json``, its diagnostics and bands in ``out``)."""
         import json
         from pathlib import Path
 
@@ -306,7 +385,17 @@ class PosteriorResult:
 
     def plot(self, ax=None):
         """Each judged cell's predictive median and 90 % band against the published value (log axes; on the
-        diagonal is a perfect prediction)."""
+        diagonal is a perfect prediction).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw; a new figure's axes unless given.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
         ax = _axes(ax)
         bands = self.bands
         inside = bands["inside_90"] if "inside_90" in bands else bands["inside"]

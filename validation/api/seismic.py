@@ -16,9 +16,12 @@ from mrptmd.validation.api.results import SeismicResult
 from mrptmd.validation.building import simulation
 from mrptmd.validation.building.controllers import LAWS, StftController, controller_for_law
 from mrptmd.validation.building.records import (
+    DT_RANGE_S,
+    MAX_ABS_ACCELERATION_G,
     RECORDS,
     G,
     Record,
+    check_motion,
     find_records,
     load_file,
     load_record,
@@ -34,7 +37,7 @@ def record(name_or_path, records: str | PathLike | None = None) -> Record:
     ``MRPTMD_RECORDS`` folder, else ``../shared/records``) or any record file by its path (PEER ``.AT2``, the
     Peknold text format, or two columns of time [s] and acceleration [g])."""
     if isinstance(name_or_path, Record):
-        return name_or_path
+        return _checked(name_or_path)
     text = str(name_or_path)
     if text in RECORDS:
         folder, why = find_records(records)
@@ -45,6 +48,44 @@ def record(name_or_path, records: str | PathLike | None = None) -> Record:
     if not path.is_file():
         raise InputError(f"record {text!r}: neither a published record ({', '.join(RECORDS)}) nor a file")
     return load_file(path)
+
+
+def record_from_array(acceleration_g, dt: float, name: str = "my_motion") -> Record:
+    """A record from numbers: ``acceleration_g`` [g] sampled every ``dt`` [s], checked as a file's would be."""
+    values = np.asarray(acceleration_g, dtype=float) if _numbers(acceleration_g) else None
+    if values is None:
+        raise InputError(f"acceleration_g = {acceleration_g!r}: a 1-D array of numbers [g]")
+    return _checked(Record(str(name), f"{name} (given as an array)", Path(f"<{name}>"), dt, values))
+
+
+def _numbers(values) -> bool:
+    try:
+        np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def _checked(motion: Record) -> Record:
+    """A record made in Python refused as its file would be: one row of finite values within +-10 g, a sample
+    spacing of a record, enough samples and motion."""
+    if not _numbers(motion.acceleration_g):
+        raise InputError(f"record {motion.name}: acceleration_g must be numbers [g]")
+    values = np.asarray(motion.acceleration_g, dtype=float)
+    if values.ndim != 1:
+        raise InputError(f"record {motion.name}: acceleration_g has shape {values.shape}; one row of samples [g]")
+    if not np.all(np.isfinite(values)):
+        raise InputError(f"record {motion.name}: sample {int(np.flatnonzero(~np.isfinite(values))[0])} is not finite")
+    if np.abs(values).max() > MAX_ABS_ACCELERATION_G:
+        raise InputError(
+            f"record {motion.name}: |acceleration| up to {np.abs(values).max():g} g, outside "
+            f"+-{MAX_ABS_ACCELERATION_G:g} g: not a record in g"
+        )
+    lo, hi = DT_RANGE_S
+    if isinstance(motion.dt, bool) or not _numbers(motion.dt) or not lo <= float(motion.dt) <= hi:
+        raise InputError(f"record {motion.name}: dt = {motion.dt!r} s outside [{lo:g}, {hi:g}] s of records")
+    check_motion(motion.path, float(motion.dt), values)
+    return motion
 
 
 def synthetic_record(site="firm", seed: int = 0) -> Record:
@@ -79,6 +120,7 @@ def seismic(
     window_s: float | None = None,
     delay_s: float | None = None,
     current_a: float | None = None,
+    no_tmd_device: str | None = None,
     records: str | PathLike | None = None,
 ) -> SeismicResult:
     """One record through the building in one mode.
@@ -86,20 +128,24 @@ def seismic(
     Parameters
     ----------
     motion : str, path or Record
-        A published record's name, a record file, or a loaded ``Record``.
+        A published record's name, a record file, or a ``Record`` (``record_from_array``, ``synthetic_record``).
     mode : str, optional
-        ``no_tmd`` (the device held rigid), ``passive_off`` (0 A), ``passive_on`` (3 A), ``semi_active`` (the
-        controller; the default) or ``constant_current`` (``current_a``).
+        ``no_tmd`` (a device held rigid), ``passive_off`` (0 A), ``passive_on`` (1.8 A, the paper's tuning),
+        ``semi_active`` (the controller; the default) or ``constant_current`` (``current_a``).
     building : Building, optional
-        Default: identified from the device (``Building.identified``), as the paper's Tables 1-4 building.
+        Default: identified for the device (``Building.identified``), as the paper's Tables 1-4 building.
     device : Device, optional
-        Default: the paper's.
+        Default: the building's own (the device its storeys were found carrying), else the paper's.
     law, ceiling_a : optional
         The semi-active controller's current law (one of ``LAWS``; ``eq24`` is the paper's) and its ceiling [A].
     window_s, delay_s : float, optional
-        The controller's STFT window and delay [s, model time]; the controller's defaults unless given.
+        The controller's STFT window and delay [s, model time]: the window from one controller hop (0.05 s) to the
+        record's length, the delay 0 or at least one hop; the controller's defaults (1 s, 0 s) unless given.
     current_a : float, optional
         The constant current [A] of ``constant_current``, in [0, 3]; only with that mode.
+    no_tmd_device : {"paper", "own"}, optional
+        ``no_tmd`` only: hold the paper's device rigid (the default: the no-TMD building of Tables 1-4 and of every
+        design ratio) or this run's own.
     records : path, optional
         The folder of the published records.
 
@@ -116,51 +162,94 @@ def seismic(
         raise InputError(f"{named}: controller settings apply to mode 'semi_active' only (mode {mode!r} runs none)")
     if law not in LAWS:
         raise InputError(f"law = {law!r}: one of {', '.join(LAWS)}")
-    device = device or Device()
+    if (mode == simulation.CONSTANT_CURRENT) != (current_a is not None):
+        raise InputError(f"current_a goes with mode 'constant_current' and only with it (mode {mode!r})")
+    if current_a is not None and (
+        isinstance(current_a, bool) or not isinstance(current_a, int | float) or not 0 <= current_a <= 3
+    ):
+        raise InputError(f"current_a = {current_a!r}: the damper's current, in [0, 3] A")
+    if no_tmd_device is not None and mode != "no_tmd":
+        raise InputError(f"no_tmd_device = {no_tmd_device!r}: only with mode 'no_tmd' (mode {mode!r} runs the device)")
+    if no_tmd_device not in (None, "paper", "own"):
+        raise InputError(f"no_tmd_device = {no_tmd_device!r}: 'paper' or 'own'")
+    device_given = device is not None
+    device = device or (building.device if building is not None else Device())
     building = building or Building.identified(device=device)
     motion = record(motion, records)
-    defaults = StftController()
-    settings = {
-        "window_s": defaults.window_s if window_s is None else float(window_s),
-        "delay_s": defaults.delay_s if delay_s is None else float(delay_s),
-    }
     sources = {
         "record": f"{motion.name} ({motion.path})",
         "mode": mode,
-        "device": "the paper's" if not device.overrides else f"the paper's with {device.overrides}",
+        "device": "the paper's" if not device.overrides else f"the paper's with {dict(device.overrides)}",
         "device form": device.form.name,
         "building": building.source,
         "amplitude_factor": f"{building.amplitude_factor:g} (the building's)",
     }
+    if device != building.device:
+        sources["building"] += "; its storeys were found carrying another device than this run's"
+    held = device
+    if mode == "no_tmd":
+        if (no_tmd_device or "paper") == "paper":
+            if device_given and (device.overrides or device.form != Device().form):
+                raise InputError(
+                    "device: mode 'no_tmd' holds the paper's device rigid (the no-TMD building of Tables 1-4); give "
+                    "no_tmd_device='own' to hold this device rigid instead"
+                )
+            held = Device()
+        sources["held rigid"] = "the paper's device" if held == Device() else "this run's device"
     controller = None
     if mode == "semi_active":
-        controller, _ = controller_for_law(law, ceiling_a, device.p, **settings)
-        controller.check_record(motion.dt * simulation.Similitude().time_scale, motion.acceleration_g.size, motion.name)
-        sources.update(
-            {
-                "law": f"{law}{'' if given['law'] else ' (the default)'}",
-                "ceiling_a": f"{ceiling_a:g}{'' if given['ceiling_a'] else ' (the default)'}",
-                **{k: f"{v:g}{'' if given[k] else ' (the default)'}" for k, v in settings.items()},
-            }
-        )
+        controller = _controller(motion, law, ceiling_a, window_s, delay_s, device, given, sources)
     if current_a is not None:
         sources["current_a"] = f"{current_a:g}"
     similitude = simulation.Similitude(amplitude_factor=building.amplitude_factor)
-    # The reference without a TMD holds the paper's device rigid, as Tables 1-4 and every design ratio do.
-    held = Device() if mode == "no_tmd" else device
     run = simulation.simulate(
         motion, mode, building.vector(held), similitude, controller or StftController(), current_a, device=device.form
     )
     metrics = simulation.floor_metrics(run)
     frame = pd.DataFrame({"floor": np.arange(1, run.displacement.shape[0] + 1), **metrics})
     frame.attrs["units"] = dict(METRIC_UNITS)
+    histories = {"displacement_mm": 1000 * run.displacement, "acceleration_g": run.acceleration / G}
+    for values in (run.t, run.current, *histories.values()):
+        values.setflags(write=False)  # a result is what the run gave
     return SeismicResult(
         record=motion.name,
         mode=mode,
         t=run.t,
-        histories={"displacement_mm": 1000 * run.displacement, "acceleration_g": run.acceleration / G},
+        histories=histories,
         current_a=run.current,
         metrics=frame,
         sources=sources,
         slip_fraction=run.slip_fraction,
     )
+
+
+def _controller(motion, law, ceiling_a, window_s, delay_s, device, given, sources):
+    """The semi-active controller of the run, each setting refused as the command line refuses it."""
+    defaults = StftController()
+    hop = defaults.hop_s
+    model_dt = motion.dt * simulation.Similitude().time_scale
+    duration = model_dt * (motion.acceleration_g.size - 1)
+    window = defaults.window_s if window_s is None else window_s
+    delay = defaults.delay_s if delay_s is None else delay_s
+    for name, value in (("window_s", window), ("delay_s", delay), ("ceiling_a", ceiling_a)):
+        if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+            raise InputError(f"{name} = {value!r}: a number")
+    if not hop <= window <= duration:
+        raise InputError(f"window_s = {window!r}: allowed [{hop:g}, {duration:g}] s (one controller hop to the record)")
+    if not 0 <= delay <= duration:
+        raise InputError(f"delay_s = {delay!r}: allowed [0, {duration:g}] s (up to the record's length)")
+    if 0 < delay < hop:
+        raise InputError(f"delay_s = {delay!r}: shorter than one controller hop ({hop:g} s), it would round to 0")
+    if not 0 < ceiling_a <= 3:
+        raise InputError(f"ceiling_a = {ceiling_a!r}: allowed (0, 3] A")
+    settings = {"window_s": float(window), "delay_s": float(delay)}
+    controller, _ = controller_for_law(law, ceiling_a, device.p, **settings)
+    controller.check_record(model_dt, motion.acceleration_g.size, motion.name)
+    sources.update(
+        {
+            "law": f"{law}{'' if given['law'] else ' (the default)'}",
+            "ceiling_a": f"{ceiling_a:g}{'' if given['ceiling_a'] else ' (the default)'}",
+            **{k: f"{v:g}{'' if given[k] else ' (the default)'}" for k, v in settings.items()},
+        }
+    )
+    return controller

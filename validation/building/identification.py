@@ -51,7 +51,8 @@ def building_vector(stiffness, damping, device_overrides=None, m_f=None, h_f=Non
     nominal = {r["name"]: r["value"] for r in table.BUILDING_PARAMETER_TABLE}
     k = _per_storey("stiffness", stiffness, allow_zero=False)
     c = _per_storey("damping", damping, allow_zero=True)
-    values = {"m_f": m_f or nominal["m_f"], "h_f": h_f or nominal["h_f"]}
+    # None is "the paper's"; a 0 given is refused below, never taken for the paper's value.
+    values = {"m_f": nominal["m_f"] if m_f is None else m_f, "h_f": nominal["h_f"] if h_f is None else h_f}
     values.update({f"k_{i + 1}": k[i] for i in range(FLOORS)})
     values.update({f"c_{i + 1}": c[i] for i in range(FLOORS)})
     for name in ("m_f", "h_f"):
@@ -177,7 +178,7 @@ def _reach(shares, zeta_1) -> str:
 
 def identify(target_hz: float | None = None, zeta_1: float = ASSUMED_ZETA_1, device_overrides=None) -> dict:
     """The nominal building: uniform storeys, first mode at ``target_hz`` (default Eq. 24 at 1.8 A)."""
-    return design(target_hz or eq24.frequency(DESIGN_CURRENT_A), zeta_1, 1.0, device_overrides)
+    return design(eq24.frequency(DESIGN_CURRENT_A) if target_hz is None else target_hz, zeta_1, 1.0, device_overrides)
 
 
 def vector_of(design_result: dict, device_overrides=None) -> np.ndarray:

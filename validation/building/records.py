@@ -39,7 +39,19 @@ class RecordFormatError(InputError):
 
 @dataclass(frozen=True)
 class Record:
-    """A uniformly sampled ground acceleration; ``acceleration_g`` in g, ``dt`` in s."""
+    """A uniformly sampled ground acceleration.
+
+    Attributes
+    ----------
+    name, description : str
+        A short name and what the record is (event, station, component).
+    path : Path
+        The file it was read from.
+    dt : float
+        The sample spacing [s].
+    acceleration_g : ndarray
+        The ground acceleration [g], one value per sample.
+    """
 
     name: str
     description: str

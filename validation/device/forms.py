@@ -50,6 +50,29 @@ JENKIN_EXPONENT = 200.0
 
 @dataclass(frozen=True)
 class DeviceForm:
+    """The damper-spring element's law and its constants (the paper's Jenkin element unless told otherwise).
+
+    Attributes
+    ----------
+    name : str
+        One of ``FORMS``: ``published`` (the Jenkin element with the Eq. 1-5 yield torque), ``torque_scale``,
+        ``compliance``, ``bouc_wen``, ``torque_scale_compliance``, ``backlash``, ``rate_dependent`` and their
+        combinations.
+    kappa : float
+        Yield-torque scale on Eq. 5 [-], > 0.
+    torque_offset_nm : float
+        T_0, a current-independent yield torque at the pendulum [N m], >= 0.
+    carrier_stiffness_nm_per_rad : float
+        k_c, the pre-yield stiffness at the carrier [N m/rad], > 0 (infinite: rigid).
+    exponent : float
+        n_BW of the Bouc-Wen element [-], > 0 (infinite: the Jenkin slider).
+    gap_rad : float
+        b, the half-width of the gear play referred to the pendulum [rad], >= 0.
+    creep_damping_nms, creep_damping_nms_per_a : float
+        c_a + c_b I, the pre-yield dashpot in parallel with the slider [N m s/rad] and its growth with current
+        [N m s/(rad A)] (c_a infinite: none).
+    """
+
     name: str = "published"
     kappa: float = 1.0  # yield-torque scale on Eq. 5 [-]
     torque_offset_nm: float = 0.0  # T_0, current-independent yield torque at the pendulum [N*m]
