@@ -272,9 +272,9 @@ OUT/chosen.toml on the same record (--out FILE.csv keeps each floor table at ful
 def _seismic(args) -> int:
     from mrptmd.seismic_command import floor_table_path, no_tmd_device, record_file, write_floor_table
     from mrptmd.validation.building import identification, simulation
-    from mrptmd.validation.building.controllers import StftController, controller_for_law
+    from mrptmd.validation.building.controllers import StftController
     from mrptmd.validation.building.records import RECORDS, find_records, load_record, needs_records
-    from mrptmd.validation.parameters import parameter_values, parameter_vector
+    from mrptmd.validation.parameters import parameter_values
     from mrptmd.validation.studies.parameter_files import LAW_DEFAULTS, LAW_KEYS, load_settings
 
     if args.mode not in SEISMIC_MODES:
@@ -300,7 +300,7 @@ def _seismic(args) -> int:
     settings = load_settings(args.params) if args.params else empty
     device = {**settings["device"], **dict(args.set or [])}  # the command line wins over the file
     parameter_values(device)
-    held, reference_line = no_tmd_device(args.no_tmd_device, args.mode, device, dict(args.set or []), args.params)
+    _, reference_line = no_tmd_device(args.no_tmd_device, args.mode, device, dict(args.set or []), args.params)
     table_path = floor_table_path(args.out) if args.out else None
     similitude_file = settings["similitude"]
     # The law and its ceiling choose the controller's class; the rest are the STFT's settings, whichever class.
@@ -364,12 +364,9 @@ def _seismic(args) -> int:
                 for line in str(err).splitlines()
             ]
             raise InputError("\n".join(lines)) from None
+        # The device's law is mapped (by the API's run) for the device this run simulates: the file's [device] with
+        # --set on top.
         law, ceiling_a = (law_file.get(key, LAW_DEFAULTS[key]) for key in LAW_KEYS)
-        # The device's law is mapped for the device this run simulates: the file's [device] with --set on top.
-        controller, law_map = controller_for_law(
-            law, ceiling_a, parameter_vector(device), **{**controller_file, "window_s": window, "delay_s": delay}
-        )
-        law_line = _law_line(law, ceiling_a, law_map, controller, f" (from {args.params})" if "law" in law_file else "")
     identified = identification.identify(device_overrides=device)
     storeys = settings["building"]
     floors = range(1, identification.FLOORS + 1)
@@ -390,15 +387,48 @@ def _seismic(args) -> int:
     )
     if replaced:
         building += f"; with {', '.join(replaced)} instead"
-    p = identification.building_vector(stiffness, damping, held, m_f=storeys.get("m_f"), h_f=storeys.get("h_f"))
-    similitude = simulation.Similitude(time_scale, acceleration_scale, amplitude)
-    run = simulation.simulate(record, args.mode, p, similitude, controller, current_a=args.current)
-    metrics = simulation.floor_metrics(run)
+    # The run itself is the Python API's: the command line has resolved and checked each setting above.
+    from mrptmd.validation import api
+
+    run_building = api.Building(
+        stiffness,
+        damping,
+        floor_mass_kg=storeys.get("m_f"),
+        storey_height_m=storeys.get("h_f"),
+        amplitude_factor=amplitude,
+        device=api.Device(device),
+        source=building,
+    )
+    controller_settings = (
+        {
+            "law": law,
+            "ceiling_a": ceiling_a,
+            "window_s": window,
+            "delay_s": delay,
+            "controller_settings": controller_file,
+        }
+        if controlled
+        else {}
+    )
+    result = api.seismic(
+        record,
+        args.mode,
+        run_building,
+        current_a=args.current,
+        no_tmd_device=args.no_tmd_device,
+        time_scale=time_scale,
+        acceleration_scale=acceleration_scale,
+        **controller_settings,
+    )
+    metrics = {
+        name: result.metrics[name].to_numpy() for name in ("peak_disp_mm", "rms_disp_mm", "peak_acc_g", "rms_acc_g")
+    }
     print(building)
     if reference_line:
         print(reference_line)
     if controlled:
-        print(law_line)
+        given = f" (from {args.params})" if "law" in law_file else ""
+        print(_law_line(law, ceiling_a, result.law_map, result.controller, given))
     print(f"{record.description}, mode {args.mode}: floor, peak/RMS displacement [mm], peak/RMS acceleration [g]")
     for floor in range(5):
         print(

@@ -177,6 +177,10 @@ class SeismicResult:
         Each setting the run used and where it came from (the default, a parameter file, an argument).
     slip_fraction : float
         The share of the record's steps in which the damper slipped.
+    controller : StftController or None
+        The semi-active controller the run used (None in the other modes).
+    law_map : DataFrame or None
+        The resonance map a device's own current law was fitted from (``device_10mm``, ``amplitude_aware``).
     """
 
     record: str
@@ -187,6 +191,8 @@ class SeismicResult:
     metrics: pd.DataFrame
     sources: dict = field(default_factory=dict)
     slip_fraction: float = 0.0
+    controller: object | None = None
+    law_map: pd.DataFrame | None = None
 
     def to_frame(self) -> pd.DataFrame:
         """The floor metrics (one row per floor)."""

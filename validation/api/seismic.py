@@ -3,6 +3,7 @@ command line has, and each setting's source said."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from os import PathLike
 from pathlib import Path
 
@@ -121,6 +122,9 @@ def seismic(
     delay_s: float | None = None,
     current_a: float | None = None,
     no_tmd_device: str | None = None,
+    controller_settings: Mapping | None = None,
+    time_scale: float | None = None,
+    acceleration_scale: float | None = None,
     records: str | PathLike | None = None,
 ) -> SeismicResult:
     """One record through the building in one mode.
@@ -146,6 +150,11 @@ def seismic(
     no_tmd_device : {"paper", "own"}, optional
         ``no_tmd`` only: hold the paper's device rigid (the default: the no-TMD building of Tables 1-4 and of every
         design ratio) or this run's own.
+    controller_settings : mapping, optional
+        The semi-active controller's other settings (``StftController``'s fields: ``hop_s``, ``band_hz``, ...).
+    time_scale, acceleration_scale : float, optional
+        The similitude's factors on the record's time and acceleration (default the paper's 1:4 scale: time / 2,
+        acceleration x 1).
     records : path, optional
         The folder of the published records.
 
@@ -157,6 +166,7 @@ def seismic(
         raise InputError(f"mode = {mode!r}: one of {', '.join(MODES)}")
     given = {"law": law != "eq24", "ceiling_a": ceiling_a != 3.0, "window_s": window_s is not None}
     given["delay_s"] = delay_s is not None
+    given["controller_settings"] = bool(controller_settings)
     if mode != "semi_active" and any(given.values()):
         named = ", ".join(name for name, was in given.items() if was)
         raise InputError(f"{named}: controller settings apply to mode 'semi_active' only (mode {mode!r} runs none)")
@@ -196,12 +206,29 @@ def seismic(
                 )
             held = Device()
         sources["held rigid"] = "the paper's device" if held == Device() else "this run's device"
-    controller = None
+    defaults = simulation.Similitude()
+    similitude = simulation.Similitude(
+        defaults.time_scale if time_scale is None else time_scale,
+        defaults.acceleration_scale if acceleration_scale is None else acceleration_scale,
+        building.amplitude_factor,
+    )
+    similitude.scaled(motion)  # each factor refused by name here, before a controller is mapped
+    controller, law_map = None, None
     if mode == "semi_active":
-        controller = _controller(motion, law, ceiling_a, window_s, delay_s, device, given, sources)
+        controller, law_map = _controller(
+            motion,
+            similitude,
+            law,
+            ceiling_a,
+            window_s,
+            delay_s,
+            dict(controller_settings or {}),
+            device,
+            given,
+            sources,
+        )
     if current_a is not None:
         sources["current_a"] = f"{current_a:g}"
-    similitude = simulation.Similitude(amplitude_factor=building.amplitude_factor)
     run = simulation.simulate(
         motion, mode, building.vector(held), similitude, controller or StftController(), current_a, device=device.form
     )
@@ -220,14 +247,17 @@ def seismic(
         metrics=frame,
         sources=sources,
         slip_fraction=run.slip_fraction,
+        controller=controller,
+        law_map=law_map,
     )
 
 
-def _controller(motion, law, ceiling_a, window_s, delay_s, device, given, sources):
-    """The semi-active controller of the run, each setting refused as the command line refuses it."""
-    defaults = StftController()
+def _controller(motion, similitude, law, ceiling_a, window_s, delay_s, settings, device, given, sources):
+    """(the semi-active controller of the run, the map its law was fitted from or None), each setting refused as
+    the command line refuses it."""
+    defaults = StftController(**settings)
     hop = defaults.hop_s
-    model_dt = motion.dt * simulation.Similitude().time_scale
+    model_dt = motion.dt * similitude.time_scale
     duration = model_dt * (motion.acceleration_g.size - 1)
     window = defaults.window_s if window_s is None else window_s
     delay = defaults.delay_s if delay_s is None else delay_s
@@ -242,14 +272,15 @@ def _controller(motion, law, ceiling_a, window_s, delay_s, device, given, source
         raise InputError(f"delay_s = {delay!r}: shorter than one controller hop ({hop:g} s), it would round to 0")
     if not 0 < ceiling_a <= 3:
         raise InputError(f"ceiling_a = {ceiling_a!r}: allowed (0, 3] A")
-    settings = {"window_s": float(window), "delay_s": float(delay)}
-    controller, _ = controller_for_law(law, ceiling_a, device.p, **settings)
-    controller.check_record(model_dt, motion.acceleration_g.size, motion.name)
+    timing = {"window_s": float(window), "delay_s": float(delay)}
+    StftController(**{**settings, **timing}).check_record(model_dt, motion.acceleration_g.size, f"record {motion.name}")
+    controller, law_map = controller_for_law(law, ceiling_a, device.p, **{**settings, **timing})
     sources.update(
         {
             "law": f"{law}{'' if given['law'] else ' (the default)'}",
             "ceiling_a": f"{ceiling_a:g}{'' if given['ceiling_a'] else ' (the default)'}",
-            **{k: f"{v:g}{'' if given[k] else ' (the default)'}" for k, v in settings.items()},
+            **{k: f"{v:g}{'' if given[k] else ' (the default)'}" for k, v in timing.items()},
+            **{k: repr(v) for k, v in settings.items()},
         }
     )
-    return controller
+    return controller, law_map
