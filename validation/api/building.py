@@ -51,6 +51,14 @@ class Building:
     def __post_init__(self):
         if not isinstance(self.device, Device):
             raise InputError(f"device = {self.device!r}: a mrptmd.Device")
+        # Every storey value checked as given (so that a message shows what was typed), then stored as five.
+        identification.building_vector(
+            self.stiffness_n_per_m,
+            self.damping_ns_per_m,
+            dict(self.device.overrides),
+            self.floor_mass_kg,
+            self.storey_height_m,
+        )
         for name in ("stiffness_n_per_m", "damping_ns_per_m"):
             values = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
             if values.size == 1:
@@ -63,7 +71,6 @@ class Building:
             or not (np.isfinite(factor) and 0 < factor <= 100)
         ):
             raise InputError(f"amplitude_factor = {self.amplitude_factor!r}: allowed (0, 100] (the shaker's gain)")
-        self.vector()  # every storey value checked here, by name
 
     @classmethod
     def identified(cls, target_hz: float | None = None, zeta_1: float = identification.ASSUMED_ZETA_1, device=None):
