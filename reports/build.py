@@ -125,8 +125,13 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
                 if form_facts["failed_fits"]
                 else "every fit converged"
             )
-            + f"), the lowest AICc is {best['model']}'s; it predicts "
-            f"the other {form_facts['predicted_numbers']} published numbers with an RMS log "
+            + (
+                f"), the lowest AICc is {best['model']}'s; it predicts "
+                if form_facts.get("chosen_by") == "aicc"
+                else f"), {best['model']} was chosen on its predictions (an earlier version's choice: rerun validate); "
+                "it predicts "
+            )
+            + f"the other {form_facts['predicted_numbers']} published numbers with an RMS log "
             f"error of {best['prediction_misfit']:.3f} (the published element: {published_misfit}), with "
             f"its 3 A resonance at {form_facts['resonance_amplitude_mm']:g} mm at {best['resonance_3A_hz']:.2f} Hz "
             f"(published {published['resonance_3A']:g} Hz)." + robustness_clause(results, "model_form")

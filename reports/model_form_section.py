@@ -108,6 +108,12 @@ def _verdict(summary: pd.DataFrame, facts: dict, published_range: str) -> str:
     best_predictor = summary.loc[summary["prediction_misfit"].idxmin()]
     keeps = summary["keeps_figure_6"].astype(bool)
     published = summary[summary["form"] == "published"]["prediction_misfit"].min()
+    if facts.get("chosen_by") != "aicc":  # results written before the choice moved onto the fitted numbers
+        return failures + (
+            f"These results chose {best['model']} by its prediction misfit ({best['prediction_misfit']:.3f}), on the "
+            "numbers it is judged on: an earlier version's choice. Run validate again for the model chosen on the "
+            "fitted numbers alone."
+        )
     text = failures + (
         f"Chosen on the {facts['fitted_numbers']} fitted numbers alone (the lowest AICc of the converged fits): "
         f"{best['model']}, AICc {best['aicc']:.1f}, calibration misfit {best['calibration_misfit']:.3f}. Judged on "

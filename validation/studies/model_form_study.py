@@ -451,6 +451,7 @@ def write_model_form_study(
         )
     facts = {
         "best_model": best,
+        "chosen_by": CHOSEN_BY,
         "held_zeta_1": HELD_ZETA_1,
         "zeta_1_range": list(ZETA_1_RANGE),
         "candidates": {c.name: c.description for c in CANDIDATES},
