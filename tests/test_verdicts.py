@@ -115,3 +115,35 @@ def test_the_model_form_row_shows_what_the_best_model_misses(tmp_path):
     pd.DataFrame(checks).to_csv(tmp_path / "checks.csv", index=False)
     missed = scorecard(tmp_path).set_index("area").loc["model forms", "what is missed"]
     assert "1 right in sign, size outside the tolerance" in missed and "2.67 Hz" in missed and "4.6 Hz" in missed
+
+
+@pytest.mark.parametrize("chosen_by", ["aicc", None])
+def test_the_model_form_verdict_says_how_its_model_was_chosen(chosen_by):
+    from mrptmd.reports.model_form_section import _verdict
+
+    columns = {"model": ["fits (zeta_1 held)", "predicts (zeta_1 held)"], "form": ["torque_scale", "published"]}
+    summary = pd.DataFrame(
+        {
+            **columns,
+            "converged": [True, True],
+            "aicc": [-150.0, -100.0],
+            "calibration_misfit": [0.12, 0.25],
+            "prediction_misfit": [0.8, 0.6],
+            "largest_prediction_error_pct": [200.0, 150.0],
+            "claims_held": ["1 of 7", "2 of 7"],
+            "device_constants": ["kappa = 0.1", "none"],
+            "keeps_figure_6": [False, True],
+            "resonance_0A_hz": [1.8, 2.2],
+            "resonance_3A_hz": [2.0, 4.7],
+            "fit": ["converged", "converged"],
+        }
+    )
+    best = "fits (zeta_1 held)" if chosen_by else "predicts (zeta_1 held)"
+    facts = {"best_model": best, "fitted_numbers": 40, "predicted_numbers": 80, "resonance_amplitude_mm": 10}
+    facts.update({"chosen_by": chosen_by} if chosen_by else {})
+    facts["search"] = {"evaluations": 600}
+    words = _verdict(summary, facts, "2.3 and 4.6 Hz")
+    if chosen_by:
+        assert "Chosen on the 40 fitted numbers alone" in words and "predicts (zeta_1 held)'s (0.600" in words
+    else:
+        assert "an earlier version's choice" in words and "Chosen on the 40" not in words
