@@ -136,3 +136,14 @@ def test_without_records_the_building_study_runs_on_synthetic_motions_marked_as_
     text = md.read_text()
     assert "ran on the project's seeded synthetic motions" in text and "Needs the records:" in text
     assert "Not run: the seismic study needs the earthquake records" not in text
+
+
+def test_a_newcomer_s_run_says_what_its_counts_are_of_and_how_to_get_the_records(quick_validate):
+    code, output = quick_validate["complete"].result(timeout=300)
+    assert code == 0, output[-2000:]
+    facts = json.loads((quick_validate["out"] / "results" / "facts.json").read_text())
+    internal = facts["checks_paper_internal"]
+    line = next(line for line in output.splitlines() if "device study:" in line)
+    assert f"{internal['passed']}/{internal['made']} the paper against itself" in line, line
+    skipped = next(line for line in output.splitlines() if "seismic study skipped" in line)
+    assert "`mrptmd records fetch` downloads them" in skipped, skipped

@@ -83,7 +83,7 @@ MIN_MOTION_G = 1e-6
 WHERE_RECORDS = (
     "point --records DIR (or the MRPTMD_RECORDS environment variable) at a folder holding elcentro_1940_ns.dat, "
     "mexico_sct_1985_ns_ew_v.txt and northridge_1994_newhall_360.AT2, or put them in ../shared/records beside the "
-    "project folder"
+    "project folder; `mrptmd records fetch` downloads them (each checked against its published SHA-256)"
 )
 # For validate, which runs without them: the study is skipped, the device sections are built.
 NO_RECORDS = f"seismic study skipped: it needs the earthquake records. {WHERE_RECORDS[0].upper()}{WHERE_RECORDS[1:]}."

@@ -304,7 +304,18 @@ def run_device_study(out_dir: Path, config: DeviceStudyConfig | None = None, log
     # Wall times vary from run to run: kept out of the CSVs, which are byte-identical for the same inputs.
     (out_dir / "timing.json").write_text(json.dumps(stage.times, indent=1))
     (out_dir / "facts.json").write_text(json.dumps(facts, indent=1, sort_keys=True))
-    log(f"device study: {facts['checks_passed']}/{facts['checks_total']} checks pass, {facts['wall_time_s']:.1f} s")
+    # What a count is of: some checks set the paper against itself, some a reading of it that the study rejects.
+    kinds = {"model_vs_paper": "ours against the paper", "paper_internal": "the paper against itself",
+             "rejected_reading": "a rejected reading of the paper"}  # fmt: skip
+    by_kind = "; ".join(
+        f"{facts[f'checks_{kind}']['passed']}/{facts[f'checks_{kind}']['made']} {words}"
+        for kind, words in kinds.items()
+        if facts[f"checks_{kind}"]["made"]
+    )
+    log(
+        f"device study: {facts['checks_passed']}/{facts['checks_total']} checks pass ({by_kind}), "
+        f"{facts['wall_time_s']:.1f} s; each check beside the paper in checks.csv and the report"
+    )
     return facts
 
 
