@@ -254,4 +254,6 @@ def test_the_bench_times_the_loop_beside_the_batch_on_one_and_two_threads(some_r
     ]
     assert list(frame["size"]) == [f"{cases.QUICK_BATCH_SIZES[0]} runs"] * 3
     assert (frame["max_error"] == 0.0).all() and (frame["runs_per_s"] > 0).all()
-    assert frame["ratio_vs_baseline"].iloc[0] == 1.0 and frame["ratio_vs_baseline"].notna().all()
+    # Each row's ratio is the first row's (the baseline's) median over its own: the table's arithmetic, row by row.
+    expected = frame["median_s"].iloc[0] / frame["median_s"]
+    assert np.allclose(frame["ratio_vs_baseline"], expected, rtol=1e-12) and (frame["median_s"] > 0).all()

@@ -3,6 +3,7 @@
 import itertools
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mrptmd.bench import harness
@@ -124,7 +125,9 @@ def test_the_design_bench_times_the_loop_beside_the_workers_and_closes_its_clust
     assert list(frame["implementation"]) == [loop, workers]
     assert list(frame["size"]) == ["2 candidates x 3 motions"] * 2
     assert (frame["max_error"] == 0.0).all() and (frame["evals_per_s"] > 0).all()
-    assert frame["ratio_vs_baseline"].iloc[0] == 1.0 and frame["ratio_vs_baseline"].notna().all()
+    # Each row's ratio is the first row's (the baseline's) median over its own: the table's arithmetic, row by row.
+    expected = frame["median_s"].iloc[0] / frame["median_s"]
+    assert np.allclose(frame["ratio_vs_baseline"], expected, rtol=1e-12) and (frame["median_s"] > 0).all()
     assert frame["startup_s"].iloc[1:].gt(0).all() and frame["warmup_s"].iloc[1:].gt(0).all()
     assert frame["fresh"].eq(cases.DESIGN_FRESH).all() and (frame["evaluate_s"] > 0).all()
     assert set(multiprocessing.active_children()) <= before  # every worker process ended
