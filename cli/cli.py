@@ -539,13 +539,35 @@ a time (OUT/.mrptmd.lock); SIGTERM stops a study as Ctrl-C does, keeping what fi
 """
 
 
+WORKERS_RANGE = (1, 256)
+
+
+def _check_cluster_options(args) -> None:
+    """The --workers/--scheduler pair of study and design, checked in one place (calibrate's spec says the same)."""
+    low, high = WORKERS_RANGE
+    if args.workers is not None and not low <= args.workers <= high:
+        raise InputError(f"--workers {args.workers}: allowed {low}-{high}")
+    if args.workers is not None and args.scheduler:
+        raise InputError(f"--workers {args.workers} with --scheduler: the scheduler's cluster has its own workers")
+
+
+def _cluster_client(args):
+    """The client of the scheduler at --scheduler, reached or refused before any output is touched, else None (the
+    run starts its own local cluster of --workers)."""
+    _check_cluster_options(args)
+    if not args.scheduler:
+        return None
+    from mrptmd.validation.ensemble.runner import connect
+
+    return connect(args.scheduler)
+
+
 def _study(args) -> int:
     from mrptmd.validation.ensemble.config import load_study
 
     config = load_study(args.config)
     out = Path(args.out) if args.out else Path("build") / "study" / Path(args.config).stem
-    if args.workers is not None and not 1 <= args.workers <= 256:
-        raise InputError(f"--workers {args.workers}: allowed 1-256")
+    _check_cluster_options(args)
     if args.max_tasks is not None and args.max_tasks < 1:
         raise InputError(f"--max-tasks {args.max_tasks}: allowed >= 1")
     if args.report:
@@ -557,11 +579,7 @@ def _study(args) -> int:
         with output_lock(out, "study --report"):  # not while a study is writing the results it would draw
             build_study_report(out, config.drift_threshold)
         return 0
-    client = None
-    if args.scheduler:  # reached (or refused) before the output folder is touched or any motion is written
-        from mrptmd.validation.ensemble.runner import connect
-
-        client = connect(args.scheduler)
+    client = _cluster_client(args)  # before the output folder is touched or any motion is written
     out = _output_folder(str(out))
     from mrptmd.locks import output_lock, terminate_as_interrupt
 
@@ -614,10 +632,7 @@ def _design(args) -> int:
     if args.generations is not None and not 1 <= args.generations <= MAX_GENERATIONS:
         raise InputError(f"--generations {args.generations}: allowed 1-{MAX_GENERATIONS}")
     config = load_design(args.config, generations=args.generations)  # the stopping rule checked against this cap
-    if args.workers is not None and not 1 <= args.workers <= 256:
-        raise InputError(f"--workers {args.workers}: allowed 1-256")
-    if args.workers is not None and args.scheduler:
-        raise InputError(f"--workers {args.workers} with --scheduler: the scheduler's cluster has its own workers")
+    _check_cluster_options(args)
     from mrptmd.validation.design.run import default_out
 
     out = Path(args.out) if args.out else default_out(config)
@@ -631,11 +646,7 @@ def _design(args) -> int:
         with output_lock(out, "design --report"):
             print(f"design: report {build_design_report(out)}")
         return 0
-    client = None
-    if args.scheduler:  # reached (or refused) before the output folder is touched
-        from mrptmd.validation.ensemble.runner import connect
-
-        client = connect(args.scheduler)
+    client = _cluster_client(args)  # before the output folder is touched
     out = _output_folder(str(out))
     from mrptmd.locks import Terminated, terminate_as_interrupt
     from mrptmd.validation.design.run import run_design

@@ -6,6 +6,7 @@ from __future__ import annotations
 import socket
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -62,3 +63,16 @@ def test_nothing_listening_is_refused_naming_the_address(monkeypatch):
         port = probe.getsockname()[1]
     with pytest.raises(InputError, match=rf"--scheduler tcp://127.0.0.1:{port}: cannot connect"):
         runner.connect(f"tcp://127.0.0.1:{port}")
+
+
+@pytest.mark.parametrize("command", ["study", "design"])
+def test_workers_beside_a_scheduler_are_refused_by_every_command_before_any_connection(command, tmp_path, capsys):
+    config = tmp_path / "c.toml"
+    if command == "study":
+        config.write_text('[study]\ncontrollers = ["passive_off"]\n[[families]]\nsite = "firm"\n')
+    else:
+        config.write_text((Path(__file__).resolve().parents[1] / "examples" / "design.toml").read_text())
+    argv = [command, "--config", str(config), "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"]
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    assert "--workers 2 with --scheduler: the scheduler's cluster has its own workers" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
