@@ -220,10 +220,14 @@ out, records, device_map = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3
 out.mkdir(parents=True)
 names = ("elcentro", "mexico")
 facts = run_seismic_study(out, records, log=lambda *_: None, calibration_evaluations=5, records=names)
-deadline = time.monotonic() + 240  # the controller study's law comes from the nominal device study's map
-while not device_map.exists() and time.monotonic() < deadline:
+# The controller study's law comes from the nominal device study's map. That study writes facts.json after every
+# other file, so its facts.json existing means the map is complete (no guess at how long a write takes).
+finished = device_map.parent / "facts.json"
+deadline = time.monotonic() + 240
+while not finished.exists() and time.monotonic() < deadline:
     time.sleep(0.2)
-time.sleep(0.5)  # the map is written whole by then (pandas writes it in one go)
+if not finished.exists():
+    raise SystemExit(f"the nominal device study did not finish within 240 s: no {finished}")
 shutil.copy(device_map, out / "amplitude_map.csv")
 loaded = {name: load_record(name, records) for name in names}
 write_controller_study(out, loaded, facts["calibrated_building"], (1.0,), 1.5, log=lambda *_: None)
