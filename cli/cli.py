@@ -649,11 +649,11 @@ def _design(args) -> int:
     client = _cluster_client(args)  # before the output folder is touched
     out = _output_folder(str(out))
     from mrptmd.locks import Terminated, terminate_as_interrupt
-    from mrptmd.validation.design.run import run_design
+    from mrptmd.validation.api import design
 
     try:
         with terminate_as_interrupt():
-            result = run_design(config, out, client=client, workers=args.workers, fresh=args.fresh)
+            result = design(config, out, client=client, workers=args.workers, fresh=args.fresh)
     except KeyboardInterrupt as err:  # one line: the store keeps every evaluation that finished
         how, code = ("terminated (SIGTERM)", 143) if isinstance(err, Terminated) else ("interrupted", 130)
         print(

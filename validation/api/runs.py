@@ -10,11 +10,12 @@ from mrptmd.validation.api.results import DesignResult
 
 
 def design(
-    config: str | PathLike,
+    config,
     out: str | PathLike | None = None,
     *,
     workers: int | None = None,
     scheduler: str | None = None,
+    client=None,
     generations: int | None = None,
     fresh: bool = False,
     in_process: bool = False,
@@ -26,13 +27,14 @@ def design(
 
     Parameters
     ----------
-    config : path
-        A design file (``examples/design.toml`` shows every table); each problem in it is reported at once.
+    config : path or DesignConfig
+        A design file (``examples/design.toml`` shows every table; each problem in it is reported at once), or one
+        already loaded.
     out : path, optional
         The folder to write (default ``build/design/<name>``).
-    workers, scheduler : optional
-        A local Dask cluster of ``workers`` processes (default: the machine's cores), or the address of a running
-        scheduler.
+    workers, scheduler, client : optional
+        A local Dask cluster of ``workers`` processes (default: the machine's cores), the address of a running
+        scheduler, or a Dask client of your own (left open).
     generations : int, optional
         A cap on the generations in place of the file's.
     fresh : bool, optional
@@ -49,24 +51,29 @@ def design(
     -------
     DesignResult
     """
-    from mrptmd.validation.design.config import load_design
+    from mrptmd.validation.design.config import DesignConfig, load_design
     from mrptmd.validation.design.run import run_design
 
-    loaded = load_design(config, generations=generations)
-    if in_process and (workers is not None or scheduler):
-        raise InputError("in_process = True runs no cluster: give it without workers and scheduler")
-    client = None
+    if isinstance(config, DesignConfig):
+        if generations is not None:
+            raise InputError("generations: a cap for a design file; a loaded DesignConfig has its own")
+        loaded = config
+    else:
+        loaded = load_design(config, generations=generations)
+    if in_process and (workers is not None or scheduler or client is not None):
+        raise InputError("in_process = True runs no cluster: give it without workers, scheduler and client")
+    own = None
     if in_process:
         from distributed import Client, LocalCluster
 
-        client = Client(LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None))
+        own = client = Client(LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None))
     try:
         found = run_design(
             loaded, out, client=client, scheduler=scheduler, workers=workers, fresh=fresh, log=log, progress=progress
         )
     finally:
-        if client is not None:
-            cluster = client.cluster
-            client.close()
+        if own is not None:
+            cluster = own.cluster
+            own.close()
             cluster.close()
     return DesignResult.read(found.out)
