@@ -103,19 +103,25 @@ class Building:
         )
 
     @classmethod
-    def calibrated(cls, results="build/results"):
+    def calibrated(cls, results=None):
         """The building the validation run calibrated to El Centro passive-off, with its shaker gain (the paper's
         device on the roof).
 
         Parameters
         ----------
         results : path, optional
-            A validation run's results folder (``seismic_facts.json`` in it); default ``build/results``.
+            A validation run's results folder (``seismic_facts.json`` in it); default the project's
+            ``build/results`` (the checkout found from the working folder or ``MRPTMD_PROJECT``).
 
         Returns
         -------
         Building
         """
+        if results is None:
+            from mrptmd.paths import project_folder
+
+            project = project_folder()
+            results = (project or Path.cwd()) / "build" / "results"
         path = Path(results) / "seismic_facts.json"
         if not path.is_file():
             raise InputError(f"{path}: not found; run `make validate` (or mrptmd validate --out {results}) first")
