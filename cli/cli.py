@@ -69,17 +69,11 @@ verdict) and build/report/index.html (self-contained) and report.md.
 
 
 def _output_folder(text: str, option: str = "--out") -> Path:
-    """The output folder, created and probed for writing before any work starts."""
-    path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise InputError(f"{option} {text}: is a file; give a folder for the output")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=path):
-            pass
-    except OSError as err:
-        raise InputError(f"{option} {text}: cannot write there ({err.strerror or err})") from None
-    return path
+    """The output folder, created and probed for writing before any work starts (the API's check, named as the
+    option was typed)."""
+    from mrptmd.validation.api.calibration import writable_folder
+
+    return writable_folder(text, lambda _name, value=None: f"{option} {value}")
 
 
 def _device_overrides(args) -> dict[str, float]:
