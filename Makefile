@@ -9,7 +9,7 @@ INSTALLED := $(VENV)/.installed
 # (So setuptools' banner on every strict install, 'Editable installation... do not remove this directory', is
 # silenced: the rule below installs again when it is removed.)
 MODULES := $(VENV)/.modules
-MODULE_FILES := $(sort $(wildcard cli/*.py derivation/*.py generated/*.py validation/*.py validation/*/*.py \
+MODULE_FILES := $(sort $(wildcard cli/*.py cli/commands/*.py base/*.py derivation/*.py generated/*.py validation/*.py validation/*/*.py \
 	validation/*/data/*.csv reports/*.py bench/*.py))
 $(shell mkdir -p $(VENV) && echo '$(MODULE_FILES)' | cmp -s - $(MODULES) || echo '$(MODULE_FILES)' > $(MODULES))
 LINK_TREE := $(wildcard build/__editable__.mrptmd-*)

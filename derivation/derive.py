@@ -8,14 +8,14 @@ import time
 from functools import cache
 from pathlib import Path
 
-from mrptmd.paths import generated_folder
+from mrptmd.base.paths import generated_folder
 
 from .codegen import rendered_files, write_files
 from .model import all_modules
 
 
 def default_output_dir() -> Path:
-    """The ``generated/`` folder of the project checkout being worked in (``mrptmd.paths``)."""
+    """The ``generated/`` folder of the project checkout being worked in (``mrptmd.base.paths``)."""
     return generated_folder()
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import MissingInputError
+from mrptmd.base.errors import MissingInputError
 
 from . import figures
 from .document import Document

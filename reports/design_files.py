@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from mrptmd.errors import InputError, MissingInputError
+from mrptmd.base.errors import InputError, MissingInputError
 
 # The files a finished search leaves and the columns this report reads of each.
 FILES = {

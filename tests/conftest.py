@@ -170,8 +170,8 @@ def _quick_validate(folder: Path) -> dict:
     """`mrptmd validate --quick` without records, twice into one folder that holds an earlier run's seismic table:
     here, a run whose device study fails halfway; then the command itself, complete, in its own process. Returns
     what the first left and the second's job; its results and report serve the device-report tests too."""
+    from mrptmd.base.errors import DivergedError
     from mrptmd.cli import main
-    from mrptmd.errors import DivergedError
     from mrptmd.validation.studies import pipeline
 
     out = folder / "out"

@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 
 import mrptmd
+from mrptmd.base.errors import InputError
 from mrptmd.cli import main
-from mrptmd.errors import InputError
 from mrptmd.validation.device.sine import sine_response
 
 

@@ -182,12 +182,13 @@ def test_a_diverging_building_run_names_the_time_mode_and_state(some_records, bu
 
 
 def test_an_internal_error_exits_1_and_debug_shows_the_traceback(tmp_path, monkeypatch, capsys):
-    from mrptmd.validation.building import records
+    from mrptmd.validation.api import seismic_request
 
     def broken(*_args):
         raise KeyError("boom")
 
-    monkeypatch.setattr(records, "load_record", broken)  # the loader fails before it reads a file: no records needed
+    # The loader, where the run looks it up, fails before it reads a file: no records needed.
+    monkeypatch.setattr(seismic_request, "load_record", broken)
     arguments = ["seismic", "--record", "elcentro", "--records", str(tmp_path)]
     assert main(arguments) == 1
     assert "internal error (KeyError" in capsys.readouterr().err
@@ -218,14 +219,15 @@ def test_a_parameter_file_reports_every_problem_at_once(tmp_path, capsys):
 
 
 def test_validate_takes_the_device_and_names_the_settings_only_seismic_uses(tmp_path, capsys):
-    from mrptmd.cli import _device_overrides, build_parser
+    from mrptmd.cli import build_parser
+    from mrptmd.commands.options import device_overrides
 
     path = tmp_path / "mine.toml"
     path.write_text(
         '[device]\nm_p = 2.0\n[building]\nk_1 = 50000.0\nm_f = 4.5\n[controller]\nwindow_s = 2.0\nlaw = "device_10mm"\n'
         "hop_s = 0.05\n[similitude]\ntime_scale = 0.5\n"
     )
-    assert _device_overrides(build_parser().parse_args(["validate", "--params", str(path)])) == {"m_p": 2.0}
+    assert device_overrides(build_parser().parse_args(["validate", "--params", str(path)])) == {"m_p": 2.0}
     captured = capsys.readouterr()
     assert captured.err == "" and len(captured.out.splitlines()) == 1, captured
     unused = captured.out.split("not used: ")[1].split(" (")[0]
@@ -259,7 +261,8 @@ def test_a_bad_parameter_file_is_refused_before_any_work(tmp_path, capsys, monke
 
 
 def test_the_nominal_parameter_file_round_trips_and_set_overrides_it(tmp_path, capsys):
-    from mrptmd.cli import _device_overrides, build_parser
+    from mrptmd.cli import build_parser
+    from mrptmd.commands.options import device_overrides
     from mrptmd.generated import parameters as table
 
     assert main(["params", "--dump"]) == 0
@@ -267,7 +270,7 @@ def test_the_nominal_parameter_file_round_trips_and_set_overrides_it(tmp_path, c
     path.write_text(capsys.readouterr().out)
     assert main(["params", "--check", str(path)]) == 0
     args = build_parser().parse_args(["validate", "--params", str(path), "--set", "m_p=2.5"])
-    overrides = _device_overrides(args)
+    overrides = device_overrides(args)
     assert overrides["m_p"] == 2.5
     assert overrides["k_t"] == dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True))["k_t"]
     assert main(["params", "--check", str(tmp_path)]) == 2

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from mrptmd.errors import DivergedError, InputError
+from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.validation.building import batch, identification, simulation
 from mrptmd.validation.building.test_chain import IDEAL_CHAIN, TestChain

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building import calibration as building_calibration
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController

@@ -22,8 +22,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from mrptmd.base.errors import InputError
 from mrptmd.cli import main
-from mrptmd.errors import InputError
 from mrptmd.validation.design import evaluate, search
 from mrptmd.validation.design import run as design_run
 from mrptmd.validation.design.config import DesignConfigError, load_design, motion_sets

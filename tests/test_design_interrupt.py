@@ -40,7 +40,7 @@ def _wait_for(log: Path, text: str, process: subprocess.Popen) -> None:
     ],
 )
 def test_a_stopped_search_says_one_line_and_keeps_what_finished(tmp_path, how, code, word):
-    from mrptmd.locks import output_lock
+    from mrptmd.base.locks import output_lock
 
     out, log = tmp_path / "out", tmp_path / "design.log"
     argv = [sys.executable, "-m", "mrptmd", "design", "--config", str(ROOT / "examples" / "design.toml")]

@@ -20,8 +20,8 @@ import pandas as pd
 import pytest
 from report_links import page_problems
 
+from mrptmd.base.errors import InputError, MissingInputError
 from mrptmd.cli import main
-from mrptmd.errors import InputError, MissingInputError
 from mrptmd.reports import design_practice, design_report, design_response_figures
 from mrptmd.reports.design_figures import FIGURES, convergence_lines, seed_outcome, truthy
 from mrptmd.reports.design_files import read_design

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from mrptmd.base.errors import InputError
 from mrptmd.cli import main
-from mrptmd.errors import InputError
 from mrptmd.validation.design import gears
 from mrptmd.validation.design.config import load_design
 from mrptmd.validation.design.gears import PAPER_GEAR, allowed_gearboxes, allowed_gears, gearbox, refusal

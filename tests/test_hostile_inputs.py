@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from mrptmd.base.errors import InputError
 from mrptmd.cli import main
-from mrptmd.errors import InputError
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.records import MIN_DURATION_S, MIN_SAMPLES, Record, RecordFormatError, load_file
 

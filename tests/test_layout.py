@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from mrptmd.base.errors import DivergedError, InputError, MissingInputError
 from mrptmd.cli import main
-from mrptmd.errors import DivergedError, InputError, MissingInputError
 
 ROOT = Path(__file__).resolve().parents[1]
 ROOMS = {"api", "building", "design", "device", "ensemble", "numerics", "published", "studies"}
@@ -54,9 +54,9 @@ def test_the_check_above_finds_a_private_import_and_passes_a_public_or_own_one(t
     assert _private_imports(planted) == ["a_study.py: mrptmd.validation.studies.seismic_study._tables"]
 
 
-@pytest.mark.parametrize("package", ["validation", "derivation", "reports", "cli"])
+@pytest.mark.parametrize("package", ["validation", "derivation", "reports", "cli", "base"])
 def test_no_package_code_finds_its_folders_from_its_own_file(package):
-    """In an installed wheel ``__file__`` lies in site-packages: folders come from ``mrptmd.paths``."""
+    """In an installed wheel ``__file__`` lies in site-packages: folders come from ``mrptmd.base.paths``."""
     users = [p.name for p in (ROOT / package).rglob("*.py") if "__file__" in p.read_text()]
     assert users == []
 
@@ -82,7 +82,7 @@ def test_a_bug_of_ours_exits_1_and_bad_input_exits_2(monkeypatch, capsys):
 
 
 def test_a_validate_killed_mid_swap_loses_no_output_and_a_failed_swap_rolls_back(tmp_path, capsys):
-    from mrptmd.cli import _clear_leftovers, _swap_in
+    from mrptmd.commands.validate import clear_leftovers, swap_in
 
     out = tmp_path / "out"
     (out / "results").mkdir(parents=True)
@@ -90,12 +90,12 @@ def test_a_validate_killed_mid_swap_loses_no_output_and_a_failed_swap_rolls_back
     killed = out / ".staging-killed"  # killed between setting the old results aside and moving the new in
     killed.mkdir()
     (out / "results").rename(killed / "previous-results")
-    _clear_leftovers(out)
+    clear_leftovers(out)
     assert (out / "results" / "a.csv").read_text() == "old" and not killed.exists()
     assert "left by an earlier validate" in capsys.readouterr().err
     staging = out / ".staging-new"
     (staging / "results").mkdir(parents=True)
     (staging / "results" / "a.csv").write_text("new")  # no report: the second rename fails
     with pytest.raises(FileNotFoundError):
-        _swap_in(staging, out)
+        swap_in(staging, out)
     assert (out / "results" / "a.csv").read_text() == "old" and not (out / "report").exists()

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.device import amplitude_map, current_law, map_batch
 from mrptmd.validation.parameters import parameter_vector
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import device_forms
 from mrptmd.validation.building import simulation
 from mrptmd.validation.building.records import Record

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building import identification
 from mrptmd.validation.device import rig
 from mrptmd.validation.device.forms import DeviceForm

@@ -113,7 +113,7 @@ def test_a_velocity_limited_table_moves_at_v_tanh_v_over_v(limit_mm_s):
 
 
 def test_platform_limits_are_refused_outside_their_range_by_name():
-    from mrptmd.errors import InputError
+    from mrptmd.base.errors import InputError
 
     for name in ("table_stroke_mm", "table_velocity_mm_s"):
         with pytest.raises(InputError, match=name):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import scipy.stats
 
+from mrptmd.base.errors import InputError
 from mrptmd.cli import main
-from mrptmd.errors import InputError
 from mrptmd.validation.numerics import posterior
 
 

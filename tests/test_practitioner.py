@@ -18,7 +18,7 @@ import pandas as pd
 import pytest
 import scipy.linalg
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import mr_torque
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import StftController

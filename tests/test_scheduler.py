@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from mrptmd.base.errors import InputError
 from mrptmd.cli import main
-from mrptmd.errors import InputError
 from mrptmd.validation.ensemble import runner
 
 

@@ -21,9 +21,9 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from mrptmd.base.errors import InputError
+from mrptmd.base.locks import LOCK_NAME, FolderLockedError, Terminated, output_lock, terminate_as_interrupt
 from mrptmd.cli import main
-from mrptmd.errors import InputError
-from mrptmd.locks import LOCK_NAME, FolderLockedError, Terminated, output_lock, terminate_as_interrupt
 from mrptmd.validation.building.synthetic_motions import SITES, write_family
 from mrptmd.validation.ensemble import identity, runner
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
@@ -335,7 +335,7 @@ def test_the_latest_rows_of_a_task_win_when_reading(tmp_path):
 # -- one writer per folder --------------------------------------------------------------------------------------
 
 HOLDER = (
-    "import sys, time; from mrptmd.locks import output_lock\n"
+    "import sys, time; from mrptmd.base.locks import output_lock\n"
     "with output_lock(sys.argv[1], 'a test holding the lock'):\n"
     "    print('locked', flush=True); time.sleep(60)\n"
 )

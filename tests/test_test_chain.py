@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.records import G, Record

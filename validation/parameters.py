@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mrptmd.errors import InputError, MissingInputError, read_input
+from mrptmd.base.errors import InputError, MissingInputError, read_input
 from mrptmd.generated import parameters as table
 
 _BY_NAME = {row["name"]: row for row in table.PARAMETER_TABLE}

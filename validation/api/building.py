@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.api.device import Device
 from mrptmd.validation.building import identification
 
@@ -118,7 +118,7 @@ class Building:
         Building
         """
         if results is None:
-            from mrptmd.paths import project_folder
+            from mrptmd.base.paths import project_folder
 
             project = project_folder()
             results = (project or Path.cwd()) / "build" / "results"

@@ -8,7 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.api.results import PosteriorResult
 
 FAMILIES = ("mechanisms", "model_forms")
@@ -155,7 +155,7 @@ class CalibrationSpec:
 
 def default_results() -> str | None:
     """The project's validate results, when a mechanism study is in them: a chain starts around its fit."""
-    from mrptmd.paths import project_folder
+    from mrptmd.base.paths import project_folder
 
     folder = project_folder()
     results = folder / "build" / "results" if folder else None
@@ -181,7 +181,7 @@ def run_calibration(
 ) -> PosteriorResult:
     """``spec`` checked, its records read, then the posterior into ``out`` (locked against a second writer; SIGTERM
     stops it as Ctrl-C does). ``records_said``: told the records folder found, before any work."""
-    from mrptmd.locks import output_lock, terminate_as_interrupt
+    from mrptmd.base.locks import output_lock, terminate_as_interrupt
     from mrptmd.validation.building.records import RECORDS, find_records, load_record, needs_records
     from mrptmd.validation.studies import posterior_study
 

@@ -9,7 +9,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.api.results import FrequencyResponse, ResonanceMap
 from mrptmd.validation.device import rig
 from mrptmd.validation.device.amplitude_map import resonance_map

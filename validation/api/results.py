@@ -18,7 +18,7 @@ FLOOR_QUANTITIES = {  # name: (label, unit)
 
 def _choice(name: str, value, allowed) -> None:
     if value not in allowed:
-        from mrptmd.errors import InputError
+        from mrptmd.base.errors import InputError
 
         raise InputError(f"{name} = {value!r}: one of {', '.join(map(repr, allowed))}")
 
@@ -228,7 +228,7 @@ class SeismicResult:
         if not floors or any(
             isinstance(f, bool) or not isinstance(f, int | np.integer) or not 1 <= f <= count for f in floors
         ):
-            from mrptmd.errors import InputError
+            from mrptmd.base.errors import InputError
 
             raise InputError(f"floors = {floors!r}: floors 1-{count} (1 the lowest)")
         ax = _axes(ax)
@@ -276,7 +276,7 @@ class DesignResult:
         import json
         from pathlib import Path
 
-        from mrptmd.errors import InputError
+        from mrptmd.base.errors import InputError
 
         out = Path(out)
         files = [out / "design_facts.json", out / "pareto.csv"]
@@ -359,7 +359,7 @@ class PosteriorResult:
         import json
         from pathlib import Path
 
-        from mrptmd.errors import InputError
+        from mrptmd.base.errors import InputError
 
         out = Path(out)
         facts_path = out / "posterior_facts.json"

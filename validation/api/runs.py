@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from os import PathLike
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.api.results import DesignResult
 
 

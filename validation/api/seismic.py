@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.api.building import Building
 from mrptmd.validation.api.device import Device
 from mrptmd.validation.api.results import SeismicResult

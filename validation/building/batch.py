@@ -26,7 +26,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from mrptmd.errors import DivergedError, InputError
+from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.validation.building import simulation
 from mrptmd.validation.building.identification import DESIGN_CURRENT_A

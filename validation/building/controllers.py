@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.parameters import is_number, shown
 from mrptmd.validation.published import eq24
 

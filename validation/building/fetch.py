@@ -22,7 +22,7 @@ from urllib.parse import urlsplit
 
 import pooch
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building.records import RECORDS, RecordSpec
 
 # A connection that cannot be opened, or that sends nothing, within this many seconds is a failed download (not a

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import parameters as table
 from mrptmd.validation.parameters import parameter_vector

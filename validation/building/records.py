@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mrptmd.errors import InputError, MissingInputError, read_input
+from mrptmd.base.errors import InputError, MissingInputError, read_input
 
 G = 9.80665  # m/s^2 per g
 
@@ -319,7 +319,7 @@ def find_records(explicit: str | os.PathLike | None = None) -> tuple[Path | None
     $MRPTMD_RECORDS, else ``../shared/records`` beside the project folder when that folder exists, else the
     project's ``build/records`` (where ``mrptmd records fetch`` writes without a ../shared); (None, why) without
     one. MRPTMD_RECORDS set to the empty string turns the fallbacks off (no records, on purpose)."""
-    from mrptmd.paths import project_folder
+    from mrptmd.base.paths import project_folder
 
     if explicit:
         chosen, source = explicit, "--records"

@@ -30,7 +30,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from mrptmd.errors import DivergedError, InputError
+from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import mr_torque
 from mrptmd.validation.building.controllers import StftController

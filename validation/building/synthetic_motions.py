@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building.records import DT_RANGE_S, MAX_ABS_ACCELERATION_G, MIN_DURATION_S, MIN_SAMPLES
 from mrptmd.validation.parameters import is_number
 

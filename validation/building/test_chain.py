@@ -63,7 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building import identification
 
 # name -> (low, high, unit, why): the physical range of each fitted constant (model time, i.e. the lab's clock).

@@ -81,7 +81,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from mrptmd.errors import InputError, read_input
+from mrptmd.base.errors import InputError, read_input
 from mrptmd.generated import parameters as table
 from mrptmd.validation.building import identification
 from mrptmd.validation.building.controllers import StftController

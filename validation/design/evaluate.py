@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, LawController, StftController
 from mrptmd.validation.building.records import load_file

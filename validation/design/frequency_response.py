@@ -32,7 +32,7 @@ import control as ct
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import parameters as table
 from mrptmd.validation.building import identification

@@ -68,7 +68,7 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.parameters import is_number, parameter_values
 
 GEAR_LIMITS = {"sun": (9, 21), "ring": (30, 63)}  # teeth: the paper's 9 and 41 inside; a ring within the frame

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 
 # name -> (description, unit); ratios are over the no-TMD building's response to the same motion.
 QUANTITIES = {

@@ -42,8 +42,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import InputError
-from mrptmd.locks import output_lock
+from mrptmd.base.errors import InputError
+from mrptmd.base.locks import output_lock
 from mrptmd.validation.design import comparators, evaluate, outputs
 from mrptmd.validation.design.config import DesignConfig, motion_sets
 from mrptmd.validation.design.evaluate import RecordMotion

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.design.evaluate import Evaluation
 from mrptmd.validation.ensemble.identity import code_version
 

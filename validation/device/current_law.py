@@ -30,7 +30,7 @@ import pandas as pd
 import scipy.sparse as sparse
 from scipy.interpolate import PchipInterpolator
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.numerics.compiled import Buffered
 from mrptmd.validation.published import eq24
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import device_forms, mr_torque
 
 FORMS = (

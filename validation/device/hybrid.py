@@ -48,7 +48,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from mrptmd.errors import DivergedError, InputError
+from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import device_forms, device_rigid, device_slip, device_stick, mr_torque
 from mrptmd.validation.parameters import check_current, parameter_vector
 

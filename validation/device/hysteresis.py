@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import device_forms
 
 SUBSTEPS = 8

@@ -14,7 +14,7 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import device_slip, device_stick, mr_torque
 from mrptmd.validation.device.jenkin import describing_function
 

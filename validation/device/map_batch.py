@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.device.amplitude_map import MAP_COLUMNS, pendulum_angle
 from mrptmd.validation.device.forms import N_DEVICE, PUBLISHED, DeviceForm
 from mrptmd.validation.device.resonance import coarse_frequencies, fine_frequencies

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrptmd.errors import DivergedError, InputError
+from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import device_slip, device_stick, mr_torque
 from mrptmd.validation.parameters import check_current, parameter_vector
 

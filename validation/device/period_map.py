@@ -30,7 +30,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import device_rigid, device_slip, mr_torque
 from mrptmd.validation.device import hysteresis
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.generated import parameters as table
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_vector

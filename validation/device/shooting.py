@@ -22,7 +22,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from mrptmd.errors import DivergedError, InputError
+from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import device_rigid
 from mrptmd.validation.device import period_map
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm

@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.device import hybrid, shooting
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
 from mrptmd.validation.device.march import SineBatchResult, check_runs, simulate_sine_batch

@@ -37,7 +37,7 @@ from collections import Counter
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from mrptmd.errors import InputError, read_input
+from mrptmd.base.errors import InputError, read_input
 from mrptmd.validation.building import synthetic_motions
 from mrptmd.validation.building.records import record_files
 from mrptmd.validation.building.synthetic_motions import SITES, SyntheticMotion

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from mrptmd.errors import InputError, MissingInputError
+from mrptmd.base.errors import InputError, MissingInputError
 
 
 def parts(results: Path) -> list[Path]:

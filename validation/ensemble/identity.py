@@ -26,7 +26,7 @@ import json
 from functools import lru_cache
 from pathlib import Path
 
-from mrptmd.errors import InputError, read_input
+from mrptmd.base.errors import InputError, read_input
 
 IDENTITY_NAME = "study_identity.json"
 IDENTITY_VERSION = 1

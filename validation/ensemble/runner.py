@@ -8,7 +8,7 @@ re-run reads the task ids already in the dataset and submits only the others, so
 where it stopped; a re-run with a config (records, code) of another identity is refused, unless ``fresh`` empties
 the folder first. A failed task is a row with status 'failed' and its reason, and is not retried unless
 ``retry_failed``; a retried task's new rows replace its old ones. One run at a time writes into a folder
-(``mrptmd.locks``): a second is refused at once.
+(``mrptmd.base.locks``): a second is refused at once.
 
 Executed on ``dask.distributed``: a ``LocalCluster`` with one single-threaded worker process per core unless an
 existing scheduler's address (or a client) is given. The compiled building core is built once on the client
@@ -27,8 +27,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from mrptmd.errors import InputError
-from mrptmd.locks import output_lock
+from mrptmd.base.errors import InputError
+from mrptmd.base.locks import output_lock
 from mrptmd.validation.building import simulation
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import Ahead, StudyConfig, Task, motion_files, parse_controller, tasks

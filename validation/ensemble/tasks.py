@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
 from mrptmd.validation.building.records import load_file

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import scipy.optimize
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 
 LAST_ITERATIONS = 3  # the cost change is reported over this many accepted iterations
 # Two starts reach the same optimum when both converged and their costs differ by less than this share of the best

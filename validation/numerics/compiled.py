@@ -40,7 +40,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from mrptmd.paths import compiled_cache
+from mrptmd.base.paths import compiled_cache
 
 # -O2 is where gcc stops paying off for CasADi's straight-line code; -O3 compiles slower for nothing here.
 CFLAGS = ("-O2", "-fPIC", "-shared")
@@ -77,7 +77,7 @@ def _unusable(folder: Path) -> str | None:
 
 
 def cache_dir() -> Path | None:
-    """Where compiled libraries live (``mrptmd.paths.compiled_cache``), else a temporary folder if that is
+    """Where compiled libraries live (``mrptmd.base.paths.compiled_cache``), else a temporary folder if that is
     unusable (one notice), else None (the virtual machine, one notice)."""
     folder = compiled_cache()
     problem = _unusable(folder)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.special
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 
 # A discrepancy scale on log-ratios: 1 % (below any cell's transcription) to a factor of e (a model off by 170 %).
 SIGMA_BOUNDS = (0.01, 1.0)

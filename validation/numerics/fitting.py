@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import scipy.stats
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 
 BAND = 0.90  # the central share of the prediction bands
 CHAIN_GROUP = "mcmc"  # emcee's group in the chain file

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 
 CHECK_COLUMNS = (
     "id",

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import scipy.optimize
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
 from mrptmd.validation.device import current_law

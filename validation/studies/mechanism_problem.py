@@ -27,7 +27,7 @@ from functools import lru_cache
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building import batch, calibration, identification, simulation, test_chain
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.test_chain import IDEAL_CHAIN, TestChain

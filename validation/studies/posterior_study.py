@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 from mrptmd.validation.building import calibration as building_calibration
 from mrptmd.validation.building import simulation
 from mrptmd.validation.building.controllers import StftController

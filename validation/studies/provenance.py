@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mrptmd.paths import project_folder
+from mrptmd.base.paths import project_folder
 from mrptmd.validation.numerics.compiled import compiler
 
 PACKAGES = ("sympy", "casadi", "control", "numpy", "pandas", "scipy", "matplotlib")

@@ -33,7 +33,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 
 LOCK_NAME = ".mrptmd.lock"
 _HELD: dict[str, list] = {}  # folder -> [thread, depth]: the locks this process holds, re-entered by their thread

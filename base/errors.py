@@ -7,6 +7,7 @@ input and exit status 2; every other exception is a bug of ours and exits 1.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 
@@ -33,3 +34,13 @@ def read_input(path: Path, what: str, binary: bool = False) -> str | bytes:
         raise InputError(f"{what} {path}: not text ({err.reason} at byte {err.start})") from None
     except OSError as err:
         raise MissingInputError(f"{what} {path}: cannot be read ({err.strerror or err})") from None
+
+
+def check_in_range(named: str, value: float, low: float, high: float, unit: str = "", closed_low: bool = False) -> None:
+    """Refuse ``value`` outside (low, high] (or [low, high]), naming it as given: ``named`` is '--name', or a
+    template with {} for the value ('FILE: [section] key = {}')."""
+    above_low = value >= low if closed_low else value > low
+    if not (math.isfinite(value) and above_low and value <= high):
+        bracket = "[" if closed_low else "("
+        shown = named.format(f"{value:g}") if "{}" in named else f"{named} {value:g}"
+        raise InputError(f"{shown}: allowed {bracket}{low:g}, {high:g}]{unit}")

@@ -13,7 +13,7 @@ import os
 import tomllib
 from pathlib import Path
 
-from mrptmd.errors import InputError
+from mrptmd.base.errors import InputError
 
 
 def _is_project(folder: Path) -> bool:
