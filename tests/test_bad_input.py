@@ -213,7 +213,7 @@ def test_a_parameter_file_reports_every_problem_at_once(tmp_path, capsys):
         "[building] k_6: unknown key; did you mean",
         "[building] c_2 = -3 N*s/m: out of range",
         "[controller] hop_s = 0.05: must be in (0, window_s = 0.01]",
-        "[similitude] amplitude_factor = 0: must be a finite number in (0, 100]",
+        "[similitude] amplitude_factor = 0: out of range; allowed (0, 100]",
     ):
         assert f"{path}: {piece}" in err, piece
 
@@ -249,7 +249,7 @@ def test_validate_takes_the_device_and_names_the_settings_only_seismic_uses(tmp_
         # the tables validate does not use are still checked: a bad value there is refused, not passed over
         ('[controller]\nlaw = "eq25"\n', "law = 'eq25': one of 'eq24', 'device_10mm', 'amplitude_aware'"),
         ("[controller]\nlaws = 1\n", "[controller] laws: unknown key; did you mean law?"),
-        ("[similitude]\ntime_scale = 0\n", "time_scale = 0: must be a finite number in (0.01, 10]"),
+        ("[similitude]\ntime_scale = 0\n", "time_scale = 0: out of range; allowed (0.01, 10]"),
     ],
 )
 def test_a_bad_parameter_file_is_refused_before_any_work(tmp_path, capsys, monkeypatch, text, message):

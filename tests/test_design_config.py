@@ -413,3 +413,37 @@ def test_the_examples_load(tmp_path, name):
     _facts({"calibrated_building": CALIBRATED})(tmp_path / "build" / "results")
     (tmp_path / "build" / "results" / "facts.json").rename(tmp_path / "build" / "results" / "seismic_facts.json")
     assert load_design(folder / name).population > 0
+
+
+BUILDING_VALUES = [
+    ("zeta_1", 0.995),
+    ("zeta_1", 0.0),
+    ("zeta_1", "a"),
+    ("f_1_hz", 50.5),
+    ("f_1_hz", -1.0),
+    ("first_storey_ratio", 101.0),
+]
+
+
+@pytest.mark.parametrize(("key", "value"), BUILDING_VALUES)
+def test_a_design_and_a_study_refuse_a_building_value_alike(tmp_path, key, value):
+    """The identified building's fields are declared once: a design's [building], its [[scenarios]] and a study's
+    [building] refuse the same value with the same words (the damping ratio's range had drifted apart)."""
+    from mrptmd.validation.ensemble.config import StudyConfigError, load_study
+
+    line = f"{key} = {json.dumps(value)}\n"  # TOML's string and numbers as JSON writes them
+    files = {
+        "d.toml": (_text(building=line), load_design, DesignConfigError),
+        "c.toml": (_text(extra=f'{SCENARIO}name = "x"\n{line}'), load_design, DesignConfigError),
+        "s.toml": (f'[building]\n{line}[[families]]\nsite = "firm"\n', load_study, StudyConfigError),
+    }
+    messages = []
+    for name, (text, load, error) in files.items():
+        path = tmp_path / name
+        path.write_text(text)
+        with pytest.raises(error) as refused:
+            load(path)
+        problem = next(p for p in refused.value.problems if f" {key} = " in p)
+        messages.append(problem.split(f" {key} = ", 1)[1])
+    assert messages[0] == messages[1] == messages[2], messages
+    assert "allowed (0, 0.99]" in messages[0] if key == "zeta_1" else "allowed (0, " in messages[0]

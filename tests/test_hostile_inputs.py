@@ -159,7 +159,7 @@ def test_a_file_setting_is_blamed_on_the_file_key_not_the_option(records_folder,
     path.write_text("[similitude]\namplitude_factor = 500.0\n")
     assert main(base) == 2
     err = capsys.readouterr().err
-    assert f"{path}: [similitude] amplitude_factor = 500.0: must be a finite number in (0, 100]" in err
+    assert f"{path}: [similitude] amplitude_factor = 500.0: out of range; allowed (0, 100]" in err
 
 
 # --- bad values in files ---------------------------------------------------------------------------------------
@@ -170,9 +170,9 @@ STUDY_CASES = [
     ("[study]\nrecords = 5\n" + FAMILY, "[study] records = 5: a folder, as a string"),
     ('[families]\nsite = "firm"\n', "[families] is a table; write [[families]] (an array of tables)"),
     ("families = 5\n", "families = 5: must be an array of tables"),
-    ('[building]\nzeta_1 = "a"\n' + FAMILY, "[building] zeta_1 = 'a': not a finite number; allowed (0, 1)"),
-    ("[building]\nf_1_hz = 1e6\n" + FAMILY, "[building] f_1_hz = 1000000.0: out of range; allowed (0, 50] Hz"),
-    ("[building]\namplitude_factor = true\n" + FAMILY, "amplitude_factor = true: not a finite number"),
+    ('[building]\nzeta_1 = "a"\n' + FAMILY, "[building] zeta_1 = 'a': not a number; allowed (0, 0.99]"),
+    ("[building]\nf_1_hz = 1e6\n" + FAMILY, "[building] f_1_hz = 1000000.0 Hz: out of range; allowed (0, 50] Hz"),
+    ("[building]\namplitude_factor = true\n" + FAMILY, "amplitude_factor = true: not a number"),
     ('[[variants]]\nname = "x"\ndevice = 5\n' + FAMILY, "[[variants]] #1 device = 5: must be a table"),
     ('[[variants]]\nname = "x"\nform = [1, 2]\n' + FAMILY, "[[variants]] #1 form = [1, 2]: must be a table"),
     (
@@ -208,8 +208,8 @@ PARAMETER_CASES = [
     ("[controller]\nwindow_s = true\n", "[controller] window_s = true: a number in s, allowed (0, inf)"),
     ("[controller]\nband_hz = [1, 2, 3]\n", "[controller] band_hz = (1, 2, 3): a pair [low, high]"),
     ("[controller]\nsaturation_hz = [4.6, 2.3]\n", "[controller] saturation_hz = (4.6, 2.3): need 0 <= low < high"),
-    ("[similitude]\ntime_scale = 1e-9\n", "[similitude] time_scale = 1e-09: must be a finite number in (0.01, 10]"),
-    ("[similitude]\namplitude_factor = true\n", "[similitude] amplitude_factor = true: must be a finite number"),
+    ("[similitude]\ntime_scale = 1e-9\n", "[similitude] time_scale = 1e-09: out of range; allowed (0.01, 10]"),
+    ("[similitude]\namplitude_factor = true\n", "[similitude] amplitude_factor = true: not a number"),
 ]
 
 

@@ -34,17 +34,48 @@ class ParameterError(InputError):
         super().__init__("invalid MR-PTMD parameters:\n  " + "\n  ".join(problems))
 
 
+def field(
+    name: str,
+    lower: float,
+    upper: float,
+    unit: str,
+    description: str,
+    source: str,
+    *,
+    default: float | None = None,
+    lower_open: bool = True,
+    upper_open: bool = False,
+    integer: bool = False,
+) -> dict:
+    """A setting of a config table declared as a parameter-table row (name, unit, range, default, description,
+    source): the one form every table's keys take, checked by :func:`check_table` and listed in the manual's
+    config reference."""
+    return {
+        "name": name,
+        "value": default,
+        "unit": unit,
+        "lower": lower,
+        "upper": upper,
+        "lower_open": lower_open,
+        "upper_open": upper_open,
+        "integer": integer,
+        "description": description,
+        "source": source,
+    }
+
+
 def allowed_range(row: Mapping) -> str:
     lower, upper = row["lower"], row["upper"]
     left = "(" if row["lower_open"] or math.isinf(lower) else "["
-    right = ")" if math.isinf(upper) else "]"
+    right = ")" if math.isinf(upper) or row.get("upper_open") else "]"
     kind = "an integer in " if row["integer"] else ""
     return f"{kind}{left}{lower:g}, {upper:g}{right}"
 
 
 def allowed(row: Mapping) -> str:
     """'allowed <range> <unit> (<description>)': what a refusal of a value of this row says is allowed."""
-    return f"allowed {allowed_range(row)} {row['unit']} ({row['description']})"
+    unit = f" {row['unit']}" if row["unit"] else ""
+    return f"allowed {allowed_range(row)}{unit} ({row['description']})"
 
 
 def is_number(value) -> bool:
@@ -96,9 +127,35 @@ def value_problem(row: Mapping, value) -> str | None:
     if row["integer"] and float(value) != round(float(value)):
         return "not a whole number"
     below = value <= row["lower"] if row["lower_open"] else value < row["lower"]
-    if below or value > row["upper"]:
+    above = value >= row["upper"] if row.get("upper_open") else value > row["upper"]
+    if below or above:
         return "out of range"
     return None
+
+
+def field_problem(where: str, key: str, value, row: Mapping) -> str | None:
+    """'<where> <key> = <value> <unit>: <reason>; allowed ...' for a value its row refuses, else None."""
+    reason = value_problem(row, value)
+    if reason is None:
+        return None
+    unit = f" {row['unit']}" if row["unit"] and reason in ("out of range", "not a whole number") else ""
+    return f"{where} {key} = {shown(value)}{unit}: {reason}; {allowed(row)}"
+
+
+def check_table(where: str, values: Mapping, rows, problems: list[str]) -> dict[str, float]:
+    """The values of a table whose keys are declared rows (:func:`field`, or the parameter table's), each checked
+    against its row; every unknown key and refused value is added to ``problems``, so a file's problems are
+    reported at once."""
+    known = {row["name"]: row for row in rows}
+    checked = {}
+    for key, value in values.items():
+        if key not in known:
+            problems.append(unknown_key(where, key, known))
+        elif problem := field_problem(where, key, value, known[key]):
+            problems.append(problem)
+        else:
+            checked[key] = float(value)
+    return checked
 
 
 def unknown_key(where: str, key: str, known) -> str:

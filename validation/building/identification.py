@@ -16,7 +16,7 @@ import scipy.linalg
 from mrptmd.base.errors import InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import parameters as table
-from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.parameters import field, parameter_vector
 from mrptmd.validation.published import eq24
 
 
@@ -27,6 +27,37 @@ class UnreachableDamping(InputError):
 DESIGN_CURRENT_A = 1.8  # Section 4.2: passive-on, tuned to the 5th-floor resonance
 ASSUMED_ZETA_1 = 0.02
 FLOORS = table.FLOORS
+# A building identified from its first mode, as every file that gives one states it (a design's [building] and
+# [[scenarios]], a study's [building] and its variants'). The first mode within the band the controller listens to
+# and the integrator resolves; a damping ratio below critical with room to spare (past 0.99 no mode vibrates).
+IDENTIFIED_FIELDS = (
+    field(
+        "f_1_hz",
+        0.0,
+        50.0,
+        "Hz",
+        "the first mode with the paper's device rigid; nominal 4.2 Hz",
+        "Section 4.1: Eq. 24 at 1.8 A",
+    ),
+    field(
+        "zeta_1",
+        0.0,
+        0.99,
+        "",
+        "the first mode's damping ratio",
+        "assumed 0.02 (not published)",
+        default=ASSUMED_ZETA_1,
+    ),
+    field(
+        "first_storey_ratio",
+        0.0,
+        100.0,
+        "",
+        "the first storey's stiffness over the others'",
+        "1: uniform storeys (Section 4.1)",
+        default=1.0,
+    ),
+)
 _BUILDING_NAMES = tuple(r["name"] for r in table.BUILDING_PARAMETER_TABLE)
 
 

@@ -33,6 +33,7 @@ import numpy as np
 from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import mr_torque
+from mrptmd.validation import parameters
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.identification import DESIGN_CURRENT_A, rigid_device_matrices
 from mrptmd.validation.building.records import G, Record
@@ -45,6 +46,38 @@ from mrptmd.validation.numerics.compiled import Buffered, compiled
 MODES = ("no_tmd", "passive_off", "passive_on", "semi_active")
 CONSTANT_CURRENT = "constant_current"
 LENGTH_SCALE, TIME_SCALE = 1 / 20, 1 / 4
+# What each similitude factor may be, as a parameter file's [similitude], a study's [building] amplitude_factor and
+# `seismic`'s options state it: the time compression of the scale model (1 keeps the record's time; the paper's 1:4
+# is 0.25) and the two acceleration factors.
+SIMILITUDE_FIELDS = (
+    parameters.field(
+        "time_scale",
+        0.01,
+        10.0,
+        "",
+        "model time per record time",
+        "Section 4.1, the 1:4 time similitude",
+        default=TIME_SCALE,
+    ),
+    parameters.field(
+        "acceleration_scale",
+        0.0,
+        10.0,
+        "",
+        "record acceleration scale",
+        "Section 4.1: length 1:20 over time 1:4 squared",
+        default=LENGTH_SCALE / TIME_SCALE**2,
+    ),
+    parameters.field(
+        "amplitude_factor",
+        0.0,
+        100.0,
+        "",
+        "shaker amplitude factor (the shaker's gain)",
+        "1: the record as scaled",
+        default=1.0,
+    ),
+)
 N_Q = 6
 N_X = 2 * N_Q + 1  # q, qd, theta_s
 # The joints' friction reverses over this drift rate [m/s]: well below the storeys' drift rates in the tests (tens of
@@ -54,6 +87,8 @@ JOINT_SLIP_SPEED = 1e-3
 
 @dataclass(frozen=True)
 class Similitude:
+    """The scale model's similitude: its time per record time, and the factors on the record's acceleration."""
+
     time_scale: float = TIME_SCALE
     acceleration_scale: float = LENGTH_SCALE / TIME_SCALE**2
     amplitude_factor: float = 1.0

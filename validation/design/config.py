@@ -85,6 +85,7 @@ from mrptmd.base.errors import InputError, read_input
 from mrptmd.generated import parameters as table
 from mrptmd.validation.building import identification
 from mrptmd.validation.building.controllers import StftController
+from mrptmd.validation.building.identification import IDENTIFIED_FIELDS
 from mrptmd.validation.building.records import (
     MAX_ABS_ACCELERATION_G,
     MIN_MOTION_G,
@@ -92,6 +93,7 @@ from mrptmd.validation.building.records import (
     load_file,
     record_files,
 )
+from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
 from mrptmd.validation.building.synthetic_motions import SITES, family
 from mrptmd.validation.design import metrics
 from mrptmd.validation.design.evaluate import Cell, RecordMotion, Setting
@@ -106,7 +108,7 @@ from mrptmd.validation.design.space import (
     Space,
     allowed_gears,
 )
-from mrptmd.validation.parameters import is_number, read_toml, shown, unknown_key
+from mrptmd.validation.parameters import check_table, field_problem, is_number, read_toml, shown, unknown_key
 
 TABLES = (
     "design",
@@ -167,13 +169,9 @@ BASELINE_DEFAULTS = {"search": True, "population": 16, "generations": 30}
 DEFAULT_LEVELS = {"design": 1.0}
 NOMINAL = "nominal"
 MAX_POPULATION, MAX_GENERATIONS, MAX_MOTIONS, MAX_SEEDS = 1000, 1000, 2000, 100
-# A building identified from its first mode, as [building] and a scenario give it; the first mode's range holds for
-# every building a design meets (a scenario's, a detuned one's).
-IDENTIFIED = {
-    "f_1_hz": (0.0, 50.0, "Hz, the first mode with the paper's device rigid"),
-    "zeta_1": (0.0, 0.99, "the first mode's damping ratio"),
-    "first_storey_ratio": (0.0, 100.0, "the first storey's stiffness over the others'"),
-}
+# A building identified from its first mode, as [building] and a scenario give it (declared with the building); its
+# first mode's range holds for every building a design meets (a scenario's, a detuned one's).
+IDENTIFIED = {row["name"]: row for row in IDENTIFIED_FIELDS}
 STOPPING_KEYS = ("tolerance", "patience", "min_generations")
 
 
@@ -417,20 +415,16 @@ def _building(path, data, problems) -> tuple[dict, Setting | None]:
     for key in data:
         if key not in BUILDING_KEYS:
             problems.append(unknown_key(f"{path}: [building]", key, BUILDING_KEYS))
+    # The floors as the parameter table declares them, capped where a design's search would leave the scale model.
     rows = {r["name"]: r for r in table.BUILDING_PARAMETER_TABLE}
-    ranges = {
-        **IDENTIFIED,
-        "amplitude_factor": (0.0, 100.0, "the shaker's gain"),
-        "m_f": (0.0, 1e4, f"{rows['m_f']['unit']}, the floor mass"),
-        "h_f": (0.0, 100.0, f"{rows['h_f']['unit']}, the storey height"),
-    }
-    values = {}
-    for key, (low, high, what) in ranges.items():
-        if key in data:
-            if _number_in(data[key], low, high):
-                values[key] = float(data[key])
-            else:
-                problems.append(f"{path}: [building] {key} = {shown(data[key])}: allowed ({low:g}, {high:g}] ({what})")
+    caps = {"m_f": 1e4, "h_f": 100.0}
+    fields = (
+        *IDENTIFIED_FIELDS,
+        next(row for row in SIMILITUDE_FIELDS if row["name"] == "amplitude_factor"),
+        *({**rows[name], "upper": cap} for name, cap in caps.items()),
+    )
+    declared = {row["name"] for row in fields}  # the storeys' k and c are checked as lists below
+    values = check_table(f"{path}: [building]", {k: v for k, v in data.items() if k in declared}, fields, problems)
     given = [k for k in ("k", "c") if k in data]
     identified_keys = [k for k in ("f_1_hz", "zeta_1", "first_storey_ratio") if k in data]
     if given and identified_keys:
@@ -459,7 +453,7 @@ def _building(path, data, problems) -> tuple[dict, Setting | None]:
         if k is None or c is None:
             return values, None
         values.update(k=list(k), c=list(c))
-        low, high, _ = ranges["f_1_hz"]
+        low, high = IDENTIFIED["f_1_hz"]["lower"], IDENTIFIED["f_1_hz"]["upper"]
         first = float(identification.modal_frequencies_hz(identification.building_vector(k, c, m_f=m_f, h_f=h_f))[0])
         if not low < first <= high:
             problems.append(
@@ -547,15 +541,13 @@ def _calibrated_facts(path, where, facts, problems) -> dict | None:
         problems.append(f"{where}: {file} holds no calibrated_building table; {wanted}")
         return None
     values = {}
-    for key, (low, high, what) in IDENTIFIED.items():
+    for key, row in IDENTIFIED.items():
         # Python's json reads NaN and Infinity, and true as a number would pass float(): each checked as a TOML one.
-        if _number_in(building.get(key), low, high):
-            values[key] = float(building[key])
+        problem = field_problem(f"{where}: calibrated_building", key, building.get(key), row)
+        if problem:
+            problems.append(f"{problem} (in {file})")
         else:
-            problems.append(
-                f"{where}: calibrated_building {key} = {shown(building.get(key))} in {file}: allowed "
-                f"({low:g}, {high:g}] ({what})"
-            )
+            values[key] = float(building[key])
     return values if len(values) == len(IDENTIFIED) else None
 
 
@@ -613,7 +605,7 @@ def _scenarios(path, data, nominal: Setting | None, building: dict, problems) ->
                     "zeta_factor in (0, 100]"
                 )
                 continue
-            low, high, _ = IDENTIFIED["zeta_1"]
+            high = IDENTIFIED["zeta_1"]["upper"]
             if zeta_1 * zeta > high:  # the damping ratios scale with the dampers: [building] would refuse this one
                 problems.append(
                     f"{where} zeta_factor = {shown(zeta)}: the first mode's damping ratio {zeta_1:.3g} x {zeta:g} = "
@@ -634,14 +626,8 @@ def _scenarios(path, data, nominal: Setting | None, building: dict, problems) ->
                 what = f"validate's calibrated building ({entry['facts']})"
             else:
                 values = {}
-                for key, (low, high, unit) in IDENTIFIED.items():
-                    if key in entry:
-                        if _number_in(entry[key], low, high):
-                            values[key] = float(entry[key])
-                        else:
-                            problems.append(
-                                f"{where} {key} = {shown(entry[key])}: allowed ({low:g}, {high:g}] ({unit})"
-                            )
+                present = {key: entry[key] for key in IDENTIFIED if key in entry}
+                values = check_table(where, present, IDENTIFIED_FIELDS, problems)
                 if len(values) < len(identified):
                     continue
                 values.setdefault("f_1_hz", f_1)
@@ -1020,7 +1006,7 @@ def _buildings_met(path, detuning, scenarios, motions, problems) -> None:
     holds nothing near the mode, so the run says nothing of a damper tuned to it."""
     if not scenarios:
         return
-    low, high, _ = IDENTIFIED["f_1_hz"]
+    low, high = IDENTIFIED["f_1_hz"]["lower"], IDENTIFIED["f_1_hz"]["upper"]
     f_1 = scenarios[0].setting.first_mode_hz
     # (who, first mode [Hz], the sets it meets, detuned?); the nominal building's own range is [building]'s
     buildings = [(f"[[scenarios]] {s.name}", s.setting.first_mode_hz, ("design", "held_out"), False) for s in scenarios]

@@ -39,22 +39,26 @@ from pathlib import Path
 
 from mrptmd.base.errors import InputError, read_input
 from mrptmd.validation.building import synthetic_motions
+from mrptmd.validation.building.identification import IDENTIFIED_FIELDS
 from mrptmd.validation.building.records import record_files
+from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
 from mrptmd.validation.building.synthetic_motions import SITES, SyntheticMotion
 from mrptmd.validation.device.forms import FORMS, DeviceForm
-from mrptmd.validation.parameters import ParameterError, is_number, parameter_values, read_toml, shown, unknown_key
+from mrptmd.validation.parameters import (
+    ParameterError,
+    check_table,
+    is_number,
+    parameter_values,
+    read_toml,
+    shown,
+    unknown_key,
+)
 
 STUDY_KEYS = ("records", "scales", "controllers", "chunk_size", "drift_threshold")
-# What each [building] value may be: (low, high, meaning). The first mode of the scale building within the band
-# its controller listens to and its integrator resolves (the nominal building's is 4.2 Hz); a damping ratio; the
-# first storey's stiffness relative to the others; the shaker's gain (as `seismic --amplitude`).
-BUILDING_RANGES = {
-    "f_1_hz": (0.0, 50.0, "Hz (the first mode of the building, device rigid; nominal 4.2 Hz)"),
-    "zeta_1": (0.0, 1.0, "(the first mode's damping ratio)"),
-    "first_storey_ratio": (0.0, 100.0, "(the first storey's stiffness over the others')"),
-    "amplitude_factor": (0.0, 100.0, "(the shaker's gain)"),
-}
-BUILDING_KEYS = tuple(BUILDING_RANGES)
+# What a study's [building] (and a variant's) may hold: the identified building's fields and the shaker's gain,
+# each declared once where it belongs.
+BUILDING_FIELDS = (*IDENTIFIED_FIELDS, next(row for row in SIMILITUDE_FIELDS if row["name"] == "amplitude_factor"))
+BUILDING_KEYS = tuple(row["name"] for row in BUILDING_FIELDS)
 FAMILY_KEYS = ("site", "count", "seed")
 VARIANT_KEYS = ("name", "device", "form", "building")
 NAMED_CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "stft", "amplitude_aware")
@@ -276,21 +280,7 @@ def _check_variants(path, variants, problems) -> list[Variant]:
 
 
 def _check_building(where, building, problems) -> dict:
-    checked = {}
-    for key, value in building.items():
-        if key not in BUILDING_KEYS:
-            problems.append(unknown_key(where, key, BUILDING_KEYS))
-            continue
-        low, high, what = BUILDING_RANGES[key]
-        closed_high = key != "zeta_1"  # a damping ratio of 1 is no longer a vibration
-        allowed = f"allowed ({low:g}, {high:g}{']' if closed_high else ')'} {what}"
-        if not (is_number(value) and math.isfinite(value)):
-            problems.append(f"{where} {key} = {shown(value)}: not a finite number; {allowed}")
-        elif not (low < value and (value <= high if closed_high else value < high)):
-            problems.append(f"{where} {key} = {value!r}: out of range; {allowed}")
-        else:
-            checked[key] = value
-    return checked
+    return check_table(where, building, BUILDING_FIELDS, problems)
 
 
 def _check_duplicates(path, study, families, variants, problems) -> None:

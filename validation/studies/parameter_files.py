@@ -17,28 +17,19 @@ import math
 from pathlib import Path
 
 from mrptmd.generated import parameters as table
+from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
 from mrptmd.validation.parameters import (
     ParameterError,
-    allowed,
     allowed_range,
+    check_table,
     is_number,
     parameter_values,
     read_toml,
     shown,
     unknown_key,
-    value_problem,
 )
 
 SECTIONS = ("device", "building", "controller", "similitude")
-# What each similitude factor may be: the time compression of the scale model (1 keeps the record's time; the
-# paper's 1:4 is 0.25), and the two acceleration factors within the ranges of `seismic`'s own options.
-SIMILITUDE_RANGES = {"time_scale": (0.01, 10.0), "acceleration_scale": (0.0, 10.0), "amplitude_factor": (0.0, 100.0)}
-SIMILITUDE_KEYS = tuple(SIMILITUDE_RANGES)
-SIMILITUDE_ROWS = {  # (description, unit, source) of each factor, for the dumped file
-    "time_scale": ("model time per record time", "", "Section 4.1, the 1:4 time similitude"),
-    "acceleration_scale": ("record acceleration scale", "", "Section 4.1: length 1:20 over time 1:4 squared"),
-    "amplitude_factor": ("shaker amplitude factor (the shaker's gain)", "", "1: the record as scaled"),
-}
 # What each controller setting is, for the dump and for a value of the wrong kind: (description, kind, unit,
 # allowed, source); kind "number", "pair" (a [low, high] list) or the tuple of the allowed words.
 CONTROLLER_ROWS = {
@@ -114,28 +105,6 @@ def unused_by_validate(settings: dict[str, dict]) -> list[str]:
     ]
 
 
-def _number_problem(path, section, key, value, row) -> str | None:
-    reason = value_problem(row, value)
-    if reason is None:
-        return None
-    unit = f" {row['unit']}" if reason in ("out of range", "not a whole number") else ""  # after a number only
-    return f"{path}: [{section}] {key} = {shown(value)}{unit}: {reason}; {allowed(row)}"
-
-
-def _tabled(path, section, values, rows, problems) -> dict[str, float]:
-    """The values of a table whose keys are parameter-table rows, each checked against its row."""
-    known = {row["name"]: row for row in rows}
-    checked = {}
-    for key, value in values.items():
-        if key not in known:
-            problems.append(unknown_key(f"{path}: [{section}]", key, known))
-        elif problem := _number_problem(path, section, key, value, known[key]):
-            problems.append(problem)
-        else:
-            checked[key] = float(value)
-    return checked
-
-
 def _controller(path, values, problems) -> dict:
     from mrptmd.validation.building.controllers import SETTINGS, StftController, ceiling_problems
 
@@ -175,21 +144,6 @@ def _controller(path, values, problems) -> dict:
     return given
 
 
-def _similitude(path, values, problems) -> dict[str, float]:
-    checked = {}
-    for key, value in values.items():
-        if key not in SIMILITUDE_KEYS:
-            problems.append(unknown_key(f"{path}: [similitude]", key, SIMILITUDE_KEYS))
-            continue
-        low, high = SIMILITUDE_RANGES[key]
-        if not (is_number(value) and math.isfinite(value) and low < value <= high):
-            allowed_values = f"must be a finite number in ({low:g}, {high:g}]"
-            problems.append(f"{path}: [similitude] {key} = {shown(value)}: {allowed_values}")
-        else:
-            checked[key] = float(value)
-    return checked
-
-
 def load_settings(path: str | Path) -> dict[str, dict]:
     """Every table of a parameter file, checked: {"device", "building", "controller", "similitude"} -> values.
 
@@ -212,7 +166,7 @@ def load_settings(path: str | Path) -> dict[str, dict]:
             tables[section] = content
         else:
             problems.append(f"{path}: [{section}]: unknown table; known tables: {', '.join(SECTIONS)}")
-    overrides = _tabled(path, "device", values, table.PARAMETER_TABLE, problems)
+    overrides = check_table(f"{path}: [device]", values, table.PARAMETER_TABLE, problems)
     # The tooth counts' combination is checked whatever else is wrong in the file (it used to wait for a file
     # without other problems, so a bad N_S vanished beside a bad m_p), but only when both counts given passed
     # their own check: a combination with the nominal stand-in of a refused count would be a false second problem.
@@ -223,9 +177,9 @@ def load_settings(path: str | Path) -> dict[str, dict]:
             problems += [f"{path}: [device] {problem}" for problem in err.problems]
     settings = {
         "device": overrides,
-        "building": _tabled(path, "building", tables["building"], table.BUILDING_PARAMETER_TABLE, problems),
+        "building": check_table(f"{path}: [building]", tables["building"], table.BUILDING_PARAMETER_TABLE, problems),
         "controller": _controller(path, tables["controller"], problems),
-        "similitude": _similitude(path, tables["similitude"], problems),
+        "similitude": check_table(f"{path}: [similitude]", tables["similitude"], SIMILITUDE_FIELDS, problems),
     }
     if problems:
         raise ParameterError(problems)
@@ -276,9 +230,7 @@ def nominal_file() -> str:
         lines.append(f"# {description}{f' [{unit}]' if unit else ''}, allowed {allowed_text}; {source}")
         lines.append(f"{key} = {_toml(value)}")
     lines += ["", "# The similitude between the record and the scale model (seismic only).", "[similitude]"]
-    for key, value in nominal["similitude"].items():
-        description, _, source = SIMILITUDE_ROWS[key]
-        low, high = SIMILITUDE_RANGES[key]
-        lines.append(f"# {description} [-], allowed ({low:g}, {high:g}]; {source}")
-        lines.append(f"{key} = {_toml(value)}")
+    for row in SIMILITUDE_FIELDS:
+        lines.append(f"# {row['description']} [-], allowed {allowed_range(row)}; {row['source']}")
+        lines.append(f"{row['name']} = {_toml(nominal['similitude'][row['name']])}")
     return "\n".join(lines) + "\n"
