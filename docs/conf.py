@@ -1,5 +1,6 @@
 """The manual's Sphinx configuration: the API reference from the numpydoc docstrings, the gallery executed at its
-small size (``--small``), the architecture and the command line from the project's own files."""
+small size (``--small``), the architecture and the command line from the project's own files, and the pages on the
+commands and the studies written in Markdown (myst-parser)."""
 
 import sys
 from pathlib import Path
@@ -21,6 +22,7 @@ extensions = [
     "sphinx.ext.mathjax",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
+    "myst_parser",
 ]
 autosummary_generate = True
 autodoc_typehints = "none"  # numpydoc's Parameters sections say the types
