@@ -133,7 +133,7 @@ def _top_rms_mm(capsys, *arguments, out) -> tuple[float, str]:
 
 
 def test_seismic_reproduces_a_verification_ratio_of_the_chosen_design(finished, tmp_path, capsys):
-    """By hand, as the README says: the chosen design and the no-TMD building through `seismic --params chosen.toml`
+    """By hand, as docs/design.md says: the chosen design and the no-TMD building through `seismic --params chosen.toml`
     on a held-out motion file of OUT/motions; the ratio of their 5th-floor RMS displacements is the design's
     rms_disp_top of that motion at factor 1, the same simulation."""
     from mrptmd.validation.design.config import load_design

@@ -1,6 +1,6 @@
 """Hostile inputs (issue 16): degenerate records, bad values in files, settings a record cannot serve, messages
 that must name the input. Each is exit 2 with a message naming it, or a correct result; none is a traceback or a
-silent success. The README's "Bad input" table lists them."""
+silent success. The manual's "Bad input" table (docs/bad_input.md) lists them."""
 
 import shutil
 from pathlib import Path

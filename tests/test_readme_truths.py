@@ -1,5 +1,6 @@
-"""What the README says the command line does (issue 18): the quick look's folder, where the records are found,
-the seismic example as written, the parameter file's round trip and the building a seismic run used."""
+"""What the README and the manual (docs/usage.md) say the command line does (issue 18): the quick look's folder,
+where the records are found, the seismic example as written, the parameter file's round trip and the building a
+seismic run used."""
 
 import re
 import shlex
@@ -70,11 +71,12 @@ def test_records_are_found_as_make_finds_them(tmp_path, monkeypatch):
     assert find_records() == (None, "MRPTMD_RECORDS is set empty")
 
 
-@pytest.mark.real_records("the README's seismic example as written, which finds ../shared/records beside the project")
+@pytest.mark.real_records("the manual's seismic example as written, which finds ../shared/records beside the project")
 def test_the_readme_seismic_example_runs_as_written_and_says_its_records_and_building(
     shared_records, monkeypatch, capsys
 ):
-    line = next(line for line in (ROOT / "README.md").read_text().splitlines() if "# controller settings" in line)
+    usage = (ROOT / "docs" / "usage.md").read_text()
+    line = next(line for line in usage.splitlines() if "# controller settings" in line)
     words = shlex.split(line.split("#")[0])
     assert words[:2] == [".venv/bin/mrptmd", "seismic"] and "--records" not in words, line
     monkeypatch.delenv("MRPTMD_RECORDS", raising=False)
