@@ -217,7 +217,8 @@ def _synthetic_section(doc, results: Path) -> None:
         "motions instead (" + "; ".join(r["description"] for r in facts["records"].values()) + f"), on the "
         f"{facts['building']} building. These are not the paper's tests: no number here is compared with Tables "
         "1-4. Needs the records: " + "; ".join(facts["needs_records"]) + ". Supply them with `mrptmd records fetch`, "
-        "`--records DIR` or the environment variable MRPTMD_RECORDS (the manual's "Records" page says where each comes from)."
+        "`--records DIR` or the environment variable MRPTMD_RECORDS (the manual's records page says where each comes "
+        "from)."
     )
     doc.heading("Synthetic motions: ours in the layout of Tables 1-4 (reductions of the semi-active mode)", 3)
     doc.table(pd.read_csv(results / "synthetic_tables.csv"), digits=4)
