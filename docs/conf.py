@@ -13,6 +13,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "examples"))  # the gallery's scripts import their shared _common
 sys.path.insert(0, str(ROOT / "docs"))  # gallery_argv
 
+# The config reference is written from the declared fields the checker uses, so it cannot drift from the program.
+from mrptmd.validation.api.reference import config_reference_markdown  # noqa: E402
+
+(ROOT / "docs" / "generated").mkdir(exist_ok=True)
+(ROOT / "docs" / "generated" / "config_reference.md").write_text(config_reference_markdown())
+
 project = "mrptmd"
 author = "the mrptmd developers"
 copyright = "2026, the mrptmd developers"  # noqa: A001  Sphinx's name for it

@@ -63,3 +63,37 @@ def test_current_outside_the_fitted_range_is_refused():
     for bad in (-0.1, 3.5, math.nan):
         with pytest.raises(ValueError, match=r"damper current I = .* A is outside the fitted range \[0, 3\] A"):
             check_current(bad)
+
+
+def test_the_config_references_refusals_are_the_checkers_own_words(tmp_path):
+    """Each "a value refused" of the manual's config reference, put in a real file, is refused with those words: by
+    a parameter file's check for [device], [building] and [similitude], by a study's for the identified building."""
+    from mrptmd.validation.api.reference import config_reference
+    from mrptmd.validation.ensemble.config import StudyConfigError, load_study
+    from mrptmd.validation.studies.parameter_files import load_settings
+
+    tables = {reference.name: reference for reference in config_reference()}
+    files = {
+        "`[device]`": ("device", load_settings, ParameterError, ""),
+        "`[building]`": ("building", load_settings, ParameterError, ""),
+        "`[similitude]`": ("similitude", load_settings, ParameterError, ""),
+        "`[building]` of a study or a design": (
+            "building",
+            load_study,
+            StudyConfigError,
+            '[[families]]\nsite = "firm"\n',
+        ),
+    }
+    checked = 0
+    for name, (section, load, error, rest) in files.items():
+        for _, row in tables[name].keys.iterrows():
+            words = row["a value refused"].strip("`")
+            key = row["key"].strip("`")
+            value = words.split(f" {key} = ", 1)[1].split(":")[0].split(" ")[0]
+            path = tmp_path / f"{section}_{key}.toml"
+            path.write_text(f"[{section}]\n{key} = {value}\n{rest}")
+            with pytest.raises(error) as refused:
+                load(path)
+            assert words.replace("F: ", f"{path}: ", 1) in refused.value.problems, (words, refused.value.problems)
+            checked += 1
+    assert checked >= len(generated.PARAMETER_TABLE) + 3
