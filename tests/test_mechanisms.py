@@ -167,6 +167,7 @@ class _Linear:
         self.a, self.b = rng.normal(size=(30, 2)), rng.normal(size=30)
         self.c = rng.normal(size=(5, 2))
         self.low, self.high = np.full(2, -10.0), np.full(2, 10.0)
+        self.names, self.published_predictions = ("a", "b"), np.zeros(5)  # a calibration problem's protocol
 
     def residuals(self, x):
         return self.a @ x - self.b

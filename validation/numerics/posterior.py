@@ -98,33 +98,41 @@ class Laplace:
     standard_errors: np.ndarray  # (k,)
     correlation: np.ndarray  # (k, k)
     predictions: np.ndarray  # (n_pred,) at the optimum
-    prediction_sd: np.ndarray  # (n_pred,) from the constants' covariance only (not the residual scatter)
+    prediction_variance: np.ndarray  # (n_pred,) from the constants' covariance only (not the residual scatter)
+    prediction_sd: np.ndarray  # (n_pred,) its square root
     band_low: np.ndarray  # (n_pred,) the linearised 90 % band of the prediction
     band_high: np.ndarray
     coverage: float  # share of published predictions inside the band
     at_bounds: tuple[str, ...]  # constants within a diff step of a bound: the linearisation is one-sided there
 
 
-def _steps(x, low, high, diff_step):
-    """Forward steps as ``numerics.calibration`` takes them, turned backwards at an upper bound."""
-    h = diff_step * np.maximum(1.0, np.abs(x))
-    return np.where(x + h <= high, h, -h)
+SINGULAR = ("refuse", "pseudo_inverse")
 
 
-def laplace(problem: Problem, x_opt, diff_step: float = 1e-3) -> Laplace:
+def laplace(problem: Problem, x_opt, diff_step: float = 1e-3, singular: str = "refuse") -> Laplace:
     """Gauss-Newton covariance at ``x_opt`` and linearised 90 % bands on every predicted cell (k+1 evaluations of
-    the residuals and of the predictions, forward differences of relative step ``diff_step``)."""
+    the residuals and of the predictions, forward differences of relative step ``diff_step``, turned backwards at an
+    upper bound; each divided by the step actually taken).
+
+    ``singular`` says what a J^T J the data do not fix becomes: ``"refuse"`` (an ``InputError`` naming the
+    constants along its weak direction: a posterior's first step, where a band would mean nothing) or
+    ``"pseudo_inverse"`` (its Moore-Penrose inverse, the weak direction given no variance: a study's report of a
+    fit that has a constant at a bound, whose row is shown and whose band is the others').
+    """
+    if singular not in SINGULAR:
+        raise InputError(f"singular = {singular!r}: allowed {', '.join(SINGULAR)}")
     x = np.asarray(x_opt, dtype=float)
     k = x.size
     r0, p0 = np.asarray(problem.residuals(x), dtype=float), np.asarray(problem.predictions(x), dtype=float)
     n = r0.size
     if n <= k:
         raise InputError(f"Laplace needs more data than constants: {n} residuals for {k} constants")
-    steps = _steps(x, problem.low, problem.high, diff_step)
-    jac, gjac = np.empty((n, k)), np.empty((p0.size, k))
+    jac, gjac, steps = np.empty((n, k)), np.empty((p0.size, k)), np.empty(k)
     for i in range(k):
+        step = diff_step * max(1.0, abs(x[i]))
         xi = x.copy()
-        xi[i] += steps[i]
+        xi[i] = x[i] + step if x[i] + step <= problem.high[i] else x[i] - step
+        steps[i] = xi[i] - x[i]
         jac[:, i] = (np.asarray(problem.residuals(xi), dtype=float) - r0) / steps[i]
         gjac[:, i] = (np.asarray(problem.predictions(xi), dtype=float) - p0) / steps[i]
     for label, values in (("residuals", np.concatenate([r0, jac.ravel()])), ("predictions", gjac)):
@@ -133,17 +141,23 @@ def laplace(problem: Problem, x_opt, diff_step: float = 1e-3) -> Laplace:
     ssr = float(r0 @ r0)
     s2 = ssr / (n - k)
     information = jac.T @ jac
-    eigenvalues, vectors = np.linalg.eigh(information)
-    if eigenvalues[0] <= 1e-12 * max(eigenvalues[-1], 1e-300):
-        weak = vectors[:, 0]
-        names = ", ".join(
-            f"{problem.names[i]} ({weak[i]:+.2f})" for i in np.argsort(-np.abs(weak)) if abs(weak[i]) >= 0.1
-        )
-        raise InputError(f"the data do not fix the constants at the optimum: J^T J is singular along {names}")
-    covariance = s2 * np.linalg.inv(information)
-    se = np.sqrt(np.diag(covariance))
-    correlation = covariance / np.outer(se, se)
-    prediction_sd = np.sqrt(np.einsum("ij,jk,ik->i", gjac, covariance, gjac))
+    if singular == "pseudo_inverse":
+        covariance = s2 * np.linalg.pinv(information)
+    else:
+        eigenvalues, vectors = np.linalg.eigh(information)
+        if eigenvalues[0] <= 1e-12 * max(eigenvalues[-1], 1e-300):
+            weak = vectors[:, 0]
+            names = ", ".join(
+                f"{problem.names[i]} ({weak[i]:+.2f})" for i in np.argsort(-np.abs(weak)) if abs(weak[i]) >= 0.1
+            )
+            raise InputError(f"the data do not fix the constants at the optimum: J^T J is singular along {names}")
+        covariance = s2 * np.linalg.inv(information)
+    # A pseudo-inverse's rounding can leave a variance a hair below zero: none is, so none is taken as such.
+    se = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):  # a weak direction's zero standard error
+        correlation = covariance / np.outer(se, se)
+    prediction_variance = np.clip(np.einsum("ij,jk,ik->i", gjac, covariance, gjac), 0.0, None)
+    prediction_sd = np.sqrt(prediction_variance)
     z = scipy.stats.norm.ppf(0.5 + BAND / 2)
     low, high = p0 - z * prediction_sd, p0 + z * prediction_sd
     published = np.asarray(problem.published_predictions, dtype=float)
@@ -161,6 +175,7 @@ def laplace(problem: Problem, x_opt, diff_step: float = 1e-3) -> Laplace:
         standard_errors=se,
         correlation=correlation,
         predictions=p0,
+        prediction_variance=prediction_variance,
         prediction_sd=prediction_sd,
         band_low=low,
         band_high=high,

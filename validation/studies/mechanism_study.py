@@ -22,6 +22,7 @@ from mrptmd.validation.building import calibration, identification
 from mrptmd.validation.device import rig
 from mrptmd.validation.numerics import calibration as least_squares
 from mrptmd.validation.numerics import evidence as model_evidence
+from mrptmd.validation.numerics import posterior
 from mrptmd.validation.published import claims
 from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import cells, cluster
@@ -440,38 +441,23 @@ def _with_evidence(summary, factories, outcomes, settings: StudySettings, client
 
 
 def laplace(problem, x, diff_step: float = calibration.DIFF_STEP) -> dict:
-    """Gauss-Newton covariance at ``x`` and linearised 90 % bands on the predicted cells.
+    """The defended fit's Gauss-Newton covariance at ``x`` and linearised 90 % bands on the predicted cells
+    (``numerics.posterior.laplace``, a singular J^T J by its pseudo-inverse: a constant at its bound has no
+    curvature there, its row is reported and its band is the others').
 
     The residuals are scaled (``mechanism_problem``), so s^2 = SSR/(n - k) rescales them to the scatter they show.
-    A constant at its bound has no curvature there: its row is reported, its band is the others'.
     """
-    x = np.asarray(x, dtype=float)
-    r0, p0 = problem.residuals(x), problem.predictions(x)
-    jac_r, jac_p = np.empty((r0.size, x.size)), np.empty((p0.size, x.size))
-    for k in range(x.size):
-        step = diff_step * max(1.0, abs(x[k]))
-        trial = x.copy()
-        trial[k] = x[k] + step if x[k] + step <= problem.high[k] else x[k] - step
-        h = trial[k] - x[k]
-        jac_r[:, k] = (problem.residuals(trial) - r0) / h
-        jac_p[:, k] = (problem.predictions(trial) - p0) / h
-    n, k = r0.size, x.size
-    s2 = float(r0 @ r0) / max(n - k, 1)
-    covariance = s2 * np.linalg.pinv(jac_r.T @ jac_r)
-    se = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        correlation = covariance / np.outer(se, se)
-    variance = np.clip(np.einsum("ij,jk,ik->i", jac_p, covariance, jac_p), 0.0, None)
+    found = posterior.laplace(problem, x, diff_step, singular="pseudo_inverse")
     # A new table cell scatters about the model as the fitted ones do: s in the residuals' units, a cell's log-ratio
     # being its residual times the problem's cell scale. The predictive band adds that scatter to the constants'.
-    scatter = math.sqrt(s2) * getattr(problem, "cell_scale", 1.0)
+    scatter = math.sqrt(found.s2) * getattr(problem, "cell_scale", 1.0)
     return {
-        "covariance": covariance,
-        "se": se,
-        "correlation": correlation,
-        "predictions": p0,
-        "band": QUANTILE_90 * np.sqrt(variance),
-        "predictive_band": QUANTILE_90 * np.sqrt(variance + scatter**2),
+        "covariance": found.covariance,
+        "se": found.standard_errors,
+        "correlation": found.correlation,
+        "predictions": found.predictions,
+        "band": QUANTILE_90 * found.prediction_sd,
+        "predictive_band": QUANTILE_90 * np.sqrt(found.prediction_variance + scatter**2),
         "scatter": scatter,
     }
 
