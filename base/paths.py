@@ -56,3 +56,21 @@ def compiled_cache() -> Path:
     if folder is not None:
         return folder / "build" / "cache" / "compiled"
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "mrptmd" / "compiled"
+
+
+def remove_outputs(out: Path, names) -> list[str]:
+    """Remove what a command wrote into ``out`` (files or folders, by name; ``--fresh``), nothing else; returns the
+    names removed."""
+    import shutil
+
+    removed = []
+    for name in names:
+        path = Path(out) / name
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        elif path.exists() or path.is_symlink():
+            path.unlink()
+        else:
+            continue
+        removed.append(name)
+    return removed

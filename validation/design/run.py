@@ -44,12 +44,14 @@ import pandas as pd
 
 from mrptmd.base.errors import InputError
 from mrptmd.base.locks import output_lock
+from mrptmd.base.paths import remove_outputs
 from mrptmd.validation.design import comparators, evaluate, outputs
 from mrptmd.validation.design.config import DesignConfig, motion_sets
 from mrptmd.validation.design.evaluate import RecordMotion
 from mrptmd.validation.design.search import Evaluations, choose, pareto, search_seeds
 from mrptmd.validation.design.space import SEMI_ACTIVE, VARIABLES, Space, paper_candidate
-from mrptmd.validation.design.store import Store, run_key, write_part
+from mrptmd.validation.design.store import Store, run_key
+from mrptmd.validation.ensemble.dataset import write_part
 
 OUTPUTS = (
     "design.toml",
@@ -97,16 +99,7 @@ def default_out(config: DesignConfig) -> Path:
 
 
 def _empty(out: Path, log) -> None:
-    removed = []
-    for name in OUTPUTS:
-        path = out / name
-        if path.is_dir():
-            shutil.rmtree(path)
-        elif path.exists():
-            path.unlink()
-        else:
-            continue
-        removed.append(name)
+    removed = remove_outputs(out, OUTPUTS)
     if removed:
         log(f"[design] --fresh: removed {', '.join(removed)} from {out}")
 

@@ -22,6 +22,7 @@ import pandas as pd
 
 from mrptmd.base.errors import InputError
 from mrptmd.validation.design.evaluate import Evaluation
+from mrptmd.validation.ensemble.dataset import parts, read_part, write_part
 from mrptmd.validation.ensemble.identity import code_version
 
 COLUMNS = ("key", "set", "status", "reason", "seconds", "tuning_0a_hz", "tuning_3a_hz", "candidate", "per_motion")
@@ -115,10 +116,7 @@ class Store:
         self.rows: dict[str, dict] = {}
         self.pending: list[dict] = []
         for part in self.parts():
-            try:
-                frame = pd.read_parquet(part)
-            except (OSError, ValueError) as err:
-                raise InputError(f"design evaluations part {part}: unreadable ({err}); move it away") from None
+            frame = read_part(part, what="design evaluations part")
             missing = [c for c in COLUMNS if c not in frame.columns]
             if missing:
                 raise InputError(f"design evaluations part {part}: no column {', '.join(missing)}; move it away")
@@ -126,7 +124,7 @@ class Store:
                 self.rows[row["key"]] = row  # a later part's row of a key replaces an earlier one
 
     def parts(self) -> list[Path]:
-        return sorted(self.folder.glob("part-*.parquet"), key=lambda p: int(p.stem.split("-")[1]))
+        return parts(self.folder)
 
     def get(self, key: str) -> dict | None:
         return self.rows.get(key)
@@ -140,16 +138,6 @@ class Store:
             return
         write_part(self.folder, pd.DataFrame(self.pending, columns=list(COLUMNS)))
         self.pending = []
-
-
-def write_part(folder: Path, frame: pd.DataFrame) -> Path:
-    """``frame`` as the folder's next part (one past the highest number there), under a temporary name, renamed."""
-    number = max((int(p.stem.split("-")[1]) for p in Path(folder).glob("part-*.parquet")), default=-1) + 1
-    target = Path(folder) / f"part-{number:05d}.parquet"
-    staging = Path(folder) / f".part-{number:05d}.parquet.tmp"
-    frame.to_parquet(staging, index=False)
-    staging.rename(target)
-    return target
 
 
 def per_motion(row: dict) -> dict:

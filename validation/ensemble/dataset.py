@@ -1,5 +1,7 @@
-"""A study's dataset as files: the Parquet parts under ``OUT/results/`` read back (no simulation here, so the
-report can read a study without importing the physics)."""
+"""Parquet parts, the one store of rows that grow run by run: a study's results (``OUT/results/``) and a design's
+evaluations (``OUT/evaluations/``, ``design.store``). A part is written under a temporary name and renamed, so a
+reader (or a resumed run) never sees half a file; a later part's row of a key replaces an earlier one's. No
+simulation here, so the report can read a study without importing the physics."""
 
 from __future__ import annotations
 
@@ -9,44 +11,65 @@ import pandas as pd
 
 from mrptmd.base.errors import InputError, MissingInputError
 
-
-def parts(results: Path) -> list[Path]:
-    """The part files of a results folder, oldest (lowest number) first."""
-    return sorted(Path(results).glob("part-*.parquet"), key=lambda p: int(p.stem.split("-")[1]))
+PART_GLOB = "part-*.parquet"
 
 
-def _latest(frames: list[pd.DataFrame]) -> pd.DataFrame:
-    """The rows of each task from the newest part that holds it: a task run again (``--retry-failed``) replaces
+def parts(folder: Path) -> list[Path]:
+    """The part files of a folder, oldest (lowest number) first."""
+    return sorted(Path(folder).glob(PART_GLOB), key=lambda p: int(p.stem.split("-")[1]))
+
+
+def write_part(folder: Path, frame: pd.DataFrame) -> Path:
+    """``frame`` as the folder's next part (one past the highest number there), under a temporary name, renamed."""
+    number = max((int(p.stem.split("-")[1]) for p in Path(folder).glob(PART_GLOB)), default=-1) + 1
+    target = Path(folder) / f"part-{number:05d}.parquet"
+    staging = Path(folder) / f".part-{number:05d}.parquet.tmp"
+    frame.to_parquet(staging, index=False)
+    staging.rename(target)
+    return target
+
+
+def rewrite_part(part: Path, frame: pd.DataFrame) -> None:
+    """A part replaced whole by ``frame`` (removed when it is empty), atomically."""
+    if frame.empty:
+        part.unlink()
+        return
+    staging = part.with_name(f".{part.name}.tmp")
+    frame.to_parquet(staging, index=False)
+    staging.replace(part)
+
+
+def read_part(path: Path, columns: list[str] | None = None, what: str = "study results part") -> pd.DataFrame:
+    """One part, or an ``InputError`` naming it: a part is written atomically, so an unreadable one was damaged or
+    put there by something else."""
+    try:
+        return pd.read_parquet(path, columns=columns)
+    except (OSError, ValueError, KeyError) as err:
+        raise InputError(f"{what} {path}: unreadable ({type(err).__name__}: {err}); move it away") from None
+
+
+def latest_rows(frames: list[pd.DataFrame], key: str) -> pd.DataFrame:
+    """The rows of each ``key`` from the newest part that holds it: a task run again (``--retry-failed``) replaces
     its earlier rows, so a failure fixed since is not counted."""
     frame = pd.concat([f.assign(_part=k) for k, f in enumerate(frames)], ignore_index=True)
-    newest = frame.groupby("task_id")["_part"].transform("max")
+    newest = frame.groupby(key)["_part"].transform("max")
     return frame[frame["_part"] == newest].drop(columns="_part").reset_index(drop=True)
 
 
 def finished_ids(results: Path, include_failed: bool = True) -> set[str]:
+    """The tasks a study's results hold (the failed ones too unless told otherwise)."""
     found = parts(results)
     if not found:
         return set()
-    frame = _latest([_read_part(p, columns=["task_id", "status"]) for p in found])
+    frame = latest_rows([read_part(p, columns=["task_id", "status"]) for p in found], "task_id")
     if not include_failed:
         frame = frame[frame["status"] == "ok"]
     return set(frame["task_id"])
 
 
 def read_results(out: Path) -> pd.DataFrame:
+    """A study's results: every task's rows from the newest part that holds it."""
     found = parts(Path(out) / "results")
     if not found:
         raise MissingInputError(f"no study results in {Path(out) / 'results'}: run the study first")
-    return _latest([_read_part(p) for p in found])
-
-
-def read_part(path: Path, columns: list[str] | None = None) -> pd.DataFrame:
-    return _read_part(path, columns)
-
-
-def _read_part(path: Path, columns: list[str] | None = None) -> pd.DataFrame:
-    # A part file is written atomically, so an unreadable one was damaged or put there by something else.
-    try:
-        return pd.read_parquet(path, columns=columns)
-    except (OSError, ValueError, KeyError) as err:
-        raise InputError(f"study results part {path}: unreadable ({type(err).__name__}: {err}); move it away") from None
+    return latest_rows([read_part(p) for p in found], "task_id")

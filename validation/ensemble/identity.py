@@ -27,6 +27,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from mrptmd.base.errors import InputError, read_input
+from mrptmd.validation.ensemble.dataset import parts
 
 IDENTITY_NAME = "study_identity.json"
 IDENTITY_VERSION = 1
@@ -256,7 +257,7 @@ def changes(old: dict, new: dict) -> list[str]:
 def check_resume(out: Path, identity: dict) -> None:
     """Refuse (``InputError``) to add to ``out`` results of a study whose identity is not ``identity``."""
     out = Path(out)
-    if not any((out / "results").glob("part-*.parquet")):
+    if not parts(out / "results"):
         return  # nothing there to mix with
     offer = f"run into another folder (--out DIR) or start this one again (--fresh empties {out} first)"
     path = out / IDENTITY_NAME

@@ -29,10 +29,11 @@ import pandas as pd
 
 from mrptmd.base.errors import InputError
 from mrptmd.base.locks import output_lock
+from mrptmd.base.paths import remove_outputs
 from mrptmd.validation.building import simulation
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import Ahead, StudyConfig, Task, motion_files, parse_controller, tasks
-from mrptmd.validation.ensemble.dataset import finished_ids, parts, read_part
+from mrptmd.validation.ensemble.dataset import finished_ids, parts, read_part, rewrite_part, write_part
 from mrptmd.validation.ensemble.identity import IDENTITY_NAME, check_resume, study_identity, write_identity
 from mrptmd.validation.parameters import parameter_vector
 
@@ -54,15 +55,6 @@ class StudyRun:
         return self.tasks_run / self.seconds if self.seconds > 0 else float("nan")
 
 
-def _write_part(results: Path, frames: list[pd.DataFrame]) -> None:
-    existing = [int(p.stem.split("-")[1]) for p in results.glob("part-*.parquet")]
-    number = max(existing, default=-1) + 1
-    target = results / f"part-{number:05d}.parquet"
-    staging = results / f".part-{number:05d}.parquet.tmp"
-    pd.concat(frames, ignore_index=True).to_parquet(staging, index=False)
-    staging.rename(target)  # a reader (or a resumed run) never sees half a file
-
-
 def _drop_superseded(results: Path) -> int:
     """Remove from older parts the rows of tasks that a newer part holds again (a retried task); returns how many
     tasks' old rows went. Each part is rewritten atomically; a part left empty is removed."""
@@ -75,28 +67,13 @@ def _drop_superseded(results: Path) -> int:
         if not stale:
             continue
         keep = read_part(part)
-        keep = keep[~keep["task_id"].isin(stale)]
-        if keep.empty:
-            part.unlink()
-        else:
-            staging = part.with_name(f".{part.name}.tmp")
-            keep.to_parquet(staging, index=False)
-            staging.replace(part)
+        rewrite_part(part, keep[~keep["task_id"].isin(stale)])
         dropped += len(stale)
     return dropped
 
 
 def _empty(out: Path, log) -> None:
-    removed = []
-    for name in STUDY_OUTPUTS:
-        path = out / name
-        if path.is_dir():
-            shutil.rmtree(path)
-        elif path.exists():
-            path.unlink()
-        else:
-            continue
-        removed.append(name)
+    removed = remove_outputs(out, STUDY_OUTPUTS)
     if removed:
         log(f"[study] --fresh: removed {', '.join(removed)} from {out}")
 
@@ -330,11 +307,11 @@ def _run_study(config, out, scheduler, workers, client, max_tasks, retry_failed,
             failed += bad
             progress.update(bad)
             if len(buffer) >= config.chunk_size:
-                _write_part(results, buffer)
+                write_part(results, pd.concat(buffer, ignore_index=True))
                 buffer = []
     finally:
         if buffer:  # an interrupted run keeps what finished
-            _write_part(results, buffer)
+            write_part(results, pd.concat(buffer, ignore_index=True))
         _drop_superseded(results)  # the retried tasks' old rows
         if own:
             cluster = getattr(client, "cluster", None)
