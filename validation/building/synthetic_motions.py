@@ -23,12 +23,20 @@ import json
 import os
 import tempfile
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from mrptmd.base.errors import InputError
-from mrptmd.validation.building.records import DT_RANGE_S, MAX_ABS_ACCELERATION_G, MIN_DURATION_S, MIN_SAMPLES
+from mrptmd.validation.building.records import (
+    DT_RANGE_S,
+    MAX_ABS_ACCELERATION_G,
+    MIN_DURATION_S,
+    MIN_SAMPLES,
+    Record,
+    load_file,
+)
 from mrptmd.validation.parameters import is_number
 
 
@@ -204,3 +212,30 @@ def family(folder: Path, site: Site, count: int, seed: int) -> list[SyntheticMot
 def write_family(folder: Path, site: Site, count: int, seed: int) -> list[Path]:
     """``count`` motions of one site into ``folder`` as ``{site}_{k:03d}.txt`` (seeds seed, seed + 1, ...)."""
     return [m.write() for m in family(folder, site, count, seed)]
+
+
+def read_motion(motion: SyntheticMotion | Path, sha256: str | None = None, rewrite: bool = False) -> Record:
+    """A motion as a record, read once per process: a record file by its path (its SHA-256, when known, keys the
+    cache, so a changed file is read again), or a synthetic motion made, written and read.
+
+    A synthetic motion's file is written the first time a process asks for it, never taken from a file already there
+    (its name, ``{site}_{k}.txt``, does not say which seed or site made it, and a folder may hold an earlier run's);
+    ``rewrite`` writes it every time it is asked for (a study's task: the file is there whatever became of the
+    folder since).
+    """
+    if isinstance(motion, SyntheticMotion):
+        if rewrite:
+            motion.write()
+        return _synthetic(motion)
+    return _record(str(motion), sha256)
+
+
+@lru_cache(maxsize=512)
+def _record(path: str, sha256: str | None) -> Record:
+    return load_file(Path(path))
+
+
+@lru_cache(maxsize=512)
+def _synthetic(motion: SyntheticMotion) -> Record:
+    motion.write()
+    return load_file(motion.path)

@@ -30,8 +30,8 @@ import numpy as np
 from mrptmd.base.errors import InputError
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, LawController, StftController
-from mrptmd.validation.building.records import load_file
-from mrptmd.validation.building.synthetic_motions import SyntheticMotion
+from mrptmd.validation.building.records import Record
+from mrptmd.validation.building.synthetic_motions import SyntheticMotion, read_motion
 from mrptmd.validation.design import demands, metrics
 from mrptmd.validation.design.space import COIL_GAP_M, device_overrides, geometry_violation
 from mrptmd.validation.device import current_law
@@ -118,21 +118,9 @@ class Cell:
         return f"{self.level}/{self.scenario}"
 
 
-def motion_record(motion):
-    return _synthetic(motion) if isinstance(motion, SyntheticMotion) else _record(str(motion.path), motion.sha256)
-
-
-@lru_cache(maxsize=512)
-def _record(path: str, sha256: str):
-    return load_file(Path(path))
-
-
-@lru_cache(maxsize=512)
-def _synthetic(motion: SyntheticMotion):
-    # Written each time a process first needs this motion, never taken from a file already there: the file's name
-    # ({site}_{k}.txt) does not say which seed or site parameters made it, and a folder may hold an earlier run's.
-    motion.write()
-    return load_file(motion.path)
+def motion_record(motion) -> Record:
+    """A design motion as a record (a record file, or a synthetic motion written the first time a process needs it)."""
+    return read_motion(motion if isinstance(motion, SyntheticMotion) else motion.path, getattr(motion, "sha256", None))
 
 
 @lru_cache(maxsize=1024)

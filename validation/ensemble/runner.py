@@ -31,6 +31,7 @@ from mrptmd.base.errors import InputError
 from mrptmd.base.locks import output_lock
 from mrptmd.base.paths import remove_outputs
 from mrptmd.validation.building import simulation
+from mrptmd.validation.building.synthetic_motions import read_motion
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import Ahead, StudyConfig, Task, motion_files, parse_controller, tasks
 from mrptmd.validation.ensemble.dataset import finished_ids, parts, read_part, rewrite_part, write_part
@@ -116,7 +117,7 @@ def prebuild(config: StudyConfig, work: list[Task]) -> None:
         if task.synthetic is not None:
             record = _Step(task.synthetic.dt)
         else:
-            record = ensemble_tasks._record(str(task.motion), task.motion_sha256)
+            record = read_motion(task.motion, task.motion_sha256)
         key = (record.dt, mode, tuple(sorted(task.building.items())), task.variant.name)
         if key in seen:
             continue
@@ -252,7 +253,7 @@ def _run_study(config, out, scheduler, workers, client, max_tasks, retry_failed,
     for task in records:  # read and checked once; a bad file's tasks fail, the rest go on
         f = task.motion
         try:
-            loaded[f.stem] = ensemble_tasks._record(str(f), task.motion_sha256)
+            loaded[f.stem] = read_motion(f, task.motion_sha256)
         except (InputError, OSError) as err:
             unreadable[f] = str(err)
             log(f"[study] {f.name}: {err}; its tasks are recorded as failed")

@@ -18,8 +18,8 @@ import pandas as pd
 from mrptmd.base.errors import InputError
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import AmplitudeAwareController, StftController
-from mrptmd.validation.building.records import load_file
-from mrptmd.validation.building.synthetic_motions import SyntheticMotion
+from mrptmd.validation.building.records import Record
+from mrptmd.validation.building.synthetic_motions import read_motion
 from mrptmd.validation.ensemble.config import Task, parse_controller
 
 ROW_COLUMNS = (
@@ -38,24 +38,12 @@ ROW_COLUMNS = (
 )
 
 
-@lru_cache(maxsize=256)
-def _record(path: str, sha256: str):
-    return load_file(Path(path))
-
-
-@lru_cache(maxsize=256)
-def _synthetic(spec: SyntheticMotion):
-    return load_file(spec.path)
-
-
-def motion_record(task: Task):
+def motion_record(task: Task) -> Record:
     """The task's motion as a record: a record file read (once per worker), or a synthetic motion written into its
     study's folder (each time one of its tasks runs: the file is there whatever became of the folder) and read."""
-    spec = task.synthetic
-    if spec is None:
-        return _record(str(task.motion), task.motion_sha256)
-    spec.write()
-    return _synthetic(spec)
+    if task.synthetic is None:
+        return read_motion(task.motion, task.motion_sha256)
+    return read_motion(task.synthetic, rewrite=True)
 
 
 def building_design(config_building: dict, device: dict) -> tuple[np.ndarray, float]:
