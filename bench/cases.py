@@ -72,7 +72,7 @@ def _vm(enabled: bool):
     else:
         os.environ.pop("MRPTMD_COMPILE", None)
     period_map.chunk_functions.cache_clear()
-    simulation._unrolled.cache_clear()
+    simulation.unrolled_core.cache_clear()
 
 
 def device_cases(table: Table, repeat: int, quick: bool, log) -> None:
@@ -390,8 +390,7 @@ def fresh_design_caches() -> None:
     every worker."""
     from mrptmd.validation.design import evaluate
 
-    evaluate._device_law.cache_clear()
-    evaluate.reference.cache_clear()
+    evaluate.forget_cached()
 
 
 def warm_design(candidates: list[dict], cells, motions: tuple) -> None:

@@ -13,7 +13,7 @@ import pandas as pd  # noqa: E402
 
 from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 
-from .figures import _save  # noqa: E402
+from .figures import save_figure  # noqa: E402
 
 LABELS = {
     "no_tmd": "no TMD",
@@ -54,7 +54,7 @@ def _scale_figure(comparison: pd.DataFrame, out: Path) -> Path:
             if col == 0:
                 ax.set_ylabel("over no TMD")
     axes[0, 0].legend(fontsize=7)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _trace_figure(traces: pd.DataFrame, out: Path) -> Path:
@@ -77,7 +77,7 @@ def _trace_figure(traces: pd.DataFrame, out: Path) -> Path:
     for ax in axes[-1]:
         ax.set_xlabel("model time [s]")
     axes[0, 2].legend(fontsize=9, loc="upper right")  # El Centro's current falls to ~1 A: the upper right is clear
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fifth_floor_beside_paper(comparison: pd.DataFrame, published: pd.DataFrame) -> pd.DataFrame:

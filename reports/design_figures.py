@@ -17,7 +17,7 @@ import pandas as pd  # noqa: E402
 from .design_files import DesignFiles  # noqa: E402
 from .design_labels import is_ratio, ratio_label, system_label  # noqa: E402
 from .design_verification import CHOSEN, NO_TMD, PROFILES, floor_profiles, systems_order  # noqa: E402
-from .figures import _save  # noqa: E402
+from .figures import save_figure  # noqa: E402
 
 # The figures in the order the report shows them (each OUT/report/figures/NAME.png); the frequency responses and the
 # mass ratio are drawn by ``design_response_figures``.
@@ -56,7 +56,7 @@ def truthy(column: pd.Series) -> pd.Series:
 RETUNED_STYLES = (("<", "C6"), (">", "C8"), ("<", "C9"), (">", "C7"))
 
 
-def _style(name: str) -> tuple[str, str]:
+def system_style(name: str) -> tuple[str, str]:
     if name.startswith("closed-form TMD retuned"):
         return RETUNED_STYLES[zlib.crc32(name.split(",")[0].encode()) % len(RETUNED_STYLES)]
     for start, style in SYSTEM_STYLES.items():
@@ -66,7 +66,7 @@ def _style(name: str) -> tuple[str, str]:
 
 
 def _line_style(name: str) -> dict:
-    marker, colour = _style(name)
+    marker, colour = system_style(name)
     if name == CHOSEN:
         return {"color": colour, "marker": marker, "ms": 9, "lw": 2}
     if name == NO_TMD:
@@ -74,18 +74,18 @@ def _line_style(name: str) -> dict:
     return {"color": colour, "marker": marker, "ms": 5, "lw": 1.2}
 
 
-def _axis_label(spec: str) -> str:
+def axis_label(spec: str) -> str:
     return "\n".join(textwrap.wrap(ratio_label(spec), 44))
 
 
-def _no_tmd_lines(ax, x_spec: str | None, y_spec: str | None) -> None:
+def no_tmd_lines(ax, x_spec: str | None, y_spec: str | None) -> None:
     if x_spec and is_ratio(x_spec):
         ax.axvline(1.0, color="grey", lw=0.8, ls=":")
     if y_spec and is_ratio(y_spec):
         ax.axhline(1.0, color="grey", lw=0.8, ls=":")
 
 
-def _legend_beside(axes, **kwargs) -> None:
+def legend_beside(axes, **kwargs) -> None:
     """One legend of every panel's lines (each label once), outside the last panel."""
     handles = {}
     for ax in np.ravel(axes):
@@ -139,7 +139,7 @@ def _front_members(ax, front: pd.DataFrame, prefix: str, o1: str, o2: str, colou
 
 def _comparator_points(ax, table: pd.DataFrame, x, y) -> None:
     for _, row in table[table["system"] != CHOSEN].iterrows():
-        marker, colour = _style(row["system"])
+        marker, colour = system_style(row["system"])
         ax.plot(x(row), y(row), marker, color=colour, ms=8, mec="k", label=system_label(row["system"]))
 
 
@@ -163,8 +163,8 @@ def _front_two(files: DesignFiles, axes) -> None:
             ax.plot(chosen[f"{prefix} {o1}"], chosen[f"{prefix} {o2}"], "*", color="gold", mec="k", ms=16, label=CHOSEN)
         table = files.comparators[files.comparators["set"] == set_name]
         _comparator_points(ax, table, lambda r: r[o1], lambda r: r[o2])
-        _no_tmd_lines(ax, o1, o2)
-        ax.set(xlabel=_axis_label(o1), ylabel=_axis_label(o2))
+        no_tmd_lines(ax, o1, o2)
+        ax.set(xlabel=axis_label(o1), ylabel=axis_label(o2))
         ax.grid(alpha=0.3)
     left.set_title("design motions: every MR candidate asked, both fronts", fontsize=10)
     right.set_title(
@@ -202,9 +202,9 @@ def _front_one(files: DesignFiles, axes) -> None:
         right.plot(chosen[f"design {o1}"], chosen[f"held_out {o1}"], "*", color="gold", mec="k", ms=16)
     design = files.comparators[files.comparators["set"] == "design"]
     for _, row in design[design["system"] != CHOSEN].iterrows():
-        _, colour = _style(row["system"])
+        _, colour = system_style(row["system"])
         left.axhline(row[o1], color=colour, lw=1, ls="--", label=system_label(row["system"]))
-    left.set(xlabel="generation", ylabel=_axis_label(o1))
+    left.set(xlabel="generation", ylabel=axis_label(o1))
     left.set_title("design motions: every MR candidate asked", fontsize=10)
     # right: each front member and comparator on both sets, the diagonal where the two agree
     held = files.comparators[files.comparators["set"] == "held_out"].set_index("system")
@@ -212,7 +212,7 @@ def _front_one(files: DesignFiles, axes) -> None:
     both = both.set_index("system")
     for name, row in both.iterrows():
         if name != CHOSEN:
-            marker, colour = _style(name)
+            marker, colour = system_style(name)
             right.plot(row[o1], row[f"{o1} held_out"], marker, color=colour, ms=8, mec="k", label=system_label(name))
     values = pd.concat([both[o1], both[f"{o1} held_out"]]).dropna()
     if not values.empty:
@@ -230,8 +230,8 @@ def front_figure(files: DesignFiles, path: Path) -> Path:
         _front_two(files, axes)
     elif len(files.objectives) == 1:
         _front_one(files, axes)
-    _legend_beside(axes)
-    return _save(fig, path)
+    legend_beside(axes)
+    return save_figure(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------------- convergence
@@ -281,7 +281,7 @@ def convergence_figure(files: DesignFiles, path: Path) -> Path:
         ax.grid(alpha=0.3)
         if search in lines:
             ax.legend(fontsize=8, loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------------- detuning
@@ -308,10 +308,10 @@ def detuning_figure(files: DesignFiles, path: Path) -> Path:
             ax.text(0.5, 0.5, f"detuning.csv has no {quantity} rows", ha="center", transform=ax.transAxes)
         ax.axhline(1.0, color="grey", lw=0.8, ls=":")
         ax.axvline(1.0, color="k", lw=0.8, ls="--")
-        ax.set(xlabel="building's first mode / the nominal building's [-]", ylabel=_axis_label(f"p50:{quantity}"))
+        ax.set(xlabel="building's first mode / the nominal building's [-]", ylabel=axis_label(f"p50:{quantity}"))
         ax.grid(alpha=0.3)
-    _legend_beside(axes)
-    return _save(fig, path)
+    legend_beside(axes)
+    return save_figure(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------------- the device
@@ -350,8 +350,8 @@ def maps_figure(files: DesignFiles, path: Path) -> Path:
     if not systems:
         axes[0].text(0.5, 0.5, "maps.csv has no absolute-reading rows", ha="center", transform=axes[0].transAxes)
     axes[0].set_ylabel("resonance frequency [Hz]")
-    _legend_beside(axes, title="base amplitude")
-    return _save(fig, path)
+    legend_beside(axes, title="base amplitude")
+    return save_figure(fig, path)
 
 
 def paper_row(files: DesignFiles) -> pd.Series | None:
@@ -386,16 +386,16 @@ def paper_choices_figure(files: DesignFiles, path: Path) -> Path:
                 ax.axvline(paper[variable], color="k", ls="--", lw=1, label=f"the paper's {paper[variable]:g} {unit}")
             if not chosen.empty and spec in chosen.columns:
                 ax.axhline(chosen[spec].iloc[0], color="C0", ls=":", lw=1.2, label="the chosen design")
-            _no_tmd_lines(ax, None, spec)
+            no_tmd_lines(ax, None, spec)
             ax.set(xlabel=xlabel)
             ax.grid(alpha=0.3)
             if c == 0:
-                ax.set_ylabel(_axis_label(spec), fontsize=8)
+                ax.set_ylabel(axis_label(spec), fontsize=8)
             if r == 0:
                 ax.legend(fontsize=7)
     if not objectives:
         axes[0, 0].text(0.5, 0.5, "no objectives recorded", ha="center", transform=axes[0, 0].transAxes)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ----------------------------------------------------------------------------------------------------- verification
@@ -418,8 +418,8 @@ def profiles_figure(files: DesignFiles, path: Path) -> Path:
     if floors:
         axes[0].set_yticks(floors)
     axes[0].set_ylabel("floor")
-    _legend_beside(axes)
-    return _save(fig, path)
+    legend_beside(axes)
+    return save_figure(fig, path)
 
 
 def fragility_figure(curves: pd.DataFrame, threshold: float, path: Path) -> Path:
@@ -442,4 +442,4 @@ def fragility_figure(curves: pd.DataFrame, threshold: float, path: Path) -> Path
     ax.grid(alpha=0.3, which="both")
     if not curves.empty:
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    return _save(fig, path)
+    return save_figure(fig, path)

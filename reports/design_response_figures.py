@@ -13,12 +13,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .design_figures import _axis_label, _legend_beside, _no_tmd_lines, _style  # noqa: E402
+from .design_figures import axis_label, legend_beside, no_tmd_lines, system_style  # noqa: E402
 from .design_files import DesignFiles  # noqa: E402
 from .design_labels import RESPONSE_MODELS, RESPONSE_OUTPUTS, controller_words, spec_words, system_label  # noqa: E402
 from .design_practice import DISPLACEMENT, is_tmd  # noqa: E402
 from .design_verification import CHOSEN, systems_order  # noqa: E402
-from .figures import _save  # noqa: E402
+from .figures import save_figure  # noqa: E402
 
 PANELS_PER_ROW = 3
 # How each linear model of the building is drawn, the system's colour on its own two.
@@ -41,7 +41,7 @@ def frequency_figure(files: DesignFiles, path: Path) -> Path:
         rows, columns, figsize=(4.6 * columns, 3.6 * rows), sharex=True, sharey=True, squeeze=False
     )
     for ax, design in zip(axes.flat, designs, strict=False):
-        _, colour = _style(design)
+        _, colour = system_style(design)
         tmd = is_tmd(files, design)
         for model, words in RESPONSE_MODELS.items():
             line = curves[(curves["design"] == design) & (curves["system"] == model)].sort_values("frequency_hz")
@@ -75,7 +75,7 @@ def frequency_figure(files: DesignFiles, path: Path) -> Path:
         ax.set_ylabel("\n".join(textwrap.wrap(f"{RESPONSE_OUTPUTS[DISPLACEMENT]} [{unit}]", 30)), fontsize=8)
     for ax in axes[-1, :]:
         ax.set_xlabel("frequency [Hz]")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def mass_ratio_figure(files: DesignFiles, path: Path) -> Path:
@@ -91,7 +91,7 @@ def mass_ratio_figure(files: DesignFiles, path: Path) -> Path:
     for ax, spec in zip(axes[0], objectives, strict=False):
         if spec in table.columns:
             closed = table[table["system"].str.startswith(CLOSED_FORM)].sort_values("mu")
-            marker, colour = _style(CLOSED_FORM)
+            marker, colour = system_style(CLOSED_FORM)
             ax.plot(closed["mu"], closed[spec], "-", marker=marker, color=colour, label="closed-form TMD (Warburton)")
             bins = table[table["system"] == MR_BINS]
             for controller, points in bins.groupby("controller", sort=False):
@@ -107,16 +107,16 @@ def mass_ratio_figure(files: DesignFiles, path: Path) -> Path:
             row = design[design["system"] == system] if system else design.iloc[0:0]
             if mu is None or row.empty or spec not in row.columns:
                 continue
-            marker, colour = _style(system)
+            marker, colour = system_style(system)
             face = "gold" if system == CHOSEN else colour
             ax.plot([mu], row[spec], marker, color=face, mec="k", ms=marker_size, label=system_label(system))
-        _no_tmd_lines(ax, None, spec)
-        ax.set(xlabel="mass ratio mu: pendulum / first-mode modal mass [-]", ylabel=_axis_label(spec))
+        no_tmd_lines(ax, None, spec)
+        ax.set(xlabel="mass ratio mu: pendulum / first-mode modal mass [-]", ylabel=axis_label(spec))
         ax.set_title(spec_words(spec), fontsize=10)
         ax.grid(alpha=0.3)
     if not objectives or table.empty:
         axes[0, 0].text(
             0.5, 0.5, "mass_ratio.csv has no rows", ha="center", va="center", transform=axes[0, 0].transAxes
         )
-    _legend_beside(axes)
-    return _save(fig, path)
+    legend_beside(axes)
+    return save_figure(fig, path)

@@ -14,7 +14,7 @@ import pandas as pd  # noqa: E402
 FIGURE5_CURRENTS = (0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.5, 3.0)
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata={"Software": None})
@@ -37,7 +37,7 @@ def flux_curves(results: Path, published: dict, out: Path) -> Path:
     ax2.legend(fontsize=8)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def figure5(results: Path, out: Path) -> Path:
@@ -53,7 +53,7 @@ def figure5(results: Path, out: Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("transmissibility [-]")
     axes[1].legend(fontsize=8, ncol=2)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def figure6(results: Path, published: dict, out: Path) -> Path:
@@ -83,7 +83,7 @@ def figure6(results: Path, published: dict, out: Path) -> Path:
     ax.set(xlabel="current I [A]", ylabel="resonance frequency [Hz]", title="Figure 6: resonance against current")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def current_frequency(results: Path, out: Path) -> Path:
@@ -99,7 +99,7 @@ def current_frequency(results: Path, out: Path) -> Path:
     ax.set(xlabel="frequency f [Hz]", ylabel="current I [A]", title="Eq. 24: current for a target resonance")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def linear_response(results: Path, out: Path) -> Path:
@@ -112,7 +112,7 @@ def linear_response(results: Path, out: Path) -> Path:
     ax.set(xlabel="frequency [Hz]", ylabel="transmissibility [-]", title="Linear modes (python-control)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def convergence(results: Path, out: Path) -> Path:
@@ -123,7 +123,7 @@ def convergence(results: Path, out: Path) -> Path:
     ax.set(xlabel="steps per cycle", ylabel="final-angle error [rad]", title="Compiled stepper: step refinement")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def amplitude_heat_map(results: Path, out: Path, name: str = "amplitude_map.csv", title_note: str = "") -> Path:
@@ -148,7 +148,7 @@ def amplitude_heat_map(results: Path, out: Path, name: str = "amplitude_map.csv"
     )
     fig.colorbar(mesh, ax=ax, label="resonance [Hz]")
     ax.legend(fontsize=8, loc="lower right")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def figure6_by_amplitude(results: Path, out: Path) -> Path:
@@ -169,7 +169,7 @@ def figure6_by_amplitude(results: Path, out: Path) -> Path:
     ax.set(xlabel="current I [A]", ylabel="resonance frequency [Hz]", title="Figure 6 at each base amplitude")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def amplitude_collapse(results: Path, out: Path) -> Path:
@@ -192,4 +192,4 @@ def amplitude_collapse(results: Path, out: Path) -> Path:
         title="Every current and amplitude against one variable",
     )
     ax.grid(alpha=0.3, which="both")
-    return _save(fig, out)
+    return save_figure(fig, out)

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .figures import _save  # noqa: E402
+from .figures import save_figure  # noqa: E402
 from .robustness_part import robustness_part, search_words  # noqa: E402
 
 MODES = ("passive_off", "passive_on", "semi_active")
@@ -53,7 +53,7 @@ def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
         ax.grid(alpha=0.3)
     left.legend(fontsize=7)
     right.legend(fontsize=7)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _mexico_figure(cells: pd.DataFrame, out: Path, failed=frozenset()) -> Path:
@@ -75,7 +75,7 @@ def _mexico_figure(cells: pd.DataFrame, out: Path, failed=frozenset()) -> Path:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("floor")
     axes[-1].legend(fontsize=6, loc="lower right")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _profiles_figure(profiles: pd.DataFrame, facts: dict, out: Path) -> Path:
@@ -99,7 +99,7 @@ def _profiles_figure(profiles: pd.DataFrame, facts: dict, out: Path) -> Path:
     for ax in axes.ravel()[len(constants) :]:
         ax.set_visible(False)
     fig.suptitle(f"Profiles of the calibration cost, {facts['defended']} (the others re-optimised)", fontsize=10)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def bands_figure(bands: pd.DataFrame, out: Path) -> Path:
@@ -117,7 +117,7 @@ def bands_figure(bands: pd.DataFrame, out: Path) -> Path:
         title=f"Bands on the {len(bands)} predicted numbers: {inside.mean():.0%} hold the paper's value",
     )
     ax.grid(alpha=0.3)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _verdict(summary: pd.DataFrame, facts: dict) -> str:
@@ -476,7 +476,7 @@ def _cv_figure(folds: pd.DataFrame, path: Path) -> Path:
     ax.set_yticks(np.arange(len(models)), models)
     ax.set_xlabel("RMS log error on the judged cells")
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=3, frameon=False)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _evidence_figure(summary: pd.DataFrame, path: Path) -> Path:
@@ -497,7 +497,7 @@ def _evidence_figure(summary: pd.DataFrame, path: Path) -> Path:
     ax.set_xlabel("relative to the best [nats]")
     ax.axvline(0, color="0.7", lw=0.8)
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=3, frameon=False)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _predictive_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:
@@ -564,7 +564,7 @@ def _predictive_figure(table: pd.DataFrame, path: Path) -> Path:
     starts = [k for k in range(len(table)) if k == 0 or labels.iloc[k] != labels.iloc[k - 1]]
     ax.set_xticks(starts, labels.iloc[starts], fontsize=7, rotation=20, ha="left")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _defended_part(doc, results: Path, facts: dict, fig_dir: Path) -> None:

@@ -15,7 +15,7 @@ from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 
 from . import figures  # noqa: E402
 from .controller_section import LABELS, TITLES, fifth_floor_beside_paper  # noqa: E402
-from .figures import _save  # noqa: E402
+from .figures import save_figure  # noqa: E402
 from .robustness_part import robustness_part, search_words  # noqa: E402
 
 QUANTITIES = {"peak_disp_mm": "peak disp. [mm]", "rms_disp_mm": "RMS disp. [mm]", "peak_acc_g": "peak acc. [g]"}
@@ -41,7 +41,7 @@ def _misfit_figure(summary: pd.DataFrame, facts: dict, out: Path) -> Path:
     )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _profiles_figure(profiles: pd.DataFrame, damping: str, record: str, summary: pd.DataFrame, out: Path) -> Path:
@@ -84,7 +84,7 @@ def _profiles_figure(profiles: pd.DataFrame, damping: str, record: str, summary:
     key.axis("off")
     key.legend(*first.get_legend_handles_labels(), loc="center", ncol=4, fontsize=9, frameon=False)
     fig.suptitle(f"{TITLES.get(record, record)}: per-floor response of each device model ({damping})", fontsize=12)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _failures(summary: pd.DataFrame, facts: dict) -> str:

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .controller_section import add_controller_section  # noqa: E402
-from .figures import _save  # noqa: E402
+from .figures import save_figure  # noqa: E402
 from .mechanism_section import add_mechanism_section  # noqa: E402
 from .model_form_section import add_model_form_section  # noqa: E402
 
@@ -37,7 +37,7 @@ def _traces_figure(traces: pd.DataFrame, record: str, out: Path) -> Path:
     ax1.legend(fontsize=8)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _profiles_figure(ours: pd.DataFrame, published: pd.DataFrame, record: str, out: Path) -> Path:
@@ -67,7 +67,7 @@ def _profiles_figure(ours: pd.DataFrame, published: pd.DataFrame, record: str, o
     key.axis("off")
     key.legend(*first.get_legend_handles_labels(), loc="center", ncol=3, fontsize=9, frameon=False)
     fig.suptitle(f"{TITLES[record]}: per-floor response (lines ours, calibrated; circles published)")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _controller_figure(controller: pd.DataFrame, out: Path) -> Path:
@@ -98,7 +98,7 @@ def _controller_figure(controller: pd.DataFrame, out: Path) -> Path:
     axes[0, 0].legend(
         lines, [line.get_label() for line in lines], fontsize=9, ncol=2, loc="lower right", bbox_to_anchor=(1, 1)
     )
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _span(values: pd.Series) -> str:

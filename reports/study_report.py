@@ -21,7 +21,7 @@ import pandas as pd  # noqa: E402
 from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 
 from .document import Document  # noqa: E402
-from .figures import _save  # noqa: E402
+from .figures import save_figure  # noqa: E402
 
 METRICS = {
     ("peak_disp_mm", "5"): "5th-floor peak displacement",
@@ -98,7 +98,7 @@ def _box_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
             label.set_horizontalalignment("right")
         ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel(f"reduction against {baseline.replace('_', '-')} [%]\n(> 0: the controller lowers it)")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _pga_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
@@ -122,7 +122,7 @@ def _pga_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
     ax.grid(alpha=0.3)
     # outside the axes: at small sizes a legend inside covers the points
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fragility(results: pd.DataFrame, threshold: float, bins: int = 8) -> pd.DataFrame:
@@ -158,7 +158,7 @@ def _fragility_figure(curves: pd.DataFrame, threshold: float, out: Path) -> Path
     )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def count_line(tasks: pd.DataFrame, planned: int | None) -> str:

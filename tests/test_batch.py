@@ -48,7 +48,7 @@ def test_a_batch_is_its_single_runs_at_the_batchs_substeps(
     assert list(batch.substeps(record, buildings)) == [2, 2, 2, 3]  # the batch runs all four at 3
     runs = batch.simulate_batch_runs(record, mode, buildings, GAINS, DEVICES, CHAINS, threads, current_a=current_a)
     metrics = batch.simulate_batch(record, mode, buildings, GAINS, DEVICES, CHAINS, threads, current_a=current_a)
-    monkeypatch.setattr(simulation, "_substeps_for", lambda *_: 3)
+    monkeypatch.setattr(simulation, "substeps_for", lambda *_: 3)
     for r in range(buildings.shape[1]):
         alone = _single(record, mode, buildings[:, r], GAINS[r], DEVICES[r], CHAINS[r], current_a)
         for name in ("displacement", "velocity", "acceleration", "theta_p", "ground_acceleration", "current"):

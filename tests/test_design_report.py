@@ -705,7 +705,7 @@ class _Drawn:
 
     def __init__(self, monkeypatch, module):
         self.figures = []
-        monkeypatch.setattr(module, "_save", self._keep)
+        monkeypatch.setattr(module, "save_figure", self._keep)
 
     def _keep(self, fig, path):
         self.figures.append(fig)

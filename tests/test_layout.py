@@ -30,28 +30,56 @@ def _imports(path: Path):
                 yield node.module, alias.name
 
 
+PACKAGE_FOLDERS = ("base", "cli", "derivation", "validation", "reports", "bench")
+
+
 def _private_imports(path: Path) -> list[str]:
-    """Another study's underscore names that the study at ``path`` imports."""
-    offences = []
-    for module, name in _imports(path):
-        other = module.rsplit(".", 1)[-1]
-        if module.startswith("mrptmd.validation.studies.") and other != path.stem and name.startswith("_"):
-            offences.append(f"{path.name}: {module}.{name}")
+    """Another module's underscore names that the module at ``path`` uses: imported by name (absolute or relative),
+    or reached as an attribute of a module it imports."""
+    tree = ast.parse(path.read_text())
+    offences, modules = [], set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):  # the project's own modules (an outside package's privates are its own)
+            other = (node.module or "").rsplit(".", 1)[-1]
+            for alias in node.names:
+                if alias.name.startswith("_") and not alias.name.startswith("__") and other != path.stem:
+                    offences.append(f"{path.name}: {node.module}.{alias.name}")
+                elif not alias.name.startswith("_") and (node.level or (node.module or "").startswith("mrptmd")):
+                    modules.add(alias.asname or alias.name)  # perhaps a module: `from x import simulation`
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in modules
+            and node.attr.startswith("_")
+            and not node.attr.startswith("__")
+        ):
+            offences.append(f"{path.name}: {node.value.id}.{node.attr}")
     return offences
 
 
-def test_no_study_imports_another_studys_private_names():
-    offences = [o for path in (ROOT / "validation" / "studies").glob("*.py") for o in _private_imports(path)]
+def test_no_module_uses_another_modules_private_names():
+    """An underscore name is its module's own: what another module needs is public, so ``_`` means something."""
+    offences = [
+        o for folder in PACKAGE_FOLDERS for path in (ROOT / folder).rglob("*.py") for o in _private_imports(path)
+    ]
     assert not offences
 
 
-def test_the_check_above_finds_a_private_import_and_passes_a_public_or_own_one(tmp_path):
+def test_the_check_above_finds_a_private_use_and_passes_a_public_or_own_one(tmp_path):
     planted = tmp_path / "a_study.py"
     planted.write_text(
         "from mrptmd.validation.studies.seismic_study import _tables, run_seismic_study\n"
         "from mrptmd.validation.studies.a_study import _own\n"
+        "from mrptmd.validation.building import simulation\n"
+        "from .figures import _save\n"
+        "simulation._unrolled(1, 2)\nsimulation.MODES\nrun_seismic_study.__name__\n"
     )
-    assert _private_imports(planted) == ["a_study.py: mrptmd.validation.studies.seismic_study._tables"]
+    assert _private_imports(planted) == [
+        "a_study.py: mrptmd.validation.studies.seismic_study._tables",
+        "a_study.py: figures._save",
+        "a_study.py: simulation._unrolled",
+    ]
 
 
 @pytest.mark.parametrize("package", ["validation", "derivation", "reports", "cli", "base"])

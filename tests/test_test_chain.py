@@ -286,7 +286,7 @@ def test_joint_friction_damps_a_run_and_is_refused_where_the_model_is_linear(bui
     with pytest.raises(InputError, match="joint_friction_n = 0.5 N with mode 'no_tmd'"):
         simulation.simulate(record, "no_tmd", building, chain=TestChain(joint_friction_n=0.5))
     # the stiffer the friction, the more RK4 substeps, in powers of two (each count is a compiled core)
-    counts = [simulation._friction_substeps(building, 0.005, f) for f in (0.0, 0.2, 1.0, 5.0)]
+    counts = [simulation.friction_substeps(building, 0.005, f) for f in (0.0, 0.2, 1.0, 5.0)]
     assert counts[0] == 0 and counts == sorted(counts) and all(c & (c - 1) == 0 for c in counts[1:])
     with pytest.raises(InputError, match=r"joint_friction_n = 1e\+06 N needs .* substeps .*allowed up to"):
         simulation.simulate(record, "passive_off", building, chain=TestChain(joint_friction_n=1e6))

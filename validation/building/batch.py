@@ -2,12 +2,12 @@
 
 A sampler or a fit asks for the same record in the same constant-current mode at many points: each point is a
 building vector, a shaker gain, a device law and a test chain. ``simulate_batch`` runs them together: the compiled
-chunk ``simulation.simulate`` uses (``simulation._unrolled``, the very same RK4 interval function) is mapped over
+chunk ``simulation.simulate`` uses (``simulation.unrolled_core``, the very same RK4 interval function) is mapped over
 the runs with CasADi's ``Function.map(runs, "thread", threads)``, so one call advances every run by a chunk, each
 with its own state, ground, yield torque, stick stiffness, exponent, play, creep rate and building vector.
 
 The RK4 substep count is built into the compiled chunk, so it is one per batch: the largest any run needs
-(``simulation._substeps_for``). A run whose building is softer than the batch's stiffest therefore takes more
+(``simulation.substeps_for``). A run whose building is softer than the batch's stiffest therefore takes more
 substeps than ``simulate`` gives it alone: its result is then a little more accurate and not bit-identical to
 ``simulate`` (at the substeps of the stiffest run it is, to the last bit). Group the runs by
 ``substeps(...)`` where that matters (``MechanismProblem.residuals_batch`` does).
@@ -50,7 +50,7 @@ MAX_THREADS = 64
 
 @lru_cache(maxsize=32)
 def _mapped(substeps: int, steps: int, law: str, runs: int, threads: int):
-    core = simulation._unrolled(substeps, steps, law)
+    core = simulation.unrolled_core(substeps, steps, law)
     # One thread is the serial map: the same evaluations in the same order, without a thread pool to start.
     return core.map(runs, "serial") if threads == 1 else core.map(runs, "thread", threads)
 
@@ -76,8 +76,8 @@ def substeps(record: Record, p_buildings, similitude: Similitude | None = None, 
     return np.array(
         [
             max(
-                simulation._substeps_for(np.ascontiguousarray(p[:, r]), dt),
-                simulation._friction_substeps(p[:, r], dt, chains[r].joint_friction_n),
+                simulation.substeps_for(np.ascontiguousarray(p[:, r]), dt),
+                simulation.friction_substeps(p[:, r], dt, chains[r].joint_friction_n),
             )
             for r in range(p.shape[1])
         ]
@@ -152,7 +152,7 @@ def simulate_batch_runs(
     dt = scaled[0][0]
     grounds = np.array([chains[r].table_acceleration(dt, scaled[r][1]) for r in range(runs)])
     count = max(
-        max(simulation._substeps_for(column, dt), simulation._friction_substeps(column, dt, c.joint_friction_n))
+        max(simulation.substeps_for(column, dt), simulation.friction_substeps(column, dt, c.joint_friction_n))
         for column, c in zip(columns, chains, strict=True)
     )
     chunk = CONSTANT_CURRENT_CHUNK
@@ -190,7 +190,7 @@ def simulate_batch_runs(
     for r in range(runs):
         run_states, run_accs = states[r, :n], accs[r, :n]
         try:
-            simulation._refuse_non_finite(mode, dt, run_states, run_accs)
+            simulation.refuse_non_finite(mode, dt, run_states, run_accs)
         except DivergedError as err:
             raise DivergedError(
                 f"run {r} of the batch of {runs} (similitude gain {gains[r]:g}, device {devices[r]}): {err}"

@@ -168,7 +168,7 @@ def _interval_function(substeps: int, law: str = "jenkin") -> ca.Function:
 
 
 @lru_cache(maxsize=16)
-def _unrolled(substeps: int, steps: int, law: str = "jenkin") -> ca.Function:
+def unrolled_core(substeps: int, steps: int, law: str = "jenkin") -> ca.Function:
     name = f"mrptmd_building_{law}_{substeps}x{steps}"
     unrolled = _interval_function(substeps, law).mapaccum("hop", steps)
     inputs = [ca.MX.sym(unrolled.name_in(k), unrolled.sparsity_in(k)) for k in range(unrolled.n_in())]
@@ -179,7 +179,7 @@ def _unrolled(substeps: int, steps: int, law: str = "jenkin") -> ca.Function:
 CONSTANT_CURRENT_CHUNK = 200
 
 
-def _substeps_for(p_building, dt: float) -> int:
+def substeps_for(p_building, dt: float) -> int:
     """RK4 substeps per record interval keeping omega_max*h <= 1 for the stiffest (locked) mode."""
     return _substeps_cached(np.asarray(p_building, dtype=float).tobytes(), float(dt))
 
@@ -209,11 +209,11 @@ def _core(
 ) -> tuple[ca.Function, int]:
     """The compiled interval function a run uses and its steps per call: one controller hop, or a long chunk."""
     chunk = CONSTANT_CURRENT_CHUNK if controller is None else max(1, int(round(controller.hop_s / dt)))
-    substeps = max(_substeps_for(p_building, dt), _friction_substeps(p_building, dt, chain.joint_friction_n))
-    return _unrolled(substeps, chunk, device.law), chunk
+    substeps = max(substeps_for(p_building, dt), friction_substeps(p_building, dt, chain.joint_friction_n))
+    return unrolled_core(substeps, chunk, device.law), chunk
 
 
-def _friction_substeps(p_building, dt: float, friction_n: float) -> int:
+def friction_substeps(p_building, dt: float, friction_n: float) -> int:
     """Substeps keeping h*(slope of the regularised friction)/(floor mass) <= 1: the friction's stiffest rate, two
     storeys pulling one floor at 2*F_j/v_j over m_f, must stay inside RK4's stability region. Rounded up to a power of
     two: each count is a compiled core of its own, and a fit moves F_j continuously."""
@@ -318,7 +318,7 @@ def simulate(
         if schedule is not None:
             schedule.observe(start + chunk, heard[: start + chunk + 1])
     states, accs, current_trace = states[:n], accs[:n], np.concatenate([currents[:1], currents[: n - 1]])
-    _refuse_non_finite(mode, dt, states, accs)
+    refuse_non_finite(mode, dt, states, accs)
     slipped = np.abs(np.diff(states[:, 2 * N_Q])) > 0
     run = SeismicRun(
         mode,
@@ -348,7 +348,7 @@ def _element_torques(theta_p, theta_s, currents, device: DeviceForm, p_building)
     return np.asarray(torque, dtype=float).ravel()
 
 
-def _refuse_non_finite(mode, dt, *histories):
+def refuse_non_finite(mode, dt, *histories):
     """A diverged run must not become a table of NaN: name the time and the state where it happened."""
     for history in histories:
         bad = ~np.isfinite(history).all(axis=1)
@@ -371,7 +371,7 @@ def _simulate_rigid(dt, ground, p_building) -> SeismicRun:
     d_out = np.concatenate([np.zeros(2 * n), m_inv @ g])[:, None]
     t = np.arange(ground.size) * dt
     y = lti.first_order_hold(a, b, c_out, d_out, ground, dt)
-    _refuse_non_finite("no_tmd", dt, y)
+    refuse_non_finite("no_tmd", dt, y)
     return SeismicRun(
         "no_tmd",
         t,

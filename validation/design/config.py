@@ -939,7 +939,7 @@ def _space(path, variables, gears, controllers, problems) -> Space | None:
     for name in ("r_i", "r_o") if not no_room else ():
         if name not in space.names:  # r_o searched beside r_i is its share of the room, never a point
             continue
-        low, high = space._range(name)
+        low, high = space.variable_range(name)
         if high - low <= 1e-9 * high:  # searched in name, held in fact
             given = ", ".join(f"{n} = {shown(variables[n])}" for n in ("r_i", "r_o") if n in variables)
             problems.append(

@@ -142,6 +142,13 @@ def _device_law(device_items: tuple, form_items: tuple):
     return current_law.laws_for_devices([parameter_vector(dict(device_items))], form)[0]
 
 
+def forget_cached() -> None:
+    """Forget what this module keeps per process between candidates: each device's current law (its resonance map,
+    fitted) and the no-TMD reference of each motion (``make bench`` times evaluations without them)."""
+    _device_law.cache_clear()
+    reference.cache_clear()
+
+
 def tuning_range(map_table) -> tuple[float, float]:
     """The 10 mm resonances [Hz] at 0 A and 3 A of a device's map (absolute transmissibility)."""
     rows = map_table[(map_table["definition"] == "absolute") & (map_table["amplitude_mm"] == HELD_AMPLITUDE_MM)]

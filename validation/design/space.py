@@ -111,7 +111,7 @@ class Space:
             names.append("controller")
         object.__setattr__(self, "names", tuple(names))
 
-    def _range(self, name) -> tuple[float, float]:
+    def variable_range(self, name) -> tuple[float, float]:
         """A searched variable's bounds, the drums' narrowed so that every point leaves the coil its room."""
         if name == OUTER_SHARE:
             return 0.0, 1.0
@@ -134,7 +134,7 @@ class Space:
             elif name == "controller":
                 out[name] = Choice(options=list(self.controllers))
             else:
-                out[name] = Real(bounds=self._range(name))
+                out[name] = Real(bounds=self.variable_range(name))
         return out
 
     def candidate(self, x: dict) -> dict:
@@ -172,7 +172,7 @@ class Space:
             else:
                 out[n] = float(candidate[n])
             if n not in ("gear", "controller"):
-                low, high = self._range(n)
+                low, high = self.variable_range(n)
                 if not low <= out[n] <= high:
                     return None
         return out

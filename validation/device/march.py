@@ -115,7 +115,7 @@ MAX_STEPS_PER_CYCLE = 20_000  # beyond this a batch takes many minutes: the inpu
 _MAX_OMEGA_DT = 2.0
 
 
-def _stable_steps_per_cycle(p, freq) -> int:
+def stable_steps_per_cycle(p, freq) -> int:
     """Fewest steps per cycle that keep omega_max*dt <= _MAX_OMEGA_DT for the stiffest (locked) mode."""
     columns = [p] if p.ndim == 1 else [p[:, k] for k in np.unique(p, axis=1, return_index=True)[1]]
     omega_max = max(np.abs(np.linalg.eigvals(device_stick.linear_state_space(c)[0])).max() for c in columns)
@@ -154,7 +154,7 @@ def simulate_sine_batch(
             f"p has shape {p.shape}: expected ({n_params},) or ({n_params}, {freq.size}) for {freq.size} runs"
         )
     omega = 2 * np.pi * freq
-    steps_per_cycle = max(steps_per_cycle, _stable_steps_per_cycle(p, freq))
+    steps_per_cycle = max(steps_per_cycle, stable_steps_per_cycle(p, freq))
     if steps_per_cycle > MAX_STEPS_PER_CYCLE:
         raise InputError(
             f"{steps_per_cycle} steps per cycle needed to keep RK4 stable for the frame mode at {freq.min():g} Hz, "

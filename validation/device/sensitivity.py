@@ -38,12 +38,12 @@ SWITCHES = ((PAPER_FORCING, {"ground_forcing": "paper"}), (RIGID, {"coupling": "
 
 def check_resolvable(p, f_min_hz: float) -> None:
     """Refuse, before any work, parameters whose stiffest variant (the frame on k_a) no stepper can resolve."""
-    from mrptmd.validation.device.march import MAX_STEPS_PER_CYCLE, _stable_steps_per_cycle
+    from mrptmd.validation.device.march import MAX_STEPS_PER_CYCLE, stable_steps_per_cycle
 
     nominal = dict(zip(table.PARAM_NAMES, p, strict=True))
     for name, factors, _ in VARIANTS:
         p_var = parameter_vector({**nominal, **{k: nominal[k] * f for k, f in factors.items()}})
-        steps = _stable_steps_per_cycle(p_var, np.array([f_min_hz]))
+        steps = stable_steps_per_cycle(p_var, np.array([f_min_hz]))
         if steps > MAX_STEPS_PER_CYCLE:
             raise InputError(
                 f"k_a = {nominal['k_a']:g} N/m: the sensitivity variant {name!r} needs {steps} steps per cycle at "

@@ -27,7 +27,7 @@ from mrptmd.generated import device_rigid
 from mrptmd.validation.device import period_map
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
 from mrptmd.validation.device.jenkin import describing_function, slider_angle
-from mrptmd.validation.device.march import MAX_STEPS_PER_CYCLE, _stable_steps_per_cycle, check_runs
+from mrptmd.validation.device.march import MAX_STEPS_PER_CYCLE, check_runs, stable_steps_per_cycle
 from mrptmd.validation.parameters import parameter_vector
 
 THREADS = max(1, os.cpu_count() or 1)
@@ -156,7 +156,7 @@ def _prepare(
         raise InputError(f"steps_per_cycle = {steps_per_cycle!r}: need an integer >= 20")
     p_runs = np.broadcast_to(p[:, None], (p.size, freq.size)) if p.ndim == 1 else p
     if coupling == "finite":  # the 71 Hz frame mode bounds the step, as on the NumPy path
-        steps_per_cycle = max(steps_per_cycle, _stable_steps_per_cycle(p, freq))
+        steps_per_cycle = max(steps_per_cycle, stable_steps_per_cycle(p, freq))
     if steps_per_cycle > MAX_STEPS_PER_CYCLE:
         raise InputError(
             f"{steps_per_cycle} steps per cycle needed to keep RK4 stable for the frame mode at {freq.min():g} Hz, "
