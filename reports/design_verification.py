@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from mrptmd.validation.ensemble import statistics
+
 CHOSEN = "chosen design"
 NO_TMD = "no TMD"
 PROFILES = {  # verification.parquet's floor profiles (floor >= 1)
@@ -48,28 +50,13 @@ def floor_profiles(verification: pd.DataFrame) -> pd.DataFrame:
 
 
 def fragility(verification: pd.DataFrame, threshold: float) -> pd.DataFrame:
-    """Per system and scale: the share of held-out motions whose largest peak drift ratio over the floors exceeds
-    ``threshold``, at the median scaled PGA of that scale."""
+    """The fragility shares (``ensemble.statistics.fragility``) of the held-out verification, in the report's order
+    of systems."""
     drift = verification[(verification["quantity"] == "peak_drift_ratio") & (verification["floor"] >= 1)]
-    columns = ["system", "factor", "pga_g", "motions", "exceeding", "share_exceeding"]
-    if drift.empty:
-        return pd.DataFrame(columns=columns)
-    pga = drift.drop_duplicates(["factor", "motion"]).groupby("factor")["pga_g"].median()
-    largest = drift.groupby(["system", "factor", "motion"], sort=False)["value"].max().reset_index()
-    rows = []
-    for (system, factor), group in largest.groupby(["system", "factor"], sort=False):
-        exceeding = int((group["value"] > threshold).sum())
-        rows.append(
-            {
-                "system": system,
-                "factor": float(factor),
-                "pga_g": float(pga[factor]),
-                "motions": len(group),
-                "exceeding": exceeding,
-                "share_exceeding": exceeding / len(group),
-            }
-        )
-    out = pd.DataFrame(rows, columns=columns)
+    largest = drift.groupby(["system", "factor", "motion"], sort=False).agg(
+        pga_g=("pga_g", "first"), value=("value", "max")
+    )
+    out = statistics.fragility(largest.reset_index(), threshold)
     order = {name: k for k, name in enumerate(systems_order(out["system"]))}
     return out.sort_values(["system", "factor"], key=lambda c: c.map(order) if c.name == "system" else c).reset_index(
         drop=True

@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from mrptmd.validation.ensemble import statistics  # noqa: E402
 from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 
 from .document import Document  # noqa: E402
@@ -125,34 +126,22 @@ def _pga_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
     return save_figure(fig, out)
 
 
-def fragility(results: pd.DataFrame, threshold: float, bins: int = 8) -> pd.DataFrame:
-    """Share of motions whose peak drift ratio exceeds ``threshold``, per controller and scaled-PGA bin."""
-    ok = results[(results["status"] == "ok") & (results["quantity"] == "max_peak_drift_ratio")]
-    if ok.empty:
-        return pd.DataFrame(columns=["group", "pga_g", "share_exceeding", "motions"])
-    edges = np.geomspace(ok["pga_g"].min() * 0.999, ok["pga_g"].max() * 1.001, bins + 1)
-    ok = _grouped(ok).assign(bin=np.digitize(ok["pga_g"], edges) - 1)
-    rows = []
-    for (label, b), group in ok.groupby(["group", "bin"], sort=True):
-        rows.append(
-            {
-                "group": label,
-                "pga_g": float(np.sqrt(edges[b] * edges[b + 1])),
-                "share_exceeding": float((group["value"] > threshold).mean()),
-                "motions": len(group),
-            }
-        )
-    return pd.DataFrame(rows)
+def fragility(results: pd.DataFrame, threshold: float) -> pd.DataFrame:
+    """The fragility shares (``ensemble.statistics.fragility``) of a study: per controller (and variant) and scale,
+    the share of motions whose largest peak drift ratio exceeds ``threshold``."""
+    ok = _grouped(results[(results["status"] == "ok") & (results["quantity"] == "max_peak_drift_ratio")])
+    largest = ok.rename(columns={"group": "system", "scale": "factor"})
+    return statistics.fragility(largest[["system", "factor", "motion", "pga_g", "value"]], threshold)
 
 
 def _fragility_figure(curves: pd.DataFrame, threshold: float, out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 4))
-    for k, (label, group) in enumerate(curves.groupby("group", sort=False)):
+    for k, (label, group) in enumerate(curves.groupby("system", sort=False)):
         ax.plot(group["pga_g"], group["share_exceeding"], f"C{k}o-", label=label)
     ax.set(
         xscale="log",
         ylim=(-0.02, 1.02),
-        xlabel="scaled PGA [g]",
+        xlabel="scaled PGA [g]\n(median over the motions at each scale)",
         ylabel="share of motions",
         title=f"Peak inter-storey drift ratio above {threshold:g}",
     )

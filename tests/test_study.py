@@ -142,8 +142,11 @@ def test_reductions_and_fragility_follow_from_the_rows():
     assert baseline == "passive_off"
     rms = red[red["metric"] == "5th-floor RMS displacement"]
     np.testing.assert_allclose(rms["reduction_pct"], 25.0)
-    curves = study_report.fragility(results, threshold=0.01, bins=2)
-    assert set(curves["share_exceeding"]) == {0.0, 1.0} and set(curves["group"]) == {"passive_off", "passive_on"}
+    curves = study_report.fragility(results, threshold=0.01)
+    # one scale: per controller, one of the two motions exceeds, at the median of their scaled PGAs
+    assert set(curves["system"]) == {"passive_off", "passive_on"} and (curves["factor"] == 1.0).all()
+    assert (curves["share_exceeding"] == 0.5).all() and (curves["exceeding"] == 1).all()
+    np.testing.assert_allclose(curves["pga_g"], 0.25)
     two_variants = pd.concat([results, results.assign(variant="w", task_id=results["task_id"] + "w")])
     red, _ = study_report.reductions(two_variants)
     assert set(red["group"]) == {"passive_on | v", "passive_on | w"}
