@@ -1,20 +1,23 @@
-"""The two readings of verification.parquet the design report draws: the floor profiles (medians over the held-out
-motions per floor) and the fragility-style shares (motions whose largest drift ratio exceeds a threshold)."""
+"""The two readings of verification.parquet the design report draws, computed by ``ensemble.statistics``: the floor
+profiles (medians over the held-out motions per floor) and the fragility shares (motions whose largest drift ratio
+exceeds a threshold); here, their systems' order and labels."""
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 
 from mrptmd.validation.ensemble import statistics
+from mrptmd.validation.ensemble.statistics import floor_profiles as floor_profiles
+from mrptmd.validation.ensemble.statistics import profile_factor as profile_factor
 
 CHOSEN = "chosen design"
 NO_TMD = "no TMD"
-PROFILES = {  # verification.parquet's floor profiles (floor >= 1)
+PROFILE_LABELS = {
     "peak_disp_mm": "peak floor displacement [mm]",
     "peak_acc_g": "peak absolute floor acceleration [g]",
     "peak_drift_ratio": "peak inter-storey drift ratio [-]",
 }
+PROFILES = {quantity: PROFILE_LABELS[quantity] for quantity in statistics.PROFILE_QUANTITIES}  # floors >= 1
 
 
 def systems_order(names) -> list[str]:
@@ -25,28 +28,6 @@ def systems_order(names) -> list[str]:
         + [n for n in names if n not in (CHOSEN, NO_TMD)]
         + ([NO_TMD] if NO_TMD in names else [])
     )
-
-
-def profile_factor(verification: pd.DataFrame) -> float | None:
-    """The scale the floor profiles are drawn at: 1.0 when the verification has it, else the nearest."""
-    factors = np.sort(verification["factor"].unique()) if not verification.empty else np.array([])
-    if factors.size == 0:
-        return None
-    return float(factors[np.argmin(np.abs(factors - 1.0))])
-
-
-def floor_profiles(verification: pd.DataFrame) -> pd.DataFrame:
-    """Median over the held-out motions at ``profile_factor`` of each floor quantity, per system and floor."""
-    factor = profile_factor(verification)
-    if factor is None:
-        return pd.DataFrame(columns=["system", "quantity", "floor", "median", "motions"])
-    rows = verification[
-        np.isclose(verification["factor"], factor)
-        & (verification["floor"] >= 1)
-        & verification["quantity"].isin(list(PROFILES))
-    ]
-    grouped = rows.groupby(["system", "quantity", "floor"], sort=False)["value"]
-    return pd.DataFrame({"median": grouped.median(), "motions": grouped.count()}).reset_index()
 
 
 def fragility(verification: pd.DataFrame, threshold: float) -> pd.DataFrame:

@@ -1,4 +1,5 @@
-"""The statistics a study's and a design's reports show, computed here once (the reports draw and tabulate them).
+"""The statistics a study's and a design's reports show, computed here once (the reports draw and tabulate them):
+fragility, and a design's floor profiles (medians over the held-out motions, per floor).
 
 Fragility, the one definition of the project: per system (a controller, a design, the no-TMD building) and record
 scale factor, the share of motions whose largest peak inter-storey drift ratio over the floors exceeds a threshold,
@@ -9,9 +10,12 @@ PGA would mix records of different shapes in one bin and records of one shape ac
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 FRAGILITY_COLUMNS = ("system", "factor", "pga_g", "motions", "exceeding", "share_exceeding")
+PROFILE_QUANTITIES = ("peak_disp_mm", "peak_acc_g", "peak_drift_ratio")  # a design's floor profiles
+PROFILE_COLUMNS = ("system", "quantity", "floor", "median", "motions")
 
 
 def fragility(largest: pd.DataFrame, threshold: float) -> pd.DataFrame:
@@ -35,3 +39,26 @@ def fragility(largest: pd.DataFrame, threshold: float) -> pd.DataFrame:
             }
         )
     return pd.DataFrame(rows, columns=list(FRAGILITY_COLUMNS))
+
+
+def profile_factor(verification: pd.DataFrame) -> float | None:
+    """The scale a design's floor profiles are taken at: 1.0 when the verification has it, else the nearest."""
+    factors = np.sort(verification["factor"].unique()) if not verification.empty else np.array([])
+    if factors.size == 0:
+        return None
+    return float(factors[np.argmin(np.abs(factors - 1.0))])
+
+
+def floor_profiles(verification: pd.DataFrame) -> pd.DataFrame:
+    """Median over the held-out motions at ``profile_factor`` of each floor quantity, per system and floor
+    (``PROFILE_COLUMNS``)."""
+    factor = profile_factor(verification)
+    if factor is None:
+        return pd.DataFrame(columns=list(PROFILE_COLUMNS))
+    rows = verification[
+        np.isclose(verification["factor"], factor)
+        & (verification["floor"] >= 1)
+        & verification["quantity"].isin(PROFILE_QUANTITIES)
+    ]
+    grouped = rows.groupby(["system", "quantity", "floor"], sort=False)["value"]
+    return pd.DataFrame({"median": grouped.median(), "motions": grouped.count()}).reset_index()
