@@ -11,47 +11,11 @@ from pathlib import Path
 import pandas as pd
 
 from mrptmd.base.errors import InputError, MissingInputError
+from mrptmd.validation.result_files import DESIGN_FILES, DESIGN_OPTIONAL_FILES
 
-# The files a finished search leaves and the columns this report reads of each.
-FILES = {
-    "design_facts.json": (),
-    "search.csv": ("search", "seed", "generation", "controller", "feasible", "status", "reason", "key"),
-    "convergence.csv": ("search", "seed", "generation", "hypervolume", "search_converged"),
-    "seeds.csv": ("seed", "generations", "converged", "hypervolume", "front_size"),
-    "pareto.csv": ("member", "chosen", "seed", "generation", "controller", "key"),
-    "cells.csv": ("system", "set", "scenario", "level", "factor", "spec", "value"),
-    # empty (its header alone) for a search without real records among its held-out motions
-    "records.csv": ("system", "record", "scenario", "level", "factor", "quantity", "value"),
-    "mass_ratio.csv": ("system", "m_p", "mu", "controller", "key"),
-    "comparators.csv": ("system", "set", "status", "controller"),
-    "detuning.csv": ("system", "f_ratio", "level", "quantity", "motions", "p50"),
-    "paper_choices.csv": ("sweep", "value", "controller", "status"),
-    "verification.parquet": ("system", "factor", "motion", "pga_g", "quantity", "floor", "value"),
-    "maps.csv": ("system", "current_A", "amplitude_mm", "definition", "resonance_hz"),
-}
-# Written only when there is one: the baseline search's front (none without a chosen design to match), and the
-# frequency responses (none when no compared system's pendulum moved, so none has a stroke to be linearised at).
-OPTIONAL_FILES = {
-    "baseline.csv": ("member", "chosen", "seed", "generation", "controller", "key"),
-    "frequency_responses.csv": ("design", "system", "output", "frequency_hz", "magnitude", "phase_deg", "unit"),
-    "frequency_peaks.csv": (
-        "design",
-        "system",
-        "output",
-        "peak_hz",
-        "peak_magnitude",
-        "unit",
-        "mu",
-        "state",
-        "current_a",
-        "stroke_mm",
-        "theta_amplitude_rad",
-        "theta_yield_rad",
-        "k_eq_nm_per_rad",
-        "c_eq_nms_per_rad",
-        "reference_hz",
-    ),
-}
+# The files a finished search leaves and the columns each holds: the writer's declaration, read by the same.
+FILES = DESIGN_FILES
+OPTIONAL_FILES = DESIGN_OPTIONAL_FILES
 # convergence.csv's count of each controller a generation asked: a column "asked <controller>" per controller its
 # search compares (so not a fixed list), empty in the other search's rows.
 ASKED = "asked "

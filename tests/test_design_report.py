@@ -35,6 +35,8 @@ from mrptmd.validation.design.run import judged_systems as run_systems
 from mrptmd.validation.design.search import SearchResult, choose, objective_values, pareto
 from mrptmd.validation.design.space import paper_candidate
 from mrptmd.validation.design.store import row_of
+from mrptmd.validation.device.amplitude_map import MAP_COLUMNS
+from mrptmd.validation.result_files import DETUNING_RUN_COLUMNS, VERIFICATION_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 DESIGN_MOTIONS = ("firm_100.txt", "firm_101.txt", "firm_102.txt")
@@ -181,7 +183,7 @@ def _verification(names) -> pd.DataFrame:
                     rows.append((name, factor, motion, pga, "peak_disp_mm", float(floor), level * floor))
                     rows.append((name, factor, motion, pga, "peak_acc_g", float(floor), 0.1 * level + 0.01 * floor))
                     rows.append((name, factor, motion, pga, "peak_drift_ratio", float(floor), 0.0035 * level / floor))
-    return pd.DataFrame(rows, columns=["system", "factor", "motion", "pga_g", "quantity", "floor", "value"])
+    return pd.DataFrame(rows, columns=list(VERIFICATION_COLUMNS))
 
 
 def _detuning(config, names) -> pd.DataFrame:
@@ -194,8 +196,7 @@ def _detuning(config, names) -> pd.DataFrame:
                 for quantity in metrics.QUANTITIES:
                     value = 0.4 + 0.1 * s + 0.5 * abs(ratio - 1.0) + 0.01 * m
                     rows.append((name, ratio, config.reference_level.name, motion, 0.32, quantity, 0.0, value))
-    columns = ["system", "f_ratio", "level", "motion", "pga_g", "quantity", "floor", "value"]
-    return pd.DataFrame(rows, columns=columns)
+    return pd.DataFrame(rows, columns=list(DETUNING_RUN_COLUMNS))
 
 
 def _maps(names) -> pd.DataFrame:
@@ -206,8 +207,7 @@ def _maps(names) -> pd.DataFrame:
                 for definition in ("absolute", "relative"):
                     hz = (3.0 + current) / amplitude**0.2 + (0.5 if definition == "relative" else 0.0)
                     rows.append((name, current, amplitude, definition, round(hz, 2), 1.4, 0.01))
-    columns = ["system", "current_A", "amplitude_mm", "definition", "resonance_hz", "peak_transmissibility"]
-    return pd.DataFrame(rows, columns=[*columns, "pendulum_angle_rad"])
+    return pd.DataFrame(rows, columns=["system", *MAP_COLUMNS])
 
 
 def write_output(
@@ -645,7 +645,7 @@ def test_the_fragility_share_counts_motions_whose_largest_drift_over_the_floors_
             rows.append(("x", 1.0, motion, pga, "peak_drift_ratio", float(floor), value))
         rows.append(("x", 1.0, motion, pga, "peak_drift_ratio", 0.0, 1.0))  # floor 0: not a storey, not counted
         rows.append(("x", 1.0, motion, pga, "peak_drift", 0.0, 9.0))  # another quantity
-    frame = pd.DataFrame(rows, columns=["system", "factor", "motion", "pga_g", "quantity", "floor", "value"])
+    frame = pd.DataFrame(rows, columns=list(VERIFICATION_COLUMNS))
     curves = fragility(frame, 0.004)
     assert len(curves) == 1
     row = curves.iloc[0]
@@ -982,3 +982,17 @@ def test_seeds_whose_fronts_end_far_apart_are_said_to_be_so():
     close = design_report.seed_spread_sentence(files([0.2157, 0.2150, 0.2150]))
     assert "the lowest 0 % below" in close and "stopped improving" not in close
     assert design_report.seed_spread_sentence(files([0.1])) == ""  # one seed: nothing to compare
+
+
+def test_a_design_file_without_a_declared_column_is_refused_at_its_writer(tmp_path):
+    """The writer checks each file against the declaration the report reads it by: a table that lost a column fails
+    where it is written, and no file (not even half of one) is left."""
+    from mrptmd.validation.result_files import DESIGN_FILES, UndeclaredColumns, write_design_file
+
+    declared = DESIGN_FILES["pareto.csv"]
+    whole = pd.DataFrame([dict.fromkeys(declared, 1)])
+    assert write_design_file(tmp_path, "pareto.csv", whole).read_text().splitlines()[0] == ",".join(declared)
+    (tmp_path / "sub").mkdir()
+    with pytest.raises(UndeclaredColumns, match="pareto.csv: the table to write has no column key"):
+        write_design_file(tmp_path / "sub", "pareto.csv", whole.drop(columns="key"))
+    assert list((tmp_path / "sub").iterdir()) == []

@@ -42,6 +42,7 @@ from mrptmd.validation.design.comparators import mass_ratio
 from mrptmd.validation.design.space import device_overrides
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.jenkin import describing_function
+from mrptmd.validation.result_files import write_design_file
 
 SYSTEMS = ("no_tmd", "locked", "mr_equivalent")
 OUTPUTS = {
@@ -220,6 +221,6 @@ def write(out: Path, systems: dict[str, dict], setting, stroke_mm: dict[str, flo
     curves = pd.concat(frames, ignore_index=True)
     summary = peaks(curves).merge(pd.DataFrame(facts), on="design")
     responses_path, peaks_path = Path(out) / "frequency_responses.csv", Path(out) / "frequency_peaks.csv"
-    curves.to_csv(responses_path, index=False)
-    summary.to_csv(peaks_path, index=False)
+    write_design_file(out, "frequency_responses.csv", curves)
+    write_design_file(out, "frequency_peaks.csv", summary)
     return responses_path, peaks_path

@@ -16,6 +16,7 @@ from mrptmd.validation.design.search import cell_quantities, cell_spec_values, s
 from mrptmd.validation.design.space import COIL_GAP_M, DEVICE_VARIABLES
 from mrptmd.validation.design.store import per_motion
 from mrptmd.validation.parameters import parameter_values
+from mrptmd.validation.result_files import write_design_file
 
 VARIABLE_COLUMNS = (*DEVICE_VARIABLES, "N_S", "N_R", "current_a")
 # Always reported beside the objectives: the median and 90th-percentile reductions the closing note gives.
@@ -467,28 +468,29 @@ def write_all(
     if baseline is not None:
         search = pd.concat([search, search_table(baseline["config"], baseline["results"], "baseline")])
         convergence = pd.concat([convergence, convergence_table(baseline["config"], baseline["results"], "baseline")])
-    search.to_csv(out / "search.csv", index=False)
-    convergence.to_csv(out / "convergence.csv", index=False)
+    write_design_file(out, "search.csv", search)
+    write_design_file(out, "convergence.csv", convergence)
     pareto = front_table(config, front, chosen_index, judged["front_held_out"])
-    pareto.to_csv(out / "pareto.csv", index=False)
+    write_design_file(out, "pareto.csv", pareto)
     if baseline is not None:
-        front_table(
+        baseline_front = front_table(
             baseline["config"], baseline["front"], baseline["chosen_index"], judged["baseline_held_out"]
-        ).to_csv(out / "baseline.csv", index=False)
+        )
+        write_design_file(out, "baseline.csv", baseline_front)
     elif (out / "baseline.csv").exists():
         (out / "baseline.csv").unlink()
-    seeds_table(config, judged, results).to_csv(out / "seeds.csv", index=False)
-    cells_table(config, judged).to_csv(out / "cells.csv", index=False)
-    records_table(config, judged, set(judged.get("record_names", ()))).to_csv(out / "records.csv", index=False)
+    write_design_file(out, "seeds.csv", seeds_table(config, judged, results))
+    write_design_file(out, "cells.csv", cells_table(config, judged))
+    write_design_file(out, "records.csv", records_table(config, judged, set(judged.get("record_names", ()))))
     compared = comparators_table(config, judged)
-    compared.to_csv(out / "comparators.csv", index=False)
+    write_design_file(out, "comparators.csv", compared)
     choices = paper_choices_table(config, judged)
-    choices.to_csv(out / "paper_choices.csv", index=False)
-    verification.to_parquet(out / "verification.parquet", index=False)
-    detuning_table(detuning).to_csv(out / "detuning.csv", index=False)
-    mass_curve_table(config, results, judged).to_csv(out / "mass_ratio.csv", index=False)
+    write_design_file(out, "paper_choices.csv", choices)
+    write_design_file(out, "verification.parquet", verification)
+    write_design_file(out, "detuning.csv", detuning_table(detuning))
+    write_design_file(out, "mass_ratio.csv", mass_curve_table(config, results, judged))
     _frequency_responses(config, out, judged)
-    maps.to_csv(out / "maps.csv", index=False)
+    write_design_file(out, "maps.csv", maps)
     chosen_entry = front[chosen_index] if chosen_index is not None else None
     chosen_file = out / "chosen.toml"
     if chosen_entry is not None:

@@ -52,6 +52,7 @@ from mrptmd.validation.design.search import Evaluations, choose, pareto, search_
 from mrptmd.validation.design.space import SEMI_ACTIVE, VARIABLES, Space, paper_candidate
 from mrptmd.validation.design.store import Store, run_key
 from mrptmd.validation.ensemble.dataset import write_part
+from mrptmd.validation.result_files import RUN_ROW_COLUMNS
 
 OUTPUTS = (
     "design.toml",
@@ -363,7 +364,7 @@ def _runs(evaluations, jobs: dict, motions, folder: Path, what: str, judged, log
                 log(f"[design] {what} failed: {reason}; left out of the curves and profiles")
                 judged["verification_failures"].append(f"{what}: {reason}")
                 continue
-            rows = pd.DataFrame(answer, columns=["motion", "pga_g", "quantity", "floor", "value"])
+            rows = pd.DataFrame(answer, columns=list(RUN_ROW_COLUMNS))
             for column, value in reversed(list(labels.items())):
                 rows.insert(0, column, value)
             rows.insert(0, "key", key)
