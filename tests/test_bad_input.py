@@ -184,7 +184,7 @@ def test_a_diverging_building_run_names_the_time_mode_and_state(some_records, bu
 def test_an_internal_error_exits_1_and_debug_shows_the_traceback(tmp_path, monkeypatch, capsys):
     from mrptmd.validation.api import seismic_request
 
-    def broken(*_args):
+    def broken(*_args, **_kwargs):
         raise KeyError("boom")
 
     # The loader, where the run looks it up, fails before it reads a file: no records needed.

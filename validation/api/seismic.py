@@ -44,7 +44,7 @@ def record(name_or_path, records: str | PathLike | None = None) -> Record:
         folder, why = find_records(records)
         if folder is None:
             raise InputError(needs_records(f"record {text!r}", why))
-        return load_record(text, folder)
+        return load_record(text, folder, published_only=False)
     path = Path(text)
     if not path.is_file():
         raise InputError(f"record {text!r}: neither a published record ({', '.join(RECORDS)}) nor a file")

@@ -173,7 +173,7 @@ class SeismicRequest:
             if folder is None:
                 raise InputError(needs_records(f"seismic --record {self.record}", source))
             say(f"records: {folder} (from {source})")
-            return load_record(self.record, folder)
+            return load_record(self.record, folder, published_only=False)
         path = Path(self.record)
         if not path.exists():
             raise InputError(

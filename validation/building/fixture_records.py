@@ -13,13 +13,15 @@ and Northridge are shorter than the real 163 s and 40 s so that the runs stay fa
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from mrptmd.validation.building.records import RECORDS
+from mrptmd.validation.building.records import RECORDS, STAND_IN_LIST
 from mrptmd.validation.building.synthetic_motions import Site, motion
 
 DT_S = 0.02  # every real record's spacing
@@ -86,12 +88,21 @@ def texts(seed: int = SEED) -> dict[str, str]:
 
 
 def write_records(folder: Path, seed: int = SEED) -> Path:
-    """The three records into ``folder`` (made if needed), each written under a temporary name and renamed."""
+    """The three records into ``folder`` (made if needed), each written under a temporary name and renamed, and
+    beside them the stand-ins' list (``records.STAND_IN_LIST``: each file's SHA-256), by which ``load_record``
+    runs them as the project's stand-ins, said so, and refuses any file changed since."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    for name, text in texts(seed).items():
-        handle, staging = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(staging, folder / name)
+    written = texts(seed)
+    for name, text in written.items():
+        _write(folder / name, text)
+    hashes = {name: hashlib.sha256(text.encode()).hexdigest() for name, text in written.items()}
+    _write(folder / STAND_IN_LIST, json.dumps({"seed": seed, "sha256": hashes}, indent=1, sort_keys=True) + "\n")
     return folder
+
+
+def _write(path: Path, text: str) -> None:
+    handle, staging = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(handle, "w") as stream:
+        stream.write(text)
+    os.replace(staging, path)

@@ -19,8 +19,11 @@ or no motion (every sample within ``MIN_MOTION_G`` of the first: all zero, or co
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -350,11 +353,67 @@ def records_dir(explicit: str | os.PathLike | None = None) -> Path | None:
     return find_records(explicit)[0]
 
 
-def load_record(name: str, folder: Path) -> Record:
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes (hex), or an ``InputError`` naming it when it cannot be read."""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except FileNotFoundError:
+        raise MissingInputError(f"record file {path} does not exist") from None
+    except OSError as err:
+        raise MissingInputError(f"record file {path}: cannot be read ({err.strerror or err})") from None
+
+
+_NOTICED: set[tuple[str, str]] = set()
+# The list a folder of the project's own stand-in records carries (``building.fixture_records``): each file's
+# SHA-256, so that a stand-in runs as one, said so, and a stand-in changed since is refused as any changed file.
+STAND_IN_LIST = "stand_in_records.json"
+
+
+def _stand_in(path: Path, found: str) -> bool:
+    try:
+        listed = json.loads((path.parent / STAND_IN_LIST).read_text()).get("sha256", {})
+    except (OSError, ValueError, AttributeError):
+        return False
+    return isinstance(listed, dict) and listed.get(path.name) == found
+
+
+def _notice_stand_in(path: Path, found: str) -> None:
+    if (str(path), found) in _NOTICED:
+        return
+    _NOTICED.add((str(path), found))
+    print(
+        f"mrptmd: notice: {path} is one of the project's stand-in records ({STAND_IN_LIST} beside it): a synthetic "
+        "motion in the real file's format, so no number of this run is the paper's",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def _notice_changed(path: Path, found: str, spec: RecordSpec) -> None:
+    """One line on stderr, once per file and content in a process: a run on a changed copy is not the paper's."""
+    if (str(path), found) in _NOTICED:
+        return
+    _NOTICED.add((str(path), found))
+    print(
+        f"mrptmd: notice: {path} is not the published {spec.description} (SHA-256 {found[:12]}..., published "
+        f"{spec.sha256[:12]}...): it runs as a changed copy, and no number of this run is the paper's",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def load_record(name: str, folder: Path, published_only: bool = True) -> Record:
+    """A published record by name from ``folder``, its bytes checked against the published file's SHA-256.
+
+    A file under the record's name with other bytes is refused when ``published_only`` (anything compared with
+    the paper: validate's Tables 1-4, claims, the mechanism and model-form studies, calibrate); otherwise it runs
+    with a one-line notice naming it and both hashes, its description saying it is a changed copy.
+    """
     spec = RECORDS.get(name)
     if spec is None:
         raise InputError(f"unknown record {name!r}; known records: {', '.join(RECORDS)}")
     path = Path(folder) / spec.filename
+    # Read first: a damaged file is told by its line, a readable one with other bytes by its hash.
     if spec.loader == "peknold":
         dt, acc = load_peknold(path)
     elif spec.loader == "columns":
@@ -362,7 +421,21 @@ def load_record(name: str, folder: Path) -> Record:
     else:
         dt, acc = load_at2(path)
     check_motion(path, dt, acc)
-    return Record(spec.name, spec.description, path, dt, acc)
+    found = file_sha256(path)
+    description = spec.description
+    if spec.sha256 and found != spec.sha256 and _stand_in(path, found):
+        _notice_stand_in(path, found)
+        description = f"{spec.description}, the project's stand-in (synthetic)"
+    elif spec.sha256 and found != spec.sha256:
+        if published_only:
+            raise InputError(
+                f"{path}: not the published {spec.description} (SHA-256 {found}, published {spec.sha256}); the "
+                "comparisons with the paper need the published file: `mrptmd records fetch --to "
+                f"{Path(folder)}` puts it back (a changed copy runs under another file name, or with `seismic`)"
+            )
+        _notice_changed(path, found, spec)
+        description = f"{spec.description}, a changed copy ({path.name}: SHA-256 {found[:12]}...)"
+    return Record(spec.name, description, path, dt, acc)
 
 
 RECORD_SUFFIXES = (".dat", ".txt", ".at2", ".csv")
@@ -371,11 +444,12 @@ RECORD_SUFFIXES = (".dat", ".txt", ".at2", ".csv")
 def load_file(path: Path) -> Record:
     """Any record file, its format told by its content: a PEER header (.AT2), a '*** Begin data ***' header
     (peknold), else time and acceleration columns. A file named as one of ``RECORDS`` reads as that record
-    (the SCT file's E-W column); any other columns file reads its first acceleration column."""
+    (the SCT file's E-W column), a changed copy with a notice; any other columns file reads its first acceleration
+    column."""
     path = Path(path)
     for spec in RECORDS.values():
         if path.name == spec.filename:
-            return load_record(spec.name, path.parent)
+            return load_record(spec.name, path.parent, published_only=False)
     lines = _read_lines(path)
     if path.suffix.lower() == ".at2":
         dt, acc = load_at2(path)
