@@ -24,6 +24,7 @@ from mrptmd.base.errors import InputError, MissingInputError, read_input
 from mrptmd.generated import parameters as table
 
 _BY_NAME = {row["name"]: row for row in table.PARAMETER_TABLE}
+_NOMINAL = dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True))
 
 
 class ParameterError(InputError):
@@ -172,6 +173,45 @@ def _check_one(name: str, value) -> str | None:
     return f"{name} = {shown(value)} {row['unit']}: {reason}; {allowed(row)}" if reason else None
 
 
+# The coil's room between the two drums, which the flux of Eq. 1-2 assumes (the paper's r_o - r_i is 5 mm).
+COIL_GAP_M = 0.004
+# The names the damper's yield torque (Eq. 1-5) depends on: the drums and the MR chain's fitted coefficients.
+TORQUE_CHAIN = frozenset(
+    ("r_i", "w_i", "r_o", "w_o", "B_i2", "B_i1", "B_o2", "B_o1", "H_3", "H_2", "H_1", "tau_2", "tau_1", "tau_0")
+)
+_CURRENTS_A = np.linspace(*table.CURRENT_RANGE_A, 61)
+
+
+def device_problems(values: Mapping[str, float]) -> list[str]:
+    """What makes a device of in-range values unbuildable: an inner drum that does not sit inside the outer with
+    the coil's room between them, or a damper whose yield torque (Eq. 5) is negative or not finite somewhere in
+    the fitted current range. Each problem names the parameters it is of."""
+    from mrptmd.generated import mr_torque
+
+    problems = []
+    gap = values["r_o"] - values["r_i"]
+    if gap < COIL_GAP_M:
+        problems.append(
+            f"r_i = {values['r_i']:g} m, r_o = {values['r_o']:g} m: the inner drum must sit inside the outer with the "
+            f"coil's {COIL_GAP_M * 1000:g} mm between them (r_o - r_i = {gap * 1000:.4g} mm)"
+        )
+        return problems
+    p = np.array([values[name] for name in table.PARAM_NAMES], dtype=float)
+    with np.errstate(all="ignore"):
+        torque = np.array([float(mr_torque.damper_yield_torque(current, p)) for current in _CURRENTS_A])
+    bad = ~np.isfinite(torque) | (torque < 0)
+    if bad.any():
+        at = float(_CURRENTS_A[np.argmax(bad)])
+        changed = [name for name in table.PARAM_NAMES if name in TORQUE_CHAIN and values[name] != _NOMINAL[name]]
+        given = ", ".join(f"{name} = {values[name]:g}" for name in changed)
+        low, high = table.CURRENT_RANGE_A
+        problems.append(
+            f"{given or 'the MR chain'}: the damper's yield torque (Eq. 5) is {torque[np.argmax(bad)]:.4g} N*m at "
+            f"I = {at:g} A; a damper's yield torque is finite and >= 0 over {low:g}-{high:g} A"
+        )
+    return problems
+
+
 def parameter_values(overrides: Mapping[str, float] | None = None) -> dict[str, float]:
     """Nominal parameters with ``overrides`` applied, checked; a dict in PARAM_NAMES order."""
     overrides = dict(overrides or {})
@@ -188,6 +228,8 @@ def parameter_values(overrides: Mapping[str, float] | None = None) -> dict[str, 
                 problems.append(problem)
             else:
                 values[name] = float(value)
+    if not problems and TORQUE_CHAIN.intersection(overrides):  # the nominal device is buildable by construction
+        problems += device_problems(values)
     if not problems and values["N_R"] <= values["N_S"]:
         problems.append(f"N_R = {values['N_R']:g} teeth must exceed N_S = {values['N_S']:g} teeth (ring outside sun)")
     elif not problems and (values["N_R"] - values["N_S"]) % 2:
@@ -197,6 +239,19 @@ def parameter_values(overrides: Mapping[str, float] | None = None) -> dict[str, 
     if problems:
         raise ParameterError(problems)
     return values
+
+
+def given_once(pairs, option: str = "--set") -> dict[str, float]:
+    """NAME=VALUE pairs as given (``--set`` on the command line) as a dict, refusing a name given more than once:
+    the later value would silently win."""
+    values: dict[str, list[float]] = {}
+    for name, value in pairs:
+        values.setdefault(name, []).append(value)
+    twice = {name: given for name, given in values.items() if len(given) > 1}
+    if twice:
+        listed = "; ".join(", ".join(f"{option} {name}={v:g}" for v in given) for name, given in twice.items())
+        raise InputError(f"{listed}: {', '.join(twice)} given more than once; give each once")
+    return {name: given[0] for name, given in values.items()}
 
 
 def parameter_vector(overrides: Mapping[str, float] | None = None) -> np.ndarray:

@@ -22,11 +22,12 @@ def output_folder(text: str, option: str = "--out") -> Path:
 
 def device_overrides(args) -> dict[str, float]:
     """Device parameters from --params FILE, then --set NAME=VALUE on top (the command line wins)."""
-    from mrptmd.validation.parameters import parameter_values
+    from mrptmd.validation.parameters import given_once, parameter_values
     from mrptmd.validation.studies.parameter_files import load_parameter_file
 
+    typed = given_once(args.set or [])
     overrides = load_parameter_file(args.params) if args.params else {}
-    overrides.update(dict(args.set or []))
+    overrides.update(typed)
     parameter_values(overrides)
     return overrides
 

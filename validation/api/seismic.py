@@ -184,6 +184,9 @@ def seismic(
         raise InputError(f"no_tmd_device = {no_tmd_device!r}: 'paper' or 'own'")
     device_given = device is not None
     device = device or (building.device if building is not None else Device())
+    unused = simulation.unused_device_changes(dict(device.overrides))
+    if unused:
+        raise InputError(f"{', '.join(unused)}: {simulation.UNUSED_WHY}")
     building = building or Building.identified(device=device)
     motion = record(motion, records)
     sources = {

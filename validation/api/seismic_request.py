@@ -22,7 +22,7 @@ from mrptmd.validation.api.seismic import MODES, seismic
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, StftController
 from mrptmd.validation.building.records import RECORDS, Record, find_records, load_file, load_record, needs_records
-from mrptmd.validation.parameters import parameter_values
+from mrptmd.validation.parameters import given_once, parameter_values
 from mrptmd.validation.studies.parameter_files import LAW_DEFAULTS, LAW_KEYS, load_settings
 
 NO_TMD_DEVICES = ("paper", "own")
@@ -80,7 +80,7 @@ class SeismicRequest:
             raise InputError(f"--mode {self.mode}: allowed {', '.join(MODES)}")
         self._check_mode_options()
         settings = load_settings(self.params) if self.params else _NO_FILE
-        typed = dict(self.set)
+        typed = given_once(self.set)
         device = {**settings["device"], **typed}  # the command line wins over the file
         parameter_values(device)
         reference_line = _no_tmd_reference(self.no_tmd_device, self.mode, device, typed, self.params)

@@ -24,6 +24,7 @@ would be 1.0) and by ``amplitude_factor`` (the shaker's gain, 1 unless calibrate
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -33,6 +34,7 @@ import numpy as np
 from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import mr_torque
+from mrptmd.generated import parameters as generated_parameters
 from mrptmd.validation import parameters
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.identification import DESIGN_CURRENT_A, rigid_device_matrices
@@ -83,6 +85,29 @@ N_X = 2 * N_Q + 1  # q, qd, theta_s
 # The joints' friction reverses over this drift rate [m/s]: well below the storeys' drift rates in the tests (tens of
 # mm/s), and slow enough for the RK4 substeps (F_j/v_j over a floor's mass stays below 1/h up to F_j = 1 N).
 JOINT_SLIP_SPEED = 1e-3
+
+
+# The device parameters the building model does not use: it holds the device's frame rigidly on the roof (the frame's
+# mount, k_a and c_a, is the rig's finite coupling, which `validate` uses), so changing them changes nothing here.
+UNUSED_DEVICE_PARAMETERS = ("k_a", "c_a")
+
+
+def unused_device_changes(device: Mapping[str, float]) -> list[str]:
+    """The device changes a building run would take and not use: each ``name = value unit`` whose value differs
+    from the nominal one among ``UNUSED_DEVICE_PARAMETERS``."""
+    nominal = parameters.parameter_values()
+    rows = {row["name"]: row for row in generated_parameters.PARAMETER_TABLE}
+    return [
+        f"{name} = {float(device[name]):g} {rows[name]['unit']}"
+        for name in UNUSED_DEVICE_PARAMETERS
+        if name in device and float(device[name]) != nominal[name]
+    ]
+
+
+UNUSED_WHY = (
+    "the building model holds the device's frame rigidly on the roof, so the frame's mount (k_a, c_a) changes "
+    "nothing in a building run; it is the rig's finite coupling, which `mrptmd validate` uses"
+)
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 The winding is ``published/data/coil.csv``: the paper's 120 turns per coil (Section 2.2) and the estimates the paper
 does not give (the number of coils, the wire's gauge, copper's resistivity), each with its source. A turn lies in
-the coil's room between the two drums (``space.COIL_GAP_M``), so its mean length is the circle midway between them,
+the coil's room between the two drums (``parameters.COIL_GAP_M``), so its mean length is the circle midway between them,
 pi*(r_i + r_o): a design that moves its drums moves its coil with them. With the coils in series,
 
     R = coils * turns * pi*(r_i + r_o) * resistivity / (pi*d^2/4)      [ohm]

@@ -99,7 +99,6 @@ from mrptmd.validation.design import metrics
 from mrptmd.validation.design.evaluate import Cell, RecordMotion, Setting
 from mrptmd.validation.design.gears import MODULES_MM, PROFILE_SHIFT_MAX, refusal
 from mrptmd.validation.design.space import (
-    COIL_GAP_M,
     CONTROLLERS,
     DEFAULT_PLANETS,
     GEAR_LIMITS,
@@ -108,7 +107,15 @@ from mrptmd.validation.design.space import (
     Space,
     allowed_gears,
 )
-from mrptmd.validation.parameters import check_table, field_problem, is_number, read_toml, shown, unknown_key
+from mrptmd.validation.parameters import (
+    COIL_GAP_M,
+    check_table,
+    field_problem,
+    is_number,
+    read_toml,
+    shown,
+    unknown_key,
+)
 
 TABLES = (
     "design",

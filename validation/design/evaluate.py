@@ -33,10 +33,10 @@ from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, LawControl
 from mrptmd.validation.building.records import Record
 from mrptmd.validation.building.synthetic_motions import SyntheticMotion, read_motion
 from mrptmd.validation.design import demands, metrics
-from mrptmd.validation.design.space import COIL_GAP_M, device_overrides, geometry_violation
+from mrptmd.validation.design.space import device_overrides, geometry_violation
 from mrptmd.validation.device import current_law
 from mrptmd.validation.device.forms import DeviceForm
-from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.parameters import COIL_GAP_M, parameter_vector
 
 SYSTEM_CONTROLLERS = ("passive", "stft", "amplitude_aware", "tmd", "eq24", "no_tmd")
 # A tmd's damper: the yield torque times 1e9, so the element never slips (the pendulum on the spring and c_GB).

@@ -13,9 +13,9 @@ import pandas as pd
 from mrptmd.generated import parameters as table
 from mrptmd.validation.design import comparators, evaluate, frequency_response, metrics, verdict
 from mrptmd.validation.design.search import cell_quantities, cell_spec_values, spec_values
-from mrptmd.validation.design.space import COIL_GAP_M, DEVICE_VARIABLES
+from mrptmd.validation.design.space import DEVICE_VARIABLES
 from mrptmd.validation.design.store import per_motion
-from mrptmd.validation.parameters import parameter_values
+from mrptmd.validation.parameters import COIL_GAP_M, parameter_values
 from mrptmd.validation.result_files import write_design_file
 
 VARIABLE_COLUMNS = (*DEVICE_VARIABLES, "N_S", "N_R", "current_a")

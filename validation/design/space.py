@@ -35,7 +35,7 @@ from mrptmd.validation.design.gears import (  # noqa: F401
     PAPER_GEAR,
     allowed_gears,
 )
-from mrptmd.validation.parameters import parameter_values
+from mrptmd.validation.parameters import COIL_GAP_M, parameter_values
 
 CONTROLLERS = ("passive", "stft", "amplitude_aware", "tmd")
 # passive: a constant current (the variable ``current_a``); stft: the paper's controller (Eq. 20-23) with the
@@ -81,8 +81,6 @@ VARIABLES = {
     )
 }
 DEVICE_VARIABLES = ("m_p", "l_p", "k_t", "c_GB", "r_i", "w_i", "r_o", "w_o")
-# The coil's room between the two drums, which the flux of Eq. 1-2 assumes (the paper's r_o - r_i is 5 mm).
-COIL_GAP_M = 0.004
 
 
 # The search variable standing for r_o when both drums are searched: r_o's share of the room above r_i + the gap.

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from mrptmd.base.errors import InputError, read_input
-from mrptmd.validation.building import synthetic_motions
+from mrptmd.validation.building import simulation, synthetic_motions
 from mrptmd.validation.building.identification import IDENTIFIED_FIELDS
 from mrptmd.validation.building.records import record_files
 from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
@@ -267,6 +267,9 @@ def _check_variants(path, variants, problems) -> list[Variant]:
             parameter_values(device)
         except ParameterError as err:
             problems += [f"{where} device: {p}" for p in err.problems]
+        unused = simulation.unused_device_changes(device)
+        if unused:
+            problems.append(f"{where} device: {', '.join(unused)}: {simulation.UNUSED_WHY}")
         if form:
             _check_form(where, form, problems)
         building = _check_building(

@@ -161,6 +161,11 @@ def load_settings(path: str | Path) -> dict[str, dict]:
         if not isinstance(content, dict):
             continue
         if section == "device":
+            problems += [
+                f"{path}: {key} = {shown(values[key])} and [device] {key} = {shown(value)}: given twice; give it once"
+                for key, value in content.items()
+                if key in values
+            ]
             values.update(content)
         elif section in tables:
             tables[section] = content
