@@ -84,3 +84,20 @@ def test_a_study_variant_that_changes_an_unused_parameter_is_refused(tmp_path):
     path.write_text('[[families]]\nsite = "firm"\n[[variants]]\nname = "v"\ndevice = { c_a = 5.0 }\n')
     with pytest.raises(StudyConfigError, match=r"\[\[variants\]\] #1 device: c_a = 5 N\*s/m: the building model"):
         load_study(path)
+
+
+def test_a_window_and_delay_past_the_records_end_are_refused(capsys):
+    assert main(["seismic", "--record", "elcentro", "--window", "7", "--delay", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--window 7 with --delay 1: the first current would be set at 8 s" in err and "never act" in err
+
+
+def test_a_semi_active_run_whose_controller_never_acts_says_so(tmp_path, capsys):
+    """Settings each in range that leave the current where it started: the run is the constant-current one, and
+    the command says so instead of printing a passive table as the controller's."""
+    path = tmp_path / "c.toml"
+    path.write_text("[controller]\nsaturation_hz = [0.1, 0.2]\ninitial_current_a = 3.0\n")
+    assert main(["seismic", "--record", "elcentro", "--params", str(path)]) == 0
+    assert "notice: the controller never changed the current (held 3 A throughout)" in capsys.readouterr().err
+    assert main(["seismic", "--record", "elcentro"]) == 0
+    assert "never changed the current" not in capsys.readouterr().err

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -79,6 +80,8 @@ def run(args) -> int:
     result = resolved.run()
     for line in resolved.describe(result):
         print(line)
+    for notice in result.notices:
+        print(f"mrptmd: notice: {notice}", file=sys.stderr)
     metrics = {name: result.metrics[name].to_numpy() for name in FLOOR_COLUMNS[1:]}
     print(
         f"{resolved.record.description}, mode {args.mode}: floor, peak/RMS displacement [mm], peak/RMS acceleration [g]"

@@ -181,6 +181,8 @@ class SeismicResult:
         The semi-active controller the run used (None in the other modes).
     law_map : DataFrame or None
         The resonance map a device's own current law was fitted from (``device_10mm``, ``amplitude_aware``).
+    notices : tuple of str
+        What about the run a reader should know: a semi-active run whose controller never changed the current.
     """
 
     record: str
@@ -193,6 +195,7 @@ class SeismicResult:
     slip_fraction: float = 0.0
     controller: object | None = None
     law_map: pd.DataFrame | None = None
+    notices: tuple[str, ...] = ()
 
     def to_frame(self) -> pd.DataFrame:
         """The floor metrics (one row per floor)."""

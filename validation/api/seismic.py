@@ -241,6 +241,12 @@ def seismic(
     histories = {"displacement_mm": 1000 * run.displacement, "acceleration_g": run.acceleration / G}
     for values in (run.t, run.current, *histories.values()):
         values.setflags(write=False)  # a result is what the run gave
+    notices = ()
+    if mode == "semi_active" and run.current.size and np.ptp(run.current) == 0:
+        notices = (
+            f"the controller never changed the current (held {run.current[0]:g} A throughout): this run is the "
+            f"constant-current one at {run.current[0]:g} A, whatever its settings",
+        )
     return SeismicResult(
         record=motion.name,
         mode=mode,
@@ -252,6 +258,15 @@ def seismic(
         slip_fraction=run.slip_fraction,
         controller=controller,
         law_map=law_map,
+        notices=notices,
+    )
+
+
+def never_acts(first_s: float, duration_s: float) -> str:
+    """Why a window and a delay that reach the record's end leave a semi-active run passive."""
+    return (
+        f"the first current would be set at {first_s:g} s, at or after the end of the record's {duration_s:g} s of "
+        f"model time, so the controller would never act; allowed window + delay below {duration_s:g} s"
     )
 
 
@@ -273,6 +288,8 @@ def _controller(motion, similitude, law, ceiling_a, window_s, delay_s, settings,
         raise InputError(f"delay_s = {delay!r}: allowed [0, {duration:g}] s (up to the record's length)")
     if 0 < delay < hop:
         raise InputError(f"delay_s = {delay!r}: shorter than one controller hop ({hop:g} s), it would round to 0")
+    if window + delay >= duration:
+        raise InputError(f"window_s = {window:g} s with delay_s = {delay:g} s: {never_acts(window + delay, duration)}")
     if not 0 < ceiling_a <= 3:
         raise InputError(f"ceiling_a = {ceiling_a!r}: allowed (0, 3] A")
     timing = {"window_s": float(window), "delay_s": float(delay)}

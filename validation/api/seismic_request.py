@@ -18,7 +18,7 @@ from mrptmd.base.errors import InputError, check_in_range
 from mrptmd.validation.api.building import Building
 from mrptmd.validation.api.device import Device
 from mrptmd.validation.api.results import SeismicResult
-from mrptmd.validation.api.seismic import MODES, seismic
+from mrptmd.validation.api.seismic import MODES, never_acts, seismic
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, StftController
 from mrptmd.validation.building.records import RECORDS, Record, find_records, load_file, load_record, needs_records
@@ -196,6 +196,9 @@ class SeismicRequest:
         if 0 < delay < hop:
             named = delay_from.format(f"{delay:g}")
             raise InputError(f"{named}: shorter than one controller hop ({hop:g} s), it would round to 0")
+        if window + delay >= model_duration:
+            named = f"{window_from.format(f'{window:g}')} with {delay_from.format(f'{delay:g}')}"
+            raise InputError(f"{named}: {never_acts(window + delay, model_duration)}")
         controller = StftController(**{**controller_file, "window_s": window, "delay_s": delay})
         try:  # the band against the record's sampling, before the building is identified
             controller.check_record(motion.dt * time_scale, motion.acceleration_g.size, f"record {motion.name}")
