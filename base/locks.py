@@ -34,6 +34,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from mrptmd.base.errors import InputError
+from mrptmd.base.outputs import claim
 
 LOCK_NAME = ".mrptmd.lock"
 _HELD: dict[str, list] = {}  # folder -> [thread, depth]: the locks this process holds, re-entered by their thread
@@ -92,7 +93,12 @@ def output_lock(folder: str | Path, command: str, notice=_notice) -> Iterator[Pa
     path = folder / LOCK_NAME
     host = socket.gethostname()
     for _attempt in range(20):
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:  # never through a link: a planted .mrptmd.lock link would have us truncate its target
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as err:
+            if err.errno == errno.ELOOP:
+                raise InputError(f"{path}: a symbolic link; remove it (mrptmd's lock file is its own)") from None
+            raise
         try:
             _flock(fd, fcntl.LOCK_EX)
         except OSError as err:
@@ -130,6 +136,7 @@ def output_lock(folder: str | Path, command: str, notice=_notice) -> Iterator[Pa
         os.pwrite(fd, (json.dumps(record) + "\n").encode(), 0)
         os.fsync(fd)
         _HELD[key] = [threading.get_ident(), 1]
+        claim(folder, command.split()[0])  # the folder is this command's, or refused naming the one it is
         yield path
     finally:
         _HELD.pop(key, None)

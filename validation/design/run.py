@@ -32,7 +32,6 @@ Only these are removed by ``fresh``.
 from __future__ import annotations
 
 import dataclasses
-import shutil
 import sys
 import time
 from collections import Counter
@@ -44,6 +43,7 @@ import pandas as pd
 
 from mrptmd.base.errors import InputError
 from mrptmd.base.locks import output_lock
+from mrptmd.base.outputs import copy_atomic
 from mrptmd.base.paths import remove_outputs
 from mrptmd.validation.design import comparators, evaluate, outputs
 from mrptmd.validation.design.config import DesignConfig, motion_sets
@@ -126,7 +126,6 @@ def run_design(
 
 def _run(config, out, client, scheduler, workers, log, progress) -> DesignRun:
     started = time.perf_counter()
-    shutil.copyfile(config.path, out / "design.toml")
     sets = motion_sets(config, out / "motions")
     log(
         f"[design] {len(sets['design'])} design motions, {len(sets['held_out'])} held-out; "
@@ -164,6 +163,9 @@ def _run(config, out, client, scheduler, workers, log, progress) -> DesignRun:
     facts = outputs.write_all(
         config, out, results, front, chosen_index, judged, verification, detuning, maps, evaluations, seconds, baseline
     )
+    # The config last, once every output of it is written: an interrupted rerun of another config leaves the earlier
+    # run's config beside the earlier run's outputs, never the new one's beside the old outputs.
+    copy_atomic(config.path, out / "design.toml")
     chosen = facts.get("chosen")
     asked = sum(len(r.asked) for r in results)
     if chosen is None:

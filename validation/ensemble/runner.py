@@ -18,7 +18,6 @@ existing scheduler's address (or a client) is given. The compiled building core 
 from __future__ import annotations
 
 import os
-import shutil
 import sys
 import threading
 import time
@@ -29,6 +28,7 @@ import pandas as pd
 
 from mrptmd.base.errors import InputError
 from mrptmd.base.locks import output_lock
+from mrptmd.base.outputs import copy_atomic
 from mrptmd.base.paths import remove_outputs
 from mrptmd.validation.building import simulation
 from mrptmd.validation.building.synthetic_motions import read_motion
@@ -242,7 +242,7 @@ def _run_study(config, out, scheduler, workers, client, max_tasks, retry_failed,
     results = out / "results"
     results.mkdir(parents=True, exist_ok=True)
     work = tasks(config, motion_files(config, out / "motions"), progress_stream)  # no synthetic motion made here
-    shutil.copyfile(config.path, out / "study.toml")
+    copy_atomic(config.path, out / "study.toml")
     write_identity(out, identity)
     stale = _drop_superseded(results)  # an interrupted retry's older rows
     if stale:

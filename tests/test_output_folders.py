@@ -1,0 +1,96 @@
+"""Every command owns its folder: another command into it is refused naming both, before anything there is
+touched; the files we write are written aside and renamed, and follow no link."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from mrptmd.base.errors import InputError
+from mrptmd.base.locks import output_lock
+from mrptmd.base.outputs import OWNER_NAME, claim, owner, write_atomic
+from mrptmd.cli import main
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def _study_folder(folder):
+    """What a study leaves (its identity, a Parquet part, its report): enough to be told as one."""
+    (folder / "results").mkdir(parents=True)
+    (folder / "results" / "part-00000.parquet").write_bytes(b"PAR1 stand-in")
+    (folder / "report").mkdir()
+    (folder / "report" / "index.html").write_text("<p>the study's report</p>")
+    (folder / "study_identity.json").write_text("{}")
+    return folder
+
+
+def test_validate_into_a_studys_folder_is_refused_and_leaves_it_whole(tmp_path, capsys):
+    study = _study_folder(tmp_path / "study")
+    before = sorted(p.relative_to(study) for p in study.rglob("*"))
+    assert main(["validate", "--quick", "--out", str(study)]) == 2
+    err = capsys.readouterr().err
+    assert f"{study} holds the output of `mrptmd study`; `mrptmd validate` there would mix" in err
+    assert sorted(p.relative_to(study) for p in study.rglob("*")) == before
+
+
+def test_a_study_into_a_validate_folder_is_refused(tmp_path, capsys):
+    folder = tmp_path / "v"
+    (folder / "results").mkdir(parents=True)
+    (folder / "results" / "checks.csv").write_text("check\n")
+    config = tmp_path / "s.toml"
+    config.write_text('[study]\nscales = [1.0]\ncontrollers = ["passive_off"]\n[[families]]\nsite = "firm"\n')
+    assert main(["study", "--config", str(config), "--out", str(folder), "--workers", "1"]) == 2
+    assert "holds the output of `mrptmd validate`; `mrptmd study` there" in capsys.readouterr().err
+    assert sorted(p.name for p in (folder / "results").iterdir()) == ["checks.csv"]
+
+
+def test_design_fresh_into_a_studys_folder_removes_nothing(tmp_path, capsys):
+    study = _study_folder(tmp_path / "study")
+    before = sorted(p.relative_to(study) for p in study.rglob("*"))
+    assert main(["design", "--config", str(EXAMPLES / "design.toml"), "--out", str(study), "--fresh"]) == 2
+    assert "holds the output of `mrptmd study`; `mrptmd design` there" in capsys.readouterr().err
+    assert (study / "report" / "index.html").read_text() == "<p>the study's report</p>"
+    assert sorted(p.relative_to(study) for p in study.rglob("*")) == before
+
+
+def test_a_folder_is_marked_by_its_command_and_taken_again_by_it(tmp_path):
+    with output_lock(tmp_path / "out", "bench"):
+        pass
+    assert json.loads((tmp_path / "out" / OWNER_NAME).read_text()) == {"command": "bench"}
+    assert owner(tmp_path / "out") == "bench"
+    with output_lock(tmp_path / "out", "bench"):  # its own command again
+        pass
+    with pytest.raises(InputError, match="holds the output of `mrptmd bench`; `mrptmd design` there"):
+        claim(tmp_path / "out", "design")
+
+
+def test_a_linked_lock_or_output_file_is_refused_and_its_target_untouched(tmp_path):
+    target = tmp_path / "elsewhere.txt"
+    target.write_text("not ours")
+    folder = tmp_path / "out"
+    folder.mkdir()
+    (folder / ".mrptmd.lock").symlink_to(target)
+    with pytest.raises(InputError, match=r"\.mrptmd\.lock: a symbolic link"):
+        with output_lock(folder, "bench"):
+            pass
+    (folder / "table.csv").symlink_to(target)
+    with pytest.raises(InputError, match="table.csv: a symbolic link"):
+        write_atomic(folder / "table.csv", "a,b\n")
+    assert target.read_text() == "not ours"
+
+
+def test_an_interrupted_write_leaves_the_earlier_file_whole(tmp_path, monkeypatch):
+    path = tmp_path / "facts.json"
+    write_atomic(path, '{"run": 1}\n')
+    assert oct(path.stat().st_mode & 0o777) != oct(0o600)  # the folder's usual permissions, not a temp file's
+
+    def interrupted(*_args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(path, '{"run": 2}\n')
+    assert path.read_text() == '{"run": 1}\n' and [p.name for p in tmp_path.iterdir()] == ["facts.json"]
