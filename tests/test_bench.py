@@ -59,7 +59,8 @@ def test_a_bad_record_is_refused_before_any_case_is_timed(tmp_path, records_fold
     assert time.perf_counter() - started < 10 and timed == []
     assert "mexico_sct_1985_ns_ew_v.txt" in capsys.readouterr().err
     assert (out / "bench.csv").read_text() == "an earlier run\n" and sorted(p.name for p in out.iterdir()) == [
-        "bench.csv"
+        ".mrptmd-output.json",
+        "bench.csv",
     ]
 
 

@@ -423,7 +423,7 @@ def test_validate_removes_the_staging_folders_of_a_dead_run(tmp_path, monkeypatc
     (out / ".staging-dead1234" / "results").mkdir(parents=True)  # what a `kill -9` during validate leaves
     assert main(["validate", "--quick", "--out", str(out)]) == 0
     assert ".staging-dead1234" in capsys.readouterr().err
-    assert sorted(p.name for p in out.iterdir()) == ["report", "results"]
+    assert sorted(p.name for p in out.iterdir()) == [".mrptmd-output.json", "report", "results"]  # and its owner
 
 
 # -- SIGTERM as Ctrl-C ------------------------------------------------------------------------------------------
