@@ -236,3 +236,26 @@ def test_a_truncated_library_in_a_fresh_process_is_rebuilt_and_the_run_succeeds(
     assert second.returncode == 0, second.stderr
     assert second.stdout == first.stdout
     assert second.stderr.count("\n") == 1 and f"{library}: damaged" in second.stderr and "rebuilt it" in second.stderr
+
+
+def test_a_compiler_that_hangs_is_said_at_once_and_stopped_at_its_deadline(built, tmp_path, monkeypatch, capsys):
+    """A compile still running is announced within 2 s, then every few seconds, and stopped at a deadline that
+    grows with its source; the run goes on in the virtual machine with the same numbers."""
+    _, before = built
+    hang = tmp_path / "hang-cc"
+    hang.write_text("#!/bin/sh\nsleep 600\n")
+    hang.chmod(0o755)
+    monkeypatch.setenv("MRPTMD_CACHE", str(tmp_path / "empty"))
+    monkeypatch.setenv("CC", str(hang))
+    monkeypatch.setattr(compiled, "COMPILE_BASE_S", 1.5)
+    monkeypatch.setattr(compiled, "COMPILE_S_PER_MB", 0.0)
+    monkeypatch.setattr(compiled, "ANNOUNCE_AFTER_S", 0.3)
+    monkeypatch.setattr(compiled, "PROGRESS_EVERY_S", 0.4)
+    capsys.readouterr()
+    started = time.monotonic()
+    loaded = compiled.compiled(NAME, _functions())
+    assert time.monotonic() - started < 10
+    np.testing.assert_allclose(_stacked(loaded), before, rtol=1e-12, atol=1e-12)
+    err = capsys.readouterr().err
+    assert f"compiling {NAME} (" in err and f"still compiling {NAME}" in err
+    assert "took more than 2 s (the deadline for" in err and "virtual machine" in err

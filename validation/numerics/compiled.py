@@ -29,6 +29,7 @@ import json
 import os
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -44,7 +45,12 @@ from mrptmd.base.paths import compiled_cache
 
 # -O2 is where gcc stops paying off for CasADi's straight-line code; -O3 compiles slower for nothing here.
 CFLAGS = ("-O2", "-fPIC", "-shared")
-COMPILE_TIMEOUT_S = 900  # the largest core compiles in seconds; a compiler that hangs is not waited for
+# A compile's deadline grows with its C source: the largest core (0.32 MB of C, 16 substeps a step) compiles in
+# seconds on the 2-core machine, so two minutes plus two per MB is far past any compiler that works, even on a
+# loaded machine; one that hangs is stopped there, not waited on for a quarter of an hour.
+COMPILE_BASE_S, COMPILE_S_PER_MB = 120.0, 120.0
+ANNOUNCE_AFTER_S = 2.0  # a compile still running after this long says so
+PROGRESS_EVERY_S = 10.0  # and again this often
 STALE_S = 3600  # build folders and temporary files older than this were left by a killed process
 RECORD_FORMAT = 1
 
@@ -236,6 +242,45 @@ def _build_lock(library: Path) -> Iterator[None]:
             handle.close()
 
 
+def compile_deadline_s(source: str) -> float:
+    """How long a compile of ``source`` may take before the compiler is taken to hang."""
+    return COMPILE_BASE_S + COMPILE_S_PER_MB * len(source.encode()) / 1e6
+
+
+def _run_compiler(arguments: list[str], name: str, size: int, deadline: float) -> subprocess.CompletedProcess:
+    """The compiler run with its deadline; a compile still running after ``ANNOUNCE_AFTER_S`` says so, and again
+    every ``PROGRESS_EVERY_S`` (a first run compiles for up to a minute, which should not look like a hang)."""
+    started = time.monotonic()
+    said = False
+    # Its own process group: a compiler's children (cc1, as) hold its pipes, and stop with it.
+    with subprocess.Popen(
+        arguments, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    ) as process:
+        while True:
+            elapsed = time.monotonic() - started
+            wait = (ANNOUNCE_AFTER_S - elapsed) if not said else PROGRESS_EVERY_S
+            try:
+                stdout, stderr = process.communicate(timeout=max(min(wait, deadline - elapsed), 0.01))
+                break
+            except subprocess.TimeoutExpired:
+                elapsed = time.monotonic() - started
+                if elapsed >= deadline:
+                    with contextlib.suppress(ProcessLookupError):
+                        os.killpg(process.pid, signal.SIGKILL)
+                    process.communicate()
+                    raise
+                if not said:
+                    message = (
+                        f"compiling {name} ({size / 1000:.0f} kB of C, cached for the next runs; up to "
+                        f"{deadline:.0f} s)"
+                    )
+                    said = True
+                else:
+                    message = f"still compiling {name}, {elapsed:.0f} s"
+                print(f"mrptmd: {message}", file=sys.stderr, flush=True)
+    return subprocess.CompletedProcess(arguments, process.returncode, stdout, stderr)
+
+
 def _build(library: Path, source: str, command: list[str]) -> str | None:
     """Compile ``source`` into ``library`` and write its record, each atomically; None, or why it failed."""
     folder = library.parent
@@ -245,10 +290,11 @@ def _build(library: Path, source: str, command: list[str]) -> str | None:
             c_file, built = Path(tmp) / f"{library.stem}.c", Path(tmp) / library.name
             c_file.write_text(source)
             arguments = [*command, *CFLAGS, str(c_file), "-o", str(built), "-lm"]
+            deadline, name = compile_deadline_s(source), library.stem.rsplit("-", 1)[0]
             try:
-                result = subprocess.run(arguments, capture_output=True, text=True, timeout=COMPILE_TIMEOUT_S)
+                result = _run_compiler(arguments, name, len(source), deadline)
             except subprocess.TimeoutExpired:
-                return f"{shlex.join(command)} took more than {COMPILE_TIMEOUT_S} s"
+                return f"{shlex.join(command)} took more than {deadline:.0f} s (the deadline for {name})"
             except OSError as err:
                 return f"{shlex.join(command)} cannot be run ({err.strerror or err})"
             if result.returncode != 0 or not built.is_file():
