@@ -23,7 +23,9 @@ RIG_AMPLITUDE_MM = 1000 * rig.RIG_AMPLITUDE_M
 
 @dataclass(frozen=True, eq=False)
 class Device:
-    """The MR-PTMD.
+    """The MR-PTMD: the paper's device parameters unless overridden, and its damper's law.
+
+    A device is immutable and hashable; two devices with the same overrides and form are equal.
 
     Parameters
     ----------
@@ -40,6 +42,8 @@ class Device:
     >>> device = mrptmd.Device({"m_p": 2.0})
     >>> device.parameters["m_p"]
     2.0
+    >>> mrptmd.Device(form="backlash").form.name  # a form by its name takes that form's default constants
+    'backlash'
     """
 
     overrides: Mapping[str, float] = field(default_factory=dict)
@@ -66,18 +70,35 @@ class Device:
 
     @property
     def parameters(self) -> dict[str, float]:
-        """Every device parameter by name, the paper's value where not overridden."""
+        """Every device parameter by name, the paper's value where not overridden.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> parameters = mrptmd.Device({"m_p": 2.0}).parameters
+        >>> parameters["m_p"], parameters["l_p"]  # pendulum mass [kg] as given, length [m] the paper's
+        (2.0, 0.07)
+        """
         return dict(parameter_values(self.overrides))
 
     @property
     def p(self) -> np.ndarray:
-        """The checked parameter vector the generated functions take."""
+        """The checked parameter vector the generated functions take, in the order of ``parameters``.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> mrptmd.Device().p.shape
+        (24,)
+        """
         return parameter_vector(self.overrides)
 
     def frequency_response(
         self, frequency_hz, current_a=FIGURE_5_CURRENTS_A, amplitude_mm: float = RIG_AMPLITUDE_MM, coupling="rigid"
     ) -> FrequencyResponse:
-        """The steady state on a sine base motion at every (current, frequency), by the compiled periodic solver.
+        """The steady state on a sine base motion at every (current, frequency).
+
+        Each (current, frequency) is solved for its periodic steady state by the compiled solver.
 
         Parameters
         ----------
@@ -93,6 +114,20 @@ class Device:
         Returns
         -------
         FrequencyResponse
+            Absolute and relative transmissibility, one row per current and one column per frequency.
+
+        Examples
+        --------
+        A three-frequency sweep at the ends of the current range (the defaults are the rig's amplitude and
+        Figure 5's seven currents):
+
+        >>> import mrptmd
+        >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> response.absolute.round(2)
+        array([[1.17, 0.82, 0.44],
+               [1.04, 1.09, 1.18]])
+        >>> mrptmd.RIG_AMPLITUDE_MM, mrptmd.FIGURE_5_CURRENTS_A
+        (10.0, (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0))
         """
         frequency = _array("frequency_hz", frequency_hz, 0.0, np.inf, "Hz", closed_low=False)
         currents = _array("current_a", current_a, 0.0, 3.0, "A")
@@ -112,8 +147,11 @@ class Device:
         )
 
     def resonances(self, current_a=(0.0, 3.0), amplitude_mm: float = RIG_AMPLITUDE_MM):
-        """The absolute-transmissibility resonance [Hz] at each current, located on a 0.01 Hz grid and refined by a
-        parabola (as the paper's rig reads Figure 6).
+        """The absolute-transmissibility resonance [Hz] at each current, as the paper's rig reads Figure 6.
+
+        The highest peak of a 0.2 Hz sweep over 1-8 Hz (over 1-12 Hz when it lies at 8 Hz) is swept again on a
+        0.02 Hz grid within 0.2 Hz of it, and the vertex of the parabola through the fine peak and its neighbours
+        is the resonance.
 
         Parameters
         ----------
@@ -126,6 +164,15 @@ class Device:
         -------
         pandas.Series
             Resonance [Hz] indexed by current [A].
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> mrptmd.Device().resonances((0.0, 3.0)).round(2)
+        current_a
+        0.0    2.19
+        3.0    4.69
+        Name: resonance_hz, dtype: float64
         """
         import pandas as pd
 
@@ -137,18 +184,33 @@ class Device:
     def resonance_map(self, current_a, amplitude_mm, f_min: float = 1.0, f_max: float = 12.0, log=None) -> ResonanceMap:
         """Resonance, peak and pendulum angle at every (current, base amplitude), both transmissibilities.
 
+        Each resonance is the peak of a 0.1 Hz sweep over ``f_min``-``f_max`` refined on a 0.01 Hz grid; the
+        pendulum angle is that of the steady state at the resonance.
+
         Parameters
         ----------
         current_a, amplitude_mm : array_like
-            Currents [A] in [0, 3] and base amplitudes [mm].
+            Currents [A] in [0, 3] and base amplitudes [mm], each > 0.
         f_min, f_max : float, optional
-            The band searched [Hz].
+            The band searched [Hz], 0 < ``f_min`` < ``f_max``; default 1-12 Hz.
         log : callable, optional
             Progress lines (one per amplitude); none by default.
 
         Returns
         -------
         ResonanceMap
+            One row per (current, amplitude, transmissibility).
+
+        Examples
+        --------
+        One current and one amplitude, searched over a narrow band:
+
+        >>> import mrptmd
+        >>> found = mrptmd.Device().resonance_map(0.0, 10.0, f_min=2.0, f_max=3.0)
+        >>> found.to_frame()[["definition", "resonance_hz"]].round(2)
+          definition  resonance_hz
+        0   absolute          2.18
+        1   relative          2.40
         """
         currents = _array("current_a", current_a, 0.0, 3.0, "A")
         amplitudes = _array("amplitude_mm", amplitude_mm, 0.0, np.inf, "mm", closed_low=False)

@@ -36,7 +36,9 @@ def _axes(ax):
 class FrequencyResponse:
     """Steady-state transmissibility of the device on a sine base motion, one value per (current, frequency).
 
-    Attributes
+    Made by ``Device.frequency_response``; each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
     frequency_hz : ndarray, shape (n,)
         The base motion's frequencies [Hz].
@@ -47,6 +49,15 @@ class FrequencyResponse:
     absolute, relative : ndarray, shape (m, n)
         Absolute and relative transmissibility: the pendulum mass's amplitude (absolute, or relative to the frame)
         over the base amplitude [-].
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=0.0)
+    >>> response.absolute.shape  # (currents, frequencies)
+    (1, 3)
+    >>> response.relative.round(2)
+    array([[0.65, 1.45, 1.25]])
     """
 
     frequency_hz: np.ndarray
@@ -56,8 +67,9 @@ class FrequencyResponse:
     relative: np.ndarray
 
     def peaks_hz(self, reading: str = "absolute") -> pd.Series:
-        """The grid frequency of the largest transmissibility at each current [Hz] (the grid's resolution; the
-        device's ``resonances`` locates a peak finely).
+        """The grid frequency of the largest transmissibility at each current [Hz].
+
+        The peak is only as fine as the frequency grid; the device's ``resonances`` locates one finely.
 
         Parameters
         ----------
@@ -68,6 +80,18 @@ class FrequencyResponse:
         -------
         pandas.Series
             Frequency [Hz] indexed by current [A].
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> response.peaks_hz()
+        current_a
+        0.0    2.0
+        3.0    4.0
+        dtype: float64
+        >>> response.peaks_hz("relative").tolist()
+        [3.0, 4.0]
         """
         values = self._reading(reading)
         return pd.Series(self.frequency_hz[np.argmax(values, axis=1)], index=pd.Index(self.current_a, name="current_a"))
@@ -77,7 +101,24 @@ class FrequencyResponse:
         return self.absolute if reading == "absolute" else self.relative
 
     def to_frame(self) -> pd.DataFrame:
-        """One row per (current, frequency): current_a, frequency_hz, amplitude_mm, absolute, relative."""
+        """The response as a table, one row per (current, frequency).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``current_a`` [A], ``frequency_hz`` [Hz], ``amplitude_mm`` [mm], ``absolute`` and ``relative``
+            [-].
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=0.0)
+        >>> response.to_frame().round(3)
+           current_a  frequency_hz  amplitude_mm  absolute  relative
+        0        0.0           2.0          10.0     1.174     0.654
+        1        0.0           3.0          10.0     0.820     1.455
+        2        0.0           4.0          10.0     0.436     1.254
+        """
         current, frequency = np.meshgrid(self.current_a, self.frequency_hz, indexing="ij")
         return pd.DataFrame(
             {
@@ -102,6 +143,15 @@ class FrequencyResponse:
         Returns
         -------
         matplotlib Axes
+            The axes drawn into.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> ax = response.plot("relative")
+        >>> len(ax.lines), ax.get_ylabel()
+        (2, 'relative transmissibility [-]')
         """
         ax = _axes(ax)
         for current, values in zip(self.current_a, self._reading(reading), strict=True):
@@ -117,18 +167,42 @@ class FrequencyResponse:
 class ResonanceMap:
     """Resonance frequency over current and base amplitude.
 
-    Attributes
+    Made by ``Device.resonance_map``; ``frame`` is kept as the attribute of that name.
+
+    Parameters
     ----------
     frame : DataFrame
         One row per (current, amplitude, definition): ``current_A`` [A], ``amplitude_mm`` [mm], ``definition``
         (``absolute`` or ``relative`` transmissibility), ``resonance_hz`` [Hz], ``peak_transmissibility`` [-] and
         ``pendulum_angle_rad`` [rad] at the resonance (the columns of ``amplitude_map.csv``).
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> found = mrptmd.Device().resonance_map(0.0, 10.0, f_min=2.0, f_max=3.0)
+    >>> found.frame["definition"].tolist()
+    ['absolute', 'relative']
     """
 
     frame: pd.DataFrame
 
     def to_frame(self) -> pd.DataFrame:
-        """The map, one row per (current, amplitude, definition)."""
+        """The map as a table, one row per (current, amplitude, definition).
+
+        Returns
+        -------
+        pandas.DataFrame
+            A copy of ``frame``.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> found = mrptmd.Device().resonance_map(0.0, 10.0, f_min=2.0, f_max=3.0)
+        >>> print(found.to_frame().round(2).to_string())
+           current_A  amplitude_mm definition  resonance_hz  peak_transmissibility  pendulum_angle_rad
+        0        0.0          10.0   absolute          2.18                   1.49                0.21
+        1        0.0          10.0   relative          2.40                   1.61                0.23
+        """
         return self.frame.copy()
 
     def plot(self, definition: str = "absolute", ax=None):
@@ -144,6 +218,15 @@ class ResonanceMap:
         Returns
         -------
         matplotlib Axes
+            The axes drawn into.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> found = mrptmd.Device().resonance_map((0.0, 0.5), 10.0, f_min=2.0, f_max=3.0)
+        >>> ax = found.plot()
+        >>> len(ax.lines), ax.get_xlabel(), ax.get_ylabel()
+        (1, 'current [A]', 'resonance (absolute) [Hz]')
         """
         _choice("definition", definition, ("absolute", "relative"))
         ax = _axes(ax)
@@ -160,7 +243,9 @@ class ResonanceMap:
 class SeismicResult:
     """One record through the scale building in one mode.
 
-    Attributes
+    Made by ``mrptmd.seismic``; each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
     record, mode : str
         The record's name and the mode (``no_tmd``, ``passive_off``, ``passive_on``, ``semi_active`` or
@@ -181,6 +266,18 @@ class SeismicResult:
         The semi-active controller the run used (None in the other modes).
     law_map : DataFrame or None
         The resonance map a device's own current law was fitted from (``device_10mm``, ``amplitude_aware``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import mrptmd
+    >>> t = np.arange(501) * 0.01  # 5 s of a 1.5 Hz sine, sampled every 0.01 s
+    >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+    >>> run = mrptmd.seismic(motion, "passive_off")
+    >>> run.record, run.mode, run.histories["displacement_mm"].shape  # five floors, one column per sample
+    ('sine', 'passive_off', (5, 501))
+    >>> float(run.t[-1])  # the 5 s record in model time, at the 1:4 similitude
+    1.25
     """
 
     record: str
@@ -195,11 +292,51 @@ class SeismicResult:
     law_map: pd.DataFrame | None = None
 
     def to_frame(self) -> pd.DataFrame:
-        """The floor metrics (one row per floor)."""
+        """The floor metrics, one row per floor.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``floor`` (1-5, 1 the lowest), peak and RMS displacement relative to the table [mm], peak and RMS
+            absolute acceleration [g]; ``attrs["units"]`` names each column's unit.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import mrptmd
+        >>> t = np.arange(501) * 0.01  # 5 s of a 1.5 Hz sine, sampled every 0.01 s
+        >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+        >>> run = mrptmd.seismic(motion, "passive_off")
+        >>> run.to_frame().round(2)
+           floor  peak_disp_mm  rms_disp_mm  peak_acc_g  rms_acc_g
+        0      1          0.63         0.27        0.08       0.03
+        1      2          1.25         0.54        0.08       0.03
+        2      3          1.81         0.80        0.14       0.05
+        3      4          2.28         1.01        0.17       0.08
+        4      5          2.60         1.16        0.22       0.10
+        """
         return self.metrics.copy()
 
     def histories_frame(self) -> pd.DataFrame:
-        """The time histories in long form: t, floor, and one column per quantity."""
+        """The time histories in long form, one row per (floor, sample).
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``t_s`` (model time [s]), ``floor`` and one column per history (``displacement_mm``,
+            ``acceleration_g``).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import mrptmd
+        >>> t = np.arange(501) * 0.01  # 5 s of a 1.5 Hz sine, sampled every 0.01 s
+        >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+        >>> run = mrptmd.seismic(motion, "passive_off")
+        >>> frame = run.histories_frame()
+        >>> frame.shape, list(frame.columns)
+        ((2505, 4), ['t_s', 'floor', 'displacement_mm', 'acceleration_g'])
+        """
         floors = np.arange(1, next(iter(self.histories.values())).shape[0] + 1)
         floor, t = np.meshgrid(floors, self.t, indexing="ij")
         columns = {"t_s": t.ravel(), "floor": floor.ravel()}
@@ -221,6 +358,18 @@ class SeismicResult:
         Returns
         -------
         matplotlib Axes
+            The axes drawn into.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import mrptmd
+        >>> t = np.arange(501) * 0.01  # 5 s of a 1.5 Hz sine, sampled every 0.01 s
+        >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+        >>> run = mrptmd.seismic(motion, "passive_off")
+        >>> ax = run.plot(floors=(1, 5))
+        >>> [line.get_label() for line in ax.lines], ax.get_title()
+        (['floor 1', 'floor 5'], 'sine, passive off')
         """
         _choice("quantity", quantity, tuple(FLOOR_QUANTITIES))
         count = self.histories[quantity].shape[0]
@@ -246,7 +395,9 @@ class SeismicResult:
 class DesignResult:
     """A design search's outcome, read from its folder.
 
-    Attributes
+    Made by ``mrptmd.design`` and ``DesignResult.read``; each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
     out : Path
         The folder it wrote (``pareto.csv``, ``chosen.toml``, the report).
@@ -259,6 +410,22 @@ class DesignResult:
         design motions (``design <objective>``) and on the held-out ones (``held_out <objective>``).
     objectives : dict of str to str
         Each objective's name and what it measures.
+
+    Examples
+    --------
+    A result made by hand (a design search's is read from its folder):
+
+    >>> import pandas as pd
+    >>> import mrptmd
+    >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
+    ...                       "design p50:rms_disp_top": [0.71, 0.66], "design p90:peak_drift": [0.69, 0.73]})
+    >>> found = mrptmd.DesignResult(
+    ...     out="build/design/small", evaluations_run=36, evaluations_stored=7, failed=0, front_size=2,
+    ...     chosen={"m_p": 3.3}, front=front,
+    ...     objectives={"p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
+    ...                 "p90:peak_drift": "90th percentile largest peak inter-storey drift ratio over no TMD"})
+    >>> found.chosen, found.front_size
+    ({'m_p': 3.3}, 2)
     """
 
     out: object
@@ -272,7 +439,38 @@ class DesignResult:
 
     @classmethod
     def read(cls, out) -> DesignResult:
-        """A finished design search's folder (``pareto.csv`` and ``design_facts.json`` in ``out``)."""
+        """A finished design search's outcome, read from its folder.
+
+        Parameters
+        ----------
+        out : path
+            The folder a design search wrote: its ``design_facts.json`` (the counts, the objectives and the chosen
+            design) and its front, ``pareto.csv``.
+
+        Returns
+        -------
+        DesignResult
+            The outcome; a folder without both files, or facts without the counts, is refused (``InputError``).
+
+        Examples
+        --------
+        A folder holding the two files (a design search writes them, with more in them):
+
+        >>> import json
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> import mrptmd
+        >>> folder = tempfile.TemporaryDirectory()
+        >>> out = Path(folder.name)
+        >>> facts = {"evaluations_run": 36, "evaluations_stored": 7, "failed": 0, "front_size": 1,
+        ...          "chosen": {"m_p": 3.3}, "objectives": {"p50:rms_disp_top": "median 5th-floor RMS displacement"}}
+        >>> _ = (out / "design_facts.json").write_text(json.dumps(facts))
+        >>> _ = (out / "pareto.csv").write_text("m_p,chosen,design p50:rms_disp_top\\n3.3,True,0.66\\n")
+        >>> found = mrptmd.DesignResult.read(out)
+        >>> found.evaluations_run, found.chosen, len(found.front)
+        (36, {'m_p': 3.3}, 1)
+        >>> folder.cleanup()
+        """
         import json
         from pathlib import Path
 
@@ -292,7 +490,29 @@ class DesignResult:
         return cls(out=out, **counts, chosen=facts.get("chosen"), front=pd.read_csv(files[1]), objectives=objectives)
 
     def to_frame(self) -> pd.DataFrame:
-        """The Pareto front, one row per design."""
+        """The Pareto front, one row per design.
+
+        Returns
+        -------
+        pandas.DataFrame
+            A copy of ``front``.
+
+        Examples
+        --------
+        >>> import pandas as pd
+        >>> import mrptmd
+        >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
+        ...                       "design p50:rms_disp_top": [0.71, 0.66], "design p90:peak_drift": [0.69, 0.73]})
+        >>> found = mrptmd.DesignResult(
+        ...     out="build/design/small", evaluations_run=36, evaluations_stored=7, failed=0, front_size=2,
+        ...     chosen={"m_p": 3.3}, front=front,
+        ...     objectives={"p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
+        ...                 "p90:peak_drift": "90th percentile largest peak inter-storey drift ratio over no TMD"})
+        >>> found.to_frame()[["m_p", "chosen"]]
+           m_p  chosen
+        0  1.5   False
+        1  3.3    True
+        """
         return self.front.copy()
 
     def plot(self, motions: str = "design", ax=None):
@@ -308,6 +528,22 @@ class DesignResult:
         Returns
         -------
         matplotlib Axes
+            The axes drawn into.
+
+        Examples
+        --------
+        >>> import pandas as pd
+        >>> import mrptmd
+        >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
+        ...                       "design p50:rms_disp_top": [0.71, 0.66], "design p90:peak_drift": [0.69, 0.73]})
+        >>> found = mrptmd.DesignResult(
+        ...     out="build/design/small", evaluations_run=36, evaluations_stored=7, failed=0, front_size=2,
+        ...     chosen={"m_p": 3.3}, front=front,
+        ...     objectives={"p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
+        ...                 "p90:peak_drift": "90th percentile largest peak inter-storey drift ratio over no TMD"})
+        >>> ax = found.plot()
+        >>> ax.get_title()
+        'design front (2 designs, design motions)'
         """
         _choice("motions", motions, ("design", "held_out"))
         names = list(self.objectives)[:2]
@@ -328,7 +564,10 @@ class DesignResult:
 class PosteriorResult:
     """A posterior run's outcome, read from its folder.
 
-    Attributes
+    Made by ``mrptmd.calibrate`` and ``PosteriorResult.read``; each parameter is kept as the attribute of the same
+    name.
+
+    Parameters
     ----------
     out : Path
         The folder (``posterior_facts.json``, ``posterior_diagnostics.csv`` and the bands).
@@ -343,6 +582,20 @@ class PosteriorResult:
         Per judged cell: the published value and the predictive quantiles (``q05``, ``q50``, ``q95``).
     facts : dict
         Everything else the run wrote (coverage, evidence, likelihood calls per second, its settings).
+
+    Examples
+    --------
+    A result made by hand (a posterior run's is read from its folder):
+
+    >>> import pandas as pd
+    >>> import mrptmd
+    >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9], "sd": [0.05], "r_hat": [1.002]})
+    >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6], "q50": [1.1, 2.9],
+    ...                       "q95": [1.3, 3.1], "inside_90": [True, False]})
+    >>> found = mrptmd.PosteriorResult(out="build/posterior", model="table_highpass", sampler="nested",
+    ...                                converged=True, diagnostics=diagnostics, bands=bands, facts={})
+    >>> found.model, found.converged
+    ('table_highpass', True)
     """
 
     out: object
@@ -355,7 +608,39 @@ class PosteriorResult:
 
     @classmethod
     def read(cls, out) -> PosteriorResult:
-        """A finished posterior run's folder (``posterior_facts.json``, its diagnostics and bands in ``out``)."""
+        """A finished posterior run's outcome, read from its folder.
+
+        Parameters
+        ----------
+        out : path
+            The folder a posterior run wrote: ``posterior_facts.json`` (with the model; the sampler is ``emcee``
+            and the run not converged unless it says otherwise), ``posterior_diagnostics.csv`` and the bands
+            (``posterior_predictive.csv``, else ``posterior_bands.csv``).
+
+        Returns
+        -------
+        PosteriorResult
+            The outcome; a folder without these files, or facts without the model, is refused (``InputError``).
+
+        Examples
+        --------
+        A folder holding the three files (a posterior run writes them, with more in them):
+
+        >>> import json
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> import mrptmd
+        >>> folder = tempfile.TemporaryDirectory()
+        >>> out = Path(folder.name)
+        >>> _ = (out / "posterior_facts.json").write_text(json.dumps({"model": "table_highpass", "converged": True}))
+        >>> _ = (out / "posterior_diagnostics.csv").write_text("constant,mean,sd,r_hat\\nkappa,0.9,0.05,1.002\\n")
+        >>> bands = "published,q05,q50,q95,inside_90\\n1.2,1.0,1.1,1.3,True\\n"
+        >>> _ = (out / "posterior_predictive.csv").write_text(bands)
+        >>> found = mrptmd.PosteriorResult.read(out)
+        >>> found.model, found.sampler, found.converged
+        ('table_highpass', 'emcee', True)
+        >>> folder.cleanup()
+        """
         import json
         from pathlib import Path
 
@@ -386,12 +671,33 @@ class PosteriorResult:
         )
 
     def to_frame(self) -> pd.DataFrame:
-        """The per-constant diagnostics."""
+        """The per-constant diagnostics, one row per constant.
+
+        Returns
+        -------
+        pandas.DataFrame
+            A copy of ``diagnostics``.
+
+        Examples
+        --------
+        >>> import pandas as pd
+        >>> import mrptmd
+        >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9], "sd": [0.05], "r_hat": [1.002]})
+        >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6], "q50": [1.1, 2.9],
+        ...                       "q95": [1.3, 3.1], "inside_90": [True, False]})
+        >>> found = mrptmd.PosteriorResult(out="build/posterior", model="table_highpass", sampler="nested",
+        ...                                converged=True, diagnostics=diagnostics, bands=bands, facts={})
+        >>> found.to_frame()
+          constant  mean    sd  r_hat
+        0    kappa   0.9  0.05  1.002
+        """
         return self.diagnostics.copy()
 
     def plot(self, ax=None):
-        """Each judged cell's predictive median and 90 % band against the published value (log axes; on the
-        diagonal is a perfect prediction).
+        """Each judged cell's predictive median and 90 % band against the published value.
+
+        Both axes are logarithmic; a perfect prediction lies on the dotted diagonal. A band that holds the
+        published value is blue, one that misses it red.
 
         Parameters
         ----------
@@ -401,6 +707,20 @@ class PosteriorResult:
         Returns
         -------
         matplotlib Axes
+            The axes drawn into.
+
+        Examples
+        --------
+        >>> import pandas as pd
+        >>> import mrptmd
+        >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9], "sd": [0.05], "r_hat": [1.002]})
+        >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6], "q50": [1.1, 2.9],
+        ...                       "q95": [1.3, 3.1], "inside_90": [True, False]})
+        >>> found = mrptmd.PosteriorResult(out="build/posterior", model="table_highpass", sampler="nested",
+        ...                                converged=True, diagnostics=diagnostics, bands=bands, facts={})
+        >>> ax = found.plot()
+        >>> ax.get_title(), ax.get_xscale()
+        ('table_highpass, nested: converged', 'log')
         """
         ax = _axes(ax)
         bands = self.bands
