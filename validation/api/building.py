@@ -16,12 +16,14 @@ from mrptmd.validation.building import identification
 
 @dataclass(frozen=True)
 class Building:
-    """A five-storey shear building (storey 1 at the ground).
+    """A five-storey shear building (storey 1 at the ground) with the device on its roof.
+
+    Each storey value is checked as given, then kept as five (one value given is every storey's).
 
     Parameters
     ----------
-    stiffness_n_per_m, damping_ns_per_m : tuple of 5 floats
-        Storey stiffness [N/m] and damping [N s/m].
+    stiffness_n_per_m, damping_ns_per_m : float or sequence of 5 floats
+        Storey stiffness [N/m], > 0, and damping [N s/m], >= 0: one value for every storey or five.
     floor_mass_kg, storey_height_m : float, optional
         The floor mass [kg] and storey height [m]; the paper's unless given.
     amplitude_factor : float, optional
@@ -29,7 +31,7 @@ class Building:
     device : Device, optional
         The device on the roof, whose mass and inertia the storeys carry (the paper's unless given); a seismic run
         of this building runs this device unless told another.
-    source : str
+    source : str, optional
         Where the building came from, in words.
 
     Examples
@@ -38,6 +40,8 @@ class Building:
     >>> building = mrptmd.Building.identified()
     >>> round(float(building.modal_frequencies_hz()[0]), 3)  # Eq. 24 at 1.8 A, the design current
     4.218
+    >>> mrptmd.Building(6.0e4, 40.0).stiffness_n_per_m  # one value given: every storey's
+    (60000.0, 60000.0, 60000.0, 60000.0, 60000.0)
     """
 
     stiffness_n_per_m: tuple
@@ -74,7 +78,7 @@ class Building:
 
     @classmethod
     def identified(cls, target_hz: float | None = None, zeta_1: float = identification.ASSUMED_ZETA_1, device=None):
-        """Uniform storeys with the first mode at ``target_hz`` with the device held rigid.
+        """Uniform storeys with the first mode at ``target_hz`` with the device held rigid (the paper's way).
 
         Parameters
         ----------
@@ -88,6 +92,16 @@ class Building:
         Returns
         -------
         Building
+            The building, carrying ``device``; its ``source`` states the first mode and damping ratio.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> building = mrptmd.Building.identified(target_hz=4.0)
+        >>> building.modal_frequencies_hz().round(2)
+        array([ 4.  , 12.3 , 20.37, 27.02, 31.35])
+        >>> building.source
+        'identified: uniform storeys, first mode 4 Hz, zeta_1 2.00%'
         """
         device = device or Device()
         if isinstance(zeta_1, bool) or not isinstance(zeta_1, int | float) or not 0 < zeta_1 < 1:
@@ -104,8 +118,9 @@ class Building:
 
     @classmethod
     def calibrated(cls, results=None):
-        """The building the validation run calibrated to El Centro passive-off, with its shaker gain (the paper's
-        device on the roof).
+        """The building the validation run calibrated to El Centro passive-off, with its shaker gain.
+
+        The storeys and the gain are read from the run's ``seismic_facts.json``; the paper's device is on the roof.
 
         Parameters
         ----------
@@ -116,6 +131,24 @@ class Building:
         Returns
         -------
         Building
+            The calibrated building; a folder without the facts is refused (``InputError``), naming the command
+            that writes them.
+
+        Examples
+        --------
+        A results folder whose facts hold a calibrated building (``make validate`` writes one, with more in it):
+
+        >>> import json
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> import mrptmd
+        >>> folder = tempfile.TemporaryDirectory()
+        >>> found = {"stiffness": [6.0e4] * 5, "damping": [40.0] * 5, "amplitude_factor": 1.3, "f_1_hz": 4.245}
+        >>> _ = (Path(folder.name) / "seismic_facts.json").write_text(json.dumps({"calibrated_building": found}))
+        >>> building = mrptmd.Building.calibrated(folder.name)
+        >>> building.amplitude_factor, building.damping_ns_per_m[0]
+        (1.3, 40.0)
+        >>> folder.cleanup()
         """
         if results is None:
             from mrptmd.base.paths import project_folder
@@ -137,8 +170,26 @@ class Building:
         )
 
     def vector(self, device: Device | None = None) -> np.ndarray:
-        """The building vector the compiled cores take: the device's entries (``device``, else the building's
-        own), then the building's."""
+        """The building vector the compiled cores take: the device's entries, then the building's.
+
+        Parameters
+        ----------
+        device : Device, optional
+            The device whose entries lead the vector; the building's own unless given.
+
+        Returns
+        -------
+        ndarray, shape (36,)
+            The device's 24 parameters (``Device.p``), then the floor mass [kg], the storey height [m], the five
+            storey stiffnesses [N/m] and the five storey dampings [N s/m].
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> vector = mrptmd.Building(6.0e4, 40.0).vector()
+        >>> vector.shape, vector[24:26].tolist()  # the paper's floor mass [kg] and storey height [m]
+        ((36,), [5.0, 0.18])
+        """
         device = device or self.device
         return identification.building_vector(
             self.stiffness_n_per_m,
@@ -149,5 +200,25 @@ class Building:
         )
 
     def modal_frequencies_hz(self, device: Device | None = None) -> np.ndarray:
-        """The five modal frequencies [Hz] with the device (``device``, else the building's own) held rigid."""
+        """The five modal frequencies [Hz] with the device held rigid, lowest first.
+
+        Parameters
+        ----------
+        device : Device, optional
+            The device held rigid on the roof (its mass and inertia count); the building's own unless given.
+
+        Returns
+        -------
+        ndarray, shape (5,)
+            The modal frequencies [Hz], in increasing order.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> building = mrptmd.Building.identified()
+        >>> building.modal_frequencies_hz().round(1)
+        array([ 4.2, 13. , 21.5, 28.5, 33.1])
+        >>> building.modal_frequencies_hz(mrptmd.Device({"m_p": 3.0})).round(1)  # a heavier pendulum on the roof
+        array([ 4.1, 12.8, 21.3, 28.4, 33. ])
+        """
         return identification.modal_frequencies_hz(self.vector(device))
