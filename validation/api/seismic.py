@@ -34,9 +34,45 @@ METRIC_UNITS = {"peak_disp_mm": "mm", "rms_disp_mm": "mm", "peak_acc_g": "g", "r
 
 
 def record(name_or_path, records: str | PathLike | None = None) -> Record:
-    """A published record by name (``elcentro``, ``mexico``, ``northridge``: read from ``records``, else the
-    ``MRPTMD_RECORDS`` folder, else ``../shared/records``) or any record file by its path (PEER ``.AT2``, the
-    Peknold text format, or two columns of time [s] and acceleration [g])."""
+    """A published record by name, or any record file by its path.
+
+    A file's format is told by its content: PEER ``.AT2``, the Peknold text format, or two columns of time [s] and
+    acceleration [g]. A ``Record`` given is checked as a file's record would be and returned.
+
+    Parameters
+    ----------
+    name_or_path : str, path or Record
+        One of ``RECORDS`` (``elcentro``, ``mexico``, ``northridge``), a record file, or a ``Record``.
+    records : path, optional
+        The folder of the published records; default the ``MRPTMD_RECORDS`` folder, else ``../shared/records``
+        beside the project (a published record without one is refused, saying where to put the files).
+
+    Returns
+    -------
+    Record
+        The record, checked: finite, within +-10 g, a record's sample spacing, at least 100 samples over 2 s, and
+        some motion.
+
+    Examples
+    --------
+    A two-column file (``mrptmd.record("elcentro")`` reads the published El Centro record the same way, from the
+    records folder):
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import mrptmd
+    >>> list(mrptmd.RECORDS)
+    ['elcentro', 'mexico', 'northridge']
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> path = Path(folder.name) / "sine.txt"
+    >>> t = np.arange(501) * 0.01
+    >>> np.savetxt(path, np.column_stack([t, 0.1 * np.sin(2 * np.pi * 1.5 * t)]))
+    >>> motion = mrptmd.record(path)
+    >>> motion.name, motion.dt, motion.duration, motion.pga_g
+    ('sine', 0.01, 5.0, 0.1)
+    >>> folder.cleanup()
+    """
     if isinstance(name_or_path, Record):
         return _checked(name_or_path)
     text = str(name_or_path)
@@ -52,7 +88,35 @@ def record(name_or_path, records: str | PathLike | None = None) -> Record:
 
 
 def record_from_array(acceleration_g, dt: float, name: str = "my_motion") -> Record:
-    """A record from numbers: ``acceleration_g`` [g] sampled every ``dt`` [s], checked as a file's would be."""
+    """A record from numbers, checked as a file's would be.
+
+    Parameters
+    ----------
+    acceleration_g : array_like
+        One row of ground acceleration [g], finite and within +-10 g, with some motion.
+    dt : float
+        The sample spacing [s], in [0.0001, 1]; at least 100 samples over 2 s in all.
+    name : str, optional
+        The record's name (in results and titles).
+
+    Returns
+    -------
+    Record
+        The record; its ``path`` is ``<name>``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import mrptmd
+    >>> t = np.arange(501) * 0.01  # 5 s sampled every 0.01 s
+    >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+    >>> motion.name, motion.duration, motion.pga_g
+    ('sine', 5.0, 0.1)
+    >>> mrptmd.record_from_array(np.zeros(501), dt=0.01)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    mrptmd.validation.building.records.RecordFormatError: <my_motion>: no motion: the acceleration is all zero; ...
+    """
     values = np.asarray(acceleration_g, dtype=float) if _numbers(acceleration_g) else None
     if values is None:
         raise InputError(f"acceleration_g = {acceleration_g!r}: a 1-D array of numbers [g]")
@@ -90,8 +154,32 @@ def _checked(motion: Record) -> Record:
 
 
 def synthetic_record(site="firm", seed: int = 0) -> Record:
-    """A synthetic ground motion (a Kanai-Tajimi filtered, high-passed, enveloped white noise) of one of ``SITES``
-    (``firm``, ``soft``) or a ``Site``; the same site and seed give the same motion."""
+    """A synthetic ground motion of a site: Kanai-Tajimi filtered, high-passed, enveloped white noise.
+
+    The noise is filtered by the site's soil (Kanai-Tajimi) and a Clough-Penzien high-pass, multiplied by the
+    site's envelope and scaled to its peak ground acceleration; the same site and seed give the same motion.
+
+    Parameters
+    ----------
+    site : str or Site, optional
+        One of ``SITES`` (``firm``, the default, or ``soft``) or a ``Site`` of your own.
+    seed : int, optional
+        The noise's seed, >= 0.
+
+    Returns
+    -------
+    Record
+        The motion, named ``<site>_seed<seed>``, sampled every ``site.dt_s`` [s] over ``site.duration_s`` [s].
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> sorted(mrptmd.SITES)
+    ['firm', 'soft']
+    >>> motion = mrptmd.synthetic_record("firm", seed=7)
+    >>> motion.name, motion.dt, motion.duration, motion.pga_g
+    ('firm_seed7', 0.01, 30.0, 0.32)
+    """
     from mrptmd.validation.building.synthetic_motions import SITES, Site, motion
 
     if not isinstance(site, Site):
@@ -134,8 +222,8 @@ def seismic(
     motion : str, path or Record
         A published record's name, a record file, or a ``Record`` (``record_from_array``, ``synthetic_record``).
     mode : str, optional
-        ``no_tmd`` (a device held rigid), ``passive_off`` (0 A), ``passive_on`` (1.8 A, the paper's tuning),
-        ``semi_active`` (the controller; the default) or ``constant_current`` (``current_a``).
+        One of ``MODES``: ``no_tmd`` (a device held rigid), ``passive_off`` (0 A), ``passive_on`` (1.8 A, the
+        paper's tuning), ``semi_active`` (the controller; the default) or ``constant_current`` (``current_a``).
     building : Building, optional
         Default: identified for the device (``Building.identified``), as the paper's Tables 1-4 building.
     device : Device, optional
@@ -153,14 +241,34 @@ def seismic(
     controller_settings : mapping, optional
         The semi-active controller's other settings (``StftController``'s fields: ``hop_s``, ``band_hz``, ...).
     time_scale, acceleration_scale : float, optional
-        The similitude's factors on the record's time and acceleration (default the paper's 1:4 scale: time / 2,
-        acceleration x 1).
+        The similitude's factors on the record's time and acceleration, each > 0; default the paper's: time x 0.25
+        (1:4) and acceleration x 0.8 (the 1:20 length scale over the time scale squared). The building's
+        ``amplitude_factor`` multiplies the acceleration too.
     records : path, optional
         The folder of the published records.
 
     Returns
     -------
     SeismicResult
+        The floors' histories and metrics, the current, and each setting's source.
+
+    Examples
+    --------
+    A 5 s sine as the ground motion, under the paper's controller:
+
+    >>> import numpy as np
+    >>> import mrptmd
+    >>> t = np.arange(501) * 0.01
+    >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+    >>> run = mrptmd.seismic(motion, "semi_active")
+    >>> round(float(run.to_frame()["peak_disp_mm"].iloc[-1]), 1)  # the top floor's peak [mm]
+    2.8
+    >>> run.sources["law"], run.sources["window_s"]
+    ('eq24 (the default)', '1 (the default)')
+    >>> mrptmd.MODES
+    ('no_tmd', 'passive_off', 'passive_on', 'semi_active', 'constant_current')
+    >>> mrptmd.LAWS
+    ('eq24', 'device_10mm', 'amplitude_aware')
     """
     if mode not in MODES:
         raise InputError(f"mode = {mode!r}: one of {', '.join(MODES)}")
