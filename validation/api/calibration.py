@@ -28,8 +28,9 @@ def argument(name: str, value=_NAME_ONLY) -> str:
 
 @dataclass(frozen=True)
 class CalibrationSpec:
-    """What one posterior run is: the candidate, the sampler and its sizes, where the records and the starting fit
-    come from, and the cluster.
+    """One posterior run's settings: the candidate, its sampler and sizes, its records and starting fit, the cluster.
+
+    Nothing is checked until ``constants`` (which ``calibrate`` calls before any work).
 
     Parameters
     ----------
@@ -52,11 +53,19 @@ class CalibrationSpec:
     seed : int
         emcee's seed, or the first nested run's (the second takes ``seed + 1``); 0 to 2**32 - 1.
     records : path, optional
-        The records folder (default: ``MRPTMD_RECORDS``, else ``../shared/records``).
+        The records folder (default: ``MRPTMD_RECORDS``, else ``../shared/records``, else the project's
+        ``build/records``).
     from_results : path, optional
         A validation run's results whose mechanism fit starts the chain (default: the project's, when there).
     workers, scheduler : optional
         A local cluster of ``workers`` processes, or a running scheduler's address; neither: in this process.
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> spec = mrptmd.CalibrationSpec("table_highpass")
+    >>> spec.family, spec.sampler, spec.effective
+    ('mechanisms', 'nested', 1000)
     """
 
     model: str
@@ -74,8 +83,32 @@ class CalibrationSpec:
     scheduler: str | None = None
 
     def constants(self, named: Callable[[str, object], str] = argument) -> int:
-        """How many constants the candidate fits; every setting checked first (``named`` says how a message names
-        one: the API its arguments, the command line its options)."""
+        """How many constants the candidate fits, every setting checked first.
+
+        Parameters
+        ----------
+        named : callable, optional
+            How a refusal names a setting, given its name and value: the API's ``walkers = 4`` (the default), the
+            command line's options.
+
+        Returns
+        -------
+        int
+            The number of constants fitted; a setting outside what the run accepts is refused (``InputError``),
+            by name.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> mrptmd.CalibrationSpec("table_highpass").constants()
+        5
+        >>> mrptmd.CalibrationSpec("published", family="model_forms", sampler="emcee", walkers=6, steps=2).constants()
+        3
+        >>> mrptmd.CalibrationSpec("table_highpass", walkers=8).constants()
+        Traceback (most recent call last):
+            ...
+        mrptmd.base.errors.InputError: walkers and steps are emcee's: sampler = 'nested' runs to its effective sample
+        """
         from mrptmd.validation.numerics import posterior
         from mrptmd.validation.studies import mechanism_problem, model_form_study, posterior_study
 
@@ -228,6 +261,9 @@ def run_calibration(
 def calibrate(model: str, out, *, log=print, **settings) -> PosteriorResult:
     """The posterior of ``model``'s constants into ``out``.
 
+    Every setting is checked and the records read before any work; the run is locked against a second writer of
+    ``out``.
+
     Parameters
     ----------
     model : str
@@ -244,11 +280,22 @@ def calibrate(model: str, out, *, log=print, **settings) -> PosteriorResult:
     Returns
     -------
     PosteriorResult
+        The run's outcome, read back from ``out``.
 
     Examples
     --------
+    A run takes minutes (it needs the records), so it is not run here:
+
     >>> import mrptmd
-    >>> mrptmd.calibrate("table_highpass", "build/posterior", effective=400)  # doctest: +SKIP
+    >>> found = mrptmd.calibrate("table_highpass", "build/posterior", effective=400)  # doctest: +SKIP
+    >>> found.plot()  # doctest: +SKIP
+
+    A setting it would not use is refused at once, by its name, before any folder is made:
+
+    >>> mrptmd.calibrate("table_highpass", "build/posterior", chains=4)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    mrptmd.base.errors.InputError: calibrate: unknown setting(s) chains; allowed: family, sampler, ...
     """
     allowed = [name for name in CalibrationSpec.__dataclass_fields__ if name != "model"]
     unknown = sorted(set(settings) - set(allowed))

@@ -22,8 +22,10 @@ def design(
     log=print,
     progress=sys.stderr,
 ) -> DesignResult:
-    """Search for a damper for the buildings and motions of a design file, judge it on the held-out motions and
-    beside the best passive TMD found by the same search; resumes from ``out``'s stored evaluations.
+    """Search for a damper for the buildings and motions of a design file.
+
+    The design chosen is judged on the held-out motions and beside the best passive TMD the same search finds; a
+    search resumes from ``out``'s stored evaluations.
 
     Parameters
     ----------
@@ -50,6 +52,36 @@ def design(
     Returns
     -------
     DesignResult
+        The outcome, read back from the folder written.
+
+    Examples
+    --------
+    A design file of the smallest useful size (``examples/design.toml`` shows every table):
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import mrptmd
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> config = Path(folder.name) / "small_design.toml"
+    >>> _ = config.write_text(
+    ...     '[design]\\ncontrollers = ["passive"]\\nobjectives = ["p50:rms_disp_top", "p90:peak_drift"]\\n'
+    ...     "population = 4\\ngenerations = 2\\nseeds = [1]\\nfragility_scales = [1.0]\\ndetuning = [1.0]\\n"
+    ...     '[levels]\\ndesign = 1.0\\n[baseline]\\npopulation = 4\\ngenerations = 1\\n[building]\\n'
+    ...     '[[motions]]\\nsite = "firm"\\ndesign = 2\\nheld_out = 2\\nseed = 100\\n'
+    ... )
+
+    Its search takes about a minute, so it is not run here:
+
+    >>> found = mrptmd.design(config, Path(folder.name) / "design", in_process=True)  # doctest: +SKIP
+    >>> found.plot("held_out")  # doctest: +SKIP
+
+    Settings that contradict each other are refused before any evaluation:
+
+    >>> mrptmd.design(config, in_process=True, workers=2)
+    Traceback (most recent call last):
+        ...
+    mrptmd.base.errors.InputError: in_process = True runs no cluster: give it without workers, scheduler and client
+    >>> folder.cleanup()
     """
     from mrptmd.validation.design.config import DesignConfig, load_design
     from mrptmd.validation.design.run import run_design
