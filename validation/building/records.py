@@ -41,7 +41,10 @@ class RecordFormatError(InputError):
 class Record:
     """A uniformly sampled ground acceleration.
 
-    Attributes
+    Made by ``mrptmd.record``, ``mrptmd.record_from_array`` and ``mrptmd.synthetic_record``, which check it; one
+    made directly is checked when a run takes it. Each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
     name, description : str
         A short name and what the record is (event, station, component).
@@ -51,6 +54,15 @@ class Record:
         The sample spacing [s].
     acceleration_g : ndarray
         The ground acceleration [g], one value per sample.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import mrptmd
+    >>> t = np.arange(501) * 0.01
+    >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+    >>> motion.name, motion.description, motion.acceleration_g.size
+    ('sine', 'sine (given as an array)', 501)
     """
 
     name: str
@@ -61,10 +73,28 @@ class Record:
 
     @property
     def duration(self) -> float:
+        """The time from the first sample to the last [s].
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import mrptmd
+        >>> mrptmd.record_from_array(0.1 * np.sin(np.arange(501) * 0.1), dt=0.01).duration
+        5.0
+        """
         return self.dt * (self.acceleration_g.size - 1)
 
     @property
     def pga_g(self) -> float:
+        """The peak ground acceleration, the largest absolute sample [g].
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import mrptmd
+        >>> mrptmd.record_from_array([0.0, -0.3, 0.2] * 100, dt=0.01).pga_g
+        0.3
+        """
         return float(np.abs(self.acceleration_g).max())
 
 

@@ -42,7 +42,43 @@ from mrptmd.validation.parameters import is_number
 
 @dataclass(frozen=True)
 class Site:
-    """A site and its motion's shape: soil frequency and damping (Kanai-Tajimi), the high-pass, envelope, PGA."""
+    """A site and its motion's shape: soil frequency and damping (Kanai-Tajimi), the high-pass, envelope, PGA.
+
+    Every value is checked when the site is made. ``SITES`` holds the two of the studies; ``synthetic_record``
+    takes a site of your own as well.
+
+    Parameters
+    ----------
+    name : str
+        The site's name (the motions' names start with it).
+    site_frequency_hz, site_damping : float
+        The soil layer's frequency [Hz] and damping ratio [-] (Kanai-Tajimi), each > 0.
+    highpass_frequency_hz, highpass_damping : float
+        The Clough-Penzien high-pass's frequency [Hz] and damping ratio [-], each > 0; it keeps the motion from
+        drifting.
+    duration_s : float
+        The motion's length [s]: at least 2 s and 100 samples.
+    rise_s, strong_end_s : float
+        The envelope's quadratic rise ends at ``rise_s`` [s] and its flat strong motion at ``strong_end_s`` [s];
+        0 <= ``rise_s`` <= ``strong_end_s`` <= ``duration_s``.
+    decay_per_s : float
+        The envelope's exponential decay rate after the strong motion [1/s], > 0.
+    pga_g : float
+        The peak ground acceleration each motion is scaled to [g], in (0, 10].
+    dt_s : float, optional
+        The sample spacing [s], in [0.0001, 1]; both frequencies must lie below its Nyquist frequency.
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> firm = mrptmd.SITES["firm"]
+    >>> firm.site_frequency_hz, firm.duration_s, firm.pga_g
+    (2.0, 30.0, 0.32)
+    >>> short = mrptmd.Site("short", 2.0, 0.6, 0.2, 0.6, 10.0, 1.0, 4.0, 0.3, 0.2)
+    >>> motion = mrptmd.synthetic_record(short, seed=1)
+    >>> motion.name, motion.duration, motion.pga_g
+    ('short_seed1', 10.0, 0.2)
+    """
 
     name: str
     site_frequency_hz: float

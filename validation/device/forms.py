@@ -52,25 +52,41 @@ JENKIN_EXPONENT = 200.0
 class DeviceForm:
     """The damper-spring element's law and its constants (the paper's Jenkin element unless told otherwise).
 
-    Attributes
+    Each constant is checked when the form is made; one set away from its default on a form without it is refused,
+    so that a form runs as its name says. Each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
-    name : str
+    name : str, optional
         One of ``FORMS``: ``published`` (the Jenkin element with the Eq. 1-5 yield torque), ``torque_scale``,
         ``compliance``, ``bouc_wen``, ``torque_scale_compliance``, ``backlash``, ``rate_dependent`` and their
         combinations.
-    kappa : float
+    kappa : float, optional
         Yield-torque scale on Eq. 5 [-], > 0.
-    torque_offset_nm : float
+    torque_offset_nm : float, optional
         T_0, a current-independent yield torque at the pendulum [N m], >= 0.
-    carrier_stiffness_nm_per_rad : float
+    carrier_stiffness_nm_per_rad : float, optional
         k_c, the pre-yield stiffness at the carrier [N m/rad], > 0 (infinite: rigid).
-    exponent : float
+    exponent : float, optional
         n_BW of the Bouc-Wen element [-], > 0 (infinite: the Jenkin slider).
-    gap_rad : float
-        b, the half-width of the gear play referred to the pendulum [rad], >= 0.
-    creep_damping_nms, creep_damping_nms_per_a : float
+    gap_rad : float, optional
+        b, the half-width of the gear play referred to the pendulum [rad], finite and >= 0.
+    creep_damping_nms, creep_damping_nms_per_a : float, optional
         c_a + c_b I, the pre-yield dashpot in parallel with the slider [N m s/rad] and its growth with current
         [N m s/(rad A)] (c_a infinite: none).
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> mrptmd.FORMS[:4]
+    ('published', 'torque_scale', 'compliance', 'bouc_wen')
+    >>> form = mrptmd.DeviceForm("torque_scale", kappa=0.2)
+    >>> form.name, form.kappa
+    ('torque_scale', 0.2)
+    >>> mrptmd.DeviceForm("published", kappa=0.2)
+    Traceback (most recent call last):
+        ...
+    mrptmd.base.errors.InputError: device form 'published' has no kappa (its constants: none)
     """
 
     name: str = "published"
@@ -119,14 +135,44 @@ class DeviceForm:
 
     @property
     def law(self) -> str:
+        """The hysteretic update the element runs: ``bouc_wen`` for an exponent up to 200, else ``jenkin``.
+
+        Beyond an exponent of 200 the Bouc-Wen element is the Jenkin element, and its update grows stiff.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> mrptmd.DeviceForm().law, mrptmd.DeviceForm("bouc_wen", exponent=2.0).law
+        ('jenkin', 'bouc_wen')
+        """
         return "bouc_wen" if self.exponent <= JENKIN_EXPONENT else "jenkin"
 
     @property
     def creeps(self) -> bool:
+        """Whether the element has the pre-yield dashpot (a finite ``creep_damping_nms``).
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> mrptmd.DeviceForm().creeps, mrptmd.DeviceForm("rate_dependent", creep_damping_nms=0.5).creeps
+        (False, True)
+        """
         return math.isfinite(self.creep_damping_nms)
 
     def q(self) -> np.ndarray:
-        """The generated functions' form vector (kappa, T_0, k_c, n_BW, b, c_a, c_b); infinities as large numbers."""
+        """The generated functions' form vector (kappa, T_0, k_c, n_BW, b, c_a, c_b).
+
+        Returns
+        -------
+        ndarray, shape (7,)
+            The constants in that order, an infinite k_c or c_a as 1e30 and an infinite n_BW as 1e6.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> mrptmd.DeviceForm("backlash", gap_rad=0.01).q()
+        array([1.e+00, 0.e+00, 1.e+30, 1.e+06, 1.e-02, 1.e+30, 0.e+00])
+        """
         return np.array(
             [
                 self.kappa,
@@ -140,21 +186,87 @@ class DeviceForm:
         )
 
     def creep_rate(self, current_a, p_device):
-        """lambda = k_e/c(I) [1/s] at ``current_a`` (array in, array out); exactly 0 without the creep dashpot."""
+        """The creep rate lambda = k_e / c(I) [1/s] at ``current_a``; exactly 0 without the creep dashpot.
+
+        Parameters
+        ----------
+        current_a : float or ndarray
+            Damper current [A].
+        p_device : array_like
+            The device parameter vector (``Device.p``).
+
+        Returns
+        -------
+        ndarray
+            The rate [1/s] at each current.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> p = mrptmd.Device().p
+        >>> float(mrptmd.DeviceForm().creep_rate(1.0, p))
+        0.0
+        >>> round(float(mrptmd.DeviceForm("rate_dependent", creep_damping_nms=0.5).creep_rate(1.0, p)), 1)
+        69.3
+        """
         current_a = np.asarray(current_a, dtype=float)
         if not self.creeps:
             return np.zeros(np.broadcast_shapes(current_a.shape, np.shape(self.stiffness(p_device))))
         return np.asarray(device_forms.creep_rate(current_a, self.stiffness(p_device), self.q()), dtype=float)
 
     def stiffness(self, p_device):
-        """Stick stiffness seen by the pendulum [N*m/rad]; p may be one vector or one column per run."""
+        """Stick stiffness seen by the pendulum [N m/rad].
+
+        Parameters
+        ----------
+        p_device : array_like
+            The device parameter vector (``Device.p``), or one column per run.
+
+        Returns
+        -------
+        ndarray
+            The stiffness [N m/rad]: the spring's through the gearbox, k_p = k_t (N_R/N_S)^2 (Eq. 16), in series
+            with the carrier spring k_c when that is finite.
+
+        Examples
+        --------
+        >>> import mrptmd
+        >>> p = mrptmd.Device().p
+        >>> round(float(mrptmd.DeviceForm().stiffness(p)), 2)
+        34.66
+        >>> round(float(mrptmd.DeviceForm("compliance", carrier_stiffness_nm_per_rad=50.0).stiffness(p)), 2)
+        17.07
+        """
         p_device = np.asarray(p_device, dtype=float)[:N_DEVICE]
         if math.isinf(self.carrier_stiffness_nm_per_rad):
             return np.asarray(mr_torque.pendulum_stiffness(p_device), dtype=float)
         return np.asarray(device_forms.compliant_stiffness(self.q(), p_device), dtype=float)
 
     def yield_torque(self, current_a, p_device):
-        """Yield torque seen by the pendulum at ``current_a`` [N*m] (array in, array out)."""
+        """Yield torque seen by the pendulum at ``current_a`` [N m].
+
+        Parameters
+        ----------
+        current_a : float or ndarray
+            Damper current [A].
+        p_device : array_like
+            The device parameter vector (``Device.p``).
+
+        Returns
+        -------
+        ndarray
+            The yield torque [N m] at each current: Eq. 5's, scaled by ``kappa``, plus ``torque_offset_nm``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import mrptmd
+        >>> p = mrptmd.Device().p
+        >>> mrptmd.DeviceForm().yield_torque(np.array([0.0, 3.0]), p).round(3)
+        array([0.139, 1.094])
+        >>> round(float(mrptmd.DeviceForm("torque_scale", kappa=0.2).yield_torque(1.0, p)), 3)
+        0.098
+        """
         p_device = np.asarray(p_device, dtype=float)[:N_DEVICE]
         return np.asarray(device_forms.scaled_yield_torque(current_a, self.q(), p_device), dtype=float)
 
