@@ -36,11 +36,14 @@ class Building:
 
     Examples
     --------
+    Identified, its first mode [Hz] is Eq. 24's frequency at 1.8 A, the design current; one value given is every
+    storey's:
+
     >>> import mrptmd
     >>> building = mrptmd.Building.identified()
-    >>> round(float(building.modal_frequencies_hz()[0]), 3)  # Eq. 24 at 1.8 A, the design current
+    >>> round(float(building.modal_frequencies_hz()[0]), 3)
     4.218
-    >>> mrptmd.Building(6.0e4, 40.0).stiffness_n_per_m  # one value given: every storey's
+    >>> mrptmd.Building(6.0e4, 40.0).stiffness_n_per_m
     (60000.0, 60000.0, 60000.0, 60000.0, 60000.0)
     """
 
@@ -143,8 +146,10 @@ class Building:
         >>> from pathlib import Path
         >>> import mrptmd
         >>> folder = tempfile.TemporaryDirectory()
-        >>> found = {"stiffness": [6.0e4] * 5, "damping": [40.0] * 5, "amplitude_factor": 1.3, "f_1_hz": 4.245}
-        >>> _ = (Path(folder.name) / "seismic_facts.json").write_text(json.dumps({"calibrated_building": found}))
+        >>> found = {"stiffness": [6.0e4] * 5, "damping": [40.0] * 5,
+        ...          "amplitude_factor": 1.3, "f_1_hz": 4.245}
+        >>> facts = json.dumps({"calibrated_building": found})
+        >>> _ = (Path(folder.name) / "seismic_facts.json").write_text(facts)
         >>> building = mrptmd.Building.calibrated(folder.name)
         >>> building.amplitude_factor, building.damping_ns_per_m[0]
         (1.3, 40.0)
@@ -187,8 +192,10 @@ class Building:
         --------
         >>> import mrptmd
         >>> vector = mrptmd.Building(6.0e4, 40.0).vector()
-        >>> vector.shape, vector[24:26].tolist()  # the paper's floor mass [kg] and storey height [m]
-        ((36,), [5.0, 0.18])
+        >>> vector.shape
+        (36,)
+        >>> vector[24:26].tolist()  # the paper's floor mass [kg], storey height [m]
+        [5.0, 0.18]
         """
         device = device or self.device
         return identification.building_vector(
@@ -218,7 +225,8 @@ class Building:
         >>> building = mrptmd.Building.identified()
         >>> building.modal_frequencies_hz().round(1)
         array([ 4.2, 13. , 21.5, 28.5, 33.1])
-        >>> building.modal_frequencies_hz(mrptmd.Device({"m_p": 3.0})).round(1)  # a heavier pendulum on the roof
+        >>> heavier = mrptmd.Device({"m_p": 3.0})  # pendulum mass [kg]
+        >>> building.modal_frequencies_hz(heavier).round(1)
         array([ 4.1, 12.8, 21.3, 28.4, 33. ])
         """
         return identification.modal_frequencies_hz(self.vector(device))

@@ -102,7 +102,9 @@ class CalibrationSpec:
         >>> import mrptmd
         >>> mrptmd.CalibrationSpec("table_highpass").constants()
         5
-        >>> mrptmd.CalibrationSpec("published", family="model_forms", sampler="emcee", walkers=6, steps=2).constants()
+        >>> spec = mrptmd.CalibrationSpec("published", family="model_forms",
+        ...                               sampler="emcee", walkers=6, steps=2)
+        >>> spec.constants()
         3
         >>> mrptmd.CalibrationSpec("table_highpass", walkers=8).constants()
         Traceback (most recent call last):
@@ -287,12 +289,13 @@ def calibrate(model: str, out, *, log=print, **settings) -> PosteriorResult:
     A run takes minutes (it needs the records), so it is not run here:
 
     >>> import mrptmd
-    >>> found = mrptmd.calibrate("table_highpass", "build/posterior", effective=400)  # doctest: +SKIP
+    >>> out = "build/posterior"
+    >>> found = mrptmd.calibrate("table_highpass", out)  # doctest: +SKIP
     >>> found.plot()  # doctest: +SKIP
 
     A setting it would not use is refused at once, by its name, before any folder is made:
 
-    >>> mrptmd.calibrate("table_highpass", "build/posterior", chains=4)  # doctest: +ELLIPSIS
+    >>> mrptmd.calibrate("table_highpass", out, chains=4)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
         ...
     mrptmd.base.errors.InputError: calibrate: unknown setting(s) chains; allowed: family, sampler, ...

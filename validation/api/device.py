@@ -42,8 +42,12 @@ class Device:
     >>> device = mrptmd.Device({"m_p": 2.0})
     >>> device.parameters["m_p"]
     2.0
-    >>> mrptmd.Device(form="backlash").form.name  # a form by its name takes that form's default constants
-    'backlash'
+
+    A form given by its name has that form's default constants:
+
+    >>> form = mrptmd.Device(form="backlash").form
+    >>> form.name, form.gap_rad
+    ('backlash', 0.0)
     """
 
     overrides: Mapping[str, float] = field(default_factory=dict)
@@ -76,7 +80,7 @@ class Device:
         --------
         >>> import mrptmd
         >>> parameters = mrptmd.Device({"m_p": 2.0}).parameters
-        >>> parameters["m_p"], parameters["l_p"]  # pendulum mass [kg] as given, length [m] the paper's
+        >>> parameters["m_p"], parameters["l_p"]  # mass [kg] given, length [m] not
         (2.0, 0.07)
         """
         return dict(parameter_values(self.overrides))
@@ -122,7 +126,8 @@ class Device:
         Figure 5's seven currents):
 
         >>> import mrptmd
-        >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> device = mrptmd.Device()
+        >>> response = device.frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
         >>> response.absolute.round(2)
         array([[1.17, 0.82, 0.44],
                [1.04, 1.09, 1.18]])

@@ -53,7 +53,8 @@ class FrequencyResponse:
     Examples
     --------
     >>> import mrptmd
-    >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=0.0)
+    >>> device = mrptmd.Device()
+    >>> response = device.frequency_response([2.0, 3.0, 4.0], current_a=0.0)
     >>> response.absolute.shape  # (currents, frequencies)
     (1, 3)
     >>> response.relative.round(2)
@@ -84,7 +85,8 @@ class FrequencyResponse:
         Examples
         --------
         >>> import mrptmd
-        >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> device = mrptmd.Device()
+        >>> response = device.frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
         >>> response.peaks_hz()
         current_a
         0.0    2.0
@@ -112,7 +114,8 @@ class FrequencyResponse:
         Examples
         --------
         >>> import mrptmd
-        >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=0.0)
+        >>> device = mrptmd.Device()
+        >>> response = device.frequency_response([2.0, 3.0, 4.0], current_a=0.0)
         >>> response.to_frame().round(3)
            current_a  frequency_hz  amplitude_mm  absolute  relative
         0        0.0           2.0          10.0     1.174     0.654
@@ -148,7 +151,8 @@ class FrequencyResponse:
         Examples
         --------
         >>> import mrptmd
-        >>> response = mrptmd.Device().frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> device = mrptmd.Device()
+        >>> response = device.frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
         >>> ax = response.plot("relative")
         >>> len(ax.lines), ax.get_ylabel()
         (2, 'relative transmissibility [-]')
@@ -223,7 +227,8 @@ class ResonanceMap:
         Examples
         --------
         >>> import mrptmd
-        >>> found = mrptmd.Device().resonance_map((0.0, 0.5), 10.0, f_min=2.0, f_max=3.0)
+        >>> device = mrptmd.Device()
+        >>> found = device.resonance_map((0.0, 0.5), 10.0, f_min=2.0, f_max=3.0)
         >>> ax = found.plot()
         >>> len(ax.lines), ax.get_xlabel(), ax.get_ylabel()
         (1, 'current [A]', 'resonance (absolute) [Hz]')
@@ -271,11 +276,14 @@ class SeismicResult:
     --------
     >>> import numpy as np
     >>> import mrptmd
-    >>> t = np.arange(501) * 0.01  # 5 s of a 1.5 Hz sine, sampled every 0.01 s
-    >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+    >>> t = np.arange(501) * 0.01  # 5 s, sampled every 0.01 s
+    >>> sine = 0.1 * np.sin(2 * np.pi * 1.5 * t)  # 1.5 Hz, 0.1 g
+    >>> motion = mrptmd.record_from_array(sine, dt=0.01, name="sine")
     >>> run = mrptmd.seismic(motion, "passive_off")
-    >>> run.record, run.mode, run.histories["displacement_mm"].shape  # five floors, one column per sample
-    ('sine', 'passive_off', (5, 501))
+    >>> run.record, run.mode
+    ('sine', 'passive_off')
+    >>> run.histories["displacement_mm"].shape  # (floors, samples)
+    (5, 501)
     >>> float(run.t[-1])  # the 5 s record in model time, at the 1:4 similitude
     1.25
     """
@@ -304,8 +312,9 @@ class SeismicResult:
         --------
         >>> import numpy as np
         >>> import mrptmd
-        >>> t = np.arange(501) * 0.01  # 5 s of a 1.5 Hz sine, sampled every 0.01 s
-        >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+        >>> t = np.arange(501) * 0.01  # 5 s, sampled every 0.01 s
+        >>> sine = 0.1 * np.sin(2 * np.pi * 1.5 * t)  # 1.5 Hz, 0.1 g
+        >>> motion = mrptmd.record_from_array(sine, dt=0.01, name="sine")
         >>> run = mrptmd.seismic(motion, "passive_off")
         >>> run.to_frame().round(2)
            floor  peak_disp_mm  rms_disp_mm  peak_acc_g  rms_acc_g
@@ -330,8 +339,9 @@ class SeismicResult:
         --------
         >>> import numpy as np
         >>> import mrptmd
-        >>> t = np.arange(501) * 0.01  # 5 s of a 1.5 Hz sine, sampled every 0.01 s
-        >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+        >>> t = np.arange(501) * 0.01  # 5 s, sampled every 0.01 s
+        >>> sine = 0.1 * np.sin(2 * np.pi * 1.5 * t)  # 1.5 Hz, 0.1 g
+        >>> motion = mrptmd.record_from_array(sine, dt=0.01, name="sine")
         >>> run = mrptmd.seismic(motion, "passive_off")
         >>> frame = run.histories_frame()
         >>> frame.shape, list(frame.columns)
@@ -364,8 +374,9 @@ class SeismicResult:
         --------
         >>> import numpy as np
         >>> import mrptmd
-        >>> t = np.arange(501) * 0.01  # 5 s of a 1.5 Hz sine, sampled every 0.01 s
-        >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+        >>> t = np.arange(501) * 0.01  # 5 s, sampled every 0.01 s
+        >>> sine = 0.1 * np.sin(2 * np.pi * 1.5 * t)  # 1.5 Hz, 0.1 g
+        >>> motion = mrptmd.record_from_array(sine, dt=0.01, name="sine")
         >>> run = mrptmd.seismic(motion, "passive_off")
         >>> ax = run.plot(floors=(1, 5))
         >>> [line.get_label() for line in ax.lines], ax.get_title()
@@ -417,13 +428,16 @@ class DesignResult:
 
     >>> import pandas as pd
     >>> import mrptmd
+    >>> x, y = "design p50:rms_disp_top", "design p90:peak_drift"
     >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
-    ...                       "design p50:rms_disp_top": [0.71, 0.66], "design p90:peak_drift": [0.69, 0.73]})
+    ...                       x: [0.71, 0.66], y: [0.69, 0.73]})
+    >>> objectives = {
+    ...     "p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
+    ...     "p90:peak_drift": "90th percentile peak inter-storey drift over no TMD"}
     >>> found = mrptmd.DesignResult(
-    ...     out="build/design/small", evaluations_run=36, evaluations_stored=7, failed=0, front_size=2,
-    ...     chosen={"m_p": 3.3}, front=front,
-    ...     objectives={"p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
-    ...                 "p90:peak_drift": "90th percentile largest peak inter-storey drift ratio over no TMD"})
+    ...     out="build/design/small", evaluations_run=36, evaluations_stored=7,
+    ...     failed=0, front_size=2, chosen={"m_p": 3.3}, front=front,
+    ...     objectives=objectives)
     >>> found.chosen, found.front_size
     ({'m_p': 3.3}, 2)
     """
@@ -462,10 +476,12 @@ class DesignResult:
         >>> import mrptmd
         >>> folder = tempfile.TemporaryDirectory()
         >>> out = Path(folder.name)
-        >>> facts = {"evaluations_run": 36, "evaluations_stored": 7, "failed": 0, "front_size": 1,
-        ...          "chosen": {"m_p": 3.3}, "objectives": {"p50:rms_disp_top": "median 5th-floor RMS displacement"}}
+        >>> objectives = {"p50:rms_disp_top": "median 5th-floor RMS displacement"}
+        >>> facts = {"evaluations_run": 36, "evaluations_stored": 7, "failed": 0,
+        ...          "front_size": 1, "chosen": {"m_p": 3.3}, "objectives": objectives}
         >>> _ = (out / "design_facts.json").write_text(json.dumps(facts))
-        >>> _ = (out / "pareto.csv").write_text("m_p,chosen,design p50:rms_disp_top\\n3.3,True,0.66\\n")
+        >>> front = "m_p,chosen,design p50:rms_disp_top\\n3.3,True,0.66\\n"
+        >>> _ = (out / "pareto.csv").write_text(front)
         >>> found = mrptmd.DesignResult.read(out)
         >>> found.evaluations_run, found.chosen, len(found.front)
         (36, {'m_p': 3.3}, 1)
@@ -501,13 +517,16 @@ class DesignResult:
         --------
         >>> import pandas as pd
         >>> import mrptmd
+        >>> x, y = "design p50:rms_disp_top", "design p90:peak_drift"
         >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
-        ...                       "design p50:rms_disp_top": [0.71, 0.66], "design p90:peak_drift": [0.69, 0.73]})
+        ...                       x: [0.71, 0.66], y: [0.69, 0.73]})
+        >>> objectives = {
+        ...     "p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
+        ...     "p90:peak_drift": "90th percentile peak inter-storey drift over no TMD"}
         >>> found = mrptmd.DesignResult(
-        ...     out="build/design/small", evaluations_run=36, evaluations_stored=7, failed=0, front_size=2,
-        ...     chosen={"m_p": 3.3}, front=front,
-        ...     objectives={"p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
-        ...                 "p90:peak_drift": "90th percentile largest peak inter-storey drift ratio over no TMD"})
+        ...     out="build/design/small", evaluations_run=36, evaluations_stored=7,
+        ...     failed=0, front_size=2, chosen={"m_p": 3.3}, front=front,
+        ...     objectives=objectives)
         >>> found.to_frame()[["m_p", "chosen"]]
            m_p  chosen
         0  1.5   False
@@ -534,13 +553,16 @@ class DesignResult:
         --------
         >>> import pandas as pd
         >>> import mrptmd
+        >>> x, y = "design p50:rms_disp_top", "design p90:peak_drift"
         >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
-        ...                       "design p50:rms_disp_top": [0.71, 0.66], "design p90:peak_drift": [0.69, 0.73]})
+        ...                       x: [0.71, 0.66], y: [0.69, 0.73]})
+        >>> objectives = {
+        ...     "p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
+        ...     "p90:peak_drift": "90th percentile peak inter-storey drift over no TMD"}
         >>> found = mrptmd.DesignResult(
-        ...     out="build/design/small", evaluations_run=36, evaluations_stored=7, failed=0, front_size=2,
-        ...     chosen={"m_p": 3.3}, front=front,
-        ...     objectives={"p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
-        ...                 "p90:peak_drift": "90th percentile largest peak inter-storey drift ratio over no TMD"})
+        ...     out="build/design/small", evaluations_run=36, evaluations_stored=7,
+        ...     failed=0, front_size=2, chosen={"m_p": 3.3}, front=front,
+        ...     objectives=objectives)
         >>> ax = found.plot()
         >>> ax.get_title()
         'design front (2 designs, design motions)'
@@ -589,11 +611,14 @@ class PosteriorResult:
 
     >>> import pandas as pd
     >>> import mrptmd
-    >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9], "sd": [0.05], "r_hat": [1.002]})
-    >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6], "q50": [1.1, 2.9],
-    ...                       "q95": [1.3, 3.1], "inside_90": [True, False]})
-    >>> found = mrptmd.PosteriorResult(out="build/posterior", model="table_highpass", sampler="nested",
-    ...                                converged=True, diagnostics=diagnostics, bands=bands, facts={})
+    >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9],
+    ...                             "sd": [0.05], "r_hat": [1.002]})
+    >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6],
+    ...                       "q50": [1.1, 2.9], "q95": [1.3, 3.1],
+    ...                       "inside_90": [True, False]})
+    >>> found = mrptmd.PosteriorResult(
+    ...     out="build/posterior", model="table_highpass", sampler="nested",
+    ...     converged=True, diagnostics=diagnostics, bands=bands, facts={})
     >>> found.model, found.converged
     ('table_highpass', True)
     """
@@ -632,8 +657,10 @@ class PosteriorResult:
         >>> import mrptmd
         >>> folder = tempfile.TemporaryDirectory()
         >>> out = Path(folder.name)
-        >>> _ = (out / "posterior_facts.json").write_text(json.dumps({"model": "table_highpass", "converged": True}))
-        >>> _ = (out / "posterior_diagnostics.csv").write_text("constant,mean,sd,r_hat\\nkappa,0.9,0.05,1.002\\n")
+        >>> facts = {"model": "table_highpass", "converged": True}
+        >>> _ = (out / "posterior_facts.json").write_text(json.dumps(facts))
+        >>> diagnostics = "constant,mean,sd,r_hat\\nkappa,0.9,0.05,1.002\\n"
+        >>> _ = (out / "posterior_diagnostics.csv").write_text(diagnostics)
         >>> bands = "published,q05,q50,q95,inside_90\\n1.2,1.0,1.1,1.3,True\\n"
         >>> _ = (out / "posterior_predictive.csv").write_text(bands)
         >>> found = mrptmd.PosteriorResult.read(out)
@@ -682,11 +709,14 @@ class PosteriorResult:
         --------
         >>> import pandas as pd
         >>> import mrptmd
-        >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9], "sd": [0.05], "r_hat": [1.002]})
-        >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6], "q50": [1.1, 2.9],
-        ...                       "q95": [1.3, 3.1], "inside_90": [True, False]})
-        >>> found = mrptmd.PosteriorResult(out="build/posterior", model="table_highpass", sampler="nested",
-        ...                                converged=True, diagnostics=diagnostics, bands=bands, facts={})
+        >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9],
+        ...                             "sd": [0.05], "r_hat": [1.002]})
+        >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6],
+        ...                       "q50": [1.1, 2.9], "q95": [1.3, 3.1],
+        ...                       "inside_90": [True, False]})
+        >>> found = mrptmd.PosteriorResult(
+        ...     out="build/posterior", model="table_highpass", sampler="nested",
+        ...     converged=True, diagnostics=diagnostics, bands=bands, facts={})
         >>> found.to_frame()
           constant  mean    sd  r_hat
         0    kappa   0.9  0.05  1.002
@@ -713,11 +743,14 @@ class PosteriorResult:
         --------
         >>> import pandas as pd
         >>> import mrptmd
-        >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9], "sd": [0.05], "r_hat": [1.002]})
-        >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6], "q50": [1.1, 2.9],
-        ...                       "q95": [1.3, 3.1], "inside_90": [True, False]})
-        >>> found = mrptmd.PosteriorResult(out="build/posterior", model="table_highpass", sampler="nested",
-        ...                                converged=True, diagnostics=diagnostics, bands=bands, facts={})
+        >>> diagnostics = pd.DataFrame({"constant": ["kappa"], "mean": [0.9],
+        ...                             "sd": [0.05], "r_hat": [1.002]})
+        >>> bands = pd.DataFrame({"published": [1.2, 2.5], "q05": [1.0, 2.6],
+        ...                       "q50": [1.1, 2.9], "q95": [1.3, 3.1],
+        ...                       "inside_90": [True, False]})
+        >>> found = mrptmd.PosteriorResult(
+        ...     out="build/posterior", model="table_highpass", sampler="nested",
+        ...     converged=True, diagnostics=diagnostics, bands=bands, facts={})
         >>> ax = found.plot()
         >>> ax.get_title(), ax.get_xscale()
         ('table_highpass, nested: converged', 'log')

@@ -64,15 +64,19 @@ def design(
     >>> folder = tempfile.TemporaryDirectory()
     >>> config = Path(folder.name) / "small_design.toml"
     >>> _ = config.write_text(
-    ...     '[design]\\ncontrollers = ["passive"]\\nobjectives = ["p50:rms_disp_top", "p90:peak_drift"]\\n'
-    ...     "population = 4\\ngenerations = 2\\nseeds = [1]\\nfragility_scales = [1.0]\\ndetuning = [1.0]\\n"
-    ...     '[levels]\\ndesign = 1.0\\n[baseline]\\npopulation = 4\\ngenerations = 1\\n[building]\\n'
+    ...     '[design]\\ncontrollers = ["passive"]\\n'
+    ...     'objectives = ["p50:rms_disp_top", "p90:peak_drift"]\\n'
+    ...     "population = 4\\ngenerations = 2\\nseeds = [1]\\n"
+    ...     "fragility_scales = [1.0]\\ndetuning = [1.0]\\n"
+    ...     "[levels]\\ndesign = 1.0\\n"
+    ...     "[baseline]\\npopulation = 4\\ngenerations = 1\\n[building]\\n"
     ...     '[[motions]]\\nsite = "firm"\\ndesign = 2\\nheld_out = 2\\nseed = 100\\n'
     ... )
 
     Its search takes about a minute, so it is not run here:
 
-    >>> found = mrptmd.design(config, Path(folder.name) / "design", in_process=True)  # doctest: +SKIP
+    >>> out = Path(folder.name) / "design"
+    >>> found = mrptmd.design(config, out, in_process=True)  # doctest: +SKIP
     >>> found.plot("held_out")  # doctest: +SKIP
 
     Settings that contradict each other are refused before any evaluation:

@@ -108,8 +108,9 @@ def record_from_array(acceleration_g, dt: float, name: str = "my_motion") -> Rec
     --------
     >>> import numpy as np
     >>> import mrptmd
-    >>> t = np.arange(501) * 0.01  # 5 s sampled every 0.01 s
-    >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+    >>> t = np.arange(501) * 0.01  # 5 s, sampled every 0.01 s
+    >>> sine = 0.1 * np.sin(2 * np.pi * 1.5 * t)  # 1.5 Hz, 0.1 g
+    >>> motion = mrptmd.record_from_array(sine, dt=0.01, name="sine")
     >>> motion.name, motion.duration, motion.pga_g
     ('sine', 5.0, 0.1)
     >>> mrptmd.record_from_array(np.zeros(501), dt=0.01)  # doctest: +ELLIPSIS
@@ -258,10 +259,12 @@ def seismic(
 
     >>> import numpy as np
     >>> import mrptmd
-    >>> t = np.arange(501) * 0.01
-    >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+    >>> t = np.arange(501) * 0.01  # 5 s, sampled every 0.01 s
+    >>> sine = 0.1 * np.sin(2 * np.pi * 1.5 * t)  # 1.5 Hz, 0.1 g
+    >>> motion = mrptmd.record_from_array(sine, dt=0.01, name="sine")
     >>> run = mrptmd.seismic(motion, "semi_active")
-    >>> round(float(run.to_frame()["peak_disp_mm"].iloc[-1]), 1)  # the top floor's peak [mm]
+    >>> top = run.to_frame().iloc[-1]  # the top floor
+    >>> round(float(top["peak_disp_mm"]), 1)
     2.8
     >>> run.sources["law"], run.sources["window_s"]
     ('eq24 (the default)', '1 (the default)')

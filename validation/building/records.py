@@ -59,8 +59,9 @@ class Record:
     --------
     >>> import numpy as np
     >>> import mrptmd
-    >>> t = np.arange(501) * 0.01
-    >>> motion = mrptmd.record_from_array(0.1 * np.sin(2 * np.pi * 1.5 * t), dt=0.01, name="sine")
+    >>> t = np.arange(501) * 0.01  # 5 s, sampled every 0.01 s
+    >>> sine = 0.1 * np.sin(2 * np.pi * 1.5 * t)  # 1.5 Hz, 0.1 g
+    >>> motion = mrptmd.record_from_array(sine, dt=0.01, name="sine")
     >>> motion.name, motion.description, motion.acceleration_g.size
     ('sine', 'sine (given as an array)', 501)
     """
@@ -79,7 +80,8 @@ class Record:
         --------
         >>> import numpy as np
         >>> import mrptmd
-        >>> mrptmd.record_from_array(0.1 * np.sin(np.arange(501) * 0.1), dt=0.01).duration
+        >>> acceleration_g = 0.1 * np.sin(np.arange(501) * 0.1)
+        >>> mrptmd.record_from_array(acceleration_g, dt=0.01).duration
         5.0
         """
         return self.dt * (self.acceleration_g.size - 1)

@@ -154,8 +154,10 @@ class DeviceForm:
         Examples
         --------
         >>> import mrptmd
-        >>> mrptmd.DeviceForm().creeps, mrptmd.DeviceForm("rate_dependent", creep_damping_nms=0.5).creeps
-        (False, True)
+        >>> mrptmd.DeviceForm().creeps
+        False
+        >>> mrptmd.DeviceForm("rate_dependent", creep_damping_nms=0.5).creeps
+        True
         """
         return math.isfinite(self.creep_damping_nms)
 
@@ -206,7 +208,8 @@ class DeviceForm:
         >>> p = mrptmd.Device().p
         >>> float(mrptmd.DeviceForm().creep_rate(1.0, p))
         0.0
-        >>> round(float(mrptmd.DeviceForm("rate_dependent", creep_damping_nms=0.5).creep_rate(1.0, p)), 1)
+        >>> creeping = mrptmd.DeviceForm("rate_dependent", creep_damping_nms=0.5)
+        >>> round(float(creeping.creep_rate(1.0, p)), 1)
         69.3
         """
         current_a = np.asarray(current_a, dtype=float)
@@ -234,7 +237,9 @@ class DeviceForm:
         >>> p = mrptmd.Device().p
         >>> round(float(mrptmd.DeviceForm().stiffness(p)), 2)
         34.66
-        >>> round(float(mrptmd.DeviceForm("compliance", carrier_stiffness_nm_per_rad=50.0).stiffness(p)), 2)
+        >>> k_c = 50.0  # the carrier's stiffness [N m/rad]
+        >>> compliant = mrptmd.DeviceForm("compliance", carrier_stiffness_nm_per_rad=k_c)
+        >>> round(float(compliant.stiffness(p)), 2)
         17.07
         """
         p_device = np.asarray(p_device, dtype=float)[:N_DEVICE]
@@ -264,7 +269,8 @@ class DeviceForm:
         >>> p = mrptmd.Device().p
         >>> mrptmd.DeviceForm().yield_torque(np.array([0.0, 3.0]), p).round(3)
         array([0.139, 1.094])
-        >>> round(float(mrptmd.DeviceForm("torque_scale", kappa=0.2).yield_torque(1.0, p)), 3)
+        >>> scaled = mrptmd.DeviceForm("torque_scale", kappa=0.2)
+        >>> round(float(scaled.yield_torque(1.0, p)), 3)
         0.098
         """
         p_device = np.asarray(p_device, dtype=float)[:N_DEVICE]
