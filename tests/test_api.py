@@ -199,13 +199,28 @@ def test_a_finished_design_reads_back_as_its_front_and_draws_it(design_run):
         mrptmd.DesignResult.read(design_run["out"] / "nowhere")
 
 
-@pytest.mark.parametrize("module", ["device", "building"])
+def _modules_of_the_api_s_docstrings() -> list[str]:
+    """Every module that defines one of the API's classes or functions (its constants carry no docstring of their
+    own: the examples of the functions that take them show them)."""
+    import inspect
+
+    from mrptmd.validation import api
+
+    objects = [getattr(api, name) for name in mrptmd.__all__]
+    return sorted({obj.__module__ for obj in objects if inspect.isclass(obj) or inspect.isfunction(obj)})
+
+
+@pytest.mark.parametrize("module", _modules_of_the_api_s_docstrings())
 def test_the_examples_in_the_api_s_docstrings_run(module):
     import doctest
     import importlib
 
-    found = doctest.testmod(importlib.import_module(f"mrptmd.validation.api.{module}"), raise_on_error=False)
-    assert found.attempted >= 2 and found.failed == 0
+    tests = [test for test in doctest.DocTestFinder().find(importlib.import_module(module)) if test.examples]
+    runner, report = doctest.DocTestRunner(), []
+    for test in tests:
+        runner.run(test, out=report.append)
+    # Each failure's expected and actual output in the message, not only a count.
+    assert tests and runner.failures == 0, "".join(report)
 
 
 def test_the_readme_s_python_snippet_runs(records_folder, monkeypatch):
