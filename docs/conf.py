@@ -14,6 +14,7 @@ sys.path.insert(0, str(ROOT / "examples"))  # the gallery's scripts import their
 sys.path.insert(0, str(ROOT / "docs"))  # gallery_argv
 
 # The config reference is written from the declared fields the checker uses, so it cannot drift from the program.
+import mrptmd  # noqa: E402
 from mrptmd.validation.api.reference import config_reference_markdown  # noqa: E402
 
 (ROOT / "docs" / "generated").mkdir(exist_ok=True)
@@ -52,3 +53,30 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "abort_on_example_error": True,
 }
+
+# A class page documents its methods and properties in full (their Parameters, Returns and Examples), in the order of
+# the source, beside the summary tables of the autosummary template.
+autodoc_default_options = {"members": True}
+autodoc_member_order = "bysource"
+
+# numpydoc checks the docstrings of the Python API and of its public methods as autodoc renders them, and -W makes a
+# finding fail `make docs`: so none of them can lose its summary, Parameters, Returns or Examples unnoticed.
+numpydoc_validation_checks = {
+    "GL06",  # a section numpydoc does not know (a misspelt title)
+    "GL07",  # sections out of numpydoc's order
+    "GL08",  # no docstring
+    "SS01",  # no summary
+    "SS06",  # a summary longer than one line
+    "PR01",  # a parameter not documented
+    "PR02",  # a parameter documented that the signature does not have
+    "PR03",  # parameters documented out of the signature's order
+    "PR04",  # a parameter without its type
+    "PR07",  # a parameter without its description
+    "RT01",  # no Returns section, where the function returns something
+    "RT02",  # a Returns section naming its value rather than giving its type
+    "RT03",  # a return value without its description
+    "EX01",  # no Examples section
+}
+# Only the API's names and their public members (autodoc renders nothing else today; a page added later on another
+# module is not held to these sections).
+numpydoc_validation_exclude = {rf"^(?!mrptmd\.(?:{'|'.join(mrptmd.__all__)})(?:\.[a-z]\w*)?$)"}
