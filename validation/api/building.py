@@ -194,7 +194,10 @@ class Building:
         >>> vector = mrptmd.Building(6.0e4, 40.0).vector()
         >>> vector.shape
         (36,)
-        >>> vector[24:26].tolist()  # the paper's floor mass [kg], storey height [m]
+
+        After the device's 24 entries, the paper's floor mass [kg] and storey height [m]:
+
+        >>> vector[24:26].tolist()
         [5.0, 0.18]
         """
         device = device or self.device

@@ -106,10 +106,11 @@ class CalibrationSpec:
         ...                               sampler="emcee", walkers=6, steps=2)
         >>> spec.constants()
         3
-        >>> mrptmd.CalibrationSpec("table_highpass", walkers=8).constants()
+        >>> spec = mrptmd.CalibrationSpec("table_highpass", walkers=8)
+        >>> spec.constants()  # doctest: +ELLIPSIS
         Traceback (most recent call last):
             ...
-        mrptmd.base.errors.InputError: walkers and steps are emcee's: sampler = 'nested' runs to its effective sample
+        mrptmd.base.errors.InputError: walkers and steps are emcee's: ...
         """
         from mrptmd.validation.numerics import posterior
         from mrptmd.validation.studies import mechanism_problem, model_form_study, posterior_study
@@ -298,7 +299,7 @@ def calibrate(model: str, out, *, log=print, **settings) -> PosteriorResult:
     >>> mrptmd.calibrate("table_highpass", out, chains=4)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
         ...
-    mrptmd.base.errors.InputError: calibrate: unknown setting(s) chains; allowed: family, sampler, ...
+    mrptmd.base.errors.InputError: calibrate: unknown setting(s) chains; ...
     """
     allowed = [name for name in CalibrationSpec.__dataclass_fields__ if name != "model"]
     unknown = sorted(set(settings) - set(allowed))

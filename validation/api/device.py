@@ -78,9 +78,11 @@ class Device:
 
         Examples
         --------
+        The pendulum's mass [kg] as given, its length [m] the paper's:
+
         >>> import mrptmd
         >>> parameters = mrptmd.Device({"m_p": 2.0}).parameters
-        >>> parameters["m_p"], parameters["l_p"]  # mass [kg] given, length [m] not
+        >>> parameters["m_p"], parameters["l_p"]
         (2.0, 0.07)
         """
         return dict(parameter_values(self.overrides))
@@ -127,7 +129,8 @@ class Device:
 
         >>> import mrptmd
         >>> device = mrptmd.Device()
-        >>> response = device.frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> frequencies_hz, currents_a = [2.0, 3.0, 4.0], (0.0, 3.0)
+        >>> response = device.frequency_response(frequencies_hz, currents_a)
         >>> response.absolute.round(2)
         array([[1.17, 0.82, 0.44],
                [1.04, 1.09, 1.18]])
@@ -211,7 +214,8 @@ class Device:
         One current and one amplitude, searched over a narrow band:
 
         >>> import mrptmd
-        >>> found = mrptmd.Device().resonance_map(0.0, 10.0, f_min=2.0, f_max=3.0)
+        >>> device = mrptmd.Device()
+        >>> found = device.resonance_map(0.0, 10.0, f_min=2.0, f_max=3.0)
         >>> found.to_frame()[["definition", "resonance_hz"]].round(2)
           definition  resonance_hz
         0   absolute          2.18

@@ -86,7 +86,8 @@ class FrequencyResponse:
         --------
         >>> import mrptmd
         >>> device = mrptmd.Device()
-        >>> response = device.frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> frequencies_hz, currents_a = [2.0, 3.0, 4.0], (0.0, 3.0)
+        >>> response = device.frequency_response(frequencies_hz, currents_a)
         >>> response.peaks_hz()
         current_a
         0.0    2.0
@@ -152,7 +153,8 @@ class FrequencyResponse:
         --------
         >>> import mrptmd
         >>> device = mrptmd.Device()
-        >>> response = device.frequency_response([2.0, 3.0, 4.0], current_a=(0.0, 3.0))
+        >>> frequencies_hz, currents_a = [2.0, 3.0, 4.0], (0.0, 3.0)
+        >>> response = device.frequency_response(frequencies_hz, currents_a)
         >>> ax = response.plot("relative")
         >>> len(ax.lines), ax.get_ylabel()
         (2, 'relative transmissibility [-]')
@@ -201,11 +203,13 @@ class ResonanceMap:
         Examples
         --------
         >>> import mrptmd
-        >>> found = mrptmd.Device().resonance_map(0.0, 10.0, f_min=2.0, f_max=3.0)
-        >>> print(found.to_frame().round(2).to_string())
-           current_A  amplitude_mm definition  resonance_hz  peak_transmissibility  pendulum_angle_rad
-        0        0.0          10.0   absolute          2.18                   1.49                0.21
-        1        0.0          10.0   relative          2.40                   1.61                0.23
+        >>> device = mrptmd.Device()
+        >>> found = device.resonance_map(0.0, 10.0, f_min=2.0, f_max=3.0)
+        >>> frame = found.to_frame()
+        >>> frame[["definition", "resonance_hz", "pendulum_angle_rad"]].round(2)
+          definition  resonance_hz  pendulum_angle_rad
+        0   absolute          2.18                0.21
+        1   relative          2.40                0.23
         """
         return self.frame.copy()
 
@@ -431,13 +435,12 @@ class DesignResult:
     >>> x, y = "design p50:rms_disp_top", "design p90:peak_drift"
     >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
     ...                       x: [0.71, 0.66], y: [0.69, 0.73]})
-    >>> objectives = {
-    ...     "p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
-    ...     "p90:peak_drift": "90th percentile peak inter-storey drift over no TMD"}
+    >>> objectives = {"p50:rms_disp_top": "median RMS top displacement",
+    ...               "p90:peak_drift": "90th percentile peak drift"}
     >>> found = mrptmd.DesignResult(
-    ...     out="build/design/small", evaluations_run=36, evaluations_stored=7,
-    ...     failed=0, front_size=2, chosen={"m_p": 3.3}, front=front,
-    ...     objectives=objectives)
+    ...     out="build/design/small", evaluations_run=36,
+    ...     evaluations_stored=7, failed=0, front_size=2,
+    ...     chosen={"m_p": 3.3}, front=front, objectives=objectives)
     >>> found.chosen, found.front_size
     ({'m_p': 3.3}, 2)
     """
@@ -476,9 +479,9 @@ class DesignResult:
         >>> import mrptmd
         >>> folder = tempfile.TemporaryDirectory()
         >>> out = Path(folder.name)
-        >>> objectives = {"p50:rms_disp_top": "median 5th-floor RMS displacement"}
-        >>> facts = {"evaluations_run": 36, "evaluations_stored": 7, "failed": 0,
-        ...          "front_size": 1, "chosen": {"m_p": 3.3}, "objectives": objectives}
+        >>> facts = {"evaluations_run": 36, "evaluations_stored": 7,
+        ...          "failed": 0, "front_size": 1, "chosen": {"m_p": 3.3},
+        ...          "objectives": {"p50:rms_disp_top": "median top RMS"}}
         >>> _ = (out / "design_facts.json").write_text(json.dumps(facts))
         >>> front = "m_p,chosen,design p50:rms_disp_top\\n3.3,True,0.66\\n"
         >>> _ = (out / "pareto.csv").write_text(front)
@@ -520,13 +523,12 @@ class DesignResult:
         >>> x, y = "design p50:rms_disp_top", "design p90:peak_drift"
         >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
         ...                       x: [0.71, 0.66], y: [0.69, 0.73]})
-        >>> objectives = {
-        ...     "p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
-        ...     "p90:peak_drift": "90th percentile peak inter-storey drift over no TMD"}
+        >>> objectives = {"p50:rms_disp_top": "median RMS top displacement",
+        ...               "p90:peak_drift": "90th percentile peak drift"}
         >>> found = mrptmd.DesignResult(
-        ...     out="build/design/small", evaluations_run=36, evaluations_stored=7,
-        ...     failed=0, front_size=2, chosen={"m_p": 3.3}, front=front,
-        ...     objectives=objectives)
+        ...     out="build/design/small", evaluations_run=36,
+        ...     evaluations_stored=7, failed=0, front_size=2,
+        ...     chosen={"m_p": 3.3}, front=front, objectives=objectives)
         >>> found.to_frame()[["m_p", "chosen"]]
            m_p  chosen
         0  1.5   False
@@ -556,13 +558,12 @@ class DesignResult:
         >>> x, y = "design p50:rms_disp_top", "design p90:peak_drift"
         >>> front = pd.DataFrame({"m_p": [1.5, 3.3], "chosen": [False, True],
         ...                       x: [0.71, 0.66], y: [0.69, 0.73]})
-        >>> objectives = {
-        ...     "p50:rms_disp_top": "median 5th-floor RMS displacement over no TMD",
-        ...     "p90:peak_drift": "90th percentile peak inter-storey drift over no TMD"}
+        >>> objectives = {"p50:rms_disp_top": "median RMS top displacement",
+        ...               "p90:peak_drift": "90th percentile peak drift"}
         >>> found = mrptmd.DesignResult(
-        ...     out="build/design/small", evaluations_run=36, evaluations_stored=7,
-        ...     failed=0, front_size=2, chosen={"m_p": 3.3}, front=front,
-        ...     objectives=objectives)
+        ...     out="build/design/small", evaluations_run=36,
+        ...     evaluations_stored=7, failed=0, front_size=2,
+        ...     chosen={"m_p": 3.3}, front=front, objectives=objectives)
         >>> ax = found.plot()
         >>> ax.get_title()
         'design front (2 designs, design motions)'

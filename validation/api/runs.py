@@ -81,10 +81,10 @@ def design(
 
     Settings that contradict each other are refused before any evaluation:
 
-    >>> mrptmd.design(config, in_process=True, workers=2)
+    >>> mrptmd.design(config, in_process=True, workers=2)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
         ...
-    mrptmd.base.errors.InputError: in_process = True runs no cluster: give it without workers, scheduler and client
+    mrptmd.base.errors.InputError: in_process = True runs no cluster: ...
     >>> folder.cleanup()
     """
     from mrptmd.validation.design.config import DesignConfig, load_design

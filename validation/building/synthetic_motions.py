@@ -74,7 +74,10 @@ class Site:
     >>> firm = mrptmd.SITES["firm"]
     >>> firm.site_frequency_hz, firm.duration_s, firm.pga_g
     (2.0, 30.0, 0.32)
-    >>> short = mrptmd.Site("short", 2.0, 0.6, 0.2, 0.6, 10.0, 1.0, 4.0, 0.3, 0.2)
+    >>> short = mrptmd.Site(
+    ...     "short", site_frequency_hz=2.0, site_damping=0.6,
+    ...     highpass_frequency_hz=0.2, highpass_damping=0.6, duration_s=10.0,
+    ...     rise_s=1.0, strong_end_s=4.0, decay_per_s=0.3, pga_g=0.2)
     >>> motion = mrptmd.synthetic_record(short, seed=1)
     >>> motion.name, motion.duration, motion.pga_g
     ('short_seed1', 10.0, 0.2)

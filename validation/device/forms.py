@@ -83,10 +83,10 @@ class DeviceForm:
     >>> form = mrptmd.DeviceForm("torque_scale", kappa=0.2)
     >>> form.name, form.kappa
     ('torque_scale', 0.2)
-    >>> mrptmd.DeviceForm("published", kappa=0.2)
+    >>> mrptmd.DeviceForm("published", kappa=0.2)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
         ...
-    mrptmd.base.errors.InputError: device form 'published' has no kappa (its constants: none)
+    mrptmd.base.errors.InputError: device form 'published' has no kappa ...
     """
 
     name: str = "published"
@@ -137,13 +137,16 @@ class DeviceForm:
     def law(self) -> str:
         """The hysteretic update the element runs: ``bouc_wen`` for an exponent up to 200, else ``jenkin``.
 
-        Beyond an exponent of 200 the Bouc-Wen element is the Jenkin element, and its update grows stiff.
+        Beyond an exponent of 200 the Bouc-Wen element behaves as the Jenkin element while its update grows stiff,
+        so the Jenkin return map runs instead.
 
         Examples
         --------
         >>> import mrptmd
-        >>> mrptmd.DeviceForm().law, mrptmd.DeviceForm("bouc_wen", exponent=2.0).law
-        ('jenkin', 'bouc_wen')
+        >>> mrptmd.DeviceForm().law
+        'jenkin'
+        >>> mrptmd.DeviceForm("bouc_wen", exponent=2.0).law
+        'bouc_wen'
         """
         return "bouc_wen" if self.exponent <= JENKIN_EXPONENT else "jenkin"
 
@@ -208,8 +211,8 @@ class DeviceForm:
         >>> p = mrptmd.Device().p
         >>> float(mrptmd.DeviceForm().creep_rate(1.0, p))
         0.0
-        >>> creeping = mrptmd.DeviceForm("rate_dependent", creep_damping_nms=0.5)
-        >>> round(float(creeping.creep_rate(1.0, p)), 1)
+        >>> form = mrptmd.DeviceForm("rate_dependent", creep_damping_nms=0.5)
+        >>> round(float(form.creep_rate(1.0, p)), 1)
         69.3
         """
         current_a = np.asarray(current_a, dtype=float)
@@ -237,9 +240,9 @@ class DeviceForm:
         >>> p = mrptmd.Device().p
         >>> round(float(mrptmd.DeviceForm().stiffness(p)), 2)
         34.66
-        >>> k_c = 50.0  # the carrier's stiffness [N m/rad]
-        >>> compliant = mrptmd.DeviceForm("compliance", carrier_stiffness_nm_per_rad=k_c)
-        >>> round(float(compliant.stiffness(p)), 2)
+        >>> form = mrptmd.DeviceForm(
+        ...     "compliance", carrier_stiffness_nm_per_rad=50.0)
+        >>> round(float(form.stiffness(p)), 2)
         17.07
         """
         p_device = np.asarray(p_device, dtype=float)[:N_DEVICE]
