@@ -287,7 +287,7 @@ def calibrate(model: str, out, *, log=print, **settings) -> PosteriorResult:
 
     Examples
     --------
-    A run takes minutes (it needs the records), so it is not run here:
+    A run needs the records and thousands of likelihood evaluations, so it is not run here:
 
     >>> import mrptmd
     >>> out = "build/posterior"
