@@ -32,6 +32,7 @@ extensions = [
     "myst_parser",
 ]
 autosummary_generate = True
+templates_path = ["_templates"]  # a class page without the summary tables of __init__ and the fields
 autodoc_typehints = "none"  # numpydoc's Parameters sections say the types
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
