@@ -101,3 +101,15 @@ def test_a_semi_active_run_whose_controller_never_acts_says_so(tmp_path, capsys)
     assert "notice: the controller never changed the current (held 3 A throughout)" in capsys.readouterr().err
     assert main(["seismic", "--record", "elcentro"]) == 0
     assert "never changed the current" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("setting", "blamed"), [("m_p=1e-6", "the device's m_p = 1e-06"), ("k_t=1e6", "k_t = 1e+06")])
+def test_an_in_range_extreme_is_refused_at_once_naming_the_value(setting, blamed, capsys):
+    """A value in its range that makes the building's stiffest mode kilohertz would have a core compiled for minutes
+    and then blamed the record; it is refused before, naming the value."""
+    import time
+
+    started = time.monotonic()
+    assert main(["seismic", "--record", "elcentro", "--set", setting]) == 2
+    err = capsys.readouterr().err
+    assert blamed in err and "RK4 substeps per record interval" in err and time.monotonic() - started < 60

@@ -218,15 +218,21 @@ def _substeps_cached(p_bytes: bytes, dt: float) -> int:
     omega_max = float(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, k))).max()))
     substeps = max(2, int(np.ceil(omega_max * dt / 1.0)))
     if not np.isfinite(omega_max) or substeps > MAX_SUBSTEPS:
+        nominal = dict(zip(generated_parameters.PARAM_NAMES, generated_parameters.NOMINAL_VALUES, strict=True))
+        device = dict(zip(generated_parameters.PARAM_NAMES, p_building[: len(nominal)], strict=True))
+        changed = [f"{name} = {value:g}" for name, value in device.items() if value != nominal[name]]
+        blame = f"the device's {', '.join(changed)}" if changed else "its storey stiffness or masses"
         raise InputError(
-            f"the stiffest mode of this building ({omega_max / (2 * np.pi):.4g} Hz) needs {substeps} RK4 substeps per "
-            f"record interval of {dt:g} s, more than {MAX_SUBSTEPS}: storey stiffness, masses or device parameters "
-            "are outside a meaningful range for the scale building"
+            f"{blame}: the stiffest mode of this building ({omega_max / (2 * np.pi):.4g} Hz) would need {substeps} RK4 "
+            f"substeps per record interval of {dt:g} s, more than {MAX_SUBSTEPS} (a core that size takes minutes "
+            "to compile and run); the value is outside a meaningful range for the scale building"
         )
     return substeps
 
 
-MAX_SUBSTEPS = 1000  # beyond this a run takes minutes: the inputs, not the integrator, are wrong
+# The studies here need at most 16 substeps; 64 compiles in about a minute. Past it the inputs, not the integrator,
+# are wrong: a pendulum of a microgram, a spring a million times stiffer.
+MAX_SUBSTEPS = 64
 
 
 def _core(
