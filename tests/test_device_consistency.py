@@ -113,3 +113,38 @@ def test_an_in_range_extreme_is_refused_at_once_naming_the_value(setting, blamed
     assert main(["seismic", "--record", "elcentro", "--set", setting]) == 2
     err = capsys.readouterr().err
     assert blamed in err and "RK4 substeps per record interval" in err and time.monotonic() - started < 60
+
+
+PHYSICAL = ("m_p", "l_p", "k_t", "c_GB", "r_o", "w_i", "w_o", "tau_0", "tau_1", "B_i1", "B_o1")
+
+
+def test_random_in_range_devices_are_refused_clearly_or_run_to_a_finite_result(tmp_path):
+    """Random combinations of in-range device values (each 0.8-1.25 times the paper's) through `params --check`
+    and a short building run: a clear refusal (exit 2, an InputError) or finite floor numbers, never a bug."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    from mrptmd.base.errors import InputError
+
+    nominal = dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True))
+    t = 0.01 * np.arange(300)
+    motion = mrptmd.record_from_array(0.3 * np.sin(2 * np.pi * 1.05 * t), 0.01, "sine")
+    factors = st.fixed_dictionaries({name: st.floats(0.8, 1.25) for name in PHYSICAL})
+
+    @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(factors)
+    def check(chosen):
+        device = {name: nominal[name] * factor for name, factor in chosen.items()}
+        path = tmp_path / "device.toml"
+        path.write_text("[device]\n" + "".join(f"{name} = {value!r}\n" for name, value in device.items()))
+        code = main(["params", "--check", str(path)])
+        assert code in (0, 2)
+        if code == 2:
+            return
+        try:
+            run = mrptmd.seismic(motion, "passive_on", mrptmd.Building.identified(device=mrptmd.Device(device)))
+        except InputError:
+            return
+        assert np.isfinite(run.metrics.drop(columns="floor").to_numpy()).all()
+
+    check()
