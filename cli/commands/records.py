@@ -33,6 +33,7 @@ def add(sub, debug) -> None:
 def run(args) -> int:
     """Download the three records into --to (default ../shared/records beside the project when ../shared exists,
     else build/records), each checked against its SHA-256; say where each comes from and how to use the folder."""
+    from mrptmd.base.locks import terminate_as_interrupt
     from mrptmd.base.paths import project_folder
     from mrptmd.validation.building.fetch import check_base_url, fetch_records, record_url
     from mrptmd.validation.building.records import RECORDS
@@ -47,7 +48,8 @@ def run(args) -> int:
         folder = shared / "records" if shared.is_dir() else root / "build" / "records"
     for spec in RECORDS.values():
         print(f"{spec.filename}: {record_url(spec, args.base_url)}\n  origin: {spec.origin}")
-    fetched = fetch_records(folder, args.base_url)
+    with terminate_as_interrupt():  # SIGTERM unwinds as Ctrl-C does: the partial file is removed
+        fetched = fetch_records(folder, args.base_url)
     new = sum(item.downloaded for item in fetched)
     print(
         f"records in {folder.resolve()} ({new} downloaded, {len(fetched) - new} already there); use them with "
