@@ -8,7 +8,14 @@ input and exit status 2; every other exception is a bug of ours and exits 1.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
+
+# A path's longest name (one component) and whole length, in bytes, where the file system cannot say (Linux's).
+NAME_MAX_BYTES = 255
+PATH_MAX_BYTES = 4096
+# Room kept below PATH_MAX for what a command writes inside its output folder (report/figures/NAME.png, ...).
+INSIDE_ROOM_BYTES = 256
 
 
 class InputError(ValueError):
@@ -36,11 +43,69 @@ def read_input(path: Path, what: str, binary: bool = False) -> str | bytes:
         raise MissingInputError(f"{what} {path}: cannot be read ({err.strerror or err})") from None
 
 
+def number(value) -> str:
+    """A number for a message, as exact as it was given: ``:g`` where that is the same number (3, 0.05, 1e+06),
+    else the shortest text that is (3.0000001, not the 3 that ``:g`` makes of it and that would seem allowed)."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return repr(value)
+    text = f"{value:g}"
+    return text if float(text) == value or not math.isfinite(value) else repr(value)
+
+
+def _name_max(path: Path) -> int:
+    """NAME_MAX of the file system holding ``path``'s nearest existing folder."""
+    for folder in (path, *path.parents):
+        try:
+            if folder.is_dir():
+                return int(os.pathconf(folder, "PC_NAME_MAX"))
+        except (OSError, ValueError):
+            continue
+    return NAME_MAX_BYTES
+
+
+def check_path_text(text: str, named: str, room: int = 0) -> Path:
+    """``text`` as a path we may create and name in messages, or an ``InputError`` beginning with ``named`` (the
+    option as typed): its bytes UTF-8 (a name that cannot be printed or written into a report is refused before
+    the work, not after it), each name at most the file system's NAME_MAX less ``room`` bytes (what a file
+    written aside and renamed adds to its name), the whole short enough for the files made inside it."""
+    try:
+        str(text).encode("utf-8")
+    except UnicodeEncodeError as err:
+        raw = os.fsencode(text)
+        at = len(os.fsencode(text[: err.start]))
+        printable = os.fsencode(named).decode("utf-8", "backslashreplace")  # the bytes as typed, escaped
+        raise InputError(
+            f"{printable}: not UTF-8 (byte 0x{raw[at]:02x}, byte {at + 1} of the path); give the folder or file a "
+            "name in UTF-8"
+        ) from None
+    path = Path(text)
+    limit = _name_max(path.parent if path.parent != path else path) - room
+    for part in path.parts:
+        size = len(part.encode("utf-8"))
+        if size > limit:
+            extra = f" (the {room} bytes of a file written aside are kept free)" if room else ""
+            raise InputError(
+                f"{named}: the name {part[:24]}... is {size} bytes long; at most {limit} bytes{extra}: give a "
+                "shorter name"
+            )
+    whole = len(os.fsencode(os.path.abspath(text)))
+    if whole > PATH_MAX_BYTES - INSIDE_ROOM_BYTES:
+        raise InputError(
+            f"{named}: the path is {whole} bytes long from / ; at most {PATH_MAX_BYTES - INSIDE_ROOM_BYTES} bytes "
+            "(room is kept for the files inside it): give a shorter path"
+        )
+    return path
+
+
 def check_in_range(named: str, value: float, low: float, high: float, unit: str = "", closed_low: bool = False) -> None:
     """Refuse ``value`` outside (low, high] (or [low, high]), naming it as given: ``named`` is '--name', or a
-    template with {} for the value ('FILE: [section] key = {}')."""
+    template with {} for the value ('FILE: [section] key = {}'). The value and the bounds are shown exactly
+    (:func:`number`): a value just past a bound is not shown as the bound."""
     above_low = value >= low if closed_low else value > low
     if not (math.isfinite(value) and above_low and value <= high):
         bracket = "[" if closed_low else "("
-        shown = named.format(f"{value:g}") if "{}" in named else f"{named} {value:g}"
-        raise InputError(f"{shown}: allowed {bracket}{low:g}, {high:g}]{unit}")
+        shown = named.format(number(value)) if "{}" in named else f"{named} {number(value)}"
+        closing = ")" if math.isinf(high) else "]"
+        raise InputError(f"{shown}: allowed {bracket}{number(low)}, {number(high)}{closing}{unit}")

@@ -109,7 +109,7 @@ def test_validate_refuses_a_bad_record_before_the_device_study(records_folder, t
         (["--delay", "0.01"], "shorter than one controller hop"),
         (["--delay", "60"], "--delay 60: allowed [0, 7.795]"),
         (["--acceleration-scale", "0"], "--acceleration-scale 0: allowed (0, 10]"),
-        (["--c-s", "-5"], "damping = -5.0"),
+        (["--c-s", "-5"], "--c-s -5: allowed [0, inf) N*s/m"),
     ],
 )
 def test_seismic_refuses_meaningless_settings(records_folder, capsys, arguments, message):

@@ -99,7 +99,7 @@ def test_a_task_on_a_motionless_record_or_with_a_bug_is_one_failed_row(tmp_path,
     from mrptmd.validation.ensemble.config import Task, Variant
 
     still = Record("still", "all zero", tmp_path / "still.txt", 0.01, np.zeros(400))  # past the door, as from Python
-    monkeypatch.setattr(ensemble_tasks, "_record", lambda *_: still)
+    monkeypatch.setattr(ensemble_tasks, "motion_record", lambda *_: still)
     task = Task(tmp_path / "still.txt", 1.0, "no_tmd", Variant("as derived"), "0" * 64)
     row = ensemble_tasks.run(task, {})
     assert list(row["status"]) == ["failed"] and "Ohtori indices are undefined" in row["reason"].iloc[0]

@@ -4,8 +4,9 @@
 nominal values in ``generated/parameters.py``, applies overrides by name and checks every value
 against its unit and allowed range, collecting all problems before raising one ``ParameterError``.
 ``value_problem`` (one value against its parameter-table row), ``unknown_key`` (an unknown name with the
-nearest known ones), ``is_number`` (a real number and not a boolean: TOML's ``true`` is Python's 1) and
-``read_toml`` (a file as a TOML document, or an ``InputError`` naming it) are the checks every input file
+nearest known ones; ``unknown_keys``: a table's, the first ``UNKNOWN_KEYS_SHOWN`` named and the rest counted),
+``is_number`` (a real number and not a boolean: TOML's ``true`` is Python's 1) and ``read_toml`` (a file as a
+TOML document of at most ``MAX_TOML_BYTES``, or an ``InputError`` naming it) are the checks every input file
 (parameter files, study files) uses as well.
 """
 
@@ -24,6 +25,11 @@ from mrptmd.base.errors import InputError, MissingInputError, read_input
 from mrptmd.generated import parameters as table
 
 _BY_NAME = {row["name"]: row for row in table.PARAMETER_TABLE}
+# A table's unknown keys named one by one up to this many, then counted: a file of 300,000 stray keys is refused
+# in a screenful, not in 57 MB.
+UNKNOWN_KEYS_SHOWN = 20
+# The largest TOML file read (parameter, study and design files are a few kB): a larger one is refused unread.
+MAX_TOML_BYTES = 8 * 1024 * 1024
 
 
 class ParameterError(InputError):
@@ -102,6 +108,11 @@ def read_toml(path: str | Path, what: str) -> dict:
         raise InputError(f"{what} {path} is a folder, not a file: a TOML file is needed")
     if not path.is_file():
         raise MissingInputError(f"{what} {path} does not exist")
+    size = path.stat().st_size
+    if size > MAX_TOML_BYTES:
+        raise InputError(
+            f"{what} {path}: {size:,} bytes; a settings file is a few kB, at most {MAX_TOML_BYTES:,} bytes are read"
+        )
     raw = read_input(path, what, binary=True)
     raw = raw.removeprefix(codecs.BOM_UTF8)
     try:
@@ -148,10 +159,11 @@ def check_table(where: str, values: Mapping, rows, problems: list[str]) -> dict[
     reported at once."""
     known = {row["name"]: row for row in rows}
     checked = {}
+    problems += unknown_keys(where, values, known)
     for key, value in values.items():
         if key not in known:
-            problems.append(unknown_key(where, key, known))
-        elif problem := field_problem(where, key, value, known[key]):
+            continue
+        if problem := field_problem(where, key, value, known[key]):
             problems.append(problem)
         else:
             checked[key] = float(value)
@@ -166,6 +178,18 @@ def unknown_key(where: str, key: str, known) -> str:
     return f"{where} {key}: unknown key{hint}"
 
 
+def unknown_keys(where: str, keys, known) -> list[str]:
+    """The refusals of the keys of ``keys`` not in ``known``, in their order: :func:`unknown_key`'s line for each
+    of the first ``UNKNOWN_KEYS_SHOWN``, then one line counting the rest ('... and 299,980 more unknown keys')."""
+    known = list(known)
+    members = set(known)
+    unknown = [key for key in keys if key not in members]
+    lines = [unknown_key(where, key, known) for key in unknown[:UNKNOWN_KEYS_SHOWN]]
+    if (rest := len(unknown) - UNKNOWN_KEYS_SHOWN) > 0:
+        lines.append(f"{where} ... and {rest:,} more unknown keys (the first {UNKNOWN_KEYS_SHOWN} are named above)")
+    return lines
+
+
 def _check_one(name: str, value) -> str | None:
     row = _BY_NAME[name]
     reason = value_problem(row, value)
@@ -175,11 +199,13 @@ def _check_one(name: str, value) -> str | None:
 def parameter_values(overrides: Mapping[str, float] | None = None) -> dict[str, float]:
     """Nominal parameters with ``overrides`` applied, checked; a dict in PARAM_NAMES order."""
     overrides = dict(overrides or {})
+    unknown = [name for name in overrides if name not in _BY_NAME]
     problems = [
         f"{name}: unknown parameter; known parameters are {', '.join(table.PARAM_NAMES)}"
-        for name in overrides
-        if name not in _BY_NAME
+        for name in unknown[:UNKNOWN_KEYS_SHOWN]
     ]
+    if (rest := len(unknown) - UNKNOWN_KEYS_SHOWN) > 0:
+        problems.append(f"... and {rest:,} more unknown parameters (the first {UNKNOWN_KEYS_SHOWN} are named above)")
     values = dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True))
     for name, value in overrides.items():
         if name in _BY_NAME:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from mrptmd.base.errors import InputError
+from mrptmd.base.errors import InputError, check_path_text
 from mrptmd.commands.options import add_command, output_folder, records_folder
 
 NAME = "bench"
@@ -42,6 +42,7 @@ def run(args) -> int:
         )
     from mrptmd.base.locks import output_lock, refuse_if_locked
 
+    check_path_text(args.out, f"--out {args.out}")
     refuse_if_locked(args.out)
     from mrptmd.bench.cases import run as run_cases
 

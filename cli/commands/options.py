@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from mrptmd.base.errors import InputError
+from mrptmd.base.errors import InputError, number
 
 WORKERS_RANGE = (1, 256)
 
@@ -35,7 +35,7 @@ def given(args, overrides: dict) -> str:
     """The device parameters given, each as the user gave it: '--set k_t=100' or 'FILE: [device] k_t = 100'."""
     typed = dict(args.set or [])
     return ", ".join(
-        f"--set {name}={value:g}" if name in typed else f"{args.params}: [device] {name} = {value:g}"
+        f"--set {name}={number(value)}" if name in typed else f"{args.params}: [device] {name} = {number(value)}"
         for name, value in overrides.items()
     )
 

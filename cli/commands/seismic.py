@@ -8,7 +8,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from mrptmd.base.errors import InputError
+from mrptmd.base.errors import InputError, check_path_text
 from mrptmd.commands.options import add_command, assignment
 
 NAME = "seismic"
@@ -95,8 +95,9 @@ def run(args) -> int:
 
 
 def floor_table_path(text: str) -> Path:
-    """``--out FILE.csv``, checked before the run: a .csv file name in a folder that exists and takes files."""
-    path = Path(text)
+    """``--out FILE.csv``, checked before the run: a UTF-8 .csv file name short enough to be written aside first
+    (``write_floor_table``), in a folder that exists and takes files."""
+    path = check_path_text(text, f"--out {text}", room=STAGING_ROOM)
     if path.suffix.lower() != ".csv":
         raise InputError(f"--out {text}: a .csv file name is expected (the floor table)")
     if path.is_dir():
@@ -107,6 +108,10 @@ def floor_table_path(text: str) -> Path:
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(f"--out {text}: cannot write in {folder}")
     return path
+
+
+# What the staging name of write_floor_table adds to the table's name: ".NAME." + mkstemp's 8 letters + ".tmp".
+STAGING_ROOM = 14
 
 
 def write_floor_table(path: Path, metrics: dict) -> None:

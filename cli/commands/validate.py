@@ -7,7 +7,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from mrptmd.base.errors import DivergedError, InputError
+from mrptmd.base.errors import DivergedError, InputError, check_path_text
 from mrptmd.commands.options import add_command, assignment, device_overrides, given, output_folder, records_folder
 
 NAME = "validate"
@@ -57,6 +57,7 @@ def run(args) -> int:
 
     # A quick look goes to its own folder: its coarse grids must never replace the reference report in build/.
     out_text = args.out or str(Path("build") / "quick" if args.quick else Path("build"))
+    check_path_text(out_text, f"--out {out_text}")  # a name it could not make or print: refused before all
     refuse_if_locked(out_text)  # another run writing there: refused before anything else
     from mrptmd.validation.parameters import parameter_vector
     from mrptmd.validation.studies.pipeline import PipelineSettings

@@ -8,7 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from mrptmd.base.errors import InputError
+from mrptmd.base.errors import InputError, check_path_text
 from mrptmd.validation.api.results import PosteriorResult
 
 FAMILIES = ("mechanisms", "model_forms")
@@ -163,11 +163,12 @@ def default_results() -> str | None:
 
 
 def writable_folder(text, named: Callable[[str, object], str] = argument) -> Path:
-    """The output folder, created and probed for writing before any work starts."""
-    path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise InputError(f"{named('out', str(text))}: is a file; give a folder for the output")
+    """The output folder, its name checked (UTF-8, not too long: ``check_path_text``), created and probed for
+    writing before any work starts."""
+    path = check_path_text(str(text), named("out", str(text)))
     try:
+        if path.exists() and not path.is_dir():
+            raise InputError(f"{named('out', str(text))}: is a file; give a folder for the output")
         path.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=path):
             pass

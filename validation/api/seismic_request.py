@@ -14,7 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mrptmd.base.errors import InputError, check_in_range
+from mrptmd.base.errors import InputError, check_in_range, number
+from mrptmd.generated import parameters as table
 from mrptmd.validation.api.building import Building
 from mrptmd.validation.api.device import Device
 from mrptmd.validation.api.results import SeismicResult
@@ -79,6 +80,7 @@ class SeismicRequest:
         if self.mode not in MODES:
             raise InputError(f"--mode {self.mode}: allowed {', '.join(MODES)}")
         self._check_mode_options()
+        self._check_storey_options()
         settings = load_settings(self.params) if self.params else _NO_FILE
         typed = dict(self.set)
         device = {**settings["device"], **typed}  # the command line wins over the file
@@ -139,7 +141,7 @@ class SeismicRequest:
     def _check_mode_options(self) -> None:
         # Only semi_active runs the controller: a passive mode would take the options and silently not use them.
         given_controller = [
-            f"{option} {value:g}"
+            f"{option} {number(value)}"
             for option, value in (("--window", self.window), ("--delay", self.delay))
             if value is not None
         ]
@@ -155,8 +157,18 @@ class SeismicRequest:
             )
         if self.current is not None:
             if self.mode != "constant_current":
-                raise InputError(f"--current {self.current:g}: only with --mode constant_current (not {self.mode})")
+                raise InputError(
+                    f"--current {number(self.current)}: only with --mode constant_current (not {self.mode})"
+                )
             check_in_range("--current", self.current, low, high, " A (the damper's current)", closed_low=True)
+
+    def _check_storey_options(self) -> None:
+        """--k-s and --c-s against the building table's storey rows, named as typed (before any record is read)."""
+        rows = {row["name"]: row for row in table.BUILDING_PARAMETER_TABLE}
+        for option, value, row in (("--k-s", self.k_s, rows["k_1"]), ("--c-s", self.c_s, rows["c_1"])):
+            if value is not None:
+                what = f" {row['unit']} (every storey's {'stiffness' if option == '--k-s' else 'damping'})"
+                check_in_range(option, value, row["lower"], row["upper"], what, closed_low=not row["lower_open"])
 
     def _chosen(self, option, cli_value, file_values, section, key, default):
         """A setting and who gave it (a template for ``check_in_range``): the option as typed, else the file's key,
@@ -190,12 +202,12 @@ class SeismicRequest:
     def _check_controller(self, motion, time_scale, hop, window_given, delay_given, controller_file):
         (window, window_from), (delay, delay_from) = window_given, delay_given
         model_duration = motion.duration * time_scale
-        of_record = f"{motion.name}'s {model_duration:g} s of model time"
+        of_record = f"{motion.name}'s {number(model_duration)} s of model time"
         check_in_range(window_from, window, hop, model_duration, f" s (from one controller hop to {of_record})")
         check_in_range(delay_from, delay, 0.0, model_duration, f" s (up to {of_record})", closed_low=True)
         if 0 < delay < hop:
-            named = delay_from.format(f"{delay:g}")
-            raise InputError(f"{named}: shorter than one controller hop ({hop:g} s), it would round to 0")
+            named = delay_from.format(number(delay))
+            raise InputError(f"{named}: shorter than one controller hop ({number(hop)} s), it would round to 0")
         controller = StftController(**{**controller_file, "window_s": window, "delay_s": delay})
         try:  # the band against the record's sampling, before the building is identified
             controller.check_record(motion.dt * time_scale, motion.acceleration_g.size, f"record {motion.name}")

@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mrptmd.base.errors import InputError
+from mrptmd.base.errors import InputError, number
 from mrptmd.validation.parameters import is_number, shown
 from mrptmd.validation.published import eq24
 
@@ -78,19 +78,31 @@ class StftController:
             )
         if self.window_s > duration:
             problems.append(
-                f"window_s = {self.window_s:g} s: longer than {record} ({duration:g} s of model time); "
+                f"window_s = {number(self.window_s)} s: longer than {record} ({number(duration)} s of model time); "
                 "the controller would never see a full window"
             )
         elif hi <= nyquist:
             size = max(8, int(round(self.window_s / dt)))  # as ControlSchedule takes it
             freqs = np.fft.rfftfreq(size, dt)
-            if not np.any((freqs >= lo) & (freqs <= hi)):
+            inside = (freqs >= lo) & (freqs <= hi)
+            step = 1 / (size * dt)
+            if not np.any(inside):
                 problems.append(
-                    f"band_hz = {self.band_hz!r} Hz holds no frequency bin of the window_s = {self.window_s:g} s "
-                    f"window (bins every {1 / (size * dt):g} Hz): widen the band or lengthen the window"
+                    f"band_hz = {self.band_hz!r} Hz holds no frequency bin of the window_s = {number(self.window_s)} s "
+                    f"window (bins every {step:g} Hz): widen the band or lengthen the window"
+                )
+            elif not np.any(inside & (freqs > 0)):
+                # The 0 Hz bin alone is the window's mean: Eq. 23 would give 0 Hz, no frequency the law can follow.
+                problems.append(
+                    f"band_hz = {self.band_hz!r} Hz holds only the 0 Hz bin (the window's mean) of the window_s = "
+                    f"{number(self.window_s)} s window (bins every {step:g} Hz): the band must reach the first bin "
+                    f"above 0, {step:g} Hz (band_hz = [{number(lo)}, {step:g}] or wider), or the window be at least "
+                    f"{1 / hi:g} s long"
                 )
         if self.delay_s > duration:
-            problems.append(f"delay_s = {self.delay_s:g} s: longer than {record} ({duration:g} s of model time)")
+            problems.append(
+                f"delay_s = {number(self.delay_s)} s: longer than {record} ({number(duration)} s of model time)"
+            )
         if problems:
             raise InputError("\n".join(problems))
 

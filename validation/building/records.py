@@ -198,19 +198,41 @@ def load_columns(path: Path, column: int, rel_jitter: float = 1e-3) -> tuple[flo
     if len(rows) < 3:
         raise RecordFormatError(path, None, "fewer than 3 samples")
     table = np.array(rows)
+    # Row k of the table is line line_of[k] of the file (blank lines hold no row): every message names the line.
+    line_of = np.array([number for number, line in enumerate(lines, start=1) if line.strip()])
     if not 0 < column < table.shape[1]:
         raise RecordFormatError(path, None, f"column {column} not among the data columns 1..{table.shape[1] - 1}")
     bad = np.nonzero(~np.isfinite(table[:, 0]))[0]
     if bad.size:
-        raise RecordFormatError(path, int(bad[0]) + 1, "time is not a finite number (NaN or inf)")
-    _finite(path, table[:, column], 1, 1)
+        raise RecordFormatError(path, int(line_of[bad[0]]), "time is not a finite number (NaN or inf)")
+    values = table[:, column]
+    for rows_at, problem in (
+        (np.nonzero(~np.isfinite(values))[0], "value is not a finite number (NaN or inf)"),
+        (np.nonzero(np.abs(values) > MAX_ABS_ACCELERATION_G)[0], None),
+    ):
+        if rows_at.size:
+            k = int(rows_at[0])
+            problem = (
+                problem or f"acceleration {values[k]:g} g outside +-{MAX_ABS_ACCELERATION_G:g} g: not a record in g"
+            )
+            raise RecordFormatError(path, int(line_of[k]), problem)
     steps = np.diff(table[:, 0])
     dt = float((table[-1, 0] - table[0, 0]) / (table.shape[0] - 1))
-    off = np.nonzero(np.abs(steps - dt) > rel_jitter * abs(dt))[0]
-    if dt <= 0 or off.size:
-        line = int(off[0]) + 2 if off.size else None
-        raise RecordFormatError(path, line, f"non-uniform time step, or time not increasing (mean step {dt:g} s)")
-    return _spacing(path, None, repr(dt)), table[:, column]
+    # The step most rows keep (the median), not the mean: one jump moves the mean off every step, and the first
+    # row would be blamed for it.
+    typical = float(np.median(steps))
+    off = np.nonzero(~(np.abs(steps - typical) <= rel_jitter * abs(typical)) | (steps <= 0))[0]
+    if typical <= 0 or off.size:
+        k = int(off[0]) if off.size else 0
+        before, after = table[k, 0], table[k + 1, 0]
+        kind = "non-uniform time step" + (" (time not increasing)" if after <= before else "")
+        raise RecordFormatError(
+            path,
+            int(line_of[k + 1]),
+            f"{kind}: time {after:.10g} s after {before:.10g} s on line {int(line_of[k])}, a step of "
+            f"{after - before:.6g} s where the record's step is {typical:g} s",
+        )
+    return _spacing(path, None, repr(dt)), values
 
 
 def load_at2(path: Path) -> tuple[float, np.ndarray]:

@@ -108,7 +108,7 @@ from mrptmd.validation.design.space import (
     Space,
     allowed_gears,
 )
-from mrptmd.validation.parameters import check_table, field_problem, is_number, read_toml, shown, unknown_key
+from mrptmd.validation.parameters import check_table, field_problem, is_number, read_toml, shown, unknown_keys
 
 TABLES = (
     "design",
@@ -294,9 +294,7 @@ def _number_in(value, low, high, closed_low=False) -> bool:
 
 
 def _design_table(path, data, problems) -> dict:
-    for key in data:
-        if key not in DESIGN_KEYS:
-            problems.append(unknown_key(f"{path}: [design]", key, DESIGN_KEYS))
+    problems += unknown_keys(f"{path}: [design]", data, DESIGN_KEYS)
     out = {**DEFAULTS, **{k: v for k, v in data.items() if k in DESIGN_KEYS}}
     controllers = out["controllers"]
     if not (isinstance(controllers, list) and controllers and all(c in CONTROLLERS for c in controllers)):
@@ -412,9 +410,7 @@ def _storeys(path, key, value, problems, allow_zero) -> tuple[float, ...] | None
 
 
 def _building(path, data, problems) -> tuple[dict, Setting | None]:
-    for key in data:
-        if key not in BUILDING_KEYS:
-            problems.append(unknown_key(f"{path}: [building]", key, BUILDING_KEYS))
+    problems += unknown_keys(f"{path}: [building]", data, BUILDING_KEYS)
     # The floors as the parameter table declares them, capped where a design's search would leave the scale model.
     rows = {r["name"]: r for r in table.BUILDING_PARAMETER_TABLE}
     caps = {"m_f": 1e4, "h_f": 100.0}
@@ -487,9 +483,7 @@ def _levels(path, data, rule, problems) -> tuple[Level, ...]:
             continue
         entry = value if isinstance(value, dict) else {"factor": value}
         if isinstance(value, dict):
-            for key in value:
-                if key not in ("factor", "weight"):
-                    problems.append(unknown_key(f"{path}: [levels] {name}", key, ("factor", "weight")))
+            problems += unknown_keys(f"{path}: [levels] {name}", value, ("factor", "weight"))
         factor, weight = entry.get("factor"), entry.get("weight", 1.0)
         if not _number_in(factor, 0.0, 20.0):
             problems.append(
@@ -576,9 +570,7 @@ def _scenarios(path, data, nominal: Setting | None, building: dict, problems) ->
         if not isinstance(entry, dict):
             problems.append(f"{where} = {shown(entry)}: must be a table")
             continue
-        for key in entry:
-            if key not in SCENARIO_KEYS:
-                problems.append(unknown_key(where, key, SCENARIO_KEYS))
+        problems += unknown_keys(where, entry, SCENARIO_KEYS)
         name = entry.get("name")
         if not (isinstance(name, str) and name and "/" not in name):
             problems.append(f"{where} name = {shown(name)}: a name (a string without '/')")
@@ -657,9 +649,7 @@ def _scenarios(path, data, nominal: Setting | None, building: dict, problems) ->
 
 
 def _baseline(path, data, problems) -> Baseline:
-    for key in data:
-        if key not in BASELINE_KEYS:
-            problems.append(unknown_key(f"{path}: [baseline]", key, BASELINE_KEYS))
+    problems += unknown_keys(f"{path}: [baseline]", data, BASELINE_KEYS)
     out = {**BASELINE_DEFAULTS, **{k: v for k, v in data.items() if k in BASELINE_KEYS}}
     if not isinstance(out["search"], bool):
         problems.append(f"{path}: [baseline] search = {shown(out['search'])}: true or false")
@@ -691,9 +681,7 @@ def _families(path, data, problems) -> tuple[MotionFamily, ...]:
             problems.append(f"{where} = {shown(entry)}: must be a table")
             continue
         before = len(problems)
-        for key in entry:
-            if key not in MOTION_KEYS:
-                problems.append(unknown_key(where, key, MOTION_KEYS))
+        problems += unknown_keys(where, entry, MOTION_KEYS)
         site = entry.get("site")
         if site is None:
             problems.append(f"{where} site: missing; one of {', '.join(SITES)}")
@@ -755,9 +743,7 @@ def _families(path, data, problems) -> tuple[MotionFamily, ...]:
 
 def _records(path, data, problems) -> tuple[Path | None, str]:
     """The records folder (None without one) and the set its files join."""
-    for key in data:
-        if key not in RECORDS_KEYS:
-            problems.append(unknown_key(f"{path}: [records]", key, RECORDS_KEYS))
+    problems += unknown_keys(f"{path}: [records]", data, RECORDS_KEYS)
     required = data.get("required", True)
     if not isinstance(required, bool):
         problems.append(f"{path}: [records] required = {shown(required)}: true or false")
@@ -805,11 +791,40 @@ def _loaded_records(path, folder: Path | None, problems) -> list:
     return records
 
 
+# The controllers that listen through the STFT window (their records must hold a whole window, a band of bins).
+WINDOWED_CONTROLLERS = ("stft", "amplitude_aware")
+
+
+def _records_served(path, folder, records, controllers, setting: Setting, problems) -> None:
+    """Every record of the folder against the windowed controllers the search runs, now: a record they cannot
+    serve (shorter than the window in model time, a band past its Nyquist frequency) would otherwise be refused
+    only when it is played, for a held-out record after the whole search."""
+    windowed = [c for c in controllers if c in WINDOWED_CONTROLLERS] if isinstance(controllers, list) else []
+    if not windowed or not records:
+        return
+    try:
+        controller = StftController(**dict(setting.controller))
+    except InputError:  # refused with the file's other problems
+        return
+    for record in records:
+        try:
+            controller.check_record(
+                record.dt * setting.time_scale, record.acceleration_g.size, f"record {record.path.name}"
+            )
+        except InputError as err:
+            problems += [
+                f"{path}: [records] folder {folder}: {record.path.name}: the {' and '.join(windowed)} "
+                f"controller{'s' if len(windowed) > 1 else ''} cannot serve it (model time = record time x "
+                f"{setting.time_scale:g}): {line}; remove the file or give a longer, finer record"
+                for line in str(err).splitlines()
+            ]
+
+
 def _space(path, variables, gears, controllers, problems) -> Space | None:
     bounds, fixed = {}, {}
+    problems += unknown_keys(f"{path}: [variables]", variables, VARIABLES)
     for key, value in variables.items():
         if key not in VARIABLES:
-            problems.append(unknown_key(f"{path}: [variables]", key, VARIABLES))
             continue
         v = VARIABLES[key]
         allowed = (
@@ -847,9 +862,7 @@ def _space(path, variables, gears, controllers, problems) -> Space | None:
             f"{r_o_high - r_i_low:.4g} m)"
         )
     gear_keys = ("sun", "ring", "planets", "pairs", "module", "profile_shift_max")
-    for key in gears:
-        if key not in gear_keys:
-            problems.append(unknown_key(f"{path}: [gears]", key, gear_keys))
+    problems += unknown_keys(f"{path}: [gears]", gears, gear_keys)
     planets = gears.get("planets", DEFAULT_PLANETS)
     if not _integer(planets, 1, 12):
         problems.append(f"{path}: [gears] planets = {shown(planets)}: an integer in 1-12")
@@ -1075,9 +1088,7 @@ def load_design(path: str | Path, generations: int | None = None) -> DesignConfi
     path = Path(path)
     data = read_toml(path, "design config")
     problems = []
-    for key in data:
-        if key not in TABLES:
-            problems.append(unknown_key(f"{path}:", key, TABLES))
+    problems += unknown_keys(f"{path}:", data, TABLES)
     tables = {}
     for key in TABLES:
         value = data.get(key, [] if key in ("motions", "scenarios") else {})
@@ -1103,6 +1114,7 @@ def load_design(path: str | Path, generations: int | None = None) -> DesignConfi
         motions = _motion_intervals(families, loaded, records_set, setting.time_scale)
         _buildings_met(path, design["detuning"], scenarios, motions, problems)
         _motion_sizes(path, levels, design["fragility_scales"], families, loaded, records_set, setting, problems)
+        _records_served(path, records, loaded, design["controllers"], setting, problems)
     for spec in design["objectives"] if isinstance(design["objectives"], list) else []:
         if isinstance(spec, str) and spec in metrics.DESIGN_QUANTITIES and baseline.search:
             problems.append(

@@ -51,7 +51,7 @@ from mrptmd.validation.parameters import (
     parameter_values,
     read_toml,
     shown,
-    unknown_key,
+    unknown_keys,
 )
 
 STUDY_KEYS = ("records", "scales", "controllers", "chunk_size", "drift_threshold")
@@ -162,9 +162,7 @@ def _array_of_tables(path, key: str, value, problems) -> list[dict]:
 
 
 def _check_study(path, study, problems) -> dict:
-    for key in study:
-        if key not in STUDY_KEYS:
-            problems.append(unknown_key(f"{path}: [study]", key, STUDY_KEYS))
+    problems += unknown_keys(f"{path}: [study]", study, STUDY_KEYS)
     scales = study.get("scales", [1.0])
     if not (isinstance(scales, list) and scales and all(is_number(s) for s in scales)):
         problems.append(f"{path}: [study] scales = {shown(scales)}: a non-empty list of numbers")
@@ -210,9 +208,7 @@ def _check_families(path, families, problems) -> list[dict]:
     out = []
     for k, family in enumerate(families):
         where = f"{path}: [[families]] #{k + 1}"
-        for key in family:
-            if key not in FAMILY_KEYS:
-                problems.append(unknown_key(where, key, FAMILY_KEYS))
+        problems += unknown_keys(where, family, FAMILY_KEYS)
         site = family.get("site")
         if not (isinstance(site, str) and site in SITES):
             problems.append(f"{where} site = {shown(site)}: one of {', '.join(SITES)}")
@@ -231,8 +227,8 @@ def _check_form(where, form, problems) -> None:
         problems.append(f"{where} form: name = {shown(name)}: one of {', '.join(FORMS)}")
         return
     known = ("name", *(f.name for f in fields(DeviceForm) if f.name != "name"))
-    unknown = [key for key in form if key not in known]
-    problems += [unknown_key(f"{where} form:", key, known) for key in unknown]
+    unknown = unknown_keys(f"{where} form:", form, known)
+    problems += unknown
     may_be_infinite = ("carrier_stiffness_nm_per_rad", "exponent")  # inf: no carrier spring, the Jenkin slider
     bad = [
         key
@@ -254,9 +250,7 @@ def _check_variants(path, variants, problems) -> list[Variant]:
     out = []
     for k, variant in enumerate(variants):
         where = f"{path}: [[variants]] #{k + 1}"
-        for key in variant:
-            if key not in VARIANT_KEYS:
-                problems.append(unknown_key(where, key, VARIANT_KEYS))
+        problems += unknown_keys(where, variant, VARIANT_KEYS)
         name = variant.get("name", f"variant {k + 1}")
         if not (isinstance(name, str) and name.strip()):
             problems.append(f"{where} name = {shown(name)}: a non-empty string")
@@ -321,9 +315,7 @@ def load_study(path: str | Path) -> StudyConfig:
     path = Path(path)
     data = read_toml(path, "study config")
     problems = []
-    for key in data:
-        if key not in ("study", "building", "families", "variants"):
-            problems.append(unknown_key(f"{path}:", key, ("study", "building", "families", "variants")))
+    problems += unknown_keys(f"{path}:", data, ("study", "building", "families", "variants"))
     study = _check_study(path, _table(f"{path}:", "study", data.get("study", {}), problems), problems)
     families = _check_families(path, _array_of_tables(path, "families", data.get("families", []), problems), problems)
     variants = _check_variants(path, _array_of_tables(path, "variants", data.get("variants", []), problems), problems)

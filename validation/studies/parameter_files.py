@@ -19,6 +19,7 @@ from pathlib import Path
 from mrptmd.generated import parameters as table
 from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
 from mrptmd.validation.parameters import (
+    UNKNOWN_KEYS_SHOWN,
     ParameterError,
     allowed_range,
     check_table,
@@ -26,7 +27,7 @@ from mrptmd.validation.parameters import (
     parameter_values,
     read_toml,
     shown,
-    unknown_key,
+    unknown_keys,
 )
 
 SECTIONS = ("device", "building", "controller", "similitude")
@@ -109,8 +110,7 @@ def _controller(path, values, problems) -> dict:
     from mrptmd.validation.building.controllers import SETTINGS, StftController, ceiling_problems
 
     known = SETTINGS + LAW_KEYS  # a file names its law; the law itself is fitted for the device, not given
-    unknown = [key for key in values if key not in known]
-    problems += [unknown_key(f"{path}: [controller]", key, known) for key in unknown]
+    problems += unknown_keys(f"{path}: [controller]", values, known)
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if k in known}
     # A value of the wrong kind answered in words, with what is allowed (the controller's own check would say
     # less); it is left out of the checks below, which would only repeat it.
@@ -157,6 +157,7 @@ def load_settings(path: str | Path) -> dict[str, dict]:
             problems.append(f"{path}: {name} = {shown(document[name])}: [{name}] must be a table")
     values = {k: v for k, v in document.items() if not isinstance(v, dict) and k not in SECTIONS}
     tables = {name: {} for name in SECTIONS[1:]}
+    strangers = []
     for section, content in document.items():
         if not isinstance(content, dict):
             continue
@@ -165,7 +166,15 @@ def load_settings(path: str | Path) -> dict[str, dict]:
         elif section in tables:
             tables[section] = content
         else:
-            problems.append(f"{path}: [{section}]: unknown table; known tables: {', '.join(SECTIONS)}")
+            strangers.append(section)
+    problems += [
+        f"{path}: [{section}]: unknown table; known tables: {', '.join(SECTIONS)}"
+        for section in strangers[:UNKNOWN_KEYS_SHOWN]
+    ]
+    if (rest := len(strangers) - UNKNOWN_KEYS_SHOWN) > 0:
+        problems.append(
+            f"{path}: ... and {rest:,} more unknown tables (the first {UNKNOWN_KEYS_SHOWN} are named above)"
+        )
     overrides = check_table(f"{path}: [device]", values, table.PARAMETER_TABLE, problems)
     # The tooth counts' combination is checked whatever else is wrong in the file (it used to wait for a file
     # without other problems, so a bad N_S vanished beside a bad m_p), but only when both counts given passed
