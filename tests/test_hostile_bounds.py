@@ -262,6 +262,18 @@ def test_unknown_keys_of_every_file_kind_are_counted_past_20(tmp_path, where):
     assert f"{path}: {where} ... and 480 more unknown keys" in str(caught.value)
 
 
+def test_unknown_tables_of_a_parameter_file_are_counted_past_20(tmp_path):
+    from mrptmd.validation.parameters import ParameterError
+    from mrptmd.validation.studies.parameter_files import load_settings
+
+    path = tmp_path / "params.toml"
+    path.write_text("".join(f"[stray_{k}]\n" for k in range(500)))
+    with pytest.raises(ParameterError) as caught:
+        load_settings(path)
+    assert len(caught.value.problems) == 21
+    assert caught.value.problems[-1] == f"{path}: ... and 480 more unknown tables (the first 20 are named above)"
+
+
 # --- a design's records checked before its search --------------------------------------------------------------
 
 DESIGN_FILE = """\
