@@ -433,3 +433,11 @@ def test_an_output_folder_it_cannot_make_or_print_is_refused_before_any_task(
     assert err.startswith("mrptmd: --out ") and message in err, err
     assert seconds < 60
     assert sorted(p.name for p in tmp_path.iterdir()) == (["design.toml"] if command == "design" else [])
+
+
+def test_a_study_controllers_current_just_past_the_range_is_shown_as_given():
+    from mrptmd.base.errors import InputError
+    from mrptmd.validation.ensemble.config import parse_controller
+
+    with pytest.raises(InputError, match=r"current 3\.0000001 A outside the damper's \[0, 3\] A"):
+        parse_controller("passive:3.0000001")

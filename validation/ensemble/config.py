@@ -37,7 +37,7 @@ from collections import Counter
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from mrptmd.base.errors import InputError, read_input
+from mrptmd.base.errors import InputError, number, read_input
 from mrptmd.validation.building import synthetic_motions
 from mrptmd.validation.building.identification import IDENTIFIED_FIELDS
 from mrptmd.validation.building.records import record_files
@@ -128,7 +128,7 @@ def parse_controller(text: str) -> tuple[str, float | None]:
         except ValueError:
             raise InputError(f"controller {text!r}: 'passive:' takes a current in A, e.g. 'passive:0.3'") from None
         if not 0.0 <= current <= 3.0:
-            raise InputError(f"controller {text!r}: current {current:g} A outside the damper's 0-3 A")
+            raise InputError(f"controller {text!r}: current {number(current)} A outside the damper's [0, 3] A")
         return "passive", current
     if text not in NAMED_CONTROLLERS:
         raise InputError(f"controller {text!r}: use one of {', '.join(NAMED_CONTROLLERS)} or 'passive:<A>'")
