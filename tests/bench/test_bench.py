@@ -102,7 +102,7 @@ def test_the_design_bench_searches_the_example_config_with_only_its_population_c
 
     path = tmp_path / "bench_design.toml"
     path.write_text(cases.DESIGN_CONFIG.format(population=cases.DESIGN_POPULATION))
-    ours, example = load_design(path), load_design(Path(__file__).resolve().parents[1] / "examples" / "design.toml")
+    ours, example = load_design(path), load_design(Path(__file__).resolve().parents[2] / "examples" / "design.toml")
     assert ours.population == cases.DESIGN_POPULATION > cases.QUICK_DESIGN_POPULATION == example.population
     for field in fields(example):
         if field.name not in ("path", "population"):

@@ -214,7 +214,7 @@ def test_the_readme_s_python_snippet_runs(records_folder, monkeypatch):
     import re
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     block = re.search(r"From Python:.*?```python\n(.*?)```", (root / "README.md").read_text(), re.S).group(1)
     lines = [line for line in block.splitlines() if "mrptmd.design(" not in line and not line.startswith("found.")]
     assert len(lines) >= 8 and sum("mrptmd.design(" in line for line in block.splitlines()) == 1
@@ -250,6 +250,6 @@ def test_calibrate_from_python_names_its_arguments_and_reads_back_as_a_typed_res
 def test_a_design_in_this_process_takes_no_cluster_settings():
     from pathlib import Path
 
-    config = Path(__file__).resolve().parents[1] / "examples" / "design.toml"
+    config = Path(__file__).resolve().parents[2] / "examples" / "design.toml"
     with pytest.raises(InputError, match="in_process = True runs no cluster"):
         mrptmd.design(config, in_process=True, workers=2)

@@ -11,7 +11,7 @@ from mrptmd.cli import main
 from mrptmd.validation.building.records import find_records
 from mrptmd.validation.studies.parameter_files import load_parameter_file
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NO_RECORDS = "empty: no records, not even ../shared/records"
 
 

@@ -148,7 +148,7 @@ def _prose_literals(path: Path) -> list[tuple[int, str]]:
 def test_report_sources_write_no_result_as_a_literal():
     """A number with a unit typed into the reports' prose is a result nobody recomputes (a definition is allowed)."""
     found = []
-    for path in sorted((Path(__file__).resolve().parents[1] / "reports").glob("*.py")):
+    for path in sorted((Path(__file__).resolve().parents[2] / "reports").glob("*.py")):
         for line, text in _prose_literals(path):
             rest = text
             for pattern, _ in DEFINITIONS:

@@ -405,7 +405,7 @@ def test_the_limits_let_through_what_is_inside_them(tmp_path):
 @pytest.mark.parametrize("name", ["design.toml", "design_soft.toml", "design_firm.toml"])
 def test_the_examples_load(tmp_path, name):
     """The shipped examples pass every check (design_firm.toml's calibrated building from a facts file beside it)."""
-    examples = Path(__file__).resolve().parent.parent / "examples"
+    examples = Path(__file__).resolve().parents[2] / "examples"
     folder = tmp_path / "examples"
     folder.mkdir()
     shutil.copyfile(examples / name, folder / name)

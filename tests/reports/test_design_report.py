@@ -36,7 +36,7 @@ from mrptmd.validation.design.search import SearchResult, choose, objective_valu
 from mrptmd.validation.design.space import paper_candidate
 from mrptmd.validation.design.store import row_of
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DESIGN_MOTIONS = ("firm_100.txt", "firm_101.txt", "firm_102.txt")
 # the last held-out motion stands for one of the paper's real records (records.csv holds it alone)
 RECORD = "elcentro_1940_ns.dat"

@@ -71,7 +71,7 @@ def test_workers_beside_a_scheduler_are_refused_by_every_command_before_any_conn
     if command == "study":
         config.write_text('[study]\ncontrollers = ["passive_off"]\n[[families]]\nsite = "firm"\n')
     else:
-        config.write_text((Path(__file__).resolve().parents[1] / "examples" / "design.toml").read_text())
+        config.write_text((Path(__file__).resolve().parents[2] / "examples" / "design.toml").read_text())
     argv = [command, "--config", str(config), "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"]
     assert main([*argv, "--out", str(tmp_path / "out")]) == 2
     assert "--workers 2 with --scheduler: the scheduler's cluster has its own workers" in capsys.readouterr().err

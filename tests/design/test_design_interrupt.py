@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 STARTED_WITHIN_S = 300  # the cluster, the compiled cores and a first quarter of a generation, on a busy machine
 # Stopping waits for the workers' running tasks to be cut off and the cluster closed: seconds on a quiet machine,
 # past two minutes once on one at load 10 (a whole design search and a CI run beside it).

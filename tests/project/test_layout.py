@@ -11,7 +11,7 @@ import pytest
 from mrptmd.cli import main
 from mrptmd.errors import DivergedError, InputError, MissingInputError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ROOMS = {"api", "building", "design", "device", "ensemble", "numerics", "published", "studies"}
 
 

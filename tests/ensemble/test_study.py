@@ -172,7 +172,7 @@ def test_study_cli_refuses_bad_input_with_exit_2(tmp_path, capsys):
 
 def test_examples_run_at_a_small_size(examples):
     """Every example as a user runs it, `python examples/X.py --small --out DIR` (started as the session began)."""
-    root = Path(__file__).resolve().parents[1] / "examples"
+    root = Path(__file__).resolve().parents[2] / "examples"
     assert set(examples) == {p.name for p in root.glob("[a-z]*.py")} and len(examples) >= 4
     for name, job in examples.items():
         code, output = job.result(timeout=300)
