@@ -44,9 +44,11 @@ docs: $(INSTALLED)
 	$(BIN)/sphinx-build -W --keep-going -q -b html docs build/docs
 	@echo "docs: build/docs/index.html"
 
+# Then the example design search whole, as a user runs it (make test runs it made smaller: tests/conftest.py).
 bench: $(INSTALLED)
 	@$(BIN)/mrptmd derive --check || $(BIN)/mrptmd derive
 	$(BIN)/mrptmd bench $(if $(RECORDS),--records $(RECORDS))
+	$(BIN)/mrptmd design --config examples/design.toml --out build/bench/example-design --workers 2 --fresh
 
 lint: $(INSTALLED)
 	$(BIN)/ruff check .

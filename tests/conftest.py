@@ -210,24 +210,19 @@ PROSE_DEVICE_STUDY = (
     "overrides = json.loads(sys.argv[2]); "
     "run_device_study(Path(sys.argv[1]), replace(DeviceStudyConfig.quick(), overrides=overrides), log=lambda *_: None)"
 )
+# With the records, the nominal process goes on to the seismic and controller study: the controller study's law
+# comes from the nominal study's map, which that process has finished writing by then (nothing waits on a file
+# another process is writing).
 PROSE_SEISMIC_STUDY = """
-import json, shutil, sys, time
+import shutil, sys
 from pathlib import Path
 from mrptmd.validation.building.records import load_record
 from mrptmd.validation.studies.controller_study import write_controller_study
 from mrptmd.validation.studies.seismic_study import run_seismic_study
-out, records, device_map = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
+out, records, device_map = Path(sys.argv[3]), Path(sys.argv[4]), Path(sys.argv[1]) / "amplitude_map.csv"
 out.mkdir(parents=True)
 names = ("elcentro", "mexico")
 facts = run_seismic_study(out, records, log=lambda *_: None, calibration_evaluations=5, records=names)
-# The controller study's law comes from the nominal device study's map. That study writes facts.json after every
-# other file, so its facts.json existing means the map is complete (no guess at how long a write takes).
-finished = device_map.parent / "facts.json"
-deadline = time.monotonic() + 240
-while not finished.exists() and time.monotonic() < deadline:
-    time.sleep(0.2)
-if not finished.exists():
-    raise SystemExit(f"the nominal device study did not finish within 240 s: no {finished}")
 shutil.copy(device_map, out / "amplitude_map.csv")
 loaded = {name: load_record(name, records) for name in names}
 write_controller_study(out, loaded, facts["calibrated_building"], (1.0,), 1.5, log=lambda *_: None)
@@ -235,22 +230,62 @@ write_controller_study(out, loaded, facts["calibrated_building"], (1.0,), 1.5, l
 """
 
 
+class Part:
+    """What one ``Job`` writes into one of its folders: ``result()`` is the job's."""
+
+    def __init__(self, job: Job, out: Path):
+        self.job, self.out = job, out
+
+    def result(self, timeout: float = 300) -> tuple[int, str]:
+        return self.job.result(timeout)
+
+    def stop(self) -> None:
+        self.job.stop()
+
+
 def _prose_runs(folder: Path) -> dict:
     runs = {"change": PROSE_CHANGE}
     for name, overrides in (("nominal", {}), ("changed", PROSE_CHANGE)):
         out = folder / name / "results"
         out.parent.mkdir(parents=True)
-        runs[name] = Job([sys.executable, "-c", PROSE_DEVICE_STUDY, str(out), json.dumps(overrides)], out)
+        argv, script = [str(out), json.dumps(overrides)], PROSE_DEVICE_STUDY
+        if name == "nominal" and RECORDS.is_dir():
+            argv, script = [*argv, str(folder / "seismic"), str(RECORDS)], f"{script}\n{PROSE_SEISMIC_STUDY}"
+        runs[name] = Job([sys.executable, "-c", script, *argv], out)
     if RECORDS.is_dir():
-        out, device_map = folder / "seismic", folder / "nominal" / "results" / "amplitude_map.csv"
-        runs["seismic"] = Job([sys.executable, "-c", PROSE_SEISMIC_STUDY, str(out), str(RECORDS), str(device_map)], out)
+        runs["seismic"] = Part(runs["nominal"], folder / "seismic")
     return runs
 
 
+# The example design search made smaller for the suite: every table and choice of examples/design.toml (both
+# controllers, two seeds, both levels and buildings, the fragility scales, the detuning), fewer of each thing
+# counted. examples/design.toml itself runs whole in `make bench` (its design example).
+SMALLER_DESIGN = (
+    ("population = 8", "population = 4"),
+    ("generations = 3 ", "generations = 2 "),
+    ("design = 3\n", "design = 2\n"),
+    ("held_out = 4\n", "held_out = 2\n"),
+    ("population = 6\ngenerations = 2", "population = 4\ngenerations = 1"),
+)
+
+
+def smaller_design(folder: Path) -> Path:
+    """examples/design.toml with SMALLER_DESIGN's sizes, written into ``folder``."""
+    text = (ROOT / "examples" / "design.toml").read_text()
+    for old, new in SMALLER_DESIGN:
+        if text.count(old) != 1:
+            raise AssertionError(f"examples/design.toml no longer holds {old!r} once: update SMALLER_DESIGN")
+        text = text.replace(old, new)
+    path = folder / "design.toml"
+    path.write_text(text)
+    return path
+
+
 def _design_run(folder: Path) -> dict:
-    """`mrptmd design --config examples/design.toml --workers 2` as a user runs it (about a minute, on its own)."""
+    """`mrptmd design --config design.toml --workers 2` as a user runs it, on the example made smaller
+    (``smaller_design``): the command line, its local cluster of worker processes and its report."""
     out = folder / "out"
-    argv = [sys.executable, "-m", "mrptmd", "design", "--config", str(ROOT / "examples" / "design.toml")]
+    argv = [sys.executable, "-m", "mrptmd", "design", "--config", str(smaller_design(folder))]
     return {"out": out, "job": Job([*argv, "--out", str(out), "--workers", "2"], out)}
 
 

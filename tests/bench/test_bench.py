@@ -74,6 +74,7 @@ def test_outputs_replace_the_earlier_ones_only_when_all_are_written(tmp_path, mo
     monkeypatch.setattr(cases, "device_cases", lambda table, *_: table.add("case", "one", "n", one_case))
     monkeypatch.setattr(cases, "design_cases", lambda *_: None)
     monkeypatch.setattr(cases, "law_step_cases", lambda *_: None)
+    monkeypatch.setattr(cases, "law_cases", lambda *_: None)  # its own test below; here only the outputs' swap
 
     def interrupted(folder, *_args):
         (folder / "scaling.csv").write_text("half")

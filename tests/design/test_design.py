@@ -4,8 +4,8 @@ generations, reuses nothing for another building, finishes with failed or infeas
 removes only its own files.
 
 The searches are tiny (population 4, 1-2 generations, one design and one held-out firm motion, one fragility
-scale, the passive controller) on one local cluster of two workers for the module; most start from a copy of one
-base run's folder, whose store answers what they share with it.
+scale, the passive controller) on the session's in-process cluster (tests/design/conftest.py); most start from a
+copy of one base run's folder, whose store answers what they share with it.
 """
 
 from __future__ import annotations
@@ -556,17 +556,6 @@ def test_an_unreadable_store_part_is_refused_naming_it(tmp_path):
 
 
 # --- searches: resume, more generations, another building, fresh, no feasible design, failed candidates ----------
-
-
-@pytest.fixture(scope="module")
-def client():
-    from mrptmd.validation.ensemble.runner import client_for
-
-    client = client_for(None, 2)
-    yield client
-    cluster = client.cluster
-    client.close()
-    cluster.close()
 
 
 @dataclasses.dataclass

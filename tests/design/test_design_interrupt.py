@@ -43,7 +43,14 @@ def test_a_stopped_search_says_one_line_and_keeps_what_finished(tmp_path, how, c
     from mrptmd.locks import output_lock
 
     out, log = tmp_path / "out", tmp_path / "design.log"
-    argv = [sys.executable, "-m", "mrptmd", "design", "--config", str(ROOT / "examples" / "design.toml")]
+    # The example search with its passive controller alone: its candidates need no current law mapped on each
+    # worker first, so the stop comes seconds sooner; still eight candidates of a generation on two workers.
+    example = (ROOT / "examples" / "design.toml").read_text()
+    both = 'controllers = ["passive", "amplitude_aware"]'
+    assert example.count(both) == 1, "examples/design.toml no longer asks for these controllers: update the test"
+    config = tmp_path / "design.toml"
+    config.write_text(example.replace(both, 'controllers = ["passive"]'))
+    argv = [sys.executable, "-m", "mrptmd", "design", "--config", str(config)]
     with log.open("w") as stream:
         # A session of its own: the signal reaches it and its workers only, as Ctrl-C reaches a terminal's job.
         process = subprocess.Popen(

@@ -235,20 +235,12 @@ seed = 100
 """
 
 
-def test_a_search_that_meets_its_stopping_rule_stops_and_says_so(tmp_path: Path):
-    from mrptmd.validation.ensemble.runner import client_for
-
+def test_a_search_that_meets_its_stopping_rule_stops_and_says_so(tmp_path: Path, client):
     path = tmp_path / "spring.toml"
     path.write_text(SPRING_SEARCH)
     config = load_design(path)
-    client = client_for(None, 1)
     lines: list[str] = []
-    try:
-        run_design(config, tmp_path / "out", client=client, log=lines.append, progress=None)
-    finally:
-        cluster = client.cluster
-        client.close()
-        cluster.close()
+    run_design(config, tmp_path / "out", client=client, log=lines.append, progress=None)
     convergence = pd.read_csv(tmp_path / "out" / "convergence.csv")
     assert sorted(set(convergence["seed"])) == [1, 2]
     for seed in (1, 2):  # tolerance 0.999: a front that did not grow a thousandfold in a generation converges

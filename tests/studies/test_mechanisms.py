@@ -271,7 +271,7 @@ def test_a_converging_small_study_defends_its_model_with_profiles_bands_and_a_re
         Search(evaluations=400, screen=2, refine=1),
         profile_evaluations=3,
         starts=1,
-        evidence=EvidenceSettings(live=30, effective=60, batch=32, max_calls=4000),
+        evidence=EvidenceSettings(live=20, effective=40, batch=20, max_calls=4000),  # converges: 1500 calls
         predictive_draws=8,
         cross_validation=False,  # its folds are tested on their own below: five refits are minutes
     )
