@@ -1,10 +1,12 @@
 """Shared fixtures, each built once per test session.
 
-In this process: the derivation, the records, the identified building and the coarse resonance map. In processes
-of their own, started as the session begins and running beside the tests on the machine's second core (a test
-that needs one waits for it): the examples as a user runs them, `mrptmd validate --quick`, the small example
-design search, the report-prose test's small studies (nominal, a changed parameter, one seismic study) and the
-nominal one again for the byte-identical check.
+In this process: the records, the identified building and the coarse resonance map. In processes of their own,
+started as the session begins and running beside the tests on the machine's second core (a test that needs one
+waits for it): the examples as a user runs them, `mrptmd validate --quick`, the example design search made smaller,
+the report-prose test's small studies (nominal, then with the records one seismic study in the same process; a
+changed parameter) and the nominal one again for the byte-identical check. A room's own fixtures are in its
+folder's conftest.py (tests/derivation: the equations' comparisons; tests/generated: the derivation; tests/design:
+the in-process cluster of the design searches).
 
 Tests that need only *some* records (formats, bad input, code paths, end-to-end runs) ask for ``records_folder``:
 the real records when present, else three project-made synthetic ones in the real formats
@@ -30,21 +32,6 @@ ROOT = Path(__file__).resolve().parents[1]
 # Read in place, never copied into the repository: $MRPTMD_RECORDS, else ../shared/records beside the project.
 RECORDS = Path(os.environ.get("MRPTMD_RECORDS") or ROOT.parent / "shared" / "records")
 RECORD_NAMES = ("elcentro", "mexico", "northridge")
-
-
-@pytest.fixture(scope="session")
-def modules():
-    """The derivation (about 4 s): every generated module's expressions."""
-    from mrptmd.derivation.model import all_modules
-
-    return all_modules()
-
-
-@pytest.fixture(scope="session")
-def comparisons():
-    from mrptmd.derivation.comparison import comparisons as build
-
-    return {c.equation: c for c in build()}
 
 
 @pytest.fixture

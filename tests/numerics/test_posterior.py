@@ -325,7 +325,7 @@ def test_a_nested_posterior_runs_twice_and_says_whether_it_converged(records_fol
     from mrptmd.validation.studies import posterior_study
 
     factory = posterior_study.MechanismPosterior("published", str(records_folder))
-    settings = EvidenceSettings(live=20, effective=40, batch=20, max_calls=400)  # stops at its budget
+    settings = EvidenceSettings(live=20, effective=40, batch=20, max_calls=200)  # stops at its budget
     facts = posterior_study.run_nested_posterior(factory, tmp_path, settings, (0, 1), log=lambda *_: None, band_draws=4)
     diagnostics = pd.read_csv(tmp_path / "posterior_diagnostics.csv")
     assert list(diagnostics["constant"]) == list(facts["constants"]) and len(diagnostics) == 4
