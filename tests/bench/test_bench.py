@@ -75,6 +75,7 @@ def test_outputs_replace_the_earlier_ones_only_when_all_are_written(tmp_path, mo
     monkeypatch.setattr(cases, "device_cases", lambda table, *_: table.add("case", "one", "n", one_case))
     monkeypatch.setattr(cases, "design_cases", lambda *_: None)
     monkeypatch.setattr(cases, "law_step_cases", lambda *_: None)
+    monkeypatch.setattr(cases, "law_cases", lambda *_: None)  # its own test below; here only the outputs' swap
 
     def interrupted(folder, *_args):
         (folder / "scaling.csv").write_text("half")
@@ -103,7 +104,7 @@ def test_the_design_bench_searches_the_example_config_with_only_its_population_c
 
     path = tmp_path / "bench_design.toml"
     path.write_text(cases.DESIGN_CONFIG.format(population=cases.DESIGN_POPULATION))
-    ours, example = load_design(path), load_design(Path(__file__).resolve().parents[1] / "examples" / "design.toml")
+    ours, example = load_design(path), load_design(Path(__file__).resolve().parents[2] / "examples" / "design.toml")
     assert ours.population == cases.DESIGN_POPULATION > cases.QUICK_DESIGN_POPULATION == example.population
     for field in fields(example):
         if field.name not in ("path", "population"):
