@@ -14,7 +14,7 @@ from mrptmd.base.locks import output_lock
 from mrptmd.base.outputs import OWNER_NAME, claim, owner, write_atomic
 from mrptmd.cli import main
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _study_folder(folder):
