@@ -101,8 +101,8 @@ def _without_experimental_event_warning():
 
     The project checks its events itself, so the line says nothing a run needs: ``check_invariants`` refuses a
     trajectory with a missed event (an active-mode indicator negative at an output point) or |T_GB| > T_y,p, and
-    the energy balance tests (tests/device/test_integrators.py, tests/device/test_mechanism_reference.py) close W_in against
-    W_diss plus the stored energy. The pitfalls behind it are the module docstring's three.
+    the energy balance tests (tests/device/test_integrators.py, tests/device/test_mechanism_reference.py) close
+    W_in against W_diss plus the stored energy. The pitfalls behind it are the module docstring's three.
     """
     original = sys.stderr
     filtered = _DropLine(original, _EXPERIMENTAL_EVENTS)
