@@ -7,6 +7,7 @@ input and exit status 2; every other exception is a bug of ours and exits 1.
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -44,3 +45,82 @@ def check_in_range(named: str, value: float, low: float, high: float, unit: str 
         bracket = "[" if closed_low else "("
         shown = named.format(f"{value:g}") if "{}" in named else f"{named} {value:g}"
         raise InputError(f"{shown}: allowed {bracket}{low:g}, {high:g}]{unit}")
+
+
+# A JSON value's kinds as ``read_json`` checks them: a number is never a bool, though Python's bool is an int.
+NUMBER = "a number"
+KINDS = {
+    NUMBER: lambda v: isinstance(v, int | float) and not isinstance(v, bool),
+    "a whole number": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "a string": lambda v: isinstance(v, str),
+    "true or false": lambda v: isinstance(v, bool),
+    "a list": lambda v: isinstance(v, list),
+    "an object": lambda v: isinstance(v, dict),
+}
+
+
+class JsonFacts(dict):
+    """A JSON object read from one of our files by ``read_json``: a key it lacks is bad input naming the file and
+    the key (``InputError``), never a ``KeyError`` of ours; ``get`` and ``in`` are a dict's."""
+
+    def __init__(self, pairs, origin: str = "", remedy: str = ""):
+        super().__init__(pairs)
+        self.origin, self.remedy = origin, remedy
+
+    def __missing__(self, key):
+        raise InputError(f"{self.origin}: no {key!r} in it (a file of another version, or edited); {self.remedy}")
+
+
+def read_json(path: Path, what: str, remedy: str, keys: dict[str, str] | None = None) -> JsonFacts:
+    """The JSON object in ``path``, one of the files the project writes (facts, an identity) read back as input:
+    missing, unreadable, not JSON, not an object, or a key of ``keys`` (name -> a kind of ``KINDS``, or a kind
+    followed by " or null") absent or of another kind is an ``InputError`` naming ``what`` and the file, what is
+    wrong, and ``remedy`` (the command that writes it again or starts afresh). Every object in it is a
+    ``JsonFacts``, so a key read later that it lacks is refused the same way."""
+    path = Path(path)
+    where = f"{what} {path}"
+    if path.is_dir():
+        raise InputError(f"{where}: is a folder, not a file; {remedy}")
+    try:
+        text = path.read_bytes()
+    except FileNotFoundError:
+        raise MissingInputError(f"{where} does not exist; {remedy}") from None
+    except OSError as err:
+        raise InputError(f"{where}: cannot be read ({err.strerror or err}); {remedy}") from None
+    origin = where
+
+    def hook(pairs):
+        return JsonFacts(pairs, origin, remedy)
+
+    try:
+        data = json.loads(text, object_pairs_hook=hook)
+    except UnicodeDecodeError as err:
+        raise InputError(f"{where}: not text ({err.reason} at byte {err.start}); {remedy}") from None
+    except ValueError as err:  # json's own message says where the text stops being JSON
+        problem = "empty" if not text.strip() else f"not JSON ({err})"
+        raise InputError(f"{where}: {problem}; {remedy}") from None
+    except RecursionError:
+        raise InputError(f"{where}: nested too deeply to read (not JSON this project writes); {remedy}") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{where}: not a JSON object (it holds {type(data).__name__}); {remedy}")
+    problems = kind_problems(data, keys or {})
+    if problems:
+        raise InputError(f"{where}: {'; '.join(problems)}; {remedy}")
+    return data
+
+
+def kind_problems(data: dict, keys: dict[str, str], within: str = "") -> list[str]:
+    """What is wrong with ``data``'s ``keys`` (name -> a kind of ``KINDS``, optionally "... or null"): each key
+    absent or of another kind, named (``within``: the object's own name, for a nested one)."""
+    problems = []
+    for key, kind in keys.items():
+        name = f"{within}{key}"
+        nullable = kind.endswith(" or null")
+        base = kind.removesuffix(" or null")
+        if key not in data:
+            problems.append(f"no {name!r} in it")
+        elif not ((nullable and data[key] is None) or KINDS[base](data[key])):
+            shown = json.dumps(data[key])
+            shown = shown if len(shown) <= 40 else shown[:37] + "..."
+            problems.append(f"{name!r} is {shown}, not {kind}")
+    return problems

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from mrptmd.base.errors import NUMBER, InputError, kind_problems, read_json
+
 # A design's verification and detuning runs: a row per system, scale (or detuning ratio), motion, quantity and floor.
 RUN_ROW_COLUMNS = ("motion", "pga_g", "quantity", "floor", "value")
 VERIFICATION_COLUMNS = ("system", "factor", *RUN_ROW_COLUMNS)
@@ -59,6 +61,68 @@ DESIGN_OPTIONAL_FILES = {
         "reference_hz",
     ),
 }
+
+
+# The facts files read back as input (another command's, or a rerun's): each key their readers use, with its kind
+# (``base.errors.read_json``), so a file of another version or an edited one is refused naming the key.
+MECHANISM_FACTS = "mechanism_facts.json"
+MECHANISM_START_KEYS = {"optima": "an object", "costs": "an object"}
+POSTERIOR_FACTS = "posterior_facts.json"
+POSTERIOR_FACTS_KEYS = {"model": "a string", "coverage": f"{NUMBER} or null", "converged": "true or false"}
+# emcee's chain (``posterior_study.run_posterior``) and the nested runs (``run_nested_posterior``): what each adds
+POSTERIOR_EMCEE_KEYS = {
+    "walkers": "a whole number",
+    "steps": "a whole number",
+    "discarded": "a whole number",
+    "acceptance": NUMBER,
+    "band_samples": "a whole number",
+    "runs_per_second": f"{NUMBER} or null",
+}
+POSTERIOR_NESTED_KEYS = {
+    "sampler": "a string",
+    "r_hat_max": NUMBER,
+    "effective_sample": NUMBER,
+    "targets": "an object",
+    "calls_per_second": f"{NUMBER} or null",
+}
+
+
+def read_mechanism_start(results, mechanism: str, remedy: str) -> dict | None:
+    """The mechanism study's fit of ``mechanism`` in ``results/mechanism_facts.json``: {"x": name -> value, "cost",
+    "converged"}; None when the study fitted no such mechanism. A file that is not the study's facts (not JSON, a key
+    missing or of another kind) is an ``InputError`` naming it, what is wrong and ``remedy``."""
+    path = Path(results) / MECHANISM_FACTS
+    facts = read_json(path, "mechanism study facts", remedy, MECHANISM_START_KEYS)
+    known = facts["optima"].get(mechanism)
+    if known is None:
+        return None
+    problems = []
+    if not (isinstance(known, dict) and known and not kind_problems(known, dict.fromkeys(known, NUMBER))):
+        problems.append(f"optima {mechanism!r} is not an object of numbers (a constant's name -> its fitted value)")
+    problems += kind_problems(facts["costs"], {mechanism: NUMBER}, "costs ")
+    convergence = facts.get("convergence", {})
+    record = convergence.get(mechanism, {}) if isinstance(convergence, dict) else None
+    if not isinstance(record, dict):
+        problems.append(f"convergence {mechanism!r} is not an object")
+    elif "converged" in record:
+        problems += kind_problems(record, {"converged": "true or false"}, f"convergence {mechanism!r} ")
+    if problems:
+        raise InputError(f"mechanism study facts {path}: {'; '.join(problems)}; {remedy}")
+    return {"x": dict(known), "cost": float(facts["costs"][mechanism]), "converged": record.get("converged", True)}
+
+
+def read_posterior_facts(folder, remedy: str) -> dict:
+    """``folder/posterior_facts.json`` of ``mrptmd calibrate``, emcee's or the nested runs', with every key its
+    readers use checked (``InputError`` naming the file and the key, and ``remedy``)."""
+    path = Path(folder) / POSTERIOR_FACTS
+    facts = read_json(path, "posterior facts", remedy, POSTERIOR_FACTS_KEYS)
+    nested = str(facts.get("sampler", "")).startswith("nested")
+    problems = kind_problems(facts, POSTERIOR_NESTED_KEYS if nested else POSTERIOR_EMCEE_KEYS)
+    if nested and not problems:
+        problems = kind_problems(facts["targets"], {"r_hat": NUMBER, "ess": NUMBER}, "targets ")
+    if problems:
+        raise InputError(f"posterior facts {path}: {'; '.join(problems)}; {remedy}")
+    return facts
 
 
 class UndeclaredColumns(RuntimeError):

@@ -162,6 +162,22 @@ def default_results() -> str | None:
     return str(results) if results and (results / "mechanism_facts.json").is_file() else None
 
 
+def check_starting_fit(results, model: str, given: bool, named: Callable[[str, object], str] = argument) -> None:
+    """``results/mechanism_facts.json``, the fit a mechanism's chain starts around, read and checked: one that is
+    not the mechanism study's facts is refused naming it, what is wrong and what to do (``given``: named by
+    ``from_results``; else the project's validate results, read by default)."""
+    from mrptmd.validation.result_files import read_mechanism_start
+
+    if given:
+        remedy = f"give another {named('from_results')} folder, or none to fit {model} alone first"
+    else:
+        remedy = (
+            f"these are the project's validate results, read by default: run `mrptmd validate` (or `make validate`) "
+            f"again to write them, or give {named('from_results')} DIR"
+        )
+    read_mechanism_start(results, model, remedy)
+
+
 def writable_folder(text, named: Callable[[str, object], str] = argument) -> Path:
     """The output folder, created and probed for writing before any work starts."""
     path = Path(text)
@@ -183,9 +199,17 @@ def run_calibration(
     stops it as Ctrl-C does). ``records_said``: told the records folder found, before any work."""
     from mrptmd.base.locks import output_lock, terminate_as_interrupt
     from mrptmd.validation.building.records import RECORDS, find_records, load_record, needs_records
+    from mrptmd.validation.numerics import posterior
     from mrptmd.validation.studies import posterior_study
 
     spec.constants(named)
+    start_from = None
+    if spec.family == "mechanisms":  # a damaged starting fit refused before any work
+        start_from = spec.from_results or default_results()
+        if start_from:
+            check_starting_fit(start_from, spec.model, bool(spec.from_results), named)
+    if spec.sampler == "emcee":  # so is a damaged stored chain
+        posterior.read_chain(Path(out) / posterior_study.CHAIN_FILE)
     folder, source = find_records(spec.records)
     if folder is None:
         raise InputError(needs_records(f"calibrate {spec.model}", source))
@@ -194,7 +218,6 @@ def run_calibration(
     for name in RECORDS:  # a missing or malformed record refused before any work
         load_record(name, folder)
     if spec.family == "mechanisms":
-        start_from = spec.from_results or default_results()
         factory = posterior_study.MechanismPosterior(spec.model, str(folder), start_from=start_from)
     else:
         factory = posterior_study.ModelFormProblem(spec.model, bool(spec.zeta_free), str(folder))

@@ -268,16 +268,83 @@ class Chain:
     identity: dict
 
 
-def read_identity(chain_path) -> dict | None:
-    """What a chain file holds (the ``identity`` it was started with), or None for no file or no chain."""
+@dataclass(frozen=True)
+class StoredChain:
+    """What a chain file holds: the ``identity`` it was started with and the steps stored (0: its first step was
+    interrupted before emcee stored it)."""
+
+    identity: dict
+    steps: int
+
+
+def chain_remedy(path) -> str:
+    return f"remove {path} to start the chain afresh, or write into another folder"
+
+
+def read_chain(chain_path) -> StoredChain | None:
+    """The chain file at ``chain_path`` read back as input: None when there is none; its identity and stored steps;
+    an ``InputError`` naming the file and what is wrong for a folder, a truncated or foreign file, or a chain whose
+    parts disagree. A file with no stored step (a first step interrupted, whatever its identity) holds nothing to
+    continue: ``steps`` is 0 and the caller starts afresh."""
     import h5py
 
     path = Path(chain_path)
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         return None
-    with h5py.File(path, "r") as f:
-        text = f.attrs.get(IDENTITY_ATTR)
-        return json.loads(text) if text is not None else {}
+    where, remedy = f"chain file {path}", chain_remedy(path)
+    if path.is_dir():
+        raise InputError(f"{where}: is a folder, not a chain file; {remedy}")
+    try:
+        with h5py.File(path, "r") as f:
+            group = f.get(CHAIN_GROUP)
+            text = f.attrs.get(IDENTITY_ATTR)
+            if not isinstance(group, h5py.Group):
+                if text is None:
+                    raise InputError(
+                        f"{where}: an HDF5 file, but not a chain of mrptmd (no {CHAIN_GROUP!r} group, no identity); "
+                        f"{remedy}"
+                    )
+                raise InputError(f"{where}: a chain's identity but no {CHAIN_GROUP!r} group (damaged); {remedy}")
+            attrs = group.attrs
+            steps = int(attrs.get("iteration", 0))
+            if steps == 0:
+                return StoredChain({}, 0)
+            walkers, k = int(attrs["nwalkers"]), int(attrs["ndim"])
+            shapes = {name: group[name].shape for name in ("chain", "log_prob", "accepted")}
+            wanted = {"chain": (walkers, k), "log_prob": (walkers,), "accepted": (walkers,)}
+            for name, shape in shapes.items():
+                if tuple(shape[-len(wanted[name]) :]) != wanted[name] or (name != "accepted" and shape[0] < steps):
+                    raise InputError(
+                        f"{where}: its {name} is {shape}, not the {steps} steps x {walkers} walkers it says it holds "
+                        f"(damaged); {remedy}"
+                    )
+            group["chain"][steps - 1]  # the last stored step can be read (a damaged file fails here)
+    except InputError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError, RuntimeError) as err:
+        problem = "truncated" if "truncated" in str(err) else "not a readable chain file (HDF5)"
+        raise InputError(f"{where}: {problem} ({_first_line(err)}); {remedy}") from None
+    if text is None:
+        raise InputError(f"{where}: {steps} steps stored but no identity (not written by mrptmd); {remedy}")
+    try:
+        identity = json.loads(text)
+    except (TypeError, ValueError, RecursionError):
+        identity = None
+    if not isinstance(identity, dict):
+        raise InputError(f"{where}: its identity ({IDENTITY_ATTR}) is not a JSON object; {remedy}")
+    return StoredChain(identity, steps)
+
+
+def _first_line(err: Exception) -> str:
+    text = str(err).split("\n")[0].strip()
+    return text if len(text) <= 160 else text[:157] + "..."
+
+
+def read_identity(chain_path) -> dict | None:
+    """What a chain file holds (the ``identity`` it was started with), or None for no file or no stored step; an
+    ``InputError`` for a file that is not a readable chain (``read_chain``)."""
+    stored = read_chain(chain_path)
+    return stored.identity if stored is not None and stored.steps else None
 
 
 def _refuse_other(path: Path, stored: dict, identity: dict) -> None:
@@ -289,7 +356,7 @@ def _refuse_other(path: Path, stored: dict, identity: dict) -> None:
     if changed:
         raise InputError(
             f"{path} holds a chain of another problem (continuing would mix them): {'; '.join(changed)}; "
-            "write into another folder or remove the chain file"
+            f"{chain_remedy(path)}"
         )
 
 
@@ -332,14 +399,15 @@ def sample(
         raise InputError(f"seed {seed!r}: allowed 0-{MAX_SEED} (an integer, NumPy's RandomState seeds)")
     path = Path(chain_path)
     full_identity = {**(identity or {}), "names": list(problem.names), "walkers": int(walkers)}
-    try:
-        stored = read_identity(path)
-    except OSError as err:
-        raise InputError(f"{path}: not a chain file (HDF5) that can be read ({err})") from None
+    stored = read_chain(path)
+    if stored is not None and stored.steps == 0:
+        log(f"{path} holds no stored step (its first step was interrupted): starting the chain afresh")
+        path.unlink()
+        stored = None
     if stored is not None:
-        _refuse_other(path, stored, full_identity)
+        _refuse_other(path, stored.identity, full_identity)
     backend = emcee.backends.HDFBackend(str(path), name=CHAIN_GROUP)
-    done = int(backend.iteration) if stored is not None and backend.initialized else 0
+    done = stored.steps if stored is not None else 0
     if vectorized is None:
         vectorized = client is None and problem.residuals_batch is not None
     if vectorized and client is not None:

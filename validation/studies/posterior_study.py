@@ -33,6 +33,7 @@ from mrptmd.validation.numerics import posterior
 from mrptmd.validation.numerics.calibration import Search
 from mrptmd.validation.numerics.evidence import EvidenceSettings
 from mrptmd.validation.published.registry import load_published_tables
+from mrptmd.validation.result_files import MECHANISM_FACTS, read_mechanism_start
 from mrptmd.validation.studies import cells
 from mrptmd.validation.studies import model_form_study as mfs
 from mrptmd.validation.studies.mechanism_problem import CELL_SCALE, ProblemFactory
@@ -155,18 +156,16 @@ class MechanismPosterior:
         from mrptmd.validation.studies import mechanism_study
 
         problem = self.problem()
-        facts_path = Path(self.start_from or "") / "mechanism_facts.json"
-        if self.start_from and facts_path.is_file():
-            facts = json.loads(facts_path.read_text())
-            known = facts.get("optima", {}).get(self.mechanism)
-            if known and set(known) == set(problem.names):
-                x = np.array([known[name] for name in problem.names])
-                record = facts.get("convergence", {}).get(self.mechanism, {})
+        if self.start_from and (Path(self.start_from) / MECHANISM_FACTS).is_file():
+            remedy = f"give another results folder to start from, or none to fit {self.mechanism} alone first"
+            known = read_mechanism_start(self.start_from, self.mechanism, remedy)
+            if known and set(known["x"]) == set(problem.names):
+                x = np.array([known["x"][name] for name in problem.names])
                 # A chain may start anywhere it then leaves; but a reader should know it began at a failed fit.
-                failed = "" if record.get("converged", True) else ", a fit that failed: the chain starts at its stop"
+                failed = "" if known["converged"] else ", a fit that failed: the chain starts at its stop"
                 log(
                     f"[posterior] {self.mechanism}: starting around the mechanism study's fit in {self.start_from} "
-                    f"(cost {facts['costs'][self.mechanism]:.4g}{failed})"
+                    f"(cost {known['cost']:.4g}{failed})"
                 )
                 return np.clip(x, problem.low, problem.high)
             log(f"[posterior] {self.mechanism}: no fit of it in {self.start_from}; fitting it alone first")
@@ -218,6 +217,12 @@ def run_posterior(
     """
     out = Path(out_dir)
     chain_path = out / CHAIN_FILE
+    # The stored chain read first: a damaged one is refused before the problem is built (records, compiled code).
+    stored = posterior.read_chain(chain_path)
+    if stored is not None and stored.steps == 0:  # interrupted before its first step: nothing to continue
+        log(f"[posterior] {chain_path} holds no stored step (its first step was interrupted): starting afresh")
+        chain_path.unlink()
+        stored = None
     problem = posterior.problem_of(factory)
     k = len(problem.names)
     if walkers < 2 * k:  # before the optimum is searched for: a refusal is quick
@@ -226,7 +231,6 @@ def run_posterior(
     if steps < 1:
         raise InputError(f"--steps {steps}: allowed >= 1")
     identity = factory.identity()
-    stored = posterior.read_identity(chain_path)
     x0 = None
     if stored is None:
         log(f"[posterior] {factory.label}: the least-squares optimum first")

@@ -1,0 +1,176 @@
+"""Our own formats read back as input: a chain, facts, Parquet parts and a lock that are truncated, foreign or
+malformed are bad input (``InputError``, exit 2) naming the file and what is wrong, with what starts afresh; never a
+bug of ours (exit 1). An interrupted first step of a chain leaves a folder the next run starts afresh."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mrptmd.base.errors import InputError, read_json
+from mrptmd.cli import main
+from mrptmd.validation.numerics import posterior
+from mrptmd.validation.studies import posterior_study
+
+PREDICTED = 80  # the judged cells a posterior's bands are over (``cells.PREDICTED``)
+
+
+@dataclass(frozen=True)
+class Toy:
+    """A two-constant line fit standing in for a candidate's problem (no records, no compiled code): ``best`` is
+    unknown, as a real problem's, so a chain starts only from ``optimum``; ``interrupt`` makes every evaluation a
+    Ctrl-C, as one pressed during the first step."""
+
+    interrupt: bool = False
+    label: str = "toy"
+    zeta_free: bool = False
+
+    def build(self) -> posterior.Problem:
+        t = np.linspace(0.0, 1.0, 30)
+        y = 0.3 - 0.7 * t + 0.1 * np.random.default_rng(1).standard_normal(t.size)
+
+        def residuals(x):
+            if self.interrupt:
+                raise KeyboardInterrupt
+            return x[0] + x[1] * t - y
+
+        return posterior.Problem(
+            names=("a", "b"),
+            low=np.full(2, -5.0),
+            high=np.full(2, 5.0),
+            residuals=residuals,
+            predictions=lambda x: np.full(PREDICTED, x[0]),
+            published_predictions=np.full(PREDICTED, 0.3),
+        )
+
+    def identity(self) -> dict:
+        return {"model": self.label}
+
+    def optimum(self, log=print) -> np.ndarray:
+        return np.array([0.3, -0.7])
+
+
+def _chain(folder: Path, steps: int = 2) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    posterior_study.run_posterior(Toy(), folder, 4, steps, log=lambda *_: None, band_samples=5)
+    return folder / posterior_study.CHAIN_FILE
+
+
+def _calibrate(out: Path, records: Path) -> list[str]:
+    return ["calibrate", "--family", "model_forms", "--model", "published", "--walkers", "6", "--steps", "2",
+            "--out", str(out), "--records", str(records)]  # fmt: skip
+
+
+# --- the chain ---------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        ("garbage", "not a readable chain file (HDF5)"),
+        ("folder", "is a folder, not a chain file"),
+        ("truncated", "truncated"),
+        ("empty", "not a readable chain file (HDF5)"),
+    ],
+)
+def test_a_damaged_chain_is_refused_naming_it_before_any_work(records_folder, tmp_path, capsys, damage, message):
+    out = tmp_path / "post"
+    chain = out / posterior_study.CHAIN_FILE
+    if damage == "truncated":
+        whole = _chain(tmp_path / "whole").read_bytes()
+        out.mkdir()
+        chain.write_bytes(whole[: len(whole) // 2])
+    elif damage == "folder":
+        chain.mkdir(parents=True)
+    else:
+        out.mkdir()
+        chain.write_bytes(b"" if damage == "empty" else b"\x00garbage, not HDF5\n" * 40)
+    assert main(_calibrate(out, records_folder)) == 2
+    err = capsys.readouterr().err
+    assert f"chain file {chain}: {message}" in err and f"remove {chain} to start the chain afresh" in err
+    assert "internal error" not in err and not (out / "posterior_facts.json").exists()
+
+
+def test_a_foreign_hdf5_file_and_a_chain_of_garbled_identity_are_refused(tmp_path):
+    import h5py
+
+    foreign = tmp_path / "foreign.h5"
+    with h5py.File(foreign, "w") as f:
+        f["data"] = np.arange(3)
+    with pytest.raises(InputError, match="an HDF5 file, but not a chain of mrptmd"):
+        posterior.sample(Toy(), 4, 2, foreign, x0=[0.3, -0.7])
+    chain = _chain(tmp_path / "a")
+    with h5py.File(chain, "a") as f:
+        f.attrs[posterior.IDENTITY_ATTR] = "{not json"
+    with pytest.raises(InputError, match="its identity .* is not a JSON object; remove"):
+        posterior_study.run_posterior(Toy(), chain.parent, 4, 3, log=lambda *_: None)
+    with h5py.File(chain, "a") as f:
+        del f[posterior.CHAIN_GROUP]["chain"]
+        f[posterior.CHAIN_GROUP].create_dataset("chain", data=np.zeros((1, 4, 2)))  # 1 step where 2 are stored
+    with pytest.raises(InputError, match=r"its chain is \(1, 4, 2\), not the 2 steps x 4 walkers"):
+        posterior.read_chain(chain)
+
+
+def test_a_chain_interrupted_before_its_first_step_is_started_afresh(tmp_path):
+    """Ctrl-C after the chain file appears, before emcee stores step 1: the next run starts afresh from the optimum
+    and says so, never "no starting point"."""
+    out = tmp_path / "post"
+    out.mkdir()
+    with pytest.raises(KeyboardInterrupt):
+        posterior_study.run_posterior(Toy(interrupt=True), out, 4, 2, log=lambda *_: None)
+    chain = out / posterior_study.CHAIN_FILE
+    assert chain.is_file() and posterior.read_chain(chain).steps == 0
+    lines = []
+    facts = posterior_study.run_posterior(Toy(), out, 4, 2, log=lines.append, band_samples=5)
+    assert facts["steps"] == 2 and any("holds no stored step" in line and "starting afresh" in line for line in lines)
+    lines.clear()
+    assert posterior_study.run_posterior(Toy(), out, 4, 3, log=lines.append, band_samples=5)["steps"] == 3
+    assert any("continuing the stored chain of 2 steps" in line for line in lines)
+
+
+# --- facts -------------------------------------------------------------------------------------------------------
+
+
+MECHANISM_FACTS_CASES = [
+    ("{not json", "not JSON (Expecting property name"),
+    ("", "empty"),
+    ("[1, 2]", "not a JSON object (it holds list)"),
+    ("[" * 100_000, "nested too deeply"),
+    ('{"costs": {}}', "no 'optima' in it"),
+    ('{"optima": {"published": {"gain": 0.1}}, "costs": {}}', "no 'costs published' in it"),
+    ('{"optima": {"published": {"gain": "x"}}, "costs": {"published": 1}}', "optima 'published' is not an object"),
+    ('{"optima": {"published": {"gain": 0.1}}, "costs": {"published": true}}', "'costs published' is true, not a"),
+]
+
+
+@pytest.mark.parametrize(("text", "message"), MECHANISM_FACTS_CASES)
+def test_a_damaged_mechanism_facts_file_is_refused_before_any_work(records_folder, tmp_path, capsys, text, message):
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "mechanism_facts.json").write_text(text)
+    argv = ["calibrate", "--model", "published", "--walkers", "8", "--steps", "2", "--out", str(tmp_path / "post")]
+    assert main([*argv, "--records", str(records_folder), "--from-results", str(results)]) == 2
+    err = capsys.readouterr().err
+    assert f"mechanism study facts {results / 'mechanism_facts.json'}: {message}" in err
+    assert "give another --from-results folder, or none to fit published alone first" in err
+    assert not (tmp_path / "post").exists()
+
+
+def test_a_missing_key_read_later_is_named_with_its_file(tmp_path):
+    path = tmp_path / "facts.json"
+    path.write_text('{"a": {"b": 1}}')
+    facts = read_json(path, "some facts", "write them again")
+    assert facts["a"]["b"] == 1 and facts.get("c") is None
+    with pytest.raises(InputError, match=r"some facts .*facts.json: no 'c' in it .*; write them again"):
+        facts["a"]["c"]
+    (tmp_path / "folder.json").mkdir()
+    with pytest.raises(InputError, match="is a folder, not a file"):
+        read_json(tmp_path / "folder.json", "some facts", "")
+    path.write_bytes(b'{"a": "\xff"}')
+    with pytest.raises(InputError, match="not text"):
+        read_json(path, "some facts", "")
