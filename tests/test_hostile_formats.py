@@ -174,3 +174,67 @@ def test_a_missing_key_read_later_is_named_with_its_file(tmp_path):
     path.write_bytes(b'{"a": "\xff"}')
     with pytest.raises(InputError, match="not text"):
         read_json(path, "some facts", "")
+
+
+# --- a posterior beside the results, read by validate's report ----------------------------------------------------
+
+
+def _posterior_folder(folder: Path, nested: bool = False) -> Path:
+    folder.mkdir(parents=True)
+    facts = {"model": folder.name, "coverage": 0.5, "converged": False}
+    if nested:
+        facts |= {"sampler": "nested (nautilus)", "r_hat_max": 1.02, "effective_sample": 900.0}
+        facts |= {"targets": {"r_hat": 1.01, "ess": 400}, "calls_per_second": 40.0}
+    else:
+        facts |= {"walkers": 8, "steps": 40, "discarded": 10, "acceptance": 0.4, "band_samples": 3}
+        facts |= {"runs_per_second": 12.0}
+    (folder / "posterior_facts.json").write_text(json.dumps(facts))
+    pd.DataFrame({"constant": ["log a"], "r_hat": [1.02], "ess_bulk": [50.0]}).to_csv(
+        folder / "posterior_diagnostics.csv", index=False
+    )
+    bands = {"published": [1.0, 2.0], "q05": [0.5, 2.5], "q50": [0.9, 3.0], "q95": [1.5, 3.5]}
+    name, inside = ("posterior_predictive.csv", "inside_90") if nested else ("posterior_bands.csv", "inside")
+    pd.DataFrame({**bands, inside: [True, False]}).to_csv(folder / name, index=False)
+    return folder
+
+
+def test_the_report_includes_a_nested_posterior_beside_the_results(tmp_path):
+    from mrptmd.reports.document import Document
+    from mrptmd.reports.posterior_section import add_posterior_section, posterior_folders
+
+    (tmp_path / "results").mkdir()
+    _posterior_folder(tmp_path / "posterior_nested", nested=True)
+    _posterior_folder(tmp_path / "posterior_emcee")
+    doc = Document("t")
+    add_posterior_section(doc, posterior_folders(tmp_path / "results"), tmp_path / "figures")
+    text = " ".join(t for kind, t in doc.prose() if kind == "paragraph")
+    assert "posterior_nested: nested sampling, two runs; not converged (R-hat between the runs up to 1.0200" in text
+    assert "posterior_emcee: 8 walkers x 40 steps" in text and "hold 50 % of the judged" in text
+
+
+POSTERIOR_DAMAGE = [
+    ("posterior_facts.json", '{"model": 3', "posterior facts {}: not JSON"),
+    ("posterior_facts.json", '{"model": "m", "coverage": 0.5, "converged": true}', "posterior facts {}: no 'walkers'"),
+    ("posterior_facts.json", '{"model": "m", "coverage": "most", "converged": true}', "'coverage' is \"most\", not a"),
+    ("posterior_bands.csv", "published,q05\n1,2\n", "{}: no column q50, q95, inside"),
+    ("posterior_bands.csv", None, "{}: missing beside posterior_facts.json"),
+    ("posterior_diagnostics.csv", "constant,r_hat,ess_bulk\nlog a,high,3\n", "{}: column r_hat holds values that are"),
+    ("posterior_diagnostics.csv", "\xff\xfe", "{}: not a table calibrate writes"),
+]
+
+
+@pytest.mark.parametrize(("name", "text", "message"), POSTERIOR_DAMAGE)
+def test_validate_refuses_a_damaged_posterior_beside_its_results_before_its_studies(
+    tmp_path, capsys, monkeypatch, name, text, message
+):
+    monkeypatch.setenv("MRPTMD_RECORDS", "")  # no records: nothing long would run even if it went on
+    folder = _posterior_folder(tmp_path / "out" / "posterior_m")
+    path = folder / name
+    if text is None:
+        path.unlink()
+    else:
+        path.write_bytes(text.encode("latin-1"))
+    assert main(["validate", "--quick", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert message.format(path) in err and f"or move {folder} away" in err and "internal error" not in err
+    assert not (tmp_path / "out" / "results").exists()

@@ -71,6 +71,10 @@ def run(args) -> int:
     check_resolvable(parameter_vector(overrides), settings.lowest_frequency_hz)
     if overrides:  # the nominal device passes by construction; a changed one is tried on the event reference first
         _check_event_reference(args, overrides, settings)
+    from mrptmd.reports.posterior_section import posterior_folders, read_posterior
+
+    for folder in posterior_folders(Path(out_text) / "results"):  # the report includes them: checked before the work
+        read_posterior(folder)
     out = output_folder(out_text)
     from mrptmd.base.locks import output_lock, terminate_as_interrupt
 
@@ -89,8 +93,6 @@ def run(args) -> int:
                 if not overrides:
                     raise
                 raise DivergedError(f"{err} (with the device parameters given: {given(args, overrides)})") from None
-            from mrptmd.reports.posterior_section import posterior_folders
-
             # The chains of `mrptmd calibrate --out <this folder>/posterior...`, which the swap leaves where they are.
             posteriors = posterior_folders(out / "results")
             build_report(staging / "results", staging / "report", log=lambda *_: None, posteriors=posteriors)

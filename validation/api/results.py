@@ -356,10 +356,10 @@ class PosteriorResult:
     @classmethod
     def read(cls, out) -> PosteriorResult:
         """A finished posterior run's folder (``posterior_facts.json``, its diagnostics and bands in ``out``)."""
-        import json
         from pathlib import Path
 
         from mrptmd.base.errors import InputError
+        from mrptmd.validation.result_files import read_posterior_facts
 
         out = Path(out)
         facts_path = out / "posterior_facts.json"
@@ -370,18 +370,21 @@ class PosteriorResult:
             raise InputError(
                 f"{out}: holds no finished posterior run (posterior_facts.json, its diagnostics and bands)"
             )
-        try:
-            facts = json.loads(facts_path.read_text())
-            model, sampler = str(facts["model"]), str(facts.get("sampler", "emcee"))
-        except (ValueError, KeyError) as err:
-            raise InputError(f"{facts_path}: not a posterior run's facts ({err})") from None
+        remedy = f"run `mrptmd calibrate --out {out}` again to write it"
+        facts = read_posterior_facts(out, remedy)
+        tables = {}
+        for path in (out / "posterior_diagnostics.csv", bands_path):
+            try:
+                tables[path.name] = pd.read_csv(path)
+            except (OSError, ValueError) as err:  # pandas' parser errors and undecodable bytes are ValueErrors
+                raise InputError(f"{path}: not a table calibrate writes ({type(err).__name__}: {err}); {remedy}") from None
         return cls(
             out=out,
-            model=model,
-            sampler=sampler,
-            converged=bool(facts.get("converged", False)),
-            diagnostics=pd.read_csv(out / "posterior_diagnostics.csv"),
-            bands=pd.read_csv(bands_path),
+            model=str(facts["model"]),
+            sampler=str(facts.get("sampler", "emcee")),
+            converged=bool(facts["converged"]),
+            diagnostics=tables["posterior_diagnostics.csv"],
+            bands=tables[bands_path.name],
             facts=facts,
         )
 
