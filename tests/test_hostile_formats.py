@@ -72,10 +72,10 @@ def _calibrate(out: Path, records: Path) -> list[str]:
 @pytest.mark.parametrize(
     ("damage", "message"),
     [
-        ("garbage", "not a readable chain file (HDF5)"),
+        ("garbage", "not a chain file (HDF5) that can be read"),
         ("folder", "is a folder, not a chain file"),
         ("truncated", "truncated"),
-        ("empty", "not a readable chain file (HDF5)"),
+        ("empty", "not a chain file (HDF5) that can be read"),
     ],
 )
 def test_a_damaged_chain_is_refused_naming_it_before_any_work(records_folder, tmp_path, capsys, damage, message):
@@ -238,3 +238,75 @@ def test_validate_refuses_a_damaged_posterior_beside_its_results_before_its_stud
     err = capsys.readouterr().err
     assert message.format(path) in err and f"or move {folder} away" in err and "internal error" not in err
     assert not (tmp_path / "out" / "results").exists()
+
+
+# --- a design's stored parts ----------------------------------------------------------------------------------------
+
+ROOT = next(p for p in Path(__file__).resolve().parents if (p / "examples" / "design.toml").is_file())
+RUN_ROW = {"motion": ["m"], "pga_g": [0.1], "quantity": ["q"], "floor": [1], "value": [0.2]}
+
+
+def _evaluation_row(**change) -> pd.DataFrame:
+    row = {"key": "k" * 64, "set": "design", "status": "ok", "reason": "", "seconds": 1.0, "tuning_0a_hz": 2.0}
+    row |= {"tuning_3a_hz": 3.0, "candidate": "{}", "per_motion": '{"motions": [], "cells": {}}'}
+    return pd.DataFrame([row | change])
+
+
+def _truncated(frame: pd.DataFrame, path: Path) -> None:
+    frame.to_parquet(path, index=False)
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+
+
+DESIGN_DAMAGE = [
+    ("verification/part-00000.parquet", "truncated", "design verification part {}: unreadable (ArrowInvalid"),
+    ("detuning/part-00000.parquet", "no columns", "design detuning part {}: no column f_ratio, level"),
+    ("evaluations/part-00000.parquet", "bad json", "design evaluations part {}: row kkkkkkkkkkkk: its candidate is"),
+    ("evaluations/part-00000.parquet", "bad status", "design evaluations part {}: row kkkkkkkkkkkk: status 'maybe'"),
+    ("evaluations/part-0001a.parquet", "foreign name", "{}: not a part of ours (its name is not part-NUMBER"),
+    ("verification/part-00003.parquet", "folder", "{}: is not a file, so not a part of ours"),
+]
+
+
+@pytest.mark.parametrize(("name", "damage", "message"), DESIGN_DAMAGE)
+def test_a_damaged_part_of_a_design_is_refused_before_the_search(tmp_path, capsys, name, damage, message):
+    out = tmp_path / "design"
+    path = out / name
+    path.parent.mkdir(parents=True)
+    if damage == "truncated":
+        _truncated(pd.DataFrame({"key": ["a"], "system": ["s"], "factor": [1.0], **RUN_ROW}), path)
+    elif damage == "no columns":
+        pd.DataFrame({"key": ["a"], "system": ["s"], **RUN_ROW}).to_parquet(path, index=False)
+    elif damage == "bad json":
+        _evaluation_row(candidate="{not json").to_parquet(path, index=False)
+    elif damage == "bad status":
+        _evaluation_row(status="maybe").to_parquet(path, index=False)
+    elif damage == "foreign name":
+        _evaluation_row().to_parquet(path, index=False)
+    else:
+        path.mkdir()
+    config = ROOT / "examples" / "design.toml"
+    assert main(["design", "--config", str(config), "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert message.format(path) in captured.err and "internal error" not in captured.err
+    assert f"start the search afresh: `mrptmd design --config {config} --out {out} --fresh`" in captured.err
+    assert "[design] front" not in captured.out + captured.err  # refused before the search
+
+
+def test_a_damaged_part_of_a_studys_results_is_refused_naming_it(tmp_path):
+    from mrptmd.validation.ensemble.dataset import finished_ids, parts
+
+    results = tmp_path / "results"
+    results.mkdir()
+    pd.DataFrame({"task_id": ["a"], "status": ["ok"]}).to_parquet(results / "part-00000.parquet", index=False)
+    assert finished_ids(results) == {"a"}
+    _truncated(pd.DataFrame({"task_id": ["b"], "status": ["ok"]}), results / "part-00001.parquet")
+    with pytest.raises(InputError, match=r"study results part .*part-00001.parquet: unreadable .*start afresh with"):
+        finished_ids(results)
+    (results / "part-00001.parquet").unlink()
+    pd.DataFrame({"other": [1]}).to_parquet(results / "part-00002.parquet", index=False)
+    with pytest.raises(InputError, match=r"part-00002.parquet: (unreadable|no column)"):
+        finished_ids(results)
+    (results / "part-00002.parquet").unlink()
+    (results / "part-old.parquet").write_bytes(b"")
+    with pytest.raises(InputError, match="part-old.parquet: not a part of ours"):
+        parts(results)

@@ -50,9 +50,9 @@ from mrptmd.validation.design.config import DesignConfig, motion_sets
 from mrptmd.validation.design.evaluate import RecordMotion
 from mrptmd.validation.design.search import Evaluations, choose, pareto, search_seeds
 from mrptmd.validation.design.space import SEMI_ACTIVE, VARIABLES, Space, paper_candidate
-from mrptmd.validation.design.store import Store, run_key
-from mrptmd.validation.ensemble.dataset import write_part
-from mrptmd.validation.result_files import RUN_ROW_COLUMNS
+from mrptmd.validation.design.store import Store, fresh_remedy, run_key
+from mrptmd.validation.ensemble.dataset import parts, read_part, write_part
+from mrptmd.validation.result_files import DETUNING_RUN_COLUMNS, RUN_ROW_COLUMNS, VERIFICATION_COLUMNS
 
 OUTPUTS = (
     "design.toml",
@@ -136,7 +136,9 @@ def _run(config, out, client, scheduler, workers, log, progress) -> DesignRun:
         f"{', '.join(config.controllers)}; population {config.population}, up to {config.generations} generations, "
         f"seeds {', '.join(map(str, config.seeds))}"
     )
-    store = Store(out)
+    remedy = fresh_remedy(out, config.path)
+    store = Store(out, remedy=remedy)
+    stored_runs(out, remedy)  # the verification's and detuning's parts read now, not after the search
     if store.rows:
         log(f"[design] {len(store.rows)} evaluations stored in {store.folder}: a resumed search reuses them")
     evaluations = Evaluations(config, store, client, scheduler, workers, log, progress)
@@ -334,14 +336,35 @@ def _mass_curve(config, evaluations, results, chosen, sets, log) -> list[tuple[d
     return list(zip(systems, rows, strict=True))
 
 
+# The stored runs of a design's folder (their Parquet parts, by key): the folder and what each part holds.
+RUN_FOLDERS = {
+    "verification": ("key", *VERIFICATION_COLUMNS),
+    "detuning": ("key", *DETUNING_RUN_COLUMNS),
+}
+
+
+def stored_runs(out: Path, remedy: str, name: str | None = None) -> pd.DataFrame | None:
+    """The rows stored in ``out/name`` (every run folder's, checked, when ``name`` is None): a part that is
+    truncated, foreign or without its columns is refused naming it, before a search that would need it."""
+    frames = {}
+    for folder_name, columns in RUN_FOLDERS.items():
+        if name not in (None, folder_name):
+            continue
+        folder = out / folder_name
+        found = parts(folder, remedy) if folder.is_dir() else []
+        frames[folder_name] = [read_part(p, list(columns), f"design {folder_name} part", remedy) for p in found]
+    if name is None:
+        return None
+    return pd.concat(frames[name], ignore_index=True) if frames[name] else pd.DataFrame(columns=["key"])
+
+
 def _runs(evaluations, jobs: dict, motions, folder: Path, what: str, judged, log) -> pd.DataFrame:
     """Each job (key -> (labels, description, system, setting, factor)) as ``evaluate.verification_rows`` on the
     motions, stored as Parquet parts in ``folder`` by key; the rows of ``jobs`` (a failure recorded, not fatal)."""
     from distributed import as_completed
 
     folder.mkdir(parents=True, exist_ok=True)
-    frames = [pd.read_parquet(p) for p in sorted(folder.glob("part-*.parquet"))]
-    stored = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["key"])
+    stored = stored_runs(folder.parent, fresh_remedy(folder.parent), folder.name)
     have = set(stored["key"])
     todo = {key: job for key, job in jobs.items() if key not in have}
     if todo:

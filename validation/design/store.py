@@ -110,21 +110,22 @@ def _plain(value):
 class Store:
     """The evaluations of a folder: ``get`` by key, ``add`` rows, ``flush`` to a new part."""
 
-    def __init__(self, out: Path, folder_name: str = "evaluations"):
+    def __init__(self, out: Path, folder_name: str = "evaluations", remedy: str = ""):
         self.folder = Path(out) / folder_name
+        self.remedy = remedy or fresh_remedy(out)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.rows: dict[str, dict] = {}
         self.pending: list[dict] = []
         for part in self.parts():
-            frame = read_part(part, what="design evaluations part")
-            missing = [c for c in COLUMNS if c not in frame.columns]
-            if missing:
-                raise InputError(f"design evaluations part {part}: no column {', '.join(missing)}; move it away")
+            frame = read_part(part, list(COLUMNS), "design evaluations part", self.remedy)
             for row in frame.to_dict("records"):
+                problem = _row_problem(row)
+                if problem:
+                    raise InputError(f"design evaluations part {part}: {problem}; {self.remedy}")
                 self.rows[row["key"]] = row  # a later part's row of a key replaces an earlier one
 
     def parts(self) -> list[Path]:
-        return parts(self.folder)
+        return parts(self.folder, self.remedy)
 
     def get(self, key: str) -> dict | None:
         return self.rows.get(key)
@@ -138,6 +139,30 @@ class Store:
             return
         write_part(self.folder, pd.DataFrame(self.pending, columns=list(COLUMNS)))
         self.pending = []
+
+
+def fresh_remedy(out: Path, config=None) -> str:
+    """What a damaged stored part of a design's folder asks for: moving it away, or the search afresh."""
+    command = f"mrptmd design --config {config or 'FILE'} --out {out} --fresh"
+    return f"move it away (what it held is run again), or start the search afresh: `{command}`"
+
+
+def _row_problem(row: dict) -> str:
+    """What makes a stored row one this store cannot answer from ('' for none): its key, status and the JSON of
+    its candidate and per-motion quantities, as ``row_of`` writes them."""
+    key = row.get("key")
+    if not (isinstance(key, str) and key):
+        return f"a row whose key is {key!r}, not an evaluation's key"
+    if row.get("status") not in ("ok", "failed"):
+        return f"row {key[:12]}: status {row.get('status')!r}, not ok or failed"
+    for column in ("candidate", "per_motion"):
+        try:
+            value = json.loads(row[column])
+        except (TypeError, ValueError, RecursionError):
+            value = None
+        if not isinstance(value, dict):
+            return f"row {key[:12]}: its {column} is not a JSON object"
+    return ""
 
 
 def per_motion(row: dict) -> dict:

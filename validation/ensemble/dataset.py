@@ -5,6 +5,7 @@ simulation here, so the report can read a study without importing the physics.""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -14,14 +15,31 @@ from mrptmd.base.errors import InputError, MissingInputError
 PART_GLOB = "part-*.parquet"
 
 
-def parts(folder: Path) -> list[Path]:
-    """The part files of a folder, oldest (lowest number) first."""
-    return sorted(Path(folder).glob(PART_GLOB), key=lambda p: int(p.stem.split("-")[1]))
+PART_NAME = re.compile(r"part-(\d+)\.parquet")
+# What a damaged part of a study's results asks for (a design's names its own: ``design.store``).
+STUDY_REMEDY = "move it away (its tasks are run again), or start afresh with --fresh (empties the folder first)"
+
+
+def _number(path: Path, remedy: str = STUDY_REMEDY) -> int:
+    found = PART_NAME.fullmatch(path.name)
+    if not found:
+        raise InputError(f"{path}: not a part of ours (its name is not part-NUMBER.parquet); {remedy}")
+    return int(found.group(1))
+
+
+def parts(folder: Path, remedy: str = STUDY_REMEDY) -> list[Path]:
+    """The part files of a folder, oldest (lowest number) first; a file of a part's pattern but not its name, or a
+    folder under a part's name, is refused naming it."""
+    found = sorted(Path(folder).glob(PART_GLOB), key=lambda p: _number(p, remedy))
+    for path in found:
+        if not path.is_file():
+            raise InputError(f"{path}: is not a file, so not a part of ours; {remedy}")
+    return found
 
 
 def write_part(folder: Path, frame: pd.DataFrame) -> Path:
     """``frame`` as the folder's next part (one past the highest number there), under a temporary name, renamed."""
-    number = max((int(p.stem.split("-")[1]) for p in Path(folder).glob(PART_GLOB)), default=-1) + 1
+    number = max((_number(p) for p in Path(folder).glob(PART_GLOB)), default=-1) + 1
     target = Path(folder) / f"part-{number:05d}.parquet"
     staging = Path(folder) / f".part-{number:05d}.parquet.tmp"
     frame.to_parquet(staging, index=False)
@@ -39,13 +57,26 @@ def rewrite_part(part: Path, frame: pd.DataFrame) -> None:
     staging.replace(part)
 
 
-def read_part(path: Path, columns: list[str] | None = None, what: str = "study results part") -> pd.DataFrame:
-    """One part, or an ``InputError`` naming it: a part is written atomically, so an unreadable one was damaged or
-    put there by something else."""
+def read_part(
+    path: Path, columns: list[str] | None = None, what: str = "study results part", remedy: str = STUDY_REMEDY
+) -> pd.DataFrame:
+    """One part, or an ``InputError`` naming it, what is wrong and ``remedy``: a part is written atomically, so an
+    unreadable one (truncated, not Parquet, without a column asked for) was damaged or put there by something
+    else."""
+    import pyarrow.parquet as pq
+
     try:
-        return pd.read_parquet(path, columns=columns)
-    except (OSError, ValueError, KeyError) as err:
-        raise InputError(f"{what} {path}: unreadable ({type(err).__name__}: {err}); move it away") from None
+        names = pq.read_schema(path).names
+        missing = [c for c in columns or () if c not in names]
+        frame = None if missing else pd.read_parquet(path, columns=columns)
+    # Anything Arrow raises on a file's bytes is the file's matter (its errors are OSErrors, ValueErrors, TypeErrors
+    # and NotImplementedErrors); so is a file too large to hold.
+    except (OSError, ValueError, KeyError, IndexError, TypeError, NotImplementedError, MemoryError) as err:
+        text = str(err).split("\n")[0]
+        raise InputError(f"{what} {path}: unreadable ({type(err).__name__}: {text[:200]}); {remedy}") from None
+    if missing:
+        raise InputError(f"{what} {path}: no column {', '.join(missing)}; {remedy}")
+    return frame
 
 
 def latest_rows(frames: list[pd.DataFrame], key: str) -> pd.DataFrame:

@@ -322,7 +322,7 @@ def read_chain(chain_path) -> StoredChain | None:
     except InputError:
         raise
     except (OSError, KeyError, ValueError, TypeError, RuntimeError) as err:
-        problem = "truncated" if "truncated" in str(err) else "not a readable chain file (HDF5)"
+        problem = "truncated" if "truncated" in str(err) else "not a chain file (HDF5) that can be read"
         raise InputError(f"{where}: {problem} ({_first_line(err)}); {remedy}") from None
     if text is None:
         raise InputError(f"{where}: {steps} steps stored but no identity (not written by mrptmd); {remedy}")
