@@ -27,6 +27,7 @@ import json
 import os
 import signal
 import socket
+import stat
 import sys
 import threading
 import time
@@ -58,11 +59,28 @@ def _alive(pid: int) -> bool:
 
 
 def _owner(text: str) -> dict:
+    """The owner a lock file names, or {} for an empty one or one that names none we can read (damaged, foreign)."""
     try:
         owner = json.loads(text)
-    except ValueError:
+    except (ValueError, RecursionError):  # not JSON, or nested past what a lock of ours ever is
         return {}
     return owner if isinstance(owner, dict) else {}
+
+
+def _refuse_other_kind(folder: Path, path: Path) -> None:
+    """A lock file's name held by a folder, a pipe or a device is no lock of ours: refused, naming it."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return
+    except OSError as err:
+        raise InputError(f"{folder}: its lock file {path} cannot be read ({err.strerror or err})") from None
+    if not stat.S_ISREG(mode):
+        kind = "a folder" if stat.S_ISDIR(mode) else "not a regular file"
+        raise InputError(
+            f"{folder}: its lock file {path} is {kind}, so no lock of ours; remove it once no mrptmd run writes "
+            "there, or give another output folder"
+        )
 
 
 def _describe(owner: dict) -> str:
@@ -91,6 +109,7 @@ def output_lock(folder: str | Path, command: str, notice=_notice) -> Iterator[Pa
         return
     path = folder / LOCK_NAME
     host = socket.gethostname()
+    _refuse_other_kind(folder, path)
     for _attempt in range(20):
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
@@ -109,7 +128,8 @@ def output_lock(folder: str | Path, command: str, notice=_notice) -> Iterator[Pa
         os.close(fd)
     else:
         raise InputError(f"{folder}: its lock file {path} keeps changing; is another run starting and stopping there?")
-    previous = _owner(os.pread(fd, 65536, 0).decode(errors="replace"))
+    text = os.pread(fd, 65536, 0).decode(errors="replace")
+    previous = _owner(text)
     if previous.get("host") not in (None, host):
         os.close(fd)  # not ours to take over, nor to remove
         raise FolderLockedError(
@@ -120,6 +140,8 @@ def output_lock(folder: str | Path, command: str, notice=_notice) -> Iterator[Pa
             pid = previous.get("pid")
             state = "is no longer running" if not (isinstance(pid, int) and _alive(pid)) else "no longer holds it"
             notice(f"{folder}: taking over the stale lock of {_describe(previous)} (that process {state})")
+        elif text.strip():  # no live run holds it (we took its flock), but it names no owner: damaged or foreign
+            notice(f"{folder}: its lock file {path} names no owner (damaged, or not one of ours); taking it over")
         record = {
             "pid": os.getpid(),
             "host": host,

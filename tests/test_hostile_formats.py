@@ -310,3 +310,57 @@ def test_a_damaged_part_of_a_studys_results_is_refused_naming_it(tmp_path):
     (results / "part-old.parquet").write_bytes(b"")
     with pytest.raises(InputError, match="part-old.parquet: not a part of ours"):
         parts(results)
+
+
+# --- the lock -------------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("garbage", [b"[" * 60_000, bytes(range(256)) * 8, b'"a string"', b'{"pid": "x"'])
+def test_a_garbage_lock_no_run_holds_is_taken_over_saying_so(tmp_path, garbage):
+    from mrptmd.base.locks import LOCK_NAME, output_lock
+
+    (tmp_path / LOCK_NAME).write_bytes(garbage)
+    said = []
+    with output_lock(tmp_path, "test", notice=said.append) as path:
+        assert json.loads(path.read_text())["command"] == "test"
+    assert said == [f"{tmp_path}: its lock file {path} names no owner (damaged, or not one of ours); taking it over"]
+    assert not path.exists()
+
+
+@pytest.mark.parametrize("kind", ["folder", "pipe"])
+def test_a_lock_that_is_no_file_is_refused_naming_it(tmp_path, capsys, kind):
+    import os
+
+    out = tmp_path / "design"
+    out.mkdir()
+    lock = out / ".mrptmd.lock"
+    lock.mkdir() if kind == "folder" else os.mkfifo(lock)
+    assert main(["design", "--config", str(ROOT / "examples" / "design.toml"), "--out", str(out), "--report"]) == 2
+    err = capsys.readouterr().err
+    shown = "a folder" if kind == "folder" else "not a regular file"
+    assert f"{out}: its lock file {lock} is {shown}, so no lock of ours; remove it once no mrptmd run" in err
+
+
+# --- a study's identity ----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("{", "unreadable (Expecting property name"),
+        ("[" * 100_000, "unreadable (nested too deeply"),
+        ('{"sha256": "x", "study": "scales"}', "not a study's identity as mrptmd writes it (study is str, not an"),
+        ('{"sha256": "x", "families": [1]}', "(families is not a list of objects)"),
+        ('{"sha256": "x", "variants": {"v": {"device": 1}}}', "(variant 'v' is not an object of device, form and"),
+    ],
+)
+def test_a_damaged_study_identity_is_refused_offering_fresh(tmp_path, text, message):
+    from mrptmd.validation.ensemble.identity import IDENTITY_NAME, check_resume
+
+    (tmp_path / "results").mkdir()
+    pd.DataFrame({"task_id": ["a"], "status": ["ok"]}).to_parquet(tmp_path / "results" / "part-00000.parquet")
+    (tmp_path / IDENTITY_NAME).write_text(text)
+    with pytest.raises(InputError) as caught:
+        check_resume(tmp_path, {"sha256": "y", "study": {"scales": [1.0]}})
+    assert str(caught.value).startswith(f"{tmp_path / IDENTITY_NAME}: ") and message in str(caught.value)
+    assert "--fresh empties" in str(caught.value)

@@ -254,6 +254,21 @@ def changes(old: dict, new: dict) -> list[str]:
     return found
 
 
+def _shape_problem(recorded: dict) -> str:
+    """What keeps ``changes`` from comparing a recorded identity ('' for nothing): each table an object, the
+    families a list of objects, each variant's parts objects."""
+    for key in ("study", "building", "variants", "records", "code"):
+        if not isinstance(recorded.get(key, {}), dict):
+            return f"{key} is {type(recorded[key]).__name__}, not an object"
+    families = recorded.get("families", [])
+    if not (isinstance(families, list) and all(isinstance(f, dict) for f in families)):
+        return "families is not a list of objects"
+    for name, variant in recorded.get("variants", {}).items():
+        if not (isinstance(variant, dict) and all(isinstance(variant.get(k), dict) for k in ("device", "form", "building"))):
+            return f"variant {name!r} is not an object of device, form and building"
+    return ""
+
+
 def check_resume(out: Path, identity: dict) -> None:
     """Refuse (``InputError``) to add to ``out`` results of a study whose identity is not ``identity``."""
     out = Path(out)
@@ -267,8 +282,13 @@ def check_resume(out: Path, identity: dict) -> None:
         recorded = json.loads(path.read_text())
         if not isinstance(recorded, dict):
             raise ValueError("not a JSON object")
+    except RecursionError:
+        raise InputError(f"{path}: unreadable (nested too deeply: not an identity of ours); {offer}") from None
     except (OSError, ValueError) as err:
         raise InputError(f"{path}: unreadable ({err}); {offer}") from None
+    problem = _shape_problem(recorded)
+    if problem:
+        raise InputError(f"{path}: not a study's identity as mrptmd writes it ({problem}); {offer}")
     if recorded.get("sha256") == identity["sha256"]:
         return
     found = changes(recorded, identity) or ["the recorded identity differs"]
