@@ -181,9 +181,9 @@ def test_a_missing_key_read_later_is_named_with_its_file(tmp_path):
 
 def _posterior_folder(folder: Path, nested: bool = False) -> Path:
     folder.mkdir(parents=True)
-    facts = {"model": folder.name, "coverage": 0.5, "converged": False}
+    facts = {"model": folder.name, "coverage": 0.5}
     if nested:
-        facts |= {"sampler": "nested (nautilus)", "r_hat_max": 1.02, "effective_sample": 900.0}
+        facts |= {"sampler": "nested (nautilus)", "converged": False, "r_hat_max": 1.02, "effective_sample": 900.0}
         facts |= {"targets": {"r_hat": 1.01, "ess": 400}, "calls_per_second": 40.0}
     else:
         facts |= {"walkers": 8, "steps": 40, "discarded": 10, "acceptance": 0.4, "band_samples": 3}
@@ -214,8 +214,8 @@ def test_the_report_includes_a_nested_posterior_beside_the_results(tmp_path):
 
 POSTERIOR_DAMAGE = [
     ("posterior_facts.json", '{"model": 3', "posterior facts {}: not JSON"),
-    ("posterior_facts.json", '{"model": "m", "coverage": 0.5, "converged": true}', "posterior facts {}: no 'walkers'"),
-    ("posterior_facts.json", '{"model": "m", "coverage": "most", "converged": true}', "'coverage' is \"most\", not a"),
+    ("posterior_facts.json", '{"model": "m", "coverage": 0.5}', "posterior facts {}: no 'walkers'"),
+    ("posterior_facts.json", '{"model": "m", "coverage": "most"}', "'coverage' is \"most\", not a"),
     ("posterior_bands.csv", "published,q05\n1,2\n", "{}: no column q50, q95, inside"),
     ("posterior_bands.csv", None, "{}: missing beside posterior_facts.json"),
     ("posterior_diagnostics.csv", "constant,r_hat,ess_bulk\nlog a,high,3\n", "{}: column r_hat holds values that are"),
@@ -364,3 +364,30 @@ def test_a_damaged_study_identity_is_refused_offering_fresh(tmp_path, text, mess
         check_resume(tmp_path, {"sha256": "y", "study": {"scales": [1.0]}})
     assert str(caught.value).startswith(f"{tmp_path / IDENTITY_NAME}: ") and message in str(caught.value)
     assert "--fresh empties" in str(caught.value)
+
+
+# --- validate's seismic facts, read by a design's scenario and by Building.calibrated ---------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[" * 100_000, "nested too deeply"),
+        ('{"calibrated_building": [1]}', "calibrated_building"),
+        ("{", "not JSON"),
+    ],
+)
+def test_a_damaged_seismic_facts_file_is_refused_by_a_design_and_by_the_api(tmp_path, capsys, text, message):
+    from mrptmd.validation.api import Building
+
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "seismic_facts.json").write_text(text)
+    config = tmp_path / "design.toml"
+    own = (ROOT / "examples" / "design.toml").read_text()
+    config.write_text(own.replace('f_1_factor = 0.9', 'facts = "results/seismic_facts.json"'))
+    assert main(["design", "--config", str(config), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "facts = 'results/seismic_facts.json'" in err and message in err and "internal error" not in err
+    with pytest.raises(InputError, match=f"seismic_facts.json: .*{message}.*(validate|f_1_hz)"):
+        Building.calibrated(results)

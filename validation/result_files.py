@@ -68,7 +68,7 @@ DESIGN_OPTIONAL_FILES = {
 MECHANISM_FACTS = "mechanism_facts.json"
 MECHANISM_START_KEYS = {"optima": "an object", "costs": "an object"}
 POSTERIOR_FACTS = "posterior_facts.json"
-POSTERIOR_FACTS_KEYS = {"model": "a string", "coverage": f"{NUMBER} or null", "converged": "true or false"}
+POSTERIOR_FACTS_KEYS = {"model": "a string", "coverage": f"{NUMBER} or null"}
 # emcee's chain (``posterior_study.run_posterior``) and the nested runs (``run_nested_posterior``): what each adds
 POSTERIOR_EMCEE_KEYS = {
     "walkers": "a whole number",
@@ -80,6 +80,7 @@ POSTERIOR_EMCEE_KEYS = {
 }
 POSTERIOR_NESTED_KEYS = {
     "sampler": "a string",
+    "converged": "true or false",
     "r_hat_max": NUMBER,
     "effective_sample": NUMBER,
     "targets": "an object",

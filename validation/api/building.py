@@ -3,13 +3,12 @@ by storey, or the one the validation run calibrated."""
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from mrptmd.base.errors import InputError
+from mrptmd.base.errors import KINDS, NUMBER, InputError, kind_problems, read_json
 from mrptmd.validation.api.device import Device
 from mrptmd.validation.building import identification
 
@@ -125,10 +124,15 @@ class Building:
         path = Path(results) / "seismic_facts.json"
         if not path.is_file():
             raise InputError(f"{path}: not found; run `make validate` (or mrptmd validate --out {results}) first")
-        try:
-            found = json.loads(path.read_text())["calibrated_building"]
-        except (ValueError, KeyError) as err:
-            raise InputError(f"{path}: not a validation run's seismic facts ({err})") from None
+        remedy = f"run `make validate` (or mrptmd validate --out {Path(results).parent}) again to write it"
+        found = read_json(path, "seismic facts", remedy, {"calibrated_building": "an object"})["calibrated_building"]
+        keys = {"stiffness": "a list", "damping": "a list", "amplitude_factor": NUMBER, "f_1_hz": NUMBER}
+        problems = kind_problems(found, keys, "calibrated_building ")
+        for key in ("stiffness", "damping"):
+            if not problems and not all(KINDS[NUMBER](v) for v in found[key]):
+                problems.append(f"calibrated_building {key!r} is not a list of numbers")
+        if problems:
+            raise InputError(f"seismic facts {path}: {'; '.join(problems)}; {remedy}")
         return cls(
             tuple(found["stiffness"]),
             tuple(found["damping"]),

@@ -377,12 +377,14 @@ class PosteriorResult:
             try:
                 tables[path.name] = pd.read_csv(path)
             except (OSError, ValueError) as err:  # pandas' parser errors and undecodable bytes are ValueErrors
-                raise InputError(f"{path}: not a table calibrate writes ({type(err).__name__}: {err}); {remedy}") from None
+                raise InputError(
+                    f"{path}: not a table calibrate writes ({type(err).__name__}: {err}); {remedy}"
+                ) from None
         return cls(
             out=out,
             model=str(facts["model"]),
             sampler=str(facts.get("sampler", "emcee")),
-            converged=bool(facts["converged"]),
+            converged=bool(facts.get("converged", False)),
             diagnostics=tables["posterior_diagnostics.csv"],
             bands=tables[bands_path.name],
             facts=facts,

@@ -536,6 +536,9 @@ def _calibrated_facts(path, where, facts, problems) -> dict | None:
     except ValueError as err:  # json's own error says where the text stops being JSON
         problems.append(f"{where}: {file} is not JSON ({err}); {wanted}")
         return None
+    except RecursionError:
+        problems.append(f"{where}: {file} is nested too deeply to read (not JSON validate writes); {wanted}")
+        return None
     building = data.get("calibrated_building") if isinstance(data, dict) else None
     if not isinstance(building, dict):
         problems.append(f"{where}: {file} holds no calibrated_building table; {wanted}")

@@ -264,7 +264,8 @@ def _shape_problem(recorded: dict) -> str:
     if not (isinstance(families, list) and all(isinstance(f, dict) for f in families)):
         return "families is not a list of objects"
     for name, variant in recorded.get("variants", {}).items():
-        if not (isinstance(variant, dict) and all(isinstance(variant.get(k), dict) for k in ("device", "form", "building"))):
+        parts_of = ("device", "form", "building")
+        if not (isinstance(variant, dict) and all(isinstance(variant.get(k), dict) for k in parts_of)):
             return f"variant {name!r} is not an object of device, form and building"
     return ""
 
