@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from mrptmd.base.errors import MissingInputError
+from mrptmd.validation.result_files import read_results_facts
 
 from . import figures
 from .document import Document
@@ -23,7 +24,7 @@ def _provenance_section(doc, results: Path) -> None:
     path = results / "provenance.json"
     if not path.exists():
         return
-    facts = json.loads(path.read_text())
+    facts = read_results_facts(path)
     dirty = " (with uncommitted changes)" if facts["git_uncommitted_changes"] else ""
     rows = [
         ("project version", facts["project_version"]),
@@ -62,7 +63,7 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
 
     Every number in its text is read from the files in ``results``, or is a definition: an equation, table,
     figure or section number, a floor, the paper's 0-3 A current range and the currents its claims name."""
-    facts = json.loads((results / "facts.json").read_text())
+    facts = read_results_facts(results / "facts.json")
     published = _read(results, "checks.csv").set_index("id")["published"].to_dict()
     fig_dir = report_dir / "figures"
     doc = Document("mrptmd: MR-PTMD derivation, device validation and seismic study")
@@ -110,7 +111,7 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
     forms_path = results / "model_forms.csv"
     if forms_path.exists():
         forms = pd.read_csv(forms_path)
-        form_facts = json.loads((results / "model_form_facts.json").read_text())
+        form_facts = read_results_facts(results / "model_form_facts.json")
         best_model = form_facts["best_model"]
     if forms_path.exists() and best_model is None:
         doc.paragraph(f"Model-form study: none of the {len(forms)} fits converged, so no device model is named best.")
@@ -139,7 +140,7 @@ def report_document(results: Path, report_dir: Path, posteriors=None) -> Documen
     mechanisms_path = results / "mechanisms.csv"
     if mechanisms_path.exists():
         mechanisms = pd.read_csv(mechanisms_path)
-        mechanism_facts = json.loads((results / "mechanism_facts.json").read_text())
+        mechanism_facts = read_results_facts(results / "mechanism_facts.json")
         meeting = mechanism_facts["meets_target"]
         failed = mechanism_facts.get("failed_fits", [])
         opening = (

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -12,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
+from mrptmd.validation.result_files import read_results_facts
 
 from .figures import save_figure  # noqa: E402
 
@@ -133,7 +133,7 @@ def add_controller_section(doc, results: Path, fig_dir: Path, published: pd.Data
         return
     comparison = pd.read_csv(path, dtype={"floor": str})
     best = pd.read_csv(results / "controller_best_constant.csv")
-    step = json.loads((results / "controller_facts.json").read_text())["constant_current_step_a"]
+    step = read_results_facts(results / "controller_facts.json")["constant_current_step_a"]
     doc.heading("Controllers across amplitude: Eq. 24, I(f, A) and the best constant current", 3)
     doc.paragraph(
         "On the calibrated building, each record scaled by "

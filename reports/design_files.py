@@ -3,14 +3,13 @@ the columns the report uses, read once into ``DesignFiles``; a missing or unread
 
 from __future__ import annotations
 
-import json
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
-from mrptmd.base.errors import InputError, MissingInputError
+from mrptmd.base.errors import InputError, MissingInputError, read_json
 from mrptmd.validation.result_files import DESIGN_FILES, DESIGN_OPTIONAL_FILES
 
 # The files a finished search leaves and the columns each holds: the writer's declaration, read by the same.
@@ -63,9 +62,9 @@ def how_to_make(out: Path) -> str:
 
 
 def _read_one(path: Path, columns: tuple[str, ...]):
+    if path.suffix == ".json":  # every object in it a ``JsonFacts``: a key the report reads that it lacks is named
+        return read_json(path, f"the design search's {path.name}", how_to_make(path.parent))
     try:
-        if path.suffix == ".json":
-            return json.loads(path.read_text())
         if path.suffix == ".parquet":
             frame = pd.read_parquet(path)
         else:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -10,6 +9,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
+
+from mrptmd.validation.result_files import read_results_facts
 
 FIGURE5_CURRENTS = (0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.5, 3.0)
 
@@ -42,7 +43,7 @@ def flux_curves(results: Path, published: dict, out: Path) -> Path:
 
 def figure5(results: Path, out: Path) -> Path:
     sweep = pd.read_csv(results / "sweep.csv")
-    amplitude = json.loads((results / "facts.json").read_text())["device_settings"]["amplitude_mm"]
+    amplitude = read_results_facts(results / "facts.json")["device_settings"]["amplitude_mm"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, definition in zip(axes, ("relative", "absolute"), strict=True):
         for current in FIGURE5_CURRENTS:

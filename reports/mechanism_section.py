@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -11,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+
+from mrptmd.validation.result_files import read_results_facts
 
 from .figures import save_figure  # noqa: E402
 from .robustness_part import robustness_part, search_words  # noqa: E402
@@ -273,7 +274,7 @@ def add_mechanism_section(doc, results: Path, fig_dir: Path) -> None:
     if not path.exists():
         return
     summary = pd.read_csv(path)
-    facts = json.loads((results / "mechanism_facts.json").read_text())
+    facts = read_results_facts(results / "mechanism_facts.json")
     cells = pd.read_csv(results / "mechanism_cells.csv")
     doc.heading("Mechanisms: rig and building together (mechanism study)", 3)
     settings = facts["settings"]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -12,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
+from mrptmd.validation.result_files import read_results_facts
 
 from . import figures  # noqa: E402
 from .controller_section import LABELS, TITLES, fifth_floor_beside_paper  # noqa: E402
@@ -179,7 +179,7 @@ def add_model_form_section(doc, results: Path, fig_dir: Path, published: pd.Data
     if not path.exists():
         return
     summary = pd.read_csv(path)
-    facts = json.loads((results / "model_form_facts.json").read_text())
+    facts = read_results_facts(results / "model_form_facts.json")
     profiles = pd.read_csv(results / "model_form_profiles.csv")
     doc.heading("Which device model explains Tables 1-4 (model-form study)", 3)
     doc.paragraph(

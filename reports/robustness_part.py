@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pandas as pd
+
+from mrptmd.validation.result_files import read_results_facts
 
 RANKED_BY = {"aicc": "AICc", "prediction_misfit": "prediction misfit", "log_evidence": "evidence"}
 
@@ -94,7 +95,7 @@ def robustness_clause(results: Path, name: str) -> str:
     path = results / f"{name}_robustness.json"
     if not path.exists():
         return ""
-    verdict = json.loads(path.read_text())
+    verdict = read_results_facts(path)
     if verdict["chosen_first"] is None:
         return ""
     design = _design(verdict["search_first"])
@@ -121,7 +122,7 @@ def robustness_part(doc, results: Path, name: str, chosen: str) -> None:
     path = results / f"{name}_robustness.json"
     if not path.exists():
         return
-    verdict = json.loads(path.read_text())
+    verdict = read_results_facts(path)
     doc.heading("Do the conclusions depend on the optimiser?", 4)
     doc.paragraph(robustness_sentence(verdict, chosen))
     doc.table(pd.read_csv(results / f"{name}_robustness.csv"), digits=4)

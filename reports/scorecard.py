@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from mrptmd.validation.result_files import read_results_facts
+
 COLUMNS = ["area", "passed", "made", "what is checked", "what is missed"]
 KIND_AREAS = {
     "paper_internal": ("device: the paper against itself", "the paper's own numbers against each other"),
@@ -74,8 +76,8 @@ def scorecard(results: Path) -> pd.DataFrame:
             rows.append(_share((table["holds"] == "yes").sum(), len(table), area, what, _claims_missed(table)))
     forms = results / "model_form_claims.csv"
     facts = results / "model_form_facts.json"
-    if forms.exists() and facts.exists() and json.loads(facts.read_text())["best_model"] is not None:
-        best = json.loads(facts.read_text())["best_model"]
+    if forms.exists() and facts.exists() and read_results_facts(facts)["best_model"] is not None:
+        best = read_results_facts(facts)["best_model"]
         table = pd.read_csv(forms)
         table = table[table["model"] == best]
         missed = _claims_missed(table)
@@ -83,7 +85,7 @@ def scorecard(results: Path) -> pd.DataFrame:
         if summary.exists() and checks.exists():
             model = pd.read_csv(summary).set_index("model").loc[best]
             published = pd.read_csv(checks).set_index("id")["published"]
-            amplitude = json.loads(facts.read_text())["resonance_amplitude_mm"]
+            amplitude = read_results_facts(facts)["resonance_amplitude_mm"]
             missed += (
                 f"; its 3 A resonance (at {amplitude:g} mm) {model['resonance_3A_hz']:.2f} Hz against the published "
                 f"{published['resonance_3A']:g} Hz, largest prediction error "
@@ -107,7 +109,7 @@ def scorecard(results: Path) -> pd.DataFrame:
     for name, area in (("model_form", "model forms"), ("mechanism", "mechanisms")):
         path = results / f"{name}_robustness.json"
         if path.exists():
-            verdict = json.loads(path.read_text())
+            verdict = read_results_facts(path)
             if verdict["chosen_first"] is None:  # no fit converged: no conclusion to test
                 continue
             what = "conclusions unchanged under another Sobol design and difference step"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -10,6 +9,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
+
+from mrptmd.validation.result_files import read_results_facts
 
 from .controller_section import add_controller_section  # noqa: E402
 from .figures import save_figure  # noqa: E402
@@ -110,7 +111,7 @@ def _span(values: pd.Series) -> str:
 def _overrides_note(results: Path) -> str:
     """Under ``--set`` only the device study sees the changed parameters (provenance.json records them)."""
     path = results / "provenance.json"
-    overrides = json.loads(path.read_text())["settings"].get("overrides", {}) if path.exists() else {}
+    overrides = read_results_facts(path)["settings"].get("overrides", {}) if path.exists() else {}
     if not overrides:
         return ""
     return (
@@ -128,7 +129,7 @@ def _mechanism(results: Path, facts: dict, settings: pd.DataFrame) -> str:
     slip = state[state["building"] == "calibrated"].groupby("mode")["slip_fraction"].max()
     modes = pd.read_csv(results / "linear_modes.csv")
     stick = modes[(modes["mode"] == "stick") & (modes["index"] == 1)]["natural_frequency_hz"].iloc[0]
-    amplitude = json.loads((results / "facts.json").read_text())["device_settings"]["amplitude_mm"]
+    amplitude = read_results_facts(results / "facts.json")["device_settings"]["amplitude_mm"]
     text = (
         "Mechanism. At building-level amplitudes the pendulum's inertial torque is of the order of the damper's "
         f"yield torque: at {on:g} A the element slips in at most {100 * slip['passive_on']:.1f} % of the record steps "
@@ -188,7 +189,7 @@ def _calibration_note(results: Path, calibrated: dict) -> str:
         "lowest end is kept."
     )
     model_forms = results / "model_form_facts.json"
-    mf = json.loads(model_forms.read_text()) if model_forms.exists() else {}
+    mf = read_results_facts(model_forms) if model_forms.exists() else {}
     if check := mf.get("published_building"):
         b = check["building"]
         note += (
@@ -211,7 +212,7 @@ def _calibration_note(results: Path, calibrated: dict) -> str:
 
 def _synthetic_section(doc, results: Path) -> None:
     """Without the records: the building on the project's synthetic motions, and what needs the records."""
-    facts = json.loads((results / "synthetic_facts.json").read_text())
+    facts = read_results_facts(results / "synthetic_facts.json")
     doc.paragraph(
         "The paper's records are not on this machine, so the building study ran on the project's seeded synthetic "
         "motions instead (" + "; ".join(r["description"] for r in facts["records"].values()) + f"), on the "
@@ -237,7 +238,7 @@ def add_seismic_section(doc, results: Path, fig_dir: Path) -> None:
             "elcentro_1940_ns.dat, mexico_sct_1985_ns_ew_v.txt and northridge_1994_newhall_360.AT2."
         )
         return
-    facts = json.loads(facts_path.read_text())
+    facts = read_results_facts(facts_path)
     if note := _overrides_note(results):
         doc.paragraph(note)
     nominal, calibrated = facts["nominal_building"], facts["calibrated_building"]

@@ -20,6 +20,7 @@ import pandas as pd  # noqa: E402
 
 from mrptmd.validation.ensemble import statistics  # noqa: E402
 from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
+from mrptmd.validation.result_files import read_results_facts
 
 from .document import Document  # noqa: E402
 from .figures import save_figure  # noqa: E402
@@ -198,7 +199,7 @@ def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Pa
     tasks = results.drop_duplicates("task_id")
     failed = tasks[tasks["status"] == "failed"]
     provenance_path = out / "provenance.json"
-    provenance = json.loads(provenance_path.read_text()) if provenance_path.exists() else None
+    provenance = read_results_facts(provenance_path) if provenance_path.exists() else None
     planned = provenance.get("settings", {}).get("tasks") if provenance else None
     doc.heading("Summary")
     doc.paragraph(

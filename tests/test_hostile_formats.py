@@ -391,3 +391,16 @@ def test_a_damaged_seismic_facts_file_is_refused_by_a_design_and_by_the_api(tmp_
     assert "facts = 'results/seismic_facts.json'" in err and message in err and "internal error" not in err
     with pytest.raises(InputError, match=f"seismic_facts.json: .*{message}.*(validate|f_1_hz)"):
         Building.calibrated(results)
+
+
+def test_a_design_facts_file_nested_past_reading_or_lacking_a_key_is_named(tmp_path):
+    from mrptmd.reports.design_files import _read_one
+
+    path = tmp_path / "design_facts.json"
+    path.write_text("[" * 100_000)
+    with pytest.raises(InputError, match=r"design_facts.json: nested too deeply .*run `mrptmd design --config FILE"):
+        _read_one(path, ())
+    path.write_text('{"verdict": {}}')
+    facts = _read_one(path, ())
+    with pytest.raises(InputError, match=r"design_facts.json: no 'held_out' in it"):
+        facts["verdict"]["held_out"]

@@ -88,6 +88,14 @@ POSTERIOR_NESTED_KEYS = {
 }
 
 
+def read_results_facts(path) -> dict:
+    """A JSON object of a results folder (a study's facts, a verdict, the provenance), for the report: unreadable,
+    not JSON or not an object is an ``InputError`` naming it, and so is a key the report reads that it lacks."""
+    path = Path(path)
+    remedy = f"run the command that wrote {path.parent} again (`mrptmd validate`, or `mrptmd study` for a study)"
+    return read_json(path, "result file", remedy)
+
+
 def read_mechanism_start(results, mechanism: str, remedy: str) -> dict | None:
     """The mechanism study's fit of ``mechanism`` in ``results/mechanism_facts.json``: {"x": name -> value, "cost",
     "converged"}; None when the study fitted no such mechanism. A file that is not the study's facts (not JSON, a key

@@ -177,8 +177,7 @@ def mechanism_robustness(
 ) -> dict:
     """The mechanism study again under ``settings.robustness()`` into ``results/mechanism_robustness/`` (its own
     files), compared with the first run's in ``results``, which must be there."""
-    import json
-
+    from mrptmd.validation.result_files import read_results_facts
     from mrptmd.validation.studies import mechanism_study
 
     if not (results / "mechanisms.csv").exists():
@@ -193,7 +192,7 @@ def mechanism_robustness(
     second_facts = mechanism_study.write_mechanism_study(
         folder, records_folder, calibrated, second, client=client, mechanisms=mechanisms or MECHANISMS, log=log
     )
-    first_facts = json.loads((results / "mechanism_facts.json").read_text())
+    first_facts = read_results_facts(results / "mechanism_facts.json")
     table, verdict = compare(
         pd.read_csv(results / "mechanisms.csv"),
         pd.read_csv(folder / "mechanisms.csv"),
@@ -214,9 +213,8 @@ def model_form_robustness(
 ) -> dict:
     """The model-form study's fits again under ``search.robustness()`` (its summary into
     ``results/model_form_robustness/``), compared with the first run's in ``results``, which must be there."""
-    import json
-
     from mrptmd.validation.published.registry import load_published_tables
+    from mrptmd.validation.result_files import read_results_facts
     from mrptmd.validation.studies import model_form_study
 
     if not (results / "model_forms.csv").exists():  # the study needs El Centro and Mexico City
@@ -237,7 +235,7 @@ def model_form_robustness(
     )
     study["summary"].to_csv(folder / "model_forms.csv", index=False)
     first = pd.read_csv(results / "model_forms.csv")
-    first_best = json.loads((results / "model_form_facts.json").read_text())["best_model"]
+    first_best = read_results_facts(results / "model_form_facts.json")["best_model"]
     table, verdict = compare(
         first,
         study["summary"],
