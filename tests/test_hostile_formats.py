@@ -75,7 +75,6 @@ def _calibrate(out: Path, records: Path) -> list[str]:
         ("garbage", "not a chain file (HDF5) that can be read"),
         ("folder", "is a folder, not a chain file"),
         ("truncated", "truncated"),
-        ("empty", "not a chain file (HDF5) that can be read"),
     ],
 )
 def test_a_damaged_chain_is_refused_naming_it_before_any_work(records_folder, tmp_path, capsys, damage, message):
@@ -89,7 +88,7 @@ def test_a_damaged_chain_is_refused_naming_it_before_any_work(records_folder, tm
         chain.mkdir(parents=True)
     else:
         out.mkdir()
-        chain.write_bytes(b"" if damage == "empty" else b"\x00garbage, not HDF5\n" * 40)
+        chain.write_bytes(b"\x00garbage, not HDF5\n" * 40)
     assert main(_calibrate(out, records_folder)) == 2
     err = capsys.readouterr().err
     assert f"chain file {chain}: {message}" in err and f"remove {chain} to start the chain afresh" in err
@@ -131,6 +130,21 @@ def test_a_chain_interrupted_before_its_first_step_is_started_afresh(tmp_path):
     lines.clear()
     assert posterior_study.run_posterior(Toy(), out, 4, 3, log=lines.append, band_samples=5)["steps"] == 3
     assert any("continuing the stored chain of 2 steps" in line for line in lines)
+
+
+@pytest.mark.parametrize("left", ["no byte", "an empty HDF5 file"])
+def test_a_chain_file_interrupted_as_it_was_created_is_started_afresh(tmp_path, left):
+    """Ctrl-C while emcee creates the file leaves it empty, or an HDF5 file with nothing in it."""
+    import h5py
+
+    chain = tmp_path / posterior_study.CHAIN_FILE
+    if left == "no byte":
+        chain.write_bytes(b"")
+    else:
+        h5py.File(chain, "w").close()
+    lines = []
+    assert posterior_study.run_posterior(Toy(), tmp_path, 4, 2, log=lines.append, band_samples=5)["steps"] == 2
+    assert any("holds no stored step" in line for line in lines)
 
 
 # --- facts -------------------------------------------------------------------------------------------------------
@@ -404,3 +418,23 @@ def test_a_design_facts_file_nested_past_reading_or_lacking_a_key_is_named(tmp_p
     facts = _read_one(path, ())
     with pytest.raises(InputError, match=r"design_facts.json: no 'held_out' in it"):
         facts["verdict"]["held_out"]
+
+
+def test_the_apis_readers_of_a_finished_folder_refuse_damaged_files_naming_them(tmp_path):
+    from mrptmd.validation.api.results import DesignResult, PosteriorResult
+
+    folder = _posterior_folder(tmp_path / "posterior")
+    (folder / "posterior_facts.json").write_text("[" * 100_000)
+    with pytest.raises(InputError, match=r"posterior facts .*posterior_facts.json: nested too deeply.*calibrate --out"):
+        PosteriorResult.read(folder)
+    design = tmp_path / "design"
+    design.mkdir()
+    (design / "design_facts.json").write_text("[" * 100_000)
+    (design / "pareto.csv").write_text("member\n1\n")
+    with pytest.raises(InputError, match="design_facts.json: not a design search's facts"):
+        DesignResult.read(design)
+    counts = dict.fromkeys(("evaluations_run", "evaluations_stored", "failed", "front_size"), 1)
+    (design / "design_facts.json").write_text(json.dumps({**counts, "objectives": {}}))
+    (design / "pareto.csv").write_bytes(b'"unclosed\n\x00')
+    with pytest.raises(InputError, match="pareto.csv: not the design search's front"):
+        DesignResult.read(design)

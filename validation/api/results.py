@@ -287,9 +287,15 @@ class DesignResult:
             facts = json.loads(files[0].read_text())
             counts = {k: int(facts[k]) for k in ("evaluations_run", "evaluations_stored", "failed", "front_size")}
             objectives = dict(facts["objectives"])
-        except (ValueError, KeyError, TypeError) as err:
-            raise InputError(f"{files[0]}: not a design search's facts ({err})") from None
-        return cls(out=out, **counts, chosen=facts.get("chosen"), front=pd.read_csv(files[1]), objectives=objectives)
+        except (ValueError, KeyError, TypeError, RecursionError) as err:
+            raise InputError(f"{files[0]}: not a design search's facts ({type(err).__name__}: {err})") from None
+        try:
+            front = pd.read_csv(files[1])
+        except pd.errors.EmptyDataError:  # a search without a feasible design writes an empty front
+            front = pd.DataFrame()
+        except (OSError, ValueError) as err:  # pandas' parser errors and undecodable bytes are ValueErrors
+            raise InputError(f"{files[1]}: not the design search's front ({type(err).__name__}: {err})") from None
+        return cls(out=out, **counts, chosen=facts.get("chosen"), front=front, objectives=objectives)
 
     def to_frame(self) -> pd.DataFrame:
         """The Pareto front, one row per design."""

@@ -284,8 +284,9 @@ def chain_remedy(path) -> str:
 def read_chain(chain_path) -> StoredChain | None:
     """The chain file at ``chain_path`` read back as input: None when there is none; its identity and stored steps;
     an ``InputError`` naming the file and what is wrong for a folder, a truncated or foreign file, or a chain whose
-    parts disagree. A file with no stored step (a first step interrupted, whatever its identity) holds nothing to
-    continue: ``steps`` is 0 and the caller starts afresh."""
+    parts disagree. A file with no stored step (empty, an HDF5 file with nothing in it, or a chain whose first step
+    was interrupted, whatever its identity) holds nothing to continue: ``steps`` is 0 and the caller starts
+    afresh."""
     import h5py
 
     path = Path(chain_path)
@@ -294,10 +295,14 @@ def read_chain(chain_path) -> StoredChain | None:
     where, remedy = f"chain file {path}", chain_remedy(path)
     if path.is_dir():
         raise InputError(f"{where}: is a folder, not a chain file; {remedy}")
+    if path.is_file() and path.stat().st_size == 0:  # created, then interrupted before HDF5 wrote a byte
+        return StoredChain({}, 0)
     try:
         with h5py.File(path, "r") as f:
             group = f.get(CHAIN_GROUP)
             text = f.attrs.get(IDENTITY_ATTR)
+            if group is None and text is None and not len(f) and not len(f.attrs):
+                return StoredChain({}, 0)  # an HDF5 file with nothing in it: interrupted as emcee created it
             if not isinstance(group, h5py.Group):
                 if text is None:
                     raise InputError(
