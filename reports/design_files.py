@@ -63,7 +63,11 @@ def how_to_make(out: Path) -> str:
 
 def _read_one(path: Path, columns: tuple[str, ...]):
     if path.suffix == ".json":  # every object in it a ``JsonFacts``: a key the report reads that it lacks is named
-        return read_json(path, f"the design search's {path.name}", how_to_make(path.parent))
+        try:
+            return read_json(path, "the design search's file", how_to_make(path.parent))
+        except InputError as err:
+            problem = str(err).split(": ", 1)[-1]
+            raise InputError(f"{path}: cannot be read as the design search's {path.name} ({problem})") from None
     try:
         if path.suffix == ".parquet":
             frame = pd.read_parquet(path)

@@ -412,7 +412,7 @@ def test_a_design_facts_file_nested_past_reading_or_lacking_a_key_is_named(tmp_p
 
     path = tmp_path / "design_facts.json"
     path.write_text("[" * 100_000)
-    with pytest.raises(InputError, match=r"design_facts.json: nested too deeply .*run `mrptmd design --config FILE"):
+    with pytest.raises(InputError, match=r"design_facts.json: cannot be read as .*\(nested too deeply .*run `mrptmd"):
         _read_one(path, ())
     path.write_text('{"verdict": {}}')
     facts = _read_one(path, ())
