@@ -399,7 +399,7 @@ def test_a_damaged_seismic_facts_file_is_refused_by_a_design_and_by_the_api(tmp_
     (results / "seismic_facts.json").write_text(text)
     config = tmp_path / "design.toml"
     own = (ROOT / "examples" / "design.toml").read_text()
-    config.write_text(own.replace('f_1_factor = 0.9', 'facts = "results/seismic_facts.json"'))
+    config.write_text(own.replace("f_1_factor = 0.9", 'facts = "results/seismic_facts.json"'))
     assert main(["design", "--config", str(config), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "facts = 'results/seismic_facts.json'" in err and message in err and "internal error" not in err
