@@ -35,6 +35,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from mrptmd.base.errors import InputError
+from mrptmd.base.outputs import claim
 
 LOCK_NAME = ".mrptmd.lock"
 _HELD: dict[str, list] = {}  # folder -> [thread, depth]: the locks this process holds, re-entered by their thread
@@ -111,7 +112,12 @@ def output_lock(folder: str | Path, command: str, notice=_notice) -> Iterator[Pa
     host = socket.gethostname()
     _refuse_other_kind(folder, path)
     for _attempt in range(20):
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:  # never through a link: a planted .mrptmd.lock link would have us truncate its target
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as err:
+            if err.errno == errno.ELOOP:
+                raise InputError(f"{path}: a symbolic link; remove it (mrptmd's lock file is its own)") from None
+            raise
         try:
             _flock(fd, fcntl.LOCK_EX)
         except OSError as err:
@@ -152,6 +158,7 @@ def output_lock(folder: str | Path, command: str, notice=_notice) -> Iterator[Pa
         os.pwrite(fd, (json.dumps(record) + "\n").encode(), 0)
         os.fsync(fd)
         _HELD[key] = [threading.get_ident(), 1]
+        claim(folder, command.split()[0])  # the folder is this command's, or refused naming the one it is
         yield path
     finally:
         _HELD.pop(key, None)

@@ -18,11 +18,11 @@ from mrptmd.base.errors import InputError, check_in_range
 from mrptmd.validation.api.building import Building
 from mrptmd.validation.api.device import Device
 from mrptmd.validation.api.results import SeismicResult
-from mrptmd.validation.api.seismic import MODES, seismic
+from mrptmd.validation.api.seismic import MODES, never_acts, seismic
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, StftController
 from mrptmd.validation.building.records import RECORDS, Record, find_records, load_file, load_record, needs_records
-from mrptmd.validation.parameters import parameter_values
+from mrptmd.validation.parameters import given_once, parameter_values
 from mrptmd.validation.studies.parameter_files import LAW_DEFAULTS, LAW_KEYS, load_settings
 
 NO_TMD_DEVICES = ("paper", "own")
@@ -80,7 +80,7 @@ class SeismicRequest:
             raise InputError(f"--mode {self.mode}: allowed {', '.join(MODES)}")
         self._check_mode_options()
         settings = load_settings(self.params) if self.params else _NO_FILE
-        typed = dict(self.set)
+        typed = given_once(self.set)
         device = {**settings["device"], **typed}  # the command line wins over the file
         parameter_values(device)
         reference_line = _no_tmd_reference(self.no_tmd_device, self.mode, device, typed, self.params)
@@ -173,7 +173,7 @@ class SeismicRequest:
             if folder is None:
                 raise InputError(needs_records(f"seismic --record {self.record}", source))
             say(f"records: {folder} (from {source})")
-            return load_record(self.record, folder)
+            return load_record(self.record, folder, published_only=False)
         path = Path(self.record)
         if not path.exists():
             raise InputError(
@@ -196,6 +196,9 @@ class SeismicRequest:
         if 0 < delay < hop:
             named = delay_from.format(f"{delay:g}")
             raise InputError(f"{named}: shorter than one controller hop ({hop:g} s), it would round to 0")
+        if window + delay >= model_duration:
+            named = f"{window_from.format(f'{window:g}')} with {delay_from.format(f'{delay:g}')}"
+            raise InputError(f"{named}: {never_acts(window + delay, model_duration)}")
         controller = StftController(**{**controller_file, "window_s": window, "delay_s": delay})
         try:  # the band against the record's sampling, before the building is identified
             controller.check_record(motion.dt * time_scale, motion.acceleration_g.size, f"record {motion.name}")

@@ -24,6 +24,7 @@ would be 1.0) and by ``amplitude_factor`` (the shaker's gain, 1 unless calibrate
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -33,6 +34,7 @@ import numpy as np
 from mrptmd.base.errors import DivergedError, InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import mr_torque
+from mrptmd.generated import parameters as generated_parameters
 from mrptmd.validation import parameters
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.identification import DESIGN_CURRENT_A, rigid_device_matrices
@@ -83,6 +85,29 @@ N_X = 2 * N_Q + 1  # q, qd, theta_s
 # The joints' friction reverses over this drift rate [m/s]: well below the storeys' drift rates in the tests (tens of
 # mm/s), and slow enough for the RK4 substeps (F_j/v_j over a floor's mass stays below 1/h up to F_j = 1 N).
 JOINT_SLIP_SPEED = 1e-3
+
+
+# The device parameters the building model does not use: it holds the device's frame rigidly on the roof (the frame's
+# mount, k_a and c_a, is the rig's finite coupling, which `validate` uses), so changing them changes nothing here.
+UNUSED_DEVICE_PARAMETERS = ("k_a", "c_a")
+
+
+def unused_device_changes(device: Mapping[str, float]) -> list[str]:
+    """The device changes a building run would take and not use: each ``name = value unit`` whose value differs
+    from the nominal one among ``UNUSED_DEVICE_PARAMETERS``."""
+    nominal = parameters.parameter_values()
+    rows = {row["name"]: row for row in generated_parameters.PARAMETER_TABLE}
+    return [
+        f"{name} = {float(device[name]):g} {rows[name]['unit']}"
+        for name in UNUSED_DEVICE_PARAMETERS
+        if name in device and float(device[name]) != nominal[name]
+    ]
+
+
+UNUSED_WHY = (
+    "the building model holds the device's frame rigidly on the roof, so the frame's mount (k_a, c_a) changes "
+    "nothing in a building run; it is the rig's finite coupling, which `mrptmd validate` uses"
+)
 
 
 @dataclass(frozen=True)
@@ -193,15 +218,21 @@ def _substeps_cached(p_bytes: bytes, dt: float) -> int:
     omega_max = float(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, k))).max()))
     substeps = max(2, int(np.ceil(omega_max * dt / 1.0)))
     if not np.isfinite(omega_max) or substeps > MAX_SUBSTEPS:
+        nominal = dict(zip(generated_parameters.PARAM_NAMES, generated_parameters.NOMINAL_VALUES, strict=True))
+        device = dict(zip(generated_parameters.PARAM_NAMES, p_building[: len(nominal)], strict=True))
+        changed = [f"{name} = {value:g}" for name, value in device.items() if value != nominal[name]]
+        blame = f"the device's {', '.join(changed)}" if changed else "its storey stiffness or masses"
         raise InputError(
-            f"the stiffest mode of this building ({omega_max / (2 * np.pi):.4g} Hz) needs {substeps} RK4 substeps per "
-            f"record interval of {dt:g} s, more than {MAX_SUBSTEPS}: storey stiffness, masses or device parameters "
-            "are outside a meaningful range for the scale building"
+            f"{blame}: the stiffest mode of this building ({omega_max / (2 * np.pi):.4g} Hz) would need {substeps} RK4 "
+            f"substeps per record interval of {dt:g} s, more than {MAX_SUBSTEPS} (a core that size takes minutes "
+            "to compile and run); the value is outside a meaningful range for the scale building"
         )
     return substeps
 
 
-MAX_SUBSTEPS = 1000  # beyond this a run takes minutes: the inputs, not the integrator, are wrong
+# The studies here need at most 16 substeps; 64 compiles in about a minute. Past it the inputs, not the integrator,
+# are wrong: a pendulum of a microgram, a spring a million times stiffer.
+MAX_SUBSTEPS = 64
 
 
 def _core(
