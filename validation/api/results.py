@@ -507,9 +507,15 @@ class DesignResult:
             facts = json.loads(files[0].read_text())
             counts = {k: int(facts[k]) for k in ("evaluations_run", "evaluations_stored", "failed", "front_size")}
             objectives = dict(facts["objectives"])
-        except (ValueError, KeyError, TypeError) as err:
-            raise InputError(f"{files[0]}: not a design search's facts ({err})") from None
-        return cls(out=out, **counts, chosen=facts.get("chosen"), front=pd.read_csv(files[1]), objectives=objectives)
+        except (ValueError, KeyError, TypeError, RecursionError) as err:
+            raise InputError(f"{files[0]}: not a design search's facts ({type(err).__name__}: {err})") from None
+        try:
+            front = pd.read_csv(files[1])
+        except pd.errors.EmptyDataError:  # a search without a feasible design writes an empty front
+            front = pd.DataFrame()
+        except (OSError, ValueError) as err:  # pandas' parser errors and undecodable bytes are ValueErrors
+            raise InputError(f"{files[1]}: not the design search's front ({type(err).__name__}: {err})") from None
+        return cls(out=out, **counts, chosen=facts.get("chosen"), front=front, objectives=objectives)
 
     def to_frame(self) -> pd.DataFrame:
         """The Pareto front, one row per design.
@@ -672,10 +678,9 @@ class PosteriorResult:
         ('table_highpass', 'emcee', True)
         >>> folder.cleanup()
         """
-        import json
         from pathlib import Path
 
-        from mrptmd.base.errors import InputError
+        from mrptmd.base.errors import InputError, read_json
 
         out = Path(out)
         facts_path = out / "posterior_facts.json"
@@ -686,18 +691,23 @@ class PosteriorResult:
             raise InputError(
                 f"{out}: holds no finished posterior run (posterior_facts.json, its diagnostics and bands)"
             )
-        try:
-            facts = json.loads(facts_path.read_text())
-            model, sampler = str(facts["model"]), str(facts.get("sampler", "emcee"))
-        except (ValueError, KeyError) as err:
-            raise InputError(f"{facts_path}: not a posterior run's facts ({err})") from None
+        remedy = f"run `mrptmd calibrate --out {out}` again to write it"
+        facts = read_json(facts_path, "posterior facts", remedy, {"model": "a string"})
+        tables = {}
+        for path in (out / "posterior_diagnostics.csv", bands_path):
+            try:
+                tables[path.name] = pd.read_csv(path)
+            except (OSError, ValueError) as err:  # pandas' parser errors and undecodable bytes are ValueErrors
+                raise InputError(
+                    f"{path}: not a table calibrate writes ({type(err).__name__}: {err}); {remedy}"
+                ) from None
         return cls(
             out=out,
-            model=model,
-            sampler=sampler,
+            model=str(facts["model"]),
+            sampler=str(facts.get("sampler", "emcee")),
             converged=bool(facts.get("converged", False)),
-            diagnostics=pd.read_csv(out / "posterior_diagnostics.csv"),
-            bands=pd.read_csv(bands_path),
+            diagnostics=tables["posterior_diagnostics.csv"],
+            bands=tables[bands_path.name],
             facts=facts,
         )
 
