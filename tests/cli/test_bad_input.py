@@ -98,7 +98,7 @@ def test_validate_refuses_a_bad_record_before_the_device_study(records_folder, t
 @pytest.mark.parametrize(
     ("arguments", "message"),
     [
-        (["--k-s", "1e15"], "needs 135079 RK4 substeps"),
+        (["--k-s", "1e15"], "would need 135079 RK4 substeps"),
         (["--amplitude", "1e200"], "--amplitude 1e+200: allowed (0, 100]"),
         (["--mode", "locked"], "--mode locked: allowed no_tmd, passive_off"),
         (["--record", "kobe"], "unknown record 'kobe'"),
