@@ -159,7 +159,7 @@ def test_a_failed_validate_leaves_the_previous_output_and_no_stale_seismic_files
     out, failed = quick_validate["out"], quick_validate["failed"]
     assert failed["code"] == 2 and "the sweep diverged at 3 Hz" in failed["err"], failed["err"]
     assert failed["seismic_tables"] == "from an earlier run\n" and "checks.csv" not in failed["results"]
-    assert failed["entries"] == ["results"]  # no staging folder left behind
+    assert failed["entries"] == [".mrptmd-output.json", "results"]  # its owner, and no staging folder left behind
     code, output = quick_validate["complete"].result(timeout=300)
     assert code == 0, output[-2000:]
     assert not (out / "results" / "seismic_tables.csv").exists()  # no records this time: no seismic output
