@@ -13,7 +13,7 @@ import pandas as pd
 from mrptmd.generated import parameters as table
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.identification import IDENTIFIED_FIELDS
-from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
+from mrptmd.validation.building.similitude import SIMILITUDE_FIELDS
 from mrptmd.validation.parameters import allowed_range, field_problem
 from mrptmd.validation.studies.parameter_files import CONTROLLER_ROWS, LAW_DEFAULTS
 

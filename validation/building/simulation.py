@@ -39,6 +39,12 @@ from mrptmd.validation import parameters
 from mrptmd.validation.building.controllers import StftController
 from mrptmd.validation.building.identification import DESIGN_CURRENT_A, rigid_device_matrices
 from mrptmd.validation.building.records import G, Record
+from mrptmd.validation.building.similitude import (  # noqa: F401 (the similitude, as the runs name it)
+    LENGTH_SCALE,
+    SIMILITUDE_FIELDS,
+    TIME_SCALE,
+    Similitude,
+)
 from mrptmd.validation.building.test_chain import IDEAL_CHAIN, TestChain
 from mrptmd.validation.device import hysteresis
 from mrptmd.validation.device.forms import PUBLISHED, DeviceForm
@@ -47,39 +53,6 @@ from mrptmd.validation.numerics.compiled import Buffered, compiled
 
 MODES = ("no_tmd", "passive_off", "passive_on", "semi_active")
 CONSTANT_CURRENT = "constant_current"
-LENGTH_SCALE, TIME_SCALE = 1 / 20, 1 / 4
-# What each similitude factor may be, as a parameter file's [similitude], a study's [building] amplitude_factor and
-# `seismic`'s options state it: the time compression of the scale model (1 keeps the record's time; the paper's 1:4
-# is 0.25) and the two acceleration factors.
-SIMILITUDE_FIELDS = (
-    parameters.field(
-        "time_scale",
-        0.01,
-        10.0,
-        "",
-        "model time per record time",
-        "Section 4.1, the 1:4 time similitude",
-        default=TIME_SCALE,
-    ),
-    parameters.field(
-        "acceleration_scale",
-        0.0,
-        10.0,
-        "",
-        "record acceleration scale",
-        "Section 4.1: length 1:20 over time 1:4 squared",
-        default=LENGTH_SCALE / TIME_SCALE**2,
-    ),
-    parameters.field(
-        "amplitude_factor",
-        0.0,
-        100.0,
-        "",
-        "shaker amplitude factor (the shaker's gain)",
-        "1: the record as scaled",
-        default=1.0,
-    ),
-)
 N_Q = 6
 N_X = 2 * N_Q + 1  # q, qd, theta_s
 # The joints' friction reverses over this drift rate [m/s]: well below the storeys' drift rates in the tests (tens of
@@ -108,23 +81,6 @@ UNUSED_WHY = (
     "the building model holds the device's frame rigidly on the roof, so the frame's mount (k_a, c_a) changes "
     "nothing in a building run; it is the rig's finite coupling, which `mrptmd validate` uses"
 )
-
-
-@dataclass(frozen=True)
-class Similitude:
-    """The scale model's similitude: its time per record time, and the factors on the record's acceleration."""
-
-    time_scale: float = TIME_SCALE
-    acceleration_scale: float = LENGTH_SCALE / TIME_SCALE**2
-    amplitude_factor: float = 1.0
-
-    def scaled(self, record: Record) -> tuple[float, np.ndarray]:
-        """(dt [s], ground acceleration [m/s^2]) on the model's time axis."""
-        for name in ("time_scale", "acceleration_scale", "amplitude_factor"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise InputError(f"{name} = {value!r}: must be finite and > 0")
-        return record.dt * self.time_scale, record.acceleration_g * G * self.acceleration_scale * self.amplitude_factor
 
 
 @dataclass

@@ -93,7 +93,7 @@ from mrptmd.validation.building.records import (
     load_file,
     record_files,
 )
-from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
+from mrptmd.validation.building.similitude import SIMILITUDE_FIELDS
 from mrptmd.validation.building.synthetic_motions import SITES, family
 from mrptmd.validation.design import metrics
 from mrptmd.validation.design.evaluate import Cell, RecordMotion, Setting

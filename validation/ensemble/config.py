@@ -41,7 +41,7 @@ from mrptmd.base.errors import InputError, number, read_input
 from mrptmd.validation.building import simulation, synthetic_motions
 from mrptmd.validation.building.identification import IDENTIFIED_FIELDS
 from mrptmd.validation.building.records import record_files
-from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
+from mrptmd.validation.building.similitude import SIMILITUDE_FIELDS
 from mrptmd.validation.building.synthetic_motions import SITES, SyntheticMotion
 from mrptmd.validation.device.forms import FORMS, DeviceForm
 from mrptmd.validation.parameters import (

@@ -17,7 +17,7 @@ import math
 from pathlib import Path
 
 from mrptmd.generated import parameters as table
-from mrptmd.validation.building.simulation import SIMILITUDE_FIELDS
+from mrptmd.validation.building.similitude import SIMILITUDE_FIELDS
 from mrptmd.validation.parameters import (
     UNKNOWN_KEYS_SHOWN,
     ParameterError,
@@ -68,7 +68,7 @@ def _nominal_tables() -> dict[str, dict]:
     from dataclasses import asdict
 
     from mrptmd.validation.building.controllers import StftController
-    from mrptmd.validation.building.simulation import Similitude
+    from mrptmd.validation.building.similitude import Similitude
 
     return {
         "building": {
