@@ -3,18 +3,15 @@
 ``parameter_vector(overrides)`` is the one way the numeric layer builds ``p``: it starts from the
 nominal values in ``generated/parameters.py``, applies overrides by name and checks every value
 against its unit and allowed range, collecting all problems before raising one ``ParameterError``.
-``value_problem`` (one value against its parameter-table row), ``unknown_key`` (an unknown name with the
-nearest known ones; ``unknown_keys``: a table's, the first ``UNKNOWN_KEYS_SHOWN`` named and the rest counted),
-``is_number`` (a real number and not a boolean: TOML's ``true`` is Python's 1) and ``read_toml`` (a file as a
-TOML document of at most ``MAX_TOML_BYTES``, or an ``InputError`` naming it) are the checks every input file
-(parameter files, study files) uses as well.
+Each row is checked as every config table's fields are (``mrptmd.validation.fields``, whose names this module
+passes on); ``read_toml`` (a file as a TOML document of at most ``MAX_TOML_BYTES``, or an ``InputError`` naming
+it) reads every input file. ``device_problems`` holds the relations that make a device of in-range values
+buildable.
 """
 
 from __future__ import annotations
 
 import codecs
-import difflib
-import math
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -23,12 +20,15 @@ import numpy as np
 
 from mrptmd.base.errors import InputError, MissingInputError, read_input
 from mrptmd.generated import parameters as table
+from mrptmd.validation.fields import (  # the declared-field checks, used by every config table as by this one
+    UNKNOWN_KEYS_SHOWN,
+    allowed,
+    shown,
+    value_problem,
+)
 
 _BY_NAME = {row["name"]: row for row in table.PARAMETER_TABLE}
 _NOMINAL = dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True))
-# A table's unknown keys named one by one up to this many, then counted: a file of 300,000 stray keys is refused
-# in a screenful, not in 57 MB.
-UNKNOWN_KEYS_SHOWN = 20
 # The largest TOML file read (parameter, study and design files are a few kB): a larger one is refused unread.
 MAX_TOML_BYTES = 8 * 1024 * 1024
 
@@ -39,66 +39,6 @@ class ParameterError(InputError):
     def __init__(self, problems: list[str]):
         self.problems = problems
         super().__init__("invalid MR-PTMD parameters:\n  " + "\n  ".join(problems))
-
-
-def field(
-    name: str,
-    lower: float,
-    upper: float,
-    unit: str,
-    description: str,
-    source: str,
-    *,
-    default: float | None = None,
-    lower_open: bool = True,
-    upper_open: bool = False,
-    integer: bool = False,
-) -> dict:
-    """A setting of a config table declared as a parameter-table row (name, unit, range, default, description,
-    source): the one form every table's keys take, checked by :func:`check_table` and listed in the manual's
-    config reference."""
-    return {
-        "name": name,
-        "value": default,
-        "unit": unit,
-        "lower": lower,
-        "upper": upper,
-        "lower_open": lower_open,
-        "upper_open": upper_open,
-        "integer": integer,
-        "description": description,
-        "source": source,
-    }
-
-
-def allowed_range(row: Mapping) -> str:
-    lower, upper = row["lower"], row["upper"]
-    left = "(" if row["lower_open"] or math.isinf(lower) else "["
-    right = ")" if math.isinf(upper) or row.get("upper_open") else "]"
-    kind = "an integer in " if row["integer"] else ""
-    return f"{kind}{left}{lower:g}, {upper:g}{right}"
-
-
-def allowed(row: Mapping) -> str:
-    """'allowed <range> <unit> (<description>)': what a refusal of a value of this row says is allowed."""
-    unit = f" {row['unit']}" if row["unit"] else ""
-    return f"allowed {allowed_range(row)}{unit} ({row['description']})"
-
-
-def is_number(value) -> bool:
-    """A real number (int or float, NumPy's too), and not a boolean: Python's bool is an int, TOML's true is 1."""
-    return not isinstance(value, bool | np.bool_) and isinstance(value, int | float | np.integer | np.floating)
-
-
-def shown(value) -> str:
-    """A value as a file wrote it, for a message: TOML's true and false, not Python's True and False."""
-    if isinstance(value, bool | np.bool_):
-        return "true" if value else "false"
-    if isinstance(value, list):
-        return "[" + ", ".join(shown(v) for v in value) + "]"
-    if isinstance(value, tuple):
-        return "(" + ", ".join(shown(v) for v in value) + ("," if len(value) == 1 else "") + ")"
-    return repr(value)
 
 
 def read_toml(path: str | Path, what: str) -> dict:
@@ -129,68 +69,6 @@ def read_toml(path: str | Path, what: str) -> dict:
         raise InputError(f"{what} {path}: not a TOML file ({err})") from None
 
 
-def value_problem(row: Mapping, value) -> str | None:
-    """Why ``value`` cannot stand for the parameter-table ``row`` ('not a number', 'not finite', 'not a whole
-    number', 'out of range'), or None."""
-    if not is_number(value):
-        return "not a number"
-    if not math.isfinite(value):
-        return "not finite"
-    if row["integer"] and float(value) != round(float(value)):
-        return "not a whole number"
-    below = value <= row["lower"] if row["lower_open"] else value < row["lower"]
-    above = value >= row["upper"] if row.get("upper_open") else value > row["upper"]
-    if below or above:
-        return "out of range"
-    return None
-
-
-def field_problem(where: str, key: str, value, row: Mapping) -> str | None:
-    """'<where> <key> = <value> <unit>: <reason>; allowed ...' for a value its row refuses, else None."""
-    reason = value_problem(row, value)
-    if reason is None:
-        return None
-    unit = f" {row['unit']}" if row["unit"] and reason in ("out of range", "not a whole number") else ""
-    return f"{where} {key} = {shown(value)}{unit}: {reason}; {allowed(row)}"
-
-
-def check_table(where: str, values: Mapping, rows, problems: list[str]) -> dict[str, float]:
-    """The values of a table whose keys are declared rows (:func:`field`, or the parameter table's), each checked
-    against its row; every unknown key and refused value is added to ``problems``, so a file's problems are
-    reported at once."""
-    known = {row["name"]: row for row in rows}
-    checked = {}
-    problems += unknown_keys(where, values, known)
-    for key, value in values.items():
-        if key not in known:
-            continue
-        if problem := field_problem(where, key, value, known[key]):
-            problems.append(problem)
-        else:
-            checked[key] = float(value)
-    return checked
-
-
-def unknown_key(where: str, key: str, known) -> str:
-    """'<where> <key>: unknown key; did you mean ...?' with the nearest known keys (else all of them)."""
-    known = list(known)
-    close = difflib.get_close_matches(key, known, n=3)
-    hint = f"; did you mean {' or '.join(close)}?" if close else f"; known keys: {', '.join(known)}"
-    return f"{where} {key}: unknown key{hint}"
-
-
-def unknown_keys(where: str, keys, known) -> list[str]:
-    """The refusals of the keys of ``keys`` not in ``known``, in their order: :func:`unknown_key`'s line for each
-    of the first ``UNKNOWN_KEYS_SHOWN``, then one line counting the rest ('... and 299,980 more unknown keys')."""
-    known = list(known)
-    members = set(known)
-    unknown = [key for key in keys if key not in members]
-    lines = [unknown_key(where, key, known) for key in unknown[:UNKNOWN_KEYS_SHOWN]]
-    if (rest := len(unknown) - UNKNOWN_KEYS_SHOWN) > 0:
-        lines.append(f"{where} ... and {rest:,} more unknown keys (the first {UNKNOWN_KEYS_SHOWN} are named above)")
-    return lines
-
-
 def _check_one(name: str, value) -> str | None:
     row = _BY_NAME[name]
     reason = value_problem(row, value)
@@ -208,8 +86,8 @@ _CURRENTS_A = np.linspace(*table.CURRENT_RANGE_A, 61)
 
 def device_problems(values: Mapping[str, float]) -> list[str]:
     """What makes a device of in-range values unbuildable: an inner drum that does not sit inside the outer with
-    the coil's room between them, or a damper whose yield torque (Eq. 5) is negative or not finite somewhere in
-    the fitted current range. Each problem names the parameters it is of."""
+    the coil's room between them or is longer than it, or a damper whose yield torque (Eq. 5) is negative or not
+    finite somewhere in the fitted current range. Each problem names the parameters it is of."""
     from mrptmd.generated import mr_torque
 
     problems = []
@@ -218,6 +96,13 @@ def device_problems(values: Mapping[str, float]) -> list[str]:
         problems.append(
             f"r_i = {values['r_i']:g} m, r_o = {values['r_o']:g} m: the inner drum must sit inside the outer with the "
             f"coil's {COIL_GAP_M * 1000:g} mm between them (r_o - r_i = {gap * 1000:.4g} mm)"
+        )
+        return problems
+    if values["w_i"] > values["w_o"]:
+        # The inner drum turns inside the outer one's bore: it cannot be axially longer than the bore it sits in.
+        problems.append(
+            f"w_i = {values['w_i']:g} m, w_o = {values['w_o']:g} m: the inner drum sits inside the outer one and "
+            "cannot be longer than it (w_i <= w_o)"
         )
         return problems
     p = np.array([values[name] for name in table.PARAM_NAMES], dtype=float)

@@ -167,14 +167,20 @@ def test_a_file_setting_is_blamed_on_the_file_key_not_the_option(records_folder,
 FAMILY = '[[families]]\nsite = "firm"\n'
 
 STUDY_CASES = [
-    ("[study]\nrecords = 5\n" + FAMILY, "[study] records = 5: a folder, as a string"),
+    (
+        "[study]\nrecords = 5\n" + FAMILY,
+        ("[study] records = 5: not a non-empty string; allowed a non-empty string (a folder of record files"),
+    ),
     ('[families]\nsite = "firm"\n', "[families] is a table; write [[families]] (an array of tables)"),
     ("families = 5\n", "families = 5: must be an array of tables"),
     ('[building]\nzeta_1 = "a"\n' + FAMILY, "[building] zeta_1 = 'a': not a number; allowed (0, 0.99]"),
     ("[building]\nf_1_hz = 1e6\n" + FAMILY, "[building] f_1_hz = 1000000.0 Hz: out of range; allowed (0, 50] Hz"),
     ("[building]\namplitude_factor = true\n" + FAMILY, "amplitude_factor = true: not a number"),
-    ('[[variants]]\nname = "x"\ndevice = 5\n' + FAMILY, "[[variants]] #1 device = 5: must be a table"),
-    ('[[variants]]\nname = "x"\nform = [1, 2]\n' + FAMILY, "[[variants]] #1 form = [1, 2]: must be a table"),
+    ('[[variants]]\nname = "x"\ndevice = 5\n' + FAMILY, "[[variants]] #1 device = 5: not a table; allowed a table"),
+    (
+        '[[variants]]\nname = "x"\nform = [1, 2]\n' + FAMILY,
+        "[[variants]] #1 form = [1, 2]: not a table; allowed a table",
+    ),
     (
         '[[variants]]\nform = { name = "torque_scale", foo = 1 }\n' + FAMILY,
         "[[variants]] #1 form: foo: unknown key; known keys: name, kappa",
@@ -184,11 +190,14 @@ STUDY_CASES = [
     ("study = 5\n" + FAMILY, "study = 5: must be a table"),
     ("building = 5\n" + FAMILY, "building = 5: must be a table"),
     ("variants = 5\n" + FAMILY, "variants = 5: must be an array of tables"),
-    (FAMILY + "count = true\nseed = true\n", "count = true: an integer in 1-10000"),
-    (FAMILY + "seed = true\n", "seed = true: an integer in 0-"),
-    ('[study]\ncontrollers = "stft"\n' + FAMILY, "controllers = 'stft': a non-empty list of controller names"),
-    ("[study]\ncontrollers = [5]\n" + FAMILY, "controllers: 5 is not a name"),
-    ("[study]\nscales = [true]\n" + FAMILY, "scales = [true]: a non-empty list of numbers"),
+    (FAMILY + "count = true\nseed = true\n", "count = true: not a number; allowed an integer in [1, 10000]"),
+    (FAMILY + "seed = true\n", "seed = true: not a number; allowed an integer in [0, 9223372036854775807]"),
+    (
+        '[study]\ncontrollers = "stft"\n' + FAMILY,
+        "controllers = 'stft': not a non-empty list; allowed a non-empty list of strings (the controllers run",
+    ),
+    ("[study]\ncontrollers = [5]\n" + FAMILY, "controllers = [5]: 5 not a string"),
+    ("[study]\nscales = [true]\n" + FAMILY, "scales = [true]: true not a number; allowed a non-empty list of numbers"),
 ]
 
 

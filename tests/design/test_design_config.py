@@ -90,13 +90,13 @@ HOSTILE = [
         "tolerance 1 (the hypervolume's growth is never more than all of it)",
         _text("tolerance = 1\n"),
         None,
-        ["[design] tolerance = 1:", "a share in (0, 1)"],
+        ["[design] tolerance = 1:", "allowed (0, 1)", "never more than all of it"],
     ),
     (
         "an equivalence margin of nothing (no difference could ever be shown too small to matter)",
         _text("equivalence_margin = 0\n"),
         None,
-        ["[design] equivalence_margin = 0:", "percentage points of a reduction in (0, 100]"],
+        ["[design] equivalence_margin = 0:", "allowed (0, 100] (percentage points of a reduction"],
     ),
     (
         "patience past the generations",
@@ -138,7 +138,7 @@ HOSTILE = [
         "detuning ratio twice",
         _text(base=DESIGN.replace("detuning = [1.0]", "detuning = [1.0, 1.0]")),
         None,
-        ["[design] detuning = [1.0, 1.0]:", "a ratio given twice"],
+        ["[design] detuning = [1.0, 1.0]:", "1.0 given twice"],
     ),
     (
         "detuning past the first modes allowed",
@@ -156,7 +156,7 @@ HOSTILE = [
         "seeds past the most a file may run",
         _text(base=DESIGN.replace("seed = 1", f"seeds = {list(range(5000))}")),
         None,
-        ["[design] seeds: 5000 seeds", "allowed 1-100"],
+        ["(5,000 entries): 5,000 entries, more than 100", "at most 100"],
     ),
     # [levels]
     ("level name empty", _text(extra='[levels]\n"" = 1.0\n'), None, ["[levels] '' = 1.0:", "a name without '/'"]),
@@ -279,7 +279,7 @@ HOSTILE = [
         ["[[motions]] #2 seed = 100: its held-out seeds 100-100 meet #1's design seeds 100-100", "seeds apart"],
     ),
     ("motions of a text count", _text(motions=MOTIONS.replace("design = 1", 'design = "8"')), None, ["design = '8':"]),
-    ("site a list", _text(motions=MOTIONS.replace('"firm"', '["firm"]')), None, ["site = ['firm']:", "soft, firm"]),
+    ("site a list", _text(motions=MOTIONS.replace('"firm"', '["firm"]')), None, ["site = ['firm']:", "'soft', 'firm'"]),
     (
         "records folder with one damaged file",
         _text(extra=RECORDS),
@@ -290,7 +290,7 @@ HOSTILE = [
         "records set unknown beside a folder",
         _text(extra=RECORDS + 'set = "train"\n'),
         _records(("good.txt", 0.3)),
-        ["[records] set = 'train':", "'design' or 'held_out'"],
+        ["[records] set = 'train':", "one of 'design', 'held_out'"],
     ),
     # [variables]: a drum searched over one point
     (
@@ -304,7 +304,7 @@ HOSTILE = [
         "objectives not text",
         _text(base=DESIGN.replace('["p50:rms_disp_top", "p90:peak_drift"]', '[1, ["p50:rms_disp_top"]]')),
         None,
-        ["[design] objectives: 1:", "'statistic:quantity'"],
+        ["[design] objectives = [1, ['p50:rms_disp_top']]: 1 not a string", "such as 'p50:rms_disp_top'"],
     ),
 ]
 

@@ -64,7 +64,14 @@ def test_config_problems_are_reported_together(tmp_path):
     with pytest.raises(StudyConfigError) as caught:
         load_study(path)
     text = str(caught.value)
-    for piece in ("scales: 0.0", "'stf'", "passive:7", "chunk: unknown key; did you mean chunk_size", "swamp", "k_t"):
+    for piece in (
+        "scales = [0.0, 1.0]: 0.0 out of range",
+        "'stf'",
+        "passive:7",
+        "chunk: unknown key; did you mean chunk_size",
+        "swamp",
+        "k_t",
+    ):
         assert piece in text
 
 

@@ -1,5 +1,6 @@
 """Parameter table and bad-input errors that name the parameter, its unit and the allowed range."""
 
+import json
 import math
 
 import numpy as np
@@ -65,35 +66,121 @@ def test_current_outside_the_fitted_range_is_refused():
             check_current(bad)
 
 
-def test_the_config_references_refusals_are_the_checkers_own_words(tmp_path):
-    """Each "a value refused" of the manual's config reference, put in a real file, is refused with those words: by
-    a parameter file's check for [device], [building] and [similitude], by a study's for the identified building."""
-    from mrptmd.validation.api.reference import config_reference
+def _toml(value) -> str:
+    """A value as a TOML file writes it (the reference's refused values are numbers, words, flags and lists)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    return repr(value)
+
+
+STUDY_REST = '[[families]]\nsite = "firm"\n'
+DESIGN_REST = (
+    '[design]\ncontrollers = ["passive"]\npopulation = 2\ngenerations = 1\nfragility_scales = [1.0]\n'
+    'detuning = [1.0]\n[baseline]\nsearch = false\n[building]\n[[motions]]\nsite = "firm"\ndesign = 1\n'
+    "held_out = 1\nseed = 100\n"
+)
+
+
+def _family(key: str, value: str) -> str:
+    site = "" if key == "site" else 'site = "firm"\n'
+    return f"[[families]]\n{site}{key} = {value}\n"
+
+
+def _reference_files():
+    """For each table of the config reference: the loader, its error, and the file holding ``key = value`` there."""
+    from mrptmd.validation.design.config import DesignConfigError, load_design
     from mrptmd.validation.ensemble.config import StudyConfigError, load_study
     from mrptmd.validation.studies.parameter_files import load_settings
 
+    def section(name, rest=""):
+        return lambda key, value: f"[{name}]\n{key} = {value}\n{rest}"
+
+    parameter = (load_settings, ParameterError)
+    study, designs = (load_study, StudyConfigError), (load_design, DesignConfigError)
+    return {
+        "`[device]`": (*parameter, section("device")),
+        "`[building]`": (*parameter, section("building")),
+        "`[similitude]`": (*parameter, section("similitude")),
+        "`[building]` of a study or a design": (*study, section("building", STUDY_REST)),
+        "`[study]`": (*study, section("study", STUDY_REST)),
+        "`[[families]]` of a study": (*study, _family),
+        "`[[variants]]` of a study": (*study, lambda key, value: f"{STUDY_REST}[[variants]]\n{key} = {value}\n"),
+        "`[design]`": (*designs, None),
+        "`[baseline]` of a design": (*designs, None),
+        "`[[motions]]` of a design": (*designs, None),
+        "`[records]` of a design": (*designs, None),
+        "`[levels]` of a design": (*designs, None),
+        "`[[scenarios]]` of a design": (*designs, None),
+    }
+
+
+def _design_file(table: str, key: str, value: str) -> str:
+    """The small design file with ``key = value`` in ``table`` (a design's every table but [design] is replaced)."""
+    lines = {
+        "design": [
+            'controllers = ["passive"]',
+            "population = 2",
+            "generations = 1",
+            "fragility_scales = [1.0]",
+            "detuning = [1.0]",
+        ],
+        "baseline": ["search = false"],
+        "motions": ['site = "firm"', "design = 1", "held_out = 1", "seed = 100"],
+    }
+    body = {name: {line.split(" = ")[0]: line for line in given} for name, given in lines.items()}
+    text = ""
+    for name in ("design", "baseline", "motions"):
+        entries = dict(body[name])
+        if name == table:
+            entries[key] = f"{key} = {value}"
+            if key == "search":
+                entries = {key: entries[key]}
+        header = "[[motions]]" if name == "motions" else f"[{name}]"
+        text += header + "\n" + "\n".join(entries.values()) + "\n"
+    text += "[building]\n"
+    if table == "records":
+        text += f"[records]\n{key} = {value}\n"
+    elif table == "levels":
+        text += f"[levels]\nservice = {{ {key} = {value} }}\n" if key != "factor" else f"[levels]\nservice = {value}\n"
+    elif table == "scenarios":
+        name = "" if key == "name" else 'name = "x"\n'
+        text += f"[[scenarios]]\n{name}{key} = {value}\n"
+    return text
+
+
+def test_the_config_references_refusals_are_the_checkers_own_words(tmp_path):
+    """Each "a value refused" of the manual's config reference, put in a real file of its table, is refused with
+    those words by that file's loader: parameter files, studies and designs, every declared table."""
+    from mrptmd.validation.api.reference import config_reference, refused_value
+
     tables = {reference.name: reference for reference in config_reference()}
-    files = {
-        "`[device]`": ("device", load_settings, ParameterError, ""),
-        "`[building]`": ("building", load_settings, ParameterError, ""),
-        "`[similitude]`": ("similitude", load_settings, ParameterError, ""),
-        "`[building]` of a study or a design": (
-            "building",
-            load_study,
-            StudyConfigError,
-            '[[families]]\nsite = "firm"\n',
-        ),
+    files = _reference_files()
+    # [controller] is checked by the controller's own code (its keys depend on each other), not by declared fields.
+    assert set(files) == {name for name, table in tables.items() if table.rows}, "a declared table without a file"
+    declared = {
+        "`[design]`": "design",
+        "`[baseline]` of a design": "baseline",
+        "`[[motions]]` of a design": "motions",
+        "`[records]` of a design": "records",
+        "`[levels]` of a design": "levels",
+        "`[[scenarios]]` of a design": "scenarios",
     }
     checked = 0
-    for name, (section, load, error, rest) in files.items():
+    for name, (load, error, write) in files.items():
+        rows = {row["name"]: row for row in tables[name].rows}
         for _, row in tables[name].keys.iterrows():
             words = row["a value refused"].strip("`")
             key = row["key"].strip("`")
-            value = words.split(f" {key} = ", 1)[1].split(":")[0].split(" ")[0]
-            path = tmp_path / f"{section}_{key}.toml"
-            path.write_text(f"[{section}]\n{key} = {value}\n{rest}")
+            value = _toml(refused_value(rows[key]))
+            text = _design_file(declared[name], key, value) if write is None else write(key, value)
+            path = tmp_path / f"{checked}.toml"
+            path.write_text(text)
             with pytest.raises(error) as refused:
                 load(path)
             assert words.replace("F: ", f"{path}: ", 1) in refused.value.problems, (words, refused.value.problems)
             checked += 1
-    assert checked >= len(generated.PARAMETER_TABLE) + 3
+    assert checked >= len(generated.PARAMETER_TABLE) + 40

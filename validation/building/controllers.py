@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mrptmd.base.errors import InputError, number
-from mrptmd.validation.parameters import is_number, shown
+from mrptmd.validation.fields import is_number, shown
 from mrptmd.validation.published import eq24
 
 AMPLITUDE_ESTIMATES = ("dominant_bin", "band_energy")

@@ -16,7 +16,8 @@ import scipy.linalg
 from mrptmd.base.errors import InputError
 from mrptmd.generated import building as generated_building
 from mrptmd.generated import parameters as table
-from mrptmd.validation.parameters import field, parameter_vector
+from mrptmd.validation.fields import field
+from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.published import eq24
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrptmd.base.errors import InputError
-from mrptmd.validation import parameters
+from mrptmd.validation import fields
 from mrptmd.validation.building.records import G, Record
 
 LENGTH_SCALE, TIME_SCALE = 1 / 20, 1 / 4
@@ -17,7 +17,7 @@ LENGTH_SCALE, TIME_SCALE = 1 / 20, 1 / 4
 # `seismic`'s options state it: the time compression of the scale model (1 keeps the record's time; the paper's 1:4
 # is 0.25) and the two acceleration factors.
 SIMILITUDE_FIELDS = (
-    parameters.field(
+    fields.field(
         "time_scale",
         0.01,
         10.0,
@@ -26,7 +26,7 @@ SIMILITUDE_FIELDS = (
         "Section 4.1, the 1:4 time similitude",
         default=TIME_SCALE,
     ),
-    parameters.field(
+    fields.field(
         "acceleration_scale",
         0.0,
         10.0,
@@ -35,7 +35,7 @@ SIMILITUDE_FIELDS = (
         "Section 4.1: length 1:20 over time 1:4 squared",
         default=LENGTH_SCALE / TIME_SCALE**2,
     ),
-    parameters.field(
+    fields.field(
         "amplitude_factor",
         0.0,
         100.0,

@@ -37,7 +37,7 @@ from mrptmd.validation.building.records import (
     Record,
     load_file,
 )
-from mrptmd.validation.parameters import is_number
+from mrptmd.validation.fields import is_number
 
 
 @dataclass(frozen=True)

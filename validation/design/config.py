@@ -98,8 +98,21 @@ from mrptmd.validation.building.synthetic_motions import SITES, family
 from mrptmd.validation.design import metrics
 from mrptmd.validation.design.evaluate import Cell, RecordMotion, Setting
 from mrptmd.validation.design.gears import MODULES_MM, PROFILE_SHIFT_MAX, refusal
+from mrptmd.validation.design.schema import (
+    BASELINE_FIELDS,
+    BUILDING_KEYS,
+    DESIGN_FIELDS,
+    LEVEL_FIELDS,
+    MAX_GENERATIONS,
+    MOTION_FIELDS,
+    RECORDS_FIELDS,
+    SCALED_KEYS,
+    SCENARIO_FIELDS,
+    SCENARIO_KEYS,
+    SITE_OVERRIDES,
+    STOPPING_KEYS,
+)
 from mrptmd.validation.design.space import (
-    CONTROLLERS,
     DEFAULT_PLANETS,
     GEAR_LIMITS,
     SEMI_ACTIVE,
@@ -107,15 +120,8 @@ from mrptmd.validation.design.space import (
     Space,
     allowed_gears,
 )
-from mrptmd.validation.parameters import (
-    COIL_GAP_M,
-    check_table,
-    field_problem,
-    is_number,
-    read_toml,
-    shown,
-    unknown_keys,
-)
+from mrptmd.validation.fields import allowed, check_table, field_problem, is_number, shown, unknown_keys
+from mrptmd.validation.parameters import COIL_GAP_M, read_toml
 
 TABLES = (
     "design",
@@ -129,57 +135,12 @@ TABLES = (
     "scenarios",
     "baseline",
 )
-DESIGN_KEYS = (
-    "controllers",
-    "objectives",
-    "population",
-    "generations",
-    "seed",
-    "seeds",
-    "choose",
-    "fragility_scales",
-    "drift_threshold",
-    "level_aggregate",
-    "scenario_aggregate",
-    "tolerance",
-    "patience",
-    "min_generations",
-    "detuning",
-    "equivalence_margin",
-)
-SCENARIO_KEYS = ("name", "f_1_factor", "zeta_factor", "f_1_hz", "zeta_1", "first_storey_ratio", "facts")
-BASELINE_KEYS = ("search", "population", "generations")
-# required = false: a folder that is not there (the paper's records on a machine without them) is left out.
-RECORDS_KEYS = ("folder", "set", "required")
-BUILDING_KEYS = ("f_1_hz", "zeta_1", "first_storey_ratio", "k", "c", "m_f", "h_f", "amplitude_factor")
-MOTION_KEYS = ("site", "design", "held_out", "seed", "scale", "site_frequency_hz", "site_damping")
-# A family may shift its site's soil (Kanai-Tajimi) frequency and damping: held-out motions of other site parameters.
-SITE_OVERRIDES = {"site_frequency_hz": (0.05, 20.0, "Hz"), "site_damping": (0.0, 2.0, "")}
-DEFAULTS = {
-    "controllers": ["amplitude_aware"],
-    "objectives": ["p50:rms_disp_top", "p90:peak_drift"],
-    "population": 24,
-    "generations": 12,
-    "seed": 1,
-    "choose": "knee",
-    "fragility_scales": [0.5, 1.0, 1.5, 2.0, 3.0],
-    "drift_threshold": 0.004,
-    "level_aggregate": "weighted",
-    "scenario_aggregate": "median",
-    "tolerance": 0.002,
-    "patience": 5,
-    "min_generations": 8,
-    "detuning": [0.8, 0.9, 1.0, 1.1, 1.2],
-    "equivalence_margin": 2.0,
-}
-BASELINE_DEFAULTS = {"search": True, "population": 16, "generations": 30}
-DEFAULT_LEVELS = {"design": 1.0}
 NOMINAL = "nominal"
-MAX_POPULATION, MAX_GENERATIONS, MAX_MOTIONS, MAX_SEEDS = 1000, 1000, 2000, 100
+DEFAULT_LEVELS = {"design": 1.0}
 # A building identified from its first mode, as [building] and a scenario give it (declared with the building); its
 # first mode's range holds for every building a design meets (a scenario's, a detuned one's).
 IDENTIFIED = {row["name"]: row for row in IDENTIFIED_FIELDS}
-STOPPING_KEYS = ("tolerance", "patience", "min_generations")
+FACTS_FIELD = next(row for row in SCENARIO_FIELDS if row["name"] == "facts")
 
 
 class DesignConfigError(InputError):
@@ -301,89 +262,14 @@ def _number_in(value, low, high, closed_low=False) -> bool:
 
 
 def _design_table(path, data, problems) -> dict:
-    problems += unknown_keys(f"{path}: [design]", data, DESIGN_KEYS)
-    out = {**DEFAULTS, **{k: v for k, v in data.items() if k in DESIGN_KEYS}}
-    controllers = out["controllers"]
-    if not (isinstance(controllers, list) and controllers and all(c in CONTROLLERS for c in controllers)):
-        problems.append(
-            f"{path}: [design] controllers = {shown(controllers)}: a non-empty list of {', '.join(CONTROLLERS)}"
-        )
-        out["controllers"] = DEFAULTS["controllers"]
-    elif len(set(controllers)) != len(controllers):
-        problems.append(f"{path}: [design] controllers = {shown(controllers)}: a controller given twice")
-    objectives = out["objectives"]
-    if not (isinstance(objectives, list) and len(objectives) >= 1):
-        problems.append(
-            f"{path}: [design] objectives = {shown(objectives)}: a non-empty list such as ['p50:rms_disp_top']"
-        )
-        objectives = out["objectives"] = DEFAULTS["objectives"]
-    for spec in objectives:
-        try:
-            metrics.parse(spec)
-        except InputError as err:
-            problems.append(f"{path}: [design] objectives: {err}")
-    if len(set(map(str, objectives))) != len(objectives):
-        problems.append(f"{path}: [design] objectives = {shown(objectives)}: an objective given twice")
-    for key, high in (("population", MAX_POPULATION), ("generations", MAX_GENERATIONS)):
-        if not _integer(out[key], 2 if key == "population" else 1, high):
-            low = 2 if key == "population" else 1
-            problems.append(f"{path}: [design] {key} = {shown(out[key])}: an integer in {low}-{high}")
+    where = f"{path}: [design]"
+    out = check_table(where, data, DESIGN_FIELDS, problems, defaults=True)
     if "seed" in data and "seeds" in data:
-        problems.append(f"{path}: [design] seed and seeds: give one (seeds = [1, 2, 3] runs one search per seed)")
-    seeds = out.get("seeds", [out["seed"]])
-    if "seeds" not in out and not _integer(out["seed"], 0, 2**32 - 1):
-        problems.append(f"{path}: [design] seed = {shown(out['seed'])}: an integer in 0-{2**32 - 1}")
-        seeds = [DEFAULTS["seed"]]
-    elif not (isinstance(seeds, list) and seeds and all(_integer(v, 0, 2**32 - 1) for v in seeds)):
-        problems.append(f"{path}: [design] seeds = {shown(seeds)}: a non-empty list of integers in 0-{2**32 - 1}")
-        seeds = [DEFAULTS["seed"]]
-    elif len(seeds) > MAX_SEEDS:
-        problems.append(f"{path}: [design] seeds: {len(seeds)} seeds, one search each; allowed 1-{MAX_SEEDS} seeds")
-        seeds = [DEFAULTS["seed"]]
-    elif len(set(seeds)) != len(seeds):
-        problems.append(f"{path}: [design] seeds = {shown(seeds)}: a seed given twice")
-    out["seeds"] = seeds
-    for key, rules in (("level_aggregate", metrics.LEVEL_RULES), ("scenario_aggregate", metrics.SCENARIO_RULES)):
-        if out[key] not in rules:
-            problems.append(f"{path}: [design] {key} = {shown(out[key])}: one of {', '.join(map(repr, rules))}")
-    if not (_number_in(out["tolerance"], 0.0, 1.0) and out["tolerance"] < 1):
-        # The hypervolume never shrinks, so its growth is at most all of it: a tolerance of 1 holds at once.
-        problems.append(
-            f"{path}: [design] tolerance = {shown(out['tolerance'])}: a share in (0, 1) of the hypervolume (its "
-            "growth is never more than all of it, so 1 would stop every search at its first chance)"
-        )
-    for key, low in (("patience", 1), ("min_generations", 1)):
-        if not _integer(out[key], low, MAX_GENERATIONS):
-            problems.append(f"{path}: [design] {key} = {shown(out[key])}: an integer in {low}-{MAX_GENERATIONS}")
-    detuning = out["detuning"]
-    if not (isinstance(detuning, list) and detuning and all(_number_in(r, 0.2, 5.0) for r in detuning)):
-        problems.append(
-            f"{path}: [design] detuning = {shown(detuning)}: a non-empty list of f_1 ratios in (0.2, 5] "
-            "(the building's first mode over the nominal one's)"
-        )
-        out["detuning"] = DEFAULTS["detuning"]
-    elif len(set(detuning)) != len(detuning):
-        problems.append(f"{path}: [design] detuning = {shown(detuning)}: a ratio given twice")
-    choose = out["choose"]
+        problems.append(f"{where} seed and seeds: give one (seeds = [1, 2, 3] runs one search per seed)")
+    out["seeds"] = out.get("seeds", [out["seed"]])
+    choose, objectives = out["choose"], out["objectives"]
     if choose != "knee" and choose not in objectives:
-        problems.append(
-            f"{path}: [design] choose = {shown(choose)}: 'knee' or one of the objectives {shown(objectives)}"
-        )
-    scales = out["fragility_scales"]
-    if not (isinstance(scales, list) and scales and all(_number_in(s, 0.0, 20.0) for s in scales)):
-        problems.append(f"{path}: [design] fragility_scales = {shown(scales)}: a non-empty list of numbers in (0, 20]")
-        out["fragility_scales"] = DEFAULTS["fragility_scales"]
-    elif len(set(scales)) != len(scales):
-        problems.append(f"{path}: [design] fragility_scales = {shown(scales)}: a scale given twice")
-    if not _number_in(out["drift_threshold"], 0.0, 0.5):
-        problems.append(
-            f"{path}: [design] drift_threshold = {shown(out['drift_threshold'])}: a drift ratio in (0, 0.5]"
-        )
-    if not _number_in(out["equivalence_margin"], 0.0, 100.0):
-        problems.append(
-            f"{path}: [design] equivalence_margin = {shown(out['equivalence_margin'])}: percentage points of a "
-            "reduction in (0, 100]"
-        )
+        problems.append(f"{where} choose = {shown(choose)}: 'knee' or one of the objectives {shown(objectives)}")
     return out
 
 
@@ -488,20 +374,15 @@ def _levels(path, data, rule, problems) -> tuple[Level, ...]:
         if not name or "/" in name:  # a cell is known as level/scenario
             problems.append(f"{path}: [levels] {name!r} = {shown(value)}: a name without '/', such as service")
             continue
+        where = f"{path}: [levels] {name}"
         entry = value if isinstance(value, dict) else {"factor": value}
-        if isinstance(value, dict):
-            problems += unknown_keys(f"{path}: [levels] {name}", value, ("factor", "weight"))
-        factor, weight = entry.get("factor"), entry.get("weight", 1.0)
-        if not _number_in(factor, 0.0, 20.0):
-            problems.append(
-                f"{path}: [levels] {name} = {shown(value)}: a factor in (0, 20] on every motion's scale, or "
-                "{ factor = F, weight = W }"
-            )
+        before = len(problems)
+        checked = check_table(where, entry, LEVEL_FIELDS, problems, defaults=True)
+        if "factor" not in entry:
+            problems.append(f"{where} factor: missing; a level is a factor, or {{ factor = F, weight = W }}")
+        if len(problems) > before:
             continue
-        if not _number_in(weight, 0.0, 1e6):
-            problems.append(f"{path}: [levels] {name} weight = {shown(weight)}: a hazard weight in (0, 1e6]")
-            continue
-        out.append(Level(str(name), float(factor), float(weight)))
+        out.append(Level(str(name), checked["factor"], checked["weight"]))
     factors = [lv.factor for lv in out]
     if len(set(factors)) != len(factors):
         problems.append(f"{path}: [levels] {shown(data)}: two levels of the same factor")
@@ -520,8 +401,8 @@ def _levels(path, data, rule, problems) -> tuple[Level, ...]:
 
 def _calibrated_facts(path, where, facts, problems) -> dict | None:
     """The calibrated building of a validate run's seismic facts (f_1_hz, zeta_1, first_storey_ratio)."""
-    if not (isinstance(facts, str) and facts):
-        problems.append(f"{where} facts = {shown(facts)}: a file, as a string (relative to the design file)")
+    if problem := field_problem(where, "facts", facts, FACTS_FIELD):
+        problems.append(problem)
         return None
     file = (path.parent / facts).resolve()
     where = f"{where} facts = {facts!r}"
@@ -582,8 +463,11 @@ def _scenarios(path, data, nominal: Setting | None, building: dict, problems) ->
             continue
         problems += unknown_keys(where, entry, SCENARIO_KEYS)
         name = entry.get("name")
-        if not (isinstance(name, str) and name and "/" not in name):
-            problems.append(f"{where} name = {shown(name)}: a name (a string without '/')")
+        if name is None:
+            problems.append(f"{where} name: missing; {allowed(SCENARIO_FIELDS[0])}")
+            continue
+        if problem := field_problem(where, "name", name, SCENARIO_FIELDS[0]):
+            problems.append(problem)
             continue
         if name in {s.name for s in out}:
             problems.append(f"{where} name = {name!r}: given twice ({NOMINAL!r} is the [building] itself)")
@@ -600,13 +484,11 @@ def _scenarios(path, data, nominal: Setting | None, building: dict, problems) ->
             problems.append(f"{where}: give f_1_factor and/or zeta_factor, or f_1_hz (and zeta_1), or facts")
             continue
         if scaled:
-            ratio, zeta = entry.get("f_1_factor", 1.0), entry.get("zeta_factor", 1.0)
-            if not (_number_in(ratio, 0.2, 5.0) and _number_in(zeta, 0.0, 100.0)):
-                problems.append(
-                    f"{where}: f_1_factor = {shown(ratio)}, zeta_factor = {shown(zeta)}: f_1_factor in (0.2, 5], "
-                    "zeta_factor in (0, 100]"
-                )
+            before = len(problems)
+            factors = check_table(where, {k: entry[k] for k in SCALED_KEYS if k in entry}, SCENARIO_FIELDS, problems)
+            if len(problems) > before:
                 continue
+            ratio, zeta = factors.get("f_1_factor", 1.0), factors.get("zeta_factor", 1.0)
             high = IDENTIFIED["zeta_1"]["upper"]
             if zeta_1 * zeta > high:  # the damping ratios scale with the dampers: [building] would refuse this one
                 problems.append(
@@ -659,15 +541,7 @@ def _scenarios(path, data, nominal: Setting | None, building: dict, problems) ->
 
 
 def _baseline(path, data, problems) -> Baseline:
-    problems += unknown_keys(f"{path}: [baseline]", data, BASELINE_KEYS)
-    out = {**BASELINE_DEFAULTS, **{k: v for k, v in data.items() if k in BASELINE_KEYS}}
-    if not isinstance(out["search"], bool):
-        problems.append(f"{path}: [baseline] search = {shown(out['search'])}: true or false")
-        out["search"] = True
-    for key, low, high in (("population", 2, MAX_POPULATION), ("generations", 1, MAX_GENERATIONS)):
-        if not _integer(out[key], low, high):
-            problems.append(f"{path}: [baseline] {key} = {shown(out[key])}: an integer in {low}-{high}")
-            out[key] = BASELINE_DEFAULTS[key]
+    out = check_table(f"{path}: [baseline]", data, BASELINE_FIELDS, problems, defaults=True)
     unused = [key for key in ("population", "generations") if key in data]
     if out["search"] is False and unused:
         problems.append(
@@ -691,38 +565,23 @@ def _families(path, data, problems) -> tuple[MotionFamily, ...]:
             problems.append(f"{where} = {shown(entry)}: must be a table")
             continue
         before = len(problems)
-        problems += unknown_keys(where, entry, MOTION_KEYS)
-        site = entry.get("site")
-        if site is None:
+        checked = check_table(where, entry, MOTION_FIELDS, problems, defaults=True)
+        site = checked.get("site")
+        if "site" not in entry:
             problems.append(f"{where} site: missing; one of {', '.join(SITES)}")
-        elif not (isinstance(site, str) and site in SITES):
-            problems.append(f"{where} site = {shown(site)}: one of {', '.join(SITES)}")
-            site = None
-        design, held_out = entry.get("design", 8), entry.get("held_out", 16)
-        for key, value in (("design", design), ("held_out", held_out)):
-            if not _integer(value, 0, MAX_MOTIONS):
-                problems.append(f"{where} {key} = {shown(value)}: a number of motions in 0-{MAX_MOTIONS}")
-        seed = entry.get("seed", 0)
-        if not _integer(seed, 0, 2**62):
-            problems.append(f"{where} seed = {shown(seed)}: an integer in 0-{2**62}")
-        scale = entry.get("scale", 1.0)
-        if not _number_in(scale, 0.0, 20.0):
-            problems.append(f"{where} scale = {shown(scale)}: a number in (0, 20] (multiplies the site's PGA)")
         overrides = []
-        for key, (low, high, unit) in SITE_OVERRIDES.items():
-            if key not in entry:
+        for key in SITE_OVERRIDES:
+            if key not in checked:
                 continue
-            if not _number_in(entry[key], low, high):
-                problems.append(f"{where} {key} = {shown(entry[key])}: allowed ({low:g}, {high:g}] {unit}".rstrip())
-            elif site is not None and float(entry[key]) == getattr(SITES[site], key):
+            if site is not None and checked[key] == getattr(SITES[site], key):
                 # The site's own motions under another name: its design seeds could be another family's held-out.
                 problems.append(
                     f"{where} {key} = {shown(entry[key])}: the {site} site's own; leave it out, or give another value"
                 )
             else:
-                overrides.append((key, float(entry[key])))
+                overrides.append((key, checked[key]))
         family_of = MotionFamily(
-            str(site), design, held_out, seed, float(scale) if is_number(scale) else 1.0, tuple(overrides)
+            str(site), checked["design"], checked["held_out"], checked["seed"], checked["scale"], tuple(overrides)
         )
         if len(problems) > before:  # a family with a problem is left out of what is checked across the file
             continue
@@ -753,21 +612,14 @@ def _families(path, data, problems) -> tuple[MotionFamily, ...]:
 
 def _records(path, data, problems) -> tuple[Path | None, str]:
     """The records folder (None without one) and the set its files join."""
-    problems += unknown_keys(f"{path}: [records]", data, RECORDS_KEYS)
-    required = data.get("required", True)
-    if not isinstance(required, bool):
-        problems.append(f"{path}: [records] required = {shown(required)}: true or false")
-        required = True
-    role = data.get("set", "held_out")
-    if role not in ("design", "held_out"):
-        problems.append(f"{path}: [records] set = {shown(role)}: 'design' or 'held_out'")
-    folder = data.get("folder")
+    checked = check_table(f"{path}: [records]", data, RECORDS_FIELDS, problems, defaults=True)
+    required, role, folder = checked["required"], checked["set"], checked.get("folder")
+    if "folder" in data and folder is None:  # refused above
+        return None, role
     resolved = None
     if folder is None:
         if "set" in data:
             problems.append(f"{path}: [records] set = {shown(role)} without folder: give the folder of record files")
-    elif not (isinstance(folder, str) and folder):
-        problems.append(f"{path}: [records] folder = {shown(folder)}: a folder, as a string (relative to the file)")
     else:
         resolved = (path.parent / folder).resolve()
         if not required and not resolved.exists():
@@ -784,8 +636,6 @@ def _records(path, data, problems) -> tuple[Path | None, str]:
                 f"(files ending {', '.join(RECORD_SUFFIXES)})"
             )
             resolved = None
-    if role not in ("design", "held_out"):  # refused above; its records join no set
-        return None, "held_out"
     return resolved, role
 
 
@@ -984,10 +834,9 @@ def _stopping_rule(path, data, design, generations, command_line, baseline, prob
     gives (a shorter run is a look before a resumed one; a file that sets no rule runs to its cap, and says it did
     not converge)."""
     given = [key for key in STOPPING_KEYS if key in data]
-    patience, least, tolerance = design["patience"], design["min_generations"], design["tolerance"]
-    valid = _integer(patience, 1, MAX_GENERATIONS) and _integer(least, 1, MAX_GENERATIONS)
-    if not (given and valid and _number_in(tolerance, 0.0, 1.0) and tolerance < 1):
-        return  # a key refused on its own says so
+    patience, least = design["patience"], design["min_generations"]
+    if not given or any(design[key] != data[key] for key in given):
+        return  # a key refused on its own says so (its default stands in for it)
     need = rule_generations(patience, least)
     caps = []
     if _integer(generations, 1, MAX_GENERATIONS):

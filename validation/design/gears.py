@@ -69,7 +69,8 @@ from dataclasses import dataclass
 from scipy.optimize import brentq
 
 from mrptmd.base.errors import InputError
-from mrptmd.validation.parameters import is_number, parameter_values
+from mrptmd.validation.fields import is_number
+from mrptmd.validation.parameters import parameter_values
 
 GEAR_LIMITS = {"sun": (9, 21), "ring": (30, 63)}  # teeth: the paper's 9 and 41 inside; a ring within the frame
 DEFAULT_PLANETS = 2

@@ -44,25 +44,24 @@ from mrptmd.validation.building.records import record_files
 from mrptmd.validation.building.similitude import SIMILITUDE_FIELDS
 from mrptmd.validation.building.synthetic_motions import SITES, SyntheticMotion
 from mrptmd.validation.device.forms import FORMS, DeviceForm
-from mrptmd.validation.parameters import (
-    ParameterError,
+from mrptmd.validation.fields import (
     check_table,
+    choice,
+    choices,
     is_number,
-    parameter_values,
-    read_toml,
+    key_names,
+    numbers,
     shown,
+    table,
+    text,
     unknown_keys,
 )
+from mrptmd.validation.fields import field as fields_field
+from mrptmd.validation.parameters import ParameterError, parameter_values, read_toml
 
-STUDY_KEYS = ("records", "scales", "controllers", "chunk_size", "drift_threshold")
-# What a study's [building] (and a variant's) may hold: the identified building's fields and the shaker's gain,
-# each declared once where it belongs.
-BUILDING_FIELDS = (*IDENTIFIED_FIELDS, next(row for row in SIMILITUDE_FIELDS if row["name"] == "amplitude_factor"))
-BUILDING_KEYS = tuple(row["name"] for row in BUILDING_FIELDS)
-FAMILY_KEYS = ("site", "count", "seed")
-VARIANT_KEYS = ("name", "device", "form", "building")
 NAMED_CONTROLLERS = ("no_tmd", "passive_off", "passive_on", "stft", "amplitude_aware")
 MAX_SCALE = 20.0
+OURS = "ours"
 
 
 class StudyConfigError(InputError):
@@ -135,8 +134,56 @@ def parse_controller(text: str) -> tuple[str, float | None]:
     return text, None
 
 
-def _integer(value, low: int, high: float) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
+def _controller_problem(text: str) -> str | None:
+    try:
+        parse_controller(text)
+    except InputError as err:
+        return f"is not a controller ({err})"
+    return None
+
+
+STUDY_FIELDS = (
+    text("records", "a folder of record files, relative to the study file (every record a motion)", OURS),
+    numbers(
+        "scales", 0.0, MAX_SCALE, "", "factors on every motion's acceleration", OURS, default=[1.0], distinct=False
+    ),
+    choices(
+        "controllers",
+        None,
+        f"the controllers run: {', '.join(NAMED_CONTROLLERS)} or 'passive:<A>' (a held current)",
+        OURS,
+        default=["passive_off", "passive_on", "stft"],
+        check=_controller_problem,
+        distinct=False,  # 'passive:0.3' and 'passive:0.30' are one controller too: the duplicates check says so
+    ),
+    fields_field("chunk_size", 1, 10000, "", "tasks per Dask task", OURS, default=25, lower_open=False, integer=True),
+    fields_field(
+        "drift_threshold",
+        0.0,
+        0.5,
+        "",
+        "peak inter-storey drift ratio the fragility curves count",
+        "ours (0.01: Ohtori et al.'s benchmark building's)",
+        default=0.01,
+        upper_open=True,
+    ),
+)
+# What a study's [building] (and a variant's) may hold: the identified building's fields and the shaker's gain,
+# each declared once where it belongs.
+BUILDING_FIELDS = (*IDENTIFIED_FIELDS, next(row for row in SIMILITUDE_FIELDS if row["name"] == "amplitude_factor"))
+FAMILY_FIELDS = (
+    choice("site", tuple(SITES), "the synthetic site (Kanai-Tajimi soil, envelope, PGA)", "synthetic_motions.SITES"),
+    fields_field("count", 1, 10000, "", "motions of the family", OURS, default=1, lower_open=False, integer=True),
+    fields_field("seed", 0, 2**63 - 1, "", "the first motion's seed", OURS, default=0, lower_open=False, integer=True),
+)
+VARIANT_FIELDS = (
+    text("name", "the variant's name in the tables", OURS),
+    table("device", "device parameters over the paper's ([device] keys)", "the parameter table"),
+    table("form", "a device form: name (of the forms) and its constants", "device.forms"),
+    table("building", "[building] keys over the study's", OURS),
+)
+STUDY_KEYS, BUILDING_KEYS = key_names(STUDY_FIELDS), key_names(BUILDING_FIELDS)
+FAMILY_KEYS, VARIANT_KEYS = key_names(FAMILY_FIELDS), key_names(VARIANT_FIELDS)
 
 
 def _table(where: str, key: str, value, problems) -> dict:
@@ -162,62 +209,17 @@ def _array_of_tables(path, key: str, value, problems) -> list[dict]:
 
 
 def _check_study(path, study, problems) -> dict:
-    problems += unknown_keys(f"{path}: [study]", study, STUDY_KEYS)
-    scales = study.get("scales", [1.0])
-    if not (isinstance(scales, list) and scales and all(is_number(s) for s in scales)):
-        problems.append(f"{path}: [study] scales = {shown(scales)}: a non-empty list of numbers")
-        scales = [1.0]
-    for s in scales:
-        if not 0 < s <= MAX_SCALE:
-            problems.append(f"{path}: [study] scales: {s!r} outside (0, {MAX_SCALE:g}]")
-    controllers = study.get("controllers", ["passive_off", "passive_on", "stft"])
-    if not (isinstance(controllers, list) and controllers):
-        problems.append(f"{path}: [study] controllers = {shown(controllers)}: a non-empty list of controller names")
-        controllers = []
-    for c in controllers:
-        if not isinstance(c, str):
-            problems.append(
-                f"{path}: [study] controllers: {shown(c)} is not a name; use one of "
-                f"{', '.join(NAMED_CONTROLLERS)} or 'passive:<A>'"
-            )
-            continue
-        try:
-            parse_controller(c)
-        except ValueError as err:
-            problems.append(f"{path}: [study] {err}")
-    chunk = study.get("chunk_size", 25)
-    if not _integer(chunk, 1, 10000):
-        problems.append(f"{path}: [study] chunk_size = {shown(chunk)}: an integer in 1-10000")
-    threshold = study.get("drift_threshold", 0.01)
-    if not (is_number(threshold) and 0 < threshold < 0.5):
-        problems.append(f"{path}: [study] drift_threshold = {shown(threshold)}: a drift ratio in (0, 0.5)")
-    records = study.get("records")
-    if records is not None and not (isinstance(records, str) and records):
-        problems.append(f"{path}: [study] records = {shown(records)}: a folder, as a string (relative to the file)")
-        records = None
-    return {
-        "scales": scales,
-        "controllers": [c for c in controllers if isinstance(c, str)],
-        "chunk_size": chunk,
-        "drift_threshold": threshold,
-        "records": records,
-    }
+    return {"records": None, **check_table(f"{path}: [study]", study, STUDY_FIELDS, problems, defaults=True)}
 
 
 def _check_families(path, families, problems) -> list[dict]:
     out = []
     for k, family in enumerate(families):
         where = f"{path}: [[families]] #{k + 1}"
-        problems += unknown_keys(where, family, FAMILY_KEYS)
-        site = family.get("site")
-        if not (isinstance(site, str) and site in SITES):
-            problems.append(f"{where} site = {shown(site)}: one of {', '.join(SITES)}")
-        count, seed = family.get("count", 1), family.get("seed", 0)
-        if not _integer(count, 1, 10000):
-            problems.append(f"{where} count = {shown(count)}: an integer in 1-10000")
-        if not _integer(seed, 0, 2**63 - 1):
-            problems.append(f"{where} seed = {shown(seed)}: an integer in 0-{2**63 - 1}")
-        out.append({"site": site, "count": count, "seed": seed})
+        checked = check_table(where, family, FAMILY_FIELDS, problems, defaults=True)
+        if "site" not in family:
+            problems.append(f"{where} site: missing; one of {', '.join(SITES)}")
+        out.append({"site": checked.get("site"), "count": checked["count"], "seed": checked["seed"]})
     return out
 
 
@@ -250,13 +252,9 @@ def _check_variants(path, variants, problems) -> list[Variant]:
     out = []
     for k, variant in enumerate(variants):
         where = f"{path}: [[variants]] #{k + 1}"
-        problems += unknown_keys(where, variant, VARIANT_KEYS)
-        name = variant.get("name", f"variant {k + 1}")
-        if not (isinstance(name, str) and name.strip()):
-            problems.append(f"{where} name = {shown(name)}: a non-empty string")
-            name = f"variant {k + 1}"
-        device = dict(_table(where, "device", variant.get("device", {}), problems))
-        form = dict(_table(where, "form", variant.get("form", {}), problems))
+        checked = check_table(where, variant, VARIANT_FIELDS, problems)
+        name = checked.get("name", f"variant {k + 1}")
+        device, form = dict(checked.get("device", {})), dict(checked.get("form", {}))
         try:
             parameter_values(device)
         except ParameterError as err:
@@ -266,9 +264,7 @@ def _check_variants(path, variants, problems) -> list[Variant]:
             problems.append(f"{where} device: {', '.join(unused)}: {simulation.UNUSED_WHY}")
         if form:
             _check_form(where, form, problems)
-        building = _check_building(
-            f"{where} building", dict(_table(where, "building", variant.get("building", {}), problems)), problems
-        )
+        building = _check_building(f"{where} building", dict(checked.get("building", {})), problems)
         out.append(Variant(str(name), device, form, building))
     names = [v.name for v in out]
     if len(set(names)) != len(names):

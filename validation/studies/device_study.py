@@ -24,7 +24,8 @@ from mrptmd.generated import parameters as generated_parameters
 from mrptmd.validation.building.identification import DESIGN_CURRENT_A
 from mrptmd.validation.device import amplitude_map, current_law, integrator_checks, linear_analysis, sensitivity
 from mrptmd.validation.device.resonance import DEFINITIONS, resonance_curve
-from mrptmd.validation.parameters import allowed_range, parameter_vector
+from mrptmd.validation.fields import allowed_range
+from mrptmd.validation.parameters import parameter_vector
 from mrptmd.validation.published import eq24
 from mrptmd.validation.published.registry import KINDS, Published, check_row, load_published
 from mrptmd.validation.studies import fit_study

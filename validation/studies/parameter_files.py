@@ -18,17 +18,8 @@ from pathlib import Path
 
 from mrptmd.generated import parameters as table
 from mrptmd.validation.building.similitude import SIMILITUDE_FIELDS
-from mrptmd.validation.parameters import (
-    UNKNOWN_KEYS_SHOWN,
-    ParameterError,
-    allowed_range,
-    check_table,
-    is_number,
-    parameter_values,
-    read_toml,
-    shown,
-    unknown_keys,
-)
+from mrptmd.validation.fields import UNKNOWN_KEYS_SHOWN, allowed_range, check_table, is_number, shown, unknown_keys
+from mrptmd.validation.parameters import ParameterError, parameter_values, read_toml
 
 SECTIONS = ("device", "building", "controller", "similitude")
 # What each controller setting is, for the dump and for a value of the wrong kind: (description, kind, unit,
