@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mrptmd.validation.ensemble import statistics
+
 from .design_figures import (
     DETUNED,
     FIGURES,
@@ -498,31 +500,22 @@ def convergence_sentence(files: DesignFiles, with_asked: bool = True) -> str:
     )
 
 
-SEED_GAP = 0.10  # seeds whose last hypervolumes differ by more than this share of the best have not found one front
-
-
 def seed_spread_sentence(files: DesignFiles) -> str:
     """The seeds' last hypervolumes side by side; where they lie far apart, what the stopping rule does not say."""
-    table, parts, apart = files.convergence, [], False
-    for search in ("design", "baseline"):
-        rows = table[table["search"] == search]
-        if rows.empty:
-            continue
-        last = rows.sort_values("generation").groupby("seed")["hypervolume"].last()
-        if len(last) < 2 or not last.max() > 0:
-            continue
-        gap = 1 - last.min() / last.max()
-        apart = apart or gap > SEED_GAP
-        what = "the MR search" if search == "design" else "the baseline"
-        parts.append(f"{what} {number(last.min(), 3)}-{number(last.max(), 3)} (the lowest {100 * gap:.0f} % below)")
-    if not parts:
+    spreads = statistics.seed_spread(files.convergence)
+    if spreads.empty:
         return ""
+    parts = [
+        f"{'the MR search' if row.search == 'design' else 'the baseline'} {number(row.lowest, 3)}-"
+        f"{number(row.highest, 3)} (the lowest {100 * row.gap:.0f} % below)"
+        for row in spreads.itertuples()
+    ]
     text = "The seeds' last hypervolumes: " + "; ".join(parts) + "."
-    if apart:
+    if spreads["apart"].any():
         text += (
-            f" Seeds more than {100 * SEED_GAP:.0f} % apart: a seed's stopping rule says that it stopped improving, "
-            "not that it reached another seed's front; the choice is made on every seed's front together, and more "
-            "seeds or a larger population is the check of whether a better front exists."
+            f" Seeds more than {100 * statistics.SEED_GAP:.0f} % apart: a seed's stopping rule says that it stopped "
+            "improving, not that it reached another seed's front; the choice is made on every seed's front together, "
+            "and more seeds or a larger population is the check of whether a better front exists."
         )
     return text
 

@@ -19,19 +19,11 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from mrptmd.validation.ensemble import statistics  # noqa: E402
-from mrptmd.validation.published.layout import reduction_pct  # noqa: E402
 from mrptmd.validation.result_files import read_results_facts
 
 from .document import Document  # noqa: E402
 from .figures import save_figure  # noqa: E402
 
-METRICS = {
-    ("peak_disp_mm", "5"): "5th-floor peak displacement",
-    ("rms_disp_mm", "5"): "5th-floor RMS displacement",
-    ("peak_acc_g", "5"): "5th-floor peak acceleration",
-    ("max_peak_drift_ratio", "all"): "peak inter-storey drift ratio",
-    ("peak_base_shear_N", "all"): "peak base shear",
-}
 UNITS = {  # the unit of each metric's own value; its reduction is always in %
     "5th-floor peak displacement": "mm",
     "5th-floor RMS displacement": "mm",
@@ -39,48 +31,7 @@ UNITS = {  # the unit of each metric's own value; its reduction is always in %
     "peak inter-storey drift ratio": "- (drift / storey height)",
     "peak base shear": "N",
 }
-KEY = ["motion", "scale", "variant"]
 SIGN = "positive: the controller lowers the response, negative: it raises it"
-
-
-def _metric_table(results: pd.DataFrame) -> pd.DataFrame:
-    ok = results[results["status"] == "ok"]
-    frames = []
-    for (quantity, floor), label in METRICS.items():
-        cells = ok[(ok["quantity"] == quantity) & (ok["floor"].astype(str) == floor)]
-        frames.append(cells.assign(metric=label))
-    return pd.concat(frames, ignore_index=True)
-
-
-def _grouped(frame: pd.DataFrame) -> pd.DataFrame:
-    """A 'group' column: the controller, with the variant beside it when the study has several."""
-    several = frame["variant"].nunique() > 1
-    return frame.assign(group=frame["controller"] + (" | " + frame["variant"] if several else ""))
-
-
-def reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
-    """Per task and metric: the reduction against the baseline [%], and which baseline ('passive_off' or 'no_tmd')."""
-    red, baseline = _reductions(results)
-    return _grouped(red), baseline
-
-
-def _reductions(results: pd.DataFrame) -> tuple[pd.DataFrame, str]:
-    table = _metric_table(results)
-    controllers = set(table["controller"])
-    if "passive_off" in controllers and len(controllers) > 1:
-        base = table[table["controller"] == "passive_off"][[*KEY, "metric", "value"]]
-        merged = table[table["controller"] != "passive_off"].merge(base, on=[*KEY, "metric"], suffixes=("", "_base"))
-        merged["reduction_pct"] = reduction_pct(merged["value_base"], merged["value"])
-        return merged, "passive_off"
-    ok = results[results["status"] == "ok"]
-    index = {"peak inter-storey drift ratio": "J_peak_drift_ratio", "peak base shear": "J_peak_base_shear"}
-    rows = []
-    for label, quantity in index.items():
-        cells = ok[ok["quantity"] == quantity].assign(metric=label)
-        cells = cells.assign(reduction_pct=reduction_pct(1.0, cells["value"]))  # J indices: already over no-TMD
-        rows.append(cells)
-    reduced = pd.concat(rows, ignore_index=True)
-    return (reduced if not reduced.empty else table.assign(reduction_pct=pd.Series(dtype=float))), "no_tmd"
 
 
 def _box_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
@@ -125,14 +76,6 @@ def _pga_figure(red: pd.DataFrame, baseline: str, out: Path) -> Path:
     # outside the axes: at small sizes a legend inside covers the points
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     return save_figure(fig, out)
-
-
-def fragility(results: pd.DataFrame, threshold: float) -> pd.DataFrame:
-    """The fragility shares (``ensemble.statistics.fragility``) of a study: per controller (and variant) and scale,
-    the share of motions whose largest peak drift ratio exceeds ``threshold``."""
-    ok = _grouped(results[(results["status"] == "ok") & (results["quantity"] == "max_peak_drift_ratio")])
-    largest = ok.rename(columns={"group": "system", "scale": "factor"})
-    return statistics.fragility(largest[["system", "factor", "motion", "pga_g", "value"]], threshold)
 
 
 def _fragility_figure(curves: pd.DataFrame, threshold: float, out: Path) -> Path:
@@ -208,12 +151,8 @@ def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Pa
         + ", ".join(f"{s} {n}" for s, n in tasks.groupby("source")["motion"].nunique().items())
         + " motions."
     )
-    red, baseline = reductions(results)
-    summary = (
-        red.groupby(["metric", "group"], sort=False)["reduction_pct"]
-        .describe(percentiles=[0.1, 0.5, 0.9])[["count", "10%", "50%", "90%"]]
-        .reset_index()
-    )
+    red, baseline = statistics.reductions(results)
+    summary = statistics.reduction_summary(red)
     summary.insert(1, "metric unit", summary["metric"].map(UNITS).fillna("-"))
     summary = summary.rename(
         columns={
@@ -233,7 +172,7 @@ def build_study_report(out: Path, threshold: float, log=print) -> tuple[Path, Pa
         )
         doc.figure(_box_figure(red, baseline, figures / "reductions.png"), f"Reductions against {baseline}.")
         doc.figure(_pga_figure(red, baseline, figures / "reduction_vs_pga.png"), "Reduction against the scaled PGA.")
-    curves = fragility(results, threshold)
+    curves = statistics.study_fragility(results, threshold)
     if not curves.empty:
         doc.figure(
             _fragility_figure(curves, threshold, figures / "fragility.png"),

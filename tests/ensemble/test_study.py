@@ -11,6 +11,7 @@ from mrptmd.cli import main
 from mrptmd.reports import study_report
 from mrptmd.validation.building import synthetic_motions
 from mrptmd.validation.building.records import load_file
+from mrptmd.validation.ensemble import statistics
 from mrptmd.validation.ensemble import tasks as ensemble_tasks
 from mrptmd.validation.ensemble.config import Ahead, StudyConfigError, load_study, motion_files, tasks
 from mrptmd.validation.ensemble.dataset import read_results
@@ -145,17 +146,17 @@ def test_reductions_and_fragility_follow_from_the_rows():
                 {**base, "quantity": "max_peak_drift_ratio", "floor": "all", "value": 0.02 if pga > 0.2 else 0.001}
             )
     results = pd.DataFrame(rows)
-    red, baseline = study_report.reductions(results)
+    red, baseline = statistics.reductions(results)
     assert baseline == "passive_off"
     rms = red[red["metric"] == "5th-floor RMS displacement"]
     np.testing.assert_allclose(rms["reduction_pct"], 25.0)
-    curves = study_report.fragility(results, threshold=0.01)
+    curves = statistics.study_fragility(results, threshold=0.01)
     # one scale: per controller, one of the two motions exceeds, at the median of their scaled PGAs
     assert set(curves["system"]) == {"passive_off", "passive_on"} and (curves["factor"] == 1.0).all()
     assert (curves["share_exceeding"] == 0.5).all() and (curves["exceeding"] == 1).all()
     np.testing.assert_allclose(curves["pga_g"], 0.25)
     two_variants = pd.concat([results, results.assign(variant="w", task_id=results["task_id"] + "w")])
-    red, _ = study_report.reductions(two_variants)
+    red, _ = statistics.reductions(two_variants)
     assert set(red["group"]) == {"passive_on | v", "passive_on | w"}
 
 
