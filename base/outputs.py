@@ -11,12 +11,21 @@ Files. ``write_atomic`` writes under a temporary name in the target's folder and
 interrupted run leaves the earlier complete file; it refuses a target that is a symbolic link (a link planted in an
 output folder would otherwise send our bytes elsewhere), and the file gets the folder's usual permissions (the
 umask's), not a temporary file's 0600.
+
+Swaps. A command whose finished output is several files or folders (validate's ``results/`` and ``report/``, a
+design's tables, facts, chosen parameter file and report) writes them into a staging folder inside its output
+(``staging_folder``) and moves them in together (``swap_in``), so that an interrupted or failed run leaves the
+earlier complete output and a finished one the new complete output, never a mix. A process killed during the swap
+itself (``kill -9``, a power cut) leaves the staging folder, which says how far it got; the next run of the command
+(holding the lock) calls ``clear_leftovers`` before anything else, which puts the earlier output back unless the
+swap had finished.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import stat
 import tempfile
 from pathlib import Path
@@ -24,6 +33,11 @@ from pathlib import Path
 from mrptmd.base.errors import InputError
 
 OWNER_NAME = ".mrptmd-output.json"
+STAGING_PREFIX = ".staging-"
+# In a staging folder: the parts a swap replaces and those the new output holds (written before the first move), and
+# the mark that every part is in (after the last); an earlier part kept aside is ``previous-<part>``.
+_MANIFEST = ".swap.json"
+_SWAPPED = ".swapped"
 COMMANDS = ("validate", "study", "design", "calibrate", "bench")
 # What each command leaves in its folder: how a folder without the marker is told (any one of these is enough).
 SIGNATURES = {
@@ -96,3 +110,61 @@ def copy_atomic(source: Path, path: Path) -> Path:
     from mrptmd.base.errors import read_input
 
     return write_atomic(path, read_input(Path(source), "file", binary=True))
+
+
+def staging_folder(out: Path) -> Path:
+    """A new staging folder inside ``out`` (the same file system, so a part moves in by one rename)."""
+    return Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out))
+
+
+def swap_in(staging: Path, out: Path, parts) -> None:
+    """Each of ``parts`` (names of files or folders) from ``staging`` into ``out``, the earlier one kept aside in
+    ``staging`` until all are in; a part ``staging`` lacks is taken out of ``out`` (the new output has none, so an
+    earlier one would stand for it). A failure or a signal half-way puts every earlier part back, so ``out`` holds
+    the earlier output or the new one; a process killed half-way is put back by ``clear_leftovers``."""
+    staging, out = Path(staging), Path(out)
+    parts = list(dict.fromkeys(parts))
+    new = [part for part in parts if os.path.lexists(staging / part)]
+    write_atomic(staging / _MANIFEST, json.dumps({"parts": parts, "new": new}) + "\n")
+    try:
+        for part in parts:
+            if os.path.lexists(out / part):
+                os.rename(out / part, staging / f"previous-{part}")
+            if part in new:
+                os.rename(staging / part, out / part)
+        write_atomic(staging / _SWAPPED, "")
+    except BaseException:
+        _roll_back(staging, out)
+        raise
+
+
+def _roll_back(staging: Path, out: Path) -> None:
+    """Every part ``swap_in`` moved, moved back; safe to repeat after it was itself cut short, since each step is
+    told by where the part now is: a new part no longer in ``staging`` is in ``out``, an earlier part still aside
+    is not."""
+    try:
+        manifest = json.loads((staging / _MANIFEST).read_text())
+        parts, new = list(manifest["parts"]), set(manifest["new"])
+    except (OSError, ValueError, KeyError, TypeError):
+        parts, new = [], set()  # no manifest: the swap had not begun (or a staging folder of an older version)
+    for part in reversed(parts):
+        if part in new and not os.path.lexists(staging / part) and os.path.lexists(out / part):
+            os.rename(out / part, staging / part)
+    aside = [p.name[len("previous-") :] for p in staging.glob("previous-*")]
+    for part in aside:
+        if not os.path.lexists(out / part):
+            os.rename(staging / f"previous-{part}", out / part)
+
+
+def clear_leftovers(out: Path) -> list[Path]:
+    """The staging folders of a run that was killed (the caller holds the lock): the earlier output put back where
+    the swap had not finished, then each folder removed; returns the folders removed."""
+    removed = []
+    for leftover in sorted(Path(out).glob(f"{STAGING_PREFIX}*")):
+        if not leftover.is_dir() or leftover.is_symlink():
+            continue
+        if not (leftover / _SWAPPED).exists():
+            _roll_back(leftover, Path(out))
+        shutil.rmtree(leftover, ignore_errors=True)
+        removed.append(leftover)
+    return removed

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from mrptmd.base.errors import DivergedError, InputError, check_path_text
@@ -79,14 +78,17 @@ def run(args) -> int:
     out = output_folder(out_text)
     from mrptmd.base.locks import output_lock, terminate_as_interrupt
 
+    from mrptmd.base.outputs import clear_leftovers, staging_folder, swap_in
+
     with terminate_as_interrupt(), output_lock(out, "validate"):
         from mrptmd.reports.build import build_report
         from mrptmd.validation.studies.pipeline import run_pipeline
 
-        clear_leftovers(out)
+        for leftover in clear_leftovers(out):
+            print(f"mrptmd: removed {leftover}, left by an earlier validate that did not finish", file=sys.stderr)
         # Build into a staging folder beside the output and swap it in only when complete: a failed run leaves
         # the previous output as it was, and nothing of an earlier run (a seismic study not run now) stays behind.
-        staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+        staging = staging_folder(out)
         try:
             try:
                 run_pipeline(staging / "results", settings, overrides, records, folder)
@@ -97,7 +99,7 @@ def run(args) -> int:
             # The chains of `mrptmd calibrate --out <this folder>/posterior...`, which the swap leaves where they are.
             posteriors = posterior_folders(out / "results")
             build_report(staging / "results", staging / "report", log=lambda *_: None, posteriors=posteriors)
-            swap_in(staging, out)
+            swap_in(staging, out, OUTPUT_PARTS)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
     kind = "quick-look report (coarse grids, not the reference)" if args.quick else "report"
@@ -136,38 +138,3 @@ def _check_event_reference(args, overrides: dict, settings) -> None:
                     f"(its stick mode at {stick_mode_hz(p):.3g} Hz, nominal {stick_mode_hz(parameter_vector()):.3g} "
                     f"Hz): {err}"
                 ) from None
-
-
-def swap_in(staging: Path, out: Path) -> None:
-    """Each finished part of ``staging`` into ``out``, the old one kept aside in ``staging`` until all are in; a
-    failure (or a signal) half-way puts every old part back, so ``out`` holds either the old run or the new."""
-    swapped = []
-    try:
-        for part in OUTPUT_PARTS:
-            final = out / part
-            if final.exists():
-                final.rename(staging / f"previous-{part}")
-            swapped.append(part)
-            (staging / part).rename(final)
-    except BaseException:
-        for part in reversed(swapped):
-            previous = staging / f"previous-{part}"
-            if previous.exists():
-                if (out / part).exists():
-                    (out / part).rename(staging / f"abandoned-{part}")
-                previous.rename(out / part)
-        raise
-
-
-def clear_leftovers(out: Path) -> None:
-    """Staging folders of a validate that was killed (this one holds the lock): an old part it had set aside
-    and not yet replaced goes back first, then the folder is removed."""
-    for leftover in sorted(out.glob(".staging-*")):
-        if not leftover.is_dir():
-            continue
-        for part in OUTPUT_PARTS:
-            previous = leftover / f"previous-{part}"
-            if previous.is_dir() and not (out / part).exists():
-                previous.rename(out / part)
-        shutil.rmtree(leftover, ignore_errors=True)
-        print(f"mrptmd: removed {leftover}, left by an earlier validate that did not finish", file=sys.stderr)

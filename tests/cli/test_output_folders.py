@@ -11,7 +11,7 @@ import pytest
 
 from mrptmd.base.errors import InputError
 from mrptmd.base.locks import output_lock
-from mrptmd.base.outputs import OWNER_NAME, claim, owner, write_atomic
+from mrptmd.base.outputs import OWNER_NAME, claim, clear_leftovers, owner, staging_folder, swap_in, write_atomic
 from mrptmd.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -94,3 +94,83 @@ def test_an_interrupted_write_leaves_the_earlier_file_whole(tmp_path, monkeypatc
     with pytest.raises(KeyboardInterrupt):
         write_atomic(path, '{"run": 2}\n')
     assert path.read_text() == '{"run": 1}\n' and [p.name for p in tmp_path.iterdir()] == ["facts.json"]
+
+
+PARTS = ("results", "report", "chosen.toml")
+
+
+def _output(folder: Path, run: str, chosen: bool = True) -> Path:
+    """A command's finished output: two folders and a file (a run that chose nothing has no chosen.toml)."""
+    for part in ("results", "report"):
+        (folder / part).mkdir(parents=True)
+        (folder / part / "a.csv").write_text(f"{run} {part}")
+    if chosen:
+        (folder / "chosen.toml").write_text(f"{run} choice")
+    return folder
+
+
+def _state(out: Path) -> dict:
+    return {
+        str(p.relative_to(out)): p.read_bytes()
+        for p in sorted(out.rglob("*"))
+        if p.is_file() and not p.relative_to(out).parts[0].startswith(".")
+    }
+
+
+def test_a_swap_killed_at_any_step_leaves_the_earlier_output_or_the_new_one(tmp_path):
+    old = _state(_output(tmp_path / "old", "old"))
+    new = _state(_output(tmp_path / "new", "new", chosen=False))
+    seen, step = [], 0
+    while not seen or seen[-1] != "finished":
+        step += 1
+        out = _output(tmp_path / f"out{step}", "old")
+        staging = staging_folder(out)
+        _output(staging, "new", chosen=False)
+        pid = os.fork()
+        if pid == 0:  # the child is killed (no cleanup, as by kill -9) at its step-th rename
+            calls = [0]
+            real = {"rename": os.rename, "replace": os.replace}
+
+            def dying(name):
+                def move(*args):
+                    calls[0] += 1
+                    if calls[0] == step:
+                        os._exit(9)
+                    return real[name](*args)
+
+                return move
+
+            os.rename, os.replace = dying("rename"), dying("replace")
+            try:
+                swap_in(staging, out, PARTS)
+            finally:
+                os._exit(0)
+        _, status = os.waitpid(pid, 0)
+        seen.append("finished" if os.WEXITSTATUS(status) == 0 else "killed")
+        assert os.WEXITSTATUS(status) in (0, 9) and step < 20
+        assert clear_leftovers(out) == [staging]
+        state = _state(out)
+        assert state in (old, new), (step, state)
+        assert not staging.exists()
+    assert seen.count("killed") >= 6 and _state(out) == new  # every move of the swap was cut once
+
+
+def test_a_swap_that_fails_half_way_puts_the_earlier_output_back(tmp_path, monkeypatch):
+    out = _output(tmp_path / "out", "old")
+    old = _state(out)
+    staging = staging_folder(out)
+    _output(staging, "new")
+    real, calls = os.rename, []
+
+    def failing(*args):
+        calls.append(args)
+        if len(calls) == 4:  # the report: set aside, not yet replaced
+            raise KeyboardInterrupt
+        return real(*args)
+
+    monkeypatch.setattr(os, "rename", failing)
+    with pytest.raises(KeyboardInterrupt):
+        swap_in(staging, out, PARTS)
+    monkeypatch.undo()
+    assert _state(out) == old
+    assert (staging / "results" / "a.csv").read_text() == "new results"  # back where it was built

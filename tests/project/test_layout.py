@@ -107,23 +107,3 @@ def test_a_bug_of_ours_exits_1_and_bad_input_exits_2(monkeypatch, capsys):
     monkeypatch.undo()
     assert main(["params", "--check", "no-such-file.toml"]) == 2
     assert "no-such-file.toml" in capsys.readouterr().err
-
-
-def test_a_validate_killed_mid_swap_loses_no_output_and_a_failed_swap_rolls_back(tmp_path, capsys):
-    from mrptmd.commands.validate import clear_leftovers, swap_in
-
-    out = tmp_path / "out"
-    (out / "results").mkdir(parents=True)
-    (out / "results" / "a.csv").write_text("old")
-    killed = out / ".staging-killed"  # killed between setting the old results aside and moving the new in
-    killed.mkdir()
-    (out / "results").rename(killed / "previous-results")
-    clear_leftovers(out)
-    assert (out / "results" / "a.csv").read_text() == "old" and not killed.exists()
-    assert "left by an earlier validate" in capsys.readouterr().err
-    staging = out / ".staging-new"
-    (staging / "results").mkdir(parents=True)
-    (staging / "results" / "a.csv").write_text("new")  # no report: the second rename fails
-    with pytest.raises(FileNotFoundError):
-        swap_in(staging, out)
-    assert (out / "results" / "a.csv").read_text() == "old" and not (out / "report").exists()
