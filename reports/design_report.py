@@ -20,6 +20,7 @@ that says so and draws what there is: every candidate asked, the paper's device 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -1152,10 +1153,15 @@ def design_document(files: DesignFiles, figures: Path) -> Document:
     return doc
 
 
-def build_design_report(out: Path, log=None) -> Path:
-    """OUT/report/index.html (and report.md beside it) from a design search's files; returns the page."""
+def build_design_report(out: Path, log=None, *, report: Path | None = None, shown: Path | None = None) -> Path:
+    """OUT/report/index.html (and report.md beside it) from a design search's files; returns the page.
+
+    ``report``: another folder to draw it in (one to be moved to OUT/report once drawn); ``shown``: the folder the
+    page names as the search's, when ``out`` is the staging folder its files are written in first."""
     files = read_design(out)
-    report = Path(out) / "report"
+    if shown is not None:
+        files = dataclasses.replace(files, out=Path(shown))
+    report = Path(report) if report is not None else Path(out) / "report"
     figures = report / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     for old in figures.glob("*.png"):  # drawn again below: none of an earlier report's stays

@@ -58,10 +58,21 @@ def run(args) -> int:
     if args.report:
         if args.fresh:
             raise InputError("--fresh with --report: --report draws the results there, --fresh would remove them")
+        import shutil
+
         from mrptmd.base.locks import output_lock
+        from mrptmd.base.outputs import clear_leftovers, staging_folder, swap_in
 
         with output_lock(out, "design --report"):
-            print(f"design: report {build_design_report(out)}")
+            for leftover in clear_leftovers(out):
+                print(f"design: removed {leftover}, left by an earlier design that did not finish", file=sys.stderr)
+            staging = staging_folder(out)  # drawn aside, then moved in: an interrupted drawing leaves the old one
+            try:
+                build_design_report(out, report=staging / "report")
+                swap_in(staging, out, ["report"])
+            finally:
+                shutil.rmtree(staging, ignore_errors=True)
+        print(f"design: report {out / 'report' / 'index.html'}")
         return 0
     client = cluster_client(args)  # before the output folder is touched
     out = output_folder(str(out))
@@ -70,7 +81,14 @@ def run(args) -> int:
 
     try:
         with terminate_as_interrupt():
-            result = design(config, out, client=client, workers=args.workers, fresh=args.fresh)
+            result = design(
+                config,
+                out,
+                client=client,
+                workers=args.workers,
+                fresh=args.fresh,
+                finish=lambda staging: build_design_report(staging, shown=out),
+            )
     except KeyboardInterrupt as err:  # one line: the store keeps every evaluation that finished
         how, code = ("terminated (SIGTERM)", 143) if isinstance(err, Terminated) else ("interrupted", 130)
         print(
@@ -80,7 +98,7 @@ def run(args) -> int:
     finally:
         if client is not None:
             client.close()
-    report = build_design_report(out)
+    report = out / "report" / "index.html"
     chosen = "no feasible design" if result.chosen is None else f"chosen design in {out / 'chosen.toml'}"
     print(
         f"design: {result.evaluations_run} evaluations run ({result.failed} failed), {result.evaluations_stored} from "

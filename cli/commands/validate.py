@@ -77,7 +77,6 @@ def run(args) -> int:
         read_posterior(folder)
     out = output_folder(out_text)
     from mrptmd.base.locks import output_lock, terminate_as_interrupt
-
     from mrptmd.base.outputs import clear_leftovers, staging_folder, swap_in
 
     with terminate_as_interrupt(), output_lock(out, "validate"):

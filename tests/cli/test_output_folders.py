@@ -117,6 +117,28 @@ def _state(out: Path) -> dict:
     }
 
 
+def _swap_killed_at(step: int, staging: Path, out: Path) -> None:
+    """In a forked child: the swap, killed (no cleanup, as by kill -9) at its step-th rename."""
+    calls = [0]
+    real = {"rename": os.rename, "replace": os.replace}
+
+    def dying(name):
+        def move(*args):
+            calls[0] += 1
+            if calls[0] == step:
+                os._exit(9)
+            return real[name](*args)
+
+        return move
+
+    os.rename, os.replace = dying("rename"), dying("replace")
+    try:
+        swap_in(staging, out, PARTS)
+    except BaseException:
+        os._exit(1)
+    os._exit(0)
+
+
 def test_a_swap_killed_at_any_step_leaves_the_earlier_output_or_the_new_one(tmp_path):
     old = _state(_output(tmp_path / "old", "old"))
     new = _state(_output(tmp_path / "new", "new", chosen=False))
@@ -127,24 +149,8 @@ def test_a_swap_killed_at_any_step_leaves_the_earlier_output_or_the_new_one(tmp_
         staging = staging_folder(out)
         _output(staging, "new", chosen=False)
         pid = os.fork()
-        if pid == 0:  # the child is killed (no cleanup, as by kill -9) at its step-th rename
-            calls = [0]
-            real = {"rename": os.rename, "replace": os.replace}
-
-            def dying(name):
-                def move(*args):
-                    calls[0] += 1
-                    if calls[0] == step:
-                        os._exit(9)
-                    return real[name](*args)
-
-                return move
-
-            os.rename, os.replace = dying("rename"), dying("replace")
-            try:
-                swap_in(staging, out, PARTS)
-            finally:
-                os._exit(0)
+        if pid == 0:
+            _swap_killed_at(step, staging, out)
         _, status = os.waitpid(pid, 0)
         seen.append("finished" if os.WEXITSTATUS(status) == 0 else "killed")
         assert os.WEXITSTATUS(status) in (0, 9) and step < 20

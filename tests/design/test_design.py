@@ -24,7 +24,7 @@ import pytest
 
 from mrptmd.base.errors import InputError
 from mrptmd.cli import main
-from mrptmd.validation.design import evaluate, search
+from mrptmd.validation.design import evaluate, outputs, search
 from mrptmd.validation.design import run as design_run
 from mrptmd.validation.design.config import DesignConfigError, load_design, motion_sets
 from mrptmd.validation.design.evaluate import Evaluation
@@ -710,6 +710,67 @@ def test_a_search_with_no_feasible_design_finishes_and_says_so(base, client, tmp
     facts = json.loads((out / "design_facts.json").read_text())
     assert facts["front_size"] == 0 and "chosen" not in facts
     assert any("no feasible design" in line and "no chosen.toml" in line for line in lines), lines
+
+
+def _finished(out: Path) -> dict[str, bytes]:
+    """Every finished file of a design's folder (its stored runs and motions aside), by its path in it."""
+    return {
+        str(p.relative_to(out)): p.read_bytes()
+        for p in sorted(out.rglob("*"))
+        if p.is_file() and p.relative_to(out).parts[0] in design_run.FINISHED
+    }
+
+
+def test_a_run_stopped_while_writing_its_files_leaves_the_earlier_ones_whole(base, client, tmp_path, monkeypatch):
+    out = _copy(base, tmp_path)
+    (out / "report").mkdir()
+    (out / "report" / "index.html").write_text("the earlier run's report")
+    before = _finished(out)
+    assert {"pareto.csv", "chosen.toml", "design.toml", "design_facts.json", "report/index.html"} <= set(before)
+    # Nothing feasible: every file it writes differs from the earlier run's, and it writes no chosen.toml.
+    path = _write(tmp_path, _text(constraints='"max:pendulum_angle_deg" = 0.0\n'), "none.toml")
+    config = load_design(path)
+    real, written = outputs.write_design_file, []
+
+    def stopped_after_five(folder, name, frame):
+        if len(written) == 5:
+            raise KeyboardInterrupt
+        written.append(name)
+        return real(folder, name, frame)
+
+    monkeypatch.setattr(outputs, "write_design_file", stopped_after_five)
+    with pytest.raises(KeyboardInterrupt):
+        run_design(config, out, client=client, log=lambda _: None, progress=None)
+    assert len(written) == 5 and _finished(out) == before  # byte for byte, the report too
+    assert not list(out.glob(".staging-*"))
+    monkeypatch.undo()
+    staged = {}
+
+    def report(staging):  # as the command line's report is drawn: in the staging folder, before the swap
+        (staging / "report").mkdir()
+        (staging / "report" / "index.html").write_text("this run's report")
+        staged.update(_finished(staging))
+
+    run = run_design(config, out, client=client, log=lambda _: None, progress=None, finish=report)
+    assert run.chosen is None and run.evaluations_run == 0  # every answer from the store
+    after = _finished(out)
+    assert after == staged  # replaced whole: the new run's files and nothing of the earlier run's beside them
+    assert "chosen.toml" not in after and after["design.toml"] == path.read_bytes()
+    assert json.loads(after["design_facts.json"])["front_size"] == 0
+    assert not list(out.glob(".staging-*"))
+
+
+def test_a_design_killed_while_it_swapped_its_files_in_is_put_back_by_the_next_run(base, client, tmp_path):
+    out = _copy(base, tmp_path)
+    before = _finished(out)
+    killed = out / ".staging-killed"  # the earlier pareto.csv set aside, the new one not yet moved in
+    killed.mkdir()
+    (out / "pareto.csv").rename(killed / "previous-pareto.csv")
+    log, lines = _interrupted("generation 1/")
+    with pytest.raises(KeyboardInterrupt):
+        run_design(base.config, out, client=client, log=log, progress=None)
+    assert _finished(out) == before and not killed.exists()
+    assert any(f"removed {killed}, left by an earlier design" in line for line in lines), lines
 
 
 # The hostile search: only the spring varies (the rest is the paper's device), so its candidates are new to the

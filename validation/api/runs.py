@@ -21,6 +21,7 @@ def design(
     in_process: bool = False,
     log=print,
     progress=sys.stderr,
+    finish=None,
 ) -> DesignResult:
     """Search for a damper for the buildings and motions of a design file.
 
@@ -48,6 +49,11 @@ def design(
         What the search says it does (a line each: the stages, the stopping rule, the verdict).
     progress : file, optional
         Where each generation's counts are written (default stderr; None: nowhere).
+    finish : callable, optional
+        Called with the folder the finished files are written in (inside ``out``) once they all are, before they
+        are moved into ``out`` together; what it adds there moves in with them (the command line draws its
+        ``report/`` so). An earlier ``out/report`` is replaced by what it draws, or removed without it: it would
+        describe the earlier run's files.
 
     Returns
     -------
@@ -105,7 +111,15 @@ def design(
         own = client = Client(LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None))
     try:
         found = run_design(
-            loaded, out, client=client, scheduler=scheduler, workers=workers, fresh=fresh, log=log, progress=progress
+            loaded,
+            out,
+            client=client,
+            scheduler=scheduler,
+            workers=workers,
+            fresh=fresh,
+            log=log,
+            progress=progress,
+            finish=finish,
         )
     finally:
         if own is not None:

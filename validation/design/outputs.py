@@ -1,4 +1,5 @@
-"""The files a design search leaves (``run`` lists them): tables, the chosen design's parameter file, the facts."""
+"""The files a design search leaves (``run`` lists them): tables, the chosen design's parameter file, the facts;
+written into the run's staging folder, a fresh one each time (``run`` swaps them into OUT together)."""
 
 from __future__ import annotations
 
@@ -477,8 +478,6 @@ def write_all(
             baseline["config"], baseline["front"], baseline["chosen_index"], judged["baseline_held_out"]
         )
         write_design_file(out, "baseline.csv", baseline_front)
-    elif (out / "baseline.csv").exists():
-        (out / "baseline.csv").unlink()
     write_design_file(out, "seeds.csv", seeds_table(config, judged, results))
     write_design_file(out, "cells.csv", cells_table(config, judged))
     write_design_file(out, "records.csv", records_table(config, judged, set(judged.get("record_names", ()))))
@@ -493,10 +492,8 @@ def write_all(
     write_design_file(out, "maps.csv", maps)
     chosen_entry = front[chosen_index] if chosen_index is not None else None
     chosen_file = out / "chosen.toml"
-    if chosen_entry is not None:
+    if chosen_entry is not None:  # none without a choice: the swap takes an earlier run's away with the rest
         chosen_file.write_text(parameter_file(config, chosen_entry["candidate"]))
-    elif chosen_file.exists():
-        chosen_file.unlink()  # a file of an earlier run's choice would stand for a design this run did not make
     asked = [e for r in results for e in r.asked]
     failures = Counter(e["row"]["reason"] for e in asked if e["row"]["status"] != "ok")
     closed_form = judged["systems"][_closed_form_name(judged)]

@@ -26,12 +26,20 @@ Files in OUT (default build/design/<config name>):
     maps.csv             the resonance over current and amplitude of the chosen design and the paper's device
     chosen.toml          the chosen design as a parameter file (``mrptmd params`` format)
     design_facts.json    what the report and a closing note need, to the last digit
+    report/              the command line's report (``finish``)
 Only these are removed by ``fresh``.
+
+The finished files (all but the stored runs and the motions, ``FINISHED``) are written into a staging folder inside
+OUT and moved in together once the last is written (``mrptmd.base.outputs.swap_in``): a run interrupted or failing
+while it writes them leaves the earlier run's files as they were, and one that finishes replaces them whole (a file
+the new run does not write, such as chosen.toml when nothing is feasible, goes with the old ones). The stored runs
+are Parquet parts by key, each written on its own as it finishes, so a resumed run finds them wherever it stopped.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import shutil
 import sys
 import time
 from collections import Counter
@@ -43,7 +51,7 @@ import pandas as pd
 
 from mrptmd.base.errors import InputError
 from mrptmd.base.locks import output_lock
-from mrptmd.base.outputs import copy_atomic
+from mrptmd.base.outputs import clear_leftovers, copy_atomic, staging_folder, swap_in
 from mrptmd.base.paths import remove_outputs
 from mrptmd.validation.design import comparators, evaluate, outputs
 from mrptmd.validation.design.config import DesignConfig, motion_sets
@@ -79,6 +87,9 @@ OUTPUTS = (
     "report",
     "motions",
 )
+# What a run resumes from or reads again (kept as they are when the finished files are swapped in).
+STORED = ("evaluations", "verification", "detuning", "motions")
+FINISHED = tuple(name for name in OUTPUTS if name not in STORED)
 PAPER_CURRENTS_A = (0.0, 0.6, 1.2, 1.8, 2.4, 3.0)
 PAPER_SPRING_FACTORS = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
 MAP_GRID = ((0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0), (1.0, 2.0, 5.0, 10.0, 20.0))
@@ -114,17 +125,23 @@ def run_design(
     fresh: bool = False,
     log=print,
     progress=sys.stderr,
+    finish=None,
 ) -> DesignRun:
-    """Search, judge on the held-out motions, compare and write OUT's files; resumes from OUT's evaluations."""
+    """Search, judge on the held-out motions, compare and write OUT's files; resumes from OUT's evaluations.
+    ``finish``, given the staging folder once every finished file is written there, adds its own (the command
+    line's report), which move in with them."""
     out = Path(out) if out is not None else default_out(config)
     out.mkdir(parents=True, exist_ok=True)
     with output_lock(out, f"design --config {config.path}", notice=log):
+        # Before --fresh: a run killed while it swapped its files in may have set the earlier ones aside there.
+        for leftover in clear_leftovers(out):
+            log(f"[design] removed {leftover}, left by an earlier design that did not finish")
         if fresh:
             _empty(out, log)
-        return _run(config, out, client, scheduler, workers, log, progress)
+        return _run(config, out, client, scheduler, workers, log, progress, finish)
 
 
-def _run(config, out, client, scheduler, workers, log, progress) -> DesignRun:
+def _run(config, out, client, scheduler, workers, log, progress, finish=None) -> DesignRun:
     started = time.perf_counter()
     sets = motion_sets(config, out / "motions")
     log(
@@ -162,12 +179,28 @@ def _run(config, out, client, scheduler, workers, log, progress) -> DesignRun:
     finally:
         evaluations.close()
     seconds = time.perf_counter() - started
-    facts = outputs.write_all(
-        config, out, results, front, chosen_index, judged, verification, detuning, maps, evaluations, seconds, baseline
-    )
-    # The config last, once every output of it is written: an interrupted rerun of another config leaves the earlier
-    # run's config beside the earlier run's outputs, never the new one's beside the old outputs.
-    copy_atomic(config.path, out / "design.toml")
+    staging = staging_folder(out)
+    try:
+        facts = outputs.write_all(
+            config,
+            staging,
+            results,
+            front,
+            chosen_index,
+            judged,
+            verification,
+            detuning,
+            maps,
+            evaluations,
+            seconds,
+            baseline,
+        )
+        copy_atomic(config.path, staging / "design.toml")
+        if finish is not None:
+            finish(staging)
+        swap_in(staging, out, FINISHED)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     chosen = facts.get("chosen")
     asked = sum(len(r.asked) for r in results)
     if chosen is None:
