@@ -773,6 +773,57 @@ def test_a_design_killed_while_it_swapped_its_files_in_is_put_back_by_the_next_r
     assert any(f"removed {killed}, left by an earlier design" in line for line in lines), lines
 
 
+def _held_out_record(folder: Path, peak_g: float = 0.3) -> Path:
+    """A [records] folder of one record file: a decaying 1 Hz wave (time [s], acceleration [g]), 15 s."""
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = (
+        (k * 0.01, peak_g * math.exp(-k * 0.01 / 10) * math.sin(2 * math.pi * (k * 0.01 + 0.25))) for k in range(1500)
+    )
+    path = folder / "wave.txt"
+    path.write_text("".join(f"{t:.4f} {a:.6f}\n" for t, a in rows))
+    return path
+
+
+def test_a_held_out_record_changed_during_the_search_is_refused_naming_it(base, client, tmp_path):
+    import hashlib
+
+    out = _copy(base, tmp_path)
+    record = _held_out_record(tmp_path / "records")
+    checked = hashlib.sha256(record.read_bytes()).hexdigest()
+    config = load_design(_write(tmp_path, _text(extra='[records]\nfolder = "records"\n')))
+    assert dict(config.record_digests) == {"wave.txt": checked}
+    lines = []
+
+    def log(message):  # the file rewritten once the design search has its front, before the judging
+        lines.append(message)
+        if "] front:" in message:
+            _held_out_record(tmp_path / "records", peak_g=0.31)
+
+    with pytest.raises(evaluate.RecordChangedError) as caught:
+        run_design(config, out, client=client, log=log, progress=None)
+    now = hashlib.sha256(record.read_bytes()).hexdigest()
+    message = str(caught.value)
+    assert isinstance(caught.value, InputError) and str(record) in message and "during the search" in message
+    assert checked in message and now in message and "put the checked file back" in message
+    assert any("] front:" in line for line in lines) and not any("held-out front" in line for line in lines)
+    assert _finished(out) == _finished(base.out)  # nothing judged on it, nothing written
+
+
+def test_a_record_changed_before_the_run_or_on_a_worker_is_refused(base, tmp_path):
+    record = _held_out_record(tmp_path / "records")
+    config = load_design(_write(tmp_path, _text(extra='[records]\nfolder = "records"\n')))
+    _held_out_record(tmp_path / "records", peak_g=0.31)  # between the design file's check and the run
+    with pytest.raises(evaluate.RecordChangedError, match="wave.txt: this \\[records\\] file changed since"):
+        motion_sets(config, tmp_path / "motions")
+    (tmp_path / "records" / "more.txt").write_bytes(record.read_bytes())
+    with pytest.raises(evaluate.RecordChangedError, match="more.txt added"):
+        motion_sets(config, tmp_path / "motions")
+    # On a worker, the file read for an evaluation: refused, not stored as a failed candidate.
+    stale = evaluate.RecordMotion(record, dict(config.record_digests)["wave.txt"])
+    with pytest.raises(evaluate.RecordChangedError, match="SHA-256"):
+        evaluate.evaluate(paper_candidate("passive"), config.cells, ((stale, 1.0),))
+
+
 # The hostile search: only the spring varies (the rest is the paper's device), so its candidates are new to the
 # base run's store while the paper's choices and comparators are found there.
 SPRING_ONLY = """\

@@ -75,7 +75,6 @@ with the file, so a damaged one is refused before any motion is made.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -96,7 +95,14 @@ from mrptmd.validation.building.records import (
 from mrptmd.validation.building.similitude import SIMILITUDE_FIELDS
 from mrptmd.validation.building.synthetic_motions import SITES, family
 from mrptmd.validation.design import metrics
-from mrptmd.validation.design.evaluate import Cell, RecordMotion, Setting
+from mrptmd.validation.design.evaluate import (
+    Cell,
+    RecordChangedError,
+    RecordMotion,
+    Setting,
+    check_unchanged,
+    record_digest,
+)
 from mrptmd.validation.design.gears import MODULES_MM, PROFILE_SHIFT_MAX, refusal
 from mrptmd.validation.design.space import (
     CONTROLLERS,
@@ -259,6 +265,9 @@ class DesignConfig:
     detuning: tuple[float, ...] = (0.8, 0.9, 1.0, 1.1, 1.2)
     baseline: Baseline = Baseline(True, 16, 30)
     equivalence_margin: float = 2.0  # percentage points of a reduction
+    # Each [records] file's name and the SHA-256 of its bytes when they were checked: what the search and the
+    # held-out judgement must read (``motion_sets``, ``evaluate.check_unchanged``).
+    record_digests: tuple[tuple[str, str], ...] = ()
 
     @property
     def name(self) -> str:
@@ -789,15 +798,19 @@ def _records(path, data, problems) -> tuple[Path | None, str]:
     return resolved, role
 
 
-def _loaded_records(path, folder: Path | None, problems) -> list:
+def _loaded_records(path, folder: Path | None, problems, digests: dict | None = None) -> list:
     """Every record file of the folder, read now: a damaged one is refused with the file's other problems, before
-    any motion is made or run."""
+    any motion is made or run. The SHA-256 of each file's bytes as checked goes into ``digests`` by its name."""
     records = []
     for file in record_files(folder) if folder is not None else []:
         try:
+            digest = record_digest(file)  # before it is read: a change after this is refused when it is read again
             records.append(load_file(file))
         except InputError as err:
             problems.append(f"{path}: [records] folder {folder}: {err}")
+            continue
+        if digests is not None:
+            digests[file.name] = digest
     return records
 
 
@@ -1114,7 +1127,8 @@ def load_design(path: str | Path, generations: int | None = None) -> DesignConfi
     building, setting = _building(path, tables["building"], problems)
     families = _families(path, tables["motions"], problems)
     records, records_set = _records(path, tables["records"], problems)
-    loaded = _loaded_records(path, records, problems)
+    digests: dict[str, str] = {}
+    loaded = _loaded_records(path, records, problems, digests)
     space = _space(path, tables["variables"], tables["gears"], design["controllers"], problems)
     levels = _levels(path, tables["levels"], design["level_aggregate"], problems)
     scenarios = _scenarios(path, tables["scenarios"], setting, building, problems)
@@ -1169,6 +1183,7 @@ def load_design(path: str | Path, generations: int | None = None) -> DesignConfi
         tuple(float(r) for r in design["detuning"]),
         baseline,
         float(design["equivalence_margin"]),
+        tuple(sorted(digests.items())),
     )
 
 
@@ -1185,7 +1200,20 @@ def motion_sets(config: DesignConfig, folder: Path) -> dict[str, tuple]:
         files = record_files(config.records)
         if not files:
             raise InputError(f"{config.path}: [records] folder {config.records} holds no record files")
+        checked = dict(config.record_digests)
+        names = {f.name for f in files}
+        added = sorted(names - set(checked)) if checked else []
+        gone = sorted(set(checked) - names)
+        if added or gone:
+            what = "; ".join(
+                ([f"{', '.join(added)} added"] if added else []) + ([f"{', '.join(gone)} gone"] if gone else [])
+            )
+            raise RecordChangedError(
+                f"{config.records}: the [records] folder is not as it was when the design file was checked "
+                f"({what}); put it back as it was, or run again to check it as it is now"
+            )
         for file in files:
-            digest = hashlib.sha256(read_input(file, "record file", binary=True)).hexdigest()
-            sets[config.records_set].append((RecordMotion(Path(file), digest), 1.0))
+            motion = RecordMotion(Path(file), checked.get(file.name) or record_digest(file))
+            check_unchanged(motion, "since the design file was checked")
+            sets[config.records_set].append((motion, 1.0))
     return {name: tuple(entries) for name, entries in sets.items()}

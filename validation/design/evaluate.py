@@ -20,6 +20,7 @@ designed for.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -27,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mrptmd.base.errors import InputError
+from mrptmd.base.errors import InputError, read_input
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, LawController, StftController
 from mrptmd.validation.building.records import Record
@@ -55,6 +56,27 @@ class RecordMotion:
     @property
     def name(self) -> str:
         return Path(self.path).name
+
+
+class RecordChangedError(InputError):
+    """A record file whose bytes are not those checked with the design file: a run on it would judge a motion the
+    checks never saw. Raised, never stored as a failed evaluation (the file, not the candidate, is at fault)."""
+
+
+def record_digest(path: Path) -> str:
+    return hashlib.sha256(read_input(Path(path), "record file", binary=True)).hexdigest()
+
+
+def check_unchanged(motion: RecordMotion, when: str) -> None:
+    """Refuse ``motion`` if its file's bytes are no longer the ones checked (their SHA-256 kept in it)."""
+    now = record_digest(motion.path)
+    if now != motion.sha256:
+        raise RecordChangedError(
+            f"{motion.path}: this [records] file changed {when}: SHA-256 {motion.sha256} as checked, {now} now, "
+            "so the judgement would read other bytes than were checked; put the checked file back and run again to "
+            "resume, or run again to check the changed file and judge on it (what was evaluated on the motion set "
+            "without it is reused)"
+        )
 
 
 @dataclass(frozen=True)
@@ -119,8 +141,18 @@ class Cell:
 
 
 def motion_record(motion) -> Record:
-    """A design motion as a record (a record file, or a synthetic motion written the first time a process needs it)."""
+    """A design motion as a record (a record file, or a synthetic motion written the first time a process needs it);
+    a record file is read once per process, when its bytes are checked against those the design file was checked
+    with."""
+    if isinstance(motion, RecordMotion):
+        return _checked_record(motion)
     return read_motion(motion if isinstance(motion, SyntheticMotion) else motion.path, getattr(motion, "sha256", None))
+
+
+@lru_cache(maxsize=512)
+def _checked_record(motion: RecordMotion) -> Record:
+    check_unchanged(motion, "since the design file was checked")
+    return read_motion(motion.path, motion.sha256)
 
 
 @lru_cache(maxsize=1024)
@@ -264,6 +296,8 @@ def evaluate(candidate: dict, cells: tuple[Cell, ...], motions: tuple) -> Evalua
                 quantities = motion_quantities(run, cell.setting, motion, scale * cell.factor, candidate)
                 for quantity, value in quantities.items():
                     per_cell[cell.label][quantity].append(value)
+    except RecordChangedError:
+        raise
     except (InputError, OSError) as err:
         return failed(f"{type(err).__name__}: {err}")
     except Exception as err:  # a bug of ours, or a corner the model cannot hold: the search goes on without it

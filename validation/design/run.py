@@ -55,7 +55,7 @@ from mrptmd.base.outputs import clear_leftovers, copy_atomic, staging_folder, sw
 from mrptmd.base.paths import remove_outputs
 from mrptmd.validation.design import comparators, evaluate, outputs
 from mrptmd.validation.design.config import DesignConfig, motion_sets
-from mrptmd.validation.design.evaluate import RecordMotion
+from mrptmd.validation.design.evaluate import RecordChangedError, RecordMotion, check_unchanged
 from mrptmd.validation.design.search import Evaluations, choose, pareto, search_seeds
 from mrptmd.validation.design.space import SEMI_ACTIVE, VARIABLES, Space, paper_candidate
 from mrptmd.validation.design.store import Store, fresh_remedy, run_key
@@ -168,11 +168,13 @@ def _run(config, out, client, scheduler, workers, log, progress, finish=None) ->
         chosen_index = choose(config, front) if front else None
         chosen = front[chosen_index]["candidate"] if front else None
         baseline = _baseline(config, evaluations, sets, chosen, log)
+        _records_unchanged(sets, "during the search")
         judged = _judge(config, evaluations, front, sets, chosen_index, results, baseline, log)
         judged["mass_curve"] = _mass_curve(config, evaluations, results, chosen, sets, log)
         verification = _verify(config, evaluations, judged, sets["held_out"], out, log)
         detuning = _detune(config, evaluations, judged, sets["held_out"], out, log)
         maps = _maps(judged, log)
+        _records_unchanged(sets, "while the front was judged")
     except KeyboardInterrupt:  # the cluster's shutdown would warn of every task it cuts off: the caller says it once
         evaluations.close(interrupted=True)
         raise
@@ -211,6 +213,17 @@ def _run(config, out, client, scheduler, workers, log, progress, finish=None) ->
     else:
         log(f"[design] wrote {out}: pareto.csv, comparators.csv, chosen.toml, design_facts.json ({seconds:.0f} s)")
     return DesignRun(out, evaluations.ran, evaluations.reused, evaluations.failed, seconds, len(front), chosen)
+
+
+def _records_unchanged(sets, when: str) -> None:
+    """Every record file of the motion sets read again now, against the bytes checked with the design file. A
+    process checks a record when it first reads it and keeps those bytes, so the judging itself reads no changed
+    file; refused here, a change is said once, before the judging starts (and after it, before the outputs name
+    the file for a judgement of other bytes)."""
+    for motions in sets.values():
+        for motion, _ in motions:
+            if isinstance(motion, RecordMotion):
+                check_unchanged(motion, when)
 
 
 def _refuse_all_failed(config: DesignConfig, results) -> None:
@@ -417,6 +430,8 @@ def _runs(evaluations, jobs: dict, motions, folder: Path, what: str, judged, log
             key, labels, description = futures[future]
             try:
                 answer = future.result()
+            except RecordChangedError:  # the file is at fault, not the system: nothing is judged on it
+                raise
             except Exception as err:  # one system at one scale that cannot run must not cost the search's outputs
                 reason = f"{description}: {type(err).__name__}: {err}"
                 log(f"[design] {what} failed: {reason}; left out of the curves and profiles")
