@@ -21,6 +21,7 @@ OPTIONS = {
         "workers",
         "scheduler",
         "out",
+        "fresh",
     )
 }
 
@@ -33,8 +34,10 @@ around it; the predictions at the 80 judged cells (El Centro semi-active, Mexico
 
 Writes OUT/posterior_chain.h5 (the chain, written step by step), posterior_diagnostics.csv (per constant: mean,
 sd, quantiles, R-hat, ESS, autocorrelation time), posterior_bands.csv (per judged cell: the published value and
-the 5/50/95 % predictions) and posterior_facts.json. A rerun with a larger --steps continues the stored chain; a
-chain of another model, setting, records or walker count is refused.
+the 5/50/95 % predictions) and posterior_facts.json. A rerun continues the stored chain to --steps in all (a chain
+whose first step was interrupted is started again); a chain of another model, setting, records or walker count, or
+a damaged one, is refused naming the file. --fresh removes what calibrate wrote in OUT (nothing else there) and
+starts afresh.
 
 --sampler nested (mechanisms only): the mechanism study's likelihood instead, one Gaussian error scale per group
 (the rig at its stated precision, the displacement and the acceleration cells each a model discrepancy integrated
@@ -42,7 +45,8 @@ out), sampled by nested importance sampling (nautilus) twice, seeds SEED and SEE
 the effective sample is the importance weights' and R-hat compares the two runs; converged when every R-hat is at
 most 1.01 and the effective sample at least 400. Writes posterior_diagnostics.csv, posterior_predictive.csv (50 %
 and 90 % bands with the discrepancy, per judged cell) and posterior_facts.json (coverage per table, the evidence of
-each run, likelihood calls per second). It starts afresh each time.
+each run, likelihood calls per second). Nested runs keep nothing to continue: a rerun samples again from the
+start and writes its files anew.
 """
 
 
@@ -81,6 +85,9 @@ def add(sub, debug) -> None:
     parser.add_argument("--workers", type=int, help="a local Dask cluster of N workers (default: in-process)")
     parser.add_argument("--seed", type=int, default=0, help="the sampler's seed for a new chain (default 0)")
     parser.add_argument(
+        "--fresh", action="store_true", help="remove what calibrate wrote in OUT first (the chain, its summaries)"
+    )
+    parser.add_argument(
         "--from-results",
         metavar="DIR",
         help="start a mechanism's chain around the mechanism study's fit in DIR (default: build/results when it has "
@@ -112,6 +119,7 @@ def run(args) -> int:
         from_results=args.from_results,
         workers=args.workers,
         scheduler=args.scheduler,
+        fresh=bool(args.fresh),
     )
     found = run_calibration(
         spec, args.out, option, log=progress, records_said=lambda f, source: print(f"records: {f} (from {source})")

@@ -91,8 +91,26 @@ def test_a_damaged_chain_is_refused_naming_it_before_any_work(records_folder, tm
         chain.write_bytes(b"\x00garbage, not HDF5\n" * 40)
     assert main(_calibrate(out, records_folder)) == 2
     err = capsys.readouterr().err
-    assert f"chain file {chain}: {message}" in err and f"remove {chain} to start the chain afresh" in err
+    assert f"chain file {chain}: {message}" in err and f"--out {out} --fresh" in err and f"or remove {chain}" in err
     assert "internal error" not in err and not (out / "posterior_facts.json").exists()
+
+
+def test_fresh_starts_a_damaged_chain_afresh_removing_only_what_calibrate_wrote(records_folder, tmp_path, capsys):
+    out = tmp_path / "post"
+    out.mkdir()
+    chain = out / posterior_study.CHAIN_FILE
+    chain.write_bytes(b"\x00garbage, not HDF5\n" * 40)
+    (out / "posterior_bands.csv").write_text("an earlier run's bands\n")
+    (out / "notes.txt").write_text("mine")
+    assert main(_calibrate(out, records_folder)) == 2
+    assert "--fresh" in capsys.readouterr().err
+    assert main([*_calibrate(out, records_folder), "--fresh"]) == 0
+    err = capsys.readouterr().err
+    assert "--fresh: removed posterior_chain.h5, posterior_bands.csv" in err and "continuing" not in err
+    assert (
+        posterior.read_chain(chain).steps == 2 and json.loads((out / "posterior_facts.json").read_text())["steps"] == 2
+    )
+    assert (out / "notes.txt").read_text() == "mine" and len(pd.read_csv(out / "posterior_bands.csv")) == 80
 
 
 def test_a_foreign_hdf5_file_and_a_chain_of_garbled_identity_are_refused(tmp_path):
@@ -106,7 +124,7 @@ def test_a_foreign_hdf5_file_and_a_chain_of_garbled_identity_are_refused(tmp_pat
     chain = _chain(tmp_path / "a")
     with h5py.File(chain, "a") as f:
         f.attrs[posterior.IDENTITY_ATTR] = "{not json"
-    with pytest.raises(InputError, match="its identity .* is not a JSON object; remove"):
+    with pytest.raises(InputError, match="its identity .* is not a JSON object; run calibrate again with --fresh"):
         posterior_study.run_posterior(Toy(), chain.parent, 4, 3, log=lambda *_: None)
     with h5py.File(chain, "a") as f:
         del f[posterior.CHAIN_GROUP]["chain"]

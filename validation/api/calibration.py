@@ -59,6 +59,9 @@ class CalibrationSpec:
         A validation run's results whose mechanism fit starts the chain (default: the project's, when there).
     workers, scheduler : optional
         A local cluster of ``workers`` processes, or a running scheduler's address; neither: in this process.
+    fresh : bool
+        Remove what calibrate wrote in the output folder first (the chain and its summaries, nothing else there),
+        so the run starts afresh; without it an emcee chain stored there is continued.
 
     Examples
     --------
@@ -81,6 +84,7 @@ class CalibrationSpec:
     from_results: str | None = None
     workers: int | None = None
     scheduler: str | None = None
+    fresh: bool = False
 
     def constants(self, named: Callable[[str, object], str] = argument) -> int:
         """How many constants the candidate fits, every setting checked first.
@@ -235,6 +239,7 @@ def run_calibration(
     """``spec`` checked, its records read, then the posterior into ``out`` (locked against a second writer; SIGTERM
     stops it as Ctrl-C does). ``records_said``: told the records folder found, before any work."""
     from mrptmd.base.locks import output_lock, terminate_as_interrupt
+    from mrptmd.base.paths import remove_outputs
     from mrptmd.validation.building.records import RECORDS, find_records, load_record, needs_records
     from mrptmd.validation.numerics import posterior
     from mrptmd.validation.studies import posterior_study
@@ -245,7 +250,7 @@ def run_calibration(
         start_from = spec.from_results or default_results()
         if start_from:
             check_starting_fit(start_from, spec.model, bool(spec.from_results), named)
-    if spec.sampler == "emcee":  # so is a damaged stored chain
+    if spec.sampler == "emcee" and not spec.fresh:  # so is a damaged stored chain (--fresh removes it)
         posterior.read_chain(Path(out) / posterior_study.CHAIN_FILE)
     folder, source = find_records(spec.records)
     if folder is None:
@@ -266,6 +271,10 @@ def run_calibration(
     try:
         out = writable_folder(out, named)
         with terminate_as_interrupt(), output_lock(out, f"calibrate --model {spec.model}"):
+            if spec.fresh:  # within the lock, so after the folder is found to be calibrate's (or nobody's)
+                removed = remove_outputs(out, posterior_study.OUTPUTS)
+                if removed:
+                    log(f"[posterior] --fresh: removed {', '.join(removed)} from {out}")
             if client is None and spec.workers is not None:
                 from mrptmd.validation.ensemble.runner import client_for
 
@@ -301,8 +310,8 @@ def calibrate(model: str, out, *, log=print, **settings) -> PosteriorResult:
         Progress lines.
     **settings
         ``CalibrationSpec``'s other fields (``family``, ``sampler``, ``walkers``, ``steps``, ``effective``,
-        ``live``, ``seed``, ``records``, ``from_results``, ``workers``, ``scheduler``); nested sampling of a
-        mechanism by default.
+        ``live``, ``seed``, ``records``, ``from_results``, ``workers``, ``scheduler``, ``fresh``); nested sampling
+        of a mechanism by default.
 
     Returns
     -------

@@ -278,7 +278,11 @@ class StoredChain:
 
 
 def chain_remedy(path) -> str:
-    return f"remove {path} to start the chain afresh, or write into another folder"
+    folder = Path(path).parent
+    return (
+        f"run calibrate again with --fresh to start the chain afresh (`mrptmd calibrate ... --out {folder} --fresh` "
+        f"removes what calibrate wrote there, nothing else), or remove {path}, or write into another folder"
+    )
 
 
 def read_chain(chain_path) -> StoredChain | None:

@@ -40,6 +40,14 @@ from mrptmd.validation.studies.mechanism_problem import CELL_SCALE, ProblemFacto
 
 USED_RECORDS = ("elcentro", "mexico")
 CHAIN_FILE = "posterior_chain.h5"
+# Every file calibrate writes in its folder (either sampler's): what --fresh removes, and nothing else.
+OUTPUTS = (
+    CHAIN_FILE,
+    "posterior_diagnostics.csv",
+    "posterior_bands.csv",
+    "posterior_predictive.csv",
+    "posterior_facts.json",
+)
 BAND_SAMPLES = 200  # posterior samples the predictive bands are over (each costs four building runs)
 DIAGNOSTIC_COLUMNS = (
     "constant",
