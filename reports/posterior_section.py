@@ -40,8 +40,8 @@ class Posterior:
 
 def _remedy(folder: Path) -> str:
     return (
-        f"run `mrptmd calibrate --out {folder}` again to write it, or move {folder} away (the report includes every "
-        "posterior* folder beside the results)"
+        f"run `mrptmd calibrate --out {folder} --fresh` to write it afresh, or move {folder} away (the report "
+        "includes every posterior* folder beside the results)"
     )
 
 

@@ -691,7 +691,7 @@ class PosteriorResult:
             raise InputError(
                 f"{out}: holds no finished posterior run (posterior_facts.json, its diagnostics and bands)"
             )
-        remedy = f"run `mrptmd calibrate --out {out}` again to write it"
+        remedy = f"run `mrptmd calibrate --out {out} --fresh` to write it afresh"
         facts = read_json(facts_path, "posterior facts", remedy, {"model": "a string"})
         tables = {}
         for path in (out / "posterior_diagnostics.csv", bands_path):
