@@ -1,12 +1,12 @@
 """Hostile inputs with bounds: downloads that never end, trickle or lie; parameter files with a flood of unknown
 keys; a design's held-out records checked before its search; and refusals whose words must show the value as
 given, the option typed and the line at fault. Each is exit 2 (or an ``InputError``) with a message naming the
-input, or a clear behaviour, within a bounded time."""
+input, or a clear behaviour, within a bounded time. The exit codes and words are the catalogue's
+(bad_input_cases.toml), the manual's table."""
 
 from __future__ import annotations
 
 import hashlib
-import math
 import os
 import signal
 import subprocess
@@ -17,6 +17,7 @@ import warnings
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
+import bad_input_catalogue as catalogue
 import pytest
 
 from mrptmd.cli import main
@@ -120,46 +121,39 @@ def _fetch(url: str, out: Path) -> tuple[int, float]:
     return code, time.monotonic() - start
 
 
-def test_a_server_that_streams_forever_is_cut_at_the_records_size(
-    one_record, server, short_deadlines, tmp_path, capsys
-):
+def _served(case, tmp_path, url: str) -> catalogue.Outcome:
+    """The fetch case run against ``url``, the record's name, sizes and hashes its words name."""
+    values = {"url": url, "name": NAME, "size": len(BODY), "announced": len(BODY) * 10}
+    values |= {"sha256": hashlib.sha256(BODY).hexdigest(), "wrong_sha256": hashlib.sha256(WRONG).hexdigest()}
+    outcome = catalogue.run(case, tmp_path, **values)
+    catalogue.check(case, outcome)
+    assert list((tmp_path / "out").iterdir()) == []  # nothing partial left
+    return outcome
+
+
+@catalogue.parametrize("fetch-streams-forever")
+def test_a_server_that_streams_forever_is_cut_at_the_records_size(one_record, server, short_deadlines, tmp_path, case):
     url, _ = server("forever")
-    code, seconds = _fetch(url, tmp_path / "out")
-    assert code == 2 and seconds < 5
-    err = capsys.readouterr().err
-    assert f"record file {NAME}: download from {url}{NAME} failed" in err
-    assert f"sent more than the record's {len(BODY)} bytes" in err
-    assert list((tmp_path / "out").iterdir()) == []
+    assert _served(case, tmp_path, url).seconds < 5
 
 
-def test_a_server_announcing_more_bytes_is_refused_before_its_body(one_record, server, tmp_path, capsys):
+@catalogue.parametrize("fetch-announces-more-bytes")
+def test_a_server_announcing_more_bytes_is_refused_before_its_body(one_record, server, tmp_path, case):
     url, _ = server("longer")
-    code, seconds = _fetch(url, tmp_path / "out")
-    assert code == 2 and seconds < 5
-    assert f"the server announces {len(BODY) * 10} bytes, not the record's {len(BODY)}" in capsys.readouterr().err
-    assert list((tmp_path / "out").iterdir()) == []
+    assert _served(case, tmp_path, url).seconds < 5
 
 
-def test_a_trickling_server_fails_within_the_deadline_per_file(one_record, server, short_deadlines, tmp_path, capsys):
+@catalogue.parametrize("fetch-trickles")
+def test_a_trickling_server_fails_within_the_deadline_per_file(one_record, server, short_deadlines, tmp_path, case):
     """One byte every 50 ms never trips the per-read timeout (0.5 s); the file's deadline (1 s) stops it."""
     url, _ = server("trickle")
-    code, seconds = _fetch(url, tmp_path / "out")
-    assert code == 2
-    assert 0.9 < seconds < fetch.DEADLINE_S + fetch.TIMEOUT_S + 1.5
-    err = capsys.readouterr().err
-    assert f"record file {NAME}: download from {url}{NAME} failed (not complete after 1 s" in err
-    assert f"of {len(BODY)} bytes came" in err
-    assert list((tmp_path / "out").iterdir()) == []
+    assert 0.9 < _served(case, tmp_path, url).seconds < fetch.DEADLINE_S + fetch.TIMEOUT_S + 1.5
 
 
-def test_wrong_bytes_are_refused_naming_both_hashes(one_record, server, tmp_path, capsys):
+@catalogue.parametrize("fetch-wrong-bytes")
+def test_wrong_bytes_are_refused_naming_both_hashes(one_record, server, tmp_path, case):
     url, _ = server("wrong")
-    code, _ = _fetch(url, tmp_path / "out")
-    assert code == 2
-    err = capsys.readouterr().err
-    assert f"its sha256 is {hashlib.sha256(WRONG).hexdigest()}" in err
-    assert f"expected {len(BODY)} bytes with sha256 {one_record.sha256}" in err
-    assert list((tmp_path / "out").iterdir()) == []
+    _served(case, tmp_path, url)
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o002])
@@ -188,7 +182,8 @@ def test_a_part_left_by_a_killed_fetch_is_removed_by_the_next(one_record, server
     assert sorted(p.name for p in out.iterdir()) == [NAME]
 
 
-def test_sigterm_mid_download_leaves_no_partial_file(server, tmp_path):
+@catalogue.parametrize("fetch-sigterm")
+def test_sigterm_mid_download_leaves_no_partial_file(server, tmp_path, case):
     """The command line, in its own process, terminated while a trickling server is half-way: exit 143 and the
     records folder holds nothing of the file (its partial file removed as on Ctrl-C)."""
     url, started = server("trickle", trickle_s=0.02, announce=False)  # no length: any record's name will do
@@ -210,27 +205,20 @@ def test_sigterm_mid_download_leaves_no_partial_file(server, tmp_path):
     finally:
         if child.poll() is None:
             child.kill()
-    assert child.returncode == 143, err
-    assert "terminated (SIGTERM)" in err
+    assert child.returncode == case.exit, err
+    assert all(piece in err for piece in case.expected({})), err
     assert list(out.iterdir()) == []
 
 
 # --- a flood of unknown keys: the first 20 named, the rest counted, at once -----------------------------------
 
-FLOOD = 300_000
 
-
-def test_300000_unknown_keys_are_named_20_and_counted(tmp_path, capsys):
-    path = tmp_path / "params.toml"
-    path.write_text("[device]\nm_p = 1.0\n" + "".join(f"stray_{k} = 1\n" for k in range(FLOOD)))
-    start = time.monotonic()
-    assert main(["params", "--check", str(path)]) == 2
-    seconds = time.monotonic() - start
-    err = capsys.readouterr().err
-    assert f"{path}: [device] stray_0: unknown key" in err and f"{path}: [device] stray_19: unknown key" in err
-    assert "stray_20:" not in err
-    assert f"{path}: [device] ... and {FLOOD - 20:,} more unknown keys" in err
-    assert len(err) < 10_000 and seconds < 30  # was 57 MB in 13 s
+@catalogue.parametrize("params-unknown-key-flood")
+def test_300000_unknown_keys_are_named_20_and_counted(tmp_path, case):
+    outcome = catalogue.run(case, tmp_path)
+    catalogue.check(case, outcome)
+    assert "stray_20:" not in outcome.err
+    assert len(outcome.err) < 10_000 and outcome.seconds < 30  # was 57 MB in 13 s
 
 
 def _study(tmp_path: Path, extra: str) -> Path:
@@ -302,17 +290,8 @@ seed = 100
 """
 
 
-def _record(path: Path, seconds: float, dt: float = 0.01, jump_at: int | None = None) -> Path:
-    """A decaying 1 Hz wave in two columns (time [s], acceleration [g]); ``jump_at``: from that row on, time 5 s on."""
-    rows = []
-    for k in range(int(round(seconds / dt)) + 1):
-        t = k * dt + (5.0 if jump_at is not None and k >= jump_at else 0.0)
-        rows.append(f"{t:.4f} {0.3 * math.exp(-k * dt / 10) * math.sin(2 * math.pi * (k * dt + 0.25)):.6f}\n")
-    path.write_text("".join(rows))
-    return path
-
-
-def test_a_held_out_record_the_controller_cannot_serve_is_refused_before_the_search(tmp_path, capsys, monkeypatch):
+@catalogue.parametrize("design-held-out-record-too-short")
+def test_a_held_out_record_the_controller_cannot_serve_is_refused_before_the_search(tmp_path, monkeypatch, case):
     """2.5 s of record is 0.625 s of model time: shorter than the STFT controller's 1 s window. Played only after
     the search (it is held out), it was refused only then."""
     from mrptmd.validation.design import run as design_run
@@ -321,62 +300,35 @@ def test_a_held_out_record_the_controller_cannot_serve_is_refused_before_the_sea
         raise AssertionError("the search started")
 
     monkeypatch.setattr(design_run, "run_design", searched)
-    (tmp_path / "records").mkdir()
-    _record(tmp_path / "records" / "short.txt", 2.5)
-    path = tmp_path / "design.toml"
-    path.write_text(DESIGN_FILE + '\n[records]\nfolder = "records"\n')
-    start = time.monotonic()
-    assert main(["design", "--config", str(path), "--out", str(tmp_path / "out")]) == 2
-    seconds = time.monotonic() - start
-    err = capsys.readouterr().err
-    assert f"{path}: [records] folder" in err and "short.txt: the stft controller cannot serve it" in err
-    assert "window_s = 1 s: longer than record short.txt" in err
-    assert seconds < 60
+    outcome = catalogue.run(case, tmp_path)
+    catalogue.check(case, outcome)
+    assert outcome.seconds < 60
 
 
 # --- misleading words ------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(
-    ("argv", "message"),
-    [
-        (["--mode", "constant_current", "--current", "3.0000001"], "--current 3.0000001: allowed [0, 3] A"),
-        (["--mode", "constant_current", "--current=-1e-9"], "--current -1e-09: allowed [0, 3] A"),
-        (["--mode", "passive_off", "--k-s", "0"], "--k-s 0: allowed (0, inf) N/m (every storey's stiffness)"),
-        (["--mode", "passive_off", "--k-s", "nan"], "--k-s nan: allowed (0, inf) N/m"),
-        (["--mode", "passive_off", "--c-s", "-1"], "--c-s -1: allowed [0, inf) N*s/m (every storey's damping)"),
-    ],
-)
-def test_a_refused_option_is_named_with_its_value_as_given(tmp_path, capsys, argv, message):
-    record = _record(tmp_path / "motion.txt", 20.0)
-    assert main(["seismic", "--record", str(record), *argv]) == 2
-    err = capsys.readouterr().err
-    assert message in err, err
-    assert len(err.strip().splitlines()) == 1
+@catalogue.parametrize("seismic-current-just-*", "seismic-storey-stiffness-*", "seismic-storey-damping-minus-1")
+def test_a_refused_option_is_named_with_its_value_as_given(tmp_path, case):
+    outcome = catalogue.run(case, tmp_path)
+    catalogue.check(case, outcome)
+    assert len(outcome.err.strip().splitlines()) == 1, outcome.err
 
 
-def test_a_time_jump_is_reported_at_its_own_line(tmp_path, capsys):
+@catalogue.parametrize("record-time-jump")
+def test_a_time_jump_is_reported_at_its_own_line(tmp_path, case):
     """Row 4001 jumps 5 s: the mean step moves off every step, and the first step (line 2) used to be blamed."""
-    record = _record(tmp_path / "jump.txt", 60.0, jump_at=4000)
-    assert main(["seismic", "--record", str(record), "--mode", "passive_off"]) == 2
-    err = capsys.readouterr().err
-    assert f"{record}, line 4001: non-uniform time step: time 45 s after 39.99 s on line 4000" in err, err
-    assert "where the record's step is 0.01 s" in err
+    catalogue.check(case, catalogue.run(case, tmp_path))
 
 
-def test_a_band_of_only_the_0_hz_bin_is_refused_without_a_warning(tmp_path, capsys):
+@catalogue.parametrize("file-band-only-the-0-hz-bin")
+def test_a_band_of_only_the_0_hz_bin_is_refused_without_a_warning(tmp_path, case):
     """band_hz = [0, 0.5] with a 1 s window holds only the 0 Hz bin (the window's mean): Eq. 23 gives 0 Hz and
     the amplitude's conversion divided by it (a raw RuntimeWarning), the run went on."""
-    record = _record(tmp_path / "motion.txt", 20.0)
-    params = tmp_path / "dc.toml"
-    params.write_text("[controller]\nband_hz = [0.0, 0.5]\n")
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)  # a leaked warning fails the test
-        code = main(["seismic", "--record", str(record), "--params", str(params)])
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert f"{params}: [controller] band_hz = (0.0, 0.5) Hz holds only the 0 Hz bin (the window's mean)" in err
-    assert "band_hz = [0, 1] or wider" in err and "at least 2 s long" in err
+        outcome = catalogue.run(case, tmp_path)
+    catalogue.check(case, outcome)
 
 
 @pytest.fixture
@@ -390,49 +342,24 @@ def no_seismic_run(monkeypatch):
     monkeypatch.setattr(SeismicRequest, "resolve", resolve)
 
 
-@pytest.mark.parametrize(
-    ("name", "message"),
-    [
-        ("t" * 296 + ".csv", "the name tttttttttttttttttttttttt... is 300 bytes long; at most 241 bytes"),
-        # 250 bytes fit a name, not its staging copy (".NAME.XXXXXXXX.tmp"), which failed after the run
-        ("t" * 246 + ".csv", "is 250 bytes long; at most 241 bytes (the 14 bytes of a file written aside"),
-        ("table\udcff.csv", "table\\xff.csv: not UTF-8 (byte 0xff"),
-    ],
-)
-def test_a_seismic_table_name_it_cannot_write_is_refused_before_the_run(
-    tmp_path, monkeypatch, capsys, no_seismic_run, name, message
-):
-    monkeypatch.chdir(tmp_path)
-    record = _record(tmp_path / "motion.txt", 20.0)
-    assert main(["seismic", "--record", str(record), "--mode", "passive_off", "--out", name]) == 2
-    err = capsys.readouterr().err
-    assert "--out " in err and message in err, err
-    assert list(tmp_path.iterdir()) == [record]
+@catalogue.parametrize("seismic-table-name-*")
+def test_a_seismic_table_name_it_cannot_write_is_refused_before_the_run(tmp_path, no_seismic_run, case):
+    """250 bytes fit a name, not its staging copy (".NAME.XXXXXXXX.tmp"), which failed after the run."""
+    outcome = catalogue.run(case, tmp_path)
+    catalogue.check(case, outcome)
+    assert list(tmp_path.iterdir()) == [outcome.values["record"]]
 
 
-@pytest.mark.parametrize("command", ["validate", "design", "bench"])
-@pytest.mark.parametrize(
-    ("out", "message"),
-    [("o" * 300, "is 300 bytes long; at most 255 bytes: give a shorter name"), ("out\udcff", "out\\xff: not UTF-8")],
-)
-def test_an_output_folder_it_cannot_make_or_print_is_refused_before_any_task(
-    tmp_path, monkeypatch, capsys, command, out, message
-):
-    monkeypatch.chdir(tmp_path)
-    argv = {"validate": ["validate", "--quick"], "bench": ["bench"], "design": ["design"]}[command]
-    if command == "design":
+@catalogue.parametrize("validate-out-*", "design-out-*", "bench-out-*")
+def test_an_output_folder_it_cannot_make_or_print_is_refused_before_any_task(tmp_path, monkeypatch, case):
+    if case.command == "design":
         from mrptmd.validation.design import run as design_run
 
         monkeypatch.setattr(design_run, "run_design", lambda *a, **k: pytest.fail("the search started"))
-        (tmp_path / "design.toml").write_text(DESIGN_FILE)
-        argv = [*argv, "--config", "design.toml"]
-    start = time.monotonic()
-    assert main([*argv, "--out", out]) == 2
-    seconds = time.monotonic() - start
-    err = capsys.readouterr().err
-    assert err.startswith("mrptmd: --out ") and message in err, err
-    assert seconds < 60
-    assert sorted(p.name for p in tmp_path.iterdir()) == (["design.toml"] if command == "design" else [])
+    outcome = catalogue.run(case, tmp_path)
+    catalogue.check(case, outcome)
+    assert outcome.err.startswith("mrptmd: --out ") and outcome.seconds < 60
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["design.toml"] if case.command == "design" else [])
 
 
 def test_a_study_controllers_current_just_past_the_range_is_shown_as_given():

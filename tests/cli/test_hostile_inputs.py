@@ -1,10 +1,11 @@
 """Hostile inputs (issue 16): degenerate records, bad values in files, settings a record cannot serve, messages
 that must name the input. Each is exit 2 with a message naming it, or a correct result; none is a traceback or a
-silent success. The manual's "Bad input" table (docs/bad_input.md) lists them."""
+silent success. The manual's "Bad input" table is written from the catalogue (bad_input_cases.toml) that the
+command-line cases here take their exit codes and words from."""
 
-import shutil
 from pathlib import Path
 
+import bad_input_catalogue as catalogue
 import numpy as np
 import pandas as pd
 import pytest
@@ -51,34 +52,20 @@ def test_the_shortest_record_allowed_loads(tmp_path):
     assert record.acceleration_g.size == n and record.duration == pytest.approx(MIN_DURATION_S)
 
 
-def _records_with(shared: Path, tmp_path: Path, mexico_lines: int | None = None, zero=False) -> Path:
-    folder = tmp_path / "records"
-    folder.mkdir(parents=True)
-    for name in ("elcentro_1940_ns.dat", "northridge_1994_newhall_360.AT2"):
-        shutil.copyfile(shared / name, folder / name)
-    lines = (shared / "mexico_sct_1985_ns_ew_v.txt").read_text().splitlines()[:mexico_lines]
-    if zero:
-        lines = [" ".join([*line.split()[:2], "0.0", *line.split()[3:]]) for line in lines]
-    (folder / "mexico_sct_1985_ns_ew_v.txt").write_text("\n".join(lines) + "\n")
-    return folder
+@catalogue.parametrize("record-three-samples-validate")
+def test_validate_refuses_a_three_sample_record_before_any_work(records_folder, tmp_path, case):
+    outcome = catalogue.run(case, tmp_path, records_folder)
+    catalogue.check(case, outcome)
+    assert "--window" not in outcome.err and not (tmp_path / "out").exists()
 
 
-def test_validate_refuses_a_three_sample_record_before_any_work(records_folder, tmp_path, capsys):
-    folder = _records_with(records_folder, tmp_path, mexico_lines=3)
-    assert main(["validate", "--quick", "--records", str(folder), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err
-    assert "mexico_sct_1985_ns_ew_v.txt: 3 samples over 0.04 s: too short" in err and "--window" not in err
-    assert not (tmp_path / "out").exists()
-
-
-def test_seismic_refuses_an_all_zero_record_and_a_window_longer_than_the_record(records_folder, tmp_path, capsys):
-    zero = _records_with(records_folder, tmp_path / "a", zero=True)
-    assert main(["seismic", "--record", "mexico", "--records", str(zero)]) == 2
-    assert "no motion: the acceleration is all zero" in capsys.readouterr().err
-    short = _records_with(records_folder, tmp_path / "b", mexico_lines=120)  # 2.38 s: 0.595 s of model time
-    assert main(["seismic", "--record", "mexico", "--records", str(short)]) == 2
-    assert "--window 1 (the default): allowed (0.05, 0.595] s" in capsys.readouterr().err
-    assert main(["seismic", "--record", "mexico", "--records", str(short), "--mode", "passive_off"]) == 0
+@catalogue.parametrize("record-all-zero", "record-shorter-than-the-default-window")
+def test_seismic_refuses_an_all_zero_record_and_a_window_longer_than_the_record(records_folder, tmp_path, case):
+    outcome = catalogue.run(case, tmp_path, records_folder)
+    catalogue.check(case, outcome)
+    if case.id == "record-shorter-than-the-default-window":  # 0.595 s of model time: enough for a run with no window
+        folder = str(outcome.values["records"])
+        assert main(["seismic", "--record", "mexico", "--records", folder, "--mode", "passive_off"]) == 0
 
 
 # --- one degenerate motion never breaks a study ------------------------------------------------------------------
@@ -147,131 +134,33 @@ def test_controller_settings_a_record_cannot_serve_are_refused():
             StftController(**settings).check_record(dt, samples, "record elcentro")
 
 
-def test_a_file_setting_is_blamed_on_the_file_key_not_the_option(records_folder, tmp_path, capsys):
-    path = tmp_path / "c.toml"
-    base = ["seismic", "--record", "elcentro", "--records", str(records_folder), "--params", str(path)]
-    path.write_text("[controller]\nwindow_s = 9.0\n")
-    assert main(base) == 2
-    assert f"{path}: [controller] window_s = 9: allowed (0.05, 7.795]" in capsys.readouterr().err
-    path.write_text("[controller]\nband_hz = [1, 500]\n")
-    assert main(base) == 2
-    assert f"{path}: [controller] band_hz = (1, 500) Hz: above the Nyquist frequency 100 Hz" in capsys.readouterr().err
-    path.write_text("[similitude]\namplitude_factor = 500.0\n")
-    assert main(base) == 2
-    err = capsys.readouterr().err
-    assert f"{path}: [similitude] amplitude_factor = 500.0: out of range; allowed (0, 100]" in err
+@catalogue.parametrize("file-window-longer-than-the-record", "file-band-above-nyquist", "file-amplitude-factor-*")
+def test_a_file_setting_is_blamed_on_the_file_key_not_the_option(records_folder, tmp_path, case):
+    outcome = catalogue.run(case, tmp_path, records_folder)
+    catalogue.check(case, outcome)
+    assert "--window" not in outcome.err and "--amplitude" not in outcome.err
 
 
 # --- bad values in files ---------------------------------------------------------------------------------------
 
 FAMILY = '[[families]]\nsite = "firm"\n'
 
-STUDY_CASES = [
-    ("[study]\nrecords = 5\n" + FAMILY, "[study] records = 5: a folder, as a string"),
-    ('[families]\nsite = "firm"\n', "[families] is a table; write [[families]] (an array of tables)"),
-    ("families = 5\n", "families = 5: must be an array of tables"),
-    ('[building]\nzeta_1 = "a"\n' + FAMILY, "[building] zeta_1 = 'a': not a number; allowed (0, 0.99]"),
-    ("[building]\nf_1_hz = 1e6\n" + FAMILY, "[building] f_1_hz = 1000000.0 Hz: out of range; allowed (0, 50] Hz"),
-    ("[building]\namplitude_factor = true\n" + FAMILY, "amplitude_factor = true: not a number"),
-    ('[[variants]]\nname = "x"\ndevice = 5\n' + FAMILY, "[[variants]] #1 device = 5: must be a table"),
-    ('[[variants]]\nname = "x"\nform = [1, 2]\n' + FAMILY, "[[variants]] #1 form = [1, 2]: must be a table"),
-    (
-        '[[variants]]\nform = { name = "torque_scale", foo = 1 }\n' + FAMILY,
-        "[[variants]] #1 form: foo: unknown key; known keys: name, kappa",
-    ),
-    ('[[variants]]\nform = { name = "torque_scale", kappa = "a" }\n' + FAMILY, "form: kappa = 'a': not a finite"),
-    ("[[variants]]\ndevice = { m_p = true }\n" + FAMILY, "device: m_p = true kg: not a number"),
-    ("study = 5\n" + FAMILY, "study = 5: must be a table"),
-    ("building = 5\n" + FAMILY, "building = 5: must be a table"),
-    ("variants = 5\n" + FAMILY, "variants = 5: must be an array of tables"),
-    (FAMILY + "count = true\nseed = true\n", "count = true: an integer in 1-10000"),
-    (FAMILY + "seed = true\n", "seed = true: an integer in 0-"),
-    ('[study]\ncontrollers = "stft"\n' + FAMILY, "controllers = 'stft': a non-empty list of controller names"),
-    ("[study]\ncontrollers = [5]\n" + FAMILY, "controllers: 5 is not a name"),
-    ("[study]\nscales = [true]\n" + FAMILY, "scales = [true]: a non-empty list of numbers"),
-]
+
+@catalogue.parametrize("study-value-*")
+def test_a_bad_value_in_a_study_file_exits_2_naming_the_key(tmp_path, case):
+    outcome = catalogue.run(case, tmp_path)
+    catalogue.check(case, outcome)
+    assert f"{outcome.values['file']}: " in outcome.err, outcome.err
+    assert "internal error" not in outcome.err and not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize(("text", "message"), STUDY_CASES)
-def test_a_bad_value_in_a_study_file_exits_2_naming_the_key(tmp_path, capsys, text, message):
-    path = tmp_path / "s.toml"
-    path.write_text(text)
-    assert main(["study", "--config", str(path), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err
-    assert f"{path}: " in err and message in err, err
-    assert "internal error" not in err and not (tmp_path / "out").exists()
-
-
-PARAMETER_CASES = [
-    ("m_p = true\n", "[device] m_p = true: not a number"),
-    ("device = 5\n", "device = 5: [device] must be a table"),
-    ("[controller]\nwindow_s = true\n", "[controller] window_s = true: a number in s, allowed (0, inf)"),
-    ("[controller]\nband_hz = [1, 2, 3]\n", "[controller] band_hz = (1, 2, 3): a pair [low, high]"),
-    ("[controller]\nsaturation_hz = [4.6, 2.3]\n", "[controller] saturation_hz = (4.6, 2.3): need 0 <= low < high"),
-    ("[similitude]\ntime_scale = 1e-9\n", "[similitude] time_scale = 1e-09: out of range; allowed (0.01, 10]"),
-    ("[similitude]\namplitude_factor = true\n", "[similitude] amplitude_factor = true: not a number"),
-]
-
-
-@pytest.mark.parametrize(("text", "message"), PARAMETER_CASES)
-def test_a_bad_value_in_a_parameter_file_exits_2_naming_the_key(tmp_path, capsys, text, message):
-    path = tmp_path / "p.toml"
-    path.write_text(text)
-    assert main(["params", "--check", str(path)]) == 2
-    err = capsys.readouterr().err
-    assert f"{path}: {message}" in err, err
-
-
-def test_file_encodings_a_bom_is_accepted_latin1_is_named(tmp_path, capsys):
-    bom = tmp_path / "bom.toml"
-    bom.write_bytes(b"\xef\xbb\xbfm_p = 2.0\n")
-    assert main(["params", "--check", str(bom)]) == 0
-    capsys.readouterr()
-    study = tmp_path / "bom_study.toml"
-    study.write_bytes(b"\xef\xbb\xbf" + FAMILY.encode())
+def test_a_study_file_with_a_byte_order_mark_is_read(tmp_path):
+    """A parameter file's mark, and a Latin-1 file, are rows of the catalogue (``params-byte-order-mark``)."""
     from mrptmd.validation.ensemble.config import load_study
 
+    study = tmp_path / "bom_study.toml"
+    study.write_bytes(b"\xef\xbb\xbf" + FAMILY.encode())
     assert load_study(study).families[0]["site"] == "firm"
-    latin = tmp_path / "latin.toml"
-    latin.write_bytes(FAMILY.encode() + b"# caf\xe9\n")
-    assert main(["study", "--config", str(latin)]) == 2
-    assert f"study config {latin}, line 3: not UTF-8 text (byte 0xe9)" in capsys.readouterr().err
-
-
-def test_a_file_where_a_folder_is_needed_and_the_reverse_say_so(tmp_path, capsys, monkeypatch):
-    a_file = tmp_path / "records.txt"
-    a_file.write_text("")
-    monkeypatch.setenv("MRPTMD_RECORDS", str(a_file))
-    assert main(["seismic", "--record", "elcentro"]) == 2
-    assert f"records folder {a_file} (from MRPTMD_RECORDS) is a file; a folder of record files is needed" in (
-        capsys.readouterr().err
-    )
-    assert main(["study", "--config", str(tmp_path)]) == 2
-    assert f"study config {tmp_path} is a folder, not a file" in capsys.readouterr().err
-
-
-# --- options ---------------------------------------------------------------------------------------------------
-
-
-def test_seismic_names_the_option_typed(records_folder, capsys):
-    base = ["seismic", "--record", "elcentro", "--records", str(records_folder)]
-    assert main(base + ["--mode", "constant_current"]) == 2
-    assert "--mode constant_current needs --current A" in capsys.readouterr().err
-    assert main(base + ["--current", "0.3"]) == 2
-    assert "--current 0.3: only with --mode constant_current" in capsys.readouterr().err
-    assert main(base + ["--mode", "constant_current", "--current", "4"]) == 2
-    assert "--current 4: allowed [0, 3] A" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as caught:
-        main(base + ["--set", "=2"])
-    assert caught.value.code == 2 and "the parameter name before '=' is empty" in capsys.readouterr().err
-
-
-def test_a_device_the_event_reference_cannot_follow_is_refused_at_once_naming_it(tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv("MRPTMD_RECORDS", "")  # empty: no records, not even ../shared/records
-    assert main(["validate", "--quick", "--set", "k_t=100", "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err
-    assert "--set k_t=100: the validation's event reference cannot follow this device" in err, err
-    assert "event integrator stopped" in err and not (tmp_path / "out").exists()
 
 
 # --- synthetic sites -------------------------------------------------------------------------------------------

@@ -1,59 +1,25 @@
 """Every command owns its folder: another command into it is refused naming both, before anything there is
-touched; the files we write are written aside and renamed, and follow no link."""
+touched; the files we write are written aside and renamed, and follow no link. The refusals' words are the
+catalogue's (bad_input_cases.toml), the manual's table."""
 
 from __future__ import annotations
 
 import json
 import os
-from pathlib import Path
 
+import bad_input_catalogue as catalogue
 import pytest
 
 from mrptmd.base.errors import InputError
 from mrptmd.base.locks import output_lock
 from mrptmd.base.outputs import OWNER_NAME, claim, owner, write_atomic
-from mrptmd.cli import main
-
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
-def _study_folder(folder):
-    """What a study leaves (its identity, a Parquet part, its report): enough to be told as one."""
-    (folder / "results").mkdir(parents=True)
-    (folder / "results" / "part-00000.parquet").write_bytes(b"PAR1 stand-in")
-    (folder / "report").mkdir()
-    (folder / "report" / "index.html").write_text("<p>the study's report</p>")
-    (folder / "study_identity.json").write_text("{}")
-    return folder
-
-
-def test_validate_into_a_studys_folder_is_refused_and_leaves_it_whole(tmp_path, capsys):
-    study = _study_folder(tmp_path / "study")
-    before = sorted(p.relative_to(study) for p in study.rglob("*"))
-    assert main(["validate", "--quick", "--out", str(study)]) == 2
-    err = capsys.readouterr().err
-    assert f"{study} holds the output of `mrptmd study`; `mrptmd validate` there would mix" in err
-    assert sorted(p.relative_to(study) for p in study.rglob("*")) == before
-
-
-def test_a_study_into_a_validate_folder_is_refused(tmp_path, capsys):
-    folder = tmp_path / "v"
-    (folder / "results").mkdir(parents=True)
-    (folder / "results" / "checks.csv").write_text("check\n")
-    config = tmp_path / "s.toml"
-    config.write_text('[study]\nscales = [1.0]\ncontrollers = ["passive_off"]\n[[families]]\nsite = "firm"\n')
-    assert main(["study", "--config", str(config), "--out", str(folder), "--workers", "1"]) == 2
-    assert "holds the output of `mrptmd validate`; `mrptmd study` there" in capsys.readouterr().err
-    assert sorted(p.name for p in (folder / "results").iterdir()) == ["checks.csv"]
-
-
-def test_design_fresh_into_a_studys_folder_removes_nothing(tmp_path, capsys):
-    study = _study_folder(tmp_path / "study")
-    before = sorted(p.relative_to(study) for p in study.rglob("*"))
-    assert main(["design", "--config", str(EXAMPLES / "design.toml"), "--out", str(study), "--fresh"]) == 2
-    assert "holds the output of `mrptmd study`; `mrptmd design` there" in capsys.readouterr().err
-    assert (study / "report" / "index.html").read_text() == "<p>the study's report</p>"
-    assert sorted(p.relative_to(study) for p in study.rglob("*")) == before
+@catalogue.parametrize("folder-of-a-study-for-*", "folder-of-validate-for-a-study")
+def test_a_command_into_another_commands_folder_is_refused_and_leaves_it_whole(tmp_path, case):
+    outcome = catalogue.run(case, tmp_path)
+    catalogue.check(case, outcome)
+    assert outcome.touched == []
 
 
 def test_a_folder_is_marked_by_its_command_and_taken_again_by_it(tmp_path):
