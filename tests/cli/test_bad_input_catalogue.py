@@ -30,7 +30,7 @@ ROW_ONLY = (
     "seismic-window-and-delay-past-the-end",
     "seismic-no-tmd-with-a-device",
     "seismic-yield-torque-negative",
-    "seismic-inner-drum-outside",
+    "seismic-inner-drum-*",
     "seismic-frame-mount",
     "seismic-set-twice",
     "validate-device-the-event-reference-cannot-follow",

@@ -134,7 +134,12 @@ def test_controller_settings_a_record_cannot_serve_are_refused():
             StftController(**settings).check_record(dt, samples, "record elcentro")
 
 
-@catalogue.parametrize("file-window-longer-than-the-record", "file-band-above-nyquist", "file-amplitude-factor-*")
+@catalogue.parametrize(
+    "file-window-longer-than-the-record",
+    "file-band-above-nyquist",
+    "file-band-between-two-bins",
+    "file-amplitude-*",
+)
 def test_a_file_setting_is_blamed_on_the_file_key_not_the_option(records_folder, tmp_path, case):
     outcome = catalogue.run(case, tmp_path, records_folder)
     catalogue.check(case, outcome)
