@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "examples"))  # the gallery's scripts import their shared _common
-sys.path.insert(0, str(ROOT / "docs"))  # gallery_argv
+sys.path.insert(0, str(ROOT / "docs"))  # gallery_argv, bad_input_table
 
 # The config reference is written from the declared fields the checker uses, so it cannot drift from the program.
 import mrptmd  # noqa: E402
@@ -19,6 +19,10 @@ from mrptmd.validation.api.reference import config_reference_markdown  # noqa: E
 
 (ROOT / "docs" / "generated").mkdir(exist_ok=True)
 (ROOT / "docs" / "generated" / "config_reference.md").write_text(config_reference_markdown())
+# The bad-input table likewise from the catalogue of cases the tests run (read as data: no test is imported).
+from bad_input_table import bad_input_markdown  # noqa: E402
+
+(ROOT / "docs" / "generated" / "bad_input_table.md").write_text(bad_input_markdown())
 
 project = "mrptmd"
 author = "the mrptmd developers"
@@ -36,7 +40,7 @@ templates_path = ["_templates"]  # a class page without the summary tables of __
 autodoc_typehints = "none"  # numpydoc's Parameters sections say the types
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
-exclude_patterns = ["_build"]
+exclude_patterns = ["_build", "generated/bad_input_table.md"]  # a part of bad_input.md, not a page
 html_theme = "alabaster"
 html_title = "mrptmd"
 html_static_path = []
