@@ -38,7 +38,7 @@ STAGING_PREFIX = ".staging-"
 # the mark that every part is in (after the last); an earlier part kept aside is ``previous-<part>``.
 _MANIFEST = ".swap.json"
 _SWAPPED = ".swapped"
-COMMANDS = ("validate", "study", "design", "calibrate", "bench")
+COMMANDS = ("validate", "study", "design", "calibrate", "bench", "identify")
 # What each command leaves in its folder: how a folder without the marker is told (any one of these is enough).
 SIGNATURES = {
     "validate": ("results/checks.csv", "results/facts.json"),
@@ -46,6 +46,7 @@ SIGNATURES = {
     "design": ("design_facts.json", "design.toml", "evaluations"),
     "calibrate": ("posterior_facts.json", "posterior_chain.h5", "posterior_diagnostics.csv"),
     "bench": ("bench.csv", "scaling.csv"),
+    "identify": ("identify_facts.json", "identified_constants.csv"),
 }
 
 

@@ -1,0 +1,175 @@
+"""A device identified from rig data made by the project's own simulator from constants that are not the paper's
+(another pendulum, spring, damping and torque scale, with noise): the identified constants recover the truth within
+their bands, a design that cannot separate them is reported as such, and the parameter file written runs as the
+identified model."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mrptmd.cli import main
+from mrptmd.validation.device.forms import DeviceForm
+from mrptmd.validation.device.rig_data import load_rig
+from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.parameters import parameter_vector
+from mrptmd.validation.studies.identify import identify, model_values, parameter_file_device
+
+# The rig's own device: its pendulum (held: a rig knows it), and the spring, damping and torque scale to find.
+HELD = {"m_p": 1.2, "l_p": 0.08}
+TRUTH = {"k_t": 2.2, "c_GB": 0.02, "kappa": 0.6}
+NOISE = 0.03  # log-normal, 3 % of each transmissibility
+
+
+def _sweep(tmp_path, currents, amplitudes, seed=1, name="sweep.csv"):
+    rows = [
+        (f, current, amplitude, 1.0, "absolute")
+        for amplitude in amplitudes
+        for current in currents
+        for f in np.linspace(1.5, 7.0, 10)
+    ]
+    frame = pd.DataFrame(rows, columns=["frequency_hz", "current_a", "amplitude_mm", "transmissibility", "reading"])
+    path = tmp_path / name
+    frame.to_csv(path, index=False)
+    device = {**HELD, "k_t": TRUTH["k_t"], "c_GB": TRUTH["c_GB"]}
+    clean = model_values(load_rig(path), device, DeviceForm("torque_scale", kappa=TRUTH["kappa"]))
+    frame["transmissibility"] = clean * np.exp(np.random.default_rng(seed).normal(0, NOISE, clean.size))
+    frame.to_csv(path, index=False)
+    return path
+
+
+def _by_name(result):
+    return result.constants.set_index("name")
+
+
+def test_a_sweep_recovers_the_spring_damping_and_torque_scale_within_their_bands(tmp_path):
+    result = identify([load_rig(_sweep(tmp_path, (0.0, 0.5, 1.5, 3.0), (5.0, 10.0)))], "torque_scale", HELD)
+    assert result.converged
+    rows = _by_name(result)
+    for name, truth in TRUTH.items():
+        row = rows.loc[name]
+        assert row["identified"], (name, row["verdict"])
+        assert row["low_90"] <= truth <= row["high_90"], (name, truth, row["low_90"], row["high_90"])
+    # The truth has no offset: the fit cannot tell a tiny one from none, and says so rather than report a value.
+    assert not rows.loc["torque_offset_nm", "identified"]
+    assert "band spans" in rows.loc["torque_offset_nm", "verdict"] or "bound" in rows.loc["torque_offset_nm", "verdict"]
+    assert rows.loc["m_p", "verdict"].startswith("held") if "m_p" in rows.index else True
+    assert result.notes == ()
+
+
+def test_one_current_and_one_amplitude_is_reported_as_not_identifying_the_law(tmp_path):
+    result = identify([load_rig(_sweep(tmp_path, (1.0,), (10.0,)))], "torque_scale", HELD)
+    assert any("one current" in note for note in result.notes)
+    assert any("one base amplitude" in note for note in result.notes)
+    rows = _by_name(result)
+    loose = rows[rows["fitted"] & ~rows["identified"]]
+    # At one current the spring and the yield torque both set the one resonance: not both can be fixed.
+    assert {"k_t", "kappa"} & set(loose.index), rows[["value", "verdict"]]
+
+
+def test_a_damper_alone_identifies_the_yield_law_and_holds_what_it_cannot_inform(tmp_path):
+    form = DeviceForm("torque_scale", kappa=0.6, torque_offset_nm=0.05)
+    rows = []
+    rng = np.random.default_rng(3)
+    for current in (0.0, 1.0, 2.0, 3.0):
+        t = np.linspace(0, 2, 81)
+        rotation, rate = 0.5 * np.sin(2 * np.pi * t), 0.5 * 2 * np.pi * np.cos(2 * np.pi * t)
+        rows += [(r, w, current, 0.0) for r, w in zip(rotation, rate, strict=True)]
+    frame = pd.DataFrame(rows, columns=["rotation_rad", "rate_rad_s", "current_a", "torque_nm"])
+    path = tmp_path / "damper.csv"
+    frame.to_csv(path, index=False)
+    clean = model_values(load_rig(path), HELD, form)
+    frame["torque_nm"] = clean * np.exp(rng.normal(0, 0.02, clean.size))
+    frame.to_csv(path, index=False)
+    result = identify([load_rig(path)], "torque_scale", HELD)
+    rows = _by_name(result)
+    for name, truth in (("kappa", 0.6), ("torque_offset_nm", 0.05)):
+        assert rows.loc[name, "identified"], rows.loc[name, "verdict"]
+        assert rows.loc[name, "low_90"] <= truth <= rows.loc[name, "high_90"]
+    for name in ("k_t", "c_GB"):
+        assert not rows.loc[name, "fitted"] and "no damper data informs it" in rows.loc[name, "verdict"]
+
+
+def test_the_parameter_file_runs_as_the_identified_model(tmp_path):
+    """Eq. 5 is linear in the yield-stress coefficients: the torque scale and offset carried into them give the
+    identified form's transmissibility exactly, with the paper's element."""
+    form = DeviceForm("torque_scale", kappa=0.6, torque_offset_nm=0.03)
+    from mrptmd.validation.studies.identify import Identification
+
+    result = Identification(form, {**HELD, "k_t": 2.2}, pd.DataFrame(), pd.DataFrame(), None, ())
+    device = parameter_file_device(result)
+    f, current = np.array([2.0, 3.0, 4.0, 2.5]), np.array([0.0, 1.0, 3.0, 0.5])
+    ours = sine_response(f, current, 0.01, parameter_vector({**HELD, "k_t": 2.2}), device=form)
+    carried = sine_response(f, current, 0.01, parameter_vector(device))
+    np.testing.assert_allclose(carried.absolute_transmissibility, ours.absolute_transmissibility, rtol=1e-9)
+
+
+def test_identify_writes_a_parameter_file_that_params_check_takes(tmp_path, capsys):
+    path = _sweep(tmp_path, (0.0, 1.5, 3.0), (10.0,))
+    out = tmp_path / "out"
+    args = ["identify", "--rig", str(path), "--set", "m_p=1.2", "--set", "l_p=0.08", "--out", str(out)]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "k_t = " in printed and "identified" in printed
+    for name in ("identified_constants.csv", "identified_residuals.csv", "identify_facts.json", "report/index.html"):
+        assert (out / name).is_file(), name
+    assert main(["params", "--check", str(out / "identified.toml")]) == 0
+    assert main(["validate", "--out", str(out), "--quick"]) == 2  # the folder is identify's own
+    assert "holds the output of `mrptmd identify`" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("frequency_hz,current_a,amplitude_mm,transmissibility\n2,0,10,1\n", "are no rig data kind's"),
+        (
+            "frequency_hz,current_a,amplitude_mm,transmissibility,reading\n2,0,10,1,sideways\n",
+            "line 2: reading = 'sideways': not a choice",
+        ),
+        (
+            "frequency_hz,current_a,amplitude_mm,transmissibility,reading\n2,4,10,1,absolute\n",
+            "line 2: current_a = 4.0 A: out of range; allowed [0, 3] A",
+        ),
+        (
+            "frequency_hz,current_a,amplitude_mm,transmissibility,reading\n2,0,10,-1,absolute\n",
+            "transmissibility = -1.0: out of range",
+        ),
+        (
+            "# rig 2\nfrequency_hz,current_a,amplitude_mm,transmissibility,reading\n2,0,10,1,absolute\n3,0,10\n",
+            "line 4: 3 fields for the header's 5",
+        ),
+        (
+            "time_s,current_a,base_acceleration_m_s2,pendulum_angle_rad\n0,0,0,0\n0.01,0,0,0\n0.02,0,0,0\n0.04,0,0,0\n",
+            "line 5: time_s = 0.04 s: a step of 0.02 s against the file's 0.01 s",
+        ),
+        (
+            "time_s,current_a,pendulum_angle_rad\n0,0,0\n",
+            "columns base_displacement_m or base_acceleration_m_s2: give exactly one",
+        ),
+        ("rotation_rad,rate_rad_s,current_a,torque_nm,colour\n0,1,0,1,red\n", "column colour: not a damper column"),
+    ],
+)
+def test_a_bad_rig_file_is_refused_naming_the_column_and_row(tmp_path, capsys, text, words):
+    path = tmp_path / "rig.csv"
+    path.write_text(text)
+    assert main(["identify", "--rig", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert words in err and str(path) in err, err
+    assert not (tmp_path / "out" / "identify_facts.json").exists()
+
+
+def test_figure_6_resonances_fix_the_spring_and_the_torque_scale(tmp_path):
+    """The real case: the paper's rig resonances (Section 3.2: 2.3 Hz at 0 A, 4.6 Hz at 3 A, 2.5 A as 3 A) read as
+    a resonance table of the paper's device."""
+    text = "current_a,amplitude_mm,resonance_hz,reading\n0,10,2.3,absolute\n2.5,10,4.6,absolute\n3,10,4.6,absolute\n"
+    (tmp_path / "figure6.csv").write_text(text)
+    result = identify([load_rig(tmp_path / "figure6.csv")], "torque_scale")
+    rows = _by_name(result)
+    assert set(rows[rows["fitted"]].index) == {"k_t", "kappa"} and result.converged
+    assert "no resonance data informs it" in rows.loc["c_GB", "verdict"]
+    # Three resonances for two constants: the fit passes through them, and the verdict says a band needs more.
+    for name in ("k_t", "kappa"):
+        assert not rows.loc[name, "identified"] and "leave 1 to estimate the noise" in rows.loc[name, "verdict"]
+    model = result.residuals["model"].to_numpy()
+    np.testing.assert_allclose(model, [2.3, 4.6, 4.6], atol=0.05)  # within the 0.1 Hz the text gives

@@ -1,0 +1,254 @@
+"""Identify a device from a rig's own tests: ``mrptmd.identify`` (and ``mrptmd identify``), its typed result, and
+the folder it writes (the constants with their bands and verdicts, each data row beside the model, the parameter
+file that every command takes, the facts)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mrptmd.base.errors import InputError
+from mrptmd.validation.device.forms import DeviceForm
+from mrptmd.validation.device.rig_data import RigData, load_rig
+from mrptmd.validation.studies import identify as identification
+from mrptmd.validation.studies.identify import Identification
+
+COMMAND = "identify"
+# The files of an identify folder, swapped in together (the report among them).
+OUTPUTS = ("identified_constants.csv", "identified_residuals.csv", "identified.toml", "identify_facts.json", "report")
+IDENTIFIED_PARAMETERS = "identified.toml"
+
+
+@dataclass(frozen=True)
+class IdentifyResult:
+    """The device identified from rig files: each constant's value, 90 % band and verdict, and the fit.
+
+    Made by :func:`identify`; each parameter is kept as the attribute of the same name.
+
+    Parameters
+    ----------
+    identification : Identification
+        The study's result: the constants table, the residuals, the form, the convergence record.
+    files : tuple of Path
+        The rig files, as given.
+    out : Path or None
+        The folder written (None: nothing written).
+
+    Examples
+    --------
+    >>> import mrptmd
+    >>> result = mrptmd.identify(["examples/rig_damper.csv"])  # doctest: +SKIP
+    >>> result.to_frame()[["name", "value", "identified"]]  # doctest: +SKIP
+    """
+
+    identification: Identification
+    files: tuple[Path, ...]
+    out: Path | None = None
+
+    @property
+    def converged(self) -> bool:
+        """Whether the fit met its convergence test (a fit that did not is no result).
+
+        Returns
+        -------
+        bool
+            True when the calibration converged.
+        """
+        return self.identification.converged
+
+    @property
+    def device(self) -> dict[str, float]:
+        """The identified device as a parameter file's [device] values (the form's torque scale carried into Eq. 5).
+
+        Returns
+        -------
+        dict of str to float
+            Device parameters by name, those that differ from the paper's.
+        """
+        return identification.parameter_file_device(self.identification)
+
+    @property
+    def form(self) -> DeviceForm:
+        """The identified damper law.
+
+        Returns
+        -------
+        DeviceForm
+            The chosen form with its fitted constants.
+        """
+        return self.identification.form
+
+    def to_frame(self) -> pd.DataFrame:
+        """Every constant: fitted or held, identified or not and why, value, 90 % band, unit and source.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``name``, ``unit``, ``description``, ``fitted``, ``identified``, ``value``, ``low_90``,
+            ``high_90``, ``verdict``, ``source``.
+        """
+        return self.identification.constants.copy()
+
+    def plot(self, ax=None):
+        """Each data row against the identified model's value, one colour per file, on log axes.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Where to draw (default: a new figure).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            The axes drawn on.
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(5, 5))
+        rows = self.identification.residuals
+        for k, (name, group) in enumerate(rows.groupby("file", sort=False)):
+            used = group[group["fitted"]]
+            ax.loglog(
+                np.abs(used["measured"]),
+                np.abs(used["model"]),
+                f"C{k}o",
+                ms=4,
+                label=f"{name} ({group['kind'].iat[0]})",
+            )
+        values = np.abs(rows[["measured", "model"]].to_numpy(dtype=float))
+        values = values[np.isfinite(values) & (values > 0)]
+        if values.size:
+            ends = [values.min() / 1.2, values.max() * 1.2]
+            ax.plot(ends, ends, "k-", lw=0.6)
+        ax.set(xlabel="measured", ylabel="identified model", title="Rig data against the identified model")
+        ax.legend(fontsize=8)
+        return ax
+
+
+def identify(
+    rig: Sequence[str | Path | RigData],
+    form: str = identification.DEFAULT_FORM,
+    device: Mapping[str, float] | None = None,
+    out: str | Path | None = None,
+    finish=None,
+) -> IdentifyResult:
+    """Fit the constants a rig's tests inform; say which the data do not identify and why.
+
+    Parameters
+    ----------
+    rig : sequence of str, Path or RigData
+        Rig files (CSV, or HDF5 for a time history), each a frequency-response table, a resonance table, a time
+        history or a damper-alone torque test, told by its columns.
+    form : str, optional
+        The damper law whose constants are fitted (default ``torque_scale``: Eq. 5 scaled).
+    device : mapping of str to float, optional
+        What the rig's device has of its own that its tests do not fit (the pendulum's mass and length, the gears),
+        over the paper's.
+    out : str or Path, optional
+        A folder to write the constants, the residuals, the parameter file and the facts into (swapped in whole).
+    finish : callable, optional
+        Called with the staging folder before the swap, to add to the output (the command line draws the report).
+
+    Returns
+    -------
+    IdentifyResult
+        The constants with their bands and verdicts, and the fit.
+    """
+    files = tuple(item if isinstance(item, RigData) else load_rig(item) for item in rig)
+    result = identification.identify(files, form, dict(device or {}))
+    paths = tuple(data.path for data in files)
+    folder = Path(out) if out is not None else None
+    if folder is not None:
+        write_outputs(result, paths, folder, finish)
+    return IdentifyResult(result, paths, folder)
+
+
+def parameter_text(result: Identification, files: Sequence[Path]) -> str:
+    """The identified device as a parameter file (``mrptmd params`` format): its [device] values with their sources,
+    and what the file cannot carry."""
+    values = identification.parameter_file_device(result)
+    fitted = set(result.constants.loc[result.constants["fitted"], "name"])
+    lines = [
+        "# A device identified by `mrptmd identify` from " + ", ".join(Path(f).name for f in files) + ".",
+        "# mrptmd params --check FILE checks it; validate, seismic --params FILE run it.",
+    ]
+    if not result.converged:
+        lines.append("# THE FIT DID NOT CONVERGE: these values are no result (see identify_facts.json).")
+    extra = [
+        name for name in identification.FORM_CONSTANTS[result.form.name] if name not in ("kappa", "torque_offset_nm")
+    ]
+    if extra:
+        shown = ", ".join(f"{name} = {getattr(result.form, name)!r}" for name in extra)
+        lines.append(
+            f"# Not carried here (a parameter file holds the published element): the {result.form.name} form's {shown}."
+        )
+    lines += ["", "[device]"]
+    for name, value in values.items():
+        why = (
+            "identified" if name in fitted else ("from the form's torque scale" if name.startswith("tau_") else "given")
+        )
+        lines.append(f"# {why}")
+        lines.append(f"{name} = {value!r}")
+    return "\n".join(lines) + "\n"
+
+
+def facts(result: Identification, files: Sequence[Path]) -> dict:
+    calibration = result.calibration
+    return {
+        "files": [str(f) for f in files],
+        "kinds": list(result.kinds),
+        "form": result.form.name,
+        "converged": result.converged,
+        "calibration": calibration.record() if calibration is not None else None,
+        "identified": [str(n) for n in result.constants.loc[result.constants["identified"], "name"]],
+        "not_identified": list(result.unidentified),
+        "notes": list(result.notes),
+        "device": {k: float(v) for k, v in identification.parameter_file_device(result).items()},
+    }
+
+
+def write_outputs(result: Identification, files: Sequence[Path], out: Path, finish=None) -> None:
+    """Every output written aside and swapped in whole: an interrupted run leaves the earlier output. ``finish``
+    (the command line's report) is called with the staging folder once the files are in it."""
+    from mrptmd.base.outputs import claim, clear_leftovers, staging_folder, swap_in, write_atomic
+
+    out.mkdir(parents=True, exist_ok=True)
+    claim(out, COMMAND)
+    clear_leftovers(out)
+    staging = staging_folder(out)
+    try:
+        result.constants.to_csv(staging / "identified_constants.csv", index=False)
+        result.residuals.to_csv(staging / "identified_residuals.csv", index=False)
+        write_atomic(staging / IDENTIFIED_PARAMETERS, parameter_text(result, files))
+        write_atomic(staging / "identify_facts.json", json.dumps(_plain(facts(result, files)), indent=1) + "\n")
+        if finish is not None:
+            finish(staging)
+        swap_in(staging, out, OUTPUTS)
+    finally:
+        import shutil
+
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, np.generic):
+        return _plain(value.item())
+    return value
+
+
+def check_form(form: str) -> None:
+    if form not in identification.FORMS:
+        raise InputError(f"--form {form!r}: one of {', '.join(identification.FORMS)}")

@@ -1,0 +1,449 @@
+"""An MR-PTMD identified from a rig's own tests: the constants the data can fix, fitted by the studies' calibration
+routine, each with its 90 % band, and a verdict on each constant the data cannot fix and why.
+
+What each kind of rig data informs (``rig_data``):
+
+- a frequency-response table and a time history: the device's dynamics, so the spring ``k_t``, the gearbox damping
+  ``c_GB`` and the chosen form's constants (its torque scale, play, creep or carrier compliance);
+- Figure 6's resonance table: the spring and the yield law (a resonance says nothing of the damping);
+- the damper alone on a torque rig: the yield law only (its torque scale and offset).
+
+The fit is ``numerics.calibration.global_calibrate`` in the logarithms of the constants (a Sobol screen, then
+trust-region least squares to its own convergence test), on residuals that are log-ratios (transmissibility, a
+resonance, a torque) so that files of different kinds weigh alike. The bands are the Gauss-Newton (Laplace)
+covariance at the optimum with the noise variance estimated from the residuals (``numerics.posterior.laplace``).
+
+A constant is *identified* when the fit converged, it is not at a bound, its 90 % band spans less than a factor
+``IDENTIFIED_SPAN`` and no other fitted constant moves with it (|correlation| below ``CONFOUNDED``); otherwise the
+verdict says which of these failed. A constant no file informs is held at its value, with its source.
+
+The form's torque scale and offset are carried into a parameter file exactly: Eq. 5 is linear in the yield-stress
+coefficients, so kappa scales tau_0, tau_1 and tau_2, and an offset at the pendulum is a constant yield stress.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from mrptmd.base.errors import InputError
+from mrptmd.generated import mr_torque
+from mrptmd.generated import parameters as table
+from mrptmd.validation.device.forms import FORM_CONSTANTS, FORMS, DeviceForm
+from mrptmd.validation.device.rig import resonances
+from mrptmd.validation.device.rig_data import RigData
+from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.numerics.calibration import Calibration, Search, global_calibrate
+from mrptmd.validation.numerics.posterior import Problem, laplace
+from mrptmd.validation.parameters import parameter_values, parameter_vector
+
+DYNAMIC = frozenset(("frequency_response", "time_history"))
+IDENTIFIED_SPAN = 2.0  # a 90 % band narrower than high/low = 2 fixes a constant; wider, the data leave it loose
+CONFOUNDED = 0.98  # two constants this correlated move together: the data fix their combination, not each
+# Rows beyond the constants: the noise is estimated from them, and from fewer a band has no estimate to rest on (a
+# Student t quantile for 2 degrees of freedom is 2.9 against the normal 1.6: the band would be half its true width).
+MIN_FREEDOM = 5
+SEARCH = Search(evaluations=400, screen=16, refine=2, seed=0, diff_step=1e-4)
+# A rate below this share of a damper file's largest is the turning point of a cycle, where the torque crosses
+# between its yield values through the pre-yield state the yield law does not describe: those rows are not fitted.
+TURNING_RATE = 0.05
+
+
+@dataclass(frozen=True)
+class Constant:
+    """A constant an identification may fit: where it lives (a device parameter or a form constant), its bounds
+    (the fit's, in its unit), the data kinds that inform it."""
+
+    name: str
+    unit: str
+    description: str
+    low: float
+    high: float
+    home: str  # "device" or "form"
+    informed_by: frozenset[str]
+
+
+CONSTANTS = {
+    c.name: c
+    for c in (
+        Constant("k_t", "N*m/rad", "torsional spring stiffness", 0.05, 50.0, "device", DYNAMIC | {"resonance"}),
+        Constant("c_GB", "N*m*s/rad", "gearbox viscous damping on the pendulum rate", 1e-5, 1.0, "device", DYNAMIC),
+        Constant("kappa", "", "MR torque scale on Eq. 5", 0.02, 20.0, "form", DYNAMIC | {"resonance", "damper"}),
+        Constant(
+            "torque_offset_nm",
+            "N*m",
+            "current-independent yield torque at the pendulum",
+            1e-4,
+            2.0,
+            "form",
+            DYNAMIC | {"damper"},
+        ),
+        Constant("gap_rad", "rad", "half-width of the gear play at the pendulum", 1e-4, 0.2, "form", DYNAMIC),
+        Constant("creep_damping_nms", "N*m*s/rad", "pre-yield creep dashpot at 0 A", 1e-3, 1e3, "form", DYNAMIC),
+        Constant("carrier_stiffness_nm_per_rad", "N*m/rad", "pre-yield carrier stiffness", 0.1, 1e4, "form", DYNAMIC),
+    )
+}
+DEFAULT_FORM = "torque_scale"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    name: str
+    fitted: bool
+    identified: bool
+    reason: str
+
+
+@dataclass(frozen=True)
+class Identification:
+    """The identified device: every constant's value, band and verdict (``constants``: one row each), the form, the
+    fit's convergence record, and each data row beside the identified model (``residuals``)."""
+
+    form: DeviceForm
+    device: dict[str, float]  # the device parameter overrides, the identified ones among them
+    constants: pd.DataFrame
+    residuals: pd.DataFrame
+    calibration: Calibration | None
+    kinds: tuple[str, ...]
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def converged(self) -> bool:
+        return self.calibration is not None and self.calibration.converged
+
+    @property
+    def unidentified(self) -> tuple[str, ...]:
+        rows = self.constants[self.constants["fitted"] & ~self.constants["identified"]]
+        return tuple(rows["name"])
+
+
+def fitted_constants(form: str, kinds: Sequence[str]) -> tuple[list[str], dict[str, str]]:
+    """The constants these data and this form let a fit try, and why each other is held."""
+    if form not in FORMS:
+        raise InputError(f"--form {form!r}: one of {', '.join(FORMS)}")
+    kinds = set(kinds)
+    fitted, held = [], {}
+    for name, constant in CONSTANTS.items():
+        if constant.home == "form" and name not in FORM_CONSTANTS[form]:
+            held[name] = f"not a constant of the {form} form"
+        elif not constant.informed_by & kinds:
+            given = ", ".join(sorted(kinds))
+            held[name] = f"no {given} data informs it ({', '.join(sorted(constant.informed_by))} would)"
+        else:
+            fitted.append(name)
+    for name in FORM_CONSTANTS[form]:
+        if name not in CONSTANTS:
+            held[name] = "held at its default (the identification does not fit it)"
+    return fitted, held
+
+
+def _device_and_form(names, values, base: Mapping[str, float], form: str) -> tuple[dict, DeviceForm]:
+    device = dict(base)
+    constants = {}
+    for name, value in zip(names, values, strict=True):
+        (device if CONSTANTS[name].home == "device" else constants)[name] = float(value)
+    return device, DeviceForm(form, **constants)
+
+
+def _torque_ratio(p) -> float:
+    """Yield torque at the pendulum over the damper's own (Eq. 5 through the gearbox): one gear ratio."""
+    at_damper = float(mr_torque.damper_yield_torque(3.0, p[: len(mr_torque.PARAM_NAMES)]))
+    return float(DeviceForm().yield_torque(3.0, p)) / at_damper
+
+
+def model_values(data: RigData, device: Mapping[str, float], form: DeviceForm) -> np.ndarray:
+    """What the device predicts for each row of one file (transmissibility, resonance [Hz] or torque [N m])."""
+    p = parameter_vector(device)
+    rows = data.rows
+    if data.kind == "frequency_response":
+        runs = sine_response(
+            rows["frequency_hz"].to_numpy(),
+            rows["current_a"].to_numpy(),
+            rows["amplitude_mm"].to_numpy() / 1000,
+            p,
+            device=form,
+        )
+        absolute = rows["reading"].to_numpy() == "absolute"
+        return np.where(absolute, runs.absolute_transmissibility, runs.relative_transmissibility)
+    if data.kind == "resonance":
+        out = np.empty(len(rows))
+        for amplitude, group in rows.groupby("amplitude_mm"):
+            out[group.index] = resonances(form, group["current_a"].to_numpy(), amplitude / 1000, p)
+        return out
+    if data.kind == "damper":
+        ratio = _torque_ratio(p)
+        return np.sign(rows["rate_rad_s"].to_numpy()) * form.yield_torque(rows["current_a"].to_numpy(), p) / ratio
+    raise InputError(
+        f"{data.path}: {data.kind} data: not yet fitted by identify (frequency_response, resonance, damper)"
+    )
+
+
+def fitted_rows(data: RigData) -> np.ndarray:
+    """Which rows of a file the fit uses: all, but a damper file's turning points (see ``TURNING_RATE``)."""
+    if data.kind != "damper":
+        return np.ones(len(data.rows), dtype=bool)
+    rate = np.abs(data.rows["rate_rad_s"].to_numpy())
+    return rate > TURNING_RATE * rate.max()
+
+
+def measured(data: RigData) -> np.ndarray:
+    column = {"frequency_response": "transmissibility", "resonance": "resonance_hz", "damper": "torque_nm"}
+    return data.rows[column[data.kind]].to_numpy(dtype=float)
+
+
+def _log_ratio(model: np.ndarray, data: np.ndarray) -> np.ndarray:
+    # A torque of the wrong sign (the model yields one way, the rig the other) counts as far off as its size.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(np.sign(model) == np.sign(data), np.abs(model) / np.abs(data), np.nan)
+        return np.log(ratio)
+
+
+def _check_data(files: Sequence[RigData]) -> None:
+    if not files:
+        raise InputError("identify needs at least one rig file (--rig FILE)")
+    for data in files:
+        if data.kind == "resonance" and (data.rows["reading"] != "absolute").any():
+            raise InputError(
+                f"{data.path}: column reading: relative resonances are not modelled; the rig's resonance is read "
+                "from the absolute transmissibility (Figure 6)"
+            )
+        if data.kind == "damper" and fitted_rows(data).sum() < 2:
+            raise InputError(f"{data.path}: fewer than 2 rows turning faster than {TURNING_RATE:.0%} of the largest")
+
+
+def identify(
+    files: Sequence[RigData],
+    form: str = DEFAULT_FORM,
+    base: Mapping[str, float] | None = None,
+    search: Search = SEARCH,
+    progress: Callable[[str], None] | None = None,
+) -> Identification:
+    """Fit the constants the rig files inform, for the device ``base`` (the paper's, with these overrides: the
+    pendulum's mass and length, the gears, which a rig's tests hold), with the damper law ``form``."""
+    files = list(files)
+    _check_data(files)
+    base = {name: float(value) for name, value in (base or {}).items()}
+    parameter_values(base)  # each checked by name, unit and range before any work
+    kinds = tuple(dict.fromkeys(data.kind for data in files))
+    names, held = fitted_constants(form, kinds)
+    nominal = {**dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True)), **base}
+    start = []
+    for name in names:
+        value = nominal[name] if CONSTANTS[name].home == "device" else getattr(DeviceForm(form), name)
+        low, high = CONSTANTS[name].low, CONSTANTS[name].high
+        start.append(min(max(value if math.isfinite(value) and value > 0 else math.sqrt(low * high), low), high))
+    low = np.log([CONSTANTS[n].low for n in names])
+    high = np.log([CONSTANTS[n].high for n in names])
+    used = [fitted_rows(data) for data in files]
+    observed = np.concatenate([measured(data)[rows] for data, rows in zip(files, used, strict=True)])
+
+    def predict(x) -> np.ndarray:
+        device, device_form = _device_and_form(names, np.exp(x), base, form)
+        return np.concatenate(
+            [model_values(data, device, device_form)[rows] for data, rows in zip(files, used, strict=True)]
+        )
+
+    def residuals(x) -> np.ndarray:
+        try:
+            return _log_ratio(predict(x), observed)
+        except InputError:
+            return np.full(observed.size, np.nan)  # a device the solver cannot run: the fit steps away from it
+
+    calibration = None
+    x = np.log(start)
+    if names:
+        if progress:
+            progress(f"fitting {', '.join(names)} ({form}) to {observed.size} rows of {len(files)} file(s)")
+        calibration = global_calibrate(residuals, low, high, starts=[x], search=search, names=names)
+        x = calibration.x
+    device, device_form = _device_and_form(names, np.exp(x), base, form)
+    verdicts, bands = _verdicts(names, x, low, high, residuals, predict, observed, calibration)
+    constants = _constant_table(names, held, x, bands, verdicts, nominal, form)
+    table_rows = _residual_table(files, used, device, device_form)
+    notes = _design_notes(files)
+    return Identification(device_form, device, constants, table_rows, calibration, kinds, notes)
+
+
+def _verdicts(names, x, low, high, residuals, predict, observed, calibration):
+    """Each fitted constant's 90 % band (log space) and verdict."""
+    if not names:
+        return {}, {}
+    k = len(names)
+    bands, verdicts = {}, {}
+    problem = Problem(
+        tuple(names), low, high, residuals, lambda z: np.log(np.abs(predict(z))), np.log(np.abs(observed))
+    )
+    try:
+        found = laplace(problem, x, diff_step=SEARCH.diff_step, singular="pseudo_inverse")
+        se, correlation = found.standard_errors, found.correlation
+    except InputError as err:  # too few rows for the constants, or a run that failed at a difference step
+        return {n: Verdict(n, True, False, str(err)) for n in names}, {n: (math.nan, math.nan) for n in names}
+    z = 1.6448536269514722  # the two-sided 90 % normal quantile
+    for i, name in enumerate(names):
+        bands[name] = (x[i] - z * se[i], x[i] + z * se[i])
+        span = math.exp(2 * z * se[i]) if np.isfinite(se[i]) else math.inf
+        partners = [
+            (names[j], correlation[i, j])
+            for j in range(k)
+            if j != i and np.isfinite(correlation[i, j]) and abs(correlation[i, j]) >= CONFOUNDED
+        ]
+        step = abs(x[i]) * SEARCH.diff_step + 1e-12
+        if calibration is not None and not calibration.converged:
+            reason = f"the fit did not converge ({calibration.status}): no constant is a result"
+        elif observed.size - k < MIN_FREEDOM:
+            reason = (
+                f"{observed.size} rows for {k} constants leave {observed.size - k} to estimate the noise from "
+                f"(identified from {MIN_FREEDOM}): the fit passes through the data, its band is no band"
+            )
+        elif x[i] - low[i] < 10 * step or high[i] - x[i] < 10 * step:
+            side = "lower" if x[i] - low[i] < 10 * step else "upper"
+            reason = (
+                f"at its {side} bound ({math.exp(low[i] if side == 'lower' else high[i]):.4g}): the data push it out"
+            )
+        elif se[i] == 0 or not np.isfinite(se[i]):
+            reason = "the data do not move the fit along it (no variance from them)"
+        elif partners:
+            with_ = ", ".join(f"{n} (r = {r:+.3f})" for n, r in partners)
+            reason = f"moves with {with_}: the data fix their combination, not each"
+        elif span >= IDENTIFIED_SPAN:
+            reason = f"its 90 % band spans a factor {span:.3g} (identified below {IDENTIFIED_SPAN:g})"
+        else:
+            reason = ""
+        verdicts[name] = Verdict(name, True, reason == "", reason or "identified")
+    return verdicts, bands
+
+
+def _constant_table(names, held, x, bands, verdicts, nominal, form) -> pd.DataFrame:
+    rows = []
+    for i, name in enumerate(names):
+        c = CONSTANTS[name]
+        lo, hi = bands.get(name, (math.nan, math.nan))
+        v = verdicts[name]
+        rows.append(
+            {
+                "name": name,
+                "unit": c.unit,
+                "description": c.description,
+                "fitted": True,
+                "identified": v.identified,
+                "value": float(math.exp(x[i])),
+                "low_90": math.exp(lo),
+                "high_90": math.exp(hi),
+                "verdict": v.reason,
+                "source": "identified from the rig files",
+            }
+        )
+    form_defaults = DeviceForm(form)
+    rows_by_name = {row["name"]: row for row in table.PARAMETER_TABLE}
+    for name, why in held.items():
+        if name not in CONSTANTS and name not in FORM_CONSTANTS.get(form, ()):
+            continue
+        home = CONSTANTS[name].home if name in CONSTANTS else "form"
+        if home == "form" and name not in FORM_CONSTANTS[form]:
+            continue  # not the chosen form's: nothing to hold
+        value = nominal[name] if home == "device" else getattr(form_defaults, name)
+        source = rows_by_name[name]["source"] if home == "device" else f"the {form} form's default"
+        unit = CONSTANTS[name].unit if name in CONSTANTS else ""
+        description = CONSTANTS[name].description if name in CONSTANTS else name
+        rows.append(
+            {
+                "name": name,
+                "unit": unit,
+                "description": description,
+                "fitted": False,
+                "identified": False,
+                "value": float(value),
+                "low_90": math.nan,
+                "high_90": math.nan,
+                "verdict": f"held: {why}",
+                "source": source,
+            }
+        )
+    return pd.DataFrame(rows, columns=CONSTANT_COLUMNS)
+
+
+CONSTANT_COLUMNS = (
+    "name",
+    "unit",
+    "description",
+    "fitted",
+    "identified",
+    "value",
+    "low_90",
+    "high_90",
+    "verdict",
+    "source",
+)
+RESIDUAL_COLUMNS = ("file", "kind", "row", "x_name", "x", "group", "fitted", "measured", "model", "log_ratio")
+# What a report draws each kind's rows against, and how it groups them into curves.
+AXES = {
+    "frequency_response": ("frequency_hz", lambda r: f"{r.current_a:g} A, {r.amplitude_mm:g} mm, {r.reading}"),
+    "resonance": ("current_a", lambda r: f"{r.amplitude_mm:g} mm"),
+    "damper": ("rate_rad_s", lambda r: f"{r.current_a:g} A"),
+}
+
+
+def _residual_table(files, used, device, form) -> pd.DataFrame:
+    frames = []
+    for data, rows in zip(files, used, strict=True):
+        model, observed = model_values(data, device, form), measured(data)
+        x_name, group = AXES[data.kind]
+        frames.append(
+            pd.DataFrame(
+                {
+                    "file": data.path.name,
+                    "kind": data.kind,
+                    "row": np.arange(len(observed)),
+                    "x_name": x_name,
+                    "x": data.rows[x_name].to_numpy(dtype=float),
+                    "group": [group(r) for r in data.rows.itertuples()],
+                    "fitted": rows,
+                    "measured": observed,
+                    "model": model,
+                    "log_ratio": _log_ratio(model, observed),
+                }
+            )
+        )
+    return pd.concat(frames, ignore_index=True)[list(RESIDUAL_COLUMNS)]
+
+
+def _design_notes(files) -> tuple[str, ...]:
+    """What the tests' design leaves out, said before any verdict: one current cannot show the yield law's growth
+    with current, one amplitude cannot show what depends on amplitude (the play, the yielding's share of a cycle)."""
+    dynamic = [d for d in files if d.kind in (*DYNAMIC, "resonance")]
+    notes = []
+    if dynamic:
+        currents = np.unique(np.concatenate([d.currents() for d in dynamic]))
+        amplitudes = np.unique(np.concatenate([d.amplitudes() for d in dynamic if d.kind != "time_history"]))
+        if currents.size < 2:
+            notes.append(
+                f"one current ({currents[0]:g} A): the tests cannot tell the spring from the damper's yield law, "
+                "whose change with current is what separates them"
+            )
+        if amplitudes.size == 1:
+            notes.append(
+                f"one base amplitude ({amplitudes[0]:g} mm): what depends on amplitude (a play, the share of a "
+                "cycle the damper yields) is seen at one point only"
+            )
+    return tuple(notes)
+
+
+def parameter_file_device(result: Identification) -> dict[str, float]:
+    """The identified device as [device] values of a parameter file: the fitted device constants, and the form's
+    torque scale and offset carried into Eq. 5's yield-stress coefficients (exactly: Eq. 5 is linear in them)."""
+    values = dict(parameter_values(result.device))
+    device = {name: values[name] for name in result.device}
+    form = result.form
+    if form.kappa != 1.0 or form.torque_offset_nm:
+        p = parameter_vector(result.device)
+        ratio = _torque_ratio(p)
+        # A constant yield stress tau adds 2 pi tau (w_i r_i^2 + w_o r_o^2) at the damper: the offset's share of it.
+        area = 2 * math.pi * (values["w_i"] * values["r_i"] ** 2 + values["w_o"] * values["r_o"] ** 2)
+        for name in ("tau_2", "tau_1", "tau_0"):
+            device[name] = values[name] * form.kappa
+        device["tau_0"] += form.torque_offset_nm / ratio / area
+    return device
