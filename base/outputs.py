@@ -2,9 +2,9 @@
 every file is written aside and renamed, never through a link.
 
 Ownership. A command's folder carries ``.mrptmd-output.json`` naming the command (validate, study, design,
-calibrate, bench); another command into it is refused, naming both, because the two would mix their files (a study's
-Parquet parts beside validate's CSVs) or one would remove the other's (validate swaps in its own ``results/`` and
-``report/``, a design's ``--fresh`` removes its ``report/``). A folder written before the marker existed is known by
+calibrate, bench, export); another command into it is refused, naming both, because the two would mix their files (a
+study's Parquet parts beside validate's CSVs) or one would remove the other's (validate swaps in its own ``results/``
+and ``report/``, a design's ``--fresh`` removes its ``report/``). A folder written before the marker existed is known by
 what its command leaves there (``SIGNATURES``). ``--fresh`` removes only its own command's files, in its own folder.
 
 Files. ``write_atomic`` writes under a temporary name in the target's folder and renames it over the target, so an
@@ -24,7 +24,7 @@ from pathlib import Path
 from mrptmd.base.errors import InputError
 
 OWNER_NAME = ".mrptmd-output.json"
-COMMANDS = ("validate", "study", "design", "calibrate", "bench")
+COMMANDS = ("validate", "study", "design", "calibrate", "bench", "export")
 # What each command leaves in its folder: how a folder without the marker is told (any one of these is enough).
 SIGNATURES = {
     "validate": ("results/checks.csv", "results/facts.json"),
@@ -32,6 +32,7 @@ SIGNATURES = {
     "design": ("design_facts.json", "design.toml", "evaluations"),
     "calibrate": ("posterior_facts.json", "posterior_chain.h5", "posterior_diagnostics.csv"),
     "bench": ("bench.csv", "scaling.csv"),
+    "export": ("mrptmd_device.h", "mrptmd_device.c"),
 }
 
 

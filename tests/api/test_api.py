@@ -31,7 +31,7 @@ def test_import_mrptmd_is_light_and_exports_exactly_the_api_s_names():
     from mrptmd.validation import api
 
     public = {name for name, value in vars(api).items() if not name.startswith("_") and not inspect.ismodule(value)}
-    assert set(mrptmd.__all__) == public and 15 <= len(mrptmd.__all__) <= 25
+    assert set(mrptmd.__all__) == public and 15 <= len(mrptmd.__all__) <= 27
     assert all(getattr(mrptmd, name) is getattr(api, name) for name in mrptmd.__all__)
     with pytest.raises(AttributeError, match="no attribute 'simulate'"):
         mrptmd.simulate  # noqa: B018  a room's name is not the package's

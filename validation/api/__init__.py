@@ -8,6 +8,8 @@ from mrptmd.validation.api.calibration import calibrate as calibrate
 from mrptmd.validation.api.device import FIGURE_5_CURRENTS_A as FIGURE_5_CURRENTS_A
 from mrptmd.validation.api.device import RIG_AMPLITUDE_MM as RIG_AMPLITUDE_MM
 from mrptmd.validation.api.device import Device as Device
+from mrptmd.validation.api.export import CExport as CExport
+from mrptmd.validation.api.export import export_c as export_c
 from mrptmd.validation.api.results import DesignResult as DesignResult
 from mrptmd.validation.api.results import FrequencyResponse as FrequencyResponse
 from mrptmd.validation.api.results import PosteriorResult as PosteriorResult
