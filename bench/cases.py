@@ -33,7 +33,7 @@ from mrptmd.validation.published.registry import load_published_tables
 from mrptmd.validation.studies import seismic_study
 
 from .baselines import sine_run_solve_ivp
-from .harness import Table, time_call
+from .harness import Table, Timing, time_call
 
 FIGURE5_CURRENTS = (0.0, 0.5, 1.0, 1.5, 1.8, 2.0, 2.5, 3.0)
 POINT = (4.3, 1.8)  # the passive-on tuning near its resonance
@@ -110,6 +110,85 @@ def device_cases(table: Table, repeat: int, quick: bool, log) -> None:
         table.add(case, label, "1 run", timing, abs(value / refs.values["finite"][index] - 1), True)
     timing = time_call(lambda: sine_response([f], [i], backend="event", coupling="finite"), repeat, warmup=0)
     table.add(case, "CasADi erk + events, finite", "1 run", timing, 0.0)
+
+
+RTHS_STEPS = 8192  # two seconds at 4096 Hz: each Python timing run, and the C harness's batch
+RTHS_BUDGET_S = 1.0 / 4096  # one RTHS step at 4096 Hz: the time the device step must leave most of
+
+
+def rths_step_cases(table: Table, repeat: int, log) -> None:
+    """One device step of the exported C (``mrptmd.export_c``: 4096 Hz, the paper's device) timed by its own harness
+    (the median over batches of a two-second synthetic record, from rest), beside the same step evaluated from Python
+    in the same run: the CasADi Function in its virtual machine (the baseline) and compiled (``numerics.compiled``),
+    each bound to buffers once. Per step, in seconds; ``step_us`` in microseconds, ``budget_share`` of a 244 us RTHS
+    step. ``max_error``: the C states' largest difference from the virtual machine's, over each state's peak."""
+    from mrptmd.validation.api.export import export_c
+    from mrptmd.validation.building.records import G
+    from mrptmd.validation.device import realtime
+    from mrptmd.validation.numerics.compiled import Buffered, compiled, compiler
+
+    case = "RTHS device step (exported C, 4096 Hz)"
+    cc = compiler()
+    if cc is None:
+        log(f"[{case}] skipped: no C compiler (set CC)")
+        return
+    record = synthetic_record_slice(realtime.DEFAULT_DT, RTHS_STEPS)
+    acceleration, current = record * G, np.full(RTHS_STEPS, 1.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        found = export_c(Path(tmp) / "c")
+        size = f"1 step ({found.substeps} RK4 substeps)"
+        log(f"[{case}] {size}")
+        program = Path(tmp) / "harness"
+        command = [*cc.split(), "-O2", "-o", str(program), str(found.harness), str(found.source), "-lm"]
+        subprocess.run(command, check=True, capture_output=True)
+        text = "".join(f"{float(a)!r} {float(i)!r}\n" for a, i in zip(acceleration, current, strict=True))
+        states = np.loadtxt(
+            subprocess.run([str(program)], input=text, capture_output=True, text=True, check=True).stdout.splitlines()
+        )
+        c_times = []
+        for _ in range(repeat):
+            said = subprocess.run(
+                [str(program), "--bench", str(50 * RTHS_STEPS)], input=text, capture_output=True, text=True, check=True
+            ).stdout.split()
+            c_times.append(float(said[0]) * 1e-9)
+        c_timing = Timing(statistics.median(c_times), min(c_times), max(c_times), states)
+        function = found.step()
+        name = f"mrptmd_rths_step_{found.substeps}"
+        steppers = {
+            "Python: CasADi Function (VM), buffered": Buffered(function),
+            "Python: the same step compiled, buffered": Buffered(compiled(name, [function.expand(name)])[name]),
+        }
+        rows = []
+        for label, step in steppers.items():
+            x_in, a_in, i_in = step.inputs
+
+            def run(step=step, x_in=x_in, a_in=a_in, i_in=i_in):
+                x, history = np.zeros(realtime.N_STATE), np.zeros((RTHS_STEPS, realtime.N_STATE))
+                for k in range(RTHS_STEPS):
+                    x_in[...], a_in[...], i_in[...] = x, acceleration[k], current[k]
+                    x = history[k] = step()[0].ravel()
+                return history
+
+            timing = time_call(run, repeat)
+            per_step = Timing(*(v / RTHS_STEPS for v in (timing.median_s, timing.min_s, timing.max_s)), timing.result)
+            rows.append((label, per_step))
+    reference = rows[0][1].result
+    peak = np.abs(reference).max(axis=0)
+    for index, (label, timing) in enumerate([("exported C, its harness (cc -O2)", c_timing), *rows]):
+        error = float(np.max(np.abs(timing.result - reference).max(axis=0) / peak))
+        table.add(case, label, size, timing, error, baseline=index == 1)
+        share = timing.median_s / RTHS_BUDGET_S
+        table.rows[-1].update(step_us=timing.median_s * 1e6, budget_share=share)
+        log(f"    {label}: {timing.median_s * 1e6:.3f} us a step ({100 * share:.3g} % of a 244 us RTHS step)")
+
+
+def synthetic_record_slice(dt: float, steps: int) -> np.ndarray:
+    """``steps`` samples [g] at ``dt`` of a synthetic firm-site motion from its strong part (5 s on)."""
+    from mrptmd.validation.api.seismic import synthetic_record
+
+    record = synthetic_record("firm", seed=0)
+    t = 5.0 + np.arange(steps) * dt
+    return np.interp(t, np.arange(record.acceleration_g.size) * record.dt, record.acceleration_g)
 
 
 BATCH_SIZES = (8, 32)
@@ -643,6 +722,7 @@ def run(out_dir: Path, folder: Path | None, repeat: int = 5, quick: bool = False
     repeat = min(repeat, 2) if quick else repeat
     table = Table(log)
     device_cases(table, repeat, quick, log)
+    rths_step_cases(table, repeat, log)  # no records needed
     records = building_cases(table, loaded, repeat, log) if loaded else None
     if loaded:
         batch_cases(table, loaded["elcentro"], repeat, quick, log)

@@ -13,7 +13,8 @@ Time the simulation core against its baselines, each in the same run (the machin
 
 Cases: the standard Figure 5 sweep (8 currents x 361 frequencies) on the compiled shooting core (rigid
 and finite coupling), in CasADi's virtual machine and on the NumPy fast path from rest; one steady-state
-point against the NumPy path, solve_ivp with events and the CasADi event integrator; the building with
+point against the NumPy path, solve_ivp with events and the CasADi event integrator; one step of the device
+exported as C (`mrptmd export --c`, 4096 Hz) by its harness, beside the same step called from Python; the building with
 the STFT controller (El Centro, Mexico City) and the El Centro calibration, compiled against the virtual
 machine; one generation of the design search (examples/design.toml's first population, 10 candidates, 8
 with --quick, on its 3 synthetic motions; no records needed): evaluations per second in a plain loop, on a

@@ -184,3 +184,22 @@ def test_the_posterior_bench_times_one_point_at_a_time_beside_the_batch_with_equ
     assert list(frame["implementation"]) == ["one point at a time, no rig cache", "one batched call (rig and building)"]
     assert frame["max_error"].iloc[1] < 1e-9  # the batch is the same likelihood, not an approximation of it
     assert (frame["evaluations_per_s"] > 0).all() and frame["size"].iloc[0] == f"{cases.QUICK_POSTERIOR_POINTS} points"
+
+
+@pytest.mark.skipif(
+    __import__("shutil").which("cc") is None, reason="no C compiler (cc): the exported step cannot be built"
+)
+def test_the_rths_step_case_times_the_exported_c_beside_the_python_step_and_agrees_with_it():
+    from mrptmd.bench import cases
+
+    table = harness.Table(log=lambda *_: None)
+    cases.rths_step_cases(table, repeat=1, log=lambda *_: None)
+    frame = table.frame().set_index("implementation")
+    assert list(frame.index) == [
+        "exported C, its harness (cc -O2)",
+        "Python: CasADi Function (VM), buffered",
+        "Python: the same step compiled, buffered",
+    ]
+    assert (frame["max_error"] < 1e-9).all() and (frame["step_us"] > 0).all()
+    assert frame.loc["Python: CasADi Function (VM), buffered", "ratio_vs_baseline"] == 1.0
+    assert np.allclose(frame["budget_share"], frame["median_s"] * 4096)
