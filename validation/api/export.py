@@ -23,13 +23,15 @@ COMMAND = "export"
 class CExport:
     """The files of an exported device step and what they were made for.
 
-    Attributes
+    Made by ``export_c``; each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
     folder : Path
         Where the files are.
     header, source, harness : Path
         ``mrptmd_device.h`` (the interface), ``mrptmd_device.c`` (the step) and ``harness.c`` (a program calling it:
-        states of a record read from standard input, or ``--bench N`` for the time of one step).
+        the states of a record read from standard input, or ``--bench N`` for the time of one step).
     dt : float
         The interval of one call [s].
     substeps : int
@@ -38,6 +40,14 @@ class CExport:
         The damper's law.
     parameters : dict of str to float
         The device parameters baked in, in the generated functions' order (SI units).
+
+    Examples
+    --------
+    >>> import tempfile, mrptmd
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     found = mrptmd.export_c(folder, mrptmd.Device({"m_p": 2.0}), dt=0.001)
+    >>> found.form.name, found.dt, found.substeps, found.parameters["m_p"]
+    ('published', 0.001, 2, 2.0)
     """
 
     folder: Path
@@ -51,18 +61,57 @@ class CExport:
 
     @property
     def files(self) -> tuple[Path, Path, Path]:
-        """The three files written, header first."""
+        """The three files written, header first.
+
+        Examples
+        --------
+        >>> import tempfile, mrptmd
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     [path.name for path in mrptmd.export_c(folder).files]
+        ['mrptmd_device.h', 'mrptmd_device.c', 'harness.c']
+        """
         return self.header, self.source, self.harness
 
     def to_frame(self):
-        """The parameters baked in as a frame (name, value), one row each."""
+        """The parameters baked in, one row each.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``name`` and ``value`` (SI units), in the generated functions' order.
+
+        Examples
+        --------
+        >>> import tempfile, mrptmd
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     frame = mrptmd.export_c(folder).to_frame()
+        >>> frame.head(3)
+          name  value
+        0  m_a   3.20
+        1  m_p   1.75
+        2  l_p   0.07
+        """
         import pandas as pd
 
         return pd.DataFrame({"name": list(self.parameters), "value": list(self.parameters.values())})
 
     def step(self):
-        """The same step in Python: a ``casadi.Function`` (x (5), xg_ddot [m/s^2], current [A]) -> next state (5),
-        for checking the C against (it is what the C was generated from)."""
+        """The same step in Python, the ``casadi.Function`` the C was generated from.
+
+        Returns
+        -------
+        casadi.Function
+            (x (5), xg_ddot [m/s^2], current [A]) -> the state after one interval (5), the parameters baked in.
+
+        Examples
+        --------
+        >>> import tempfile, mrptmd
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     step = mrptmd.export_c(folder).step()
+        >>> moved = step([0, 0, 0, 0, 0], 1.0, 0.0)  # 1 m/s^2 from rest, for 1/4096 s
+        >>> float(moved[2]) < 0  # the frame lags the floor
+        True
+        """
         p = np.array(list(self.parameters.values()), dtype=float)
         return realtime.step_function(p, self.form, self.dt)
 
@@ -86,10 +135,10 @@ def export_c(
     named: Callable[[str, object], str] = argument,
     log=None,
 ) -> CExport:
-    """Write ``device``'s step as plain C into ``folder``: one fixed interval ``dt`` of the pendulum, the gearbox
-    and the damper's element on the frame's mount, its inputs the base acceleration and the current.
+    """Write a device's step as plain C for real-time hybrid simulation into ``folder``.
 
-    Every device form is supported (each through the same generated expressions). The folder is the command
+    The step is one fixed interval ``dt`` of the pendulum, the gearbox and the damper's element on the frame's mount,
+    its inputs the base acceleration and the current. Every device form is supported (each through the same generated expressions). The folder is the command
     ``export``'s own: one holding another command's output is refused, and each file is written aside and renamed.
 
     Parameters
@@ -101,6 +150,11 @@ def export_c(
     dt : float, optional
         The interval [s], > 0 and at most what 64 RK4 substeps keep stable for the device's fastest mode
         (default 1/4096 s, a 4096 Hz loop).
+    named : callable, optional
+        How a message names a setting, ``named(name, value)``: the argument (``dt = 0.5``) by default; the command
+        line passes its options' names.
+    log : callable, optional
+        Told one line of what was written (default: nothing said).
 
     Returns
     -------
