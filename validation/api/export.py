@@ -138,8 +138,9 @@ def export_c(
     """Write a device's step as plain C for real-time hybrid simulation into ``folder``.
 
     The step is one fixed interval ``dt`` of the pendulum, the gearbox and the damper's element on the frame's mount,
-    its inputs the base acceleration and the current. Every device form is supported (each through the same generated expressions). The folder is the command
-    ``export``'s own: one holding another command's output is refused, and each file is written aside and renamed.
+    its inputs the base acceleration and the current. Every device form is supported (each through the same generated
+    expressions). The folder is the command ``export``'s own: one holding another command's output is refused, and
+    each file is written aside and renamed.
 
     Parameters
     ----------
