@@ -57,11 +57,11 @@ def _run_python(function, acceleration, current) -> np.ndarray:
 
 def _record_slice(dt: float, seconds: float = 2.0):
     """Two seconds of a synthetic firm-site motion from its strong part [m/s^2] at the step's rate, and a current
-    that steps 0 -> 1 -> 3 A and then asks 4 A (beyond the fitted range: clamped to 3 A)."""
+    that steps 0 -> 1 -> 3 A."""
     record = mrptmd.synthetic_record("firm", seed=0)
     t = 5.0 + np.arange(int(round(seconds / dt))) * dt
     acceleration = np.interp(t, np.arange(record.acceleration_g.size) * record.dt, record.acceleration_g) * G
-    current = np.select([t < 5.6, t < 6.2, t < 6.6], [0.0, 1.0, 3.0], 4.0)
+    current = np.select([t < 5.6, t < 6.2], [0.0, 1.0], 3.0)
     return acceleration, current
 
 
@@ -81,10 +81,22 @@ def test_the_compiled_c_runs_a_record_as_the_python_step_does(published):
     peak = np.abs(python).max(axis=0)
     assert ours.shape == python.shape == (acceleration.size, 5)
     np.testing.assert_array_less(np.abs(ours - python).max(axis=0), SAME_STEP_RTOL * peak)
-    # The record moves the element through both regimes, and 4 A runs as 3 A, the fitted range's end.
-    assert 0.05 < np.mean(np.diff(python[:, 4]) != 0) < 0.95
-    assert np.any(current == 4.0)
-    np.testing.assert_array_equal(_run_c(program, acceleration, np.minimum(current, 3.0)), ours)
+    assert 0.05 < np.mean(np.diff(python[:, 4]) != 0) < 0.95  # the record moves the element through both regimes
+
+
+@needs_cc
+def test_a_current_outside_the_fitted_range_runs_as_its_end(published):
+    """-0.5 A runs as 0 A and 4 A as 3 A, on a motion strong enough that the element slips at either end (so the
+    yield torque, which the current sets, shapes the history: 2.9 A's differs from 3 A's)."""
+    found, program = published
+    acceleration, _ = _record_slice(found.dt, seconds=1.0)
+    strong = 8 * acceleration
+    runs = {i: _run_c(program, strong, np.full(strong.size, i)) for i in (-0.5, 0.0, 2.9, 3.0, 4.0)}
+    for current in (0.0, 3.0):
+        assert np.count_nonzero(np.diff(runs[current][:, 4])) > 100, current
+    np.testing.assert_array_equal(runs[-0.5], runs[0.0])
+    np.testing.assert_array_equal(runs[4.0], runs[3.0])
+    assert np.abs(runs[2.9][:, 1] - runs[3.0][:, 1]).max() > 1e-3 * np.abs(runs[3.0][:, 1]).max()
 
 
 @needs_cc
