@@ -12,9 +12,10 @@ import pytest
 from mrptmd.cli import main
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.rig_data import load_rig
+from mrptmd.validation.device.rig_model import model_values
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.studies.identify import identify, model_values, parameter_file_device
+from mrptmd.validation.studies.identify import identify, parameter_file_device
 
 # The rig's own device: its pendulum (held: a rig knows it), and the spring, damping and torque scale to find.
 HELD = {"m_p": 1.2, "l_p": 0.08}

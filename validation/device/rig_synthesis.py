@@ -12,7 +12,7 @@ import pandas as pd
 
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.rig_data import KINDS, RigData
-from mrptmd.validation.studies.identify import model_values
+from mrptmd.validation.device.rig_model import model_values
 
 FREQUENCY_RESPONSE = [row["name"] for row in KINDS["frequency_response"][0]]
 DAMPER = [row["name"] for row in KINDS["damper"][0]]

@@ -31,12 +31,10 @@ import numpy as np
 import pandas as pd
 
 from mrptmd.base.errors import InputError
-from mrptmd.generated import mr_torque
 from mrptmd.generated import parameters as table
 from mrptmd.validation.device.forms import FORM_CONSTANTS, FORMS, DeviceForm
-from mrptmd.validation.device.rig import resonances
 from mrptmd.validation.device.rig_data import RigData
-from mrptmd.validation.device.sine import sine_response
+from mrptmd.validation.device.rig_model import TURNING_RATE, fitted_rows, measured, model_values, torque_ratio
 from mrptmd.validation.numerics.calibration import Calibration, Search, global_calibrate
 from mrptmd.validation.numerics.posterior import Problem, laplace
 from mrptmd.validation.parameters import parameter_values, parameter_vector
@@ -48,9 +46,6 @@ CONFOUNDED = 0.98  # two constants this correlated move together: the data fix t
 # Student t quantile for 2 degrees of freedom is 2.9 against the normal 1.6: the band would be half its true width).
 MIN_FREEDOM = 5
 SEARCH = Search(evaluations=400, screen=16, refine=2, seed=0, diff_step=1e-4)
-# A rate below this share of a damper file's largest is the turning point of a cycle, where the torque crosses
-# between its yield values through the pre-yield state the yield law does not describe: those rows are not fitted.
-TURNING_RATE = 0.05
 
 
 @dataclass(frozen=True)
@@ -147,52 +142,6 @@ def _device_and_form(names, values, base: Mapping[str, float], form: str) -> tup
     for name, value in zip(names, values, strict=True):
         (device if CONSTANTS[name].home == "device" else constants)[name] = float(value)
     return device, DeviceForm(form, **constants)
-
-
-def _torque_ratio(p) -> float:
-    """Yield torque at the pendulum over the damper's own (Eq. 5 through the gearbox): one gear ratio."""
-    at_damper = float(mr_torque.damper_yield_torque(3.0, p[: len(mr_torque.PARAM_NAMES)]))
-    return float(DeviceForm().yield_torque(3.0, p)) / at_damper
-
-
-def model_values(data: RigData, device: Mapping[str, float], form: DeviceForm) -> np.ndarray:
-    """What the device predicts for each row of one file (transmissibility, resonance [Hz] or torque [N m])."""
-    p = parameter_vector(device)
-    rows = data.rows
-    if data.kind == "frequency_response":
-        runs = sine_response(
-            rows["frequency_hz"].to_numpy(),
-            rows["current_a"].to_numpy(),
-            rows["amplitude_mm"].to_numpy() / 1000,
-            p,
-            device=form,
-        )
-        absolute = rows["reading"].to_numpy() == "absolute"
-        return np.where(absolute, runs.absolute_transmissibility, runs.relative_transmissibility)
-    if data.kind == "resonance":
-        out = np.empty(len(rows))
-        for amplitude, group in rows.groupby("amplitude_mm"):
-            out[group.index] = resonances(form, group["current_a"].to_numpy(), amplitude / 1000, p)
-        return out
-    if data.kind == "damper":
-        ratio = _torque_ratio(p)
-        return np.sign(rows["rate_rad_s"].to_numpy()) * form.yield_torque(rows["current_a"].to_numpy(), p) / ratio
-    raise InputError(
-        f"{data.path}: {data.kind} data: not yet fitted by identify (frequency_response, resonance, damper)"
-    )
-
-
-def fitted_rows(data: RigData) -> np.ndarray:
-    """Which rows of a file the fit uses: all, but a damper file's turning points (see ``TURNING_RATE``)."""
-    if data.kind != "damper":
-        return np.ones(len(data.rows), dtype=bool)
-    rate = np.abs(data.rows["rate_rad_s"].to_numpy())
-    return rate > TURNING_RATE * rate.max()
-
-
-def measured(data: RigData) -> np.ndarray:
-    column = {"frequency_response": "transmissibility", "resonance": "resonance_hz", "damper": "torque_nm"}
-    return data.rows[column[data.kind]].to_numpy(dtype=float)
 
 
 def _log_ratio(model: np.ndarray, data: np.ndarray) -> np.ndarray:
@@ -440,7 +389,7 @@ def parameter_file_device(result: Identification) -> dict[str, float]:
     form = result.form
     if form.kappa != 1.0 or form.torque_offset_nm:
         p = parameter_vector(result.device)
-        ratio = _torque_ratio(p)
+        ratio = torque_ratio(p)
         # A constant yield stress tau adds 2 pi tau (w_i r_i^2 + w_o r_o^2) at the damper: the offset's share of it.
         area = 2 * math.pi * (values["w_i"] * values["r_i"] ** 2 + values["w_o"] * values["r_o"] ** 2)
         for name in ("tau_2", "tau_1", "tau_0"):
