@@ -42,9 +42,17 @@ class IdentifyResult:
 
     Examples
     --------
-    >>> import mrptmd
-    >>> result = mrptmd.identify(["examples/rig_damper.csv"])  # doctest: +SKIP
-    >>> result.to_frame()[["name", "value", "identified"]]  # doctest: +SKIP
+    A damper-alone torque test made from a torque scale of 0.6 (with 2 % noise), identified:
+
+    >>> import pathlib, tempfile, mrptmd
+    >>> from mrptmd.validation.device.rig_synthesis import damper_test
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "damper.csv"
+    ...     test = damper_test({}, mrptmd.DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=1)
+    ...     test.to_csv(path, index=False)
+    ...     found = mrptmd.identify([path])
+    >>> found.converged, found.form.name, round(found.form.kappa, 2)
+    (True, 'torque_scale', 0.6)
     """
 
     identification: Identification
@@ -59,6 +67,18 @@ class IdentifyResult:
         -------
         bool
             True when the calibration converged.
+
+        Examples
+        --------
+        >>> import pathlib, tempfile, mrptmd
+        >>> from mrptmd.validation.device.rig_synthesis import damper_test
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     path = pathlib.Path(folder) / "damper.csv"
+        ...     test = damper_test({}, mrptmd.DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=1)
+        ...     test.to_csv(path, index=False)
+        ...     found = mrptmd.identify([path])
+        >>> found.converged
+        True
         """
         return self.identification.converged
 
@@ -70,6 +90,18 @@ class IdentifyResult:
         -------
         dict of str to float
             Device parameters by name, those that differ from the paper's.
+
+        Examples
+        --------
+        >>> import pathlib, tempfile, mrptmd
+        >>> from mrptmd.validation.device.rig_synthesis import damper_test
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     path = pathlib.Path(folder) / "damper.csv"
+        ...     test = damper_test({}, mrptmd.DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=1)
+        ...     test.to_csv(path, index=False)
+        ...     found = mrptmd.identify([path])
+        >>> sorted(found.device)  # the torque scale carried into Eq. 5's yield-stress coefficients
+        ['tau_0', 'tau_1', 'tau_2']
         """
         return identification.parameter_file_device(self.identification)
 
@@ -81,6 +113,18 @@ class IdentifyResult:
         -------
         DeviceForm
             The chosen form with its fitted constants.
+
+        Examples
+        --------
+        >>> import pathlib, tempfile, mrptmd
+        >>> from mrptmd.validation.device.rig_synthesis import damper_test
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     path = pathlib.Path(folder) / "damper.csv"
+        ...     test = damper_test({}, mrptmd.DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=1)
+        ...     test.to_csv(path, index=False)
+        ...     found = mrptmd.identify([path])
+        >>> found.form.name
+        'torque_scale'
         """
         return self.identification.form
 
@@ -92,6 +136,19 @@ class IdentifyResult:
         pandas.DataFrame
             Columns ``name``, ``unit``, ``description``, ``fitted``, ``identified``, ``value``, ``low_90``,
             ``high_90``, ``verdict``, ``source``.
+
+        Examples
+        --------
+        >>> import pathlib, tempfile, mrptmd
+        >>> from mrptmd.validation.device.rig_synthesis import damper_test
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     path = pathlib.Path(folder) / "damper.csv"
+        ...     test = damper_test({}, mrptmd.DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=1)
+        ...     test.to_csv(path, index=False)
+        ...     found = mrptmd.identify([path])
+        >>> frame = found.to_frame().set_index("name")
+        >>> bool(frame.loc["kappa", "identified"]), frame.loc["k_t", "verdict"][:30]
+        (True, 'held: no damper data informs i')
         """
         return self.identification.constants.copy()
 
@@ -107,6 +164,18 @@ class IdentifyResult:
         -------
         matplotlib.axes.Axes
             The axes drawn on.
+
+        Examples
+        --------
+        >>> import pathlib, tempfile, mrptmd
+        >>> from mrptmd.validation.device.rig_synthesis import damper_test
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     path = pathlib.Path(folder) / "damper.csv"
+        ...     test = damper_test({}, mrptmd.DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=1)
+        ...     test.to_csv(path, index=False)
+        ...     found = mrptmd.identify([path])
+        >>> len(found.plot().lines) >= 2  # the rows and the line of equality
+        True
         """
         import matplotlib.pyplot as plt
 
@@ -160,6 +229,19 @@ def identify(
     -------
     IdentifyResult
         The constants with their bands and verdicts, and the fit.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile, mrptmd
+    >>> from mrptmd.validation.device.rig_synthesis import damper_test
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "damper.csv"
+    ...     test = damper_test({}, mrptmd.DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=1)
+    ...     test.to_csv(path, index=False)
+    ...     found = mrptmd.identify([path])
+    >>> frame = found.to_frame().set_index("name")
+    >>> round(float(frame.loc["kappa", "value"]), 2), bool(frame.loc["kappa", "identified"])
+    (0.6, True)
     """
     files = tuple(item if isinstance(item, RigData) else load_rig(item) for item in rig)
     result = identification.identify(files, form, dict(device or {}))

@@ -1,6 +1,7 @@
 """What a device predicts for each row of a rig file (``rig_data``): the transmissibility of a sweep's row, the
-resonance of a resonance table's, the damper's torque of a damper-alone test's. The one model every identification
-and every made rig file (``rig_synthesis``) evaluates."""
+resonance of a resonance table's, the damper's torque of a damper-alone test's, the pendulum at a time history's
+sample. The one model every identification and every made rig file (``rig_synthesis``) evaluates, and each kind's
+misfit."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numpy as np
 
 from mrptmd.base.errors import InputError
 from mrptmd.generated import mr_torque
+from mrptmd.generated.parameters import PARAM_NAMES
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.rig import resonances
 from mrptmd.validation.device.rig_data import RigData
@@ -49,9 +51,50 @@ def model_values(data: RigData, device: Mapping[str, float], form: DeviceForm) -
     if data.kind == "damper":
         ratio = torque_ratio(p)
         return np.sign(rows["rate_rad_s"].to_numpy()) * form.yield_torque(rows["current_a"].to_numpy(), p) / ratio
-    raise InputError(
-        f"{data.path}: {data.kind} data: not yet fitted by identify (frequency_response, resonance, damper)"
+    if data.kind == "time_history":
+        return _time_history(data, p, form)
+    raise InputError(f"{data.path}: {data.kind} data: no model of this kind")
+
+
+def base_acceleration(data: RigData) -> np.ndarray:
+    """A time history's base acceleration [m/s^2]: as given, or the second difference of the base displacement
+    (central inside, one-sided at the ends; a displacement at rest before and after its test, as a table's is)."""
+    rows = data.rows
+    if "base_acceleration_m_s2" in rows:
+        return rows["base_acceleration_m_s2"].to_numpy(dtype=float)
+    dt = float(np.median(np.diff(rows["time_s"].to_numpy())))
+    displacement = rows["base_displacement_m"].to_numpy(dtype=float)
+    return np.gradient(np.gradient(displacement, dt), dt)
+
+
+def _time_history(data: RigData, p, form: DeviceForm) -> np.ndarray:
+    """The pendulum's angle [rad] (or the mass's displacement against the frame, l_p sin(theta_p) [m]) at each
+    sample: the real-time step (``realtime``) from rest at the file's rate, the base acceleration and the current held
+    over each interval (zero-order hold, as a controller's samples are)."""
+    from mrptmd.validation.device import realtime
+
+    rows = data.rows
+    dt = float(np.median(np.diff(rows["time_s"].to_numpy())))
+    step = realtime.step_function(p, form, dt).mapaccum(len(rows) - 1)
+    states = np.asarray(
+        step(np.zeros(realtime.N_STATE), base_acceleration(data)[None, :-1], rows["current_a"].to_numpy()[None, :-1])
     )
+    theta = np.concatenate([[0.0], states[1]])
+    if "pendulum_angle_rad" in rows:
+        return theta
+    return float(p[list(PARAM_NAMES).index("l_p")]) * np.sin(theta)
+
+
+def residuals(data: RigData, model: np.ndarray, observed: np.ndarray) -> np.ndarray:
+    """A file's misfit in shares of what it measures, so that files of different kinds weigh alike: log-ratios
+    of transmissibilities, resonances and torques (a torque of the wrong sign as far off as can be: not finite); a
+    time history's differences over its RMS (it crosses zero)."""
+    if data.kind == "time_history":
+        scale = float(np.sqrt(np.mean(observed**2)))
+        return (model - observed) / (scale if scale > 0 else 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(np.sign(model) == np.sign(observed), np.abs(model) / np.abs(observed), np.nan)
+        return np.log(ratio)
 
 
 def fitted_rows(data: RigData) -> np.ndarray:
@@ -63,5 +106,10 @@ def fitted_rows(data: RigData) -> np.ndarray:
 
 
 def measured(data: RigData) -> np.ndarray:
-    column = {"frequency_response": "transmissibility", "resonance": "resonance_hz", "damper": "torque_nm"}
-    return data.rows[column[data.kind]].to_numpy(dtype=float)
+    """What a file measured, in the unit ``model_values`` predicts it in."""
+    column = {"frequency_response": "transmissibility", "resonance": "resonance_hz", "damper": "torque_nm"}.get(
+        data.kind
+    )
+    if column is None:  # a time history measures the pendulum one way or the other
+        column = "pendulum_angle_rad" if "pendulum_angle_rad" in data.rows else "mass_displacement_m"
+    return data.rows[column].to_numpy(dtype=float)

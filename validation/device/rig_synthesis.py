@@ -1,5 +1,5 @@
-"""Rig data made by the project's own simulator, in the rig formats (``rig_data``): a known device's sweep table and
-damper-alone test with measurement noise. They are where an identification's truth is known (the tests, the worked
+"""Rig data made by the project's own simulator, in the rig formats (``rig_data``): a known device's sweep table,
+damper-alone test and time history, with measurement noise. They are where an identification's truth is known (the tests, the worked
 example), and they answer a question before a rig is built: would this test design identify that constant?"""
 
 from __future__ import annotations
@@ -68,4 +68,32 @@ def damper_test(
     frame = pd.DataFrame(rows, columns=DAMPER)
     clean = model_values(RigData("damper", Path("made"), frame), device, form)
     frame["torque_nm"] = _noisy(clean, noise, seed)
+    return frame
+
+
+def time_history(
+    device: Mapping[str, float],
+    form: DeviceForm,
+    base_acceleration_m_s2: np.ndarray,
+    current_a: np.ndarray,
+    sample_rate_hz: float,
+    noise: float = 0.02,
+    seed: int = 0,
+    output: str = "pendulum_angle_rad",
+) -> pd.DataFrame:
+    """A time history of ``device`` on a base acceleration at a current (both per sample), its pendulum angle or
+    mass displacement (``output``) with white noise of ``noise`` times its RMS added."""
+    acceleration = np.asarray(base_acceleration_m_s2, dtype=float)
+    current = np.broadcast_to(np.asarray(current_a, dtype=float), acceleration.shape)
+    frame = pd.DataFrame(
+        {
+            "time_s": np.arange(acceleration.size) / float(sample_rate_hz),
+            "current_a": current,
+            "base_acceleration_m_s2": acceleration,
+            output: np.zeros(acceleration.size),
+        }
+    )
+    clean = model_values(RigData("time_history", Path("made"), frame), device, form)
+    scatter = np.random.default_rng(seed).normal(0.0, noise * float(np.sqrt(np.mean(clean**2))), clean.size)
+    frame[output] = clean + scatter
     return frame

@@ -9,8 +9,9 @@ What each kind of rig data informs (``rig_data``):
 - the damper alone on a torque rig: the yield law only (its torque scale and offset).
 
 The fit is ``numerics.calibration.global_calibrate`` in the logarithms of the constants (a Sobol screen, then
-trust-region least squares to its own convergence test), on residuals that are log-ratios (transmissibility, a
-resonance, a torque) so that files of different kinds weigh alike. The bands are the Gauss-Newton (Laplace)
+trust-region least squares to its own convergence test), on each file's misfit in shares of what it measures
+(``rig_model.residuals``: log-ratios of transmissibilities, resonances and torques; a time history's differences over
+its RMS) so that files of different kinds weigh alike. The bands are the Gauss-Newton (Laplace)
 covariance at the optimum with the noise variance estimated from the residuals (``numerics.posterior.laplace``).
 
 A constant is *identified* when the fit converged, it is not at a bound, its 90 % band spans less than a factor
@@ -34,7 +35,14 @@ from mrptmd.base.errors import InputError
 from mrptmd.generated import parameters as table
 from mrptmd.validation.device.forms import FORM_CONSTANTS, FORMS, DeviceForm
 from mrptmd.validation.device.rig_data import RigData
-from mrptmd.validation.device.rig_model import TURNING_RATE, fitted_rows, measured, model_values, torque_ratio
+from mrptmd.validation.device.rig_model import (
+    TURNING_RATE,
+    fitted_rows,
+    measured,
+    model_values,
+    residuals,
+    torque_ratio,
+)
 from mrptmd.validation.numerics.calibration import Calibration, Search, global_calibrate
 from mrptmd.validation.numerics.posterior import Problem, laplace
 from mrptmd.validation.parameters import parameter_values, parameter_vector
@@ -60,6 +68,15 @@ class Constant:
     high: float
     home: str  # "device" or "form"
     informed_by: frozenset[str]
+    # Fitted in its logarithm (a positive constant, known to a factor), or as it is where none is a value the data may
+    # want (no offset, no play): a log coordinate would put a floor under it and bias the others to make up for it.
+    scale: str = "log"
+
+    def coordinate(self, value: float) -> float:
+        return math.log(value) if self.scale == "log" else float(value)
+
+    def value(self, coordinate: float) -> float:
+        return math.exp(coordinate) if self.scale == "log" else float(coordinate)
 
 
 CONSTANTS = {
@@ -72,12 +89,13 @@ CONSTANTS = {
             "torque_offset_nm",
             "N*m",
             "current-independent yield torque at the pendulum",
-            1e-4,
+            0.0,
             2.0,
             "form",
             DYNAMIC | {"damper"},
+            "linear",
         ),
-        Constant("gap_rad", "rad", "half-width of the gear play at the pendulum", 1e-4, 0.2, "form", DYNAMIC),
+        Constant("gap_rad", "rad", "half-width of the gear play at the pendulum", 0.0, 0.2, "form", DYNAMIC, "linear"),
         Constant("creep_damping_nms", "N*m*s/rad", "pre-yield creep dashpot at 0 A", 1e-3, 1e3, "form", DYNAMIC),
         Constant("carrier_stiffness_nm_per_rad", "N*m/rad", "pre-yield carrier stiffness", 0.1, 1e4, "form", DYNAMIC),
     )
@@ -144,13 +162,6 @@ def _device_and_form(names, values, base: Mapping[str, float], form: str) -> tup
     return device, DeviceForm(form, **constants)
 
 
-def _log_ratio(model: np.ndarray, data: np.ndarray) -> np.ndarray:
-    # A torque of the wrong sign (the model yields one way, the rig the other) counts as far off as its size.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(np.sign(model) == np.sign(data), np.abs(model) / np.abs(data), np.nan)
-        return np.log(ratio)
-
-
 def _check_data(files: Sequence[RigData]) -> None:
     if not files:
         raise InputError("identify needs at least one rig file (--rig FILE)")
@@ -184,48 +195,58 @@ def identify(
     for name in names:
         value = nominal[name] if CONSTANTS[name].home == "device" else getattr(DeviceForm(form), name)
         low, high = CONSTANTS[name].low, CONSTANTS[name].high
-        start.append(min(max(value if math.isfinite(value) and value > 0 else math.sqrt(low * high), low), high))
-    low = np.log([CONSTANTS[n].low for n in names])
-    high = np.log([CONSTANTS[n].high for n in names])
+        if not math.isfinite(value) or (value <= 0 and CONSTANTS[name].scale == "log"):
+            value = math.sqrt(low * high)
+        start.append(min(max(value, low), high))
+    low = np.array([CONSTANTS[n].coordinate(CONSTANTS[n].low) for n in names])
+    high = np.array([CONSTANTS[n].coordinate(CONSTANTS[n].high) for n in names])
+
+    def values(x) -> np.ndarray:
+        return np.array([CONSTANTS[n].value(xi) for n, xi in zip(names, x, strict=True)])
+
     used = [fitted_rows(data) for data in files]
     observed = np.concatenate([measured(data)[rows] for data, rows in zip(files, used, strict=True)])
 
     def predict(x) -> np.ndarray:
-        device, device_form = _device_and_form(names, np.exp(x), base, form)
+        device, device_form = _device_and_form(names, values(x), base, form)
         return np.concatenate(
             [model_values(data, device, device_form)[rows] for data, rows in zip(files, used, strict=True)]
         )
 
-    def residuals(x) -> np.ndarray:
+    def misfit(x) -> np.ndarray:
         try:
-            return _log_ratio(predict(x), observed)
+            device, device_form = _device_and_form(names, values(x), base, form)
+            return np.concatenate(
+                [
+                    residuals(data, model_values(data, device, device_form)[rows], measured(data)[rows])
+                    for data, rows in zip(files, used, strict=True)
+                ]
+            )
         except InputError:
             return np.full(observed.size, np.nan)  # a device the solver cannot run: the fit steps away from it
 
     calibration = None
-    x = np.log(start)
+    x = np.array([CONSTANTS[n].coordinate(v) for n, v in zip(names, start, strict=True)])
     if names:
         if progress:
             progress(f"fitting {', '.join(names)} ({form}) to {observed.size} rows of {len(files)} file(s)")
-        calibration = global_calibrate(residuals, low, high, starts=[x], search=search, names=names)
+        calibration = global_calibrate(misfit, low, high, starts=[x], search=search, names=names)
         x = calibration.x
-    device, device_form = _device_and_form(names, np.exp(x), base, form)
-    verdicts, bands = _verdicts(names, x, low, high, residuals, predict, observed, calibration)
+    device, device_form = _device_and_form(names, values(x), base, form)
+    verdicts, bands = _verdicts(names, x, low, high, misfit, predict, observed, calibration)
     constants = _constant_table(names, held, x, bands, verdicts, nominal, form)
     table_rows = _residual_table(files, used, device, device_form)
     notes = _design_notes(files)
     return Identification(device_form, device, constants, table_rows, calibration, kinds, notes)
 
 
-def _verdicts(names, x, low, high, residuals, predict, observed, calibration):
+def _verdicts(names, x, low, high, misfit, predict, observed, calibration):
     """Each fitted constant's 90 % band (log space) and verdict."""
     if not names:
         return {}, {}
     k = len(names)
     bands, verdicts = {}, {}
-    problem = Problem(
-        tuple(names), low, high, residuals, lambda z: np.log(np.abs(predict(z))), np.log(np.abs(observed))
-    )
+    problem = Problem(tuple(names), low, high, misfit, predict, observed)
     try:
         found = laplace(problem, x, diff_step=SEARCH.diff_step, singular="pseudo_inverse")
         se, correlation = found.standard_errors, found.correlation
@@ -233,14 +254,22 @@ def _verdicts(names, x, low, high, residuals, predict, observed, calibration):
         return {n: Verdict(n, True, False, str(err)) for n in names}, {n: (math.nan, math.nan) for n in names}
     z = 1.6448536269514722  # the two-sided 90 % normal quantile
     for i, name in enumerate(names):
-        bands[name] = (x[i] - z * se[i], x[i] + z * se[i])
-        span = math.exp(2 * z * se[i]) if np.isfinite(se[i]) else math.inf
+        # A band does not reach past what the constant can be (no negative play), though the normal one would.
+        bands[name] = (max(x[i] - z * se[i], low[i]), min(x[i] + z * se[i], high[i]))
+        constant = CONSTANTS[name]
+        if not np.isfinite(se[i]):
+            span = math.inf
+        elif constant.scale == "log":
+            span = math.exp(2 * z * se[i])
+        else:  # the band's ends as a ratio, as a log constant's: one that reaches down to 0 spans any factor
+            lower_end = x[i] - z * se[i]
+            span = (x[i] + z * se[i]) / lower_end if lower_end > 0 else math.inf
         partners = [
             (names[j], correlation[i, j])
             for j in range(k)
             if j != i and np.isfinite(correlation[i, j]) and abs(correlation[i, j]) >= CONFOUNDED
         ]
-        step = abs(x[i]) * SEARCH.diff_step + 1e-12
+        step = max(abs(x[i]), 1.0) * SEARCH.diff_step
         if calibration is not None and not calibration.converged:
             reason = f"the fit did not converge ({calibration.status}): no constant is a result"
         elif observed.size - k < MIN_FREEDOM:
@@ -251,7 +280,8 @@ def _verdicts(names, x, low, high, residuals, predict, observed, calibration):
         elif x[i] - low[i] < 10 * step or high[i] - x[i] < 10 * step:
             side = "lower" if x[i] - low[i] < 10 * step else "upper"
             reason = (
-                f"at its {side} bound ({math.exp(low[i] if side == 'lower' else high[i]):.4g}): the data push it out"
+                f"at its {side} bound ({constant.value(low[i] if side == 'lower' else high[i]):.4g}): the data push it "
+                "there (the fit wants it past the bound, or none of it)"
             )
         elif se[i] == 0 or not np.isfinite(se[i]):
             reason = "the data do not move the fit along it (no variance from them)"
@@ -279,9 +309,9 @@ def _constant_table(names, held, x, bands, verdicts, nominal, form) -> pd.DataFr
                 "description": c.description,
                 "fitted": True,
                 "identified": v.identified,
-                "value": float(math.exp(x[i])),
-                "low_90": math.exp(lo),
-                "high_90": math.exp(hi),
+                "value": c.value(x[i]),
+                "low_90": c.value(lo),
+                "high_90": c.value(hi),
                 "verdict": v.reason,
                 "source": "identified from the rig files",
             }
@@ -327,12 +357,13 @@ CONSTANT_COLUMNS = (
     "verdict",
     "source",
 )
-RESIDUAL_COLUMNS = ("file", "kind", "row", "x_name", "x", "group", "fitted", "measured", "model", "log_ratio")
+RESIDUAL_COLUMNS = ("file", "kind", "row", "x_name", "x", "group", "fitted", "measured", "model", "misfit")
 # What a report draws each kind's rows against, and how it groups them into curves.
 AXES = {
     "frequency_response": ("frequency_hz", lambda r: f"{r.current_a:g} A, {r.amplitude_mm:g} mm, {r.reading}"),
     "resonance": ("current_a", lambda r: f"{r.amplitude_mm:g} mm"),
     "damper": ("rate_rad_s", lambda r: f"{r.current_a:g} A"),
+    "time_history": ("time_s", lambda r: "the test"),
 }
 
 
@@ -353,7 +384,7 @@ def _residual_table(files, used, device, form) -> pd.DataFrame:
                     "fitted": rows,
                     "measured": observed,
                     "model": model,
-                    "log_ratio": _log_ratio(model, observed),
+                    "misfit": residuals(data, model, observed),
                 }
             )
         )
@@ -367,7 +398,8 @@ def _design_notes(files) -> tuple[str, ...]:
     notes = []
     if dynamic:
         currents = np.unique(np.concatenate([d.currents() for d in dynamic]))
-        amplitudes = np.unique(np.concatenate([d.amplitudes() for d in dynamic if d.kind != "time_history"]))
+        swept = [d.amplitudes() for d in dynamic if d.kind != "time_history"]  # a history's amplitude is its own
+        amplitudes = np.unique(np.concatenate(swept)) if swept else np.array([])
         if currents.size < 2:
             notes.append(
                 f"one current ({currents[0]:g} A): the tests cannot tell the spring from the damper's yield law, "
