@@ -227,3 +227,8 @@ def controller_words(name: str) -> str:
 
 def system_label(name: str) -> str:
     return name.replace("paper device, ", "paper's device, ")
+
+
+def short_system(name: str) -> str:
+    """A system's name without its mass and source: "best passive TMD", "closed-form TMD"."""
+    return system_label(name).split(",")[0]

@@ -59,6 +59,7 @@ from .design_labels import (
     number,
     plural,
     ratio_label,
+    short_system,
     shown_value,
     spec_label,
     spec_unit,
@@ -77,6 +78,7 @@ from .design_practice import (
     stroke_words,
 )
 from .design_response_figures import frequency_figure, mass_ratio_figure
+from .design_verdict import headline_key, held_out_count, verdict_grid, verdict_rule, verdict_sentence, verdict_table
 from .design_verification import CHOSEN, PROFILES, floor_profiles, fragility, profile_factor, systems_order
 from .document import FOLD_ROWS, Document
 
@@ -85,19 +87,6 @@ __all__ = ["FIGURES", "FILES", "OPTIONAL_FILES", "DesignFiles", "build_design_re
 VARIABLES = ("controller", "m_p", "l_p", "k_t", "c_GB", "r_i", "w_i", "r_o", "w_o", "gear", "current_a")
 TABLE_WIDTH = 8  # columns a table shows beside its key columns before it is split (a laptop screen's worth)
 YES_NO = ("chosen", "feasible", "converged", "search_converged")  # the files' boolean columns
-FINDING_WORDS = {
-    "better": "better",
-    "worse": "worse",
-    "equivalent": "equivalent",
-    "no difference beyond the scatter": "no difference",
-}
-LISTED_CELLS = 3  # a verdict sentence names at most this many cells of a finding per objective, else counts them
-# The verdict the summary leads with: against the stronger passive TMD of each cell, else the searched one's.
-HEADLINE_VERDICTS = ("verdict_passive", "verdict")
-
-
-def _held_out_count(files: DesignFiles):
-    return files.facts.get("motions", {}).get("held_out", "the")
 
 
 def _levels(files: DesignFiles) -> list[dict]:
@@ -120,156 +109,6 @@ def _level_words(level: dict) -> str:
 
 def _scenario_words(scenario: dict) -> str:
     return f"{scenario['name']} (first mode {number(scenario.get('first_mode_hz'), 4)} Hz)"
-
-
-# ----------------------------------------------------------------------------------------------------- the verdict
-
-
-def _cell_place(cell: dict) -> str:
-    return f"the {cell['level']} level in the {cell['scenario']} building"
-
-
-def headline_key(files: DesignFiles) -> str:
-    return next((k for k in HEADLINE_VERDICTS if (files.facts.get(k) or {}).get("objectives")), "verdict")
-
-
-def verdict_sentence(files: DesignFiles, key: str = "verdict") -> str:
-    """The verdict of design_facts.json's ``key`` in one sentence: where the MR design is better or worse than the
-    system it was judged against, beyond the scatter of the motions and the seeds."""
-    verdict = files.facts.get(key)
-    if not verdict:
-        if files.chosen is None:
-            return "No verdict: the search found no feasible design, so there is no MR design to judge."
-        return "No verdict: design_facts.json holds none."
-    against = system_label(verdict["against"]) if verdict.get("against") else "a passive TMD"
-    objectives = verdict.get("objectives") or []
-    if not objectives:
-        return f"No verdict against {against}: {verdict.get('summary', 'none given')}."
-    cells = [(o["spec"], c) for o in objectives for c in o["cells"]]
-
-    margin = verdict.get("equivalence_margin_pp")
-
-    def place(cell: dict, finding: str) -> str:
-        """A cell in words; a better or worse one with its difference, said small where the margin holds it."""
-        if finding == "equivalent" or cell.get("difference_pp") is None:
-            return _cell_place(cell)
-        small = margin is not None and abs(cell["difference_pp"]) < margin
-        return f"{_cell_place(cell)} ({cell['difference_pp']:+.1f} points{', inside the margin' if small else ''})"
-
-    def where(finding: str) -> list[str]:
-        """Per objective, the cells of a finding: 'the median ... at the design level in the nominal building', or
-        how many of its cells where they are more than a sentence can list (the table names them)."""
-        out = []
-        for objective in objectives:
-            places = [place(c, finding) for c in objective["cells"] if c["finding"] == finding]
-            words = spec_words(objective["spec"])
-            if len(places) > LISTED_CELLS:
-                out.append(f"the {words} in {len(places)} of its {len(objective['cells'])} cells")
-            elif places:
-                out.append(f"the {words} at {listed(places)}")
-        return out
-
-    better, worse, equivalent = where("better"), where("worse"), where("equivalent")
-    rest = sum(c["finding"] not in ("better", "worse", "equivalent") for _, c in cells)
-    alike = (
-        f"; equivalent (within +-{margin:g} points, the seed scatter too) in {', and in '.join(equivalent)}"
-        if equivalent and margin is not None
-        else ""
-    )
-    head = (
-        f"Verdict against the {against}, on the {_held_out_count(files)} held-out motions, in "
-        f"{plural(len(cells), 'objective-cell')} ({plural(len(objectives), 'objective')} x "
-        f"{plural(len(objectives[0]['cells']), 'level-building cell')})"
-    )
-    if not better and not worse:
-        return (
-            f"{head}: the MR design is neither better nor worse beyond the scatter of the motions and the seeds in "
-            f"any of them{alike}."
-        )
-    found = [
-        f"better beyond the scatter in {', and in '.join(better)}" if better else "better nowhere",
-        f"worse beyond the scatter in {', and in '.join(worse)}" if worse else "worse nowhere",
-    ]
-    same = f"; no difference beyond the scatter in the other {rest}" if rest else ""
-    return f"{head}: the MR design is {'; '.join(found)}{alike}{same}."
-
-
-def verdict_rule(files: DesignFiles) -> str:
-    verdict = files.facts.get("verdict") or {}
-    confidence = 100 * float(verdict.get("confidence", 0.9))
-    return (
-        "How the verdict is found: per objective and cell, the difference of the two reductions over no TMD in "
-        "percentage points (positive: the MR design reduces more), with a paired bootstrap interval "
-        f"({confidence:.0f} %, {verdict.get('resamples', '?')} resamples of the held-out motions, the same motions "
-        "for both systems). A cell is better or worse only where the interval excludes zero and the difference "
-        "exceeds the seed scatter (the spread of the seeds' own choices on the held-out motions, in that cell). It is "
-        "equivalent where the interval and the seed scatter both lie within "
-        f"+-{verdict.get('equivalence_margin_pp', 2):g} points (equivalence_margin: two one-sided tests at "
-        f"{(100 - confidence) / 2:g} % each); else there is no difference beyond the scatter, which is not the same as "
-        "none. The stronger passive TMD is, in each objective and cell, whichever of the searched and the closed-form "
-        "TMD reduces more on the held-out motions, except that the MR design is better only where it is better than "
-        "both; as the choice is made on the same motions, its worse and equivalent cells lean towards the passive TMD."
-    )
-
-
-def verdict_table(files: DesignFiles, key: str = "verdict") -> pd.DataFrame:
-    verdict = files.facts.get(key) or {}
-    confidence = 100 * float(verdict.get("confidence", math.nan))
-    rows = []
-    for objective in verdict.get("objectives") or []:
-        for cell in objective["cells"]:
-            rows.append(
-                {
-                    "objective": spec_words(objective["spec"]),
-                    "level": cell["level"],
-                    "building": cell["scenario"],
-                    **({"against": _short_system(cell["against"])} if "against" in cell else {}),
-                    "MR design's reduction [%]": cell["ours_reduction_pct"],
-                    "its reduction [%]": cell["theirs_reduction_pct"],
-                    "difference [points]": cell["difference_pp"],
-                    f"{confidence:.0f} % interval [points]": _interval_words(cell),
-                    "seed scatter [points]": cell.get("seed_scatter_pp", objective["seed_scatter_pp"]),
-                    "finding": FINDING_WORDS.get(cell["finding"], cell["finding"]),
-                }
-            )
-    return pd.DataFrame(rows)
-
-
-def verdict_grid(files: DesignFiles, key: str) -> pd.DataFrame:
-    """The verdict at a glance: a row per level and building, a column per objective holding the difference
-    [points] with its interval and the finding (and which passive TMD it was judged against, where that varies by
-    cell); every number is the facts' (``verdict_table`` has each in its own column)."""
-    verdict = files.facts.get(key) or {}
-    rows: dict[tuple[str, str], dict] = {}
-    for objective in verdict.get("objectives") or []:
-        for cell in objective["cells"]:
-            row = rows.setdefault(
-                (cell["level"], cell["scenario"]), {"level": cell["level"], "building": cell["scenario"]}
-            )
-            against = f", against the {_short_system(cell['against'])}" if "against" in cell else ""
-            row[f"{spec_words(objective['spec'])}: MR minus passive [points]"] = (
-                f"{_signed(cell['difference_pp'])} ({_interval_words(cell)}): "
-                f"{FINDING_WORDS.get(cell['finding'], cell['finding'])}{against}"
-            )
-    return pd.DataFrame(list(rows.values()))
-
-
-def _signed(value) -> str:
-    """A difference in points with its sign; "n/a" where a system failed (the facts hold null for NaN)."""
-    return f"{value:+.1f}" if value is not None and math.isfinite(value) else "n/a"
-
-
-def _interval_words(cell: dict) -> str:
-    low, high = cell.get("interval_pp") or (None, None)
-    return f"{_signed(low)} to {_signed(high)}" if _signed(low) != "n/a" and _signed(high) != "n/a" else "n/a"
-
-
-def _short_system(name: str) -> str:
-    """A system's name without its mass and source: "best passive TMD", "closed-form TMD"."""
-    return system_label(name).split(",")[0]
-
-
-# ----------------------------------------------------------------------------------------------------- the summary
 
 
 def _design_line(design: dict) -> str:
@@ -411,7 +250,7 @@ def first_modes_paragraph(files: DesignFiles) -> str:
     retuned = f.get("retuned_tmd_tunings") or {}
     if retuned:
         parts = [
-            f"{_short_system(name).replace('closed-form TMD retuned to ', '')} (its first mode "
+            f"{short_system(name).replace('closed-form TMD retuned to ', '')} (its first mode "
             f"{number(t.get('f_1_hz'), 4)} Hz, the TMD at {number(t.get('f_tmd_hz'), 4)} Hz)"
             for name, t in retuned.items()
         ]
@@ -588,9 +427,6 @@ def activity_paragraph(files: DesignFiles) -> str:
     elif files.chosen is not None:
         text += " None is active at any member of the front."
     return text.strip()
-
-
-# ----------------------------------------------------------------------------------------------------- tables
 
 
 def _shown(frame: pd.DataFrame) -> pd.DataFrame:
@@ -827,9 +663,6 @@ def run_table(files: DesignFiles) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["item", "value"])
 
 
-# ----------------------------------------------------------------------------------------------------- document
-
-
 def _caption(text: str, name: str) -> str:
     return f"{text} (figures/{name}.png)"
 
@@ -861,7 +694,7 @@ def _summary(doc: Document, files: DesignFiles) -> None:
 def _cells_section(doc: Document, files: DesignFiles) -> None:
     doc.heading("Each level and building")
     doc.paragraph(
-        f"On the {_held_out_count(files)} held-out motions, each system's statistics in each cell (cells.csv): a "
+        f"On the {held_out_count(files)} held-out motions, each system's statistics in each cell (cells.csv): a "
         "ratio to the no-TMD building as its reduction 100 (1 - ratio) % (negative: the response grows), the stroke "
         "and the current as they are. The best passive TMD was found by the same search as the MR design; the "
         "closed-form TMD is Warburton's optimum for a white-noise ground acceleration, of the same pendulum."

@@ -22,7 +22,7 @@ from report_links import page_problems
 
 from mrptmd.base.errors import InputError, MissingInputError
 from mrptmd.cli import main
-from mrptmd.reports import design_practice, design_report, design_response_figures
+from mrptmd.reports import design_practice, design_report, design_response_figures, design_verdict
 from mrptmd.reports.design_figures import FIGURES, convergence_lines, seed_outcome, truthy
 from mrptmd.reports.design_files import read_design
 from mrptmd.reports.design_verification import floor_profiles, fragility
@@ -389,7 +389,7 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
     summary = _section(html, "summary")
     assert html.index("Contents") < html.index('id="summary"') < html.index("<figure>")
     files = read_design(out)
-    headline = _words(design_report.verdict_sentence(files, "verdict_passive"))
+    headline = _words(design_verdict.verdict_sentence(files, "verdict_passive"))
     # the verdict against the stronger passive TMD of each cell is the summary's first sentence
     assert summary.index("<p>") + 3 == summary.index(headline)
     assert (
@@ -408,7 +408,7 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
             # the summary's table: each cell's interval and finding
             low, high = cell["interval_pp"]
             assert f"{low:+.1f} to {high:+.1f}" in summary
-    sentence = _words(design_report.verdict_sentence(files))
+    sentence = _words(design_verdict.verdict_sentence(files))
     assert sentence in summary
     against = facts["verdict"]["against"]
     assert f"Verdict against the {against}, on the 4 held-out motions, in 8 objective-cells" in sentence
@@ -497,7 +497,7 @@ def test_a_verdict_against_one_passive_tmd_only_is_said_once_in_the_summary(smal
     doc = Document("test")
     design_report._summary(doc, files)
     paragraphs = [b[1] for b in doc.blocks if b[0] == "paragraph"]
-    sentence = design_report.verdict_sentence(files, "verdict_closed_form")
+    sentence = design_verdict.verdict_sentence(files, "verdict_closed_form")
     assert paragraphs[0] == sentence and paragraphs.count(sentence) == 1
 
 
@@ -921,7 +921,7 @@ def test_the_report_of_the_example_search_names_the_chosen_design_and_its_figure
         assert f"{chosen['controller']} controller, m_p = {chosen['m_p']:.4g} kg" in summary
         assert f"gear {int(chosen['N_S'])}/{int(chosen['N_R'])} teeth" in summary
         assert (out / "chosen.toml").is_file()
-        assert _words(design_report.verdict_sentence(read_design(out))) in summary
+        assert _words(design_verdict.verdict_sentence(read_design(out))) in summary
     # the example's cap is below the stopping rule's least generations: every seed says so
     for search in facts["convergence"].values():
         for seed, outcome in search.items():
@@ -940,9 +940,9 @@ def test_a_cell_whose_system_failed_reads_not_available_in_the_verdict_tables():
     cell |= {"ours_reduction_pct": None, "theirs_reduction_pct": 40.0, "seed_scatter_pp": 0.0, "finding": "worse"}
     facts = {"verdict": {"objectives": [{"spec": "p50:rms_disp_top", "seed_scatter_pp": 0.0, "cells": [cell]}]}}
     files = types.SimpleNamespace(facts=facts)
-    grid = design_report.verdict_grid(files, "verdict")
+    grid = design_verdict.verdict_grid(files, "verdict")
     assert grid.iloc[0, 2] == "n/a (n/a): worse"
-    assert design_report.verdict_table(files).iloc[0]["nan % interval [points]"] == "n/a"
+    assert design_verdict.verdict_table(files).iloc[0]["nan % interval [points]"] == "n/a"
 
 
 def test_a_verdict_sentence_counts_the_cells_of_a_common_finding_and_says_a_small_difference_is_small():
@@ -954,7 +954,7 @@ def test_a_verdict_sentence_counts_the_cells_of_a_common_finding_and_says_a_smal
     objectives = [{"spec": "p50:rms_disp_top", "seed_scatter_pp": 0.5, "cells": cells}]
     facts = {"verdict": {"against": "best passive TMD", "equivalence_margin_pp": 2.0, "objectives": objectives}}
     files = types.SimpleNamespace(facts=facts, chosen={"m_p": 1.0})
-    sentence = design_report.verdict_sentence(files)
+    sentence = design_verdict.verdict_sentence(files)
     # five equivalent cells are counted, not listed; the one better cell is named with its difference
     median = "the median 5th-floor RMS displacement"
     assert f"equivalent (within +-2 points, the seed scatter too) in {median} in 5 of its 6 cells" in sentence
