@@ -22,7 +22,14 @@ from report_links import page_problems
 
 from mrptmd.base.errors import InputError, MissingInputError
 from mrptmd.cli import main
-from mrptmd.reports import design_practice, design_report, design_response_figures, design_verdict
+from mrptmd.reports import (
+    design_labels,
+    design_practice,
+    design_report,
+    design_response_figures,
+    design_tables,
+    design_verdict,
+)
 from mrptmd.reports.design_figures import FIGURES, convergence_lines, seed_outcome, truthy
 from mrptmd.reports.design_files import read_design
 from mrptmd.reports.design_verification import floor_profiles, fragility
@@ -523,12 +530,12 @@ def test_every_level_and_building_has_its_table_of_reductions_from_cells_csv(sma
     files = read_design(out)
     cells = pd.read_csv(out / "cells.csv").query("set == 'held_out'")
     for (level, scenario), group in cells.groupby(["level", "scenario"]):
-        table = design_report.cell_table(files, level, scenario).set_index("quantity")
+        table = design_tables.cell_table(files, level, scenario).set_index("quantity")
         for _, row in group.iterrows():
-            label = design_report.spec_label(row["spec"])
+            label = design_labels.spec_label(row["spec"])
             ratio = row["spec"].partition(":")[2] in RATIO_QUANTITIES
             expected = 100 * (1 - row["value"]) if ratio else row["value"]  # a ratio as its reduction [%]
-            shown = table.loc[label, design_report.system_label(row["system"])]
+            shown = table.loc[label, design_labels.system_label(row["system"])]
             assert float(shown) == pytest.approx(expected, abs=0.05 if ratio else 5e-3 * abs(expected))
     for title in ("Design level, nominal building", "Maximum level, softer building"):
         assert f">{title}</h3>" in html
@@ -611,7 +618,7 @@ def test_the_seeds_and_the_fronts_are_tabulated_from_their_files(small):
     out, html = small
     files = read_design(out)
     seeds = pd.read_csv(out / "seeds.csv")
-    tables = design_report.seeds_tables(files)
+    tables = design_tables.seeds_tables(files)
     outcome = tables["outcome"].set_index("item")
     for _, row in seeds.iterrows():
         column = outcome[f"seed {row['seed']}"]
@@ -734,7 +741,7 @@ def test_the_frequency_responses_are_drawn_per_system_and_their_peaks_named_from
     assert len(designs) == 6 and len(tmds) == 3  # every compared system's pendulum moved (the retuned TMD too)
     assert f"without a TMD {peak(designs[0], 'no_tmd')};" in section
     for design in designs:
-        name = _words(design_report.system_label(design))
+        name = _words(design_labels.system_label(design))
         if design in tmds:  # its damper locked: its locked model alone
             assert (
                 f"the {name} {peak(design, 'locked')};" in section or f"the {name} {peak(design, 'locked')}." in section
@@ -808,7 +815,7 @@ def test_the_objectives_against_the_mass_ratio_are_drawn_from_mass_ratio_csv(sma
         assert len(bins) >= 1 and np.allclose(points.get_xdata(), bins["mu"])
         # the chosen design and the best passive TMD of its mass, at its mu, their design-motion values
         for name in ("chosen design", facts["baseline"]):
-            mark = lines[design_report.system_label(name)]
+            mark = lines[design_labels.system_label(name)]
             assert list(mark.get_xdata()) == [facts["chosen_mass_ratio"]]
             assert list(mark.get_ydata()) == pytest.approx([design.loc[name, spec]])
 
@@ -897,9 +904,9 @@ def test_the_fronts_rank_correlation_is_said_in_one_sentence(small):
 def test_the_practitioners_keys_are_words_and_the_run_says_the_store_and_the_baseline_size(small, config):
     out, html = small
     for spec in ("max:pendulum_stroke_mm", "max:damper_torque_nm", "max:coil_mean_power_w"):
-        assert spec not in html and _words(design_report.spec_label(spec)) in html
-    assert design_report.spec_label("max:damper_torque_nm") == "largest damper torque [N m]"
-    run = design_report.run_table(read_design(out)).set_index("item")["value"]
+        assert spec not in html and _words(design_labels.spec_label(spec)) in html
+    assert design_labels.spec_label("max:damper_torque_nm") == "largest damper torque [N m]"
+    run = design_tables.run_table(read_design(out)).set_index("item")["value"]
     assert run["evaluations in the store (every search, every motion set)"] == "60"
     baseline = f"population {config.baseline.population}, up to {config.baseline.generations} generations per seed"
     assert run["baseline search"] == baseline
