@@ -28,6 +28,7 @@ import pandas as pd
 
 from mrptmd.validation.ensemble import statistics
 
+from .design_cells import cells_paragraph, cells_section
 from .design_figures import (
     FIGURES,
     convergence_figure,
@@ -45,20 +46,7 @@ from .design_figures import (
     truthy,
 )
 from .design_files import FILES, OPTIONAL_FILES, DesignFiles, read_design
-from .design_labels import (
-    COLUMNS,
-    SETS,
-    cell_words,
-    column_label,
-    is_ratio,
-    listed,
-    number,
-    plural,
-    short_system,
-    spec_unit,
-    spec_words,
-    system_label,
-)
+from .design_labels import COLUMNS, SETS, column_label, is_ratio, number, plural, spec_unit, spec_words, system_label
 from .design_practice import (
     asked_sentence,
     demands_sentence,
@@ -72,7 +60,6 @@ from .design_practice import (
 )
 from .design_response_figures import frequency_figure, mass_ratio_figure
 from .design_tables import (
-    cell_table,
     detuning_table,
     failures_table,
     front_tables,
@@ -84,35 +71,13 @@ from .design_tables import (
     tuning_table,
     variables_table,
 )
-from .design_verdict import headline_key, held_out_count, verdict_grid, verdict_rule, verdict_sentence, verdict_table
+from .design_verdict import headline_key, verdict_grid, verdict_rule, verdict_sentence, verdict_table
 from .design_verification import CHOSEN, PROFILES, floor_profiles, fragility, profile_factor, systems_order
 from .document import FOLD_ROWS, Document
 
 __all__ = ["FIGURES", "FILES", "OPTIONAL_FILES", "DesignFiles", "build_design_report", "design_document", "read_design"]
 
 TABLE_WIDTH = 8  # columns a table shows beside its key columns before it is split (a laptop screen's worth)
-
-
-def _levels(files: DesignFiles) -> list[dict]:
-    return files.facts.get("levels") or [{"name": n, "factor": math.nan, "weight": math.nan} for n in _cells(files)[0]]
-
-
-def _scenarios(files: DesignFiles) -> list[dict]:
-    return files.facts.get("scenarios") or [{"name": n, "first_mode_hz": None} for n in _cells(files)[1]]
-
-
-def _cells(files: DesignFiles) -> tuple[list[str], list[str]]:
-    """The levels and scenarios cells.csv holds, in its order."""
-    cells = files.cells
-    return list(dict.fromkeys(cells["level"])), list(dict.fromkeys(cells["scenario"]))
-
-
-def _level_words(level: dict) -> str:
-    return f"{level['name']} (motions x {number(level.get('factor'), 3)}, weight {number(level.get('weight'), 3)})"
-
-
-def _scenario_words(scenario: dict) -> str:
-    return f"{scenario['name']} (first mode {number(scenario.get('first_mode_hz'), 4)} Hz)"
 
 
 def _design_line(design: dict) -> str:
@@ -217,55 +182,6 @@ def still_current(files: DesignFiles) -> str:
             f"most the {number(files.chosen['current_a'], 3)} A ceiling): it is in effect a passive damper."
         )
     return f" Its current moves over up to {number(spread, 3)} A on a held-out motion."
-
-
-def cells_paragraph(files: DesignFiles) -> str:
-    f = files.facts
-    levels, scenarios = _levels(files), _scenarios(files)
-    n = len(levels) * len(scenarios)
-    return (
-        f"Each candidate is judged in {plural(n, 'cell')}: {plural(len(levels), 'intensity level')} "
-        f"({listed([_level_words(lv) for lv in levels])}) in {plural(len(scenarios), 'building')} "
-        f"({listed([_scenario_words(s) for s in scenarios])}). Objectives are aggregated over "
-        f"{f.get('aggregation', 'the cells (the rule is not recorded)')}; each constraint must hold in the worst "
-        "cell, and the stroke and the current are reported where they are largest."
-    )
-
-
-def first_modes_paragraph(files: DesignFiles) -> str:
-    """Which building each first mode in the report belongs to."""
-    f = files.facts
-    tuning = f.get("closed_form_tmd_tuning") or {}
-    reference = f.get("reference_building", "the design's building with the paper's device held rigid")
-    scenarios = _scenarios(files)
-    text = (
-        f"First modes. A building's first mode here is that of {reference} on its 5th floor: the no-TMD building "
-        "every ratio is taken against (" + listed([_scenario_words(s) for s in scenarios]) + "). The resonance "
-        f"maps mark the nominal one, {number(f.get('building_first_mode_hz'), 4)} Hz; the detuning curves scale it."
-    )
-    if tuning:
-        mass = (files.chosen or {}).get("m_p", tuning.get("mass_kg"))
-        text += (
-            " The closed-form TMD and the mass ratio mu use the nominal building without the pendulum instead "
-            f"(its first mode {number(tuning.get('f_1_hz'), 4)} Hz: the "
-            + (f"{number(mass, 3)} kg pendulum" if mass is not None else "pendulum")
-            + " taken off, its device's frame kept), as Warburton's optimum defines it."
-        )
-    retuned = f.get("retuned_tmd_tunings") or {}
-    if retuned:
-        parts = [
-            f"{short_system(name).replace('closed-form TMD retuned to ', '')} (its first mode "
-            f"{number(t.get('f_1_hz'), 4)} Hz, the TMD at {number(t.get('f_tmd_hz'), 4)} Hz)"
-            for name, t in retuned.items()
-        ]
-        text += (
-            " Every device is tuned to the nominal building, the one [building] gives, and meets the others as "
-            "built: a building is seldom known better before it is built. What that costs is shown by the same closed "
-            "form retuned to " + listed(parts) + ": a designer who knew the building. In that building's cells the "
-            "retuned TMD's lead over the nominal closed form is what designing for the nominal building costs a "
-            "closed-form passive TMD (not the MR design, whose controller may follow the building)."
-        )
-    return text
 
 
 def search_paragraph(files: DesignFiles) -> str:
@@ -475,28 +391,6 @@ def _summary(doc: Document, files: DesignFiles) -> None:
     activity = activity_paragraph(files)
     if activity:
         doc.paragraph(activity)
-
-
-def _cells_section(doc: Document, files: DesignFiles) -> None:
-    doc.heading("Each level and building")
-    doc.paragraph(
-        f"On the {held_out_count(files)} held-out motions, each system's statistics in each cell (cells.csv): a "
-        "ratio to the no-TMD building as its reduction 100 (1 - ratio) % (negative: the response grows), the stroke "
-        "and the current as they are. The best passive TMD was found by the same search as the MR design; the "
-        "closed-form TMD is Warburton's optimum for a white-noise ground acceleration, of the same pendulum."
-    )
-    doc.paragraph(first_modes_paragraph(files))
-    levels = {lv["name"]: lv for lv in _levels(files)}
-    scenarios = {s["name"]: s for s in _scenarios(files)}
-    for scenario in _cells(files)[1]:
-        for level in _cells(files)[0]:
-            title = f"{cell_words(level, scenario)}"
-            doc.heading(title[0].upper() + title[1:], 3)
-            lv, sc = levels.get(level, {"name": level}), scenarios.get(scenario, {"name": scenario})
-            doc.paragraph(f"Level {_level_words(lv)}; building {_scenario_words(sc)}.")
-            doc.table(cell_table(files, level, scenario), digits=3)
-    if files.cells.empty:
-        doc.paragraph("cells.csv has no rows.")
 
 
 def _figures(doc: Document, files: DesignFiles, figures: Path) -> None:
@@ -758,7 +652,7 @@ def design_document(files: DesignFiles, figures: Path) -> Document:
     """The report as a document; its figures are drawn into ``figures`` when it is written."""
     doc = Document(f"mrptmd design: {files.out.name}")
     _summary(doc, files)
-    _cells_section(doc, files)
+    cells_section(doc, files)
     _figures(doc, files, figures)
     _tables_section(doc, files)
     return doc

@@ -23,6 +23,7 @@ from report_links import page_problems
 from mrptmd.base.errors import InputError, MissingInputError
 from mrptmd.cli import main
 from mrptmd.reports import (
+    design_cells,
     design_labels,
     design_practice,
     design_report,
@@ -518,7 +519,7 @@ def test_the_closed_form_retuned_to_another_building_is_tuned_to_its_first_mode(
     assert retuned["f_1_hz"] == pytest.approx(0.9 * nominal["f_1_hz"], rel=1e-6)
     assert retuned["f_tmd_hz"] < nominal["f_tmd_hz"] and retuned["mu"] == pytest.approx(nominal["mu"], rel=1e-6)
     assert facts["closed_form_tmd"] != name and facts["closed_form_tmd"].startswith("closed-form TMD, ")
-    paragraph = design_report.first_modes_paragraph(read_design(small[0]))
+    paragraph = design_cells.first_modes_paragraph(read_design(small[0]))
     assert (
         f"the same closed form retuned to the softer building (its first mode {retuned['f_1_hz']:.4g} Hz, the TMD at "
         f"{retuned['f_tmd_hz']:.4g} Hz)" in paragraph
