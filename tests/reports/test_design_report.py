@@ -24,6 +24,7 @@ from mrptmd.base.errors import InputError, MissingInputError
 from mrptmd.cli import main
 from mrptmd.reports import (
     design_cells,
+    design_convergence,
     design_labels,
     design_practice,
     design_report,
@@ -985,11 +986,11 @@ def test_seeds_whose_fronts_end_far_apart_are_said_to_be_so():
         ]
         return SimpleNamespace(convergence=pd.DataFrame(rows))
 
-    apart = design_report.seed_spread_sentence(files([0.0184, 0.0275, 0.0249]))
+    apart = design_convergence.seed_spread_sentence(files([0.0184, 0.0275, 0.0249]))
     assert "the MR search 0.0184-0.0275 (the lowest 33 % below)" in apart and "stopped improving" in apart
-    close = design_report.seed_spread_sentence(files([0.2157, 0.2150, 0.2150]))
+    close = design_convergence.seed_spread_sentence(files([0.2157, 0.2150, 0.2150]))
     assert "the lowest 0 % below" in close and "stopped improving" not in close
-    assert design_report.seed_spread_sentence(files([0.1])) == ""  # one seed: nothing to compare
+    assert design_convergence.seed_spread_sentence(files([0.1])) == ""  # one seed: nothing to compare
 
 
 def test_a_design_file_without_a_declared_column_is_refused_at_its_writer(tmp_path):
