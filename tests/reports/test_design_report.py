@@ -29,6 +29,7 @@ from mrptmd.reports import (
     design_practice,
     design_report,
     design_response_figures,
+    design_summary,
     design_tables,
     design_verdict,
 )
@@ -493,7 +494,7 @@ def test_the_optimism_sentence_gives_reductions_of_ratio_objectives_only(small):
     chosen = truthy(files.pareto["chosen"])
     files.pareto[f"design {spec}"] = np.where(chosen, 1.8, np.nan)
     files.pareto[f"held_out {spec}"] = np.where(chosen, 1.8, np.nan)
-    sentence = design_report.optimism_sentence(files)
+    sentence = design_summary.optimism_sentence(files)
     assert "on the design motions" in sentence and "median 5th-floor RMS displacement" in sentence
     assert "peak current" not in sentence and "-80.0 %" not in sentence
 
@@ -504,7 +505,7 @@ def test_a_verdict_against_one_passive_tmd_only_is_said_once_in_the_summary(smal
     files.facts["verdict"] = {"against": None, "objectives": [], "summary": "no baseline to compare with"}
     files.facts["verdict_passive"] = files.facts["verdict_closed_form"]
     doc = Document("test")
-    design_report._summary(doc, files)
+    design_summary.summary_section(doc, files)
     paragraphs = [b[1] for b in doc.blocks if b[0] == "paragraph"]
     sentence = design_verdict.verdict_sentence(files, "verdict_closed_form")
     assert paragraphs[0] == sentence and paragraphs.count(sentence) == 1
@@ -706,7 +707,7 @@ def test_a_semi_active_design_that_never_moves_its_current_is_called_passive(sma
     files.facts["chosen"] = {"controller": "stft", "current_a": 2.216}
     for spread, expected in ((0.0, "in effect a passive damper"), (1.25, "moves over up to 1.25 A")):
         files.comparators["max:current_range_a"] = spread
-        assert expected in design_report.still_current(files)
+        assert expected in design_summary.still_current(files)
 
 
 class _Drawn:
