@@ -30,6 +30,7 @@ from mrptmd.reports import (
     design_report,
     design_response_figures,
     design_summary,
+    design_table_section,
     design_tables,
     design_verdict,
 )
@@ -558,7 +559,7 @@ def test_no_header_is_a_raw_key_and_no_table_is_wider_than_a_screen(small):
     for header in headers:
         assert not raw & set(header), raw & set(header)
         assert not [h for h in header if re.search(r"\b(p50|p90|max|mean):|held_out|_nms_|_hz\b", h)], header
-        assert len(header) <= design_report.TABLE_WIDTH + 3, header
+        assert len(header) <= design_table_section.TABLE_WIDTH + 3, header
     # the closed-form tuning in words, its units in the labels
     assert "viscous damper c_GB [N m s/rad]" in html and "c_gb_nms_per_rad" not in html
 
