@@ -22,7 +22,18 @@ from report_links import page_problems
 
 from mrptmd.base.errors import InputError, MissingInputError
 from mrptmd.cli import main
-from mrptmd.reports import design_practice, design_report, design_response_figures
+from mrptmd.reports import (
+    design_cells,
+    design_convergence,
+    design_labels,
+    design_practice,
+    design_report,
+    design_response_figures,
+    design_summary,
+    design_table_section,
+    design_tables,
+    design_verdict,
+)
 from mrptmd.reports.design_figures import FIGURES, convergence_lines, seed_outcome, truthy
 from mrptmd.reports.design_files import read_design
 from mrptmd.reports.design_verification import floor_profiles, fragility
@@ -389,7 +400,7 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
     summary = _section(html, "summary")
     assert html.index("Contents") < html.index('id="summary"') < html.index("<figure>")
     files = read_design(out)
-    headline = _words(design_report.verdict_sentence(files, "verdict_passive"))
+    headline = _words(design_verdict.verdict_sentence(files, "verdict_passive"))
     # the verdict against the stronger passive TMD of each cell is the summary's first sentence
     assert summary.index("<p>") + 3 == summary.index(headline)
     assert (
@@ -408,7 +419,7 @@ def test_the_summary_states_the_verdict_cell_by_cell_from_the_facts(small, confi
             # the summary's table: each cell's interval and finding
             low, high = cell["interval_pp"]
             assert f"{low:+.1f} to {high:+.1f}" in summary
-    sentence = _words(design_report.verdict_sentence(files))
+    sentence = _words(design_verdict.verdict_sentence(files))
     assert sentence in summary
     against = facts["verdict"]["against"]
     assert f"Verdict against the {against}, on the 4 held-out motions, in 8 objective-cells" in sentence
@@ -484,7 +495,7 @@ def test_the_optimism_sentence_gives_reductions_of_ratio_objectives_only(small):
     chosen = truthy(files.pareto["chosen"])
     files.pareto[f"design {spec}"] = np.where(chosen, 1.8, np.nan)
     files.pareto[f"held_out {spec}"] = np.where(chosen, 1.8, np.nan)
-    sentence = design_report.optimism_sentence(files)
+    sentence = design_summary.optimism_sentence(files)
     assert "on the design motions" in sentence and "median 5th-floor RMS displacement" in sentence
     assert "peak current" not in sentence and "-80.0 %" not in sentence
 
@@ -495,9 +506,9 @@ def test_a_verdict_against_one_passive_tmd_only_is_said_once_in_the_summary(smal
     files.facts["verdict"] = {"against": None, "objectives": [], "summary": "no baseline to compare with"}
     files.facts["verdict_passive"] = files.facts["verdict_closed_form"]
     doc = Document("test")
-    design_report._summary(doc, files)
+    design_summary.summary_section(doc, files)
     paragraphs = [b[1] for b in doc.blocks if b[0] == "paragraph"]
-    sentence = design_report.verdict_sentence(files, "verdict_closed_form")
+    sentence = design_verdict.verdict_sentence(files, "verdict_closed_form")
     assert paragraphs[0] == sentence and paragraphs.count(sentence) == 1
 
 
@@ -511,7 +522,7 @@ def test_the_closed_form_retuned_to_another_building_is_tuned_to_its_first_mode(
     assert retuned["f_1_hz"] == pytest.approx(0.9 * nominal["f_1_hz"], rel=1e-6)
     assert retuned["f_tmd_hz"] < nominal["f_tmd_hz"] and retuned["mu"] == pytest.approx(nominal["mu"], rel=1e-6)
     assert facts["closed_form_tmd"] != name and facts["closed_form_tmd"].startswith("closed-form TMD, ")
-    paragraph = design_report.first_modes_paragraph(read_design(small[0]))
+    paragraph = design_cells.first_modes_paragraph(read_design(small[0]))
     assert (
         f"the same closed form retuned to the softer building (its first mode {retuned['f_1_hz']:.4g} Hz, the TMD at "
         f"{retuned['f_tmd_hz']:.4g} Hz)" in paragraph
@@ -523,12 +534,12 @@ def test_every_level_and_building_has_its_table_of_reductions_from_cells_csv(sma
     files = read_design(out)
     cells = pd.read_csv(out / "cells.csv").query("set == 'held_out'")
     for (level, scenario), group in cells.groupby(["level", "scenario"]):
-        table = design_report.cell_table(files, level, scenario).set_index("quantity")
+        table = design_tables.cell_table(files, level, scenario).set_index("quantity")
         for _, row in group.iterrows():
-            label = design_report.spec_label(row["spec"])
+            label = design_labels.spec_label(row["spec"])
             ratio = row["spec"].partition(":")[2] in RATIO_QUANTITIES
             expected = 100 * (1 - row["value"]) if ratio else row["value"]  # a ratio as its reduction [%]
-            shown = table.loc[label, design_report.system_label(row["system"])]
+            shown = table.loc[label, design_labels.system_label(row["system"])]
             assert float(shown) == pytest.approx(expected, abs=0.05 if ratio else 5e-3 * abs(expected))
     for title in ("Design level, nominal building", "Maximum level, softer building"):
         assert f">{title}</h3>" in html
@@ -548,7 +559,7 @@ def test_no_header_is_a_raw_key_and_no_table_is_wider_than_a_screen(small):
     for header in headers:
         assert not raw & set(header), raw & set(header)
         assert not [h for h in header if re.search(r"\b(p50|p90|max|mean):|held_out|_nms_|_hz\b", h)], header
-        assert len(header) <= design_report.TABLE_WIDTH + 3, header
+        assert len(header) <= design_table_section.TABLE_WIDTH + 3, header
     # the closed-form tuning in words, its units in the labels
     assert "viscous damper c_GB [N m s/rad]" in html and "c_gb_nms_per_rad" not in html
 
@@ -611,7 +622,7 @@ def test_the_seeds_and_the_fronts_are_tabulated_from_their_files(small):
     out, html = small
     files = read_design(out)
     seeds = pd.read_csv(out / "seeds.csv")
-    tables = design_report.seeds_tables(files)
+    tables = design_tables.seeds_tables(files)
     outcome = tables["outcome"].set_index("item")
     for _, row in seeds.iterrows():
         column = outcome[f"seed {row['seed']}"]
@@ -697,7 +708,7 @@ def test_a_semi_active_design_that_never_moves_its_current_is_called_passive(sma
     files.facts["chosen"] = {"controller": "stft", "current_a": 2.216}
     for spread, expected in ((0.0, "in effect a passive damper"), (1.25, "moves over up to 1.25 A")):
         files.comparators["max:current_range_a"] = spread
-        assert expected in design_report.still_current(files)
+        assert expected in design_summary.still_current(files)
 
 
 class _Drawn:
@@ -734,7 +745,7 @@ def test_the_frequency_responses_are_drawn_per_system_and_their_peaks_named_from
     assert len(designs) == 6 and len(tmds) == 3  # every compared system's pendulum moved (the retuned TMD too)
     assert f"without a TMD {peak(designs[0], 'no_tmd')};" in section
     for design in designs:
-        name = _words(design_report.system_label(design))
+        name = _words(design_labels.system_label(design))
         if design in tmds:  # its damper locked: its locked model alone
             assert (
                 f"the {name} {peak(design, 'locked')};" in section or f"the {name} {peak(design, 'locked')}." in section
@@ -808,7 +819,7 @@ def test_the_objectives_against_the_mass_ratio_are_drawn_from_mass_ratio_csv(sma
         assert len(bins) >= 1 and np.allclose(points.get_xdata(), bins["mu"])
         # the chosen design and the best passive TMD of its mass, at its mu, their design-motion values
         for name in ("chosen design", facts["baseline"]):
-            mark = lines[design_report.system_label(name)]
+            mark = lines[design_labels.system_label(name)]
             assert list(mark.get_xdata()) == [facts["chosen_mass_ratio"]]
             assert list(mark.get_ydata()) == pytest.approx([design.loc[name, spec]])
 
@@ -897,9 +908,9 @@ def test_the_fronts_rank_correlation_is_said_in_one_sentence(small):
 def test_the_practitioners_keys_are_words_and_the_run_says_the_store_and_the_baseline_size(small, config):
     out, html = small
     for spec in ("max:pendulum_stroke_mm", "max:damper_torque_nm", "max:coil_mean_power_w"):
-        assert spec not in html and _words(design_report.spec_label(spec)) in html
-    assert design_report.spec_label("max:damper_torque_nm") == "largest damper torque [N m]"
-    run = design_report.run_table(read_design(out)).set_index("item")["value"]
+        assert spec not in html and _words(design_labels.spec_label(spec)) in html
+    assert design_labels.spec_label("max:damper_torque_nm") == "largest damper torque [N m]"
+    run = design_tables.run_table(read_design(out)).set_index("item")["value"]
     assert run["evaluations in the store (every search, every motion set)"] == "60"
     baseline = f"population {config.baseline.population}, up to {config.baseline.generations} generations per seed"
     assert run["baseline search"] == baseline
@@ -921,7 +932,7 @@ def test_the_report_of_the_example_search_names_the_chosen_design_and_its_figure
         assert f"{chosen['controller']} controller, m_p = {chosen['m_p']:.4g} kg" in summary
         assert f"gear {int(chosen['N_S'])}/{int(chosen['N_R'])} teeth" in summary
         assert (out / "chosen.toml").is_file()
-        assert _words(design_report.verdict_sentence(read_design(out))) in summary
+        assert _words(design_verdict.verdict_sentence(read_design(out))) in summary
     # the example's cap is below the stopping rule's least generations: every seed says so
     for search in facts["convergence"].values():
         for seed, outcome in search.items():
@@ -940,9 +951,9 @@ def test_a_cell_whose_system_failed_reads_not_available_in_the_verdict_tables():
     cell |= {"ours_reduction_pct": None, "theirs_reduction_pct": 40.0, "seed_scatter_pp": 0.0, "finding": "worse"}
     facts = {"verdict": {"objectives": [{"spec": "p50:rms_disp_top", "seed_scatter_pp": 0.0, "cells": [cell]}]}}
     files = types.SimpleNamespace(facts=facts)
-    grid = design_report.verdict_grid(files, "verdict")
+    grid = design_verdict.verdict_grid(files, "verdict")
     assert grid.iloc[0, 2] == "n/a (n/a): worse"
-    assert design_report.verdict_table(files).iloc[0]["nan % interval [points]"] == "n/a"
+    assert design_verdict.verdict_table(files).iloc[0]["nan % interval [points]"] == "n/a"
 
 
 def test_a_verdict_sentence_counts_the_cells_of_a_common_finding_and_says_a_small_difference_is_small():
@@ -954,7 +965,7 @@ def test_a_verdict_sentence_counts_the_cells_of_a_common_finding_and_says_a_smal
     objectives = [{"spec": "p50:rms_disp_top", "seed_scatter_pp": 0.5, "cells": cells}]
     facts = {"verdict": {"against": "best passive TMD", "equivalence_margin_pp": 2.0, "objectives": objectives}}
     files = types.SimpleNamespace(facts=facts, chosen={"m_p": 1.0})
-    sentence = design_report.verdict_sentence(files)
+    sentence = design_verdict.verdict_sentence(files)
     # five equivalent cells are counted, not listed; the one better cell is named with its difference
     median = "the median 5th-floor RMS displacement"
     assert f"equivalent (within +-2 points, the seed scatter too) in {median} in 5 of its 6 cells" in sentence
@@ -977,11 +988,11 @@ def test_seeds_whose_fronts_end_far_apart_are_said_to_be_so():
         ]
         return SimpleNamespace(convergence=pd.DataFrame(rows))
 
-    apart = design_report.seed_spread_sentence(files([0.0184, 0.0275, 0.0249]))
+    apart = design_convergence.seed_spread_sentence(files([0.0184, 0.0275, 0.0249]))
     assert "the MR search 0.0184-0.0275 (the lowest 33 % below)" in apart and "stopped improving" in apart
-    close = design_report.seed_spread_sentence(files([0.2157, 0.2150, 0.2150]))
+    close = design_convergence.seed_spread_sentence(files([0.2157, 0.2150, 0.2150]))
     assert "the lowest 0 % below" in close and "stopped improving" not in close
-    assert design_report.seed_spread_sentence(files([0.1])) == ""  # one seed: nothing to compare
+    assert design_convergence.seed_spread_sentence(files([0.1])) == ""  # one seed: nothing to compare
 
 
 def test_a_design_file_without_a_declared_column_is_refused_at_its_writer(tmp_path):

@@ -1,6 +1,7 @@
 """Rig data made by the project's own simulator, in the rig formats (``rig_data``): a known device's sweep table,
-damper-alone test and time history, with measurement noise. They are where an identification's truth is known (the tests, the worked
-example), and they answer a question before a rig is built: would this test design identify that constant?"""
+damper-alone test and time history, with measurement noise. They are where an identification's truth is known (the
+tests, the worked example), and they answer a question before a rig is built: would this test design identify that
+constant?"""
 
 from __future__ import annotations
 
