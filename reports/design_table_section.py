@@ -131,7 +131,9 @@ def tables_section(doc: Document, files: DesignFiles) -> None:
     if not profiles.empty:
         order = {name: k for k, name in enumerate(systems_order(profiles["system"]))}
         profiles = (
-            profiles.pivot_table(index=["system", "floor"], columns="quantity", values="median", sort=False)
+            # pivot, not pivot_table: one median per cell, and a duplicate refused rather than averaged
+            profiles.pivot(index=["system", "floor"], columns="quantity", values="median")
+            .reindex(columns=list(dict.fromkeys(profiles["quantity"])))
             .reset_index()
             .sort_values(["system", "floor"], key=lambda c: c.map(order) if c.name == "system" else c)
             .rename(columns={q: f"median {label}" for q, label in PROFILES.items()})

@@ -33,11 +33,7 @@ def systems_order(names) -> list[str]:
 def fragility(verification: pd.DataFrame, threshold: float) -> pd.DataFrame:
     """The fragility shares (``ensemble.statistics.fragility``) of the held-out verification, in the report's order
     of systems."""
-    drift = verification[(verification["quantity"] == "peak_drift_ratio") & (verification["floor"] >= 1)]
-    largest = drift.groupby(["system", "factor", "motion"], sort=False).agg(
-        pga_g=("pga_g", "first"), value=("value", "max")
-    )
-    out = statistics.fragility(largest.reset_index(), threshold)
+    out = statistics.fragility(statistics.largest_drift(verification), threshold)
     order = {name: k for k, name in enumerate(systems_order(out["system"]))}
     return out.sort_values(["system", "factor"], key=lambda c: c.map(order) if c.name == "system" else c).reset_index(
         drop=True

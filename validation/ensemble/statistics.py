@@ -59,6 +59,16 @@ def fragility(largest: pd.DataFrame, threshold: float) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(FRAGILITY_COLUMNS))
 
 
+def largest_drift(verification: pd.DataFrame) -> pd.DataFrame:
+    """A design's held-out verification rows as :func:`fragility` takes them: per system, factor and motion, the
+    largest peak inter-storey drift ratio over the floors (floor 0 is the ground: no storey below it)."""
+    drift = verification[(verification["quantity"] == "peak_drift_ratio") & (verification["floor"] >= 1)]
+    largest = drift.groupby(["system", "factor", "motion"], sort=False).agg(
+        pga_g=("pga_g", "first"), value=("value", "max")
+    )
+    return largest.reset_index()
+
+
 def profile_factor(verification: pd.DataFrame) -> float | None:
     """The scale a design's floor profiles are taken at: 1.0 when the verification has it, else the nearest."""
     factors = np.sort(verification["factor"].unique()) if not verification.empty else np.array([])
