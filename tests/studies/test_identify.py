@@ -5,6 +5,8 @@ identified model."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -15,12 +17,15 @@ from mrptmd.validation.device.rig_data import load_rig
 from mrptmd.validation.device.rig_model import model_values
 from mrptmd.validation.device.sine import sine_response
 from mrptmd.validation.parameters import parameter_vector
-from mrptmd.validation.studies.identify import identify, parameter_file_device
+from mrptmd.validation.studies.identify import SEARCH, identify, parameter_file_device
 
 # The rig's own device: its pendulum (held: a rig knows it), and the spring, damping and torque scale to find.
 HELD = {"m_p": 1.2, "l_p": 0.08}
 TRUTH = {"k_t": 2.2, "c_GB": 0.02, "kappa": 0.6}
 NOISE = 0.03  # log-normal, 3 % of each transmissibility
+# A smaller screen than identify's own where one valley is known to hold (a resonance table, a long time history):
+# the same local fit and convergence test, fewer Sobol points before it.
+SMALL = dataclasses.replace(SEARCH, screen=4, refine=1)
 
 
 def _sweep(tmp_path, currents, amplitudes, seed=1, name="sweep.csv"):
@@ -38,6 +43,16 @@ def _sweep(tmp_path, currents, amplitudes, seed=1, name="sweep.csv"):
     frame["transmissibility"] = clean * np.exp(np.random.default_rng(seed).normal(0, NOISE, clean.size))
     frame.to_csv(path, index=False)
     return path
+
+
+def _chirp(rate_hz=200.0, seconds=9.0):
+    """A 1.5-6 Hz chirp of 8 mm on the base, the current stepping 0, 1, 3 A: one test that crosses both resonances."""
+    t = np.arange(0.0, seconds, 1.0 / rate_hz)
+    phase = 2 * np.pi * np.cumsum(1.5 + 4.5 * t / t[-1]) / rate_hz
+    displacement = 0.008 * np.sin(phase)
+    acceleration = np.gradient(np.gradient(displacement, 1.0 / rate_hz), 1.0 / rate_hz)
+    current = np.where(t < seconds / 3, 0.0, np.where(t < 2 * seconds / 3, 1.0, 3.0))
+    return acceleration, current, rate_hz
 
 
 def _by_name(result):
@@ -90,6 +105,34 @@ def test_a_damper_alone_identifies_the_yield_law_and_holds_what_it_cannot_inform
         assert rows.loc[name, "low_90"] <= truth <= rows.loc[name, "high_90"]
     for name in ("k_t", "c_GB"):
         assert not rows.loc[name, "fitted"] and "no damper data informs it" in rows.loc[name, "verdict"]
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".h5"])
+def test_a_time_history_recovers_the_constants_in_either_format(tmp_path, suffix):
+    import h5py
+
+    from mrptmd.validation.device.rig_synthesis import time_history
+
+    acceleration, current, rate = _chirp()
+    truth = {**HELD, "k_t": TRUTH["k_t"], "c_GB": TRUTH["c_GB"]}
+    frame = time_history(truth, DeviceForm("torque_scale", kappa=TRUTH["kappa"]), acceleration, current, rate, seed=2)
+    path = tmp_path / f"history{suffix}"
+    if suffix == ".csv":
+        frame.to_csv(path, index=False)
+    else:
+        with h5py.File(path, "w") as handle:
+            for name in frame.columns:
+                handle[name] = frame[name].to_numpy()
+    data = load_rig(path)
+    assert data.kind == "time_history" and data.sample_rate_hz == pytest.approx(rate)
+    result = identify([data], "torque_scale", HELD, search=SMALL)
+    rows = _by_name(result)
+    assert result.converged
+    for name, value in TRUTH.items():
+        assert rows.loc[name, "identified"] and rows.loc[name, "low_90"] <= value <= rows.loc[name, "high_90"], name
+    # No offset in the truth: fitted as it is, it lands at 0 and the verdict says the data push it there.
+    offset = rows.loc["torque_offset_nm"]  # against a yield torque of 0.14 N m at 0 A: none, to a thousandth
+    assert offset["high_90"] < 1e-3 and offset["low_90"] == 0 and "lower bound (0)" in offset["verdict"]
 
 
 def test_the_parameter_file_runs_as_the_identified_model(tmp_path):
@@ -165,7 +208,7 @@ def test_figure_6_resonances_fix_the_spring_and_the_torque_scale(tmp_path):
     a resonance table of the paper's device."""
     text = "current_a,amplitude_mm,resonance_hz,reading\n0,10,2.3,absolute\n2.5,10,4.6,absolute\n3,10,4.6,absolute\n"
     (tmp_path / "figure6.csv").write_text(text)
-    result = identify([load_rig(tmp_path / "figure6.csv")], "torque_scale")
+    result = identify([load_rig(tmp_path / "figure6.csv")], "torque_scale", search=SMALL)
     rows = _by_name(result)
     assert set(rows[rows["fitted"]].index) == {"k_t", "kappa"} and result.converged
     assert "no resonance data informs it" in rows.loc["c_GB", "verdict"]
