@@ -51,7 +51,7 @@ sphinx_gallery_conf = {
     "examples_dirs": str(ROOT / "examples"),
     "gallery_dirs": "gallery",
     # The notebook-style examples; the others are command-line scripts (their usage in their docstrings).
-    "filename_pattern": r"python_api\.py$",
+    "filename_pattern": r"(python_api|own_damper)\.py$",
     "ignore_pattern": r"(_common|derive_equations|design_device|own_record|small_ensemble)\.py$",
     "reset_argv": "gallery_argv.small_argv",
     "download_all_examples": False,
