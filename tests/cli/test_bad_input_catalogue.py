@@ -35,6 +35,8 @@ ROW_ONLY = (
     "seismic-set-twice",
     "validate-device-the-event-reference-cannot-follow",
     "bench-repeat-*",
+    "identify-*",
+    "export-*",
 )
 ROW_ONLY_CASES = [p for p in catalogue.cases(*ROW_ONLY) if p.values[0].id != "params-unknown-key-flood"]
 

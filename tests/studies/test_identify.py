@@ -69,7 +69,7 @@ def test_a_sweep_recovers_the_spring_damping_and_torque_scale_within_their_bands
         assert row["low_90"] <= truth <= row["high_90"], (name, truth, row["low_90"], row["high_90"])
     # The truth has no offset: the fit cannot tell a tiny one from none, and says so rather than report a value.
     assert not rows.loc["torque_offset_nm", "identified"]
-    assert "band spans" in rows.loc["torque_offset_nm", "verdict"] or "bound" in rows.loc["torque_offset_nm", "verdict"]
+    assert "its 90 % band reaches 0: the data cannot tell it from none" in rows.loc["torque_offset_nm", "verdict"]
     assert rows.loc["m_p", "verdict"].startswith("held") if "m_p" in rows.index else True
     assert result.notes == ()
 

@@ -243,10 +243,17 @@ def identify(
     >>> round(float(frame.loc["kappa", "value"]), 2), bool(frame.loc["kappa", "identified"])
     (0.6, True)
     """
+    from mrptmd.base.locks import refuse_if_locked
+    from mrptmd.base.outputs import claim
+
     files = tuple(item if isinstance(item, RigData) else load_rig(item) for item in rig)
+    folder = Path(out) if out is not None else None
+    if folder is not None:  # refused before the fit, not after it
+        refuse_if_locked(str(folder))
+        if folder.is_dir():
+            claim(folder, COMMAND)
     result = identification.identify(files, form, dict(device or {}))
     paths = tuple(data.path for data in files)
-    folder = Path(out) if out is not None else None
     if folder is not None:
         write_outputs(result, paths, folder, finish)
     return IdentifyResult(result, paths, folder)
@@ -299,11 +306,18 @@ def facts(result: Identification, files: Sequence[Path]) -> dict:
 def write_outputs(result: Identification, files: Sequence[Path], out: Path, finish=None) -> None:
     """Every output written aside and swapped in whole: an interrupted run leaves the earlier output. ``finish``
     (the command line's report) is called with the staging folder once the files are in it."""
-    from mrptmd.base.outputs import claim, clear_leftovers, staging_folder, swap_in, write_atomic
+    from mrptmd.base.locks import output_lock
+    from mrptmd.base.outputs import claim, clear_leftovers
 
-    out.mkdir(parents=True, exist_ok=True)
-    claim(out, COMMAND)
-    clear_leftovers(out)
+    with output_lock(out, COMMAND):
+        claim(out, COMMAND)
+        clear_leftovers(out)
+        _write_staged(result, files, out, finish)
+
+
+def _write_staged(result: Identification, files: Sequence[Path], out: Path, finish) -> None:
+    from mrptmd.base.outputs import staging_folder, swap_in, write_atomic
+
     staging = staging_folder(out)
     try:
         result.constants.to_csv(staging / "identified_constants.csv", index=False)
@@ -333,4 +347,4 @@ def _plain(value):
 
 def check_form(form: str) -> None:
     if form not in identification.FORMS:
-        raise InputError(f"--form {form!r}: one of {', '.join(identification.FORMS)}")
+        raise InputError(f"--form {form}: one of {', '.join(identification.FORMS)}")

@@ -137,7 +137,7 @@ class Identification:
 def fitted_constants(form: str, kinds: Sequence[str]) -> tuple[list[str], dict[str, str]]:
     """The constants these data and this form let a fit try, and why each other is held."""
     if form not in FORMS:
-        raise InputError(f"--form {form!r}: one of {', '.join(FORMS)}")
+        raise InputError(f"form {form!r}: one of {', '.join(FORMS)}")
     kinds = set(kinds)
     fitted, held = [], {}
     for name, constant in CONSTANTS.items():
@@ -288,6 +288,8 @@ def _verdicts(names, x, low, high, misfit, predict, observed, calibration):
         elif partners:
             with_ = ", ".join(f"{n} (r = {r:+.3f})" for n, r in partners)
             reason = f"moves with {with_}: the data fix their combination, not each"
+        elif constant.scale == "linear" and x[i] - z * se[i] <= low[i]:
+            reason = f"its 90 % band reaches {constant.value(low[i]):g}: the data cannot tell it from none"
         elif span >= IDENTIFIED_SPAN:
             reason = f"its 90 % band spans a factor {span:.3g} (identified below {IDENTIFIED_SPAN:g})"
         else:
