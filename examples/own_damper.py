@@ -59,8 +59,9 @@ found = mrptmd.identify(files, "torque_scale", pendulum, out=args.out / "identif
 table = found.to_frame()[["name", "value", "low_90", "high_90", "identified", "verdict"]]
 print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
 print("truth:", {"k_t": 2.2, "c_GB": 0.02, "kappa": 0.6, "torque_offset_nm": 0.0})
-ax = found.plot()
-ax.figure.savefig(args.out / "identified.png", dpi=110)
+for name in ("sweep.csv", "history.h5"):
+    ax = found.plot(name)
+    ax.figure.savefig(args.out / f"identified_{name.split('.')[0]}.png", dpi=110)
 
 # %%
 # The building with it

@@ -152,11 +152,14 @@ class IdentifyResult:
         """
         return self.identification.constants.copy()
 
-    def plot(self, ax=None):
-        """Each data row against the identified model's value, one colour per file, on log axes.
+    def plot(self, file: str | None = None, ax=None):
+        """One rig file's rows (points) and the identified model (lines) against what the rows vary (frequency,
+        current, rate or time), a curve per current and amplitude.
 
         Parameters
         ----------
+        file : str, optional
+            The file's name (default: the first file).
         ax : matplotlib.axes.Axes, optional
             Where to draw (default: a new figure).
 
@@ -174,30 +177,26 @@ class IdentifyResult:
         ...     test = damper_test({}, mrptmd.DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=1)
         ...     test.to_csv(path, index=False)
         ...     found = mrptmd.identify([path])
-        >>> len(found.plot().lines) >= 2  # the rows and the line of equality
-        True
+        >>> ax = found.plot()
+        >>> ax.get_xlabel(), len(ax.lines)  # three currents: rows and model each
+        ('rate_rad_s', 6)
         """
         import matplotlib.pyplot as plt
 
-        if ax is None:
-            _, ax = plt.subplots(figsize=(5, 5))
         rows = self.identification.residuals
-        for k, (name, group) in enumerate(rows.groupby("file", sort=False)):
-            used = group[group["fitted"]]
-            ax.loglog(
-                np.abs(used["measured"]),
-                np.abs(used["model"]),
-                f"C{k}o",
-                ms=4,
-                label=f"{name} ({group['kind'].iat[0]})",
-            )
-        values = np.abs(rows[["measured", "model"]].to_numpy(dtype=float))
-        values = values[np.isfinite(values) & (values > 0)]
-        if values.size:
-            ends = [values.min() / 1.2, values.max() * 1.2]
-            ax.plot(ends, ends, "k-", lw=0.6)
-        ax.set(xlabel="measured", ylabel="identified model", title="Rig data against the identified model")
-        ax.legend(fontsize=8)
+        names = list(dict.fromkeys(rows["file"]))
+        name = names[0] if file is None else file
+        if name not in names:
+            raise InputError(f"file = {file!r}: one of {', '.join(names)}")
+        if ax is None:
+            _, ax = plt.subplots(figsize=(7, 4.2))
+        chosen = rows[rows["file"] == name]
+        for k, (group, curve) in enumerate(chosen.groupby("group", sort=False)):
+            curve = curve.sort_values("x")
+            ax.plot(curve["x"], curve["measured"], f"C{k % 10}.", ms=4, label=f"{group} (rig)")
+            ax.plot(curve["x"], curve["model"], f"C{k % 10}-", lw=1.0)
+        ax.set(xlabel=chosen["x_name"].iat[0], title=f"{name}: the rig (points) and the identified model (lines)")
+        ax.legend(fontsize=7)
         return ax
 
 
