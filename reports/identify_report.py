@@ -38,6 +38,21 @@ def _data_figure(rows: pd.DataFrame, kind: str, out: Path) -> Path:
     return save_figure(fig, out)
 
 
+def _profiles_figure(profiles: pd.DataFrame, constants: pd.DataFrame, limit: float, out: Path) -> Path:
+    names = list(dict.fromkeys(profiles["name"]))
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), squeeze=False)
+    bands = constants.set_index("name")
+    for ax, name in zip(axes[0], names, strict=True):
+        rows = profiles[profiles["name"] == name].sort_values("value")
+        ax.plot(rows["value"], rows["rise"], "C0o-", ms=3)
+        ax.axhline(limit, color="k", lw=0.6, ls="--")
+        for end in ("low_90", "high_90"):
+            ax.axvline(bands.loc[name, end], color="C1", lw=0.8)
+        ax.set(xlabel=name, ylabel="rise of -log L", title=name)
+        ax.grid(alpha=0.3)
+    return save_figure(fig, out)
+
+
 def build_identify_report(results: Path, report: Path, shown: Path | None = None, log=print) -> Path:
     """The report of the identify files in ``results``, written into ``report`` (``shown``: the folder it names)."""
     results, report = Path(results), Path(report)
@@ -69,6 +84,29 @@ def build_identify_report(results: Path, report: Path, shown: Path | None = None
         "residuals) and verdict; a held constant keeps its source."
     )
     doc.table(constants.drop(columns=["fitted"]), digits=4)
+    profiles_path = results / "identify_profiles.csv"
+    if profiles_path.is_file():
+        doc.heading("Profiles", 3)
+        doc.paragraph(
+            "Each fitted constant's profile: the others refitted at each of its values, the rise of -log L (the noise "
+            "marginalised: n/2 log SSR). Its 90 % interval (profile_low_90, profile_high_90 above) is where the rise "
+            "stays below chi2(0.9, 1)/2 = 1.353 (dashed); the orange lines are the Laplace band. Where the two agree "
+            "the valley is the parabola the Laplace band assumes."
+        )
+        doc.figure(
+            _profiles_figure(pd.read_csv(profiles_path), constants, 1.3527717, figures / "profiles.png"),
+            "Profiles of the fitted constants against the Laplace bands.",
+        )
+    posterior_path = results / "identify_posterior.csv"
+    if posterior_path.is_file():
+        doc.heading("Posterior", 3)
+        verdict = (
+            "converged (every R-hat at most 1.01, every effective sample at least 400)"
+            if facts.get("posterior_converged")
+            else "NOT converged (an R-hat above 1.01 or an effective sample below 400): its quantiles are no result"
+        )
+        doc.paragraph(f"emcee's chain (identify_chain.h5), its second half: {verdict}.")
+        doc.table(pd.read_csv(posterior_path), digits=4)
     doc.heading("Data and model")
     for (name, kind), rows in residuals.groupby(["file", "kind"], sort=False):
         figure = figures / f"{Path(name).stem}.png"

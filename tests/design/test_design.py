@@ -99,15 +99,43 @@ FIXED_ALL = {
 }
 # (name, the file's text, what the message must say: the key and what is allowed)
 BAD_CONFIGS = [
-    ("population a string", _text(_design("population = 4", 'population = "4"')), ["population = '4'", "2-1000"]),
-    ("population 1", _text(_design("population = 4", "population = 1")), ["[design] population = 1:", "2-1000"]),
-    ("population not whole", _text(_design("population = 4", "population = 4.5")), ["population = 4.5", "2-1000"]),
-    ("population true", _text(_design("population = 4", "population = true")), ["population = true:", "2-1000"]),
-    ("generations 0", _text(_design("generations = 2", "generations = 0")), ["generations = 0:", "1-1000"]),
-    ("seed negative", _text(_design("seed = 1", "seed = -1")), ["[design] seed = -1:", "0-4294967295"]),
+    (
+        "population a string",
+        _text(_design("population = 4", 'population = "4"')),
+        ["population = '4'", "an integer in [2, 1000]"],
+    ),
+    (
+        "population 1",
+        _text(_design("population = 4", "population = 1")),
+        ["[design] population = 1:", "an integer in [2, 1000]"],
+    ),
+    (
+        "population not whole",
+        _text(_design("population = 4", "population = 4.5")),
+        ["population = 4.5", "an integer in [2, 1000]"],
+    ),
+    (
+        "population true",
+        _text(_design("population = 4", "population = true")),
+        ["population = true:", "an integer in [2, 1000]"],
+    ),
+    (
+        "generations 0",
+        _text(_design("generations = 2", "generations = 0")),
+        ["generations = 0:", "an integer in [1, 1000]"],
+    ),
+    (
+        "seed negative",
+        _text(_design("seed = 1", "seed = -1")),
+        ["[design] seed = -1:", "an integer in [0, 4294967295]"],
+    ),
     ("unknown design key", _text(DESIGN + "populaton = 4\n"), ["[design] populaton: unknown key", "population"]),
     ("unknown table", _text(extra="[desing]\npopulation = 4\n"), ["desing: unknown key", "design"]),
-    ("controllers empty", _text(_design(CONTROLLERS, "controllers = []")), ["controllers = []:", "passive, stft"]),
+    (
+        "controllers empty",
+        _text(_design(CONTROLLERS, "controllers = []")),
+        ["controllers = []:", "not a non-empty list", "'passive', 'stft'"],
+    ),
     ("controller unknown", _text(_design(CONTROLLERS, 'controllers = ["lqr"]')), ["['lqr']", "amplitude_aware"]),
     (
         "controller twice",
@@ -120,11 +148,15 @@ BAD_CONFIGS = [
         _text(_design(OBJECTIVES, 'objectives = "p50:rms_disp_top"')),
         ["objectives = 'p50:rms_disp_top':", "a non-empty list"],
     ),
-    ("objective p95:x", _text(_design(OBJECTIVES, 'objectives = ["p95:x"]')), ["objectives: 'p95:x'", SPEC]),
+    (
+        "objective p95:x",
+        _text(_design(OBJECTIVES, 'objectives = ["p95:x"]')),
+        ["objectives = ['p95:x']: 'p95:x' is not an objective", SPEC],
+    ),
     (
         "objective without statistic",
         _text(_design(OBJECTIVES, 'objectives = ["rms_disp_top"]')),
-        ["objectives: 'rms_disp_top'", SPEC],
+        ["objectives = ['rms_disp_top']: 'rms_disp_top' is not an objective", SPEC],
     ),
     (
         "objective twice",
@@ -186,12 +218,12 @@ BAD_CONFIGS = [
     ("motions a number", "motions = 3\n" + _text(motions=None), ["motions = 3:", "[[motions]] sections"]),
     ("no motions", _text(motions=None), [NO_DESIGN, NO_HELD_OUT]),
     ("design 0 and held_out 0", _text(motions='site = "firm"\ndesign = 0\nheld_out = 0\n'), [NO_DESIGN, NO_HELD_OUT]),
-    ("site unknown", _text(motions='site = "rock"\ndesign = 1\nheld_out = 1\n'), ["site = 'rock':", "soft, firm"]),
+    ("site unknown", _text(motions='site = "rock"\ndesign = 1\nheld_out = 1\n'), ["site = 'rock':", "'soft', 'firm'"]),
     ("site missing", _text(motions="design = 1\nheld_out = 1\n"), ["[[motions]] #1 site: missing", "soft, firm"]),
     (
         "design motions not whole",
-        _text(motions='site = "firm"\ndesign = 1.0\nheld_out = 1\n'),
-        ["[[motions]] #1 design = 1.0:", "0-2000"],
+        _text(motions='site = "firm"\ndesign = 1.5\nheld_out = 1\n'),
+        ["[[motions]] #1 design = 1.5:", "not a whole number", "an integer in [0, 2000]"],
     ),
     (
         "site twice",
@@ -266,12 +298,16 @@ BAD_CONFIGS = [
         ["[design] scenario_aggregate = 'best':", "'median', 'worst'"],
     ),
     ("tolerance 0", _text(DESIGN + "tolerance = 0\n"), ["[design] tolerance = 0:", "(0, 1)"]),
-    ("patience 0", _text(DESIGN + "patience = 0\n"), ["[design] patience = 0:", "1-1000"]),
-    ("level factor negative", _text(extra="[levels]\nservice = -0.5\n"), ["[levels] service = -0.5:", "(0, 20]"]),
+    ("patience 0", _text(DESIGN + "patience = 0\n"), ["[design] patience = 0:", "an integer in [1, 1000]"]),
+    (
+        "level factor negative",
+        _text(extra="[levels]\nservice = -0.5\n"),
+        ["[levels] service factor = -0.5:", "(0, 20]"],
+    ),
     (
         "level weight zero",
         _text(extra="[levels]\nservice = { factor = 0.5, weight = 0 }\n"),
-        ["[levels] service weight = 0:", "(0, 1e6]"],
+        ["[levels] service weight = 0:", "(0, 1e+06]"],
     ),
     ("level unknown key", _text(extra="[levels]\nservice = { factor = 0.5, wieght = 1 }\n"), ["wieght: unknown key"]),
     ("two levels alike", _text(extra="[levels]\na = 1.0\nb = 1.0\n"), ["[levels]", "two levels of the same factor"]),
@@ -298,7 +334,11 @@ BAD_CONFIGS = [
         ["[[scenarios]] #1 facts = 'no/such.json':", "run `mrptmd validate` first"],
     ),
     ("baseline unknown key", _text(baseline="populaton = 4\n"), ["[baseline] populaton: unknown key"]),
-    ("baseline population 1", _text(baseline="population = 1\n"), ["[baseline] population = 1:", "2-1000"]),
+    (
+        "baseline population 1",
+        _text(baseline="population = 1\n"),
+        ["[baseline] population = 1:", "an integer in [2, 1000]"],
+    ),
     (
         "mass objective with a baseline",
         _text(_design(OBJECTIVES, 'objectives = ["p50:rms_disp_top", "pendulum_mass_kg"]')),

@@ -217,3 +217,28 @@ def test_figure_6_resonances_fix_the_spring_and_the_torque_scale(tmp_path):
         assert not rows.loc[name, "identified"] and "leave 1 to estimate the noise" in rows.loc[name, "verdict"]
     model = result.residuals["model"].to_numpy()
     np.testing.assert_allclose(model, [2.3, 4.6, 4.6], atol=0.05)  # within the 0.1 Hz the text gives
+
+
+def test_profiles_and_a_short_posterior_beside_the_laplace_band(tmp_path, capsys):
+    """A second and a third method on the damper-alone test: the profile interval holds the truth and agrees with
+    the Laplace band; a chain of 30 steps is reported as not converged, never as a result."""
+    from mrptmd.validation.device.rig_synthesis import damper_test
+
+    path = tmp_path / "damper.csv"
+    damper_test(
+        HELD, DeviceForm("torque_scale", kappa=0.6, torque_offset_nm=0.05), (0.0, 1.0, 2.0, 3.0), seed=3
+    ).to_csv(path, index=False)
+    out = tmp_path / "out"
+    args = ["identify", "--rig", str(path), "--set", "m_p=1.2", "--set", "l_p=0.08", "--out", str(out)]
+    assert main([*args, "--profiles", "--posterior", "30"]) == 0
+    assert "has not converged" in capsys.readouterr().out
+    rows = pd.read_csv(out / "identified_constants.csv").set_index("name")
+    kappa = rows.loc["kappa"]
+    assert kappa["profile_low_90"] <= 0.6 <= kappa["profile_high_90"]
+    laplace, profiled = kappa["high_90"] - kappa["low_90"], kappa["profile_high_90"] - kappa["profile_low_90"]
+    assert 0.7 < profiled / laplace < 1.4  # the valley is near the parabola the Laplace band assumes
+    assert {"posterior_q05", "posterior_q95"} <= set(rows.columns)
+    posterior = pd.read_csv(out / "identify_posterior.csv").set_index("name")
+    assert (posterior["r_hat"] > 1.01).any() or (posterior["ess_bulk"] < 400).any()
+    assert (out / "identify_chain.h5").is_file() and (out / "identify_profiles.csv").is_file()
+    assert "NOT converged" in (out / "report" / "index.html").read_text()

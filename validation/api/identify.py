@@ -4,6 +4,7 @@ file that every command takes, the facts)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -21,8 +22,17 @@ from mrptmd.validation.studies.identify import Identification
 
 COMMAND = "identify"
 # The files of an identify folder, swapped in together (the report among them).
-OUTPUTS = ("identified_constants.csv", "identified_residuals.csv", "identified.toml", "identify_facts.json", "report")
+OUTPUTS = (
+    "identified_constants.csv",
+    "identified_residuals.csv",
+    "identified.toml",
+    "identify_facts.json",
+    "identify_profiles.csv",
+    "identify_posterior.csv",
+    "report",
+)
 IDENTIFIED_PARAMETERS = "identified.toml"
+CHAIN = "identify_chain.h5"  # written in place as the chain runs (a rerun continues it), not swapped
 
 
 @dataclass(frozen=True)
@@ -206,6 +216,9 @@ def identify(
     device: Mapping[str, float] | None = None,
     out: str | Path | None = None,
     finish=None,
+    profiles: bool = False,
+    posterior_steps: int = 0,
+    progress=None,
 ) -> IdentifyResult:
     """Fit the constants a rig's tests inform; say which the data do not identify and why.
 
@@ -223,6 +236,13 @@ def identify(
         A folder to write the constants, the residuals, the parameter file and the facts into (swapped in whole).
     finish : callable, optional
         Called with the staging folder before the swap, to add to the output (the command line draws the report).
+    profiles : bool, optional
+        Also each fitted constant's profile likelihood and its 90 % interval (the others refitted at each value).
+    posterior_steps : int, optional
+        Also emcee's chain of that many steps (``out`` needed: the chain is written there, and a rerun continues
+        it), its diagnostics and 5-95 % quantiles.
+    progress : callable, optional
+        Called with a line at each stage.
 
     Returns
     -------
@@ -251,11 +271,41 @@ def identify(
         refuse_if_locked(str(folder))
         if folder.is_dir():
             claim(folder, COMMAND)
-    result = identification.identify(files, form, dict(device or {}))
+    if not (isinstance(posterior_steps, int) and not isinstance(posterior_steps, bool) and posterior_steps >= 0):
+        raise InputError(f"posterior_steps = {posterior_steps!r}: an integer >= 0 (0: no posterior)")
+    if posterior_steps and folder is None:
+        raise InputError("a posterior needs an output folder (out): its chain is written there")
+    result = identification.identify(files, form, dict(device or {}), progress=progress)
+    if profiles or posterior_steps:
+        result = _uncertainty(result, files, form, dict(device or {}), profiles, posterior_steps, folder, progress)
     paths = tuple(data.path for data in files)
     if folder is not None:
         write_outputs(result, paths, folder, finish)
     return IdentifyResult(result, paths, folder)
+
+
+def _uncertainty(result, files, form, device, profiles, steps, folder, progress) -> Identification:
+    """The identification with its profiles and its posterior beside Laplace's bands, as asked."""
+    from mrptmd.validation.studies import identify_uncertainty as uncertainty
+
+    if result.x is None or not len(result.x):
+        return result
+    fit = identification.identify_problem(files, form, device)
+    constants = result.constants.copy()
+    changes = {}
+    if profiles:
+        rows, intervals = uncertainty.profile(fit, result.x, result.standard_errors, progress)
+        constants["profile_low_90"] = constants["name"].map(lambda n: (intervals.get(n) or (None, None))[0])
+        constants["profile_high_90"] = constants["name"].map(lambda n: (intervals.get(n) or (None, None))[1])
+        changes["profiles"] = rows
+    if steps:
+        folder.mkdir(parents=True, exist_ok=True)
+        summary, converged = uncertainty.posterior(fit, result.x, steps, folder / CHAIN, progress=progress)
+        by_name = summary.set_index("name")
+        constants["posterior_q05"] = constants["name"].map(by_name["q05"])
+        constants["posterior_q95"] = constants["name"].map(by_name["q95"])
+        changes.update(posterior=summary, posterior_converged=converged)
+    return dataclasses.replace(result, constants=constants, **changes)
 
 
 def parameter_text(result: Identification, files: Sequence[Path]) -> str:
@@ -298,6 +348,7 @@ def facts(result: Identification, files: Sequence[Path]) -> dict:
         "identified": [str(n) for n in result.constants.loc[result.constants["identified"], "name"]],
         "not_identified": list(result.unidentified),
         "notes": list(result.notes),
+        "posterior_converged": result.posterior_converged,
         "device": {k: float(v) for k, v in identification.parameter_file_device(result).items()},
     }
 
@@ -321,6 +372,10 @@ def _write_staged(result: Identification, files: Sequence[Path], out: Path, fini
     try:
         result.constants.to_csv(staging / "identified_constants.csv", index=False)
         result.residuals.to_csv(staging / "identified_residuals.csv", index=False)
+        if result.profiles is not None:
+            result.profiles.to_csv(staging / "identify_profiles.csv", index=False)
+        if result.posterior is not None:
+            result.posterior.to_csv(staging / "identify_posterior.csv", index=False)
         write_atomic(staging / IDENTIFIED_PARAMETERS, parameter_text(result, files))
         write_atomic(staging / "identify_facts.json", json.dumps(_plain(facts(result, files)), indent=1) + "\n")
         if finish is not None:

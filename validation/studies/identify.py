@@ -123,6 +123,13 @@ class Identification:
     calibration: Calibration | None
     kinds: tuple[str, ...]
     notes: tuple[str, ...] = field(default=())
+    x: np.ndarray | None = None  # the optimum in the fit's coordinates
+    standard_errors: np.ndarray | None = None  # Laplace's, in the fit's coordinates
+    # On request (``identify_uncertainty``): each constant's profile, the posterior's summary and whether its chain
+    # converged.
+    profiles: pd.DataFrame | None = None
+    posterior: pd.DataFrame | None = None
+    posterior_converged: bool | None = None
 
     @property
     def converged(self) -> bool:
@@ -175,6 +182,84 @@ def _check_data(files: Sequence[RigData]) -> None:
             raise InputError(f"{data.path}: fewer than 2 rows turning faster than {TURNING_RATE:.0%} of the largest")
 
 
+@dataclass(frozen=True)
+class IdentifyProblem:
+    """What a fit of rig files minimises: the fitted constants (``names``), their bounds and start in the fit's
+    coordinates (``CONSTANTS[name].coordinate``), each file's misfit and the model's values of the fitted rows."""
+
+    files: tuple[RigData, ...]
+    form: str
+    base: dict[str, float]
+    names: tuple[str, ...]
+    held: dict[str, str]
+    low: np.ndarray
+    high: np.ndarray
+    start: np.ndarray
+    used: tuple[np.ndarray, ...]
+    observed: np.ndarray
+
+    def values(self, x) -> np.ndarray:
+        """The constants' values at the fit's coordinates ``x``."""
+        return np.array([CONSTANTS[n].value(xi) for n, xi in zip(self.names, x, strict=True)])
+
+    def device(self, x) -> tuple[dict, DeviceForm]:
+        return _device_and_form(self.names, self.values(x), self.base, self.form)
+
+    def predict(self, x) -> np.ndarray:
+        device, device_form = self.device(x)
+        return np.concatenate(
+            [model_values(data, device, device_form)[rows] for data, rows in zip(self.files, self.used, strict=True)]
+        )
+
+    def misfit(self, x) -> np.ndarray:
+        try:
+            device, device_form = self.device(x)
+            return np.concatenate(
+                [
+                    residuals(data, model_values(data, device, device_form)[rows], measured(data)[rows])
+                    for data, rows in zip(self.files, self.used, strict=True)
+                ]
+            )
+        except InputError:
+            return np.full(self.observed.size, np.nan)  # a device the solver cannot run: the fit steps away from it
+
+    def problem(self, best=None) -> Problem:
+        """As the posterior's routines take it (``numerics.posterior.Problem``)."""
+        best = None if best is None else np.asarray(best, dtype=float)
+        return Problem(self.names, self.low, self.high, self.misfit, self.predict, self.observed, best)
+
+
+def identify_problem(files: Sequence[RigData], form: str, base: Mapping[str, float] | None) -> IdentifyProblem:
+    """The fit these files, this form and this device make (every file and value checked first)."""
+    files = tuple(files)
+    _check_data(files)
+    base = {name: float(value) for name, value in (base or {}).items()}
+    parameter_values(base)  # each checked by name, unit and range before any work
+    kinds = tuple(dict.fromkeys(data.kind for data in files))
+    names, held = fitted_constants(form, kinds)
+    nominal = {**dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True)), **base}
+    start = []
+    for name in names:
+        constant = CONSTANTS[name]
+        value = nominal[name] if constant.home == "device" else getattr(DeviceForm(form), name)
+        if not math.isfinite(value) or (value <= 0 and constant.scale == "log"):
+            value = math.sqrt(constant.low * constant.high)
+        start.append(constant.coordinate(min(max(value, constant.low), constant.high)))
+    used = tuple(fitted_rows(data) for data in files)
+    return IdentifyProblem(
+        files,
+        form,
+        base,
+        tuple(names),
+        held,
+        np.array([CONSTANTS[n].coordinate(CONSTANTS[n].low) for n in names]),
+        np.array([CONSTANTS[n].coordinate(CONSTANTS[n].high) for n in names]),
+        np.array(start),
+        used,
+        np.concatenate([measured(data)[rows] for data, rows in zip(files, used, strict=True)]),
+    )
+
+
 def identify(
     files: Sequence[RigData],
     form: str = DEFAULT_FORM,
@@ -184,74 +269,37 @@ def identify(
 ) -> Identification:
     """Fit the constants the rig files inform, for the device ``base`` (the paper's, with these overrides: the
     pendulum's mass and length, the gears, which a rig's tests hold), with the damper law ``form``."""
-    files = list(files)
-    _check_data(files)
-    base = {name: float(value) for name, value in (base or {}).items()}
-    parameter_values(base)  # each checked by name, unit and range before any work
-    kinds = tuple(dict.fromkeys(data.kind for data in files))
-    names, held = fitted_constants(form, kinds)
-    nominal = {**dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True)), **base}
-    start = []
-    for name in names:
-        value = nominal[name] if CONSTANTS[name].home == "device" else getattr(DeviceForm(form), name)
-        low, high = CONSTANTS[name].low, CONSTANTS[name].high
-        if not math.isfinite(value) or (value <= 0 and CONSTANTS[name].scale == "log"):
-            value = math.sqrt(low * high)
-        start.append(min(max(value, low), high))
-    low = np.array([CONSTANTS[n].coordinate(CONSTANTS[n].low) for n in names])
-    high = np.array([CONSTANTS[n].coordinate(CONSTANTS[n].high) for n in names])
-
-    def values(x) -> np.ndarray:
-        return np.array([CONSTANTS[n].value(xi) for n, xi in zip(names, x, strict=True)])
-
-    used = [fitted_rows(data) for data in files]
-    observed = np.concatenate([measured(data)[rows] for data, rows in zip(files, used, strict=True)])
-
-    def predict(x) -> np.ndarray:
-        device, device_form = _device_and_form(names, values(x), base, form)
-        return np.concatenate(
-            [model_values(data, device, device_form)[rows] for data, rows in zip(files, used, strict=True)]
-        )
-
-    def misfit(x) -> np.ndarray:
-        try:
-            device, device_form = _device_and_form(names, values(x), base, form)
-            return np.concatenate(
-                [
-                    residuals(data, model_values(data, device, device_form)[rows], measured(data)[rows])
-                    for data, rows in zip(files, used, strict=True)
-                ]
-            )
-        except InputError:
-            return np.full(observed.size, np.nan)  # a device the solver cannot run: the fit steps away from it
-
-    calibration = None
-    x = np.array([CONSTANTS[n].coordinate(v) for n, v in zip(names, start, strict=True)])
+    fit = identify_problem(files, form, base)
+    names, x, calibration = fit.names, fit.start, None
     if names:
         if progress:
-            progress(f"fitting {', '.join(names)} ({form}) to {observed.size} rows of {len(files)} file(s)")
-        calibration = global_calibrate(misfit, low, high, starts=[x], search=search, names=names)
+            progress(f"fitting {', '.join(names)} ({form}) to {fit.observed.size} rows of {len(fit.files)} file(s)")
+        calibration = global_calibrate(fit.misfit, fit.low, fit.high, starts=[x], search=search, names=names)
         x = calibration.x
-    device, device_form = _device_and_form(names, values(x), base, form)
-    verdicts, bands = _verdicts(names, x, low, high, misfit, predict, observed, calibration)
-    constants = _constant_table(names, held, x, bands, verdicts, nominal, form)
-    table_rows = _residual_table(files, used, device, device_form)
-    notes = _design_notes(files)
-    return Identification(device_form, device, constants, table_rows, calibration, kinds, notes)
+    device, device_form = fit.device(x)
+    verdicts, bands, se = _verdicts(fit, x, calibration)
+    nominal = {**dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True)), **fit.base}
+    constants = _constant_table(names, fit.held, x, bands, verdicts, nominal, form)
+    table_rows = _residual_table(fit.files, fit.used, device, device_form)
+    kinds = tuple(dict.fromkeys(data.kind for data in fit.files))
+    notes = _design_notes(fit.files)
+    return Identification(device_form, device, constants, table_rows, calibration, kinds, notes, x, se)
 
 
-def _verdicts(names, x, low, high, misfit, predict, observed, calibration):
-    """Each fitted constant's 90 % band (log space) and verdict."""
+def _verdicts(fit: IdentifyProblem, x, calibration):
+    """Each fitted constant's 90 % band (in the fit's coordinates) and verdict."""
+    names, low, high, observed = fit.names, fit.low, fit.high, fit.observed
     if not names:
-        return {}, {}
+        return {}, {}, np.array([])
     k = len(names)
     bands, verdicts = {}, {}
-    problem = Problem(tuple(names), low, high, misfit, predict, observed)
+    problem = fit.problem()
     try:
         found = laplace(problem, x, diff_step=SEARCH.diff_step, singular="pseudo_inverse")
         se, correlation = found.standard_errors, found.correlation
     except InputError as err:  # too few rows for the constants, or a run that failed at a difference step
-        return {n: Verdict(n, True, False, str(err)) for n in names}, {n: (math.nan, math.nan) for n in names}
+        verdicts = {n: Verdict(n, True, False, str(err)) for n in names}
+        return verdicts, {n: (math.nan, math.nan) for n in names}, np.full(k, np.nan)
     z = 1.6448536269514722  # the two-sided 90 % normal quantile
     for i, name in enumerate(names):
         # A band does not reach past what the constant can be (no negative play), though the normal one would.
@@ -295,7 +343,7 @@ def _verdicts(names, x, low, high, misfit, predict, observed, calibration):
         else:
             reason = ""
         verdicts[name] = Verdict(name, True, reason == "", reason or "identified")
-    return verdicts, bands
+    return verdicts, bands, se
 
 
 def _constant_table(names, held, x, bands, verdicts, nominal, form) -> pd.DataFrame:
