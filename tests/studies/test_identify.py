@@ -242,3 +242,21 @@ def test_profiles_and_a_short_posterior_beside_the_laplace_band(tmp_path, capsys
     assert (posterior["r_hat"] > 1.01).any() or (posterior["ess_bulk"] < 400).any()
     assert (out / "identify_chain.h5").is_file() and (out / "identify_profiles.csv").is_file()
     assert "NOT converged" in (out / "report" / "index.html").read_text()
+
+
+def test_a_play_whose_starts_disagree_is_never_reported_as_identified(tmp_path):
+    """A play makes a sweep's costs rough: the lowest start lands in a valley far from the truth (k_t near 1.4 for
+    2.2) with a band a fraction of a percent wide. No constant of such a fit may be called identified: its starts
+    did not meet, so the global optimum is not established, and the verdict says so."""
+    from mrptmd.validation.device.rig_synthesis import sweep_table
+
+    law = DeviceForm("backlash", gap_rad=0.01)
+    truth = {**HELD, "k_t": TRUTH["k_t"], "c_GB": TRUTH["c_GB"]}
+    frame = sweep_table(truth, law, (0.0, 3.0), (3.0, 10.0), np.linspace(1.5, 7.0, 8), seed=4)
+    frame.to_csv(tmp_path / "sweep.csv", index=False)
+    result = identify([load_rig(tmp_path / "sweep.csv")], "backlash", HELD)
+    rows = _by_name(result)
+    assert result.calibration.agreeing < 2 <= len(result.calibration.starts)
+    fitted = rows[rows["fitted"]]
+    assert not fitted["identified"].any()
+    assert fitted["verdict"].str.contains("the global optimum is not established").all()

@@ -14,7 +14,8 @@ trust-region least squares to its own convergence test), on each file's misfit i
 its RMS) so that files of different kinds weigh alike. The bands are the Gauss-Newton (Laplace)
 covariance at the optimum with the noise variance estimated from the residuals (``numerics.posterior.laplace``).
 
-A constant is *identified* when the fit converged, it is not at a bound, its 90 % band spans less than a factor
+A constant is *identified* when the fit converged, at least two of its starts agree on the lowest optimum (one alone
+is a valley among several), it is not at a bound, its 90 % band spans less than a factor
 ``IDENTIFIED_SPAN`` and no other fitted constant moves with it (|correlation| below ``CONFOUNDED``); otherwise the
 verdict says which of these failed. A constant no file informs is held at its value, with its source.
 
@@ -320,6 +321,13 @@ def _verdicts(fit: IdentifyProblem, x, calibration):
         step = max(abs(x[i]), 1.0) * SEARCH.diff_step
         if calibration is not None and not calibration.converged:
             reason = f"the fit did not converge ({calibration.status}): no constant is a result"
+        elif calibration is not None and len(calibration.starts) >= 2 and calibration.agreeing < 2:
+            # One start's optimum and no other's: the valley is one of several, and a band around it says nothing of
+            # the others (a play's sweep: its costs are rough, and the lowest start can be far from the truth).
+            reason = (
+                f"the fit's starts found different optima ({calibration.agreeing} of {len(calibration.starts)} "
+                "agree on the lowest): the global optimum is not established, so no band is a result"
+            )
         elif observed.size - k < MIN_FREEDOM:
             reason = (
                 f"{observed.size} rows for {k} constants leave {observed.size - k} to estimate the noise from "
