@@ -19,6 +19,7 @@ LABELS = {
     "frequency_response": ("frequency [Hz]", "transmissibility [-]"),
     "resonance": ("current [A]", "resonance [Hz]"),
     "damper": ("rate [rad/s]", "torque [N m]"),
+    "time_history": ("time [s]", "pendulum angle [rad] or mass displacement [m]"),
 }
 
 

@@ -150,14 +150,23 @@ def test_the_parameter_file_runs_as_the_identified_model(tmp_path):
 
 
 def test_identify_writes_a_parameter_file_that_params_check_takes(tmp_path, capsys):
+    from mrptmd.validation.device.rig_synthesis import time_history
+
     path = _sweep(tmp_path, (0.0, 1.5, 3.0), (10.0,))
+    acceleration, current, rate = _chirp(rate_hz=100.0, seconds=3.0)
+    truth = {**HELD, "k_t": TRUTH["k_t"], "c_GB": TRUTH["c_GB"]}
+    history = time_history(truth, DeviceForm("torque_scale", kappa=TRUTH["kappa"]), acceleration, current, rate)
+    history.to_csv(tmp_path / "history.csv", index=False)
     out = tmp_path / "out"
-    args = ["identify", "--rig", str(path), "--set", "m_p=1.2", "--set", "l_p=0.08", "--out", str(out)]
+    rig = [str(path), str(tmp_path / "history.csv")]
+    args = ["identify", "--rig", *rig, "--set", "m_p=1.2", "--set", "l_p=0.08", "--out", str(out)]
     assert main(args) == 0
     printed = capsys.readouterr().out
     assert "k_t = " in printed and "identified" in printed
     for name in ("identified_constants.csv", "identified_residuals.csv", "identify_facts.json", "report/index.html"):
         assert (out / name).is_file(), name
+    figures = sorted(p.name for p in (out / "report" / "figures").glob("*.png"))
+    assert figures == ["history.png", "sweep.png"]  # each file drawn against what it varies
     assert main(["params", "--check", str(out / "identified.toml")]) == 0
     assert main(["validate", "--out", str(out), "--quick"]) == 2  # the folder is identify's own
     assert "holds the output of `mrptmd identify`" in capsys.readouterr().err
