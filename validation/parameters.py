@@ -86,8 +86,8 @@ _CURRENTS_A = np.linspace(*table.CURRENT_RANGE_A, 61)
 
 def device_problems(values: Mapping[str, float]) -> list[str]:
     """What makes a device of in-range values unbuildable: an inner drum that does not sit inside the outer with
-    the coil's room between them or is longer than it, or a damper whose yield torque (Eq. 5) is negative or not
-    finite somewhere in the fitted current range. Each problem names the parameters it is of."""
+    the coil's room between them, or a damper whose yield torque (Eq. 5) is negative or not finite somewhere in the
+    fitted current range. Each problem names the parameters it is of."""
     from mrptmd.generated import mr_torque
 
     problems = []
@@ -96,13 +96,6 @@ def device_problems(values: Mapping[str, float]) -> list[str]:
         problems.append(
             f"r_i = {values['r_i']:g} m, r_o = {values['r_o']:g} m: the inner drum must sit inside the outer with the "
             f"coil's {COIL_GAP_M * 1000:g} mm between them (r_o - r_i = {gap * 1000:.4g} mm)"
-        )
-        return problems
-    if values["w_i"] > values["w_o"]:
-        # The inner drum turns inside the outer one's bore: it cannot be axially longer than the bore it sits in.
-        problems.append(
-            f"w_i = {values['w_i']:g} m, w_o = {values['w_o']:g} m: the inner drum sits inside the outer one and "
-            "cannot be longer than it (w_i <= w_o)"
         )
         return problems
     p = np.array([values[name] for name in table.PARAM_NAMES], dtype=float)

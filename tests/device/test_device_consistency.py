@@ -20,8 +20,6 @@ from mrptmd.validation.parameters import ParameterError, parameter_values
         ({"tau_1": 1.0}, "tau_1 = 1: the damper's yield torque (Eq. 5) is -0.007989 N*m at I = 1.6 A"),
         ({"r_i": 0.03}, "r_i = 0.03 m, r_o = 0.02 m: the inner drum must sit inside the outer"),
         ({"r_o": 0.018}, "r_i = 0.015 m, r_o = 0.018 m: the inner drum must sit inside the outer with the coil's 4 mm"),
-        ({"w_i": 0.02}, "w_i = 0.02 m, w_o = 0.014 m: the inner drum sits inside the outer one and cannot be longer"),
-        ({"w_o": 0.008}, "w_i = 0.01 m, w_o = 0.008 m: the inner drum sits inside the outer one"),
     ],
 )
 def test_an_unbuildable_device_is_refused_naming_its_parameters(overrides, words, capsys):
@@ -35,7 +33,6 @@ def test_an_unbuildable_device_is_refused_naming_its_parameters(overrides, words
 
 def test_the_paper_device_and_a_buildable_change_pass():
     assert parameter_values({"r_o": 0.021, "tau_0": 0.0})["r_o"] == 0.021  # a yield torque of 0 at 0 A is a damper
-    assert parameter_values({"w_i": 0.014})["w_i"] == 0.014  # drums of one length: the inner fills the outer's bore
 
 
 def test_seismic_refuses_the_device_parameters_its_building_does_not_use(capsys):
