@@ -57,7 +57,8 @@ def _profiles_figure(profiles: pd.DataFrame, constants: pd.DataFrame, limit: flo
 def build_identify_report(results: Path, report: Path, shown: Path | None = None, log=print) -> Path:
     """The report of the identify files in ``results``, written into ``report`` (``shown``: the folder it names)."""
     results, report = Path(results), Path(report)
-    constants = pd.read_csv(results / "identified_constants.csv")
+    constants = pd.read_csv(results / "identified_constants.csv", keep_default_na=False, na_values=[""])
+    constants["unit"] = constants["unit"].fillna("-")  # a ratio's unit is none, not missing
     residuals = pd.read_csv(results / "identified_residuals.csv")
     facts = json.loads((results / "identify_facts.json").read_text())
     figures = report / "figures"
@@ -67,7 +68,7 @@ def build_identify_report(results: Path, report: Path, shown: Path | None = None
     converged = facts["converged"]
     fit = facts.get("calibration") or {}
     status = (
-        f"The fit converged ({fit.get('status', '')}; {fit.get('evaluations', 0)} evaluations)."
+        f"The fit converged ({str(fit.get('status', '')).rstrip('.')}; {fit.get('evaluations', 0)} evaluations)."
         if converged
         else f"THE FIT DID NOT CONVERGE ({fit.get('status', 'no fit')}): no value below is a result."
     )
