@@ -91,9 +91,9 @@ def build_identify_report(results: Path, report: Path, shown: Path | None = None
         doc.heading("Profiles", 3)
         doc.paragraph(
             "Each fitted constant's profile: the others refitted at each of its values, the rise of -log L (the noise "
-            "marginalised: n/2 log SSR). Its 90 % interval (profile_low_90, profile_high_90 above) is where the rise "
-            "stays below chi2(0.9, 1)/2 = 1.353 (dashed); the orange lines are the Laplace band. Where the two agree "
-            "the valley is the parabola the Laplace band assumes."
+            "marginalised: n/2 log SSR). The 90 % intervals (profile_low_90, profile_high_90 above) are where the "
+            "rise stays below chi2(0.9, 1)/2 = 1.353 (dashed); the orange lines are the Laplace band. Where the two "
+            "agree the valley is the parabola the Laplace band assumes."
         )
         doc.figure(
             _profiles_figure(pd.read_csv(profiles_path), constants, 1.3527717, figures / "profiles.png"),
