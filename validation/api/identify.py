@@ -163,8 +163,10 @@ class IdentifyResult:
         return self.identification.constants.copy()
 
     def plot(self, file: str | None = None, ax=None):
-        """One rig file's rows (points) and the identified model (lines) against what the rows vary (frequency,
-        current, rate or time), a curve per current and amplitude.
+        """One rig file's rows (points) and the identified model (lines) against what the rows vary.
+
+        The rows are drawn against frequency, current, rate or time (as the file's kind varies them), a curve per
+        current and amplitude.
 
         Parameters
         ----------
