@@ -131,7 +131,7 @@ def kind_of(columns) -> str | None:
     return max(fits, key=lambda kind: len(KINDS[kind][0])) if fits else None
 
 
-def _read_csv(path: Path) -> tuple[pd.DataFrame, int]:
+def _read_csv(path: Path) -> pd.DataFrame:
     text = read_input(path, "rig data file")
     lines = text.splitlines()
     skipped = 0
@@ -157,7 +157,7 @@ def _read_csv(path: Path) -> tuple[pd.DataFrame, int]:
     rows = [record for record in records if any(cell.strip() for cell in record)]
     frame = pd.DataFrame(rows, columns=header, dtype=object)
     frame.index = [skipped + 2 + n for n, record in enumerate(records) if any(cell.strip() for cell in record)]
-    return frame, skipped
+    return frame
 
 
 def _read_hdf5(path: Path) -> pd.DataFrame:
@@ -197,7 +197,7 @@ def load_rig(path: str | Path, kind: str | None = None) -> RigData:
     if path.is_dir():
         raise InputError(f"rig data file {path} is a folder; a CSV or HDF5 file is needed")
     hdf5 = path.suffix.lower() in (".h5", ".hdf5")
-    frame = _read_hdf5(path) if hdf5 else _read_csv(path)[0]
+    frame = _read_hdf5(path) if hdf5 else _read_csv(path)
     where = "row" if hdf5 else "line"
     found = kind or kind_of(frame.columns)
     if found is None:

@@ -91,15 +91,13 @@ def _interval(name: str, rises: list[tuple[float, float]], x: float) -> tuple[fl
     return ends[0], ends[1]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class IdentifyFactory:
-    """The identification's problem as the sampler builds it (once per process): hashable, so it keys the cache."""
+    """The identification's problem as the sampler builds it (once per process). Keyed by identity in the sampler's
+    cache: its problem holds tables and arrays, which have no equality a dict could use."""
 
     fit: IdentifyProblem
     best: tuple[float, ...]
-
-    def __hash__(self):
-        return hash((tuple(str(d.path) for d in self.fit.files), self.fit.form, self.fit.names, self.best))
 
     def build(self):
         return self.fit.problem(self.best)
