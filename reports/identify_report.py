@@ -80,6 +80,14 @@ def build_identify_report(results: Path, report: Path, shown: Path | None = None
     )
     for note in facts["notes"]:
         doc.paragraph(f"The tests' design: {note}.")
+    play = facts.get("play_search")
+    if play:
+        free = ", ".join(f"{name} {value:.4g}" for name, value in play["play_free"].items() if name != "gap_rad")
+        doc.paragraph(
+            f"A play: the starts are the {play['starts']} lowest of {play['cells']} cells of play width against spring "
+            f"around the play-free fit ({free}; {'converged' if play['play_free_converged'] else 'NOT converged'}), "
+            f"{play['evaluations']} evaluations before the joint fit."
+        )
     doc.heading("Constants")
     doc.paragraph(
         "Each constant's value, 90 % band (the Gauss-Newton covariance at the optimum, the noise estimated from the "

@@ -253,19 +253,44 @@ def test_profiles_and_a_short_posterior_beside_the_laplace_band(tmp_path, capsys
     assert "NOT converged" in (out / "report" / "index.html").read_text()
 
 
-def test_a_play_whose_starts_disagree_is_never_reported_as_identified(tmp_path):
-    """A play makes a sweep's costs rough: the lowest start lands in a valley far from the truth (k_t near 1.4 for
-    2.2) with a band a fraction of a percent wide. No constant of such a fit may be called identified: its starts
-    did not meet, so the global optimum is not established, and the verdict says so."""
+def test_a_play_on_a_sweep_is_never_reported_as_identified(tmp_path):
+    """A sweep of a device with a play: at some rows the device has two steady states (rattling in the play, swinging
+    on the spring), and a table does not say which one the rig was on. No constant of such a fit may be called
+    identified, and the verdict says why."""
     from mrptmd.validation.device.rig_synthesis import sweep_table
+    from mrptmd.validation.studies.identify_play import PlayScreen
 
     law = DeviceForm("backlash", gap_rad=0.01)
     truth = {**HELD, "k_t": TRUTH["k_t"], "c_GB": TRUTH["c_GB"]}
     frame = sweep_table(truth, law, (0.0, 3.0), (3.0, 10.0), np.linspace(1.5, 7.0, 8), seed=4)
     frame.to_csv(tmp_path / "sweep.csv", index=False)
-    result = identify([load_rig(tmp_path / "sweep.csv")], "backlash", HELD)
-    rows = _by_name(result)
-    assert result.calibration.agreeing < 2 <= len(result.calibration.starts)
-    fitted = rows[rows["fitted"]]
+    result = identify([load_rig(tmp_path / "sweep.csv")], "backlash", HELD, play_screen=PlayScreen(gaps=6, springs=5))
+    fitted = _by_name(result)[lambda rows: rows["fitted"]]
     assert not fitted["identified"].any()
-    assert fitted["verdict"].str.contains("the global optimum is not established").all()
+    said = fitted["verdict"].str.contains("more than one steady state") | fitted["verdict"].str.contains(
+        "the global optimum is not established"
+    )
+    assert said.all(), fitted["verdict"].tolist()
+
+
+def test_a_chirp_from_rest_finds_the_play_and_its_bands_hold_the_truth(tmp_path):
+    """A time history from rest fixes the history a sweep leaves open. The play screen finds the truth's valley (a
+    Sobol design over every bound did not), the starts meet there, the bands settle with the difference step and hold
+    the truth. The play and the spring move together (in the play no torque passes, a softer spring looks alike), and
+    the verdict says so rather than call each identified."""
+    from mrptmd.validation.device.rig_synthesis import time_history
+
+    truth = {**HELD, "k_t": TRUTH["k_t"], "c_GB": TRUTH["c_GB"]}
+    acceleration, current, rate = _chirp()
+    frame = time_history(truth, DeviceForm("backlash", gap_rad=0.01), acceleration, current, rate, seed=0)
+    frame.to_csv(tmp_path / "chirp.csv", index=False)
+    result = identify([load_rig(tmp_path / "chirp.csv")], "backlash", HELD)
+    assert result.converged and result.calibration.agreeing >= 2
+    assert result.play_search is not None and result.play_search.cells == 500
+    rows = _by_name(result)
+    for name, value in (("k_t", TRUTH["k_t"]), ("c_GB", TRUTH["c_GB"]), ("gap_rad", 0.01)):
+        assert rows.loc[name, "low_90"] <= value <= rows.loc[name, "high_90"], (name, rows.loc[name].to_dict())
+    assert rows.loc["c_GB", "identified"], rows.loc["c_GB", "verdict"]
+    for name in ("k_t", "gap_rad"):
+        assert not rows.loc[name, "identified"]
+        assert "moves with" in rows.loc[name, "verdict"], rows.loc[name, "verdict"]

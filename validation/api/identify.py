@@ -339,6 +339,21 @@ def parameter_text(result: Identification, files: Sequence[Path]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _play_search(result: Identification) -> dict | None:
+    play = result.play_search
+    if play is None:
+        return None
+    names = result.constants.loc[result.constants["fitted"], "name"]
+    play_free = {n: identification.CONSTANTS[n].value(x) for n, x in zip(names, play.play_free, strict=True)}
+    return {
+        "cells": play.cells,
+        "evaluations": play.evaluations,
+        "starts": len(play.starts),
+        "play_free": play_free,
+        "play_free_converged": play.play_free_converged,
+    }
+
+
 def facts(result: Identification, files: Sequence[Path]) -> dict:
     calibration = result.calibration
     return {
@@ -351,6 +366,7 @@ def facts(result: Identification, files: Sequence[Path]) -> dict:
         "not_identified": list(result.unidentified),
         "notes": list(result.notes),
         "posterior_converged": result.posterior_converged,
+        "play_search": _play_search(result),
         "device": {k: float(v) for k, v in identification.parameter_file_device(result).items()},
     }
 

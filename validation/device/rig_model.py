@@ -21,6 +21,9 @@ from mrptmd.validation.parameters import parameter_vector
 # A rate below this share of a damper file's largest is the turning point of a cycle, where the torque crosses
 # between its yield values through the pre-yield state the yield law does not describe: those rows are not fitted.
 TURNING_RATE = 0.05
+# A sweep row's two steady states (from rest, from the harmonic start) closer than this share are one: the shooting's
+# own agreement is far finer, a rig's repeatability coarser.
+STEADY_STATE_SPREAD = 0.005
 
 
 def torque_ratio(p) -> float:
@@ -54,6 +57,31 @@ def model_values(data: RigData, device: Mapping[str, float], form: DeviceForm) -
     if data.kind == "time_history":
         return _time_history(data, p, form)
     raise InputError(f"{data.path}: {data.kind} data: no model of this kind")
+
+
+def several_steady_states(data: RigData, device: Mapping[str, float], form: DeviceForm) -> np.ndarray:
+    """The share by which each row's two steady states differ (0 where the device has one): the one a run from rest
+    reaches and the describing function's upper branch. Only a frequency-response row has them (every other kind is a
+    run from rest or no dynamics); above ``STEADY_STATE_SPREAD`` the row depends on the test's history (from rest,
+    swept up or down), which a table does not record, so it is not a function of the constants."""
+    if data.kind != "frequency_response":
+        return np.zeros(len(data.rows))
+    p = parameter_vector(device)
+    rows = data.rows
+    runs = [
+        sine_response(
+            rows["frequency_hz"].to_numpy(),
+            rows["current_a"].to_numpy(),
+            rows["amplitude_mm"].to_numpy() / 1000,
+            p,
+            device=form,
+            start=start,
+        )
+        for start in ("harmonic", "rest")
+    ]
+    absolute = rows["reading"].to_numpy() == "absolute"
+    harmonic, rest = (np.where(absolute, r.absolute_transmissibility, r.relative_transmissibility) for r in runs)
+    return np.abs(np.log(rest / harmonic))
 
 
 def base_acceleration(data: RigData) -> np.ndarray:

@@ -35,6 +35,10 @@ THREADS = max(1, os.cpu_count() or 1)
 # runs took 2-3.5 times as long on threads as serially, 2 cores; from 32 runs they were even). Same code per column,
 # so the same numbers either way.
 THREADED_RUNS = 32
+STARTS = ("harmonic", "rest")
+# Cycles marched from rest before Newton takes over (``start="rest"``): where a device has several steady states
+# (a play's), the run has chosen one attractor's basin by then; Newton finishes the transient's decay.
+REST_CYCLES = 20
 
 
 @dataclass(frozen=True)
@@ -183,20 +187,30 @@ def steady_state(
     max_march_cycles: int = 200,
     progress: Callable[[float], None] | None = None,
     device: DeviceForm = PUBLISHED,
+    start: str = "harmonic",
 ):
     """Periodic steady state of every run; returns (relative amplitude, absolute amplitude, x0, stats).
 
     frequency_hz, current_a, amplitude_m : one value or one per run [Hz], [A], [m].
     p : one parameter vector or a (len(PARAM_NAMES), runs) matrix. steps_per_cycle is rounded up to a
     multiple of ``period_map.CHUNK_STEPS``. ``tolerance`` bounds the scaled residual |P(x0) - x0|;
-    amplitudes then agree with a 1e-9 tolerance to about 1e-7.
+    amplitudes then agree with a 1e-9 tolerance to about 1e-7. ``start`` is where Newton begins: ``harmonic``, the
+    describing function's upper branch; ``rest``, ``REST_CYCLES`` cycles marched from rest, the steady state a test
+    that starts each frequency from rest reaches (they differ only where the device has more than one).
     """
+    if start not in STARTS:
+        raise InputError(f"start = {start!r}: one of {STARTS}")
     batch = _prepare(frequency_hz, current_a, amplitude_m, p, coupling, ground_forcing, steps_per_cycle, device)
     runs = batch.freq.size
     lay = batch.layout("jacobian")
-    start, _ = describing_function_start(batch.freq, batch.current, batch.amplitude, batch.p, device)
     x = np.zeros((lay.n_x, runs))
-    x[lay.pendulum], x[lay.n_q + lay.pendulum], x[-1] = start
+    lay_plain = batch.layout("plain")
+    if start == "harmonic":
+        guess, _ = describing_function_start(batch.freq, batch.current, batch.amplitude, batch.p, device)
+        x[lay.pendulum], x[lay.n_q + lay.pendulum], x[-1] = guess
+    else:
+        for _ in range(REST_CYCLES):
+            x = batch.cycle("plain", x, np.arange(runs))[: lay_plain.n_x]
     omega = 2 * np.pi * batch.freq
     extremes = np.zeros((4, runs))
     residual = np.full(runs, np.inf)
@@ -222,7 +236,6 @@ def steady_state(
         x[:, active] += step
     fallbacks = active.size
     cycles = 0
-    lay_plain = batch.layout("plain")
     while active.size and cycles < max_march_cycles:
         cycles += 1
         out = batch.cycle("plain", x[:, active], active)

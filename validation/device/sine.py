@@ -43,13 +43,16 @@ def sine_response(
     record_cycles: int = 10,
     progress: Callable[[float], None] | None = None,
     device: DeviceForm = PUBLISHED,
+    start: str = "harmonic",
 ) -> SineBatchResult:
     """Steady-state amplitudes of x_g = amplitude*sin(2*pi*f*t) for every (frequency, current) run.
 
     ``cycles`` and ``record_cycles`` apply to the backends that start from rest (march, event): the
     amplitudes are taken over the last ``record_cycles`` of ``cycles``. ``steps_per_cycle`` defaults to
     200 (shooting) or 400 (march); the event backend chooses its own steps. ``device`` (a ``DeviceForm``) runs a
-    candidate device law; only the shooting backend has them.
+    candidate device law; only the shooting backend has them. ``start`` (shooting) picks the steady state where a
+    device has more than one: ``harmonic``, the describing function's upper branch, or ``rest``, the one a run from
+    rest reaches (``shooting.steady_state``).
     """
     if backend not in BACKENDS:
         raise InputError(f"backend = {backend!r}: use one of {BACKENDS}")
@@ -76,7 +79,7 @@ def sine_response(
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     if backend == "shooting":
         relative, absolute, _, stats = shooting.steady_state(
-            freq, current, amplitude, p, coupling, ground_forcing, steps, progress=progress, device=device
+            freq, current, amplitude, p, coupling, ground_forcing, steps, progress=progress, device=device, start=start
         )
         return SineBatchResult(freq, current, amplitude, relative, absolute, stats=stats)
     if ground_forcing != "exact":

@@ -12,7 +12,10 @@ The fit is ``numerics.calibration.global_calibrate`` in the logarithms of the co
 trust-region least squares to its own convergence test), on each file's misfit in shares of what it measures
 (``rig_model.residuals``: log-ratios of transmissibilities, resonances and torques; a time history's differences over
 its RMS) so that files of different kinds weigh alike. The bands are the Gauss-Newton (Laplace)
-covariance at the optimum with the noise variance estimated from the residuals (``numerics.posterior.laplace``).
+covariance at the optimum with the noise variance estimated from the residuals (``numerics.posterior.laplace``), at
+the first difference step below which it stops moving (``settled_laplace``). A fit with a play starts from the play
+screen instead (``identify_play``), and a sweep row at which the identified device has two steady states (from rest
+and from the harmonic start) leaves no constant identified: a table does not say which one the rig was on.
 
 A constant is *identified* when the fit converged, at least two of its starts agree on the lowest optimum (one alone
 is a valley among several), it is not at a bound, its 90 % band spans less than a factor
@@ -27,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -37,16 +40,19 @@ from mrptmd.generated import parameters as table
 from mrptmd.validation.device.forms import FORM_CONSTANTS, FORMS, DeviceForm
 from mrptmd.validation.device.rig_data import RigData
 from mrptmd.validation.device.rig_model import (
+    STEADY_STATE_SPREAD,
     TURNING_RATE,
     fitted_rows,
     measured,
     model_values,
     residuals,
+    several_steady_states,
     torque_ratio,
 )
 from mrptmd.validation.numerics.calibration import Calibration, Search, global_calibrate
-from mrptmd.validation.numerics.posterior import Problem, laplace
+from mrptmd.validation.numerics.posterior import Laplace, Problem, laplace
 from mrptmd.validation.parameters import parameter_values, parameter_vector
+from mrptmd.validation.studies.identify_play import PLAY, PLAY_SCREEN, PlayScreen, PlayStarts, play_starts
 
 DYNAMIC = frozenset(("frequency_response", "time_history"))
 IDENTIFIED_SPAN = 2.0  # a 90 % band narrower than high/low = 2 fixes a constant; wider, the data leave it loose
@@ -55,6 +61,9 @@ CONFOUNDED = 0.98  # two constants this correlated move together: the data fix t
 # Student t quantile for 2 degrees of freedom is 2.9 against the normal 1.6: the band would be half its true width).
 MIN_FREEDOM = 5
 SEARCH = Search(evaluations=400, screen=16, refine=2, seed=0, diff_step=1e-4)
+# The difference steps Laplace's bands are tried at, and the share by which two in a row may differ and be settled.
+BAND_STEPS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+BAND_SETTLED = 0.05
 
 
 @dataclass(frozen=True)
@@ -131,6 +140,7 @@ class Identification:
     profiles: pd.DataFrame | None = None
     posterior: pd.DataFrame | None = None
     posterior_converged: bool | None = None
+    play_search: PlayStarts | None = None  # how a fit with a play found its starts
 
     @property
     def converged(self) -> bool:
@@ -267,28 +277,75 @@ def identify(
     base: Mapping[str, float] | None = None,
     search: Search = SEARCH,
     progress: Callable[[str], None] | None = None,
+    play_screen: PlayScreen = PLAY_SCREEN,
 ) -> Identification:
     """Fit the constants the rig files inform, for the device ``base`` (the paper's, with these overrides: the
-    pendulum's mass and length, the gears, which a rig's tests hold), with the damper law ``form``."""
+    pendulum's mass and length, the gears, which a rig's tests hold), with the damper law ``form``. A fit with a play
+    starts from the play screen (``identify_play``) rather than a Sobol design over every bound."""
     fit = identify_problem(files, form, base)
-    names, x, calibration = fit.names, fit.start, None
+    names, x, calibration, play = fit.names, fit.start, None, None
     if names:
         if progress:
             progress(f"fitting {', '.join(names)} ({form}) to {fit.observed.size} rows of {len(fit.files)} file(s)")
-        calibration = global_calibrate(fit.misfit, fit.low, fit.high, starts=[x], search=search, names=names)
+        if PLAY in names:
+            play = play_starts(fit.misfit, names, fit.low, fit.high, x, search, play_screen, progress)
+            calibration = global_calibrate(
+                fit.misfit,
+                fit.low,
+                fit.high,
+                starts=play.starts,
+                search=replace(search, refine=0, diff_step=play_screen.diff_step),
+                names=names,
+            )
+        else:
+            calibration = global_calibrate(fit.misfit, fit.low, fit.high, starts=[x], search=search, names=names)
         x = calibration.x
     device, device_form = fit.device(x)
-    verdicts, bands, se = _verdicts(fit, x, calibration)
+    verdicts, bands, se = _verdicts(fit, x, calibration, _history_dependent_rows(fit, device, device_form))
     nominal = {**dict(zip(table.PARAM_NAMES, table.NOMINAL_VALUES, strict=True)), **fit.base}
     constants = _constant_table(names, fit.held, x, bands, verdicts, nominal, form)
     table_rows = _residual_table(fit.files, fit.used, device, device_form)
     kinds = tuple(dict.fromkeys(data.kind for data in fit.files))
     notes = _design_notes(fit.files)
-    return Identification(device_form, device, constants, table_rows, calibration, kinds, notes, x, se)
+    return Identification(
+        device_form, device, constants, table_rows, calibration, kinds, notes, x, se, play_search=play
+    )
 
 
-def _verdicts(fit: IdentifyProblem, x, calibration):
-    """Each fitted constant's 90 % band (in the fit's coordinates) and verdict."""
+def settled_laplace(problem: Problem, x) -> tuple[Laplace, bool]:
+    """Laplace's bands at the first difference step below which they stop moving (``BAND_STEPS``, each a tenth of
+    the last), and whether they did. A step far wider than a band measures a secant across it: a play's band is a few
+    microradians, and a step of 1e-4 rad made its band five times too narrow (the truth outside it by 6 of them)."""
+    last = None
+    for step in BAND_STEPS:
+        found = laplace(problem, x, diff_step=step, singular="pseudo_inverse")
+        se = found.standard_errors
+        if last is not None and np.allclose(se, last, rtol=BAND_SETTLED, atol=0.0, equal_nan=True):
+            return found, True
+        last = se
+    return found, False
+
+
+def _history_dependent_rows(fit: IdentifyProblem, device, device_form) -> tuple[int, int, float]:
+    """(fitted sweep rows at which the identified device has more than one steady state, fitted sweep rows, the
+    largest spread between them): such a row's reading depends on how the rig reached it (``rig_model``)."""
+    several, sweep_rows, spread = 0, 0, 0.0
+    for data, rows in zip(fit.files, fit.used, strict=True):
+        if data.kind != "frequency_response":
+            continue
+        try:
+            shares = several_steady_states(data, device, device_form)[rows]
+        except InputError:
+            continue  # a device the solver cannot run: the fit's own record says so
+        several += int((shares > STEADY_STATE_SPREAD).sum())
+        sweep_rows += int(rows.sum())
+        spread = max(spread, float(shares.max(initial=0.0)))
+    return several, sweep_rows, spread
+
+
+def _verdicts(fit: IdentifyProblem, x, calibration, history=(0, 0, 0.0)):
+    """Each fitted constant's 90 % band (in the fit's coordinates) and verdict; ``history`` is
+    ``_history_dependent_rows``'s count."""
     names, low, high, observed = fit.names, fit.low, fit.high, fit.observed
     if not names:
         return {}, {}, np.array([])
@@ -296,7 +353,7 @@ def _verdicts(fit: IdentifyProblem, x, calibration):
     bands, verdicts = {}, {}
     problem = fit.problem()
     try:
-        found = laplace(problem, x, diff_step=SEARCH.diff_step, singular="pseudo_inverse")
+        found, settled = settled_laplace(problem, x)
         se, correlation = found.standard_errors, found.correlation
     except InputError as err:  # too few rows for the constants, or a run that failed at a difference step
         verdicts = {n: Verdict(n, True, False, str(err)) for n in names}
@@ -321,6 +378,17 @@ def _verdicts(fit: IdentifyProblem, x, calibration):
         step = max(abs(x[i]), 1.0) * SEARCH.diff_step
         if calibration is not None and not calibration.converged:
             reason = f"the fit did not converge ({calibration.status}): no constant is a result"
+        elif not settled:
+            reason = (
+                f"its band moved with the difference step down to {BAND_STEPS[-1]:g} (by more than "
+                f"{BAND_SETTLED:.0%}): the cost is not smooth at the band's scale, so the band is no result"
+            )
+        elif history[0]:
+            reason = (
+                f"at {history[0]} of {history[1]} sweep rows the identified device has more than one steady state "
+                f"(from rest and from the harmonic start they differ by up to {math.expm1(history[2]):.0%}): a table "
+                "does not say which one the rig was on, so no constant is a result (a time history from rest does)"
+            )
         elif calibration is not None and len(calibration.starts) >= 2 and calibration.agreeing < 2:
             # One start's optimum and no other's: the valley is one of several, and a band around it says nothing of
             # the others (a play's sweep: its costs are rough, and the lowest start can be far from the truth).
