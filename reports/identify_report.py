@@ -91,7 +91,7 @@ def build_identify_report(results: Path, report: Path, shown: Path | None = None
     doc.heading("Constants")
     doc.paragraph(
         "Each constant's value, 90 % band (the Gauss-Newton covariance at the optimum, the noise estimated from the "
-        "residuals) and verdict; a held constant keeps its source."
+        "residuals, at a difference step where the band has settled) and verdict; a held constant keeps its source."
     )
     doc.table(constants.drop(columns=["fitted"]), digits=4)
     profiles_path = results / "identify_profiles.csv"

@@ -267,10 +267,7 @@ def test_a_play_on_a_sweep_is_never_reported_as_identified(tmp_path):
     result = identify([load_rig(tmp_path / "sweep.csv")], "backlash", HELD, play_screen=PlayScreen(gaps=6, springs=5))
     fitted = _by_name(result)[lambda rows: rows["fitted"]]
     assert not fitted["identified"].any()
-    said = fitted["verdict"].str.contains("more than one steady state") | fitted["verdict"].str.contains(
-        "the global optimum is not established"
-    )
-    assert said.all(), fitted["verdict"].tolist()
+    assert fitted["verdict"].str.contains("sweep rows the identified device has more than one steady state").all()
 
 
 def test_a_chirp_from_rest_finds_the_play_and_its_bands_hold_the_truth(tmp_path):
