@@ -13,7 +13,9 @@ generated/parameters.py. `mrptmd params --dump > mine.toml` writes the nominal f
 and source; `--check FILE` reports every problem of a file at once; `validate` and `seismic` take
 --params FILE, and --set NAME=VALUE on top of it. validate uses [device] only and names the other tables' values
 it leaves to seismic; [controller] law (eq24, device_10mm, amplitude_aware) and ceiling_a pick seismic's
-semi_active controller, the device's laws mapped for the run's device.
+semi_active controller, the device's laws mapped for the run's device. A [form] table (name, and that form's
+constants: gap_rad, creep_damping_nms, carrier_stiffness_nm_per_rad, ...) runs another damper-spring law in seismic,
+as `mrptmd identify` writes for a play, creep or carrier compliance; validate runs the published element.
 """
 
 
@@ -29,8 +31,10 @@ def run(args) -> int:
 
     if args.check:
         settings = load_settings(args.check)
+        form = settings.pop("form")
         counts = ", ".join(f"{len(values)} {name}" for name, values in settings.items())
-        print(f"{args.check}: {counts} settings, all within their ranges")
+        law = f"; the {form.name} form" if form is not None else ""
+        print(f"{args.check}: {counts} settings{law}, all within their ranges")
         return 0
     sys.stdout.write(nominal_file())
     return 0

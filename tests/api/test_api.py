@@ -105,6 +105,8 @@ def _printed_floors(capsys) -> np.ndarray:
         ("semi_active", {"window_s": 2.0, "delay_s": 0.25}, ["--window", "2.0", "--delay", "0.25"]),
         ("semi_active", {"law": "device_10mm"}, ["--params", "LAW"]),
         ("no_tmd", {"device": {"m_p": 2.0}, "no_tmd_device": "own"}, ["--set", "m_p=2.0", "--no-tmd-device", "own"]),
+        # A parameter file's [form] runs its law (as identify writes a play): the API's device with that form.
+        ("passive_on", {"device": {"k_t": 2.0}, "form": ("backlash", 0.01)}, ["--params", "FORM"]),
     ],
 )
 def test_the_api_s_seismic_run_is_the_command_line_s(mode, api, argv, records_folder, capsys, tmp_path):
@@ -112,8 +114,13 @@ def test_the_api_s_seismic_run_is_the_command_line_s(mode, api, argv, records_fo
         law = tmp_path / "law.toml"
         law.write_text('[controller]\nlaw = "device_10mm"\n')
         argv = ["--params", str(law)]
+    if "FORM" in argv:
+        form = tmp_path / "form.toml"
+        form.write_text('[device]\nk_t = 2.0\n[form]\nname = "backlash"\ngap_rad = 0.01\n')
+        argv = ["--params", str(form)]
     if "device" in api:
-        api = {**api, "device": mrptmd.Device(api["device"])}
+        name, gap = api.pop("form", ("published", 0.0))
+        api = {**api, "device": mrptmd.Device(api["device"], form=mrptmd.DeviceForm(name, gap_rad=gap))}
     run = mrptmd.seismic("elcentro", mode, records=records_folder, **api)
     assert main(["seismic", "--record", "elcentro", "--mode", mode, "--records", str(records_folder), *argv]) == 0
     ours = run.to_frame()[["peak_disp_mm", "rms_disp_mm", "peak_acc_g", "rms_acc_g"]].to_numpy()

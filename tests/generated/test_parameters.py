@@ -105,6 +105,7 @@ def _reference_files():
         "`[device]`": (*parameter, section("device")),
         "`[building]`": (*parameter, section("building")),
         "`[similitude]`": (*parameter, section("similitude")),
+        "`[form]`": (*parameter, section("form")),
         "`[building]` of a study or a design": (*study, section("building", STUDY_REST)),
         "`[study]`": (*study, section("study", STUDY_REST)),
         "`[[families]]` of a study": (*study, _family),

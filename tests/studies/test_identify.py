@@ -291,3 +291,13 @@ def test_a_chirp_from_rest_finds_the_play_and_its_bands_hold_the_truth(tmp_path)
     for name in ("k_t", "gap_rad"):
         assert not rows.loc[name, "identified"]
         assert "moves with" in rows.loc[name, "verdict"], rows.loc[name, "verdict"]
+    # The parameter file carries the play in its [form], which seismic runs.
+    from importlib import import_module
+
+    from mrptmd.validation.studies.parameter_files import load_settings
+
+    path = tmp_path / "identified.toml"
+    path.write_text(import_module("mrptmd.validation.api.identify").parameter_text(result, [tmp_path / "chirp.csv"]))
+    settings = load_settings(path)
+    assert settings["form"] == DeviceForm("backlash", gap_rad=rows.loc["gap_rad", "value"])
+    assert settings["device"]["k_t"] == pytest.approx(rows.loc["k_t", "value"], rel=1e-12)

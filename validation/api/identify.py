@@ -310,25 +310,27 @@ def _uncertainty(result, files, form, device, profiles, steps, folder, progress)
     return dataclasses.replace(result, constants=constants, **changes)
 
 
+SCALE_CONSTANTS = ("kappa", "torque_offset_nm")
+# A form with a torque scale, written without it: its scale and offset are carried into Eq. 5's coefficients.
+CARRIED_FORM = {
+    "torque_scale": "published",
+    "backlash_torque_scale": "backlash",
+    "torque_scale_compliance": "compliance",
+}
+
+
 def parameter_text(result: Identification, files: Sequence[Path]) -> str:
     """The identified device as a parameter file (``mrptmd params`` format): its [device] values with their sources,
-    and what the file cannot carry."""
+    and a [form] table with the law's own constants (a play, creep or carrier compliance) where it has them."""
     values = identification.parameter_file_device(result)
     fitted = set(result.constants.loc[result.constants["fitted"], "name"])
     lines = [
         "# A device identified by `mrptmd identify` from " + ", ".join(Path(f).name for f in files) + ".",
-        "# mrptmd params --check FILE checks it; validate, seismic --params FILE run it.",
+        "# mrptmd params --check FILE checks it; seismic --params FILE runs it, validate --params FILE its [device].",
     ]
     if not result.converged:
         lines.append("# THE FIT DID NOT CONVERGE: these values are no result (see identify_facts.json).")
-    extra = [
-        name for name in identification.FORM_CONSTANTS[result.form.name] if name not in ("kappa", "torque_offset_nm")
-    ]
-    if extra:
-        shown = ", ".join(f"{name} = {getattr(result.form, name)!r}" for name in extra)
-        lines.append(
-            f"# Not carried here (a parameter file holds the published element): the {result.form.name} form's {shown}."
-        )
+    extra = [name for name in identification.FORM_CONSTANTS[result.form.name] if name not in SCALE_CONSTANTS]
     lines += ["", "[device]"]
     for name, value in values.items():
         why = (
@@ -336,6 +338,13 @@ def parameter_text(result: Identification, files: Sequence[Path]) -> str:
         )
         lines.append(f"# {why}")
         lines.append(f"{name} = {value!r}")
+    if extra:
+        # The torque scale is in the tau coefficients above, so the form without it is what runs them.
+        name = CARRIED_FORM.get(result.form.name, result.form.name)
+        lines += ["", "[form]", "# the damper-spring element's law: what [device] cannot hold", f'name = "{name}"']
+        for constant in extra:
+            lines.append("# identified" if constant in fitted else "# the form's default")
+            lines.append(f"{constant} = {float(getattr(result.form, constant))!r}")
     return "\n".join(lines) + "\n"
 
 

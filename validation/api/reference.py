@@ -24,7 +24,7 @@ from mrptmd.validation.design.schema import (
 )
 from mrptmd.validation.ensemble.config import FAMILY_FIELDS, STUDY_FIELDS, VARIANT_FIELDS
 from mrptmd.validation.fields import allowed_range, field_problem, is_number, kind_of, shown
-from mrptmd.validation.studies.parameter_files import CONTROLLER_ROWS, LAW_DEFAULTS
+from mrptmd.validation.studies.parameter_files import CONTROLLER_ROWS, FORM_FIELDS, LAW_DEFAULTS
 
 COLUMNS = ("key", "unit", "allowed", "default", "meaning", "source", "a value refused")
 
@@ -140,6 +140,12 @@ def config_reference() -> list[ReferenceTable]:
             "`[similitude]`",
             "A parameter file's similitude between the record and the scale model (seismic only).",
             *_fields(SIMILITUDE_FIELDS, "F: [similitude]"),
+        ),
+        ReferenceTable(
+            "`[form]`",
+            "A parameter file's damper-spring law when it is not the published element (seismic; identify writes it "
+            "for a play, creep or carrier compliance): `name` and that form's own constants only.",
+            *_fields(FORM_FIELDS, "F: [form]"),
         ),
         ReferenceTable(
             "`[building]` of a study or a design",

@@ -23,6 +23,7 @@ from mrptmd.validation.api.seismic import MODES, never_acts, seismic
 from mrptmd.validation.building import identification, simulation
 from mrptmd.validation.building.controllers import HELD_AMPLITUDE_MM, StftController
 from mrptmd.validation.building.records import RECORDS, Record, find_records, load_file, load_record, needs_records
+from mrptmd.validation.device.forms import FORM_CONSTANTS, PUBLISHED
 from mrptmd.validation.parameters import given_once, parameter_values
 from mrptmd.validation.studies.parameter_files import LAW_DEFAULTS, LAW_KEYS, load_settings
 
@@ -120,7 +121,9 @@ class SeismicRequest:
                 motion, time_scale, base.hop_s, (window, window_from), (delay, delay_from), controller_file
             )
         identified = identification.identify(device_overrides=device)
-        building = self._building(settings["building"], identified, amplitude, device)
+        building = self._building(
+            settings["building"], identified, amplitude, Device(device, form=settings["form"] or PUBLISHED)
+        )
         run = {
             "current_a": self.current,
             "no_tmd_device": self.no_tmd_device,
@@ -221,7 +224,7 @@ class SeismicRequest:
             ]
             raise InputError("\n".join(lines)) from None
 
-    def _building(self, storeys: dict, identified: dict, amplitude: float, device: dict) -> Building:
+    def _building(self, storeys: dict, identified: dict, amplitude: float, device: Device) -> Building:
         floors = range(1, identification.FLOORS + 1)
         stiffness = [storeys.get(f"k_{k}", identified["stiffness"][k - 1]) for k in floors]
         damping = [storeys.get(f"c_{k}", identified["damping"][k - 1]) for k in floors]
@@ -247,12 +250,12 @@ class SeismicRequest:
             floor_mass_kg=storeys.get("m_f"),
             storey_height_m=storeys.get("h_f"),
             amplitude_factor=amplitude,
-            device=Device(device),
+            device=device,
             source=source,
         )
 
 
-_NO_FILE = {"device": {}, "building": {}, "controller": {}, "similitude": {}}
+_NO_FILE = {"device": {}, "building": {}, "controller": {}, "similitude": {}, "form": None}
 
 
 @dataclass(frozen=True)
@@ -276,6 +279,10 @@ class ResolvedSeismic:
     def describe(self, result: SeismicResult) -> list[str]:
         """What the run was: the building, the no-TMD reference, the controller's law, the record and mode."""
         lines = [self.building.source]
+        form = self.building.device.form
+        if form != PUBLISHED and self.request.mode != "no_tmd":
+            constants = ", ".join(f"{name} {getattr(form, name):g}" for name in FORM_CONSTANTS[form.name])
+            lines.append(f"device form: {form.name} ({constants}), from {self.request.params}")
         if self.reference_line:
             lines.append(self.reference_line)
         if self.request.mode == "semi_active":

@@ -120,12 +120,14 @@ from mrptmd.validation.design.schema import (
 )
 from mrptmd.validation.design.space import (
     DEFAULT_PLANETS,
+    DEVICE_VARIABLES,
     GEAR_LIMITS,
     SEMI_ACTIVE,
     VARIABLES,
     Space,
     allowed_gears,
 )
+from mrptmd.validation.device.form_names import FORM_CONSTANTS
 from mrptmd.validation.fields import allowed, check_table, field_problem, is_number, shown, unknown_keys
 from mrptmd.validation.parameters import COIL_GAP_M, read_toml
 
@@ -954,6 +956,43 @@ def _motion_sizes(path, levels, fragility_scales, families, records, records_set
             )
 
 
+def _with_device_file(path: Path, given: str, space: Space, problems) -> Space:
+    """The space with a parameter file's device: its constants that are no design variable held, its [form] run. A
+    design variable the file gives is the search's to choose (the file's value is not used: fix it in [variables]
+    to keep it); the file's other tables are the design's own ([building], [controller]) and are refused."""
+    from mrptmd.validation.parameters import ParameterError
+    from mrptmd.validation.studies.parameter_files import SETTING_TABLES, load_settings
+
+    where = f"{path}: [design] device = {shown(given)}"
+    file = (path.parent / given).resolve()
+    if not file.is_file():
+        problems.append(f"{where}: no such file ({file})")
+        return space
+    try:
+        settings = load_settings(file)
+    except ParameterError as err:
+        problems += [f"{where}: {problem}" for problem in err.problems]
+        return space
+    except InputError as err:
+        problems.append(f"{where}: {err}")
+        return space
+    others = [name for name in SETTING_TABLES if settings[name]]
+    if others:
+        problems.append(
+            f"{where}: [{'], ['.join(others)}]: a design has its own building, controller and similitude; give the "
+            "device alone ([device], [form])"
+        )
+    chosen_by_search = (*DEVICE_VARIABLES, "N_S", "N_R")
+    hardware = {name: value for name, value in settings["device"].items() if name not in chosen_by_search}
+    form = settings["form"]
+    constants = {} if form is None else {name: getattr(form, name) for name in FORM_CONSTANTS[form.name]}
+    form_table = {"name": form.name, **constants} if form else {}
+    given = tuple(name for name in settings["device"] if name in chosen_by_search)
+    return dataclasses.replace(
+        space, hardware=hardware, form=form_table, hardware_source=str(file), file_variables=given
+    )
+
+
 def load_design(path: str | Path, generations: int | None = None) -> DesignConfig:
     """The design file at ``path``, every problem reported at once; ``generations``: the command line's cap in place
     of the file's (checked by the caller)."""
@@ -979,6 +1018,8 @@ def load_design(path: str | Path, generations: int | None = None) -> DesignConfi
     digests: dict[str, str] = {}
     loaded = _loaded_records(path, records, problems, digests)
     space = _space(path, tables["variables"], tables["gears"], design["controllers"], problems)
+    if space is not None and design.get("device"):
+        space = _with_device_file(path, design["device"], space, problems)
     levels = _levels(path, tables["levels"], design["level_aggregate"], problems)
     scenarios = _scenarios(path, tables["scenarios"], setting, building, problems)
     baseline = _baseline(path, tables["baseline"], problems)

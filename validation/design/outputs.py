@@ -311,7 +311,8 @@ def _toml_value(value) -> str:
 def parameter_file(config, chosen: dict) -> str:
     """The chosen design in ``mrptmd params`` format: its device, the design's building, controller, similitude."""
     setting = config.setting
-    device = parameter_values({n: chosen[n] for n in (*DEVICE_VARIABLES, "N_S", "N_R")})
+    hardware = config.space.hardware
+    device = parameter_values({**hardware, **{n: chosen[n] for n in (*DEVICE_VARIABLES, "N_S", "N_R")}})
     kind = chosen["controller"]
     lines = [
         f"# The chosen design of `mrptmd design --config {config.path.name}` (mrptmd params format).",
@@ -331,16 +332,28 @@ def parameter_file(config, chosen: dict) -> str:
     rows = {r["name"]: r for r in table.PARAMETER_TABLE}
     for name, value in device.items():
         row = rows[name]
-        changed = "designed" if name in (*DEVICE_VARIABLES, "N_S", "N_R") else row["source"]
+        changed = (
+            "designed"
+            if name in (*DEVICE_VARIABLES, "N_S", "N_R")
+            else (f"from {Path(config.space.hardware_source).name}" if name in hardware else row["source"])
+        )
         lines.append(f"# {row['description']} [{row['unit']}]; {changed}")
         lines.append(f"{name} = {value!r}")
+    if chosen.get("form"):
+        form = dict(chosen["form"])
+        lines += [
+            "",
+            f"# The damper-spring law every candidate ran with (from {Path(config.space.hardware_source).name}).",
+            "[form]",
+        ]
+        lines += [f"name = {_toml_value(form.pop('name'))}", *(f"{k} = {float(v)!r}" for k, v in form.items())]
     lines += ["", "# The design's building (fixed through the search).", "[building]"]
     lines += [f"m_f = {setting.m_f!r}", f"h_f = {setting.h_f!r}"]
     lines += [f"k_{k + 1} = {v!r}" for k, v in enumerate(setting.stiffness)]
     lines += [f"c_{k + 1} = {v!r}" for k, v in enumerate(setting.damping)]
     if kind in PARAMETER_FILE_LAWS:
         # The controller the search ran, read back: its law's name in a parameter file and its starting current.
-        law, _ = evaluate.device_law(device)
+        law, _ = evaluate.device_law(device, chosen.get("form"))
         controller = evaluate.controller_for(chosen, setting, law)
         law_name = PARAMETER_FILE_LAWS[kind]
         lines += ["", "# The design's controller: its own current law, mapped for this device.", "[controller]"]
@@ -509,6 +522,14 @@ def write_all(
             for s in config.scenarios
         ],
         "reference_level": config.reference_level.name,
+        "device_file": {
+            "file": config.space.hardware_source,
+            "held": dict(config.space.hardware),
+            "form": dict(config.space.form) or {"name": "published"},
+            "chosen_by_search": list(config.space.file_variables),
+        }
+        if config.space.hardware_source
+        else None,
         "detuning": list(config.detuning),
         "population": config.population,
         "generations": config.generations,

@@ -152,6 +152,19 @@ def _run(config, out, client, scheduler, workers, log, progress, finish=None) ->
         f"{', '.join(config.controllers)}; population {config.population}, up to {config.generations} generations, "
         f"seeds {', '.join(map(str, config.seeds))}"
     )
+    space = config.space
+    if space.hardware_source:
+        held = ", ".join(f"{k} {v:g}" for k, v in space.hardware.items()) or "none"
+        form = space.form.get("name", "published")
+        chosen = ", ".join(space.file_variables)
+        log(
+            f"[design] device {space.hardware_source}: held {held}; every candidate runs the {form} form"
+            + (
+                f"; its {chosen} are design variables the search chooses (fix them in [variables] to keep them)"
+                if chosen
+                else ""
+            )
+        )
     remedy = fresh_remedy(out, config.path)
     store = Store(out, remedy=remedy)
     stored_runs(out, remedy)  # the verification's and detuning's parts read now, not after the search

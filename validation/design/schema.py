@@ -150,6 +150,12 @@ DESIGN_FIELDS = (
         OURS,
         default=2.0,
     ),
+    text(
+        "device",
+        "a parameter file (as identify writes) whose [device] constants the search does not choose, and whose [form] "
+        "law every candidate runs with; the path is the design file's folder's",
+        "ours (none: the paper's device's)",
+    ),
 )
 STOPPING_KEYS = ("tolerance", "patience", "min_generations")
 

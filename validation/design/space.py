@@ -95,6 +95,12 @@ class Space:
     fixed: dict
     gears: tuple[tuple[int, int], ...]
     controllers: tuple[str, ...]
+    # The built device's own constants the search does not choose (a parameter file's: an identified yield law, say)
+    # and the damper-spring law every candidate runs with (``DeviceForm`` constants with its name; empty: published).
+    hardware: dict = field(default_factory=dict)
+    form: dict = field(default_factory=dict)
+    hardware_source: str = ""  # the parameter file they came from
+    file_variables: tuple[str, ...] = ()  # the design variables that file gives too (the search chooses them)
     names: tuple[str, ...] = field(init=False)
 
     def __post_init__(self):
@@ -137,7 +143,9 @@ class Space:
 
     def candidate(self, x: dict) -> dict:
         """The design a point of the search stands for: every variable by name, the gear's teeth, the controller."""
-        values = dict(self.fixed)
+        values = {**self.hardware, **self.fixed}
+        if self.form:
+            values["form"] = dict(self.form)
         values.update({n: float(x[n]) for n in self.names if n not in ("gear", "controller", OUTER_SHARE)})
         if OUTER_SHARE in self.names:
             low = max(self.bounds["r_o"][0], values["r_i"] + COIL_GAP_M)

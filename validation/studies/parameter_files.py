@@ -4,8 +4,10 @@ Tables: ``[device]`` (or the top level) with the device parameters, names and un
 ``generated/parameters.py``; ``[building]`` with m_f, h_f and the storeys' k_1..k_5, c_1..c_5; ``[controller]``
 with the fields of ``StftController`` (window_s, hop_s, band_hz, delay_s, initial_current_a, saturation_hz,
 source, amplitude_estimate) and the current law: ``law`` (one of ``controllers.LAWS``) and ``ceiling_a``, the
-driver's largest current; ``[similitude]`` with time_scale, acceleration_scale, amplitude_factor. ``mrptmd params
---dump`` writes the nominal file. ``validate`` takes ``[device]`` only and names the values of the other tables
+driver's largest current; ``[similitude]`` with time_scale, acceleration_scale, amplitude_factor; ``[form]``, the
+damper-spring element's law when it is not the published Jenkin element: ``name`` (one of ``device.forms.FORMS``)
+and that form's constants (an identified play, creep or carrier compliance). ``mrptmd params --dump`` writes the
+nominal file. ``validate`` takes ``[device]`` only and names the values of the other tables
 it leaves to ``seismic``. Every problem in a file is collected (unknown key with the nearest known names, a
 value that is not a number, out of range, impossible tooth counts, a controller window shorter than its
 hop) and reported together, each naming the file, the key, the value, the unit and the allowed range.
@@ -16,12 +18,17 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from mrptmd.base.errors import InputError
 from mrptmd.generated import parameters as table
+from mrptmd.validation import fields
 from mrptmd.validation.building.similitude import SIMILITUDE_FIELDS
+from mrptmd.validation.device.form_names import FORM_CONSTANTS, FORMS
 from mrptmd.validation.fields import UNKNOWN_KEYS_SHOWN, allowed_range, check_table, is_number, shown, unknown_keys
 from mrptmd.validation.parameters import ParameterError, parameter_values, read_toml
 
-SECTIONS = ("device", "building", "controller", "similitude")
+SECTIONS = ("device", "building", "controller", "similitude", "form")
+# The tables that hold run settings, each {key: value}; [form] becomes one DeviceForm (or None: the published element).
+SETTING_TABLES = ("building", "controller", "similitude")
 # What each controller setting is, for the dump and for a value of the wrong kind: (description, kind, unit,
 # allowed, source); kind "number", "pair" (a [low, high] list) or the tuple of the allowed words.
 CONTROLLER_ROWS = {
@@ -50,6 +57,47 @@ CONTROLLER_ROWS = {
 }
 # The [controller] keys that choose the law rather than set the STFT (they are not StftController fields).
 LAW_KEYS = ("law", "ceiling_a")
+_MECHANISMS = "the mechanism study's device laws (device.forms); identify writes the ones it fits"
+# [form]: the damper-spring element's law and that law's constants (``device.forms.DeviceForm``; each form takes only
+# its own, ``FORM_CONSTANTS``). A value meaning "none of it" (an infinite stiffness or dashpot) is no form's value:
+# such a form is the published element, and a file says so by having no [form].
+FORM_FIELDS = (
+    fields.choice("name", FORMS, "the damper-spring element's law", _MECHANISMS, default="published"),
+    fields.field("kappa", 0.0, math.inf, "", "MR torque scale on Eq. 5", _MECHANISMS, default=1.0),
+    fields.field(
+        "torque_offset_nm",
+        0.0,
+        math.inf,
+        "N*m",
+        "current-independent yield torque at the pendulum",
+        _MECHANISMS,
+        default=0.0,
+        lower_open=False,
+    ),
+    fields.field("carrier_stiffness_nm_per_rad", 0.0, math.inf, "N*m/rad", "pre-yield carrier stiffness", _MECHANISMS),
+    fields.field("exponent", 0.0, math.inf, "", "Bouc-Wen exponent", _MECHANISMS),
+    fields.field(
+        "gap_rad",
+        0.0,
+        math.inf,
+        "rad",
+        "half-width of the gear play at the pendulum",
+        _MECHANISMS,
+        default=0.0,
+        lower_open=False,
+    ),
+    fields.field("creep_damping_nms", 0.0, math.inf, "N*m*s/rad", "pre-yield creep dashpot at 0 A", _MECHANISMS),
+    fields.field(
+        "creep_damping_nms_per_a",
+        0.0,
+        math.inf,
+        "N*m*s/(rad*A)",
+        "the creep dashpot's growth with current",
+        _MECHANISMS,
+        default=0.0,
+        lower_open=False,
+    ),
+)
 LAW_DEFAULTS = {"law": "eq24", "ceiling_a": 3.0}
 
 
@@ -91,10 +139,10 @@ def unused_by_validate(settings: dict[str, dict]) -> list[str]:
     nominal = _nominal_tables()
     return [
         f"[{name}] {key} = {shown(value)}"
-        for name in SECTIONS[1:]
+        for name in SETTING_TABLES
         for key, value in settings[name].items()
         if key not in nominal[name] or value != nominal[name][key]
-    ]
+    ] + ([f"[form] name = {shown(settings['form'].name)}"] if settings.get("form") is not None else [])
 
 
 def _controller(path, values, problems) -> dict:
@@ -135,8 +183,38 @@ def _controller(path, values, problems) -> dict:
     return given
 
 
+def _form(path, values: dict, problems: list[str]):
+    """A file's [form] as a ``DeviceForm`` (None when the file has none: the published element); its problems join
+    ``problems``."""
+    from mrptmd.validation.device.forms import DeviceForm
+
+    if not values:
+        return None
+    where = f"{path}: [form]"
+    checked = check_table(where, values, FORM_FIELDS, problems)
+    if "name" not in values:
+        problems.append(f"{where}: no name; give name = one of {', '.join(FORMS)}")
+    if "name" not in checked:
+        return None
+    name = checked.pop("name")
+    foreign = [key for key in checked if key not in FORM_CONSTANTS[name]]
+    if foreign:
+        has = ", ".join(FORM_CONSTANTS[name]) or "none"
+        what = "a constant" if len(foreign) == 1 else "constants"
+        problems.append(f"{where} {', '.join(foreign)}: not {what} of the {name} form (its constants: {has})")
+        return None
+    if len(checked) + 1 < len(values):
+        return None  # a constant refused above: the form would run with its default in its place
+    try:
+        return DeviceForm(name, **checked)
+    except InputError as err:
+        problems.append(f"{where} {err}")
+        return None
+
+
 def load_settings(path: str | Path) -> dict[str, dict]:
-    """Every table of a parameter file, checked: {"device", "building", "controller", "similitude"} -> values.
+    """Every table of a parameter file, checked: {"device", "building", "controller", "similitude"} -> values, and
+    "form" -> its ``DeviceForm`` or None.
 
     Raises ParameterError listing every problem in the file.
     """
@@ -185,6 +263,7 @@ def load_settings(path: str | Path) -> dict[str, dict]:
         "building": check_table(f"{path}: [building]", tables["building"], table.BUILDING_PARAMETER_TABLE, problems),
         "controller": _controller(path, tables["controller"], problems),
         "similitude": check_table(f"{path}: [similitude]", tables["similitude"], SIMILITUDE_FIELDS, problems),
+        "form": _form(path, tables["form"], problems),
     }
     if problems:
         raise ParameterError(problems)
