@@ -84,9 +84,10 @@ def build_identify_report(results: Path, report: Path, shown: Path | None = None
     if play:
         free = ", ".join(f"{name} {value:.4g}" for name, value in play["play_free"].items() if name != "gap_rad")
         doc.paragraph(
-            f"A play: the starts are the {play['starts']} lowest of {play['cells']} cells of play width against spring "
-            f"around the play-free fit ({free}; {'converged' if play['play_free_converged'] else 'NOT converged'}), "
-            f"{play['evaluations']} evaluations before the joint fit."
+            f"A play: the starts are the {play['starts']} lowest cells of the last of {play['rounds']} screens of "
+            f"{play['cells']} cells of play width against spring, begun around the play-free fit ({free}; "
+            f"{'converged' if play['play_free_converged'] else 'NOT converged'}), {play['evaluations']} evaluations "
+            "before the joint fit."
         )
     doc.heading("Constants")
     doc.paragraph(

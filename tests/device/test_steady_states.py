@@ -1,5 +1,7 @@
 """A device with a gear play has more than one steady state at some sinusoidal runs, and which one a run reaches
-depends on where it started: the sweep rows ``identify`` cannot use (``rig_model.several_steady_states``)."""
+depends on where it started: the sweep rows ``identify`` cannot use (``rig_model.several_steady_states``). An
+independent model (its own integrator and slider) found the same at these rows: a continuum of states in which the
+brake, stronger than m g l at 3 A, parks the pendulum where its history leaves it, and a chaotic rattle in the play."""
 
 from __future__ import annotations
 

@@ -254,9 +254,9 @@ def test_profiles_and_a_short_posterior_beside_the_laplace_band(tmp_path, capsys
 
 
 def test_a_play_on_a_sweep_is_never_reported_as_identified(tmp_path):
-    """A sweep of a device with a play: at some rows the device has two steady states (rattling in the play, swinging
-    on the spring), and a table does not say which one the rig was on. No constant of such a fit may be called
-    identified, and the verdict says why."""
+    """A sweep of a device with a play: at some rows its steady state depends on where a run starts (the brake parks
+    the pendulum at an angle its history sets; the rattle in the play can be chaotic), and a table does not say how the
+    rig reached it. No constant of such a fit may be called identified, and the verdict says why."""
     from mrptmd.validation.device.rig_synthesis import sweep_table
     from mrptmd.validation.studies.identify_play import PlayScreen
 
@@ -267,7 +267,7 @@ def test_a_play_on_a_sweep_is_never_reported_as_identified(tmp_path):
     result = identify([load_rig(tmp_path / "sweep.csv")], "backlash", HELD, play_screen=PlayScreen(gaps=6, springs=5))
     fitted = _by_name(result)[lambda rows: rows["fitted"]]
     assert not fitted["identified"].any()
-    assert fitted["verdict"].str.contains("sweep rows the identified device has more than one steady state").all()
+    assert fitted["verdict"].str.contains("sweep rows the identified device's steady state depends on where").all()
 
 
 def test_a_chirp_from_rest_finds_the_play_and_its_bands_hold_the_truth(tmp_path):
@@ -283,7 +283,7 @@ def test_a_chirp_from_rest_finds_the_play_and_its_bands_hold_the_truth(tmp_path)
     frame.to_csv(tmp_path / "chirp.csv", index=False)
     result = identify([load_rig(tmp_path / "chirp.csv")], "backlash", HELD)
     assert result.converged and result.calibration.agreeing >= 2
-    assert result.play_search is not None and result.play_search.cells == 500
+    assert result.play_search is not None and (result.play_search.cells, result.play_search.rounds) == (500, 2)
     rows = _by_name(result)
     for name, value in (("k_t", TRUTH["k_t"]), ("c_GB", TRUTH["c_GB"]), ("gap_rad", 0.01)):
         assert rows.loc[name, "low_90"] <= value <= rows.loc[name, "high_90"], (name, rows.loc[name].to_dict())

@@ -356,6 +356,7 @@ def _play_search(result: Identification) -> dict | None:
     play_free = {n: identification.CONSTANTS[n].value(x) for n, x in zip(names, play.play_free, strict=True)}
     return {
         "cells": play.cells,
+        "rounds": play.rounds,
         "evaluations": play.evaluations,
         "starts": len(play.starts),
         "play_free": play_free,

@@ -21,7 +21,7 @@ from mrptmd.validation.parameters import parameter_vector
 # A rate below this share of a damper file's largest is the turning point of a cycle, where the torque crosses
 # between its yield values through the pre-yield state the yield law does not describe: those rows are not fitted.
 TURNING_RATE = 0.05
-# A sweep row's two steady states (from rest, from the harmonic start) closer than this share are one: the shooting's
+# A sweep row's steady states from two starts (rest, the harmonic start) closer than this share agree: the shooting's
 # own agreement is far finer, a rig's repeatability coarser.
 STEADY_STATE_SPREAD = 0.005
 
@@ -60,10 +60,13 @@ def model_values(data: RigData, device: Mapping[str, float], form: DeviceForm) -
 
 
 def several_steady_states(data: RigData, device: Mapping[str, float], form: DeviceForm) -> np.ndarray:
-    """The share by which each row's two steady states differ (0 where the device has one): the one a run from rest
-    reaches and the describing function's upper branch. Only a frequency-response row has them (every other kind is a
+    """The share by which each row's steady states from two starts differ: the one a run from rest reaches and the
+    one from the describing function's upper branch. Only a frequency-response row has them (every other kind is a
     run from rest or no dynamics); above ``STEADY_STATE_SPREAD`` the row depends on the test's history (from rest,
-    swept up or down), which a table does not record, so it is not a function of the constants."""
+    swept up or down), which a table does not record, so it is not a function of the constants. Two starts can show
+    that a row has more than one steady state, never that it has one: with a play, a brake stronger than m g l parks
+    the pendulum at whatever angle its history leaves (a continuum of states), and the rattle in the play can be
+    chaotic (an independent model found both at 3 A, 3 mm, 2.3-5.4 Hz)."""
     if data.kind != "frequency_response":
         return np.zeros(len(data.rows))
     p = parameter_vector(device)

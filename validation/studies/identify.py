@@ -14,8 +14,9 @@ trust-region least squares to its own convergence test), on each file's misfit i
 its RMS) so that files of different kinds weigh alike. The bands are the Gauss-Newton (Laplace)
 covariance at the optimum with the noise variance estimated from the residuals (``numerics.posterior.laplace``), at
 the first difference step below which it stops moving (``settled_laplace``). A fit with a play starts from the play
-screen instead (``identify_play``), and a sweep row at which the identified device has two steady states (from rest
-and from the harmonic start) leaves no constant identified: a table does not say which one the rig was on.
+screen instead (``identify_play``), and a sweep row whose steady state at the identified device depends on where a run
+starts (from rest, from the harmonic start) leaves no constant identified: a table does not say how the rig reached
+it.
 
 A constant is *identified* when the fit converged, at least two of its starts agree on the lowest optimum (one alone
 is a valley among several), it is not at a bound, its 90 % band spans less than a factor
@@ -288,7 +289,8 @@ def identify(
         if progress:
             progress(f"fitting {', '.join(names)} ({form}) to {fit.observed.size} rows of {len(fit.files)} file(s)")
         if PLAY in names:
-            play = play_starts(fit.misfit, names, fit.low, fit.high, x, search, play_screen, progress)
+            scales = [CONSTANTS[n].scale for n in names]
+            play = play_starts(fit.misfit, names, fit.low, fit.high, x, scales, search, play_screen, progress)
             calibration = global_calibrate(
                 fit.misfit,
                 fit.low,
@@ -327,8 +329,8 @@ def settled_laplace(problem: Problem, x) -> tuple[Laplace, bool]:
 
 
 def _history_dependent_rows(fit: IdentifyProblem, device, device_form) -> tuple[int, int, float]:
-    """(fitted sweep rows at which the identified device has more than one steady state, fitted sweep rows, the
-    largest spread between them): such a row's reading depends on how the rig reached it (``rig_model``)."""
+    """(fitted sweep rows whose steady state at the identified device depends on where a run starts, fitted sweep
+    rows, the largest spread between starts): such a row's reading depends on how the rig reached it (``rig_model``)."""
     several, sweep_rows, spread = 0, 0, 0.0
     for data, rows in zip(fit.files, fit.used, strict=True):
         if data.kind != "frequency_response":
@@ -378,16 +380,17 @@ def _verdicts(fit: IdentifyProblem, x, calibration, history=(0, 0, 0.0)):
         step = max(abs(x[i]), 1.0) * SEARCH.diff_step
         if calibration is not None and not calibration.converged:
             reason = f"the fit did not converge ({calibration.status}): no constant is a result"
+        elif history[0]:
+            reason = (
+                f"at {history[0]} of {history[1]} sweep rows the identified device's steady state depends on where a "
+                f"run starts (from rest and from the harmonic start they differ by up to {math.expm1(history[2]):.0%}):"
+                " a table does not say how the rig reached it, so no constant is a result (a time history from rest "
+                "does)"
+            )
         elif not settled:
             reason = (
                 f"its band moved with the difference step down to {BAND_STEPS[-1]:g} (by more than "
                 f"{BAND_SETTLED:.0%}): the cost is not smooth at the band's scale, so the band is no result"
-            )
-        elif history[0]:
-            reason = (
-                f"at {history[0]} of {history[1]} sweep rows the identified device has more than one steady state "
-                f"(from rest and from the harmonic start they differ by up to {math.expm1(history[2]):.0%}): a table "
-                "does not say which one the rig was on, so no constant is a result (a time history from rest does)"
             )
         elif calibration is not None and len(calibration.starts) >= 2 and calibration.agreeing < 2:
             # One start's optimum and no other's: the valley is one of several, and a band around it says nothing of

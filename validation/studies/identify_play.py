@@ -9,8 +9,11 @@ found valleys at a spring of 1.1 and 1.4 for a truth of 2.2).
 The play trades against the spring: in the play no torque passes, so a play-free model sees a softer spring on the
 same data (the play-free fit of a 2.2 N m/rad spring with a 10 mrad play: 1.45). The screen therefore runs over the
 two together: the play from none to its bound (geometric, as a play is known to a factor), the spring within
-``factor`` of the play-free fit's, every other constant at the play-free fit's. The ``refine`` lowest cells are the
-starts of the joint fit; the calibration's agreement rule then says whether they met on one optimum.
+``factor`` of the play-free fit's, every other constant at the play-free fit's. The play-free fit makes up for the
+play with the others too (on a 4 mm chirp, 7.5 times the gearbox damping), so in a second round each other constant
+is screened alone at the best cell, and the cells again around the values found. The ``refine`` lowest cells of the
+last round are the starts of the joint fit; the calibration's agreement rule then says whether they met on one
+optimum.
 """
 
 from __future__ import annotations
@@ -36,6 +39,11 @@ class PlayScreen:
     springs: int = 25  # spring stiffnesses, log-spaced within ``factor`` of the play-free fit's
     factor: float = 4.0
     refine: int = 4  # the lowest cells, each a start of the joint fit
+    # Screens of the play against the spring; between two, each other constant is screened alone at the best cell,
+    # over ``others_points`` values within ``others_factor`` of it (its whole range for a linear one).
+    rounds: int = 2
+    others_points: int = 21
+    others_factor: float = 10.0
     smallest_gap: float = 1e-3  # rad: a play below a milliradian moves no response a rig resolves
     # The joint fit's relative difference step. The play's coordinate is linear, in radians, so the search's 1e-4 is an
     # absolute step of 1e-4 rad: wider than a chirp's whole band on a 10 mrad play (a few microradians), which stopped
@@ -65,7 +73,8 @@ class PlayStarts:
     starts: tuple[np.ndarray, ...]
     play_free: np.ndarray  # the play-free fit's optimum, in the fit's coordinates (the play at 0)
     play_free_converged: bool
-    cells: int
+    cells: int  # in each screen of play against spring
+    rounds: int  # screens of them
     evaluations: int
 
 
@@ -75,13 +84,15 @@ def play_starts(
     low,
     high,
     start,
+    scales,
     search: Search,
     screen: PlayScreen = PLAY_SCREEN,
     progress: Callable[[str], None] | None = None,
 ) -> PlayStarts:
     """Starts for a fit of ``names`` (one of them the play, in its own linear coordinate; the spring, if fitted, in
-    its log) by the play-free fit and the screen of play against spring (module docstring)."""
-    names = list(names)
+    its log; ``scales`` says each one's, "log" or "linear") by the play-free fit and the screens of play against
+    spring (module docstring)."""
+    names, scales = list(names), list(scales)
     low, high, start = (np.asarray(a, dtype=float) for a in (low, high, start))
     if PLAY not in names:
         raise InputError(f"a play screen needs the play ({PLAY}) among the fitted constants, not {names}")
@@ -108,24 +119,61 @@ def play_starts(
         )
         x_free, free_converged, calls = found.x, found.converged, found.evaluations
     gaps = np.concatenate([[0.0], np.geomspace(max(screen.smallest_gap, low[play]), high[play], screen.gaps - 1)])
-    if SPRING in names:
-        spring = others.index(names.index(SPRING))
-        offsets = np.linspace(-math.log(screen.factor), math.log(screen.factor), screen.springs)
-        springs = np.clip(x_free[spring] + offsets, low[names.index(SPRING)], high[names.index(SPRING)])
-    else:
-        spring, springs = None, np.array([math.nan])
+    spring = others.index(names.index(SPRING)) if SPRING in names else None
+
+    def cost(x) -> float:
+        r = misfit(x)
+        return float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2))
+
+    def grid(around):
+        """Every (play, spring) cell around ``around`` (the others' coordinates) and its cost."""
+        springs = [math.nan]
+        if spring is not None:
+            offsets = np.linspace(-math.log(screen.factor), math.log(screen.factor), screen.springs)
+            springs = np.clip(around[spring] + offsets, low[names.index(SPRING)], high[names.index(SPRING)])
+        cells = []
+        for gap in gaps:
+            for value in springs:
+                y = around.copy()
+                if spring is not None:
+                    y[spring] = value
+                cells.append(with_play(y, gap))
+        return cells, [cost(x) for x in cells]
+
+    size = gaps.size * (screen.springs if spring is not None else 1)
     if progress:
-        progress(f"a play: screening {gaps.size} widths x {springs.size} springs around the play-free fit")
-    cells, costs = [], []
-    for gap in gaps:
-        for value in springs:
-            y = x_free.copy()
-            if spring is not None:
-                y[spring] = value
-            x = with_play(y, gap)
-            r = misfit(x)
-            cells.append(x)
-            costs.append(float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2)))
+        progress(f"a play: screening {size} cells of width x spring around the play-free fit")
+    cells, costs = grid(x_free)
     calls += len(cells)
+    for _ in range(screen.rounds - 1):
+        # The play-free fit made up for the play with the others too (a 4 mm chirp's: 7.5 times the gearbox damping),
+        # so each is screened again at the best cell, and the cells around it after.
+        best = cells[int(np.argmin(costs))][others]
+        for j, i in enumerate(others):
+            if j == spring:
+                continue
+            values = _axis(best[j], low[i], high[i], scales[i], screen)
+            trials = []
+            for value in values:
+                y = best.copy()
+                y[j] = value
+                trials.append(cost(with_play(y, cells[int(np.argmin(costs))][play])))
+            best[j] = values[int(np.argmin(trials))]
+            calls += len(values)
+        if progress:
+            progress(f"a play: screening the {size} cells again around the others' best values")
+        cells, costs = grid(best)
+        calls += len(cells)
     lowest = np.argsort(costs, kind="stable")[: screen.refine]
-    return PlayStarts(tuple(cells[k] for k in lowest), with_play(x_free, 0.0), free_converged, len(cells), calls)
+    return PlayStarts(
+        tuple(cells[k] for k in lowest), with_play(x_free, 0.0), free_converged, len(cells), screen.rounds, calls
+    )
+
+
+def _axis(centre: float, low: float, high: float, scale: str, screen: PlayScreen) -> np.ndarray:
+    """One other constant's screen: within ``screen.others_factor`` of ``centre`` for a log coordinate, the whole
+    range for a linear one (an offset: none is a value it may want)."""
+    if scale == "log":
+        span = math.log(screen.others_factor)
+        return np.clip(centre + np.linspace(-span, span, screen.others_points), low, high)
+    return np.linspace(low, high, screen.others_points)
