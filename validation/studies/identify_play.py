@@ -11,9 +11,8 @@ same data (the play-free fit of a 2.2 N m/rad spring with a 10 mrad play: 1.45).
 two together: the play from none to its bound (geometric, as a play is known to a factor), the spring within
 ``factor`` of the play-free fit's, every other constant at the play-free fit's. The play-free fit makes up for the
 play with the others too (on a 4 mm chirp, 7.5 times the gearbox damping), so in a second round each other constant
-is screened alone at the best cell, and the cells again around the values found. The ``refine`` lowest cells of the
-last round are the starts of the joint fit; the calibration's agreement rule then says whether they met on one
-optimum.
+is screened alone at the best cell, and the cells again around the values found. The ``refine`` lowest cells of each
+round are the starts of the joint fit; the calibration's agreement rule then says whether they met on one optimum.
 """
 
 from __future__ import annotations
@@ -38,7 +37,7 @@ class PlayScreen:
     gaps: int = 20  # play widths: none, and geometric from ``smallest_gap`` to the play's upper bound
     springs: int = 25  # spring stiffnesses, log-spaced within ``factor`` of the play-free fit's
     factor: float = 4.0
-    refine: int = 4  # the lowest cells, each a start of the joint fit
+    refine: int = 3  # each round's lowest cells, each a start of the joint fit
     # Screens of the play against the spring; between two, each other constant is screened alone at the best cell,
     # over ``others_points`` values within ``others_factor`` of it (its whole range for a linear one).
     rounds: int = 2
@@ -145,6 +144,9 @@ def play_starts(
         progress(f"a play: screening {size} cells of width x spring around the play-free fit")
     cells, costs = grid(x_free)
     calls += len(cells)
+    # Each round's lowest cells are starts: the first round's found a chirp of 8 mm's valley where the second's
+    # missed it, the second round's a chirp of 4 mm's, which the first missed.
+    starts = [cells[k] for k in np.argsort(costs, kind="stable")[: screen.refine]]
     for _ in range(screen.rounds - 1):
         # The play-free fit made up for the play with the others too (a 4 mm chirp's: 7.5 times the gearbox damping),
         # so each is screened again at the best cell, and the cells around it after.
@@ -164,10 +166,9 @@ def play_starts(
             progress(f"a play: screening the {size} cells again around the others' best values")
         cells, costs = grid(best)
         calls += len(cells)
-    lowest = np.argsort(costs, kind="stable")[: screen.refine]
-    return PlayStarts(
-        tuple(cells[k] for k in lowest), with_play(x_free, 0.0), free_converged, len(cells), screen.rounds, calls
-    )
+        starts += [cells[k] for k in np.argsort(costs, kind="stable")[: screen.refine]]
+    unique = [x for k, x in enumerate(starts) if not any(np.array_equal(x, y) for y in starts[:k])]
+    return PlayStarts(tuple(unique), with_play(x_free, 0.0), free_converged, len(cells), screen.rounds, calls)
 
 
 def _axis(centre: float, low: float, high: float, scale: str, screen: PlayScreen) -> np.ndarray:
