@@ -317,4 +317,13 @@ def nominal_file() -> str:
     for row in SIMILITUDE_FIELDS:
         lines.append(f"# {row['description']} [-], allowed {allowed_range(row)}; {row['source']}")
         lines.append(f"{row['name']} = {_toml(nominal['similitude'][row['name']])}")
+    lines += [
+        "",
+        "# The damper-spring law when it is not the published Jenkin element (seismic, design; identify writes it):",
+        "# its name and that form's own constants only; uncomment to use. The forms:",
+        *(f"#   {name}: {', '.join(FORM_CONSTANTS[name]) or 'no constants'}" for name in FORMS),
+        "# [form]",
+        '# name = "backlash"',
+        "# gap_rad = 0.01",
+    ]
     return "\n".join(lines) + "\n"
