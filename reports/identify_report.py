@@ -84,8 +84,8 @@ def build_identify_report(results: Path, report: Path, shown: Path | None = None
     if play:
         free = ", ".join(f"{name} {value:.4g}" for name, value in play["play_free"].items() if name != "gap_rad")
         doc.paragraph(
-            f"A play: the starts are the {play['starts']} lowest cells of the last of {play['rounds']} screens of "
-            f"{play['cells']} cells of play width against spring, begun around the play-free fit ({free}; "
+            f"A play: the starts are the {play['starts']} lowest cells of {play['rounds']} screens of "
+            f"{play['cells']} cells each of play width against spring, begun around the play-free fit ({free}; "
             f"{'converged' if play['play_free_converged'] else 'NOT converged'}), {play['evaluations']} evaluations "
             "before the joint fit."
         )

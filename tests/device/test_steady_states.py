@@ -1,7 +1,7 @@
 """A device with a gear play has more than one steady state at some sinusoidal runs, and which one a run reaches
-depends on where it started: the sweep rows ``identify`` cannot use (``rig_model.several_steady_states``). An
-independent model (its own integrator and slider) found the same at these rows: a continuum of states in which the
-brake, stronger than m g l at 3 A, parks the pendulum where its history leaves it, and a chaotic rattle in the play."""
+depends on where it started: the sweep rows ``identify`` cannot use (``rig_model.several_steady_states``). At 3 A the
+brake holds more than m g l, so it parks the pendulum where its history leaves it, and the rattle in the play can be
+chaotic (docs/identify.md, *A play*)."""
 
 from __future__ import annotations
 
@@ -66,3 +66,5 @@ def test_a_sweep_file_names_its_rows_of_several_steady_states_and_other_kinds_no
 def test_an_unknown_start_is_refused_by_name():
     with pytest.raises(InputError, match=r"start = 'cold': one of \('harmonic', 'rest'\)"):
         sine_response(2.0, 1.0, 0.003, start="cold")
+    with pytest.raises(InputError, match="start = 'rest': only the shooting backend takes a start"):
+        sine_response(2.0, 1.0, 0.003, backend="march", coupling="finite", start="rest")

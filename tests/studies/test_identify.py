@@ -6,13 +6,14 @@ identified model."""
 from __future__ import annotations
 
 import dataclasses
+from importlib import import_module
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from mrptmd.cli import main
-from mrptmd.validation.device.forms import DeviceForm
+from mrptmd.validation.device.forms import FORMS, DeviceForm
 from mrptmd.validation.device.rig_data import load_rig
 from mrptmd.validation.device.rig_model import model_values
 from mrptmd.validation.device.sine import sine_response
@@ -105,6 +106,22 @@ def test_a_damper_alone_identifies_the_yield_law_and_holds_what_it_cannot_inform
         assert rows.loc[name, "low_90"] <= truth <= rows.loc[name, "high_90"]
     for name in ("k_t", "c_GB"):
         assert not rows.loc[name, "fitted"] and "no damper data informs it" in rows.loc[name, "verdict"]
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_every_form_s_parameter_file_is_one_params_check_takes(tmp_path, form):
+    """A form's constant the data do not inform is held at its default, an infinite stiffness or dashpot for some:
+    the parameter file leaves it out rather than write a value no parameter file holds."""
+    from mrptmd.validation.device.rig_synthesis import damper_test
+    from mrptmd.validation.studies.parameter_files import load_settings
+
+    frame = damper_test(HELD, DeviceForm("torque_scale", kappa=0.6), (0.0, 1.5, 3.0), seed=2)
+    frame.to_csv(tmp_path / "damper.csv", index=False)
+    result = identify([load_rig(tmp_path / "damper.csv")], form, HELD)
+    path = tmp_path / "identified.toml"
+    path.write_text(import_module("mrptmd.validation.api.identify").parameter_text(result, [tmp_path / "damper.csv"]))
+    settings = load_settings(path)
+    assert settings["form"] is None or settings["form"].name in FORMS
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".h5"])
@@ -291,13 +308,13 @@ def test_a_chirp_from_rest_finds_the_play_and_its_bands_hold_the_truth(tmp_path)
     for name in ("k_t", "gap_rad"):
         assert not rows.loc[name, "identified"]
         assert "moves with" in rows.loc[name, "verdict"], rows.loc[name, "verdict"]
-    # The parameter file carries the play in its [form], which seismic runs.
-    from importlib import import_module
-
+    # The parameter file carries the play in its [form], which seismic runs, and says which values are no result.
     from mrptmd.validation.studies.parameter_files import load_settings
 
     path = tmp_path / "identified.toml"
-    path.write_text(import_module("mrptmd.validation.api.identify").parameter_text(result, [tmp_path / "chirp.csv"]))
+    text = import_module("mrptmd.validation.api.identify").parameter_text(result, [tmp_path / "chirp.csv"])
+    path.write_text(text)
+    assert "# NOT IDENTIFIED: k_t, gap_rad" in text and "# fitted, NOT identified: moves with" in text
     settings = load_settings(path)
     assert settings["form"] == DeviceForm("backlash", gap_rad=rows.loc["gap_rad", "value"])
     assert settings["device"]["k_t"] == pytest.approx(rows.loc["k_t", "value"], rel=1e-12)

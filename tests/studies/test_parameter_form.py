@@ -3,6 +3,7 @@ problem at once; seismic runs it (tests/api/test_api.py), validate names it as a
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from mrptmd.validation.device.forms import DeviceForm
@@ -47,3 +48,15 @@ def test_validate_says_it_does_not_use_a_form(tmp_path):
     said = []
     assert load_parameter_file(path, log=said.append) == {"k_t": 2.0}
     assert len(said) == 1 and "not used: [form] name = 'backlash'" in said[0]
+
+
+def test_a_form_reaches_the_controller_s_own_law():
+    """seismic's device laws are mapped for the device's form: a play moves the resonances the law is fitted to."""
+    from mrptmd.validation.building.controllers import controller_for_law
+    from mrptmd.validation.parameters import parameter_vector
+
+    p = parameter_vector({"k_t": 2.2})
+    _, published = controller_for_law("device_10mm", 3.0, p)
+    _, with_play = controller_for_law("device_10mm", 3.0, p, DeviceForm("backlash", gap_rad=0.02))
+    assert published.shape == with_play.shape
+    assert not np.allclose(published.select_dtypes("number"), with_play.select_dtypes("number"))

@@ -330,20 +330,37 @@ def parameter_text(result: Identification, files: Sequence[Path]) -> str:
     ]
     if not result.converged:
         lines.append("# THE FIT DID NOT CONVERGE: these values are no result (see identify_facts.json).")
+    identified = set(result.constants.loc[result.constants["identified"], "name"])
+    loose = [name for name in result.constants.loc[result.constants["fitted"], "name"] if name not in identified]
+    if loose:
+        lines.append(
+            f"# NOT IDENTIFIED: {', '.join(loose)}: the fit's values, not results (each one's verdict is beside it and "
+            "in identified_constants.csv)."
+        )
+    verdicts = dict(zip(result.constants["name"], result.constants["verdict"], strict=True))
+
+    def label(name):
+        if name not in fitted:
+            return "held: the form's default"
+        return "identified" if name in identified else f"fitted, NOT identified: {verdicts[name]}"
+
     extra = [name for name in identification.FORM_CONSTANTS[result.form.name] if name not in SCALE_CONSTANTS]
     lines += ["", "[device]"]
     for name, value in values.items():
         why = (
-            "identified" if name in fitted else ("from the form's torque scale" if name.startswith("tau_") else "given")
+            label(name) if name in fitted else ("from the form's torque scale" if name.startswith("tau_") else "given")
         )
         lines.append(f"# {why}")
         lines.append(f"{name} = {value!r}")
-    if extra:
+    # A constant at its form's "none" (an infinite stiffness or dashpot: not fitted, held at the default) is left out:
+    # the form's default is that value, and no parameter file holds an infinite one.
+    carried = [name for name in extra if math.isfinite(getattr(result.form, name))]
+    if carried:
         # The torque scale is in the tau coefficients above, so the form without it is what runs them.
         name = CARRIED_FORM.get(result.form.name, result.form.name)
         lines += ["", "[form]", "# the damper-spring element's law: what [device] cannot hold", f'name = "{name}"']
-        for constant in extra:
-            lines.append("# identified" if constant in fitted else "# the form's default")
+        for constant in carried:
+            lines.append(f"# {label(constant)}")
             lines.append(f"{constant} = {float(getattr(result.form, constant))!r}")
     return "\n".join(lines) + "\n"
 

@@ -405,7 +405,7 @@ def _controller(motion, similitude, law, ceiling_a, window_s, delay_s, settings,
         raise InputError(f"ceiling_a = {ceiling_a!r}: allowed (0, 3] A")
     timing = {"window_s": float(window), "delay_s": float(delay)}
     StftController(**{**settings, **timing}).check_record(model_dt, motion.acceleration_g.size, f"record {motion.name}")
-    controller, law_map = controller_for_law(law, ceiling_a, device.p, **{**settings, **timing})
+    controller, law_map = controller_for_law(law, ceiling_a, device.p, device.form, **{**settings, **timing})
     sources.update(
         {
             "law": f"{law}{'' if given['law'] else ' (the default)'}",

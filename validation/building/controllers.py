@@ -345,8 +345,9 @@ LAWS = ("eq24", "device_10mm", "amplitude_aware")
 HELD_AMPLITUDE_MM = 10.0  # the amplitude Eq. 24 was fitted at (Figures 5-6)
 
 
-def controller_for_law(law: str, ceiling_a: float = 3.0, p_device=None, **settings):
-    """(controller, the map its law was fitted from or None) for one of ``LAWS`` on the device ``p_device``.
+def controller_for_law(law: str, ceiling_a: float = 3.0, p_device=None, form=None, **settings):
+    """(controller, the map its law was fitted from or None) for one of ``LAWS`` on the device ``p_device`` with the
+    damper-spring law ``form`` (a ``DeviceForm``; None: the published element).
 
     "eq24" with a 3 A ceiling is ``StftController`` itself, the paper's run unchanged; the device laws are mapped
     and fitted here (``current_law.law_for_device``, about 0.8 s), so a changed device gets its own law.
@@ -359,6 +360,6 @@ def controller_for_law(law: str, ceiling_a: float = 3.0, p_device=None, **settin
         return CeiledEq24Controller(**settings, ceiling_a=ceiling_a), None
     from mrptmd.validation.device.current_law import law_for_device
 
-    fitted, table = law_for_device(p_device)
+    fitted, table = law_for_device(p_device, device=form)
     held = HELD_AMPLITUDE_MM if law == "device_10mm" else None
     return LawController(**settings, law=fitted, amplitude_mm=held, ceiling_a=ceiling_a), table

@@ -985,9 +985,12 @@ def _with_device_file(path: Path, given: str, space: Space, problems) -> Space:
     chosen_by_search = (*DEVICE_VARIABLES, "N_S", "N_R")
     hardware = {name: value for name, value in settings["device"].items() if name not in chosen_by_search}
     form = settings["form"]
-    constants = {} if form is None else {name: getattr(form, name) for name in FORM_CONSTANTS[form.name]}
+    file_form = read_toml(file, "parameter file").get("form", {})
+    # The constants the file gives: a form's default "none" (an infinite stiffness or dashpot) is no value a design
+    # file, its facts or chosen.toml hold.
+    constants = {} if form is None else {n: getattr(form, n) for n in FORM_CONSTANTS[form.name] if n in file_form}
     form_table = {"name": form.name, **constants} if form else {}
-    given = tuple(name for name in settings["device"] if name in chosen_by_search)
+    given = tuple(name for name in settings["device"] if name in chosen_by_search and name not in space.fixed)
     return dataclasses.replace(
         space, hardware=hardware, form=form_table, hardware_source=str(file), file_variables=given
     )

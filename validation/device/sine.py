@@ -59,6 +59,8 @@ def sine_response(
     if coupling not in COUPLINGS:
         raise InputError(f"coupling = {coupling!r}: use one of {COUPLINGS}")
     steps = steps_per_cycle or DEFAULT_STEPS_PER_CYCLE.get(backend, 0)
+    if start != "harmonic" and backend != "shooting":
+        raise InputError(f"start = {start!r}: only the shooting backend takes a start (the others run from rest)")
     if device != PUBLISHED and backend != "shooting":
         raise InputError(f"device form {device.name!r}: only the shooting backend runs device forms")
     if backend == "march":

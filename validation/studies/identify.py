@@ -337,12 +337,18 @@ def _history_dependent_rows(fit: IdentifyProblem, device, device_form) -> tuple[
             continue
         try:
             shares = several_steady_states(data, device, device_form)[rows]
-        except InputError:
-            continue  # a device the solver cannot run: the fit's own record says so
+        except InputError:  # not solved from both starts: whether the rows have one steady state is not known
+            shares = np.full(int(rows.sum()), np.inf)
         several += int((shares > STEADY_STATE_SPREAD).sum())
         sweep_rows += int(rows.sum())
         spread = max(spread, float(shares.max(initial=0.0)))
     return several, sweep_rows, spread
+
+
+def _spread_words(spread: float) -> str:
+    if not math.isfinite(spread):
+        return "the run from one of the two starts, from rest and from the harmonic start, failed"
+    return f"from rest and from the harmonic start they differ by up to {math.expm1(spread):.0%}"
 
 
 def _verdicts(fit: IdentifyProblem, x, calibration, history=(0, 0, 0.0)):
@@ -383,7 +389,7 @@ def _verdicts(fit: IdentifyProblem, x, calibration, history=(0, 0, 0.0)):
         elif history[0]:
             reason = (
                 f"at {history[0]} of {history[1]} sweep rows the identified device's steady state depends on where a "
-                f"run starts (from rest and from the harmonic start they differ by up to {math.expm1(history[2]):.0%}):"
+                f"run starts ({_spread_words(history[2])}):"
                 " a table does not say how the rig reached it, so no constant is a result (a time history from rest "
                 "does)"
             )

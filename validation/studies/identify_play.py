@@ -154,7 +154,7 @@ def play_starts(
         for j, i in enumerate(others):
             if j == spring:
                 continue
-            values = _axis(best[j], low[i], high[i], scales[i], screen)
+            values = np.append(_axis(best[j], low[i], high[i], scales[i], screen), best[j])
             trials = []
             for value in values:
                 y = best.copy()
