@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from mrptmd.base.errors import InputError
+from mrptmd.validation.device.form_names import form_constants
 from mrptmd.validation.device.forms import DeviceForm
 from mrptmd.validation.device.rig_data import RigData, load_rig
 from mrptmd.validation.studies import identify as identification
@@ -344,7 +345,6 @@ def parameter_text(result: Identification, files: Sequence[Path]) -> str:
             return "held: the form's default"
         return "identified" if name in identified else f"fitted, NOT identified: {verdicts[name]}"
 
-    extra = [name for name in identification.FORM_CONSTANTS[result.form.name] if name not in SCALE_CONSTANTS]
     lines += ["", "[device]"]
     for name, value in values.items():
         why = (
@@ -353,10 +353,9 @@ def parameter_text(result: Identification, files: Sequence[Path]) -> str:
         lines.append(f"# {why}")
         lines.append(f"{name} = {value!r}")
     # A constant at its form's "none" (an infinite stiffness or dashpot: not fitted, held at the default) is left out:
-    # the form's default is that value, and no parameter file holds an infinite one.
-    carried = [name for name in extra if math.isfinite(getattr(result.form, name))]
+    # the form's default is that value. The torque scale and offset are in the tau coefficients above.
+    carried = [name for name in form_constants(result.form) if name not in SCALE_CONSTANTS]
     if carried:
-        # The torque scale is in the tau coefficients above, so the form without it is what runs them.
         name = CARRIED_FORM.get(result.form.name, result.form.name)
         lines += ["", "[form]", "# the damper-spring element's law: what [device] cannot hold", f'name = "{name}"']
         for constant in carried:

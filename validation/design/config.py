@@ -120,14 +120,14 @@ from mrptmd.validation.design.schema import (
 )
 from mrptmd.validation.design.space import (
     DEFAULT_PLANETS,
-    DEVICE_VARIABLES,
+    DESIGNED,
     GEAR_LIMITS,
     SEMI_ACTIVE,
     VARIABLES,
     Space,
     allowed_gears,
 )
-from mrptmd.validation.device.form_names import FORM_CONSTANTS
+from mrptmd.validation.device.form_names import form_constants
 from mrptmd.validation.fields import allowed, check_table, field_problem, is_number, shown, unknown_keys
 from mrptmd.validation.parameters import COIL_GAP_M, read_toml
 
@@ -982,15 +982,12 @@ def _with_device_file(path: Path, given: str, space: Space, problems) -> Space:
             f"{where}: [{'], ['.join(others)}]: a design has its own building, controller and similitude; give the "
             "device alone ([device], [form])"
         )
-    chosen_by_search = (*DEVICE_VARIABLES, "N_S", "N_R")
-    hardware = {name: value for name, value in settings["device"].items() if name not in chosen_by_search}
+    hardware = {name: value for name, value in settings["device"].items() if name not in DESIGNED}
     form = settings["form"]
-    file_form = read_toml(file, "parameter file").get("form", {})
-    # The constants the file gives: a form's default "none" (an infinite stiffness or dashpot) is no value a design
-    # file, its facts or chosen.toml hold.
-    constants = {} if form is None else {n: getattr(form, n) for n in FORM_CONSTANTS[form.name] if n in file_form}
+    # A form's default "none" (an infinite stiffness or dashpot) is no value a design's facts or chosen.toml hold.
+    constants = {} if form is None else form_constants(form)
     form_table = {"name": form.name, **constants} if form else {}
-    given = tuple(name for name in settings["device"] if name in chosen_by_search and name not in space.fixed)
+    given = tuple(name for name in settings["device"] if name in DESIGNED and name not in space.fixed)
     return dataclasses.replace(
         space, hardware=hardware, form=form_table, hardware_source=str(file), file_variables=given
     )

@@ -14,7 +14,7 @@ import pandas as pd
 from mrptmd.generated import parameters as table
 from mrptmd.validation.design import comparators, evaluate, frequency_response, metrics, verdict
 from mrptmd.validation.design.search import cell_quantities, cell_spec_values, spec_values
-from mrptmd.validation.design.space import DEVICE_VARIABLES
+from mrptmd.validation.design.space import DESIGNED, DEVICE_VARIABLES
 from mrptmd.validation.design.store import per_motion
 from mrptmd.validation.parameters import COIL_GAP_M, parameter_values
 from mrptmd.validation.result_files import write_design_file
@@ -312,7 +312,7 @@ def parameter_file(config, chosen: dict) -> str:
     """The chosen design in ``mrptmd params`` format: its device, the design's building, controller, similitude."""
     setting = config.setting
     hardware = config.space.hardware
-    device = parameter_values({**hardware, **{n: chosen[n] for n in (*DEVICE_VARIABLES, "N_S", "N_R")}})
+    device = parameter_values({**hardware, **{n: chosen[n] for n in DESIGNED}})
     kind = chosen["controller"]
     lines = [
         f"# The chosen design of `mrptmd design --config {config.path.name}` (mrptmd params format).",
@@ -334,7 +334,7 @@ def parameter_file(config, chosen: dict) -> str:
         row = rows[name]
         changed = (
             "designed"
-            if name in (*DEVICE_VARIABLES, "N_S", "N_R")
+            if name in DESIGNED
             else (f"from {Path(config.space.hardware_source).name}" if name in hardware else row["source"])
         )
         lines.append(f"# {row['description']} [{row['unit']}]; {changed}")

@@ -81,6 +81,8 @@ VARIABLES = {
     )
 }
 DEVICE_VARIABLES = ("m_p", "l_p", "k_t", "c_GB", "r_i", "w_i", "r_o", "w_o")
+# Every device parameter a design chooses: the variables and the gear pair's teeth.
+DESIGNED = (*DEVICE_VARIABLES, "N_S", "N_R")
 
 
 # The search variable standing for r_o when both drums are searched: r_o's share of the room above r_i + the gap.

@@ -1,6 +1,8 @@
 """The device forms' names and the constants each takes: plain data, so that a parameter file's [form] is checked
 without loading the forms' CasADi functions (``forms`` runs them)."""
 
+import math
+
 FORMS = (
     "published",
     "torque_scale",
@@ -28,3 +30,10 @@ FORM_CONSTANTS = {
     "backlash_torque_scale": ("gap_rad", *_SCALE),
     "backlash_rate_dependent": ("gap_rad", *_CREEP),
 }
+
+
+def form_constants(form) -> dict[str, float]:
+    """A form's own constants (``FORM_CONSTANTS``) that a file can hold: all but those at an infinite "none" (a
+    default stiffness or dashpot, which no parameter file, design fact or TOML value takes)."""
+    values = {name: float(getattr(form, name)) for name in FORM_CONSTANTS[form.name]}
+    return {name: value for name, value in values.items() if math.isfinite(value)}

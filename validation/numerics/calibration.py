@@ -218,7 +218,7 @@ def global_calibrate(
     elif refine:
         points = sobol_points(lower, upper, screen, seed)
         found = residuals_batch(points) if residuals_batch is not None else [residuals(x) for x in points]
-        costs = [_screen_cost(r) for r in np.asarray(found, dtype=float)]
+        costs = [screen_cost(r) for r in np.asarray(found, dtype=float)]
         chosen = [points[k] for k in spread_lowest(points, costs, refine, search.spread, lower, upper)]
     result = calibrate(
         residuals,
@@ -239,7 +239,8 @@ def global_calibrate(
     )
 
 
-def _screen_cost(r) -> float:
+def screen_cost(r) -> float:
+    """A screened point's cost: the sum of squares, a non-finite residual counted as 1e3."""
     return float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2))  # a diverged point is a high one, never a NaN
 
 
@@ -250,11 +251,11 @@ def _evolved(residuals, residuals_batch, lower, upper, search: Search):
 
     def cost(x):
         calls[0] += 1
-        return _screen_cost(residuals(x))
+        return screen_cost(residuals(x))
 
     def costs(xs):  # SciPy's vectorized form: one column per member
         calls[0] += xs.shape[1]
-        return np.array([_screen_cost(r) for r in np.asarray(residuals_batch(xs.T), dtype=float)])
+        return np.array([screen_cost(r) for r in np.asarray(residuals_batch(xs.T), dtype=float)])
 
     batched = residuals_batch is not None
     found = scipy.optimize.differential_evolution(

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrptmd.base.errors import InputError
-from mrptmd.validation.numerics.calibration import Search, calibrate
+from mrptmd.validation.numerics.calibration import Search, calibrate, screen_cost
 
 PLAY = "gap_rad"
 SPRING = "k_t"
@@ -56,10 +56,6 @@ class PlayScreen:
             raise InputError(
                 f"play screen smallest_gap = {self.smallest_gap!r} rad, diff_step = {self.diff_step!r}: > 0"
             )
-
-    @property
-    def cells(self) -> int:
-        return self.gaps * self.springs
 
 
 PLAY_SCREEN = PlayScreen()
@@ -121,8 +117,7 @@ def play_starts(
     spring = others.index(names.index(SPRING)) if SPRING in names else None
 
     def cost(x) -> float:
-        r = misfit(x)
-        return float(np.sum(np.where(np.isfinite(r), r, 1e3) ** 2))
+        return screen_cost(misfit(x))
 
     def grid(around):
         """Every (play, spring) cell around ``around`` (the others' coordinates) and its cost."""
@@ -150,7 +145,8 @@ def play_starts(
     for _ in range(screen.rounds - 1):
         # The play-free fit made up for the play with the others too (a 4 mm chirp's: 7.5 times the gearbox damping),
         # so each is screened again at the best cell, and the cells around it after.
-        best = cells[int(np.argmin(costs))][others]
+        best_cell = cells[int(np.argmin(costs))]
+        best = best_cell[others]
         for j, i in enumerate(others):
             if j == spring:
                 continue
@@ -159,7 +155,7 @@ def play_starts(
             for value in values:
                 y = best.copy()
                 y[j] = value
-                trials.append(cost(with_play(y, cells[int(np.argmin(costs))][play])))
+                trials.append(cost(with_play(y, best_cell[play])))
             best[j] = values[int(np.argmin(trials))]
             calls += len(values)
         if progress:
